@@ -1,0 +1,118 @@
+"""An independent, slow reference: plain numpy + ``scipy.integrate.solve_ivp``.
+
+This is the oracle the compiled shooter is checked against, and the naive baseline
+that ``redundancy-lab bench`` times. It shares no code with ``core._kernel``:
+J, J̇ and M are built from joint positions with numpy, the pseudoinverses come
+from ``np.linalg.pinv`` / ``np.linalg.solve``, and V_cc is taken from its Lagrangian
+definition V_cc = Ṁθ̇ − ∂/∂θ(½θ̇ᵀMθ̇) with ∂M/∂θ by complex-step differentiation
+(exact to round-off, unlike finite differences).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.integrate import solve_ivp
+
+FloatArray = NDArray[np.float64]
+
+
+def joint_positions(theta: NDArray, lengths: FloatArray) -> NDArray:
+    """Distal ends p_1..p_n of the links, shape (n, 2); works for complex θ too."""
+    phi = np.cumsum(theta)
+    return np.cumsum(lengths[:, None] * np.stack([np.cos(phi), np.sin(phi)], axis=1), axis=0)
+
+
+def point_jacobians(theta: NDArray, lengths: FloatArray) -> NDArray:
+    """J_i of every link end i, shape (n, 2, n): column j ≤ i is ẑ × (p_i − p_{j−1})."""
+    n = len(lengths)
+    p = joint_positions(theta, lengths)
+    base = np.vstack([np.zeros((1, 2), dtype=p.dtype), p[:-1]])
+    Ji = np.zeros((n, 2, n), dtype=p.dtype)
+    for i in range(n):
+        d = p[i] - base[: i + 1]
+        Ji[i, 0, : i + 1] = -d[:, 1]
+        Ji[i, 1, : i + 1] = d[:, 0]
+    return Ji
+
+
+def mass_matrix(theta: NDArray, lengths: FloatArray, masses: FloatArray) -> NDArray:
+    """M(θ) = Σ_i m_i J_iᵀ J_i (transpose, not conjugate: analytic in θ)."""
+    Ji = point_jacobians(theta, lengths)
+    return np.einsum("i,iaj,iak->jk", masses, Ji, Ji)
+
+
+def mass_matrix_derivatives(theta: FloatArray, lengths: FloatArray, masses: FloatArray) -> FloatArray:
+    """∂M/∂θ_k for every k, shape (n, n, n), by complex-step differentiation."""
+    n = len(theta)
+    h = 1e-30
+    out = np.empty((n, n, n))
+    for k in range(n):
+        tc = theta.astype(complex)
+        tc[k] += 1j * h
+        out[k] = mass_matrix(tc, lengths, masses).imag / h
+    return out
+
+
+def coriolis_lagrangian(theta: FloatArray, theta_dot: FloatArray, lengths: FloatArray, masses: FloatArray) -> FloatArray:
+    """V_cc = Ṁθ̇ − ∂/∂θ(½θ̇ᵀMθ̇), straight from its definition."""
+    dM = mass_matrix_derivatives(theta, lengths, masses)
+    m_dot = np.einsum("kij,k->ij", dM, theta_dot)
+    grad = 0.5 * np.einsum("kij,i,j->k", dM, theta_dot, theta_dot)
+    return m_dot @ theta_dot - grad
+
+
+def tip_jacobian_and_bias(theta: FloatArray, theta_dot: FloatArray, lengths: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """(J, J̇θ̇) of the tip."""
+    J = point_jacobians(theta, lengths)[-1]
+    phi_dot = np.cumsum(theta_dot)
+    phi = np.cumsum(theta)
+    bias = -np.sum(lengths * phi_dot**2 * np.stack([np.cos(phi), np.sin(phi)]), axis=1)
+    return J, bias
+
+
+def circle_acceleration(t: float, radius: float) -> FloatArray:
+    """ẍ(t) of eq. (24)."""
+    w = 2 * np.pi
+    return w * w * radius * np.array([np.cos(w * t), np.sin(w * t)])
+
+
+def reference_rhs(t: float, y: FloatArray, lengths: FloatArray, masses: FloatArray, radius: float, kinetic: bool) -> FloatArray:
+    """Eq. (11) or eq. (10) (ρ = 0) with numpy linear algebra; y = (θ, θ̇, r)."""
+    n = len(lengths)
+    theta, theta_dot = y[:n], y[n : 2 * n]
+    J, bias = tip_jacobian_and_bias(theta, theta_dot, lengths)
+    b = circle_acceleration(t, radius) - bias
+    if not kinetic:
+        acc = np.linalg.pinv(J) @ b
+        power = 0.5 * theta_dot @ theta_dot
+    else:
+        M = mass_matrix(theta, lengths, masses)
+        V = coriolis_lagrangian(theta, theta_dot, lengths, masses)
+        Minv = np.linalg.inv(M)
+        JM = Minv @ J.T @ np.linalg.inv(J @ Minv @ J.T)  # weighted pseudoinverse J_M⁺
+        acc = JM @ b - (np.eye(n) - JM @ J) @ Minv @ V
+        power = 0.5 * theta_dot @ M @ theta_dot
+    return np.concatenate([theta_dot, acc, [power]])
+
+
+def reference_shoot(
+    theta0: FloatArray,
+    theta_dot0: FloatArray,
+    lengths: FloatArray,
+    masses: FloatArray,
+    radius: float,
+    kinetic: bool,
+    *,
+    rtol: float = 1e-12,
+    atol: float = 1e-12,
+) -> FloatArray:
+    """(θ(t₁), θ̇(t₁), r) by ``solve_ivp`` DOP853 over t ∈ [0, 1]."""
+    y0 = np.concatenate([theta0, theta_dot0, [0.0]])
+    sol = solve_ivp(
+        reference_rhs, (0.0, 1.0), y0, method="DOP853", rtol=rtol, atol=atol,
+        args=(np.asarray(lengths, float), np.asarray(masses, float), radius, kinetic),
+    )
+    if not sol.success:
+        raise RuntimeError(sol.message)
+    return sol.y[:, -1]
