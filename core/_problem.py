@@ -1,0 +1,118 @@
+"""A cyclic redundancy-resolution problem: arm, task, cost and start configuration."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Literal, get_args
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ._arm import Arm, as_finite_vector
+from ._errors import require
+from ._task import CircleTask
+
+FloatArray = NDArray[np.float64]
+Cost = Literal["velocity", "kinetic"]
+COSTS: tuple[str, ...] = get_args(Cost)
+
+START_TOLERANCE = 1e-6
+"""Largest allowed miss of the start point by f(θ(t₀))."""
+SINGULAR_START = 1e-3
+"""Smallest allowed σ_min(J(θ₀)) relative to the arm's total length."""
+
+
+def start_configuration(arm: Arm, task: CircleTask, theta1: float | ArrayLike, *, elbow: str = "up") -> FloatArray:
+    """θ(t₀) from θ₁ (θ₁..θₙ₋₂ for n > 3) and the elbow branch, tip on the start point.
+
+    The paper's starts are ``theta1=π/4`` (solutions A, B) and ``theta1=-0.15π``
+    (C, D), both with ``elbow="up"`` (θₙ < 0).
+    """
+    return arm.two_link_ik(np.atleast_1d(np.asarray(theta1, dtype=float)), task.start_point, elbow=elbow)
+
+
+@dataclasses.dataclass(frozen=True)
+class Problem:
+    """Everything fixed before the search for μ: build with :meth:`create`."""
+
+    arm: Arm
+    """The planar arm."""
+    task: CircleTask
+    """The cyclic circle task (eq. 24)."""
+    theta0: FloatArray
+    """Start configuration θ(t₀), shape (n,), with f(θ₀) = x(t₀)."""
+    cost: Cost
+    """``"velocity"`` (p = ½‖θ̇‖², eq. 11) or ``"kinetic"`` (p = ½θ̇ᵀMθ̇, eq. 10)."""
+    Z: FloatArray
+    """Orthonormal null-space basis of J(θ₀), shape (n, n−2) (see :meth:`Arm.null_basis`)."""
+    theta_dot_particular: FloatArray
+    """J⁺ẋ(t₀), shape (n,): the particular part of θ̇(t₀) in eq. (17)."""
+    manipulability: float
+    """M_m = product of the singular values of J(θ₀); the sweep covers [−M_m, M_m]."""
+
+    @classmethod
+    def create(cls, arm: Arm, task: CircleTask, theta0: ArrayLike, *, cost: str = "velocity") -> Problem:
+        """Validate the start and precompute Z, J⁺ẋ(t₀) and M_m.
+
+        Raises :class:`RedundancyError` if the circle leaves the workspace, θ₀ misses
+        the start point by more than ``START_TOLERANCE`` or J(θ₀) is (nearly) singular.
+        """
+        require(cost in COSTS, f"cost must be one of {', '.join(COSTS)}, got {cost!r}")
+        theta0_arr = as_finite_vector(theta0, "θ(t₀)")
+        require(theta0_arr.size == arm.n, f"θ(t₀) needs {arm.n} angles for a {arm.n}-link arm, got {theta0_arr.size}")
+        task.check_workspace(arm)
+        miss = float(np.linalg.norm(arm.tip(theta0_arr) - task.start_point))
+        require(
+            miss <= START_TOLERANCE,
+            f"θ(t₀) = {np.round(theta0_arr, 6).tolist()} puts the tip {miss:.3g} away from the start point "
+            f"({task.start_point[0]:g}, {task.start_point[1]:g}); allowed is {START_TOLERANCE:g}",
+        )
+        sv_min = arm.smallest_singular_value(theta0_arr)
+        limit = SINGULAR_START * float(arm.lengths.sum())
+        require(
+            sv_min > limit,
+            f"θ(t₀) is at or near a singular configuration: σ_min(J) = {sv_min:.3g} (needs > {limit:.3g})",
+        )
+        J = arm.jacobian(theta0_arr)
+        pinv = J.T @ np.linalg.inv(J @ J.T)
+        theta0_arr.setflags(write=False)
+        return cls(
+            arm=arm,
+            task=task,
+            theta0=theta0_arr,
+            cost=cost,  # type: ignore[arg-type]
+            Z=arm.null_basis(theta0_arr),
+            theta_dot_particular=pinv @ task.velocity(task.t0),
+            manipulability=arm.manipulability(theta0_arr),
+        )
+
+    @property
+    def n_mu(self) -> int:
+        """Dimension of μ: the degree of redundancy n − 2."""
+        return self.arm.n - 2
+
+    @property
+    def kinetic(self) -> bool:
+        """Whether the cost is the kinetic energy."""
+        return self.cost == "kinetic"
+
+    def theta_dot0(self, mu: ArrayLike) -> FloatArray:
+        """θ̇(t₀) = J⁺ẋ(t₀) − Zμ (eq. 17)."""
+        return self.theta_dot_particular - self.Z @ self.mu_vector(mu)
+
+    def mu_vector(self, mu: ArrayLike) -> FloatArray:
+        """μ as a validated vector of length n − 2 (a scalar is accepted for n = 3)."""
+        return as_finite_vector(mu, "μ", length=self.n_mu)
+
+    def with_start(self, theta0: ArrayLike) -> Problem:
+        """The same arm, task and cost from another start configuration."""
+        return Problem.create(self.arm, self.task, theta0, cost=self.cost)
+
+    def describe(self) -> str:
+        """One line naming the inputs, for titles and tables."""
+        lengths = ",".join(f"{v:g}" for v in self.arm.lengths)
+        th = ", ".join(f"{v:.4f}" for v in self.theta0)
+        return (
+            f"l=({lengths}), R={self.task.radius:g}, C={self.task.center:g}, cost={self.cost}, "
+            f"θ(t₀)=({th})"
+        )

@@ -1,0 +1,205 @@
+"""The search for μ that closes the cycle: the paper's iteration and Gauss–Newton.
+
+``paper`` is eqs. (21)–(22) exactly: μ_{k+1} = μ_k + σ Zᵀe_k, halving σ whenever
+H = ½‖e‖² (eq. 19) fails to decrease. It stops at E < tol (converged), at its trap
+Zᵀe → 0 with e ≠ 0 (stalled, section 3 after eq. 23), or after ``max_iter``.
+
+``newton`` is Gauss–Newton on the periodicity residual e(μ) with a central-difference
+Jacobian de/dμ from batched shots and backtracking on H; it is verified by E too.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from typing import Literal, get_args
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ._errors import require
+from ._problem import Problem
+from ._shoot import Cancelled, Shot, shoot, shoot_many
+
+FloatArray = NDArray[np.float64]
+Method = Literal["paper", "newton"]
+METHODS: tuple[str, ...] = get_args(Method)
+Status = Literal["converged", "stalled", "max_iter", "failed"]
+
+STALL_RATIO = 1e-9
+"""‖Zᵀe‖ ≤ STALL_RATIO·‖e‖ with E above tolerance is the paper's trap."""
+SIGMA_FLOOR = 1e-12
+"""Halving σ below this without decreasing H also counts as stalled."""
+
+
+@dataclasses.dataclass(frozen=True)
+class SearchStep:
+    """One accepted iterate of a search."""
+
+    k: int
+    """Iteration number (0 is the initial guess μ₀)."""
+    mu: FloatArray
+    """μ_k, shape (n−2,)."""
+    H: float
+    """H_k = ½‖e_k‖² (eq. 19)."""
+    sigma: float
+    """σ used to reach μ_k (paper) or the backtracking factor (newton)."""
+    E: float
+    """E_k = Σᵢ |e_k,i|."""
+
+
+@dataclasses.dataclass(frozen=True)
+class SearchResult:
+    """Outcome of :func:`search`."""
+
+    status: Status
+    """``converged`` (E < tol), ``stalled`` (trap), ``max_iter`` or ``failed``."""
+    shot: Shot
+    """The shot at the final μ (μ_f)."""
+    history: tuple[SearchStep, ...]
+    """Every accepted iterate, starting with μ₀."""
+    shots: int
+    """How many integrations the search used."""
+    message: str
+    """A sentence saying why the search stopped."""
+
+    @property
+    def mu_f(self) -> FloatArray:
+        """The final μ, shape (n−2,)."""
+        return self.shot.mu
+
+    @property
+    def converged(self) -> bool:
+        """Whether the cycle closes to tolerance."""
+        return self.status == "converged"
+
+    @property
+    def iterations(self) -> int:
+        """Number of accepted updates of μ."""
+        return len(self.history) - 1
+
+
+def search(
+    problem: Problem,
+    mu0: ArrayLike = 0.0,
+    *,
+    sigma: float = 0.5,
+    tol: float = 1e-8,
+    max_iter: int = 200,
+    method: str = "paper",
+    should_stop: Callable[[], bool] | None = None,
+) -> SearchResult:
+    """Find μ_f with θ(t₁) = θ(t₀) from the initial guess ``mu0``.
+
+    Args:
+        problem: Arm, task, cost and start.
+        mu0: Initial μ₀ (a number for 3 links).
+        sigma: Initial step factor σ ∈ (0, 1) of eq. (22) (paper method only).
+        tol: Stop when E = Σ|eᵢ| falls below this.
+        max_iter: Largest number of accepted updates.
+        method: ``"paper"`` (eqs. 21–22) or ``"newton"``.
+        should_stop: Polled between shots; returning True raises :class:`Cancelled`.
+    """
+    require(method in METHODS, f"method must be one of {', '.join(METHODS)}, got {method!r}")
+    require(np.isfinite(sigma) and 0.0 < sigma < 1.0, f"σ must lie in (0, 1), got {sigma}")
+    require(np.isfinite(tol) and tol > 0.0, f"the tolerance must be positive, got {tol}")
+    require(int(max_iter) == max_iter and max_iter >= 1, f"max_iter must be a positive integer, got {max_iter}")
+    mu = problem.mu_vector(mu0)
+    run = _paper if method == "paper" else _newton
+    return run(problem, mu, sigma=float(sigma), tol=float(tol), max_iter=int(max_iter), should_stop=should_stop)
+
+
+class _Counter:
+    """Counts shots and polls for cancellation."""
+
+    def __init__(self, problem: Problem, should_stop: Callable[[], bool] | None) -> None:
+        self.problem = problem
+        self.should_stop = should_stop
+        self.count = 0
+
+    def shoot(self, mu: FloatArray) -> Shot:
+        if self.should_stop is not None and self.should_stop():
+            raise Cancelled("search cancelled")
+        self.count += 1
+        return shoot(self.problem, mu)
+
+
+def _paper(problem: Problem, mu: FloatArray, *, sigma: float, tol: float, max_iter: int, should_stop: Callable[[], bool] | None) -> SearchResult:
+    counter = _Counter(problem, should_stop)
+    current = counter.shoot(mu)
+    history = [SearchStep(0, mu, current.H, sigma, current.E)]
+
+    def done(status: Status, message: str) -> SearchResult:
+        return SearchResult(status, current, tuple(history), counter.count, message)
+
+    if not current.ok:
+        return done("failed", f"the shot at μ₀ failed: {current.reason}")
+    for k in range(1, max_iter + 1):
+        if current.E < tol:
+            return done("converged", f"E = {current.E:.3g} < {tol:g} after {k - 1} iterations")
+        g = problem.Z.T @ current.e  # Zᵀe_k, eq. (22)
+        if np.linalg.norm(g) <= STALL_RATIO * np.linalg.norm(current.e):
+            return done("stalled", f"Zᵀe = 0 but E = {current.E:.3g}: the paper's trap (eq. 23 with e ≠ 0)")
+        while True:
+            candidate = counter.shoot(current.mu + sigma * g)
+            if candidate.ok and candidate.H <= current.H:
+                break
+            sigma *= 0.5
+            if sigma < SIGMA_FLOOR:
+                return done(
+                    "stalled",
+                    f"H cannot decrease along Zᵀe (σ < {SIGMA_FLOOR:g}) at E = {current.E:.3g}: "
+                    "a point where Zᵀe ≈ 0 but e ≠ 0",
+                )
+        if np.array_equal(candidate.mu, current.mu):
+            return done("stalled", f"μ no longer moves (σZᵀe below round-off) at E = {current.E:.3g}")
+        current = candidate
+        history.append(SearchStep(k, current.mu, current.H, sigma, current.E))
+    if current.E < tol:
+        return done("converged", f"E = {current.E:.3g} < {tol:g} after {max_iter} iterations")
+    return done("max_iter", f"E = {current.E:.3g} after {max_iter} iterations (tolerance {tol:g})")
+
+
+def _newton(problem: Problem, mu: FloatArray, *, sigma: float, tol: float, max_iter: int, should_stop: Callable[[], bool] | None) -> SearchResult:
+    del sigma  # Gauss–Newton picks its own step length
+    counter = _Counter(problem, should_stop)
+    current = counter.shoot(mu)
+    history = [SearchStep(0, mu, current.H, 1.0, current.E)]
+
+    def done(status: Status, message: str) -> SearchResult:
+        return SearchResult(status, current, tuple(history), counter.count, message)
+
+    if not current.ok:
+        return done("failed", f"the shot at μ₀ failed: {current.reason}")
+    k_mu = problem.n_mu
+    for k in range(1, max_iter + 1):
+        if current.E < tol:
+            return done("converged", f"E = {current.E:.3g} < {tol:g} after {k - 1} iterations")
+        if should_stop is not None and should_stop():
+            raise Cancelled("search cancelled")
+        h = 1e-6 * (1.0 + float(np.abs(current.mu).max()))
+        probes = np.repeat(current.mu[None, :], 2 * k_mu, axis=0)
+        for j in range(k_mu):
+            probes[2 * j, j] += h
+            probes[2 * j + 1, j] -= h
+        fd = shoot_many(problem, probes)
+        counter.count += 2 * k_mu
+        if not np.all(fd.ok):
+            return done("failed", f"a shot next to μ = {current.mu.tolist()} failed: {fd.failed}")
+        D = (fd.e[0::2] - fd.e[1::2]).T / (2 * h)  # de/dμ, shape (n, n−2)
+        step, *_ = np.linalg.lstsq(D, -current.e, rcond=None)
+        if np.linalg.norm(D.T @ current.e) <= STALL_RATIO * np.linalg.norm(D) * np.linalg.norm(current.e):
+            return done("stalled", f"(de/dμ)ᵀe = 0 but E = {current.E:.3g}: a stationary point of H that is not a solution")
+        factor = 1.0
+        while True:
+            candidate = counter.shoot(current.mu + factor * step)
+            if candidate.ok and candidate.H < current.H:
+                break
+            factor *= 0.5
+            if factor < SIGMA_FLOOR:
+                return done("stalled", f"no step along the Gauss–Newton direction decreases H at E = {current.E:.3g}")
+        current = candidate
+        history.append(SearchStep(k, current.mu, current.H, factor, current.E))
+    if current.E < tol:
+        return done("converged", f"E = {current.E:.3g} < {tol:g} after {max_iter} iterations")
+    return done("max_iter", f"E = {current.E:.3g} after {max_iter} iterations (tolerance {tol:g})")

@@ -1,0 +1,289 @@
+"""Shooting (section 3): integrate eq. (10)/(11) over one period for given μ."""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _kernel
+from ._errors import RedundancyError, STATUS_OK, failure_reason, require
+from ._problem import Problem
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+
+TOLERANCE: float = getattr(_kernel, "DEFAULT_TOL", 1e-11)  # FIXME: kernel constant pending
+"""rtol = atol of the compiled DOP853 (agrees with solve_ivp at 1e-12 to < 1e-8 in θ(t₁))."""
+MAX_STEPS = 20_000
+"""Step budget of one shot; more means the motion is too fast to follow."""
+SINGULAR_FLOOR = 1e-5
+"""σ_min(J) below this (times the arm's total length) marks a shot as singular."""
+CHUNK = 256
+"""Samples per compiled call in a sweep (the granularity of progress and cancel)."""
+
+
+class Cancelled(Exception):
+    """Raised inside a sweep or search when its ``should_stop`` callback says so."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Shots:
+    """Results of shooting a batch of μ values (rows of ``mu``)."""
+
+    mu: FloatArray
+    """Null-space parameters, shape (N, n−2)."""
+    theta1: FloatArray
+    """θ(t₁), shape (N, n); NaN where the shot failed."""
+    theta_dot1: FloatArray
+    """θ̇(t₁), shape (N, n); NaN where the shot failed."""
+    e: FloatArray
+    """Periodicity error e = θ(t₁) − θ(t₀) (eq. 20), shape (N, n)."""
+    E: FloatArray
+    """E = Σᵢ |eᵢ| (section 4), shape (N,)."""
+    r: FloatArray
+    """Cost r = ∫ p dt (eq. 1), shape (N,)."""
+    velocity_mismatch: FloatArray
+    """‖θ̇(t₁) − θ̇(t₀)‖, shape (N,)."""
+    min_singular_value: FloatArray
+    """Smallest σ_min(J) met along the way, shape (N,)."""
+    status: IntArray
+    """Integrator status codes (0 = success), shape (N,)."""
+    steps: IntArray
+    """Accepted and rejected DOP853 steps, shape (N,)."""
+
+    @property
+    def ok(self) -> NDArray[np.bool_]:
+        """Which samples integrated successfully."""
+        return self.status == STATUS_OK
+
+    @property
+    def failed(self) -> list[str | None]:
+        """The failure reason of each sample (``None`` where it succeeded)."""
+        return [failure_reason(int(s)) for s in self.status]
+
+    def __len__(self) -> int:
+        return int(self.mu.shape[0])
+
+
+@dataclasses.dataclass(frozen=True)
+class Shot:
+    """One shot: :class:`Shots` of a single μ, plus the trajectory on request."""
+
+    mu: FloatArray
+    """Null-space parameter, shape (n−2,)."""
+    theta_dot0: FloatArray
+    """θ̇(t₀) = J⁺ẋ(t₀) − Zμ (eq. 17), shape (n,)."""
+    theta1: FloatArray
+    """θ(t₁), shape (n,)."""
+    theta_dot1: FloatArray
+    """θ̇(t₁), shape (n,)."""
+    e: FloatArray
+    """e = θ(t₁) − θ(t₀) (eq. 20), shape (n,)."""
+    E: float
+    """Σᵢ |eᵢ|."""
+    r: float
+    """Cost r = ∫ p dt."""
+    velocity_mismatch: float
+    """‖θ̇(t₁) − θ̇(t₀)‖."""
+    min_singular_value: float
+    """Smallest σ_min(J) met along the way."""
+    status: int
+    """Integrator status (0 = success)."""
+    steps: int
+    """DOP853 steps taken."""
+    t: FloatArray | None = None
+    """Sample times of the trajectory, shape (T,), if requested."""
+    theta: FloatArray | None = None
+    """θ(t) at ``t``, shape (T, n), if requested."""
+    theta_dot: FloatArray | None = None
+    """θ̇(t) at ``t``, shape (T, n), if requested."""
+    cost_so_far: FloatArray | None = None
+    """∫₀ᵗ p dt at ``t``, shape (T,), if requested."""
+
+    @property
+    def ok(self) -> bool:
+        """Whether the integration succeeded."""
+        return self.status == STATUS_OK
+
+    @property
+    def reason(self) -> str | None:
+        """Why the integration failed, ``None`` if it did not."""
+        return failure_reason(self.status)
+
+    @property
+    def H(self) -> float:
+        """H = ½‖e‖² (eq. 19)."""
+        return 0.5 * float(self.e @ self.e)
+
+
+def _as_mu_rows(problem: Problem, mus: ArrayLike) -> FloatArray:
+    arr = np.asarray(mus, dtype=float)
+    if arr.ndim <= 1 and problem.n_mu == 1:
+        arr = arr.reshape(-1, 1)
+    require(arr.ndim == 2 and arr.shape[1] == problem.n_mu, f"μ values need shape (N, {problem.n_mu}), got {arr.shape}")
+    require(bool(np.all(np.isfinite(arr))), "μ values must be finite")
+    return np.ascontiguousarray(arr)
+
+
+def shoot_many(problem: Problem, mus: ArrayLike) -> Shots:
+    """Shoot every μ (shape (N, n−2), or (N,) for n = 3) through one period.
+
+    A sample whose integration fails is marked by its status (and NaN results),
+    never raised.
+    """
+    mu = _as_mu_rows(problem, mus)
+    N, n = mu.shape[0], problem.arm.n
+    state = np.empty((N, 2 * n + 1))
+    status = np.empty(N, dtype=np.int64)
+    steps = np.empty(N, dtype=np.int64)
+    sv = np.empty(N)
+    drift = np.empty(N)
+    _kernel.shoot_batch(
+        problem.theta0, problem.theta_dot_particular, np.ascontiguousarray(problem.Z), mu,
+        problem.arm.lengths, problem.arm.masses, problem.task.radius, problem.task.center,
+        problem.kinetic, TOLERANCE, TOLERANCE, MAX_STEPS, SINGULAR_FLOOR * float(problem.arm.lengths.sum()),
+        state, status, steps, sv, drift,
+    )
+    bad = status != STATUS_OK
+    state[bad] = np.nan
+    theta1 = state[:, :n]
+    theta_dot1 = state[:, n : 2 * n]
+    e = theta1 - problem.theta0
+    theta_dot0 = problem.theta_dot_particular[None, :] - mu @ problem.Z.T
+    return Shots(
+        mu=mu,
+        theta1=theta1,
+        theta_dot1=theta_dot1,
+        e=e,
+        E=np.abs(e).sum(axis=1),
+        r=state[:, 2 * n].copy(),
+        velocity_mismatch=np.linalg.norm(theta_dot1 - theta_dot0, axis=1),
+        min_singular_value=sv,
+        status=status,
+        steps=steps,
+    )
+
+
+def shoot(problem: Problem, mu: ArrayLike, *, samples: int = 0) -> Shot:
+    """Integrate one period from θ̇(t₀) = J⁺ẋ(t₀) − Zμ (eq. 17).
+
+    Args:
+        problem: Arm, task, cost and start configuration.
+        mu: The null-space parameter (a number for 3 links).
+        samples: If > 1, also return the trajectory at that many equally spaced
+            times in [t₀, t₁] (for plotting and playback).
+    """
+    mu_vec = problem.mu_vector(mu)
+    one = shoot_many(problem, mu_vec[None, :])
+    t = theta = theta_dot = cost_so_far = None
+    if samples:
+        require(samples >= 2, f"a trajectory needs at least 2 samples, got {samples}")
+        t, theta, theta_dot, cost_so_far = _trajectory(problem, mu_vec, samples)
+    return Shot(
+        mu=mu_vec,
+        theta_dot0=problem.theta_dot0(mu_vec),
+        theta1=one.theta1[0],
+        theta_dot1=one.theta_dot1[0],
+        e=one.e[0],
+        E=float(one.E[0]),
+        r=float(one.r[0]),
+        velocity_mismatch=float(one.velocity_mismatch[0]),
+        min_singular_value=float(one.min_singular_value[0]),
+        status=int(one.status[0]),
+        steps=int(one.steps[0]),
+        t=t,
+        theta=theta,
+        theta_dot=theta_dot,
+        cost_so_far=cost_so_far,
+    )
+
+
+def _trajectory(problem: Problem, mu: FloatArray, samples: int, *, periods: int = 1) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    n = problem.arm.n
+    t = np.linspace(problem.task.t0, problem.task.t0 + periods * (problem.task.t1 - problem.task.t0), samples)
+    y0 = np.concatenate([problem.theta0, problem.theta_dot0(mu), [0.0]])
+    y = np.full((samples, 2 * n + 1), np.nan)
+    _kernel.trajectory(
+        y0, t, problem.arm.lengths, problem.arm.masses, problem.task.radius, problem.task.center,
+        problem.kinetic, TOLERANCE, TOLERANCE, MAX_STEPS * periods,
+        SINGULAR_FLOOR * float(problem.arm.lengths.sum()), y,
+    )
+    return t, y[:, :n], y[:, n : 2 * n], y[:, 2 * n]
+
+
+def trajectory(problem: Problem, mu: ArrayLike, *, samples: int = 201, periods: int = 1) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """(t, θ(t), θ̇(t), ∫p dt) over ``periods`` periods; rows after a failure are NaN."""
+    require(samples >= 2, f"a trajectory needs at least 2 samples, got {samples}")
+    require(periods >= 1, f"periods must be ≥ 1, got {periods}")
+    return _trajectory(problem, problem.mu_vector(mu), samples, periods=periods)
+
+
+@dataclasses.dataclass(frozen=True)
+class Sweep:
+    """E(μ) and r(μ) over a range of μ (the paper's Fig. 2)."""
+
+    shots: Shots
+    """Every sample's results; ``shots.mu[:, 0]`` is the swept coordinate."""
+    mu_range: tuple[float, float]
+    """The swept interval of μ₁."""
+    elapsed_s: float
+    """Wall time of the integration alone (no start-up, no compilation)."""
+
+    @property
+    def mu(self) -> FloatArray:
+        """The swept coordinate μ₁, shape (N,)."""
+        return self.shots.mu[:, 0]
+
+
+def sweep_range(problem: Problem, mu_min: float | None = None, mu_max: float | None = None) -> tuple[float, float]:
+    """[mu_min, mu_max], each defaulting to ∓M_m (section 4)."""
+    lo = -problem.manipulability if mu_min is None else float(mu_min)
+    hi = problem.manipulability if mu_max is None else float(mu_max)
+    require(np.isfinite(lo) and np.isfinite(hi), f"the μ range must be finite, got [{lo}, {hi}]")
+    require(lo < hi, f"the μ range needs mu_min < mu_max, got [{lo:g}, {hi:g}]")
+    return lo, hi
+
+
+def sweep(
+    problem: Problem,
+    *,
+    samples: int = 401,
+    mu_min: float | None = None,
+    mu_max: float | None = None,
+    should_stop: Callable[[], bool] | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> Sweep:
+    """Shoot ``samples`` equally spaced μ over [−M_m, M_m] (or the given range).
+
+    For n > 3 links the sweep runs along the first null-space direction
+    (μ = (μ₁, 0, …, 0)). Work is done in chunks of ``CHUNK`` samples; between
+    chunks ``should_stop()`` may abandon the sweep (raising :class:`Cancelled`) and
+    ``progress(fraction)`` is told how far it got.
+    """
+    require(int(samples) == samples and samples >= 2, f"a sweep needs at least 2 samples, got {samples}")
+    lo, hi = sweep_range(problem, mu_min, mu_max)
+    mus = np.zeros((int(samples), problem.n_mu))
+    mus[:, 0] = np.linspace(lo, hi, int(samples))
+    parts: list[Shots] = []
+    elapsed = 0.0
+    for start in range(0, len(mus), CHUNK):
+        if should_stop is not None and should_stop():
+            raise Cancelled("sweep cancelled")
+        tic = time.perf_counter()
+        parts.append(shoot_many(problem, mus[start : start + CHUNK]))
+        elapsed += time.perf_counter() - tic
+        if progress is not None:
+            progress(min(1.0, (start + CHUNK) / len(mus)))
+    return Sweep(shots=concatenate(parts), mu_range=(lo, hi), elapsed_s=elapsed)
+
+
+def concatenate(parts: list[Shots]) -> Shots:
+    """Join batches of shots in order."""
+    if not parts:
+        raise RedundancyError("nothing to concatenate")
+    fields = {f.name: np.concatenate([getattr(p, f.name) for p in parts]) for f in dataclasses.fields(Shots)}
+    return Shots(**fields)
