@@ -51,11 +51,16 @@ class Problem:
     """M_m = product of the singular values of J(θ₀); the sweep covers [−M_m, M_m]."""
 
     @classmethod
-    def create(cls, arm: Arm, task: CircleTask, theta0: ArrayLike, *, cost: str = "velocity") -> Problem:
+    def create(
+        cls, arm: Arm, task: CircleTask, theta0: ArrayLike, *, cost: str = "velocity",
+        start_tolerance: float = START_TOLERANCE,
+    ) -> Problem:
         """Validate the start and precompute Z, J⁺ẋ(t₀) and M_m.
 
         Raises :class:`RedundancyError` if the circle leaves the workspace, θ₀ misses
-        the start point by more than ``START_TOLERANCE`` or J(θ₀) is (nearly) singular.
+        the start point by more than ``start_tolerance`` or J(θ₀) is (nearly) singular.
+        (Only ``redundancy-lab reproduce`` loosens the tolerance, to run the paper's
+        rounded θ(t₀) as printed.)
         """
         require(cost in COSTS, f"cost must be one of {', '.join(COSTS)}, got {cost!r}")
         theta0_arr = as_finite_vector(theta0, "θ(t₀)")
@@ -63,9 +68,9 @@ class Problem:
         task.check_workspace(arm)
         miss = float(np.linalg.norm(arm.tip(theta0_arr) - task.start_point))
         require(
-            miss <= START_TOLERANCE,
+            miss <= start_tolerance,
             f"θ(t₀) = {np.round(theta0_arr, 6).tolist()} puts the tip {miss:.3g} away from the start point "
-            f"({task.start_point[0]:g}, {task.start_point[1]:g}); allowed is {START_TOLERANCE:g}",
+            f"({task.start_point[0] + 0.0:g}, {task.start_point[1] + 0.0:g}); allowed is {start_tolerance:g}",
         )
         sv_min = arm.smallest_singular_value(theta0_arr)
         limit = SINGULAR_START * float(arm.lengths.sum())
