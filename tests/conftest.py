@@ -1,0 +1,63 @@
+"""Shared fixtures: the paper's arm, Task 1 and its two start configurations.
+
+The exact starts are θ₁ = π/4 (solutions A, B) and θ₁ = −0.15π (C, D) on the elbow-up
+branch (θ₃ < 0), as FACTS.md states; the printed ones are rounded to 4–5 digits.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from core import Arm, CircleTask, Problem, start_configuration
+
+PAPER_LINKS = (3.0, 2.5, 2.0)
+PAPER_MASSES = (1.0, 1.0, 1.0)
+THETA1_AB = math.pi / 4
+THETA1_CD = -0.15 * math.pi
+PRINTED_THETA0_AB = (0.7854, -0.8488, -1.3143)
+PRINTED_THETA0_CD = (-0.47124, 1.7875, -1.8734)
+
+
+@pytest.fixture(scope="session")
+def arm() -> Arm:
+    """The paper's 3-link arm, l = (3, 2.5, 2), unit point masses."""
+    return Arm.create(PAPER_LINKS, PAPER_MASSES)
+
+
+@pytest.fixture(scope="session")
+def task1() -> CircleTask:
+    """Task 1: R = 1, C = 6."""
+    return CircleTask.create(1.0, 6.0)
+
+
+@pytest.fixture(scope="session")
+def theta0_ab(arm: Arm, task1: CircleTask) -> np.ndarray:
+    """Exact start configuration of solutions A and B."""
+    return start_configuration(arm, task1, THETA1_AB, elbow="up")
+
+
+@pytest.fixture(scope="session")
+def theta0_cd(arm: Arm, task1: CircleTask) -> np.ndarray:
+    """Exact start configuration of solutions C and D."""
+    return start_configuration(arm, task1, THETA1_CD, elbow="up")
+
+
+@pytest.fixture(scope="session")
+def problem_ab(arm: Arm, task1: CircleTask, theta0_ab: np.ndarray) -> Problem:
+    """Task 1 from the A/B start, velocity cost."""
+    return Problem.create(arm, task1, theta0_ab)
+
+
+@pytest.fixture(scope="session")
+def problem_cd(arm: Arm, task1: CircleTask, theta0_cd: np.ndarray) -> Problem:
+    """Task 1 from the C/D start, velocity cost."""
+    return Problem.create(arm, task1, theta0_cd)
+
+
+@pytest.fixture(scope="session")
+def problem_ab_kinetic(arm: Arm, task1: CircleTask, theta0_ab: np.ndarray) -> Problem:
+    """Task 1 from the A/B start, kinetic-energy cost."""
+    return Problem.create(arm, task1, theta0_ab, cost="kinetic")
