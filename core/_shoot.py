@@ -287,3 +287,24 @@ def concatenate(parts: list[Shots]) -> Shots:
         raise RedundancyError("nothing to concatenate")
     fields = {f.name: np.concatenate([getattr(p, f.name) for p in parts]) for f in dataclasses.fields(Shots)}
     return Shots(**fields)
+
+
+def power(problem: Problem, theta: FloatArray, theta_dot: FloatArray, cost: str) -> FloatArray:
+    """The integrand p of ``cost`` at each row of (θ, θ̇): ½‖θ̇‖² or ½θ̇ᵀM(θ)θ̇."""
+    if cost == "velocity":
+        return 0.5 * np.einsum("ij,ij->i", theta_dot, theta_dot)
+    require(cost == "kinetic", f"unknown cost {cost!r}")
+    return np.array([0.5 * v @ problem.arm.inertia(q) @ v for q, v in zip(theta, theta_dot)])
+
+
+def cost_along(problem: Problem, mu: ArrayLike, cost: str, *, samples: int = 2001) -> float:
+    """∫p dt of ``cost`` along the solution of ``problem`` (which may minimise another cost).
+
+    E.g. the kinetic energy along solution A, which minimises ½‖θ̇‖² (section 4).
+    Simpson's rule on the dense trajectory (error far below the printed digits).
+    """
+    from scipy.integrate import simpson
+
+    t, theta, theta_dot, _ = trajectory(problem, mu, samples=samples)
+    require(bool(np.all(np.isfinite(theta))), "the trajectory failed; its cost is undefined")
+    return float(simpson(power(problem, theta, theta_dot, cost), x=t))

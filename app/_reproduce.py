@@ -1,0 +1,153 @@
+"""Recompute every number the paper prints (the table of FACTS.md).
+
+Each number is recomputed twice: from the start configuration as printed (rounded
+to 4–5 digits, so the tip misses (5, 0) by ~1e-4) and from the exact one
+(θ₁ = π/4 or −0.15π, elbow up). Nothing here is typed in except the printed values
+themselves, which are only compared against.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from core import Arm, CircleTask, Problem, search, start_configuration
+from core._catalog import catalog
+from core._shoot import cost_along
+
+PRINTED_START_TOLERANCE = 1e-3
+"""Allowed tip miss for the paper's rounded θ(t₀) (they miss (5, 0) by ~1e-4)."""
+
+
+def _decimals(printed: str) -> int:
+    return len(printed.split(".")[1]) if "." in printed else 0
+
+
+def _row(what: str, printed: str | list[str], from_printed: Any, from_exact: Any, *, rel: float | None = None, note: str = "") -> dict[str, Any]:
+    """One table row; ``within_rounding`` compares exact − printed with the printed precision."""
+    printed_list = [printed] if isinstance(printed, str) else printed
+    p_vals = np.array([float(p) for p in printed_list])
+    exact = np.atleast_1d(np.asarray(from_exact, dtype=float))
+    diff = exact - p_vals
+    if rel is None:
+        tol = np.array([0.5 * 10.0 ** -_decimals(p) for p in printed_list])
+        within = bool(np.all(np.abs(diff) <= tol * (1 + 1e-9)))
+    else:
+        within = bool(np.all(np.abs(diff) <= rel * np.abs(p_vals)))
+    scalar = isinstance(printed, str)
+    return {
+        "what": what,
+        "printed": float(p_vals[0]) if scalar else p_vals.tolist(),
+        "from_printed": from_printed,
+        "from_exact": float(exact[0]) if scalar else exact.tolist(),
+        "difference": float(diff[0]) if scalar else float(np.abs(diff).max()),
+        "within_rounding": within,
+        "note": note or ("matches the printed digits" if within else "differs beyond the printed rounding"),
+    }
+
+
+def reproduce(progress: Callable[[float], None] | None = None) -> dict[str, Any]:
+    """The full comparison as a JSON-able dict (``rows`` and ``velocity_mismatch``)."""
+    arm = Arm.create([3.0, 2.5, 2.0], [1.0, 1.0, 1.0])
+    task = CircleTask.create(1.0, 6.0)
+    starts = {
+        "AB": (["0.7854", "-0.8488", "-1.3143"], math.pi / 4),
+        "CD": (["-0.47124", "1.7875", "-1.8734"], -0.15 * math.pi),
+    }
+    rows: list[dict[str, Any]] = []
+    mismatch: list[dict[str, Any]] = []
+    steps = 12
+    done = 0
+
+    def tick() -> None:
+        nonlocal done
+        done += 1
+        if progress is not None:
+            progress(done / steps)
+
+    problems: dict[tuple[str, str, str], Problem] = {}
+    for key, (printed, theta1) in starts.items():
+        exact = start_configuration(arm, task, theta1, elbow="up")
+        for cost in ("velocity", "kinetic"):
+            problems[(key, "printed", cost)] = Problem.create(
+                arm, task, [float(v) for v in printed], cost=cost, start_tolerance=PRINTED_START_TOLERANCE
+            )
+            problems[(key, "exact", cost)] = Problem.create(arm, task, exact, cost=cost)
+        p_pr, p_ex = problems[(key, "printed", "velocity")], problems[(key, "exact", "velocity")]
+        miss = float(np.linalg.norm(arm.tip(p_pr.theta0) - task.start_point))
+        label = "A, B" if key == "AB" else "C, D"
+        rows.append(_row(f"θ(t₀) of {label}", printed, f"tip misses (5, 0) by {miss:.2g}", exact,
+                         note=f"exact: θ₁ = {'π/4' if key == 'AB' else '−0.15π'}, elbow up (θ₃ < 0)"))
+        mm = "15.24" if key == "AB" else "9.85"
+        rows.append(_row(f"M_m at the {label} start", mm, p_pr.manipulability, p_ex.manipulability))
+        z = ["0.317", "-0.644", "0.696"] if key == "AB" else ["0.4843", "-0.5366", "-0.6910"]
+        rows.append(_row(f"Z at the {label} start", z, p_pr.Z[:, 0].round(6).tolist(), p_ex.Z[:, 0]))
+        tick()
+
+    cases = [
+        ("A", "AB", 0.0, "-0.0345"),
+        ("B", "AB", 5.0, "4.88272"),
+        ("C", "CD", 0.0, "-0.004345"),
+        ("D", "CD", -6.0, "-6.4765"),
+    ]
+    solutions: dict[str, Any] = {}
+    for name, key, mu0, printed in cases:
+        res_pr = search(problems[(key, "printed", "velocity")], mu0, sigma=0.5)
+        res_ex = search(problems[(key, "exact", "velocity")], mu0, sigma=0.5)
+        solutions[name] = res_ex
+        note = ""
+        if name == "D":
+            note = "the paper prints −6.4765; careful integration gives −6.47615 (FACTS.md)"
+        rows.append(_row(f"{name}: μ_f (μ₀ = {mu0:g}, σ = 0.5)", printed, float(res_pr.mu_f[0]), float(res_ex.mu_f[0]), note=note))
+        mismatch.append({
+            "solution": name,
+            "mu_f": float(res_ex.mu_f[0]),
+            "E": res_ex.shot.E,
+            "status": res_ex.status,
+            "velocity_mismatch": res_ex.shot.velocity_mismatch,
+        })
+        tick()
+
+    kin_pr = search(problems[("AB", "printed", "kinetic")], 0.0, sigma=0.5)
+    kin_ex = search(problems[("AB", "exact", "kinetic")], 0.0, sigma=0.5)
+    rows.append(_row("kinetic energy: μ_f (A start, μ₀ = 0)", "0.00971", float(kin_pr.mu_f[0]), float(kin_ex.mu_f[0])))
+    kinetic_note = "≈0.7% above the printed value, as FACTS.md reports (cause unknown); not tuned away"
+    rows.append(_row("kinetic energy: its cost r", "35.088", kin_pr.shot.r, kin_ex.shot.r, rel=0.01, note=kinetic_note))
+    tick()
+    a_pr = search(problems[("AB", "printed", "velocity")], 0.0, sigma=0.5)
+    along_pr = cost_along(problems[("AB", "printed", "velocity")], a_pr.mu_f, "kinetic")
+    along_ex = cost_along(problems[("AB", "exact", "velocity")], solutions["A"].mu_f, "kinetic")
+    rows.append(_row("kinetic energy along solution A", "36.824", along_pr, along_ex, rel=0.01, note=kinetic_note))
+    mismatch.append({
+        "solution": "kinetic (Fig. 6)",
+        "mu_f": float(kin_ex.mu_f[0]),
+        "E": kin_ex.shot.E,
+        "status": kin_ex.status,
+        "velocity_mismatch": kin_ex.shot.velocity_mismatch,
+    })
+    tick()
+
+    found_pr = catalog(problems[("AB", "printed", "velocity")])
+    found_ex = catalog(problems[("AB", "exact", "velocity")])
+    mus_pr = sorted(float(s.mu_f[0]) for s in found_pr.solutions)
+    mus_ex = sorted(float(s.mu_f[0]) for s in found_ex.solutions)
+    near = ["-10.5", "-5", "0", "5", "10.5"]
+    nearest = [min(mus_ex, key=lambda m, t=float(t): abs(m - t)) for t in near] if mus_ex else [math.nan] * 5
+    rows.append({
+        "what": "periodic solutions along Fig. 2 (A/B start)",
+        "printed": [float(v) for v in near],
+        "from_printed": [round(m, 5) for m in mus_pr],
+        "from_exact": [round(m, 5) for m in mus_ex],
+        "difference": float(np.max(np.abs(np.array(nearest) - np.array([float(v) for v in near])))),
+        "within_rounding": bool(np.all(np.abs(np.array(nearest) - np.array([float(v) for v in near])) < 0.5)),
+        "note": "all periodic μ in [−M_m, M_m] by the catalog; the paper says 'near 0, ±5, ±10.5'",
+    })
+    tick()
+    return {
+        "title": "The paper's numbers recomputed (Task 1: l = (3, 2.5, 2), R = 1, C = 6; t₁ − t₀ = 1)",
+        "rows": rows,
+        "velocity_mismatch": mismatch,
+    }
