@@ -44,7 +44,9 @@ def second_process_start() -> float:
     return float(out.stdout.strip().splitlines()[-1])
 
 
-def bench(*, samples: int = 2001, naive_samples: int = 6, repeats: int = 3, progress: Callable[[float], None] | None = None) -> dict[str, Any]:
+def bench(
+    *, samples: int = 2001, naive_samples: int = 6, repeats: int = 3, progress: Callable[[float], None] | None = None
+) -> dict[str, Any]:
     """Time the fast sweep (best of ``repeats``) and the naive baseline on Task 1."""
     arm = Arm.create([3.0, 2.5, 2.0], [1.0, 1.0, 1.0])
     task = CircleTask.create(1.0, 6.0)

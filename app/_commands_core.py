@@ -14,9 +14,13 @@ from ._output import Progress, dump_json, key_values, table
 from .cli import add_problem_arguments, number, numbers, problem_from_args
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # noqa: SLF001
+def register(sub: argparse._SubParsersAction) -> None:
     """Add this module's subcommands."""
-    p = sub.add_parser("solve", help="search μ that closes the cycle (eqs. 21–22)", description="Search the null-space parameter μ of θ̇(t₀) = J⁺ẋ(t₀) − Zμ until θ(t₁) = θ(t₀).")
+    p = sub.add_parser(
+        "solve",
+        help="search μ that closes the cycle (eqs. 21–22)",
+        description="Search the null-space parameter μ of θ̇(t₀) = J⁺ẋ(t₀) − Zμ until θ(t₁) = θ(t₀).",
+    )
     add_problem_arguments(p)
     p.add_argument("--mu0", type=numbers, default=None, metavar="MU", help="initial μ₀ (default 0); for n > 3 links a comma list")
     p.add_argument("--sigma", type=number, default=0.5, help="step factor σ ∈ (0, 1) of eq. (22) (default 0.5)")
@@ -25,18 +29,28 @@ def register(sub: argparse._SubParsersAction) -> None:  # noqa: SLF001
     p.add_argument("--method", choices=METHODS, default="paper", help="paper (eqs. 21–22, default) or newton (Gauss–Newton)")
     p.set_defaults(handler=run_solve)
 
-    p = sub.add_parser("sweep", help="E(μ) and r(μ) over [−M_m, M_m] (Fig. 2)", description="Shoot N equally spaced μ and report E(μ) and r(μ).")
+    p = sub.add_parser(
+        "sweep", help="E(μ) and r(μ) over [−M_m, M_m] (Fig. 2)", description="Shoot N equally spaced μ and report E(μ) and r(μ)."
+    )
     add_problem_arguments(p)
     p.add_argument("--samples", type=int, default=401, help="number of μ samples N (default 401)")
     p.add_argument("--mu-min", type=number, default=None, help="left end of the range (default −M_m)")
     p.add_argument("--mu-max", type=number, default=None, help="right end of the range (default +M_m)")
     p.set_defaults(handler=run_sweep)
 
-    p = sub.add_parser("reproduce", help="recompute every number the paper prints", description="Recompute the paper's numbers (FACTS.md) from the printed and the exact start configurations.")
+    p = sub.add_parser(
+        "reproduce",
+        help="recompute every number the paper prints",
+        description="Recompute the paper's numbers (FACTS.md) from the printed and the exact start configurations.",
+    )
     p.add_argument("--json", action="store_true", help="machine-readable output on stdout")
     p.set_defaults(handler=run_reproduce)
 
-    p = sub.add_parser("bench", help="speed of the compiled shooter against the naive baseline", description="Time a 2001-sample sweep of Task 1 against one solve_ivp call per μ with np.linalg.pinv.")
+    p = sub.add_parser(
+        "bench",
+        help="speed of the compiled shooter against the naive baseline",
+        description="Time a 2001-sample sweep of Task 1 against one solve_ivp call per μ with np.linalg.pinv.",
+    )
     p.add_argument("--samples", type=int, default=2001, help="samples of the timed sweep (default 2001)")
     p.add_argument("--naive-samples", type=int, default=6, help="μ values timed with the naive baseline (default 6)")
     p.add_argument("--json", action="store_true", help="machine-readable output on stdout")
@@ -83,18 +97,22 @@ def run_solve(args: argparse.Namespace) -> int:
         dump_json(record)
         return 0
     print(problem.describe())
-    print(key_values([
-        ("status", f"{result.status} ({result.message})"),
-        ("μ_f", result.mu_f.tolist()),
-        ("E = Σ|θ(t₁) − θ(t₀)|  [rad]", result.shot.E),
-        (f"r = ∫p dt  [{_cost_unit(problem)}]", result.shot.r),
-        ("iterations / shots", f"{result.iterations} / {result.shots}"),
-        ("θ̇(t₀)  [rad/s]", result.shot.theta_dot0.tolist()),
-        ("‖θ̇(t₁) − θ̇(t₀)‖  [rad/s]", result.shot.velocity_mismatch),
-        ("min σ(J) along the way", result.shot.min_singular_value),
-        ("M_m", problem.manipulability),
-        ("Z", problem.Z[:, 0].tolist() if problem.n_mu == 1 else problem.Z.tolist()),
-    ]))
+    print(
+        key_values(
+            [
+                ("status", f"{result.status} ({result.message})"),
+                ("μ_f", result.mu_f.tolist()),
+                ("E = Σ|θ(t₁) − θ(t₀)|  [rad]", result.shot.E),
+                (f"r = ∫p dt  [{_cost_unit(problem)}]", result.shot.r),
+                ("iterations / shots", f"{result.iterations} / {result.shots}"),
+                ("θ̇(t₀)  [rad/s]", result.shot.theta_dot0.tolist()),
+                ("‖θ̇(t₁) − θ̇(t₀)‖  [rad/s]", result.shot.velocity_mismatch),
+                ("min σ(J) along the way", result.shot.min_singular_value),
+                ("M_m", problem.manipulability),
+                ("Z", problem.Z[:, 0].tolist() if problem.n_mu == 1 else problem.Z.tolist()),
+            ]
+        )
+    )
     return 0 if result.converged else 1
 
 
@@ -111,26 +129,30 @@ def run_sweep(args: argparse.Namespace) -> int:
     shots = result.shots
     failed = shots.failed
     if args.json:
-        dump_json({
-            "mu": result.mu.tolist(),
-            "E": shots.E.tolist(),
-            "r": shots.r.tolist(),
-            "failed": failed,
-            "elapsed_s": result.elapsed_s,
-            "mu_range": list(result.mu_range),
-            "velocity_mismatch": shots.velocity_mismatch.tolist(),
-            "min_singular_value": shots.min_singular_value.tolist(),
-            "manipulability": problem.manipulability,
-        })
+        dump_json(
+            {
+                "mu": result.mu.tolist(),
+                "E": shots.E.tolist(),
+                "r": shots.r.tolist(),
+                "failed": failed,
+                "elapsed_s": result.elapsed_s,
+                "mu_range": list(result.mu_range),
+                "velocity_mismatch": shots.velocity_mismatch.tolist(),
+                "min_singular_value": shots.min_singular_value.tolist(),
+                "manipulability": problem.manipulability,
+            }
+        )
         return 0
     print(problem.describe())
     stride = max(1, len(shots) // 40)
     rows = [(result.mu[i], shots.E[i], shots.r[i], failed[i] or "") for i in range(0, len(shots), stride)]
     print(table(["μ", "E [rad]", f"r [{_cost_unit(problem)}]", "failure"], rows))
     n_failed = sum(f is not None for f in failed)
-    print(f"\n{len(shots)} samples on [{result.mu_range[0]:.6g}, {result.mu_range[1]:.6g}]"
-          f"{f' (every {stride}th shown)' if stride > 1 else ''}; {n_failed} failed; "
-          f"{result.elapsed_s * 1e3:.1f} ms of integration ({len(shots) / max(result.elapsed_s, 1e-12):,.0f} shots/s)")
+    print(
+        f"\n{len(shots)} samples on [{result.mu_range[0]:.6g}, {result.mu_range[1]:.6g}]"
+        f"{f' (every {stride}th shown)' if stride > 1 else ''}; {n_failed} failed; "
+        f"{result.elapsed_s * 1e3:.1f} ms of integration ({len(shots) / max(result.elapsed_s, 1e-12):,.0f} shots/s)"
+    )
     return 0
 
 
@@ -144,15 +166,19 @@ def run_reproduce(args: argparse.Namespace) -> int:
         dump_json(report)
         return 0
     print(report["title"])
-    print(table(
-        ["quantity", "printed", "from printed θ₀", "from exact θ₀", "exact − printed", "note"],
-        [(r["what"], r["printed"], r["from_printed"], r["from_exact"], r["difference"], r["note"]) for r in report["rows"]],
-    ))
+    print(
+        table(
+            ["quantity", "printed", "from printed θ₀", "from exact θ₀", "exact − printed", "note"],
+            [(r["what"], r["printed"], r["from_printed"], r["from_exact"], r["difference"], r["note"]) for r in report["rows"]],
+        )
+    )
     print("\nθ̇ periodicity (the paper says θ̇(t₁) = θ̇(t₀) follows once θ(t₁) = θ(t₀)):")
-    print(table(
-        ["solution", "μ_f", "E", "‖θ̇(t₁) − θ̇(t₀)‖ [rad/s]"],
-        [(m["solution"], m["mu_f"], m["E"], m["velocity_mismatch"]) for m in report["velocity_mismatch"]],
-    ))
+    print(
+        table(
+            ["solution", "μ_f", "E", "‖θ̇(t₁) − θ̇(t₀)‖ [rad/s]"],
+            [(m["solution"], m["mu_f"], m["E"], m["velocity_mismatch"]) for m in report["velocity_mismatch"]],
+        )
+    )
     return 0
 
 
@@ -166,10 +192,14 @@ def run_bench(args: argparse.Namespace) -> int:
         dump_json(report)
         return 0
     print(report["title"])
-    print(table(["path", "shots", "total [s]", "per shot [µs]", "shots/s"],
-                [(r["path"], r["shots"], r["total_s"], r["per_shot_us"], r["shots_per_s"]) for r in report["rows"]], digits=4))
+    print(
+        table(
+            ["path", "shots", "total [s]", "per shot [µs]", "shots/s"],
+            [(r["path"], r["shots"], r["total_s"], r["per_shot_us"], r["shots_per_s"]) for r in report["rows"]],
+            digits=4,
+        )
+    )
     print(f"\nspeed-up of the compiled sweep over the naive baseline: {report['ratio']:,.0f}× (goal ≥ 1000×)")
     for line in report.get("extra", []):
         print(line)
     return 0
-

@@ -99,7 +99,7 @@ class Progress:
         if not self.enabled or time.perf_counter() - self.start < 1.0:
             return
         width = 30
-        done = int(round(width * min(max(fraction, 0.0), 1.0)))
+        done = round(width * min(max(fraction, 0.0), 1.0))
         bar = "#" * done + "." * (width - done)
         self.stream.write(f"\r{self.label} [{bar}] {100 * fraction:5.1f}% {time.perf_counter() - self.start:6.1f} s")
         self.stream.flush()

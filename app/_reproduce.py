@@ -13,9 +13,9 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+from core._catalog import catalog
 
 from core import Arm, CircleTask, Problem, search, start_configuration
-from core._catalog import catalog
 from core._shoot import cost_along
 
 PRINTED_START_TOLERANCE = 1e-3
@@ -26,7 +26,9 @@ def _decimals(printed: str) -> int:
     return len(printed.split(".")[1]) if "." in printed else 0
 
 
-def _row(what: str, printed: str | list[str], from_printed: Any, from_exact: Any, *, rel: float | None = None, note: str = "") -> dict[str, Any]:
+def _row(
+    what: str, printed: str | list[str], from_printed: Any, from_exact: Any, *, rel: float | None = None, note: str = ""
+) -> dict[str, Any]:
     """One table row; ``within_rounding`` compares exact − printed with the printed precision."""
     printed_list = [printed] if isinstance(printed, str) else printed
     p_vals = np.array([float(p) for p in printed_list])
@@ -79,8 +81,15 @@ def reproduce(progress: Callable[[float], None] | None = None) -> dict[str, Any]
         p_pr, p_ex = problems[(key, "printed", "velocity")], problems[(key, "exact", "velocity")]
         miss = float(np.linalg.norm(arm.tip(p_pr.theta0) - task.start_point))
         label = "A, B" if key == "AB" else "C, D"
-        rows.append(_row(f"θ(t₀) of {label}", printed, f"tip misses (5, 0) by {miss:.2g}", exact,
-                         note=f"exact: θ₁ = {'π/4' if key == 'AB' else '−0.15π'}, elbow up (θ₃ < 0)"))
+        rows.append(
+            _row(
+                f"θ(t₀) of {label}",
+                printed,
+                f"tip misses (5, 0) by {miss:.2g}",
+                exact,
+                note=f"exact: θ₁ = {'π/4' if key == 'AB' else '−0.15π'}, elbow up (θ₃ < 0)",
+            )
+        )
         mm = "15.24" if key == "AB" else "9.85"
         rows.append(_row(f"M_m at the {label} start", mm, p_pr.manipulability, p_ex.manipulability))
         z = ["0.317", "-0.644", "0.696"] if key == "AB" else ["0.4843", "-0.5366", "-0.6910"]
@@ -101,14 +110,18 @@ def reproduce(progress: Callable[[float], None] | None = None) -> dict[str, Any]
         note = ""
         if name == "D":
             note = "the paper prints −6.4765; careful integration gives −6.47615 (FACTS.md)"
-        rows.append(_row(f"{name}: μ_f (μ₀ = {mu0:g}, σ = 0.5)", printed, float(res_pr.mu_f[0]), float(res_ex.mu_f[0]), note=note))
-        mismatch.append({
-            "solution": name,
-            "mu_f": float(res_ex.mu_f[0]),
-            "E": res_ex.shot.E,
-            "status": res_ex.status,
-            "velocity_mismatch": res_ex.shot.velocity_mismatch,
-        })
+        rows.append(
+            _row(f"{name}: μ_f (μ₀ = {mu0:g}, σ = 0.5)", printed, float(res_pr.mu_f[0]), float(res_ex.mu_f[0]), note=note)
+        )
+        mismatch.append(
+            {
+                "solution": name,
+                "mu_f": float(res_ex.mu_f[0]),
+                "E": res_ex.shot.E,
+                "status": res_ex.status,
+                "velocity_mismatch": res_ex.shot.velocity_mismatch,
+            }
+        )
         tick()
 
     kin_pr = search(problems[("AB", "printed", "kinetic")], 0.0, sigma=0.5)
@@ -121,13 +134,15 @@ def reproduce(progress: Callable[[float], None] | None = None) -> dict[str, Any]
     along_pr = cost_along(problems[("AB", "printed", "velocity")], a_pr.mu_f, "kinetic")
     along_ex = cost_along(problems[("AB", "exact", "velocity")], solutions["A"].mu_f, "kinetic")
     rows.append(_row("kinetic energy along solution A", "36.824", along_pr, along_ex, rel=0.01, note=kinetic_note))
-    mismatch.append({
-        "solution": "kinetic (Fig. 6)",
-        "mu_f": float(kin_ex.mu_f[0]),
-        "E": kin_ex.shot.E,
-        "status": kin_ex.status,
-        "velocity_mismatch": kin_ex.shot.velocity_mismatch,
-    })
+    mismatch.append(
+        {
+            "solution": "kinetic (Fig. 6)",
+            "mu_f": float(kin_ex.mu_f[0]),
+            "E": kin_ex.shot.E,
+            "status": kin_ex.status,
+            "velocity_mismatch": kin_ex.shot.velocity_mismatch,
+        }
+    )
     tick()
 
     found_pr = catalog(problems[("AB", "printed", "velocity")])
@@ -136,15 +151,17 @@ def reproduce(progress: Callable[[float], None] | None = None) -> dict[str, Any]
     mus_ex = sorted(float(s.mu_f[0]) for s in found_ex.solutions)
     near = ["-10.5", "-5", "0", "5", "10.5"]
     nearest = [min(mus_ex, key=lambda m, t=float(t): abs(m - t)) for t in near] if mus_ex else [math.nan] * 5
-    rows.append({
-        "what": "periodic solutions along Fig. 2 (A/B start)",
-        "printed": [float(v) for v in near],
-        "from_printed": [round(m, 5) for m in mus_pr],
-        "from_exact": [round(m, 5) for m in mus_ex],
-        "difference": float(np.max(np.abs(np.array(nearest) - np.array([float(v) for v in near])))),
-        "within_rounding": bool(np.all(np.abs(np.array(nearest) - np.array([float(v) for v in near])) < 0.5)),
-        "note": "all periodic μ in [−M_m, M_m] by the catalog; the paper says 'near 0, ±5, ±10.5'",
-    })
+    rows.append(
+        {
+            "what": "periodic solutions along Fig. 2 (A/B start)",
+            "printed": [float(v) for v in near],
+            "from_printed": [round(m, 5) for m in mus_pr],
+            "from_exact": [round(m, 5) for m in mus_ex],
+            "difference": float(np.max(np.abs(np.array(nearest) - np.array([float(v) for v in near])))),
+            "within_rounding": bool(np.all(np.abs(np.array(nearest) - np.array([float(v) for v in near])) < 0.5)),
+            "note": "all periodic μ in [−M_m, M_m] by the catalog; the paper says 'near 0, ±5, ±10.5'",
+        }
+    )
     tick()
     return {
         "title": "The paper's numbers recomputed (Task 1: l = (3, 2.5, 2), R = 1, C = 6; t₁ − t₀ = 1)",

@@ -51,7 +51,9 @@ def add_problem_arguments(parser: argparse.ArgumentParser) -> None:
     """The task, arm, cost and start flags every solver command shares."""
     g = parser.add_argument_group("task and arm (defaults: the paper's Task 1)")
     g.add_argument("--links", type=numbers, default=[3.0, 2.5, 2.0], metavar="L1,L2,...", help="link lengths (default 3,2.5,2)")
-    g.add_argument("--masses", type=numbers, default=None, metavar="M1,M2,...", help="point masses at the link ends (default 1 each)")
+    g.add_argument(
+        "--masses", type=numbers, default=None, metavar="M1,M2,...", help="point masses at the link ends (default 1 each)"
+    )
     g.add_argument("--radius", type=number, default=1.0, metavar="R", help="circle radius R (default 1)")
     g.add_argument("--center", type=number, default=6.0, metavar="C", help="circle centre (C, 0) (default 6)")
     g.add_argument("--cost", choices=("velocity", "kinetic"), default="velocity", help="p = ½‖θ̇‖² or ½θ̇ᵀMθ̇ (default velocity)")
@@ -105,8 +107,8 @@ def _merge_negative_values(argv: Sequence[str], parser: argparse.ArgumentParser)
     parsers = [parser]
     while parsers:
         p = parsers.pop()
-        for action in p._actions:  # noqa: SLF001 (argparse offers no public listing)
-            if isinstance(action, argparse._SubParsersAction):  # noqa: SLF001
+        for action in p._actions:
+            if isinstance(action, argparse._SubParsersAction):
                 parsers.extend(action.choices.values())
             elif action.nargs != 0:
                 takes_value.update(action.option_strings)

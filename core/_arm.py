@@ -66,7 +66,9 @@ class Arm:
         inner = max(0.0, 2.0 * float(self.lengths.max()) - total)
         return inner, total
 
-    def terms(self, theta: ArrayLike, theta_dot: ArrayLike | None = None) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    def terms(
+        self, theta: ArrayLike, theta_dot: ArrayLike | None = None
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
         """(link ends (n,2), J (2,n), J̇θ̇ (2,), M (n,n), V_cc (n,)) from the compiled kernel."""
         th = np.ascontiguousarray(theta, dtype=float)
         thd = np.zeros(self.n) if theta_dot is None else np.ascontiguousarray(theta_dot, dtype=float)

@@ -52,7 +52,12 @@ class Problem:
 
     @classmethod
     def create(
-        cls, arm: Arm, task: CircleTask, theta0: ArrayLike, *, cost: str = "velocity",
+        cls,
+        arm: Arm,
+        task: CircleTask,
+        theta0: ArrayLike,
+        *,
+        cost: str = "velocity",
         start_tolerance: float = START_TOLERANCE,
     ) -> Problem:
         """Validate the start and precompute Z, J⁺ẋ(t₀) and M_m.
@@ -117,7 +122,4 @@ class Problem:
         """One line naming the inputs, for titles and tables."""
         lengths = ",".join(f"{v:g}" for v in self.arm.lengths)
         th = ", ".join(f"{v:.4f}" for v in self.theta0)
-        return (
-            f"l=({lengths}), R={self.task.radius:g}, C={self.task.center:g}, cost={self.cost}, "
-            f"θ(t₀)=({th})"
-        )
+        return f"l=({lengths}), R={self.task.radius:g}, C={self.task.center:g}, cost={self.cost}, θ(t₀)=({th})"

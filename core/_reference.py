@@ -110,7 +110,12 @@ def reference_shoot(
     """(θ(t₁), θ̇(t₁), r) by ``solve_ivp`` DOP853 over t ∈ [0, 1]."""
     y0 = np.concatenate([theta0, theta_dot0, [0.0]])
     sol = solve_ivp(
-        reference_rhs, (0.0, 1.0), y0, method="DOP853", rtol=rtol, atol=atol,
+        reference_rhs,
+        (0.0, 1.0),
+        y0,
+        method="DOP853",
+        rtol=rtol,
+        atol=atol,
         args=(np.asarray(lengths, float), np.asarray(masses, float), radius, kinetic),
     )
     if not sol.success:

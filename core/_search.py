@@ -124,7 +124,9 @@ class _Counter:
         return shoot(self.problem, mu)
 
 
-def _paper(problem: Problem, mu: FloatArray, *, sigma: float, tol: float, max_iter: int, should_stop: Callable[[], bool] | None) -> SearchResult:
+def _paper(
+    problem: Problem, mu: FloatArray, *, sigma: float, tol: float, max_iter: int, should_stop: Callable[[], bool] | None
+) -> SearchResult:
     counter = _Counter(problem, should_stop)
     current = counter.shoot(mu)
     history = [SearchStep(0, mu, current.H, sigma, current.E)]
@@ -135,7 +137,7 @@ def _paper(problem: Problem, mu: FloatArray, *, sigma: float, tol: float, max_it
     if not current.ok:
         return done("failed", f"the shot at μ₀ failed: {current.reason}")
     for k in range(1, max_iter + 1):
-        if current.E < tol:
+        if tol > current.E:
             return done("converged", f"E = {current.E:.3g} < {tol:g} after {k - 1} iterations")
         g = problem.Z.T @ current.e  # Zᵀe_k, eq. (22)
         if np.linalg.norm(g) <= STALL_RATIO * np.linalg.norm(current.e):
@@ -148,19 +150,20 @@ def _paper(problem: Problem, mu: FloatArray, *, sigma: float, tol: float, max_it
             if sigma < SIGMA_FLOOR:
                 return done(
                     "stalled",
-                    f"H cannot decrease along Zᵀe (σ < {SIGMA_FLOOR:g}) at E = {current.E:.3g}: "
-                    "a point where Zᵀe ≈ 0 but e ≠ 0",
+                    f"H cannot decrease along Zᵀe (σ < {SIGMA_FLOOR:g}) at E = {current.E:.3g}: a point where Zᵀe ≈ 0 but e ≠ 0",
                 )
         if np.array_equal(candidate.mu, current.mu):
             return done("stalled", f"μ no longer moves (σZᵀe below round-off) at E = {current.E:.3g}")
         current = candidate
         history.append(SearchStep(k, current.mu, current.H, sigma, current.E))
-    if current.E < tol:
+    if tol > current.E:
         return done("converged", f"E = {current.E:.3g} < {tol:g} after {max_iter} iterations")
     return done("max_iter", f"E = {current.E:.3g} after {max_iter} iterations (tolerance {tol:g})")
 
 
-def _newton(problem: Problem, mu: FloatArray, *, sigma: float, tol: float, max_iter: int, should_stop: Callable[[], bool] | None) -> SearchResult:
+def _newton(
+    problem: Problem, mu: FloatArray, *, sigma: float, tol: float, max_iter: int, should_stop: Callable[[], bool] | None
+) -> SearchResult:
     del sigma  # Gauss–Newton picks its own step length
     counter = _Counter(problem, should_stop)
     current = counter.shoot(mu)
@@ -173,7 +176,7 @@ def _newton(problem: Problem, mu: FloatArray, *, sigma: float, tol: float, max_i
         return done("failed", f"the shot at μ₀ failed: {current.reason}")
     k_mu = problem.n_mu
     for k in range(1, max_iter + 1):
-        if current.E < tol:
+        if tol > current.E:
             return done("converged", f"E = {current.E:.3g} < {tol:g} after {k - 1} iterations")
         if should_stop is not None and should_stop():
             raise Cancelled("search cancelled")
@@ -200,6 +203,6 @@ def _newton(problem: Problem, mu: FloatArray, *, sigma: float, tol: float, max_i
                 return done("stalled", f"no step along the Gauss–Newton direction decreases H at E = {current.E:.3g}")
         current = candidate
         history.append(SearchStep(k, current.mu, current.H, factor, current.E))
-    if current.E < tol:
+    if tol > current.E:
         return done("converged", f"E = {current.E:.3g} < {tol:g} after {max_iter} iterations")
     return done("max_iter", f"E = {current.E:.3g} after {max_iter} iterations (tolerance {tol:g})")

@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _kernel
-from ._errors import RedundancyError, STATUS_OK, failure_reason, require
+from ._errors import STATUS_OK, RedundancyError, failure_reason, require
 from ._problem import Problem
 
 FloatArray = NDArray[np.float64]
@@ -143,10 +143,24 @@ def shoot_many(problem: Problem, mus: ArrayLike) -> Shots:
     sv = np.empty(N)
     drift = np.empty(N)
     _kernel.shoot_batch(
-        problem.theta0, problem.theta_dot_particular, np.ascontiguousarray(problem.Z), mu,
-        problem.arm.lengths, problem.arm.masses, problem.task.radius, problem.task.center,
-        problem.kinetic, TOLERANCE, TOLERANCE, MAX_STEPS, SINGULAR_FLOOR * float(problem.arm.lengths.sum()),
-        state, status, steps, sv, drift,
+        problem.theta0,
+        problem.theta_dot_particular,
+        np.ascontiguousarray(problem.Z),
+        mu,
+        problem.arm.lengths,
+        problem.arm.masses,
+        problem.task.radius,
+        problem.task.center,
+        problem.kinetic,
+        TOLERANCE,
+        TOLERANCE,
+        MAX_STEPS,
+        SINGULAR_FLOOR * float(problem.arm.lengths.sum()),
+        state,
+        status,
+        steps,
+        sv,
+        drift,
     )
     bad = status != STATUS_OK
     state[bad] = np.nan
@@ -202,20 +216,33 @@ def shoot(problem: Problem, mu: ArrayLike, *, samples: int = 0) -> Shot:
     )
 
 
-def _trajectory(problem: Problem, mu: FloatArray, samples: int, *, periods: int = 1) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+def _trajectory(
+    problem: Problem, mu: FloatArray, samples: int, *, periods: int = 1
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     n = problem.arm.n
     t = np.linspace(problem.task.t0, problem.task.t0 + periods * (problem.task.t1 - problem.task.t0), samples)
     y0 = np.concatenate([problem.theta0, problem.theta_dot0(mu), [0.0]])
     y = np.full((samples, 2 * n + 1), np.nan)
     _kernel.trajectory(
-        y0, t, problem.arm.lengths, problem.arm.masses, problem.task.radius, problem.task.center,
-        problem.kinetic, TOLERANCE, TOLERANCE, MAX_STEPS * periods,
-        SINGULAR_FLOOR * float(problem.arm.lengths.sum()), y,
+        y0,
+        t,
+        problem.arm.lengths,
+        problem.arm.masses,
+        problem.task.radius,
+        problem.task.center,
+        problem.kinetic,
+        TOLERANCE,
+        TOLERANCE,
+        MAX_STEPS * periods,
+        SINGULAR_FLOOR * float(problem.arm.lengths.sum()),
+        y,
     )
     return t, y[:, :n], y[:, n : 2 * n], y[:, 2 * n]
 
 
-def trajectory(problem: Problem, mu: ArrayLike, *, samples: int = 201, periods: int = 1) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+def trajectory(
+    problem: Problem, mu: ArrayLike, *, samples: int = 201, periods: int = 1
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """(t, θ(t), θ̇(t), ∫p dt) over ``periods`` periods; rows after a failure are NaN."""
     require(samples >= 2, f"a trajectory needs at least 2 samples, got {samples}")
     require(periods >= 1, f"periods must be ≥ 1, got {periods}")

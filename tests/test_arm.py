@@ -5,8 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from core import Arm, CircleTask
-from core import _kernel, _reference
+from core import Arm, CircleTask, _kernel, _reference
 
 RNG = np.random.default_rng(20261212)
 ARMS = [

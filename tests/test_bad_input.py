@@ -27,7 +27,9 @@ def test_bad_arm(lengths, masses, match) -> None:
         Arm.create(lengths, masses)
 
 
-@pytest.mark.parametrize(("radius", "center", "match"), [(0.0, 6.0, "positive"), (-1.0, 6.0, "positive"), (math.inf, 6.0, "finite")])
+@pytest.mark.parametrize(
+    ("radius", "center", "match"), [(0.0, 6.0, "positive"), (-1.0, 6.0, "positive"), (math.inf, 6.0, "finite")]
+)
 def test_bad_task(radius, center, match) -> None:
     with pytest.raises(RedundancyError, match=match):
         CircleTask.create(radius, center)

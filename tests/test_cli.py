@@ -11,8 +11,19 @@ import pytest
 from app.cli import main
 
 SOLVE_KEYS = {
-    "mu_f", "E", "r", "iterations", "status", "converged", "theta0", "theta_dot0", "Z",
-    "manipulability", "velocity_mismatch", "min_singular_value", "history",
+    "mu_f",
+    "E",
+    "r",
+    "iterations",
+    "status",
+    "converged",
+    "theta0",
+    "theta_dot0",
+    "Z",
+    "manipulability",
+    "velocity_mismatch",
+    "min_singular_value",
+    "history",
 }
 
 
@@ -23,7 +34,7 @@ def run_json(capsys, *argv: str) -> dict:
 
 def test_solve_json_contract(capsys) -> None:
     out = run_json(capsys, "solve")
-    assert SOLVE_KEYS <= out.keys()
+    assert out.keys() >= SOLVE_KEYS
     assert out["status"] == "converged" and out["converged"] is True
     assert len(out["mu_f"]) == 1 and out["mu_f"][0] == pytest.approx(-0.034507, abs=5e-7)
     assert len(out["Z"]) == 3 and all(len(row) == 1 for row in out["Z"])

@@ -75,8 +75,12 @@ def test_search_result_closes_the_cycle_under_an_independent_integrator(request,
     result = search(problem, 0.0, method=method)
     assert result.converged
     y1 = reference_shoot(
-        problem.theta0, result.shot.theta_dot0, problem.arm.lengths, problem.arm.masses,
-        problem.task.radius, problem.kinetic,
+        problem.theta0,
+        result.shot.theta_dot0,
+        problem.arm.lengths,
+        problem.arm.masses,
+        problem.task.radius,
+        problem.kinetic,
     )
     assert np.abs(y1[: problem.arm.n] - problem.theta0).sum() < 1e-7
     assert y1[-1] == pytest.approx(result.shot.r, rel=1e-8)

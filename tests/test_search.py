@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -11,8 +13,8 @@ from core import Arm, Cancelled, CircleTask, Problem, search, shoot, start_confi
 def test_paper_iteration_follows_eq_22_and_never_increases_h(problem_ab) -> None:
     result = search(problem_ab, 0.0, sigma=0.5)
     H = [h.H for h in result.history]
-    assert all(b <= a for a, b in zip(H, H[1:]))
-    for prev, step in zip(result.history, result.history[1:]):
+    assert all(b <= a for a, b in itertools.pairwise(H))
+    for prev, step in itertools.pairwise(result.history):
         e_prev = shoot(problem_ab, prev.mu).e
         np.testing.assert_allclose(step.mu, prev.mu + step.sigma * (problem_ab.Z.T @ e_prev), rtol=1e-12)
     assert result.history[0].mu[0] == 0.0 and result.history[0].sigma == 0.5
