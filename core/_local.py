@@ -142,7 +142,11 @@ class LocalRun:
 
 
 def _rate(
-    t: float, theta: FloatArray, problem: Problem, grad_h: Callable[[FloatArray, FloatArray], FloatArray], gain: float,
+    t: float,
+    theta: FloatArray,
+    problem: Problem,
+    grad_h: Callable[[FloatArray, FloatArray], FloatArray],
+    gain: float,
 ) -> tuple[FloatArray, FloatArray]:
     """θ̇ of eq. (18) and M(θ) at time t."""
     lengths = problem.arm.lengths
@@ -182,8 +186,10 @@ def local_scheme(
     require(int(cycles) == cycles and cycles >= 1, f"cycles must be a positive integer, got {cycles}")
     require(np.isfinite(gain) and gain >= 0.0, f"the gain α must be a finite number ≥ 0, got {gain}")
     require(np.isfinite(rtol) and 0.0 < rtol < 1e-3, f"rtol must lie in (0, 1e-3), got {rtol}")
-    require(int(samples_per_cycle) == samples_per_cycle and samples_per_cycle >= 2,
-            f"samples_per_cycle must be an integer ≥ 2, got {samples_per_cycle}")
+    require(
+        int(samples_per_cycle) == samples_per_cycle and samples_per_cycle >= 2,
+        f"samples_per_cycle must be an integer ≥ 2, got {samples_per_cycle}",
+    )
     n = problem.arm.n
     home_arr: FloatArray | None = None
     if gradient == "home":
@@ -208,24 +214,36 @@ def local_scheme(
         a = problem.task.t0 + (k - 1) * period
         b = a + period
         t_eval = np.linspace(a, b, int(samples_per_cycle))
-        sol = solve_ivp(rhs, (a, b), np.concatenate([theta, [0.0, 0.0]]), method="DOP853",
-                        rtol=rtol, atol=rtol, t_eval=t_eval)
+        sol = solve_ivp(rhs, (a, b), np.concatenate([theta, [0.0, 0.0]]), method="DOP853", rtol=rtol, atol=rtol, t_eval=t_eval)
         require(sol.success, f"the local scheme failed in cycle {k}: {sol.message}")
         theta = sol.y[:n, -1].copy()
         w_min = min(float(np.real(manipulability_measure(th, problem.arm.lengths))) for th in sol.y[:n].T)
         tip_error = float(np.linalg.norm(joint_positions(theta, problem.arm.lengths)[-1] - problem.task.position(b)))
-        out.append(LocalCycle(
-            k=k, theta=theta, drift=float(np.linalg.norm(theta - problem.theta0)),
-            cost_velocity=float(sol.y[n, -1]), cost_kinetic=float(sol.y[n + 1, -1]),
-            tip_error=tip_error, min_manipulability=w_min,
-        ))
+        out.append(
+            LocalCycle(
+                k=k,
+                theta=theta,
+                drift=float(np.linalg.norm(theta - problem.theta0)),
+                cost_velocity=float(sol.y[n, -1]),
+                cost_kinetic=float(sol.y[n + 1, -1]),
+                tip_error=tip_error,
+                min_manipulability=w_min,
+            )
+        )
         ts.append(sol.t if k == 1 else sol.t[1:])
         thetas.append(sol.y[:n].T if k == 1 else sol.y[:n, 1:].T)
         if progress is not None:
             progress(k / cycles)
     return LocalRun(
-        gradient=gradient, gain=alpha, home=home_arr, theta0=problem.theta0.copy(), cycles=tuple(out),
-        t=np.concatenate(ts), theta=np.vstack(thetas), rtol=float(rtol), elapsed_s=time.perf_counter() - tic,
+        gradient=gradient,
+        gain=alpha,
+        home=home_arr,
+        theta0=problem.theta0.copy(),
+        cycles=tuple(out),
+        t=np.concatenate(ts),
+        theta=np.vstack(thetas),
+        rtol=float(rtol),
+        elapsed_s=time.perf_counter() - tic,
     )
 
 
@@ -273,8 +291,7 @@ def global_cycles(problem: Problem, cycles: int, *, mu0: ArrayLike = 0.0, tol: f
     require(int(cycles) == cycles and cycles >= 1, f"cycles must be a positive integer, got {cycles}")
     result = search(problem, mu0, method="newton", tol=tol, max_iter=50)
     shot = result.shot
-    require(shot.ok and 100 * tol >= shot.E,
-            f"no periodic solution from μ₀ = {np.ravel(mu0).tolist()}: {result.message}")
+    require(shot.ok and 100 * tol >= shot.E, f"no periodic solution from μ₀ = {np.ravel(mu0).tolist()}: {result.message}")
     mu_f = shot.mu
     K = int(cycles)
     drift = np.empty(K)
@@ -305,9 +322,16 @@ def global_cycles(problem: Problem, cycles: int, *, mu0: ArrayLike = 0.0, tol: f
     cost_velocity = shot.r if not problem.kinetic else float(simpson(p_velocity, x=t))
     cost_kinetic = shot.r if problem.kinetic else float(simpson(p_kinetic, x=t))
     return GlobalCycles(
-        mu_f=mu_f, r=shot.r, E=shot.E, velocity_mismatch=shot.velocity_mismatch,
-        cost_velocity=float(cost_velocity), cost_kinetic=float(cost_kinetic),
-        drift=drift, drift_fixed_mu=drift_fixed, drift_continued=drift_continued, search_status=result.status,
+        mu_f=mu_f,
+        r=shot.r,
+        E=shot.E,
+        velocity_mismatch=shot.velocity_mismatch,
+        cost_velocity=float(cost_velocity),
+        cost_kinetic=float(cost_kinetic),
+        drift=drift,
+        drift_fixed_mu=drift_fixed,
+        drift_continued=drift_continued,
+        search_status=result.status,
     )
 
 
