@@ -9,6 +9,7 @@ import numpy as np
 
 from core._errors import require
 from core._local import GRADIENTS, LocalVersusGlobal, compare
+from core._optimum import SCAN_STEPS, FiberPoint, PeriodicOptimum, optimize_start
 
 from ._output import Progress, dump_json, key_values, table
 from .cli import add_problem_arguments, number, numbers, problem_from_args
@@ -36,6 +37,24 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--home", type=numbers, default=None, metavar="A,B,C", help="θ_home of --gradient home (default θ(t₀))")
     p.add_argument("--mu0", type=numbers, default=None, metavar="MU", help="μ₀ of the global solution's search (default 0)")
     p.set_defaults(handler=run_local)
+
+    p = sub.add_parser(
+        "optimize-start",
+        help="the fully periodic optimum of a class: r minimised over the start fiber",
+        description="Follow the periodic solution of homotopy class K around the start fiber f⁻¹(x(t₀)) "
+        "(continuation in the fiber coordinate s), minimise r(s), and check that there θ̇(t₁) = θ̇(t₀) too "
+        "and that the solution repeats over 5 periods. The given θ(t₀) is where the continuation starts.",
+    )
+    add_problem_arguments(p)
+    p.add_argument("--class", dest="klass", type=int, default=0, metavar="K", help="homotopy class K (winding number, default 0)")
+    p.add_argument(
+        "--steps",
+        type=int,
+        default=SCAN_STEPS,
+        metavar="N",
+        help=f"continuation steps once around the fiber (default {SCAN_STEPS})",
+    )
+    p.set_defaults(handler=run_optimize_start)
 
 
 def local_record(comparison: LocalVersusGlobal, cost: str) -> dict[str, Any]:
@@ -118,4 +137,111 @@ def run_local(args: argparse.Namespace) -> int:
         "\nglobal drift: μ re-searched at each cycle's start; 'not restarted' integrates eq. "
         f"({'10' if problem.kinetic else '11'}) on through the cycles, which leaves the cycle because θ̇(t₁) ≠ θ̇(t₀)."
     )
+    return 0
+
+
+def _point_record(point: FiberPoint) -> dict[str, Any]:
+    return {
+        "s": point.s,
+        "theta0": point.theta0.tolist(),
+        "mu_f": point.mu_f.tolist(),
+        "r": point.r,
+        "E": point.E,
+        "velocity_mismatch": point.velocity_mismatch,
+        "mismatch_along_z": point.mismatch_along_z,
+        "dr_ds": point.dr_ds,
+    }
+
+
+def optimum_record(result: PeriodicOptimum, cost: str) -> dict[str, Any]:
+    """The ``optimize-start`` JSON object."""
+    best = result.optimum
+    star = best.point
+    scan = result.continuation
+    return {
+        "theta0": star.theta0.tolist(),
+        "mu_f": star.mu_f.tolist(),
+        "r": star.r,
+        "E": star.E,
+        "velocity_mismatch": star.velocity_mismatch,
+        "closure_error_5": result.closure_error_5,
+        "closure_errors": result.closure_errors.tolist(),
+        "velocity_closure_errors": result.velocity_closure_errors.tolist(),
+        "s": star.s,
+        "s_brent": best.s_brent,
+        "s_from_mismatch": best.s_from_mismatch,
+        "curvature": best.curvature,
+        "theta_dot0": star.theta_dot0.tolist(),
+        "homotopy_class": result.homotopy_class,
+        "class_reason": result.class_reason,
+        "r_of_solution_at_given_start": result.given.r,
+        "given": _point_record(result.given),
+        "minima": [
+            {**_point_record(m.point), "s_from_mismatch": m.s_from_mismatch, "curvature": m.curvature} for m in result.minima
+        ],
+        "scan": {
+            "s": [p.s for p in scan.points],
+            "r": [p.r for p in scan.points],
+            "mu_f": [p.mu_f[0] for p in scan.points],
+            "velocity_mismatch": [p.velocity_mismatch for p in scan.points],
+            "mismatch_along_z": [p.mismatch_along_z for p in scan.points],
+            "dr_ds": [p.dr_ds for p in scan.points],
+        },
+        "continuation_closes": scan.closes,
+        "continuation_failures": list(scan.failures),
+        "shots": scan.shots,
+        "cost": cost,
+        "elapsed_s": result.elapsed_s,
+    }
+
+
+def run_optimize_start(args: argparse.Namespace) -> int:
+    """``redundancy-lab optimize-start``."""
+    require(args.steps >= 8, f"--steps must be at least 8, got {args.steps}")
+    problem = problem_from_args(args)
+    with Progress("optimize-start", enabled=not args.json) as bar:
+        result = optimize_start(problem, args.klass, steps=args.steps, progress=bar)
+    if args.json:
+        dump_json(optimum_record(result, problem.cost))
+        return 0
+    best = result.optimum
+    star = best.point
+    print(problem.describe())
+    print(f"homotopy class {args.klass} followed around the start fiber ({len(result.continuation.points)} starts)\n")
+    print(
+        key_values(
+            [
+                ("fiber coordinate s*", star.s),
+                ("θ₀*  [rad]", star.theta0.tolist()),
+                ("μ_f", star.mu_f.tolist()),
+                ("r at θ₀*", star.r),
+                ("r at the given θ(t₀)", result.given.r),
+                ("‖θ̇(t₁) − θ̇(t₀)‖ at θ₀*  [rad/s]", star.velocity_mismatch),
+                ("‖θ̇(t₁) − θ̇(t₀)‖ at the given θ(t₀)", result.given.velocity_mismatch),
+                ("s where the mismatch is zero", best.s_from_mismatch),
+                ("d²r/ds² at s*", best.curvature),
+                ("homotopy class at θ₀*", result.homotopy_class if result.homotopy_class is not None else result.class_reason),
+                ("‖θ(5t₁) − θ₀*‖  [rad]", result.closure_error_5),
+            ]
+        )
+    )
+    print("\nperiodicity, integrating on from (θ₀*, θ̇₀*):")
+    print(
+        table(
+            ["k", "‖θ(k t₁) − θ₀*‖", "‖θ̇(k t₁) − θ̇₀*‖"],
+            [(k + 1, e, v) for k, (e, v) in enumerate(zip(result.closure_errors, result.velocity_closure_errors, strict=True))],
+        )
+    )
+    if len(result.minima) > 1:
+        print("\nlocal minima of r(s) in the class:")
+        print(
+            table(
+                ["s", "r", "μ_f", "‖θ̇(t₁) − θ̇(t₀)‖", "θ(t₀)"],
+                [(m.point.s, m.point.r, m.point.mu_f[0], m.point.velocity_mismatch, m.point.theta0) for m in result.minima],
+                digits=10,
+            )
+        )
+    for failure in result.continuation.failures:
+        print(f"note: {failure}")
+    print(f"\n{result.continuation.shots} shots in the continuation; {result.elapsed_s:.2f} s")
     return 0

@@ -1,0 +1,129 @@
+"""The truly periodic optimum: r minimised over the start fiber within a class (issue 3).
+
+Measured on Task 1, class 0 followed from the A/B start (s = −0.77063, solution A):
+r(s) has two minima, mirror images under θ → −θ (the circle mirrored about the x-axis
+and run backwards is itself), at s* = −0.7106042618 (elbow up, returned: nearer the
+given start) and s = 2.4309883918 (elbow down), both with r = 2.6261744913 < r_A =
+2.6339626140. At s* the velocity mismatch is 3e-11 (against 0.1095 for A), the zero of
+the mismatch found independently lies 2e-11 away, and integrating on from (θ₀*, θ̇₀*)
+closes to 2e-9 after 5 periods. Kinetic energy: r* = 30.4485271 against 35.3048113 at
+the A start, mismatch 8e-12 (4.26 for the paper's solution).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from core import Problem, RedundancyError
+from core._optimum import optimize_start, periodic_at
+
+R_A = 2.6339626140
+"""r of solution A (velocity cost) at the A/B start."""
+
+
+@pytest.fixture(scope="module")
+def optimum(problem_ab: Problem):
+    return optimize_start(problem_ab, 0)
+
+
+@pytest.fixture(scope="module")
+def optimum_kinetic(problem_ab_kinetic: Problem):
+    return optimize_start(problem_ab_kinetic, 0)
+
+
+def test_given_start_is_solution_a(optimum) -> None:
+    given = optimum.given
+    assert given.mu_f[0] == pytest.approx(-0.0345067, abs=1e-7)
+    assert given.r == pytest.approx(R_A, abs=1e-9)
+    assert given.velocity_mismatch == pytest.approx(0.10950, abs=1e-4)
+
+
+def test_optimum_is_cheaper_than_a_and_in_class_0(optimum) -> None:
+    star = optimum.optimum.point
+    assert optimum.homotopy_class == 0
+    assert star.r <= R_A
+    assert star.r == pytest.approx(2.6261744913, abs=1e-9)
+    assert star.s == pytest.approx(-0.7106042618, abs=1e-9)
+    np.testing.assert_allclose(star.theta0, [0.8297301839, -0.9396171058, -1.2134648960], atol=1e-9)
+    assert optimum.optimum.curvature == pytest.approx(4.2034, abs=1e-3)  # a true minimum
+
+
+def test_velocity_mismatch_vanishes_at_the_minimum_of_r(optimum) -> None:
+    best = optimum.optimum
+    # found from r alone, yet θ̇(t₁) = θ̇(t₀) there to 1e-9 (measured 3e-11)
+    assert best.point.velocity_mismatch < 1e-9
+    assert abs(best.point.mismatch_along_z) < 1e-9
+    # the independently found zero of the mismatch is the same point (measured 2e-11 apart)
+    assert abs(best.point.s - best.s_from_mismatch) < 1e-9
+    # Brent alone on r is limited by r's flatness: |s − s*| ≈ 1e-8
+    assert abs(best.s_brent - best.s_from_mismatch) < 1e-6
+
+
+def test_mismatch_grows_like_distance_from_the_optimum(problem_ab: Problem, optimum) -> None:
+    star = optimum.optimum.point
+    mismatch = []
+    for h in (1e-2, 1e-3, 1e-4):
+        point = periodic_at(problem_ab, star.s + h, star.mu_f)
+        assert point is not None
+        mismatch.append(point.velocity_mismatch)
+    ratios = np.array(mismatch[:-1]) / np.array(mismatch[1:])
+    np.testing.assert_allclose(ratios, 10.0, rtol=0.05)
+
+
+def test_dr_ds_is_the_boundary_term_of_the_first_variation(problem_ab: Problem, optimum) -> None:
+    # dr/ds = (θ̇(t₁) − θ̇(t₀))·dθ₀/ds, checked against central differences of r at the A start
+    given = optimum.given
+    h = 1e-4
+    plus = periodic_at(problem_ab, given.s + h, given.mu_f)
+    minus = periodic_at(problem_ab, given.s - h, given.mu_f)
+    assert plus is not None and minus is not None
+    fd = (plus.r - minus.r) / (2 * h)
+    assert given.dr_ds == pytest.approx(fd, rel=1e-6)
+    # and the mismatch is all along Z: ‖θ̇(t₁) − θ̇(t₀)‖ = |Zᵀ(θ̇(t₁) − θ̇(t₀))|
+    assert abs(given.mismatch_along_z) == pytest.approx(given.velocity_mismatch, rel=1e-9)
+
+
+def test_the_two_minima_are_mirror_images(optimum) -> None:
+    assert len(optimum.minima) == 2
+    a, b = (m.point for m in optimum.minima)
+    assert a.r == pytest.approx(b.r, rel=1e-10)
+    np.testing.assert_allclose(a.theta0, -b.theta0, atol=1e-8)
+    assert a.mu_f[0] == pytest.approx(-b.mu_f[0], abs=1e-8)
+
+
+def test_continuation_goes_once_round_and_closes(optimum) -> None:
+    scan = optimum.continuation
+    assert scan.closes and not scan.failures
+    assert scan.s_unwrapped[-1] - scan.s_unwrapped[0] == pytest.approx(2 * math.pi)
+    r = np.array([p.r for p in scan.points])
+    assert r.min() >= optimum.optimum.point.r - 1e-12
+    assert 5.62 < r.max() <= 5.6373  # the two maxima (mirror images, r = 5.63726 refined) on the coarse grid
+
+
+def test_optimum_is_periodic_over_5_periods(optimum) -> None:
+    errors = optimum.closure_errors
+    assert errors.shape == (5,)
+    assert errors[0] < 1e-10
+    assert optimum.closure_error_5 < 1e-7  # measured 1.9e-9: round-off grown about ×3 per period
+    assert np.all(optimum.velocity_closure_errors < 1e-7)
+
+
+def test_kinetic_energy_optimum(optimum_kinetic) -> None:
+    star = optimum_kinetic.optimum.point
+    given = optimum_kinetic.given
+    assert given.r == pytest.approx(35.3048113, abs=1e-6)
+    assert given.velocity_mismatch == pytest.approx(4.2622, abs=1e-3)
+    assert optimum_kinetic.homotopy_class == 0
+    assert star.r == pytest.approx(30.4485271, abs=1e-6)
+    assert star.r < given.r
+    assert star.velocity_mismatch < 1e-9
+    assert abs(star.s - optimum_kinetic.optimum.s_from_mismatch) < 1e-9
+    assert optimum_kinetic.closure_error_5 < 1e-7
+
+
+def test_a_missing_class_is_reported(problem_ab: Problem) -> None:
+    with pytest.raises(RedundancyError, match="no periodic solution of homotopy class 7"):
+        optimize_start(problem_ab, 7)
