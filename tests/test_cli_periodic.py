@@ -1,0 +1,96 @@
+"""CLI contract of `local` and `optimize-start`: --json keys, both costs, exit 2 on bad input."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from app.cli import main
+
+LOCAL_KEYS = {"cycles", "global", "theta0", "n_cycles", "gradient", "gain", "home", "cost"}
+LOCAL_CYCLE_KEYS = {"k", "drift", "cost_velocity", "cost_kinetic"}
+LOCAL_GLOBAL_KEYS = {"mu_f", "r", "drift", "drift_continued", "velocity_mismatch"}
+OPTIMUM_KEYS = {
+    "theta0",
+    "mu_f",
+    "r",
+    "velocity_mismatch",
+    "closure_error_5",
+    "closure_errors",
+    "s",
+    "homotopy_class",
+    "r_of_solution_at_given_start",
+    "minima",
+    "scan",
+    "given",
+}
+
+
+def run_json(capsys, *argv: str) -> dict:
+    assert main([*argv, "--json"]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_local_json_contract(capsys) -> None:
+    out = run_json(capsys, "local", "--cycles", "2")
+    assert out.keys() >= LOCAL_KEYS
+    assert [c["k"] for c in out["cycles"]] == [1, 2]
+    assert all(c.keys() >= LOCAL_CYCLE_KEYS for c in out["cycles"])
+    assert out["cycles"][0]["drift"] == pytest.approx(0.01187, abs=2e-5)
+    glob = out["global"]
+    assert glob.keys() >= LOCAL_GLOBAL_KEYS
+    assert glob["mu_f"][0] == pytest.approx(-0.0345067, abs=1e-7)
+    assert len(glob["drift"]) == 2 and max(glob["drift"]) < 1e-7
+    assert out["gradient"] == "none" and out["home"] is None
+
+
+def test_local_home_gradient_with_kinetic_cost(capsys) -> None:
+    out = run_json(
+        capsys, "local", "--cycles", "1", "--gradient", "home", "--gain", "2", "--home", "0.7,-0.8,-1.3", "--cost", "kinetic"
+    )
+    assert out["gradient"] == "home" and out["gain"] == 2.0 and out["home"] == [0.7, -0.8, -1.3]
+    assert out["cost"] == "kinetic"
+    assert out["global"]["mu_f"][0] == pytest.approx(0.0097109, abs=1e-6)
+    assert out["global"]["r"] == out["global"]["cost_kinetic"]
+
+
+def test_local_human_output(capsys) -> None:
+    assert main(["local", "--cycles", "1", "--gradient", "manipulability"]) == 0
+    text = capsys.readouterr().out
+    assert "local drift" in text and "global drift" in text and "manipulability" in text
+
+
+def test_optimize_start_json_contract(capsys) -> None:
+    out = run_json(capsys, "optimize-start")
+    assert out.keys() >= OPTIMUM_KEYS
+    assert out["homotopy_class"] == 0
+    assert out["r"] < out["r_of_solution_at_given_start"] == pytest.approx(2.6339626, abs=1e-6)
+    assert out["velocity_mismatch"] < 1e-9
+    assert len(out["closure_errors"]) == 5 and out["closure_error_5"] == out["closure_errors"][-1] < 1e-7
+    assert len(out["theta0"]) == 3 and len(out["mu_f"]) == 1
+    assert -3.15 < out["s"] < 3.15
+
+
+def test_optimize_start_kinetic_human_output(capsys) -> None:
+    assert main(["optimize-start", "--cost", "kinetic"]) == 0
+    text = capsys.readouterr().out
+    assert "cost=kinetic" in text and "‖θ(5t₁) − θ₀*‖" in text
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["local", "--cycles", "0"], "--cycles must be at least 1"),
+        (["local", "--home", "1,2,3"], "only used by the home criterion"),
+        (["local", "--gradient", "home", "--home", "1,2"], "needs 3 values"),
+        (["local", "--gradient", "manipulability", "--gain", "-1"], "gain"),
+        (["optimize-start", "--steps", "3"], "--steps must be at least 8"),
+        (["optimize-start", "--class", "7"], "no periodic solution of homotopy class 7"),
+        (["optimize-start", "--radius", "5"], "leaves the workspace"),
+    ],
+)
+def test_bad_input_exits_2(capsys, argv: list[str], message: str) -> None:
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
