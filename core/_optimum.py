@@ -19,9 +19,8 @@ does. This module does not assume it: it minimises r(s) from values of r alone,
 then reports the mismatch there, the zero of the mismatch found independently, and
 dr/ds from the formula against finite differences of r along the scan.
 
-Method. (1) The class-K solution at the given start: μ₀ = 0 for class 0, else a
-sweep of E(μ) whose local minima are refined by Gauss–Newton and labelled by
-:func:`core._homotopy.homotopy_class`. (2) Continuation once around the fiber,
+Method. (1) The class-K solution at the given start: μ₀ = 0 for class 0, else the
+catalog (:mod:`core._catalog`), labelled by :func:`core._homotopy.homotopy_class`. (2) Continuation once around the fiber,
 s = s_given + 2πj/N, each Newton search warm-started by secant extrapolation of
 the neighbours' μ_f (the step is halved where a search fails or jumps). (3) Each
 discrete minimum of r along the scan is refined by Brent's method
@@ -222,23 +221,33 @@ def _wrap_s(s: float) -> float:
 def class_solution(problem: Problem, klass: int, *, samples: int = SEED_SAMPLES) -> Shot:
     """The periodic solution of class ``klass`` at ``problem.theta0`` (the lowest r if several).
 
-    Class 0 is tried first from μ₀ = 0 (the minimum-norm start, the paper's Step 1);
-    otherwise the local minima of E(μ) over [−M_m, M_m] are refined by Gauss–Newton
-    and labelled by :func:`homotopy_class`.
+    Class 0 is tried first from μ₀ = 0 (the minimum-norm start, the paper's Step 1).
+    Otherwise the catalog of μ ∈ [−M_m, M_m] (:func:`core._catalog.catalog`, which
+    cannot miss a root) is asked; if the class is not in it, the local minima of
+    E(μ) over that range are refined by Gauss–Newton (which may end just outside the
+    range, where e.g. classes ±3 of Task 1 lie) and labelled by :func:`homotopy_class`.
     """
-    from ._homotopy import homotopy_class  # imported late: written alongside this module
+    from ._catalog import catalog  # imported late: written alongside this module
+    from ._homotopy import homotopy_class
 
     require(int(klass) == klass, f"the homotopy class must be an integer, got {klass}")
     if klass == 0:
         result = search(problem, 0.0, method="newton", tol=SEARCH_TOL, max_iter=40)
         if result.shot.ok and result.shot.E <= 10 * SEARCH_TOL and homotopy_class(problem, result.shot).value == 0:
             return result.shot
-    lo, hi = -problem.manipulability, problem.manipulability
+    listing = catalog(problem)
+    labels = {sol.homotopy_class for sol in listing.solutions if sol.homotopy_class is not None}
+    in_catalog = listing.by_class(int(klass))
+    if in_catalog:
+        best = min(in_catalog, key=lambda sol: sol.r)
+        result = search(problem, best.mu_f, method="newton", tol=SEARCH_TOL, max_iter=40)
+        if result.shot.ok and result.shot.E <= 10 * SEARCH_TOL:
+            return result.shot
+    lo, hi = listing.mu_range
     shots = shoot_many(problem, np.linspace(lo, hi, int(samples)))
     E = np.where(shots.ok, shots.E, np.inf)
     candidates = [i for i in range(1, len(E) - 1) if np.isfinite(E[i]) and E[i] <= E[i - 1] and E[i] <= E[i + 1]]
     found: list[Shot] = []
-    labels: set[int] = set()
     for i in candidates:
         result = search(problem, shots.mu[i], method="newton", tol=SEARCH_TOL, max_iter=40)
         shot = result.shot
@@ -253,7 +262,7 @@ def class_solution(problem: Problem, klass: int, *, samples: int = SEED_SAMPLES)
         listed = ", ".join(str(v) for v in sorted(labels)) or "none"
         raise RedundancyError(
             f"no periodic solution of homotopy class {klass} found at θ(t₀) = {np.round(problem.theta0, 6).tolist()} "
-            f"with μ in [{lo:.4g}, {hi:.4g}] (classes found there: {listed})"
+            f"with μ in [{lo:.4g}, {hi:.4g}] or next to it (classes found: {listed})"
         )
     return min(found, key=lambda shot: shot.r)
 
