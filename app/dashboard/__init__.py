@@ -1,6 +1,43 @@
-"""The viser dashboard (being written)."""
+"""The redundancy-lab dashboard: a live viser + plotly lab for homotopy classes.
 
+``redundancy-lab`` (no command) calls :func:`serve`, which starts a viser server on
+the paper's Task 1 from solution A's start. Each browser tab gets its own
+:class:`Session` (controls, plots, 3D scene) backed by its own :class:`Engine`, whose
+background :class:`Worker` computes only the newest request.
 
-def serve(*, host: str = "127.0.0.1", port: int = 8080) -> int:
-    """Start the dashboard (placeholder until the dashboard lands)."""
-    raise SystemExit("the dashboard is not built yet")
+Use :func:`start` to run the server in-process (tests, scripts) and :func:`serve`
+to block until interrupted.
+"""
+
+from ._engine import Engine, State, Status, View, build_problem, project_onto_fiber
+from ._model import Found, Inputs, LoadedSession, SearchParams, SessionFileError, Start, session_from_json, session_to_json
+from ._server import Dashboard, PortBusyError, serve, start
+from ._session import Session
+from ._warmup import WARMUP, Warmup
+from ._worker import Batch, Worker
+
+__all__ = [
+    "WARMUP",
+    "Batch",
+    "Dashboard",
+    "Engine",
+    "Found",
+    "Inputs",
+    "LoadedSession",
+    "PortBusyError",
+    "SearchParams",
+    "Session",
+    "SessionFileError",
+    "Start",
+    "State",
+    "Status",
+    "View",
+    "Warmup",
+    "Worker",
+    "build_problem",
+    "project_onto_fiber",
+    "serve",
+    "session_from_json",
+    "session_to_json",
+    "start",
+]

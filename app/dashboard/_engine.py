@@ -1,0 +1,500 @@
+"""The computation behind one session: requests in, immutable :class:`State` out.
+
+:class:`Engine` owns a :class:`~app.dashboard._worker.Worker`. Requests
+(:meth:`Engine.set_inputs`, :meth:`Engine.run_search`, …) only queue work and
+return; the worker builds the problem, sweeps E(μ) and r(μ), follows the solutions
+found so far to the new problem, re-runs the last search and publishes each step
+as a new :class:`State` to a :class:`View` (the viser session, or a recorder in
+tests). Nothing here imports viser.
+
+Newest request wins: a sweep is abandoned at its next chunk once a newer problem
+waits; searches and long jobs likewise. Bad input never raises out of the worker:
+it becomes ``State.error`` with the solver's message, the figures say "invalid",
+and ``State.shown`` keeps the last valid problem for the 3D arm.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import threading
+import time
+from collections.abc import Callable
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from core import (
+    Arm,
+    Cancelled,
+    CircleTask,
+    Problem,
+    RedundancyError,
+    SearchResult,
+    Sweep,
+    search,
+    start_configuration,
+    sweep,
+    trajectory,
+)
+from core._fiber import fiber_coordinate, fiber_curve, fiber_points, start_on_fiber
+
+from ._model import MAX_SOLUTIONS, TRAJECTORY_SAMPLES, Found, Inputs, LoadedSession, SearchParams
+from ._warmup import WARMUP, Warmup
+from ._worker import Batch, Worker
+
+FloatArray = NDArray[np.float64]
+
+PROGRESS_INTERVAL_S = 0.1
+"""Smallest interval between progress updates sent to the view."""
+SAME_ROOT = 1e-6
+"""Two μ_f closer than this (relative to 1 + |μ|) are the same solution."""
+TRACK_MAX_ITER = 60
+"""Iterations allowed when following a solution to a changed problem."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Status:
+    """The status line: what runs now and how long the last job took."""
+
+    running: str | None = None
+    """What is running (``None`` when idle)."""
+    progress: float | None = None
+    """Progress of the running job in [0, 1], if known."""
+    last: str | None = None
+    """What the last finished job did and how long it took."""
+    compiling: bool = False
+    """Whether the solver is still compiling (first run only)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class State:
+    """Everything a session shows; replaced as a whole on every change."""
+
+    request: int = 0
+    """Serial number of the inputs this state answers."""
+    inputs: Inputs = dataclasses.field(default_factory=Inputs)
+    """The inputs of the current (possibly invalid) problem."""
+    problem: Problem | None = None
+    """The current problem; ``None`` while the inputs are invalid (see ``error``)."""
+    error: str | None = None
+    """Why the inputs give no result (the solver's message)."""
+    notes: tuple[str, ...] = ()
+    """Remarks about the inputs (e.g. a typed θ(t₀) projected onto the fiber)."""
+    shown: Problem | None = None
+    """The last valid problem: the 3D arm keeps showing it while the inputs are invalid."""
+    fiber_s: float | None = None
+    """Fiber coordinate s of θ(t₀), if the start fiber is a simple closed curve."""
+    sweep: Sweep | None = None
+    """E(μ), r(μ) of the current problem (``None`` until computed)."""
+    fibers: tuple[tuple[str, FloatArray], ...] = ()
+    """Fiber curves (name, θ (K, 3)) at t₀ and t₁/2 for the phase portrait."""
+    search_params: SearchParams = dataclasses.field(default_factory=SearchParams)
+    """Settings of the last search run."""
+    last_search: SearchResult | None = None
+    """The last search on the current problem."""
+    last_search_label: str | None = None
+    """Label of the solution the last search found (if it converged)."""
+    solutions: tuple[Found, ...] = ()
+    """Solutions of the current problem found so far."""
+    selected: str | None = None
+    """Label of the solution shown in 3D and highlighted in the plots."""
+    compare: str | None = None
+    """Label of a second solution shown beside the selected one."""
+    status: Status = dataclasses.field(default_factory=Status)
+    """The status line."""
+    messages: tuple[str, ...] = ()
+    """Messages of the last job for the panel (a stalled search, a lost solution, …)."""
+
+    def solution(self, label: str | None) -> Found | None:
+        """The solution with ``label``, if any."""
+        return next((f for f in self.solutions if f.label == label), None)
+
+
+class View(Protocol):
+    """Receives every new :class:`State` (from the worker thread or a GUI thread)."""
+
+    def update(self, state: State, changed: frozenset[str]) -> None:
+        """Show what changed; ``state`` is the newest state."""
+
+
+def wrap(a: FloatArray | float) -> FloatArray:
+    """Angles into [−π, π)."""
+    return (np.asarray(a, dtype=float) + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def project_onto_fiber(arm: Arm, task: CircleTask, theta: tuple[float, float, float]) -> tuple[FloatArray, str | None]:
+    """The point of the start fiber nearest to a typed θ(t₀) (angles modulo 2π).
+
+    Returns the projected θ(t₀) (the representative nearest the typed angles) and a
+    note saying how far it moved, or ``None`` when the typed θ(t₀) already was on
+    the fiber.
+    """
+    typed = np.asarray(theta, dtype=float)
+    x = task.start_point
+    curve = fiber_curve(arm, x, samples=1441)
+    dist = np.linalg.norm(wrap(curve.theta - typed[None, :]), axis=1)
+    i = int(np.argmin(dist))
+    ds = curve.s[1] - curve.s[0]
+    grid = np.linspace(curve.s[i] - ds, curve.s[i] + ds, 201)
+    pts = fiber_points(arm, x, grid)
+    j = int(np.argmin(np.linalg.norm(wrap(pts - typed[None, :]), axis=1)))
+    projected = typed + wrap(pts[j] - typed)
+    moved = float(np.linalg.norm(wrap(projected - typed)))
+    if moved < 1e-7:
+        return projected, None
+    miss = float(np.linalg.norm(arm.tip(typed) - x))
+    shown = ", ".join(f"{v:.4f}" for v in typed)
+    proj = ", ".join(f"{v:.4f}" for v in projected)
+    note = (
+        f"The typed θ(t₀) = ({shown}) puts the tip {miss:.3g} away from the start point; "
+        f"it was projected onto the start fiber: θ(t₀) = ({proj}), {moved:.3g} rad away."
+    )
+    return projected, note
+
+
+def build_problem(inputs: Inputs) -> tuple[Problem, tuple[str, ...], float | None]:
+    """The validated problem, notes about the start, and the fiber coordinate of θ(t₀).
+
+    Raises:
+        RedundancyError: The solver's message for bad input (circle outside the
+            workspace, start near a singularity, …).
+    """
+    arm = Arm.create(inputs.lengths, inputs.masses)
+    task = CircleTask.create(inputs.radius, inputs.center)
+    task.check_workspace(arm)
+    start = inputs.start
+    notes: list[str] = []
+    if start.mode == "theta1":
+        theta0 = start_configuration(arm, task, start.theta1, elbow=start.elbow)
+    elif start.mode == "fiber":
+        theta0 = start_on_fiber(arm, task, start.s)
+    else:
+        if start.theta0 is None:
+            raise RedundancyError("no θ(t₀) was typed")
+        theta0, note = project_onto_fiber(arm, task, start.theta0)
+        if note:
+            notes.append(note)
+    problem = Problem.create(arm, task, theta0, cost=inputs.cost)
+    try:
+        s: float | None = fiber_coordinate(arm, task, problem.theta0)
+    except RedundancyError as exc:
+        s = None
+        notes.append(f"No fiber coordinate for this start: {exc}")
+    return problem, tuple(notes), s
+
+
+def fiber_set(problem: Problem) -> tuple[tuple[tuple[str, FloatArray], ...], tuple[str, ...]]:
+    """The fibers at t₀ and t₁/2 (Fig. 4) and notes on any that cannot be drawn."""
+    task = problem.task
+    out: list[tuple[str, FloatArray]] = []
+    notes: list[str] = []
+    for name, t in (("fiber at t₀", task.t0), ("fiber at t₁/2", 0.5 * (task.t0 + task.t1))):
+        try:
+            out.append((name, fiber_curve(problem.arm, task.position(t), samples=361).theta))
+        except RedundancyError as exc:
+            notes.append(f"The {name} is not drawn: {exc}")
+    return tuple(out), tuple(notes)
+
+
+def classify(problem: Problem, result: SearchResult) -> tuple[int | None, str | None]:
+    """Homotopy class of a solution (winding number) and why it is ``None`` when it is."""
+    return None, "homotopy classes are not available yet"
+
+
+class Engine:
+    """The solver side of one session.
+
+    Args:
+        view: Receives every new state.
+        warmup: The process-wide compile warm-up to wait for before the first job.
+        name: Name of the worker thread.
+    """
+
+    def __init__(self, view: View, *, warmup: Warmup = WARMUP, name: str = "session") -> None:
+        self._view = view
+        self._warmup = warmup.start()
+        self._lock = threading.RLock()
+        self._state = State()
+        self._serial = 0
+        self._labels = 0
+        self._track: list[tuple[str, float]] = []
+        self._last_progress = 0.0
+        self.worker = Worker(self._handle, name=f"{name}-worker", on_error=self._crashed)
+
+    # Requests: called from GUI threads; they never block. -------------------------
+
+    @property
+    def state(self) -> State:
+        """The newest state."""
+        with self._lock:
+            return self._state
+
+    def set_inputs(self, inputs: Inputs) -> int:
+        """Recompute for new inputs; returns the request's serial number."""
+        with self._lock:
+            self._serial += 1
+            serial = self._serial
+        self.worker.submit("problem", (serial, inputs))
+        return serial
+
+    def run_search(self, params: SearchParams) -> None:
+        """Search μ_f from ``params.mu0`` on the current problem and add what it finds."""
+        self.worker.submit("search", params)
+
+    def load(self, loaded: LoadedSession) -> int:
+        """Replace inputs, search settings and solutions by a loaded session (re-solved)."""
+        with self._lock:
+            self._serial += 1
+            serial = self._serial
+        self.worker.submit("load", (serial, loaded))
+        return serial
+
+    def select(self, label: str | None) -> None:
+        """Show another solution (no computation: trajectories are kept)."""
+        self._set({"selection"}, selected=label)
+
+    def set_compare(self, label: str | None) -> None:
+        """Show a second solution beside the selected one (``None``: none)."""
+        self._set({"selection"}, compare=label)
+
+    def clear_solutions(self) -> None:
+        """Forget all solutions (queued, so it cannot race with a running job)."""
+        self.worker.submit("clear")
+
+    def close(self) -> None:
+        """Stop the worker; running work abandons itself at its next chunk."""
+        self.worker.close(timeout=2.0)
+
+    # Worker side. --------------------------------------------------------------------
+
+    def _set(self, changed: set[str], **fields: Any) -> State:
+        with self._lock:
+            self._state = dataclasses.replace(self._state, **fields)
+            state = self._state
+        self._view.update(state, frozenset(changed))
+        return state
+
+    def _status(
+        self, running: str | None, *, progress: float | None = None, last: str | None = None, compiling: bool = False
+    ) -> None:
+        old = self.state.status
+        self._set(
+            {"status"},
+            status=Status(running=running, progress=progress, last=old.last if last is None else last, compiling=compiling),
+        )
+
+    def _progress(self, what: str) -> Callable[[float], None]:
+        def report(fraction: float) -> None:
+            now = time.monotonic()
+            if now - self._last_progress >= PROGRESS_INTERVAL_S and fraction < 1.0:
+                self._last_progress = now
+                self._status(what, progress=fraction)
+
+        return report
+
+    def _crashed(self, exc: BaseException) -> None:
+        import traceback
+
+        traceback.print_exception(exc)
+        self._set(
+            {"status", "messages"},
+            status=Status(last=f"internal error: {type(exc).__name__}: {exc}"),
+            messages=(f"Internal error (the server keeps serving): {type(exc).__name__}: {exc}",),
+        )
+
+    def _await_warmup(self) -> bool:
+        while not self._warmup.wait(0.25):
+            if self.worker.closed:
+                return False
+            st = self._warmup.status()
+            if st.visible:
+                self._set({"status"}, status=Status(running=st.describe(), progress=st.fraction, compiling=True))
+        if self.state.status.compiling:
+            st = self._warmup.status()
+            self._set({"status"}, status=Status(last=f"compiled the solver in {st.elapsed_s:.1f} s (first run only)"))
+        return True
+
+    def _handle(self, batch: Batch) -> None:
+        if not self._await_warmup():
+            return
+        tic = time.perf_counter()
+        done: list[str] = []
+        messages: list[str] = []
+        try:
+            if "clear" in batch:
+                batch.take("clear")
+                self._track = []
+                self._set({"solutions", "selection"}, solutions=(), selected=None, compare=None, last_search_label=None)
+                done.append("cleared the solutions")
+            if "load" in batch:
+                serial, loaded = batch.take("load")
+                self._track = list(loaded.solutions)
+                self._set(set(), search_params=loaded.search, selected=loaded.selected)
+                batch.drop("problem")
+                done.extend(self._problem(serial, loaded.inputs, rerun=True, messages=messages))
+            if "problem" in batch:
+                serial, inputs = batch.take("problem")
+                done.extend(self._problem(serial, inputs, rerun="search" not in batch, messages=messages))
+            if "search" in batch:
+                done.extend(self._search(batch.take("search"), messages=messages, origin="search"))
+            for kind in batch.kinds:
+                batch.drop(kind)
+        except Cancelled:
+            self._status("superseded by a newer request")
+            return
+        elapsed = time.perf_counter() - tic
+        if done:
+            self._set({"status", "messages"}, status=Status(last=f"{'; '.join(done)}: {elapsed:.2f} s"), messages=tuple(messages))
+
+    def _problem(self, serial: int, inputs: Inputs, *, rerun: bool, messages: list[str]) -> list[str]:
+        self._status("building the problem")
+        try:
+            problem, notes, s = build_problem(inputs)
+        except RedundancyError as exc:
+            self._set(
+                {"problem", "error", "sweep", "solutions", "search", "selection"},
+                request=serial,
+                inputs=inputs,
+                problem=None,
+                error=str(exc),
+                notes=(),
+                sweep=None,
+                fibers=(),
+                fiber_s=None,
+                last_search=None,
+                last_search_label=None,
+                solutions=(),
+            )
+            return ["invalid input"]
+        self._set(
+            {"problem", "error"},
+            request=serial,
+            inputs=inputs,
+            problem=problem,
+            shown=problem,
+            error=None,
+            notes=notes,
+            fiber_s=s,
+            solutions=(),
+            last_search=None,
+        )
+        stop = self.worker.stopper("problem", "load")
+        self._status(f"sweep of {inputs.samples} samples", progress=0.0)
+        result = sweep(
+            problem, samples=inputs.samples, should_stop=stop, progress=self._progress(f"sweep of {inputs.samples} samples")
+        )
+        fibers, fiber_notes = fiber_set(problem)
+        if not bool(np.any(result.shots.ok)):
+            reasons = [f for f in result.shots.failed if f]
+            common = max(set(reasons), key=reasons.count) if reasons else "unknown"
+            self._set(
+                {"error", "sweep", "search", "solutions"},
+                error=f"Every shot of the sweep failed (mostly: {common}).",
+                sweep=None,
+                fibers=fibers,
+            )
+            return [f"sweep of {inputs.samples} samples (all failed)"]
+        self._set({"sweep"}, sweep=result, fibers=fibers, notes=notes + fiber_notes)
+        done = [f"sweep of {inputs.samples} samples"]
+        if stop():
+            raise Cancelled("superseded")
+        tracked = self._follow(problem, stop, messages)
+        if tracked:
+            done.append(f"followed {tracked} solution{'s' if tracked > 1 else ''}")
+        if rerun:
+            params = self.state.search_params
+            done.extend(self._search(params, messages=messages, origin="search", quiet=True))
+        return done
+
+    def _follow(self, problem: Problem, stop: Callable[[], bool], messages: list[str]) -> int:
+        """Re-find the solutions of the previous problem, each from its old μ_f."""
+        params = self.state.search_params
+        found: list[Found] = []
+        kept: list[tuple[str, float]] = []
+        for label, mu in self._track:
+            if stop():
+                raise Cancelled("superseded")
+            res = search(
+                problem, mu, sigma=params.sigma, tol=params.tol, max_iter=TRACK_MAX_ITER, method="newton", should_stop=stop
+            )
+            if not res.converged:
+                messages.append(f"{label} was lost: from its old μ_f = {mu:.6g} the search {res.status} ({res.message}).")
+                continue
+            if any(self._same(f.mu, float(res.mu_f[0])) for f in found):
+                messages.append(f"{label} merged with another solution (both now μ_f = {float(res.mu_f[0]):.6g}).")
+                continue
+            found.append(self._found(problem, label, res, f"followed from μ_f = {mu:.6g}"))
+            kept.append((label, float(res.mu_f[0])))
+        self._track = kept
+        state = self.state
+        selected = state.selected if any(f.label == state.selected for f in found) else (found[0].label if found else None)
+        compare = state.compare if any(f.label == state.compare for f in found) else None
+        self._set({"solutions", "selection"}, solutions=tuple(found), selected=selected, compare=compare)
+        return len(found)
+
+    @staticmethod
+    def _same(a: float, b: float) -> bool:
+        return abs(a - b) <= SAME_ROOT * (1.0 + abs(a))
+
+    def _found(self, problem: Problem, label: str, result: SearchResult, origin: str) -> Found:
+        t, theta, _, _ = trajectory(problem, result.mu_f, samples=TRAJECTORY_SAMPLES)
+        klass, reason = classify(problem, result)
+        return Found(label=label, result=result, homotopy_class=klass, class_reason=reason, t=t, theta=theta, origin=origin)
+
+    def _new_label(self) -> str:
+        used = {f.label for f in self.state.solutions} | {lbl for lbl, _ in self._track}
+        while True:
+            self._labels += 1
+            label = f"S{self._labels}"
+            if label not in used:
+                return label
+
+    def _search(self, params: SearchParams, *, messages: list[str], origin: str, quiet: bool = False) -> list[str]:
+        state = self.state
+        problem = state.problem
+        if problem is None:
+            messages.append("No search: the inputs are invalid." if state.error else "No search: no problem yet.")
+            return []
+        self._status(f"search from μ₀ = {params.mu0:.4g} ({params.method})")
+        try:
+            res = search(
+                problem,
+                params.mu0,
+                sigma=params.sigma,
+                tol=params.tol,
+                max_iter=params.max_iter,
+                method=params.method,
+                should_stop=self.worker.stopper("problem", "load"),
+            )
+        except RedundancyError as exc:
+            messages.append(f"Search not run: {exc}")
+            self._set({"search"}, search_params=params, last_search=None, last_search_label=None)
+            return ["search (bad settings)"]
+        if not res.converged:
+            messages.append(f"The search {res.status}: {res.message}.")
+            self._set({"search"}, search_params=params, last_search=res, last_search_label=None)
+            return [f"search {res.status}"]
+        label = self._add(problem, res, f"{origin} from μ₀ = {params.mu0:.4g} ({params.method})")
+        self._set(
+            {"search", "solutions", "selection"}, search_params=params, last_search=res, last_search_label=label, selected=label
+        )
+        return [] if quiet else [f"search converged in {res.iterations} iterations"]
+
+    def _add(self, problem: Problem, res: SearchResult, origin: str) -> str:
+        """Add a converged result as a solution (or refresh the one it equals); its label."""
+        mu = float(res.mu_f[0])
+        sols = list(self.state.solutions)
+        for i, f in enumerate(sols):
+            if self._same(f.mu, mu):
+                sols[i] = self._found(problem, f.label, res, f.origin)
+                self._set({"solutions"}, solutions=tuple(sols))
+                return f.label
+        label = self._new_label()
+        sols.append(self._found(problem, label, res, origin))
+        if len(sols) > MAX_SOLUTIONS:
+            sols = sols[-MAX_SOLUTIONS:]
+        self._track = [(f.label, f.mu) for f in sols]
+        self._set({"solutions"}, solutions=tuple(sols))
+        return label

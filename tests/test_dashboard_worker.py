@@ -1,0 +1,276 @@
+"""The dashboard's background worker and session engine, without a browser.
+
+The worker must run only the newest request of each kind, keep what a cancelled
+batch did not reach, and survive a crashing handler; the engine must answer bad
+input with a message (and no stale result), follow solutions to a changed task and
+keep no backlog under a burst of slider events.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from app.dashboard import Engine, Inputs, SearchParams, SessionFileError, Start, State, Worker, session_from_json, session_to_json
+from app.dashboard._worker import Batch
+
+
+class Recorder:
+    """A View that keeps every (changed, state) it is given."""
+
+    def __init__(self) -> None:
+        self.updates: list[tuple[frozenset[str], State]] = []
+        self.lock = threading.Lock()
+
+    def update(self, state: State, changed: frozenset[str]) -> None:
+        with self.lock:
+            self.updates.append((changed, state))
+
+    def count(self, part: str) -> int:
+        with self.lock:
+            return sum(part in changed for changed, _ in self.updates)
+
+
+@pytest.fixture()
+def engine() -> Engine:
+    eng = Engine(Recorder(), name="test")
+    eng.set_inputs(Inputs())
+    eng.run_search(SearchParams())
+    assert eng.worker.wait_idle(120), "the first job did not finish"
+    yield eng
+    eng.close()
+
+
+# The worker. ---------------------------------------------------------------------
+
+
+def test_worker_runs_only_the_newest_request_of_a_kind() -> None:
+    seen: list[dict] = []
+    gate = threading.Event()
+
+    def handler(batch: Batch) -> None:
+        gate.wait(5)
+        seen.append({k: batch.take(k) for k in batch.kinds})
+
+    w = Worker(handler)
+    try:
+        w.submit("problem", 0)  # the worker takes this one and blocks on the gate
+        time.sleep(0.05)
+        for i in range(1, 50):
+            w.submit("problem", i)
+        w.submit("search", "s")
+        gate.set()
+        assert w.wait_idle(5)
+        assert seen == [{"problem": 0}, {"problem": 49, "search": "s"}]
+    finally:
+        w.close()
+
+
+def test_worker_keeps_requests_a_cancelled_batch_did_not_reach() -> None:
+    seen: list[tuple[str, object]] = []
+    first = threading.Event()
+
+    def handler(batch: Batch) -> None:
+        if "problem" in batch:
+            value = batch.take("problem")
+            seen.append(("problem", value))
+            if value == 1:
+                first.set()
+                while not w.superseded("problem"):  # a sweep polling should_stop
+                    time.sleep(0.005)
+                return  # abandoned: the search of this batch is not reached
+        if "search" in batch:
+            seen.append(("search", batch.take("search")))
+
+    w = Worker(handler)
+    try:
+        w.submit("problem", 1)
+        w.submit("search", "s")
+        assert first.wait(5)
+        w.submit("problem", 2)
+        assert w.wait_idle(5)
+        assert seen == [("problem", 1), ("problem", 2), ("search", "s")]
+    finally:
+        w.close()
+
+
+def test_worker_survives_a_crashing_handler() -> None:
+    errors: list[BaseException] = []
+    calls: list[int] = []
+
+    def handler(batch: Batch) -> None:
+        value = batch.take("x")
+        calls.append(value)
+        if value == 1:
+            raise RuntimeError("boom")
+
+    w = Worker(handler, on_error=errors.append)
+    try:
+        w.submit("x", 1)
+        assert w.wait_idle(5)
+        w.submit("x", 2)
+        assert w.wait_idle(5)
+        assert calls == [1, 2] and isinstance(errors[0], RuntimeError)
+    finally:
+        w.close()
+
+
+def test_closed_worker_stops_and_reports_superseded() -> None:
+    w = Worker(lambda batch: None)
+    w.close()
+    assert w.closed and w.superseded("anything")
+    w.submit("x", 1)  # ignored, does not raise
+
+
+# The engine. ---------------------------------------------------------------------
+
+
+def test_first_state_is_the_papers_task_1_from_solution_a(engine: Engine) -> None:
+    s = engine.state
+    assert s.error is None and s.problem is not None
+    np.testing.assert_allclose(s.problem.theta0, [0.7854, -0.8488, -1.3143], atol=1e-4)
+    assert abs(s.problem.manipulability - 15.24) < 0.01
+    assert len(s.sweep.mu) == 1001
+    assert s.last_search.converged
+    assert abs(float(s.last_search.mu_f[0]) - (-0.0345)) < 1e-4
+    assert [f.label for f in s.solutions] == ["S1"] and s.selected == "S1"
+    assert s.solutions[0].theta.shape == (241, 3)
+    assert s.status.running is None and "s" in s.status.last
+
+
+def test_second_search_adds_solution_b_and_a_repeat_adds_nothing(engine: Engine) -> None:
+    engine.run_search(SearchParams(mu0=5.0))
+    assert engine.worker.wait_idle(30)
+    mus = [f.mu for f in engine.state.solutions]
+    assert len(mus) == 2 and abs(mus[1] - 4.88272) < 1e-4
+    engine.run_search(SearchParams(mu0=4.9, method="newton"))
+    assert engine.worker.wait_idle(30)
+    assert len(engine.state.solutions) == 2
+    assert engine.state.selected == "S2"
+
+
+def test_unreachable_circle_gives_a_message_and_no_stale_result(engine: Engine) -> None:
+    engine.set_inputs(Inputs(radius=3.0))
+    assert engine.worker.wait_idle(30)
+    s = engine.state
+    assert s.problem is None and s.sweep is None and s.last_search is None and s.solutions == ()
+    assert "leaves the workspace" in s.error
+    assert s.shown is not None  # the last valid arm is kept for the 3D view
+    engine.set_inputs(Inputs())  # back to a valid task: S1 is found again
+    assert engine.worker.wait_idle(30)
+    assert engine.state.error is None and [f.label for f in engine.state.solutions] == ["S1"]
+
+
+def test_start_near_a_singularity_is_reported() -> None:
+    eng = Engine(Recorder(), name="test")
+    try:
+        # x(t₀) = (C − R, 0) = (−7.49999, 0) just inside the reach 7.5: θ(t₀) is nearly stretched.
+        eng.set_inputs(Inputs(radius=1.49999, center=-6.0, start=Start(theta1=math.pi)))
+        assert eng.worker.wait_idle(60)
+        assert eng.state.problem is None and "singular" in eng.state.error
+    finally:
+        eng.close()
+
+
+def test_typed_start_is_projected_onto_the_fiber_with_a_note(engine: Engine) -> None:
+    engine.set_inputs(Inputs(start=Start(mode="theta0", theta0=(0.8, -0.8, -1.3))))
+    assert engine.worker.wait_idle(30)
+    s = engine.state
+    assert s.error is None and any("projected onto the start fiber" in n for n in s.notes)
+    tip = s.problem.arm.tip(s.problem.theta0)
+    np.testing.assert_allclose(tip, [5.0, 0.0], atol=1e-9)
+    assert np.linalg.norm(s.problem.theta0 - np.array([0.8, -0.8, -1.3])) < 0.1
+
+
+def test_fiber_coordinate_start_matches_theta1_start(engine: Engine) -> None:
+    s_ab = engine.state.fiber_s
+    engine.set_inputs(Inputs(start=Start(mode="fiber", s=s_ab)))
+    assert engine.worker.wait_idle(30)
+    np.testing.assert_allclose(engine.state.problem.theta0, [math.pi / 4, -0.8488, -1.3143], atol=1e-4)
+
+
+def test_solutions_follow_a_change_of_the_task(engine: Engine) -> None:
+    engine.run_search(SearchParams(mu0=5.0))
+    assert engine.worker.wait_idle(30)
+    engine.set_inputs(Inputs(radius=1.1))
+    assert engine.worker.wait_idle(30)
+    s = engine.state
+    assert [f.label for f in s.solutions] == ["S1", "S2"]
+    assert all(f.converged for f in s.solutions)
+    assert s.inputs.radius == 1.1 and s.sweep is not None
+
+
+def test_burst_of_slider_events_leaves_no_backlog(engine: Engine) -> None:
+    t_end = time.monotonic() + 2.0
+    i = 0
+    while time.monotonic() < t_end:  # 50 changes per second
+        serial = engine.set_inputs(Inputs(radius=1.0 + 0.002 * (i % 50)))
+        i += 1
+        time.sleep(0.02)
+    last = Inputs(radius=1.0 + 0.002 * ((i - 1) % 50))
+    tic = time.monotonic()
+    assert engine.worker.wait_idle(5)
+    assert time.monotonic() - tic < 1.0
+    s = engine.state
+    assert s.request == serial and s.inputs == last and s.sweep is not None and s.error is None
+
+
+def test_session_json_round_trip(engine: Engine) -> None:
+    s = engine.state
+    text = session_to_json(
+        s.inputs,
+        s.search_params,
+        s.solutions,
+        theta0=s.problem.theta0,
+        manipulability=s.problem.manipulability,
+        last_search=s.last_search,
+        selected=s.selected,
+    )
+    loaded = session_from_json(text)
+    assert loaded.inputs == s.inputs and loaded.search == s.search_params
+    assert [lbl for lbl, _ in loaded.solutions] == ["S1"]
+
+
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        (b"{not json", "not valid JSON"),
+        (b'{"format": "other"}', "not a redundancy-lab session"),
+        (b'{"format": "redundancy-lab-session", "version": 9}', "unsupported session version"),
+        (
+            b'{"format": "redundancy-lab-session", "version": 1, "inputs": {"radius": "big", "center": 6}}',
+            "inputs.radius must be a number",
+        ),
+        (
+            b'{"format": "redundancy-lab-session", "version": 1, "inputs": {"radius": 1, "center": 6},'
+            b' "solutions": [{"label": "S1", "mu_f": [1e400]}]}',
+            "must be finite",
+        ),
+        (b" " * 1_000_001, "at most 1,000,000"),
+    ],
+)
+def test_bad_session_files_are_refused_with_a_clear_message(content: bytes, message: str) -> None:
+    with pytest.raises(SessionFileError, match=message):
+        session_from_json(content)
+
+
+def test_loading_a_session_re_solves_its_solutions(engine: Engine) -> None:
+    engine.run_search(SearchParams(mu0=5.0))
+    assert engine.worker.wait_idle(30)
+    s = engine.state
+    text = session_to_json(
+        s.inputs, s.search_params, s.solutions, theta0=None, manipulability=None, last_search=None, selected="S2"
+    )
+    other = Engine(Recorder(), name="other")
+    try:
+        other.load(session_from_json(text))
+        assert other.worker.wait_idle(60)
+        t = other.state
+        assert [f.label for f in t.solutions][:2] == ["S1", "S2"]
+        assert abs(t.solutions[1].mu - 4.88272) < 1e-4 and t.selected in ("S1", "S2")
+    finally:
+        other.close()
