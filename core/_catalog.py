@@ -1,0 +1,598 @@
+"""Catalog: every periodic solution of a start configuration with μ in a range.
+
+The quantity that cannot miss a root. Sign changes of one component of
+e = θ(t₁) − θ(t₀) (eq. 20) can miss roots, and E = Σ|eᵢ| (Fig. 2) touches zero
+without changing sign. Instead the catalog follows the lifted quantity λ(μ) of
+:mod:`core._homotopy`: the end point θ(t₁) always lies on the start fiber, at the
+offset δ(μ) = wrap(s₁ − s₀) from θ(t₀) in the fiber coordinate; unwrapping δ across
+the μ samples and anchoring it with the winding of one trajectory per run gives
+
+    λ(μ) = k(μ) + δ(μ)/2π   (in turns, continuous in μ),
+
+and the periodic solutions of class K are *exactly* the points where λ = K. So
+
+1. shoot a grid of μ with the compiled batch shooter;
+2. bisect every interval where δ jumps by more than :data:`MAX_DELTA_STEP` (so the
+   unwrapping is unambiguous) and the edges of failed samples (which split the
+   range into runs and are reported as gaps);
+3. in each run, find every crossing of every integer level between consecutive
+   samples, and look between samples at every local extremum of λ that comes
+   close to a level without crossing it (a pair of roots closer than the spacing);
+4. refine each bracket with Brent's method on λ − K, then polish with Gauss–Newton
+   (``search(method="newton")``) until E < ``tol``;
+5. label each root with :func:`core._homotopy.homotopy_class` (an independent
+   trajectory winding) and check it equals the level K.
+
+Traps of the paper's iteration (eq. 22) are the zeros of g(μ) = Zᵀe(μ) with e ≠ 0
+(section 3 after eq. 23): found the same way, from sign changes of g.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+import time
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import minimize_scalar
+
+from ._errors import STATUS_OK, failure_reason, require
+from ._homotopy import (
+    CLOSED_TOLERANCE,
+    StartFiber,
+    class_support,
+    fiber_offsets,
+    homotopy_class,
+    lifted_turns,
+    start_fiber,
+)
+from ._problem import Problem
+from ._search import search
+from ._shoot import CHUNK, Cancelled, Shots, shoot_many, sweep_range
+from ._shoot import concatenate as concatenate_shots
+
+FloatArray = NDArray[np.float64]
+TWO_PI = 2.0 * math.pi
+
+DEFAULT_SAMPLES = 801
+"""μ samples of the initial grid (before the adaptive bisection)."""
+MAX_DELTA_STEP = 0.5
+"""Largest change (rad) of the fiber offset δ between neighbouring samples after bisection."""
+TOUCH = 0.05
+"""A local extremum of λ within this many turns of a level is examined for a hidden pair of roots."""
+MAX_ROUNDS = 40
+"""Bisection rounds of the grid."""
+GAP_RESOLUTION = 1e-6
+"""Failed regions are located to this fraction of the range."""
+ROOT_TOLERANCE = 1e-10
+"""E = Σ|θ(t₁) − θ(t₀)| every catalogued solution reaches."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Solution:
+    """One periodic solution θ(t₁) = θ(t₀) of the catalog."""
+
+    mu_f: float
+    """μ_f of θ̇(t₀) = J⁺ẋ(t₀) − μ_f Z (eq. 17)."""
+    homotopy_class: int | None
+    """Winding number around the stretched configuration (:func:`core._homotopy.homotopy_class`); None if undefined."""
+    class_reason: str | None
+    """Why ``homotopy_class`` is None."""
+    level: int | None
+    """Integer level of the lifted quantity λ where the root was found (equals the class when both exist)."""
+    winding: float
+    """Raw angle swept by the loop around the hole, in turns (integer to round-off)."""
+    E: float
+    """Σ|θ(t₁) − θ(t₀)| at μ_f."""
+    r: float
+    """Cost r = ∫p dt (eq. 1)."""
+    velocity_mismatch: float
+    """‖θ̇(t₁) − θ̇(t₀)‖ (the paper says it vanishes; it does not)."""
+    min_singular_value: float
+    """Smallest σ_min(J) along the solution."""
+    paper_attracting: bool
+    """Whether the paper's iteration μ ← μ + σZᵀe (eq. 22) is drawn to μ_f for small σ (d(Zᵀe)/dμ < 0)."""
+    lifted_slope: float
+    """dλ/dμ at μ_f (turns per unit μ): how sharply the solution is isolated."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Trap:
+    """A point where the paper's iteration stops without a solution: Zᵀe = 0 but e ≠ 0."""
+
+    mu: float
+    """Where Zᵀe(μ) = 0."""
+    E: float
+    """Σ|eᵢ| there (> 0)."""
+    attracting: bool
+    """Whether eq. (22) with small σ converges to it (d(Zᵀe)/dμ < 0)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Gap:
+    """A part of the range the catalog could not search."""
+
+    mu_range: tuple[float, float]
+    """Interval of μ with no usable samples (failed shots or an unresolvable jump of θ(t₁))."""
+    reason: str
+    """What happened there."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Catalog:
+    """All periodic solutions with μ in ``mu_range`` for one start configuration."""
+
+    solutions: tuple[Solution, ...]
+    """Every solution found, by increasing μ_f."""
+    traps: tuple[Trap, ...]
+    """Points of the range where the paper's iteration gets stuck (Zᵀe = 0, e ≠ 0)."""
+    gaps: tuple[Gap, ...]
+    """Sub-ranges that could not be searched (solutions there may be missing)."""
+    mu_range: tuple[float, float]
+    """The searched interval of μ."""
+    mu: FloatArray
+    """The final (bisected) μ grid, shape (N,)."""
+    lifted: FloatArray
+    """λ(μ) on the grid in turns, NaN at failed samples, shape (N,)."""
+    E: FloatArray
+    """E(μ) on the grid, shape (N,)."""
+    r: FloatArray
+    """r(μ) on the grid, shape (N,)."""
+    class_reason: str | None
+    """Why no homotopy classes could be computed (None if they were)."""
+    warnings: tuple[str, ...]
+    """Inconsistencies noticed on the way (e.g. a root whose class differs from its level)."""
+    shots: int
+    """Integrations used."""
+    elapsed_s: float
+    """Wall time of the whole catalog."""
+
+    def by_class(self, value: int) -> tuple[Solution, ...]:
+        """The solutions of homotopy class ``value``."""
+        return tuple(s for s in self.solutions if s.homotopy_class == value)
+
+
+class _Grid:
+    """The sampled μ grid: μ, θ(t₁)-derived quantities and status, kept sorted."""
+
+    def __init__(self, problem: Problem, fiber: StartFiber) -> None:
+        self.problem = problem
+        self.fiber = fiber
+        self.parts: list[Shots] = []
+        self.mu = np.empty(0)
+        self.delta = np.empty(0)
+        self.g = np.empty(0)
+        self.E = np.empty(0)
+        self.r = np.empty(0)
+        self.status = np.empty(0, dtype=np.int64)
+        self.count = 0
+
+    def add(self, mus: FloatArray, should_stop: Callable[[], bool] | None) -> None:
+        for start in range(0, len(mus), CHUNK):
+            if should_stop is not None and should_stop():
+                raise Cancelled("catalog cancelled")
+            shots = shoot_many(self.problem, mus[start : start + CHUNK])
+            self.count += len(shots)
+            self.parts.append(shots)
+        self._merge()
+
+    def _merge(self) -> None:
+        shots = concatenate_shots(self.parts)
+        self.parts = [shots]
+        order = np.argsort(shots.mu[:, 0], kind="stable")
+        mu = shots.mu[order, 0]
+        self.mu = mu
+        self.status = shots.status[order]
+        self.delta = fiber_offsets(self.problem, self.fiber, shots.theta1[order])
+        self.g = (shots.e[order] @ self.problem.Z)[:, 0]
+        self.E = shots.E[order]
+        self.r = shots.r[order]
+
+    @property
+    def ok(self) -> NDArray[np.bool_]:
+        return (self.status == STATUS_OK) & np.isfinite(self.delta)
+
+
+def _wrap(a: FloatArray | float) -> FloatArray:
+    return (np.asarray(a, dtype=float) + math.pi) % TWO_PI - math.pi
+
+
+@dataclasses.dataclass(frozen=True)
+class _Bracket:
+    """A sign change to refine: of λ − level (``level`` set) or of g = Zᵀe (``level`` None)."""
+
+    a: float
+    """Left end."""
+    b: float
+    """Right end."""
+    level: int | None
+    """Integer level of λ, or None for a zero of g."""
+    ref_lambda: float
+    """λ at a reference sample in the run (to lift δ of new shots)."""
+    ref_delta: float
+    """δ at that sample."""
+
+
+class _Evaluator:
+    """Evaluates the bracketed functions for many (bracket, μ) pairs in one batch shot."""
+
+    def __init__(self, problem: Problem, fiber: StartFiber, grid: _Grid) -> None:
+        self.problem = problem
+        self.fiber = fiber
+        self.grid = grid
+        self.o = fiber.orientation or 1
+
+    def __call__(self, brackets: list[_Bracket], owner: NDArray[np.int64], mus: FloatArray) -> FloatArray:
+        shots = shoot_many(self.problem, mus[:, None])
+        self.grid.count += len(shots)
+        delta = fiber_offsets(self.problem, self.fiber, shots.theta1)
+        g = (shots.e @ self.problem.Z)[:, 0]
+        out = np.empty(mus.size)
+        for k, (i, d) in enumerate(zip(owner, delta, strict=True)):
+            br = brackets[int(i)]
+            if br.level is None:
+                out[k] = g[k]
+            else:
+                out[k] = br.ref_lambda + self.o * float(_wrap(d - br.ref_delta)) / TWO_PI - br.level
+        out[~shots.ok] = np.nan
+        return out
+
+
+def _refine_roots(brackets: list[_Bracket], evaluate: _Evaluator, should_stop: Callable[[], bool] | None) -> FloatArray:
+    """All brackets at once: each round shoots the midpoint and the regula-falsi point ± a small τ.
+
+    The smallest sub-interval with a sign change is kept, so every round at least
+    halves a bracket and, once the function is close to linear over it, shrinks it
+    by ~10³ (a smooth root is reached to round-off in a handful of batch shots).
+    Returns the roots (NaN where a bracket could not be kept, e.g. failed shots).
+    """
+    m = len(brackets)
+    if m == 0:
+        return np.empty(0)
+    a = np.array([b.a for b in brackets])
+    b = np.array([b.b for b in brackets])
+    f = evaluate(brackets, np.concatenate([np.arange(m), np.arange(m)]), np.concatenate([a, b]))
+    fa, fb = f[:m], f[m:]
+    root = np.full(m, np.nan)
+    root[fa == 0] = a[fa == 0]
+    root[fb == 0] = b[fb == 0]
+    active = np.isfinite(fa) & np.isfinite(fb) & (fa * fb < 0)
+    for _ in range(60):
+        xtol = 4.0 * np.finfo(float).eps * np.maximum(np.abs(a), np.abs(b)) + 1e-300
+        active &= (b - a) > 2 * xtol
+        idx = np.flatnonzero(active)
+        if idx.size == 0:
+            break
+        if should_stop is not None and should_stop():
+            raise Cancelled("catalog cancelled")
+        w = b[idx] - a[idx]
+        secant = a[idx] - fa[idx] * w / (fb[idx] - fa[idx])
+        tau = np.maximum(1e-3 * w, xtol[idx])
+        cand = np.stack([0.5 * (a[idx] + b[idx]), secant - tau, secant, secant + tau], axis=1)
+        cand = np.clip(cand, a[idx][:, None], b[idx][:, None])
+        values = evaluate(brackets, np.repeat(idx, 4), cand.reshape(-1)).reshape(-1, 4)
+        for row, i in enumerate(idx):
+            xs = np.concatenate([[a[i]], cand[row], [b[i]]])
+            fs = np.concatenate([[fa[i]], values[row], [fb[i]]])
+            good = np.isfinite(fs)
+            xs, fs = xs[good], fs[good]
+            order = np.argsort(xs, kind="stable")
+            xs, fs = xs[order], fs[order]
+            zero = np.flatnonzero(fs == 0)
+            if zero.size:
+                root[i], active[i] = xs[zero[0]], False
+                continue
+            change = np.flatnonzero(fs[:-1] * fs[1:] < 0)
+            if change.size == 0:  # failed shots swallowed the sign change
+                active[i] = False
+                continue
+            j = change[np.argmin(xs[change + 1] - xs[change])]
+            a[i], b[i], fa[i], fb[i] = xs[j], xs[j + 1], fs[j], fs[j + 1]
+    done = np.isnan(root) & np.isfinite(fa) & np.isfinite(fb) & (fa * fb < 0)
+    root[done] = np.where(np.abs(fa[done]) <= np.abs(fb[done]), a[done], b[done])
+    return root
+
+
+def catalog(
+    problem: Problem,
+    *,
+    mu_min: float | None = None,
+    mu_max: float | None = None,
+    samples: int = DEFAULT_SAMPLES,
+    tol: float = ROOT_TOLERANCE,
+    should_stop: Callable[[], bool] | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> Catalog:
+    """Every periodic solution with μ in [−M_m, M_m] (or [mu_min, mu_max]).
+
+    Args:
+        problem: A 3-link problem whose start fiber is a simple closed curve.
+        mu_min: Left end of the range (default −M_m, section 4).
+        mu_max: Right end (default +M_m).
+        samples: Initial grid size (≥ 3); the grid is bisected where needed.
+        tol: E every returned solution should reach (default 1e-10); one that does
+            not is still listed (if E < 1e-6) with a warning.
+        should_stop: Polled between batches; True raises :class:`Cancelled`.
+        progress: Told the fraction done (0..1).
+
+    Raises:
+        RedundancyError: For n ≠ 3, a bad range, or a start fiber that is not a
+            simple closed curve.
+    """
+    tic = time.perf_counter()
+    require(problem.arm.n == 3, f"the catalog is implemented for 3 links (one μ), got {problem.arm.n}")
+    require(int(samples) == samples and samples >= 3, f"the catalog needs at least 3 samples, got {samples}")
+    require(math.isfinite(tol) and tol > 0, f"the tolerance must be positive, got {tol}")
+    lo, hi = sweep_range(problem, mu_min, mu_max)
+    fiber = start_fiber(problem)
+    support = class_support(problem)
+    warnings: list[str] = []
+    report = progress or (lambda _f: None)
+
+    grid = _Grid(problem, fiber)
+    grid.add(np.linspace(lo, hi, int(samples))[:, None], should_stop)
+    report(0.4)
+    unresolved = _bisect(grid, hi - lo, should_stop)
+    report(0.5)
+
+    lifted = np.full(grid.mu.size, np.nan)
+    runs = _runs(grid.ok, unresolved)
+    for run in runs:
+        lifted[run] = _unwrap(grid, run, support, warnings)
+    gaps = _gaps(grid, runs, unresolved)
+    report(0.6)
+
+    evaluate = _Evaluator(problem, fiber, grid)
+    brackets = [br for run in runs for br in _level_brackets(grid, run, lifted, evaluate)]
+    brackets += [br for run in runs for br in _trap_brackets(grid, run)]
+    roots = _refine_roots(brackets, evaluate, should_stop)
+    report(0.8)
+
+    level_roots = [(r, br) for r, br in zip(roots, brackets, strict=True) if br.level is not None]
+    for r, br in level_roots:
+        if not np.isfinite(r):
+            warnings.append(f"the crossing of level {br.level} in [{br.a:.9g}, {br.b:.9g}] could not be refined (failed shots)")
+    found = [(float(r), br) for r, br in level_roots if np.isfinite(r)]
+    solutions = _solutions(problem, fiber, grid, found, tol, support, warnings)
+    report(0.95)
+    trap_roots = np.array([r for r, br in zip(roots, brackets, strict=True) if br.level is None and np.isfinite(r)])
+    traps = _traps(problem, grid, trap_roots, solutions, warnings)
+    report(1.0)
+    return Catalog(
+        solutions=tuple(solutions),
+        traps=tuple(traps),
+        gaps=tuple(gaps),
+        mu_range=(lo, hi),
+        mu=grid.mu.copy(),
+        lifted=lifted,
+        E=grid.E.copy(),
+        r=grid.r.copy(),
+        class_reason=support,
+        warnings=tuple(warnings),
+        shots=grid.count,
+        elapsed_s=time.perf_counter() - tic,
+    )
+
+
+def _bisect(grid: _Grid, width: float, should_stop: Callable[[], bool] | None) -> set[int]:
+    """Insert midpoints where δ jumps or a failure edge is coarse; returns unresolved jump pairs (left index)."""
+    floor = 1e-13 * max(1.0, float(np.max(np.abs(grid.mu))))
+    for _ in range(MAX_ROUNDS):
+        ok = grid.ok
+        mu = grid.mu
+        both = ok[:-1] & ok[1:]
+        jump = np.zeros(mu.size - 1, dtype=bool)
+        jump[both] = np.abs(_wrap(np.diff(grid.delta)[both])) > MAX_DELTA_STEP
+        edge = (ok[:-1] != ok[1:]) & (np.diff(mu) > GAP_RESOLUTION * width)
+        split = (jump | edge) & (np.diff(mu) > floor)
+        if not np.any(split):
+            break
+        left = np.flatnonzero(split)
+        grid.add((0.5 * (mu[left] + mu[left + 1]))[:, None], should_stop)
+    ok = grid.ok
+    both = ok[:-1] & ok[1:]
+    bad = np.zeros(grid.mu.size - 1, dtype=bool)
+    bad[both] = np.abs(_wrap(np.diff(grid.delta)[both])) > MAX_DELTA_STEP
+    return set(np.flatnonzero(bad).tolist())
+
+
+def _runs(ok: NDArray[np.bool_], unresolved: set[int]) -> list[NDArray[np.int64]]:
+    """Maximal index runs of successful samples not cut by an unresolved jump."""
+    runs: list[NDArray[np.int64]] = []
+    current: list[int] = []
+    for i, good in enumerate(ok):
+        if good and current and (i - 1) in unresolved:
+            runs.append(np.array(current))
+            current = []
+        if good:
+            current.append(i)
+        elif current:
+            runs.append(np.array(current))
+            current = []
+    if current:
+        runs.append(np.array(current))
+    return runs
+
+
+def _unwrap(grid: _Grid, run: NDArray[np.int64], support: str | None, warnings: list[str]) -> FloatArray:
+    """λ on one run: δ unwrapped along μ, anchored by the winding of a trajectory (module docstring)."""
+    o = grid.fiber.orientation or 1
+    delta = grid.delta[run]
+    relative = (delta[0] + np.concatenate([[0.0], np.cumsum(_wrap(np.diff(delta)))])) * o / TWO_PI
+    if support is not None:
+        return relative  # levels still mark the roots (δ = 0); the integer labels carry no class
+    anchors = sorted({0, len(run) // 2, len(run) - 1})
+    offsets = []
+    for j in anchors:
+        value = lifted_turns(grid.problem, grid.mu[run[j]], grid.fiber)
+        if value.reason is None:
+            offsets.append(value.turns - relative[j])
+    if not offsets:
+        warnings.append(f"no trajectory anchor on μ ∈ [{grid.mu[run[0]]:.6g}, {grid.mu[run[-1]]:.6g}]: levels are relative")
+        return relative
+    whole = [round(v) for v in offsets]
+    if len(set(whole)) > 1 or max(abs(v - w) for v, w in zip(offsets, whole, strict=True)) > 1e-6:
+        warnings.append(
+            f"trajectory anchors disagree with the unwrapped fiber offset on μ ∈ [{grid.mu[run[0]]:.6g}, "
+            f"{grid.mu[run[-1]]:.6g}] ({offsets}); the middle one is used"
+        )
+    return relative + whole[len(whole) // 2]
+
+
+def _level_brackets(grid: _Grid, run: NDArray[np.int64], lifted: FloatArray, evaluate: _Evaluator) -> list[_Bracket]:
+    """Every crossing of an integer level of λ between consecutive samples of a run.
+
+    A local extremum of λ that comes within :data:`TOUCH` of a level without crossing
+    it is minimised between its neighbours: if it does cross there, that is a pair
+    of roots closer than the grid spacing, and both are bracketed.
+    """
+    out: list[_Bracket] = []
+    lam = lifted[run]
+    mu = grid.mu[run]
+    delta = grid.delta[run]
+    last = len(run) - 1
+    for j in range(last):
+        la, lb = lam[j], lam[j + 1]
+        for level in range(math.ceil(min(la, lb)), math.floor(max(la, lb)) + 1):
+            if (la - level) * (lb - level) < 0 or la == level or (lb == level and j == last - 1):
+                out.append(_Bracket(float(mu[j]), float(mu[j + 1]), level, float(la), float(delta[j])))
+    for j in range(1, last):
+        if (lam[j] - lam[j - 1]) * (lam[j + 1] - lam[j]) >= 0:
+            continue
+        level = round(lam[j])
+        gap = lam[j] - level
+        if abs(gap) > TOUCH or (lam[j - 1] - level) * gap <= 0 or (lam[j + 1] - level) * gap <= 0:
+            continue
+        probe = _Bracket(float(mu[j - 1]), float(mu[j + 1]), level, float(lam[j]), float(delta[j]))
+        side = 1.0 if lam[j] > level else -1.0  # minimise side·(λ − level)
+
+        def f(m: float, probe: _Bracket = probe, side: float = side) -> float:
+            value = float(evaluate([probe], np.zeros(1, dtype=np.int64), np.array([m]))[0])
+            return side * value if math.isfinite(value) else math.inf
+
+        res = minimize_scalar(f, bounds=(probe.a, probe.b), method="bounded", options={"xatol": 1e-12})
+        if res.fun < 0:
+            m = float(res.x)
+            out.append(dataclasses.replace(probe, b=m))
+            out.append(dataclasses.replace(probe, a=m))
+    return out
+
+
+def _trap_brackets(grid: _Grid, run: NDArray[np.int64]) -> list[_Bracket]:
+    """Sign changes of g = Zᵀe (eq. 22 stands still) between consecutive samples of a run."""
+    g = grid.g[run]
+    mu = grid.mu[run]
+    return [_Bracket(float(mu[j]), float(mu[j + 1]), None, math.nan, math.nan) for j in np.flatnonzero(g[:-1] * g[1:] < 0)]
+
+
+def _solutions(
+    problem: Problem,
+    fiber: StartFiber,
+    grid: _Grid,
+    roots: list[tuple[float, _Bracket]],
+    tol: float,
+    support: str | None,
+    warnings: list[str],
+) -> list[Solution]:
+    """Polish (if needed), label and measure every root of λ − level."""
+    o = fiber.orientation or 1
+    unique: list[tuple[float, _Bracket]] = []
+    for mu, br in sorted(roots, key=lambda item: item[0]):
+        if not unique or abs(mu - unique[-1][0]) > 1e-9 * (1.0 + abs(mu)):
+            unique.append((mu, br))
+    if not unique:
+        return []
+    mus = np.array([m for m, _ in unique])
+    first = shoot_many(problem, mus[:, None])
+    grid.count += len(first)
+    for k, (mu, br) in enumerate(unique):
+        if first.E[k] < tol:
+            continue
+        polished = search(problem, mu, method="newton", tol=tol, max_iter=30)
+        grid.count += polished.shots
+        if polished.shot.ok and first.E[k] > polished.shot.E and abs(polished.mu_f[0] - mu) < br.b - br.a + 1e-9:
+            mus[k] = float(polished.mu_f[0])
+    h = 1e-6 * (1.0 + np.abs(mus))
+    batch = shoot_many(problem, np.concatenate([mus, mus - h, mus + h])[:, None])
+    grid.count += len(batch)
+    n = mus.size
+    delta = fiber_offsets(problem, fiber, batch.theta1)
+    g = (batch.e @ problem.Z)[:, 0]
+    out: list[Solution] = []
+    for k, (_, br) in enumerate(unique):
+        mu, closure = float(mus[k]), float(batch.E[k])
+        modulo = float(np.abs(_wrap(batch.e[k])).sum())
+        if modulo < CLOSED_TOLERANCE <= closure:
+            warnings.append(
+                f"μ = {mu:.12g} returns to θ(t₀) only modulo 2π (E = {closure:.6g}: a joint makes a full turn); "
+                "not a periodic solution of θ"
+            )
+            continue
+        if not closure < tol:
+            warnings.append(f"the solution near μ = {mu:.12g} (level {br.level}) reaches only E = {closure:.3g} (tol {tol:g})")
+        if not closure < CLOSED_TOLERANCE:
+            continue
+        slope = o * float(_wrap(delta[2 * n + k] - delta[n + k])) / TWO_PI / (2 * h[k])
+        g_slope = float(g[2 * n + k] - g[n + k]) / (2 * h[k])
+        hc = homotopy_class(problem, mu)
+        if support is None and hc.value is not None and hc.value != br.level:
+            warnings.append(f"the solution at μ = {mu:.12g} has class {hc.value} but was found at level {br.level} of λ")
+        out.append(Solution(
+            mu_f=mu,
+            homotopy_class=hc.value,
+            class_reason=hc.reason,
+            level=br.level if support is None else None,
+            winding=hc.winding,
+            E=closure,
+            r=float(batch.r[k]),
+            velocity_mismatch=float(batch.velocity_mismatch[k]),
+            min_singular_value=float(batch.min_singular_value[k]),
+            paper_attracting=bool(g_slope < 0),
+            lifted_slope=slope,
+        ))
+    return out
+
+
+def _traps(problem: Problem, grid: _Grid, roots: FloatArray, solutions: list[Solution], warnings: list[str]) -> list[Trap]:
+    """Zeros of g = Zᵀe where e ≠ 0; zeros with e = 0 must be catalogued solutions (a cross-check)."""
+    if roots.size == 0:
+        return []
+    h = 1e-6 * (1.0 + np.abs(roots))
+    batch = shoot_many(problem, np.concatenate([roots, roots - h, roots + h])[:, None])
+    grid.count += len(batch)
+    n = roots.size
+    g = (batch.e @ problem.Z)[:, 0]
+    traps: list[Trap] = []
+    for k, mu in enumerate(roots):
+        E = float(batch.E[k])
+        if E < CLOSED_TOLERANCE:
+            if not any(abs(s.mu_f - mu) < 1e-6 * (1.0 + abs(mu)) for s in solutions):
+                warnings.append(f"Zᵀe = 0 with E = {E:.3g} at μ = {mu:.12g}, which is not in the catalog")
+            continue
+        traps.append(Trap(mu=float(mu), E=E, attracting=bool(g[2 * n + k] < g[n + k])))
+    return traps
+
+
+def _gaps(grid: _Grid, runs: list[NDArray[np.int64]], unresolved: set[int]) -> list[Gap]:
+    """Failed stretches and unresolved jumps between runs, and at the range ends."""
+    gaps: list[Gap] = []
+    mu = grid.mu
+    if not runs:
+        reasons = sorted({failure_reason(int(s)) or "non-finite end point" for s in grid.status})
+        return [Gap((float(mu[0]), float(mu[-1])), "; ".join(reasons))]
+    edges = [(-1, int(runs[0][0]))]
+    edges += [(int(r0[-1]), int(r1[0])) for r0, r1 in itertools.pairwise(runs)]
+    edges.append((int(runs[-1][-1]), mu.size))
+    for left, right in edges:
+        inside = range(left + 1, right)
+        lo = float(mu[left]) if left >= 0 else float(mu[0])
+        hi = float(mu[right]) if right < mu.size else float(mu[-1])
+        if inside:
+            reasons = sorted({failure_reason(int(grid.status[i])) or "non-finite end point" for i in inside})
+            gaps.append(Gap((lo, hi), "; ".join(reasons)))
+        elif left in unresolved:
+            gaps.append(Gap((lo, hi), "θ(t₁) jumps along the start fiber faster than the grid can resolve"))
+    return gaps
