@@ -92,6 +92,7 @@ def local_record(comparison: LocalVersusGlobal, cost: str) -> dict[str, Any]:
         "gain": run.gain,
         "home": None if run.home is None else run.home.tolist(),
         "cost": cost,
+        "weighted": run.weighted,
         "rtol": run.rtol,
         "elapsed_s": run.elapsed_s,
     }
@@ -110,7 +111,8 @@ def run_local(args: argparse.Namespace) -> int:
         return 0
     run, glob = comparison.local, comparison.global_
     print(problem.describe())
-    label = "y = 0 (pseudoinverse)" if run.gradient == "none" else f"y = ∇H ({run.gradient}), α = {run.gain:g}"
+    inverse = "J_M⁺ = M⁻¹Jᵀ(JM⁻¹Jᵀ)⁻¹" if run.weighted else "J⁺"
+    label = f"y = 0 ({inverse})" if run.gradient == "none" else f"{inverse}, y = ∇H ({run.gradient}), α = {run.gain:g}"
     print(f"local scheme eq. (18), {label}; global solution μ_f = {glob.mu_f.tolist()} ({glob.search_status})\n")
     rows = [
         (c.k, c.drift, c.cost_velocity, c.cost_kinetic, glob.drift[i], glob.drift_continued[i]) for i, c in enumerate(run.cycles)

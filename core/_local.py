@@ -12,6 +12,12 @@ offered criteria H are
   M_m of section 4), so −α P ∇H = +α P ∇w raises w for α > 0;
 * ``home``: H = ½‖θ − θ_home‖², a posture pulled towards θ_home.
 
+For the kinetic-energy cost the local scheme uses the inertia-weighted
+pseudoinverse of eq. (9), J_M⁺ = M⁻¹Jᵀ(JM⁻¹Jᵀ)⁻¹, i.e.
+θ̇ = J_M⁺ẋ − α(I − J_M⁺J)M⁻¹∇H: with y = 0 it minimises ½θ̇ᵀMθ̇ at every instant,
+the local counterpart of the global kinetic-energy solution (``weighted=False``
+keeps the plain J⁺ of eq. 18).
+
 Nothing in eq. (18) makes θ periodic: after each cycle the arm is back on the start
 fiber f⁻¹(x(t₀)) but generally elsewhere on it. The drift ‖θ(k t₁) − θ(t₀)‖ per
 cycle k measures that; the global solution of eqs. (11)/(10) with θ(t₁) = θ(t₀) is
@@ -130,6 +136,8 @@ class LocalRun:
     """Sample times over all K cycles, shape (T,)."""
     theta: FloatArray
     """θ(t) at ``t``, shape (T, n) (for plots)."""
+    weighted: bool
+    """Whether J_M⁺ (inertia-weighted, eq. 9) replaced J⁺."""
     rtol: float
     """rtol = atol of the integration."""
     elapsed_s: float
@@ -147,16 +155,22 @@ def _rate(
     problem: Problem,
     grad_h: Callable[[FloatArray, FloatArray], FloatArray],
     gain: float,
+    weighted: bool,
 ) -> tuple[FloatArray, FloatArray]:
-    """θ̇ of eq. (18) and M(θ) at time t."""
+    """θ̇ of eq. (18) (or its inertia-weighted form) and M(θ) at time t."""
     lengths = problem.arm.lengths
     Ji = point_jacobians(theta, lengths)
     J = Ji[-1]
-    pinv = J.T @ np.linalg.inv(J @ J.T)  # J⁺ = Jᵀ(JJᵀ)⁻¹
+    M = np.einsum("i,iaj,iak->jk", problem.arm.masses, Ji, Ji)
     y = grad_h(theta, lengths)
+    if weighted:
+        Minv_JT = np.linalg.solve(M, J.T)
+        pinv = Minv_JT @ np.linalg.inv(J @ Minv_JT)  # J_M⁺ = M⁻¹Jᵀ(JM⁻¹Jᵀ)⁻¹ (eq. 9)
+        y = np.linalg.solve(M, y)  # the gradient in the metric M
+    else:
+        pinv = J.T @ np.linalg.inv(J @ J.T)  # J⁺ = Jᵀ(JJᵀ)⁻¹
     null_term = y - pinv @ (J @ y)  # (I − J⁺J)∇H
     theta_dot = pinv @ problem.task.velocity(t) - gain * null_term  # eq. (18)
-    M = np.einsum("i,iaj,iak->jk", problem.arm.masses, Ji, Ji)
     return theta_dot, M
 
 
@@ -169,18 +183,21 @@ def local_scheme(
     home: ArrayLike | None = None,
     rtol: float = LOCAL_RTOL,
     samples_per_cycle: int = 101,
+    weighted: bool | None = None,
     progress: Callable[[float], None] | None = None,
 ) -> LocalRun:
     """Run eq. (18) for ``cycles`` periods from ``problem.theta0``.
 
     Args:
-        problem: Arm, task and θ(t₀) (its cost is not used: both costs are reported).
+        problem: Arm, task, θ(t₀) and cost (which picks J⁺ or J_M⁺; both costs are reported).
         cycles: Number of cycles K ≥ 1.
         gradient: ``"none"`` (y = 0, pure pseudoinverse), ``"manipulability"`` or ``"home"``.
         gain: α ≥ 0 of eq. (18).
         home: θ_home for ``"home"`` (default θ(t₀)).
         rtol: rtol = atol of DOP853.
         samples_per_cycle: Samples of θ(t) kept per cycle (for plots), ≥ 2.
+        weighted: Use J_M⁺ (inertia-weighted) instead of J⁺; default: whether the
+            problem's cost is the kinetic energy.
         progress: Told the fraction of cycles done.
     """
     require(int(cycles) == cycles and cycles >= 1, f"cycles must be a positive integer, got {cycles}")
@@ -198,11 +215,12 @@ def local_scheme(
         require(home is None, f"θ_home is only used by the home criterion, not by {gradient!r}")
     grad_h = criterion_gradient(gradient, home=home_arr)
     alpha = 0.0 if gradient == "none" else float(gain)
+    use_inertia = problem.kinetic if weighted is None else bool(weighted)
     period = problem.task.t1 - problem.task.t0
 
     def rhs(t: float, y: FloatArray) -> FloatArray:
         theta = y[:n]
-        theta_dot, M = _rate(t, theta, problem, grad_h, alpha)
+        theta_dot, M = _rate(t, theta, problem, grad_h, alpha, use_inertia)
         return np.concatenate([theta_dot, [0.5 * theta_dot @ theta_dot, 0.5 * theta_dot @ M @ theta_dot]])
 
     tic = time.perf_counter()
@@ -242,6 +260,7 @@ def local_scheme(
         cycles=tuple(out),
         t=np.concatenate(ts),
         theta=np.vstack(thetas),
+        weighted=use_inertia,
         rtol=float(rtol),
         elapsed_s=time.perf_counter() - tic,
     )

@@ -102,6 +102,23 @@ def test_gradient_variants_differ_from_the_pseudoinverse(problem_ab: Problem, ps
     np.testing.assert_allclose(home.home, problem_ab.theta0)
 
 
+def test_kinetic_cost_uses_the_inertia_weighted_pseudoinverse(problem_ab: Problem, problem_ab_kinetic: Problem) -> None:
+    from core._local import _rate, criterion_gradient
+
+    grad_h = criterion_gradient("none")
+    plain, M = _rate(0.0, problem_ab.theta0, problem_ab, grad_h, 0.0, False)
+    weighted, _ = _rate(0.0, problem_ab.theta0, problem_ab, grad_h, 0.0, True)
+    J = problem_ab.arm.jacobian(problem_ab.theta0)
+    np.testing.assert_allclose(J @ weighted, J @ plain, atol=1e-12)  # both track ẋ(t₀)
+    assert weighted @ M @ weighted < plain @ M @ plain  # J_M⁺ẋ has the least kinetic energy
+    assert plain @ plain < weighted @ weighted  # J⁺ẋ the least ‖θ̇‖
+    run = local_scheme(problem_ab_kinetic, 1, samples_per_cycle=2)
+    assert run.weighted
+    # measured: the instantaneous kinetic-energy minimiser walks 3.37 rad along the fiber in one cycle
+    assert run.cycles[0].drift == pytest.approx(3.368, abs=2e-3)
+    assert run.cycles[0].tip_error < 1e-11
+
+
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
