@@ -47,8 +47,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import brentq, minimize_scalar
 
+from ._catalog import catalog
 from ._errors import RedundancyError, require
 from ._fiber import fiber_coordinate, start_on_fiber
+from ._homotopy import homotopy_class
 from ._problem import Problem
 from ._search import search
 from ._shoot import Shot, shoot_many, trajectory
@@ -227,9 +229,6 @@ def class_solution(problem: Problem, klass: int, *, samples: int = SEED_SAMPLES)
     E(μ) over that range are refined by Gauss–Newton (which may end just outside the
     range, where e.g. classes ±3 of Task 1 lie) and labelled by :func:`homotopy_class`.
     """
-    from ._catalog import catalog  # imported late: written alongside this module
-    from ._homotopy import homotopy_class
-
     require(int(klass) == klass, f"the homotopy class must be an integer, got {klass}")
     if klass == 0:
         result = search(problem, 0.0, method="newton", tol=SEARCH_TOL, max_iter=40)
@@ -388,8 +387,6 @@ def optimize_start(
         RedundancyError: For n ≠ 3, a start fiber that is not one closed curve, no
             class-K solution at the given start, or no minimum of r along the scan.
     """
-    from ._homotopy import homotopy_class  # imported late: written alongside this module
-
     require(problem.arm.n == 3, f"optimising the start along its fiber needs 3 links, got {problem.arm.n}")
     tic = time.perf_counter()
     seed = class_solution(problem, klass)
