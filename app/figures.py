@@ -144,6 +144,7 @@ def sweep_figure(
     mu0: float | None = None,
     solutions: Sequence[Solution] = (),
     selected: str | None = None,
+    search_mu_f: float | None = None,
     request: int | None = None,
 ) -> go.Figure:
     """E(μ) and r(μ) over [−M_m, M_m] (the paper's Fig. 2), E above and r below.
@@ -158,6 +159,7 @@ def sweep_figure(
         mu0: The search's initial μ₀, drawn as a dashed vertical line.
         solutions: Found solutions, marked at (μ_f, E) and (μ_f, r) in their class colour.
         selected: Label of the solution drawn larger.
+        search_mu_f: μ_f of the last search (stored in ``layout.meta`` only).
         request: Serial number of the request this answers (stored in ``layout.meta``).
     """
     mu = sweep.mu
@@ -243,7 +245,10 @@ def sweep_figure(
         f"E(μ) and r(μ) on [−M_m, M_m], M_m={problem.manipulability:.3g}, {len(mu)} samples"
         f"{f', {n_failed} failed' if n_failed else ''}<br><span style='font-size:10px'>{describe_inputs(problem)}</span>"
     )
-    meta = _meta("sweep", problem, samples=len(mu), failed=n_failed, request=request, mu0=mu0)
+    meta = _meta(
+        "sweep", problem, samples=len(mu), failed=n_failed, request=request, mu0=mu0, search_mu_f=search_mu_f,
+        solutions=[{"label": s.label, "mu": s.mu, "class": s.homotopy_class} for s in solutions],
+    )
     return _layout(fig, title, meta, legend_y=-0.16)
 
 

@@ -127,9 +127,8 @@ def serve(*, host: str = "127.0.0.1", port: int = 8080) -> int:
     print(f"redundancy-lab dashboard: {dash.url}", flush=True)
     if host in ("0.0.0.0", "::"):
         print("  (listening on all interfaces: reachable from other machines)", flush=True)
-    status = WARMUP.status()
-    if not status.done:
-        print("  compiling the solver in the background (first run only: may take 10–30 s)", flush=True)
+    if not WARMUP.wait(1.0):
+        print("  compiling the solver in the background (first run only: 10–30 s; the page shows progress)", flush=True)
     try:
         while True:
             time.sleep(3600)

@@ -593,8 +593,10 @@ class Session:
         if state.sweep is None or state.problem is None:
             return
         mu0 = state.search_params.mu0 if state.last_search is not None else None
+        mu_f = None if state.last_search is None else float(state.last_search.mu_f[0])
         fig = figures.sweep_figure(
-            state.sweep, state.problem, mu0=mu0, solutions=self._solutions(state), selected=state.selected, request=state.request
+            state.sweep, state.problem, mu0=mu0, solutions=self._solutions(state), selected=state.selected, search_mu_f=mu_f,
+            request=state.request,
         )
         self._set_figure("sweep", self.plots.sweep, fig)
 

@@ -1,0 +1,119 @@
+"""The dashboard in a real headless Chromium: what a user sees and does.
+
+Run with ``pytest tests/browser`` (marked ``browser``). Each test opens its own tab
+on one in-process server.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import time
+import urllib.request
+from typing import Any
+
+from app import cli, figures
+
+from .helpers import click_button, meta, open_dashboard, open_folder, pixel_counts, set_number, tip_position, wait_meta
+
+
+def test_page_shows_arm_circle_and_both_plots(page: Any, dashboard: Any) -> None:
+    sweep = meta(page, "sweep")
+    assert sweep["R"] == 1.0 and sweep["C"] == 6.0 and sweep["samples"] >= 1000
+    first = page.evaluate("() => document.querySelector('.js-plotly-plot').layout.meta.kind")
+    assert first == "sweep"
+    canvas = page.locator("canvas").first.bounding_box()
+    shot = page.screenshot(clip=canvas)
+    klass = sweep["solutions"][0]["class"]
+    r, g, b = figures.class_rgb(klass)
+    counts = pixel_counts(page, shot, {"circle": (30, 30, 30, 30), "arm": (r, g, b, 45), "joints": (60, 60, 60, 25)})
+    assert counts["circle"] > 150, counts
+    assert counts["arm"] > 300, counts
+    assert counts["joints"] > 50, counts
+    for kind, ink in (("sweep", (34, 34, 34, 40)), ("phase", (154, 160, 166, 30))):
+        box = page.evaluate(
+            f"() => {{ const r = window.__plot('{kind}').getBoundingClientRect(); return [r.x, r.y, r.width, r.height]; }}"
+        )
+        png = page.screenshot(clip={"x": box[0], "y": box[1], "width": box[2], "height": min(box[3], 800 - box[1])})
+        counts = pixel_counts(page, png, {"ink": ink})
+        assert counts["ink"] > 300, (kind, counts)
+
+
+def test_typing_r_updates_e_of_mu(page: Any) -> None:
+    before = page.evaluate("() => JSON.stringify(window.__plot('sweep').data[0].y)")
+    set_number(page, "R", 1.2)
+    m = wait_meta(page, "sweep", "m.R === 1.2 && m.valid === true")
+    after = page.evaluate("() => JSON.stringify(window.__plot('sweep').data[0].y)")
+    assert m["samples"] >= 1000
+    assert before != after
+    phase = wait_meta(page, "phase", "m.R === 1.2")
+    assert phase["valid"] is True
+
+
+def test_search_button_gives_the_clis_mu_f(page: Any) -> None:
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):  # `redundancy-lab solve --json --mu0 5`, in-process (the kernel is compiled)
+        assert cli.main(["solve", "--json", "--mu0", "5"]) == 0
+    expected = json.loads(out.getvalue())["mu_f"][0]
+    set_number(page, "μ₀", 5)
+    wait_meta(page, "sweep", "m.mu0 === 0")  # the start-up search
+    click_button(page, "Search from μ₀")
+    m = wait_meta(page, "sweep", "m.mu0 === 5 && m.search_mu_f !== null && Math.abs(m.search_mu_f - 4.88) < 0.01")
+    assert abs(m["search_mu_f"] - expected) < 1e-9
+    assert "4.88272" in page.get_by_text("μ_f =").first.inner_text()
+
+
+def test_playback_moves_the_arm(page: Any) -> None:
+    start = tip_position(page)
+    click_button(page, "Play")
+    time.sleep(1.5)
+    moved = tip_position(page)
+    time.sleep(0.5)
+    moved_again = tip_position(page)
+    click_button(page, "Pause")
+    assert abs(moved[0] - start[0]) + abs(moved[1] - start[1]) > 0.05
+    assert moved_again != moved
+    # The tip stays on the task circle (R = 1 about (6, 0)).
+    assert abs(((moved[0] - 6.0) ** 2 + moved[1] ** 2) ** 0.5 - 1.0) < 0.02
+
+
+def test_two_tabs_stay_independent(page: Any, browser: Any, dashboard: Any) -> None:
+    other_context = browser.new_context(viewport={"width": 1280, "height": 800})
+    other = other_context.new_page()
+    try:
+        open_dashboard(other, dashboard.url)
+        set_number(page, "R", 0.8)
+        wait_meta(page, "sweep", "m.R === 0.8")
+        set_number(other, "C", 5.5)
+        wait_meta(other, "sweep", "m.C === 5.5")
+        time.sleep(0.5)
+        assert meta(other, "sweep")["R"] == 1.0
+        assert meta(page, "sweep")["C"] == 6.0 and meta(page, "sweep")["R"] == 0.8
+        assert len(dashboard.sessions) >= 2
+    finally:
+        other_context.close()
+
+
+def test_unreachable_circle_shows_its_message_and_the_server_keeps_serving(page: Any, dashboard: Any) -> None:
+    set_number(page, "R", 3)
+    m = wait_meta(page, "sweep", "m.valid === false")
+    assert "leaves the workspace" in m["message"]
+    assert page.get_by_text("Invalid input").first.is_visible()
+    assert wait_meta(page, "phase", "m.valid === false")["valid"] is False
+    with urllib.request.urlopen(dashboard.url, timeout=10) as resp:
+        assert resp.status == 200
+    set_number(page, "R", 1)
+    assert wait_meta(page, "sweep", "m.valid === true && m.R === 1")["valid"] is True
+
+
+def test_export_downloads_a_valid_session_json(page: Any) -> None:
+    open_folder(page, "Export")
+    with page.expect_download(timeout=20_000) as info:
+        click_button(page, "Session JSON")
+    path = info.value.path()
+    with open(path, encoding="utf-8") as fh:
+        doc = json.load(fh)
+    assert doc["format"] == "redundancy-lab-session" and doc["version"] == 1
+    assert doc["inputs"]["radius"] == 1.0 and doc["solutions"][0]["label"] == "S1"
+    assert abs(doc["solutions"][0]["mu_f"][0] - (-0.0345)) < 1e-4
