@@ -1,0 +1,497 @@
+"""Topological lifting (the paper's Steps 1–2) and continuation of a class along the start fiber.
+
+Lift. The paper reuses the μ₀ that found a solution at one start configuration to
+search at another start of the same task (its A → C): :func:`lift` runs the search
+at both starts from the same μ₀, labels both solutions with their homotopy class and
+says whether they agree. It also *continues* the source solution along the start
+fiber to the target (:func:`continue_class`), which is the lift in the topological
+sense, so the two answers can be compared.
+
+Continuation. The start configurations of a task form the start fiber f⁻¹(x(t₀)),
+a closed curve parameterised by the fiber coordinate s (:mod:`core._fiber`). A
+periodic solution of class K at s₀ is followed as s runs once round the fiber
+(s₀ → s₀ ± 2π): each step predicts μ by the secant through the last two points,
+then corrects it by Newton's method on the fiber offset δ(μ) = wrap(s₁ − s)
+(θ(t₁) lies on the start fiber, and δ = 0 is periodicity), with dδ/dμ from a batch
+of three shots; the class of every new point is recomputed from its trajectory
+(:func:`core._homotopy.homotopy_class`) and must stay K. A step that fails is
+halved; when the step cannot be made small enough the continuation stops and says
+where and why (e.g. a fold, where dδ/dμ → 0 and the solution meets another one).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ._arm import as_finite_vector
+from ._errors import RedundancyError, require
+from ._fiber import fiber_coordinate, start_on_fiber
+from ._homotopy import HomotopyClass, homotopy_class
+from ._problem import Problem
+from ._search import METHODS, search
+from ._shoot import Cancelled, shoot_many
+
+FloatArray = NDArray[np.float64]
+TWO_PI = 2.0 * math.pi
+
+CORRECTOR_TOLERANCE = 1e-10
+"""E = Σ|θ(t₁) − θ(t₀)| each continuation point reaches."""
+MAX_NEWTON = 12
+"""Newton iterations of one corrector."""
+MAX_HALVINGS = 10
+"""The continuation gives up when a step of (nominal step)/2^MAX_HALVINGS fails."""
+
+
+@dataclasses.dataclass(frozen=True)
+class ContinuationPoint:
+    """One periodic solution on the continuation path."""
+
+    s: float
+    """Fiber coordinate of the start (unwrapped along the path: s₀ … s₀ ± 2π)."""
+    theta0: FloatArray
+    """Start configuration θ(t₀) at s, shape (3,)."""
+    mu_f: float
+    """μ_f of θ̇(t₀) = J⁺ẋ(t₀) − μ_f Z (eq. 17) at that start."""
+    E: float
+    """Σ|θ(t₁) − θ(t₀)|."""
+    r: float
+    """Cost r = ∫p dt (eq. 1)."""
+    velocity_mismatch: float
+    """‖θ̇(t₁) − θ̇(t₀)‖."""
+    min_singular_value: float
+    """Smallest σ_min(J) along the solution."""
+    homotopy_class: int | None
+    """Class of this solution (recomputed from its trajectory)."""
+    mismatch_along_fiber: float
+    """(θ̇(t₁) − θ̇(t₀))·t̂, t̂ the unit tangent of the start fiber towards increasing s (signed; the whole
+    mismatch lies along the fiber, since J(θ₀)θ̇ = ẋ(t₀) at both ends)."""
+    dr_ds: float
+    """(θ̇(t₁) − θ̇(t₀))ᵀ M(θ₀) dθ₀/ds: the first variation of r along the fiber (zero where θ̇ is periodic too)."""
+    slope: float
+    """dδ/dμ at μ_f: zero at a fold, where the solution meets another one."""
+    newton_iterations: int
+    """Corrector iterations used."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Continuation:
+    """A class followed along the start fiber."""
+
+    homotopy_class: int | None
+    """The class followed (that of the seed)."""
+    points: tuple[ContinuationPoint, ...]
+    """The path, starting with the seed."""
+    s_range: tuple[float, float]
+    """Requested span of s (s₀ to s₀ ± 2π for a full turn)."""
+    complete: bool
+    """Whether the path reached the end of ``s_range``."""
+    closes: bool | None
+    """After a full turn: whether μ_f came back to the seed's (None if the turn is not complete or not full)."""
+    failure: str | None
+    """Where and why the continuation stopped early (None if it did not)."""
+    shots: int
+    """Integrations used (trajectories for the class labels not counted)."""
+    step_times: FloatArray
+    """Wall time of every accepted step, s, shape (len(points) − 1,)."""
+    elapsed_s: float
+    """Wall time of the whole continuation."""
+
+    @property
+    def s(self) -> FloatArray:
+        """Fiber coordinates of the points, shape (P,)."""
+        return np.array([p.s for p in self.points])
+
+    @property
+    def mu_f(self) -> FloatArray:
+        """μ_f(s), shape (P,)."""
+        return np.array([p.mu_f for p in self.points])
+
+    @property
+    def r(self) -> FloatArray:
+        """r(s), shape (P,)."""
+        return np.array([p.r for p in self.points])
+
+    @property
+    def velocity_mismatch(self) -> FloatArray:
+        """‖θ̇(t₁) − θ̇(t₀)‖ as a function of s, shape (P,)."""
+        return np.array([p.velocity_mismatch for p in self.points])
+
+    @property
+    def dr_ds(self) -> FloatArray:
+        """dr/ds from the first variation (θ̇(t₁) − θ̇(t₀))ᵀ M dθ₀/ds, shape (P,)."""
+        return np.array([p.dr_ds for p in self.points])
+
+    def periodic_velocity_points(self) -> FloatArray:
+        """s where the signed mismatch along the fiber changes sign (linear interpolation between points).
+
+        There θ̇(t₁) = θ̇(t₀) as well, and r(s) is stationary: candidates for the truly
+        periodic optimum of the class.
+        """
+        s = self.s
+        m = np.array([p.mismatch_along_fiber for p in self.points])
+        idx = np.flatnonzero(m[:-1] * m[1:] < 0)
+        return s[idx] - m[idx] * (s[idx + 1] - s[idx]) / (m[idx + 1] - m[idx])
+
+
+@dataclasses.dataclass(frozen=True)
+class LiftEnd:
+    """The search from μ₀ at one start configuration."""
+
+    theta0: FloatArray
+    """Start configuration θ(t₀), shape (3,)."""
+    s: float | None
+    """Its fiber coordinate (None if it has none)."""
+    mu_f: float
+    """Where the search ended."""
+    status: str
+    """Search status: converged, stalled, max_iter or failed."""
+    message: str
+    """Why the search stopped."""
+    E: float
+    """Σ|θ(t₁) − θ(t₀)| at μ_f."""
+    r: float
+    """Cost r at μ_f."""
+    velocity_mismatch: float
+    """‖θ̇(t₁) − θ̇(t₀)‖ at μ_f."""
+    homotopy_class: HomotopyClass
+    """Class of the solution (value None with the reason if it does not close)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Lift:
+    """The paper's topological lifting: the same μ₀ at two start configurations."""
+
+    mu0: float
+    """The initial value μ₀ used at both starts (Step 2)."""
+    method: str
+    """Search method (``paper``: eqs. 21–22)."""
+    source: LiftEnd
+    """The search at the source start (Step 1)."""
+    target: LiftEnd
+    """The search at the target start (Step 2)."""
+    agree: bool | None
+    """Whether both classes were computed and are equal (None if one is missing)."""
+    continued: Continuation | None
+    """The source solution continued along the start fiber to the target (the lift proper)."""
+    continued_agrees: bool | None
+    """Whether the continuation ends on the target's solution (same μ_f to 1e-6; None if either is missing)."""
+
+
+def _start_s(problem: Problem) -> float:
+    return fiber_coordinate(problem.arm, problem.task, problem.theta0)
+
+
+def _wrap(a: FloatArray | float) -> FloatArray:
+    return (np.asarray(a, dtype=float) + math.pi) % TWO_PI - math.pi
+
+
+class _Corrector:
+    """Newton's method on δ(μ) at one start configuration."""
+
+    def __init__(self, problem: Problem, s: float) -> None:
+        self.problem = problem
+        self.s = s
+        self.shots = 0
+
+    def offsets(self, mus: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """(δ, E) of a batch of μ; NaN where a shot failed."""
+        from ._fiber import fiber_coordinates
+
+        shots = shoot_many(self.problem, mus[:, None])
+        self.shots += len(shots)
+        s1 = fiber_coordinates(self.problem.arm, self.problem.task.start_point, shots.theta1)
+        return _wrap(s1 - self.s), shots.E
+
+    def solve(self, mu: float, tol: float) -> tuple[float, float, float, int, str | None]:
+        """(μ, E, dδ/dμ, iterations, failure reason)."""
+        slope = math.nan
+        for k in range(1, MAX_NEWTON + 1):
+            h = 1e-7 * (1.0 + abs(mu))
+            delta, closure = self.offsets(np.array([mu, mu - h, mu + h]))
+            if not np.all(np.isfinite(delta)):
+                return mu, math.nan, slope, k, f"a shot near μ = {mu:.9g} failed"
+            if closure[0] < tol:
+                slope = float(_wrap(delta[2] - delta[1])) / (2 * h)
+                return mu, float(closure[0]), slope, k, None
+            slope = float(_wrap(delta[2] - delta[1])) / (2 * h)
+            if slope == 0.0 or not math.isfinite(slope):
+                return mu, float(closure[0]), slope, k, f"dδ/dμ = 0 at μ = {mu:.9g} (a fold)"
+            mu = mu - float(delta[0]) / slope
+        delta, closure = self.offsets(np.array([mu]))
+        if math.isfinite(closure[0]) and closure[0] < tol:
+            return mu, float(closure[0]), slope, MAX_NEWTON, None
+        return mu, float(closure[0]), slope, MAX_NEWTON, f"Newton did not reach E < {tol:g} (E = {closure[0]:.3g})"
+
+
+def fiber_tangent(problem: Problem, s: float) -> FloatArray:
+    """dθ₀/ds of the start fiber at s (central difference of the analytic parameterisation), shape (3,)."""
+    h = 1e-5
+    ahead = start_on_fiber(problem.arm, problem.task, s + h)
+    behind = start_on_fiber(problem.arm, problem.task, s - h)
+    return (ahead - behind) / (2 * h)
+
+
+def _point(problem: Problem, s: float, mu: float, closure: float, slope: float, iterations: int) -> ContinuationPoint:
+    one = shoot_many(problem, np.array([[mu]]))
+    mismatch = one.theta_dot1[0] - problem.theta_dot0(mu)
+    tangent = fiber_tangent(problem, s)
+    M = problem.arm.inertia(problem.theta0) if problem.kinetic else np.eye(problem.arm.n)
+    return ContinuationPoint(
+        s=s,
+        theta0=problem.theta0.copy(),
+        mu_f=mu,
+        E=closure,
+        r=float(one.r[0]),
+        velocity_mismatch=float(one.velocity_mismatch[0]),
+        min_singular_value=float(one.min_singular_value[0]),
+        homotopy_class=homotopy_class(problem, mu).value,
+        mismatch_along_fiber=float(mismatch @ tangent) / float(np.linalg.norm(tangent)),
+        dr_ds=float(mismatch @ M @ tangent),
+        slope=slope,
+        newton_iterations=iterations,
+    )
+
+
+def seed_solution(
+    problem: Problem, *, mu0: float | None = None, klass: int | None = None, tol: float = CORRECTOR_TOLERANCE
+) -> tuple[float, int | None]:
+    """μ_f and class of the solution to follow: from ``mu0`` (Gauss–Newton) or the cheapest of class ``klass`` in the catalog.
+
+    Raises:
+        RedundancyError: If neither or both are given, the search does not close, or
+            the catalog over [−M_m, M_m] (then 3× wider) has no solution of that class.
+    """
+    require((mu0 is None) != (klass is None), "give either μ₀ or a homotopy class to follow, not both or neither")
+    if mu0 is not None:
+        require(math.isfinite(mu0), f"μ₀ must be finite, got {mu0}")
+        result = search(problem, mu0, method="newton", tol=tol, max_iter=60)
+        require(
+            result.shot.E < 1e-8,
+            f"the search from μ₀ = {mu0:g} does not close the cycle ({result.message}); try another μ₀ or --class",
+        )
+        mu = float(result.mu_f[0])
+        return mu, homotopy_class(problem, mu).value
+    from ._catalog import catalog
+
+    m = problem.manipulability
+    for width in (m, 3.0 * m):
+        listing = catalog(problem, mu_min=-width, mu_max=width, tol=tol)
+        found = listing.by_class(int(klass))  # type: ignore[arg-type]
+        if found:
+            best = min(found, key=lambda sol: sol.r)
+            return best.mu_f, best.homotopy_class
+    raise RedundancyError(f"no periodic solution of class {klass} with |μ| ≤ {3.0 * m:.4g} at this start configuration")
+
+
+def continue_class(
+    problem: Problem,
+    *,
+    mu0: float | None = None,
+    klass: int | None = None,
+    steps: int = 72,
+    turns: float = 1.0,
+    tol: float = CORRECTOR_TOLERANCE,
+    should_stop: Callable[[], bool] | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> Continuation:
+    """Follow a periodic solution's class along the start fiber.
+
+    Args:
+        problem: The problem at the first start configuration (3 links).
+        mu0: Start the path at the solution found from this μ₀ (Gauss–Newton) ...
+        klass: ... or at the cheapest solution of this homotopy class (catalog).
+        steps: Number of equal steps in s (at least 1); a failed step is halved.
+        turns: How far to go round the fiber (1 = once, s₀ → s₀ + 2π; negative
+            goes the other way).
+        tol: E each point reaches.
+        should_stop: Polled between steps; True raises :class:`Cancelled`.
+        progress: Told the fraction done.
+
+    Returns:
+        The path (never raises once seeded): ``failure`` says where and why it
+        stopped early.
+    """
+    tic = time.perf_counter()
+    require(problem.arm.n == 3, f"continuation along the fiber is implemented for 3 links, got {problem.arm.n}")
+    require(int(steps) == steps and steps >= 1, f"steps must be a positive integer, got {steps}")
+    require(math.isfinite(turns) and turns != 0.0, f"turns must be a non-zero number, got {turns}")
+    s0 = _start_s(problem)
+    mu, klass_value = seed_solution(problem, mu0=mu0, klass=klass, tol=tol)
+    return _follow(problem, s0, s0 + TWO_PI * turns, mu, klass_value, int(steps), tol, should_stop, progress, tic,
+                   full_turn=abs(abs(turns) - 1.0) < 1e-12)
+
+
+def _follow(
+    problem: Problem,
+    s_start: float,
+    s_end: float,
+    mu: float,
+    klass: int | None,
+    steps: int,
+    tol: float,
+    should_stop: Callable[[], bool] | None,
+    progress: Callable[[float], None] | None,
+    tic: float,
+    *,
+    full_turn: bool,
+) -> Continuation:
+    first = _Corrector(problem, s_start)
+    mu, closure, slope, iters, why = first.solve(mu, tol)
+    shots = first.shots
+    if why is not None:
+        raise RedundancyError(f"the seed at s = {s_start:.6g} does not close: {why}")
+    points = [_point(problem, s_start, mu, closure, slope, iters)]
+    shots += 1
+    nominal = (s_end - s_start) / steps
+    h = nominal
+    step_times: list[float] = []
+    failure: str | None = None
+    prev: ContinuationPoint | None = None
+    while abs(s_end - points[-1].s) > 1e-12 * (1.0 + abs(s_end)):
+        if should_stop is not None and should_stop():
+            raise Cancelled("continuation cancelled")
+        step_tic = time.perf_counter()
+        here = points[-1]
+        halvings = 0
+        last_reason = ""
+        while True:
+            remaining = s_end - here.s
+            h = math.copysign(min(abs(h), abs(remaining)), remaining)
+            s_new = here.s + h
+            guess = here.mu_f
+            if prev is not None:  # secant predictor through the last two points
+                guess += (here.mu_f - prev.mu_f) / (here.s - prev.s) * h
+            try:
+                at = problem.with_start(start_on_fiber(problem.arm, problem.task, s_new))
+                corrector = _Corrector(at, float(_wrap(s_new)))
+                mu_new, closure, slope, iters, why = corrector.solve(guess, tol)
+                shots += corrector.shots
+                if why is None:
+                    point = _point(at, s_new, mu_new, closure, slope, iters)
+                    shots += 1
+                    if klass is None or point.homotopy_class == klass:
+                        break
+                    why = f"the corrector landed on class {point.homotopy_class} instead of {klass} (μ = {mu_new:.9g})"
+                last_reason = why
+            except RedundancyError as exc:
+                last_reason = f"no valid start configuration at s = {s_new:.6g}: {exc}"
+            halvings += 1
+            if abs(h) <= abs(nominal) * 0.5**MAX_HALVINGS:
+                failure = (
+                    f"stopped at s = {here.s:.6g} (μ_f = {here.mu_f:.9g}, dδ/dμ = {here.slope:.3g}): no step down to "
+                    f"{abs(h):.3g} in s succeeds; last attempt: {last_reason}"
+                )
+                if abs(here.slope) < 1e-2 * max(1e-12, abs(points[0].slope)):
+                    failure += " — dδ/dμ is near zero: a fold, where this solution meets another of the same class"
+                break
+            h *= 0.5
+        if failure is not None:
+            break
+        prev, here = here, point
+        points.append(point)
+        step_times.append(time.perf_counter() - step_tic)
+        if halvings == 0 and abs(h) < abs(nominal):
+            h = math.copysign(min(abs(nominal), 2.0 * abs(h)), nominal)
+        if progress is not None:
+            progress(min(1.0, abs(point.s - s_start) / abs(s_end - s_start)))
+    complete = failure is None
+    closes: bool | None = None
+    if complete and full_turn:
+        closes = abs(points[-1].mu_f - points[0].mu_f) < 1e-6 * (1.0 + abs(points[0].mu_f))
+    return Continuation(
+        homotopy_class=klass,
+        points=tuple(points),
+        s_range=(s_start, s_end),
+        complete=complete,
+        closes=closes,
+        failure=failure,
+        shots=shots,
+        step_times=np.array(step_times),
+        elapsed_s=time.perf_counter() - tic,
+    )
+
+
+def continue_to(
+    problem: Problem, mu: float, s_target: float, *, steps: int = 24, tol: float = CORRECTOR_TOLERANCE
+) -> Continuation:
+    """Continue the solution at μ (of ``problem``) along the shorter arc of the start fiber to ``s_target``."""
+    s0 = _start_s(problem)
+    s_end = s0 + float(_wrap(s_target - s0))
+    klass = homotopy_class(problem, mu).value
+    return _follow(problem, s0, s_end, mu, klass, steps, tol, None, None, time.perf_counter(), full_turn=False)
+
+
+def _lift_end(problem: Problem, mu0: float, method: str, sigma: float, tol: float, max_iter: int) -> LiftEnd:
+    result = search(problem, mu0, sigma=sigma, tol=tol, max_iter=max_iter, method=method)
+    try:
+        s: float | None = _start_s(problem)
+    except RedundancyError:
+        s = None
+    return LiftEnd(
+        theta0=problem.theta0.copy(),
+        s=s,
+        mu_f=float(result.mu_f[0]),
+        status=result.status,
+        message=result.message,
+        E=result.shot.E,
+        r=result.shot.r,
+        velocity_mismatch=result.shot.velocity_mismatch,
+        homotopy_class=homotopy_class(problem, result.shot, tolerance=max(1e-6, 10 * tol)),
+    )
+
+
+def lift(
+    problem: Problem,
+    mu0: float,
+    target_theta0: ArrayLike,
+    *,
+    method: str = "paper",
+    sigma: float = 0.5,
+    tol: float = 1e-10,
+    max_iter: int = 400,
+    continuation_steps: int = 24,
+) -> Lift:
+    """The paper's Steps 1–2: search from μ₀ at ``problem``'s start, then from the same μ₀ at ``target_theta0``.
+
+    Args:
+        problem: The source problem (its θ(t₀) is the source start).
+        mu0: The initial value μ₀ used at both starts.
+        target_theta0: The target start configuration (same arm, task and cost).
+        method: ``paper`` (eqs. 21–22) or ``newton``.
+        sigma: σ of eq. (22).
+        tol: Search tolerance on E.
+        max_iter: Search iteration limit.
+        continuation_steps: Steps of the continuation from source to target along the
+            start fiber (0 skips it).
+
+    Raises:
+        RedundancyError: On bad input (e.g. a target that misses the start point).
+    """
+    require(problem.arm.n == 3, f"lifting is implemented for 3 links, got {problem.arm.n}")
+    require(method in METHODS, f"method must be one of {', '.join(METHODS)}, got {method!r}")
+    mu0 = float(as_finite_vector(mu0, "μ₀", length=1)[0])
+    target_problem = problem.with_start(as_finite_vector(target_theta0, "target θ(t₀)", length=problem.arm.n))
+    source = _lift_end(problem, mu0, method, sigma, tol, max_iter)
+    target = _lift_end(target_problem, mu0, method, sigma, tol, max_iter)
+    a, b = source.homotopy_class.value, target.homotopy_class.value
+    agree = None if a is None or b is None else a == b
+    continued: Continuation | None = None
+    continued_agrees: bool | None = None
+    if continuation_steps and a is not None and target.s is not None:
+        try:
+            continued = continue_to(problem, source.mu_f, target.s, steps=continuation_steps, tol=min(tol, CORRECTOR_TOLERANCE))
+        except RedundancyError:
+            continued = None
+        if continued is not None and continued.complete and target.homotopy_class.value is not None:
+            end = continued.points[-1].mu_f
+            continued_agrees = abs(end - target.mu_f) < 1e-6 * (1.0 + abs(end))
+    return Lift(
+        mu0=mu0, method=method, source=source, target=target, agree=agree,
+        continued=continued, continued_agrees=continued_agrees,
+    )

@@ -1,0 +1,124 @@
+"""Topological lifting and continuation along the start fiber (core._continuation)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from core import Problem, RedundancyError, search
+from core._continuation import Continuation, continue_class, continue_to, lift
+from core._fiber import fiber_coordinate
+from core._homotopy import homotopy_class
+
+
+def _mu_f(problem: Problem, mu0: float) -> float:
+    result = search(problem, mu0, sigma=0.5, tol=1e-10, max_iter=400)
+    assert result.converged, result.message
+    return float(result.mu_f[0])
+
+
+@pytest.fixture(scope="module")
+def turn_a(problem_ab: Problem) -> Continuation:
+    """Class 0 (solution A) followed once round the start fiber."""
+    return continue_class(problem_ab, mu0=0.0, steps=48)
+
+
+def test_lift_a_to_c(problem_ab: Problem, problem_cd: Problem, theta0_cd: np.ndarray) -> None:
+    result = lift(problem_ab, 0.0, theta0_cd)
+    assert result.source.mu_f == pytest.approx(_mu_f(problem_ab, 0.0), abs=1e-9)
+    assert result.target.mu_f == pytest.approx(_mu_f(problem_cd, 0.0), abs=1e-9)
+    assert round(result.target.mu_f, 6) == -0.004345  # the paper's C
+    assert result.source.homotopy_class.value == 0 and result.target.homotopy_class.value == 0
+    assert result.agree is True
+    # continuing A along the fiber to the C/D start ends on C: the paper's lift is the topological one here
+    assert result.continued is not None and result.continued.complete
+    assert result.continued_agrees is True
+    assert result.continued.points[-1].s == pytest.approx(fiber_coordinate(problem_cd.arm, problem_cd.task, theta0_cd))
+
+
+def test_lift_of_b_lands_in_class_of_b_not_on_d(problem_ab: Problem, problem_cd: Problem, theta0_cd: np.ndarray) -> None:
+    result = lift(problem_ab, 5.0, theta0_cd)
+    d_class = homotopy_class(problem_cd, _mu_f(problem_cd, -6.0)).value
+    assert result.source.homotopy_class.value == -1
+    assert result.target.homotopy_class.value == -1 != d_class  # μ₀ = 5 lifts B to class −1, D is class +1
+    assert result.agree is True and result.continued_agrees is True
+
+
+def test_lift_rejects_a_target_off_the_start_point(problem_ab: Problem) -> None:
+    with pytest.raises(RedundancyError, match="away from the start point"):
+        lift(problem_ab, 0.0, [0.1, 0.2, 0.3])
+
+
+def test_full_turn_keeps_the_class_and_closes(turn_a: Continuation) -> None:
+    assert turn_a.complete and turn_a.failure is None
+    assert turn_a.closes is True
+    assert {p.homotopy_class for p in turn_a.points} == {0}
+    assert all(p.E < 1e-10 for p in turn_a.points)
+    assert turn_a.s[-1] - turn_a.s[0] == pytest.approx(2 * math.pi)
+    assert turn_a.mu_f[0] == pytest.approx(-0.0345067, abs=1e-6)
+    assert float(np.mean(turn_a.step_times)) < 0.5
+
+
+def test_continuation_reaches_c_from_a(problem_ab: Problem, problem_cd: Problem, theta0_cd: np.ndarray) -> None:
+    s_c = fiber_coordinate(problem_cd.arm, problem_cd.task, theta0_cd)
+    path = continue_to(problem_ab, _mu_f(problem_ab, 0.0), s_c, steps=12)
+    assert path.complete
+    assert path.points[-1].mu_f == pytest.approx(_mu_f(problem_cd, 0.0), abs=1e-8)
+    assert np.allclose(path.points[-1].theta0, theta0_cd, atol=1e-12)
+
+
+def test_velocity_mismatch_lies_along_the_fiber_and_is_dr_ds(turn_a: Continuation) -> None:
+    for p in turn_a.points:
+        assert abs(abs(p.mismatch_along_fiber) - p.velocity_mismatch) < 1e-8  # all of θ̇(t₁) − θ̇(t₀) is along the fiber
+    # first variation of r against a finite difference of r(s) on the continuation
+    s, r, dr = turn_a.s, turn_a.r, turn_a.dr_ds
+    centred = (r[2:] - r[:-2]) / (s[2:] - s[:-2])
+    assert np.max(np.abs(centred - dr[1:-1])) < 0.06 * np.max(np.abs(dr))  # O(Δs²) with Δs = 2π/48
+    # θ̇ is periodic too where r(s) is stationary: a minimum and a maximum each half turn
+    zeros = turn_a.periodic_velocity_points()
+    assert zeros.size == 4
+    assert np.min(turn_a.velocity_mismatch) < 0.1 * np.max(turn_a.velocity_mismatch)
+
+
+@pytest.mark.parametrize("fixture", ["problem_ab", "problem_ab_kinetic"])
+def test_dr_ds_is_the_first_variation_of_r(fixture: str, request: pytest.FixtureRequest) -> None:
+    """dr/ds = (θ̇(t₁) − θ̇(t₀))ᵀ M dθ₀/ds (the boundary term of the Euler–Lagrange variation), both costs."""
+    problem: Problem = request.getfixturevalue(fixture)
+    short = continue_class(problem, mu0=0.0, steps=4, turns=4e-4)  # Δs ≈ 6e-4
+    s, r, dr = short.s, short.r, short.dr_ds
+    centred = (r[2:] - r[:-2]) / (s[2:] - s[:-2])
+    assert np.allclose(centred, dr[1:-1], rtol=1e-4, atol=1e-6)
+
+
+def test_kinetic_continuation_steps(problem_ab_kinetic: Problem) -> None:
+    path = continue_class(problem_ab_kinetic, klass=0, steps=8, turns=0.25)
+    assert path.complete and {p.homotopy_class for p in path.points} == {0}
+    assert path.points[0].mu_f == pytest.approx(0.00971, abs=5e-6)
+    assert path.closes is None  # not a full turn
+
+
+def test_failure_is_reported_not_raised(problem_ab: Problem, monkeypatch: pytest.MonkeyPatch) -> None:
+    s0 = fiber_coordinate(problem_ab.arm, problem_ab.task, problem_ab.theta0)
+    from core import _continuation
+
+    real = _continuation.start_on_fiber
+
+    def fenced(arm: object, task: object, s: float) -> np.ndarray:
+        if s > s0 + 1.0:
+            raise RedundancyError("fenced off for the test")
+        return real(arm, task, s)
+
+    monkeypatch.setattr(_continuation, "start_on_fiber", fenced)
+    path = continue_class(problem_ab, mu0=0.0, steps=12)
+    assert not path.complete and path.closes is None
+    assert "fenced off" in (path.failure or "") and f"{path.points[-1].s:.6g}" in (path.failure or "")
+    assert path.points[-1].s <= s0 + 1.0
+
+
+def test_seed_errors(problem_ab: Problem) -> None:
+    with pytest.raises(RedundancyError, match="either"):
+        continue_class(problem_ab)
+    with pytest.raises(RedundancyError, match="class 9"):
+        continue_class(problem_ab, klass=9, steps=2)
