@@ -9,7 +9,7 @@ import numpy as np
 
 from core._errors import require
 from core._local import GRADIENTS, LocalVersusGlobal, compare
-from core._optimum import SCAN_STEPS, FiberPoint, PeriodicOptimum, optimize_start
+from core._optimum import SCAN_STEPS, FiberPoint, PeriodicOptimum, optimize_start, wrap_s
 
 from ._output import Progress, dump_json, key_values, table
 from .cli import add_problem_arguments, number, numbers, problem_from_args
@@ -182,15 +182,16 @@ def optimum_record(result: PeriodicOptimum, cost: str) -> dict[str, Any]:
             {**_point_record(m.point), "s_from_mismatch": m.s_from_mismatch, "curvature": m.curvature} for m in result.minima
         ],
         "scan": {
-            "s": [p.s for p in scan.points],
+            "s": [wrap_s(p.s) for p in scan.points],
             "r": [p.r for p in scan.points],
-            "mu_f": [p.mu_f[0] for p in scan.points],
+            "mu_f": [p.mu_f for p in scan.points],
             "velocity_mismatch": [p.velocity_mismatch for p in scan.points],
-            "mismatch_along_z": [p.mismatch_along_z for p in scan.points],
+            "mismatch_along_fiber": [p.mismatch_along_fiber for p in scan.points],
             "dr_ds": [p.dr_ds for p in scan.points],
+            "homotopy_class": [p.homotopy_class for p in scan.points],
         },
         "continuation_closes": scan.closes,
-        "continuation_failures": list(scan.failures),
+        "continuation_failures": [] if scan.failure is None else [scan.failure],
         "shots": scan.shots,
         "cost": cost,
         "elapsed_s": result.elapsed_s,
@@ -243,7 +244,7 @@ def run_optimize_start(args: argparse.Namespace) -> int:
                 digits=10,
             )
         )
-    for failure in result.continuation.failures:
-        print(f"note: {failure}")
+    if result.continuation.failure is not None:
+        print(f"note: {result.continuation.failure}")
     print(f"\n{result.continuation.shots} shots in the continuation; {result.elapsed_s:.2f} s")
     return 0

@@ -19,12 +19,13 @@ does. This module does not assume it: it minimises r(s) from values of r alone,
 then reports the mismatch there, the zero of the mismatch found independently, and
 dr/ds from the formula against finite differences of r along the scan.
 
-Method. (1) The class-K solution at the given start: μ₀ = 0 for class 0, else the
-catalog (:mod:`core._catalog`), labelled by :func:`core._homotopy.homotopy_class`. (2) Continuation once around the fiber,
-s = s_given + 2πj/N, each Newton search warm-started by secant extrapolation of
-the neighbours' μ_f (the step is halved where a search fails or jumps). (3) Each
-discrete minimum of r along the scan is refined by Brent's method
-(``minimize_scalar``, bounded) and then by the vertex of a degree-6 least-squares
+Method. (1)–(2) The coarse scan: :func:`core._continuation.continue_class` seeds
+the class at the given start from the catalog (the cheapest class-K solution) and
+follows it once round the fiber, s = s_given + 2πj/N, each point warm-started by
+the secant through its neighbours and its class recomputed from its trajectory.
+(3) Each discrete minimum of r along the scan is refined by Brent's method
+(``minimize_scalar``, bounded; every value of r(s) is a Gauss–Newton search from
+μ_f interpolated along the scan) and then by the vertex of a degree-6 least-squares
 polynomial through 13 values of r within ±0.024 of it: r is smooth to about 1e-13
 here while Brent alone stops at |s − s*| ≈ 1e-8 (r is flat to second order).
 (4) The optimum is integrated over 5 periods with :func:`core._shoot.trajectory`
@@ -47,13 +48,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import brentq, minimize_scalar
 
-from ._catalog import catalog
+from ._continuation import Continuation, continue_class
 from ._errors import RedundancyError, require
-from ._fiber import fiber_coordinate, start_on_fiber
+from ._fiber import start_on_fiber
 from ._homotopy import homotopy_class
 from ._problem import Problem
 from ._search import search
-from ._shoot import Shot, shoot_many, trajectory
+from ._shoot import Shot, trajectory
 
 FloatArray = NDArray[np.float64]
 TWO_PI = 2.0 * math.pi
@@ -62,8 +63,6 @@ SEARCH_TOL = 1e-10
 """E = Σ|eᵢ| each Newton search must reach (Newton's last step usually lands near 1e-12)."""
 SCAN_STEPS = 128
 """Continuation steps once around the fiber (Δs = 2π/128 ≈ 0.049)."""
-MIN_STEP = 2e-4
-"""Smallest continuation step before the continuation is declared failed."""
 POLY_HALF_WIDTH = 0.024
 """Half-width in s of the polynomial fit that refines each minimum."""
 POLY_POINTS = 13
@@ -74,8 +73,6 @@ PERIODS = 5
 """Periods integrated from the optimum to check its periodicity."""
 TIE = 1e-9
 """Minima whose r agree to this relative tolerance count as equal (mirror images)."""
-SEED_SAMPLES = 401
-"""μ samples of the sweep that seeds a class K ≠ 0."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -117,22 +114,6 @@ class FiberMinimum:
 
 
 @dataclasses.dataclass(frozen=True)
-class Continuation:
-    """The class followed once around the start fiber."""
-
-    points: tuple[FiberPoint, ...]
-    """Solutions in the order continuation reached them (s increasing from the given start, unwrapped)."""
-    s_unwrapped: FloatArray
-    """Fiber coordinates without wrapping, shape (len(points),)."""
-    closes: bool
-    """Whether the continuation came back to the given start's μ_f after 2π (a consistency check)."""
-    failures: tuple[str, ...]
-    """Where and why continuation failed (empty if it went all the way round)."""
-    shots: int
-    """Integrations used."""
-
-
-@dataclasses.dataclass(frozen=True)
 class PeriodicOptimum:
     """The fully periodic solution (θ and θ̇ periodic) of a class: r minimised over the start fiber."""
 
@@ -147,7 +128,7 @@ class PeriodicOptimum:
     given: FiberPoint
     """The class's solution at the given θ(t₀) (for comparison)."""
     continuation: Continuation
-    """The scan r(s) along the fiber."""
+    """The coarse scan: the class followed once round the fiber (:func:`core._continuation.continue_class`)."""
     closure_errors: FloatArray
     """‖θ(k t₁) − θ₀*‖ for k = 1..5, integrating eq. (11)/(10) on from (θ₀*, θ̇₀*)."""
     velocity_closure_errors: FloatArray
@@ -194,7 +175,7 @@ class _Evaluator:
         mismatch = shot.theta_dot1 - shot.theta_dot0
         M = self.arm.inertia(problem.theta0) if problem.kinetic else np.eye(self.arm.n)
         return FiberPoint(
-            s=_wrap_s(s),
+            s=wrap_s(s),
             theta0=problem.theta0.copy(),
             mu_f=shot.mu.copy(),
             r=shot.r,
@@ -214,124 +195,18 @@ def periodic_at(problem: Problem, s: float, mu_guess: ArrayLike) -> FiberPoint |
     return _Evaluator(problem).solve(float(s), np.atleast_1d(np.asarray(mu_guess, dtype=float)))
 
 
-def _wrap_s(s: float) -> float:
+def wrap_s(s: float) -> float:
     """s into (−π, π]."""
     w = math.remainder(float(s), TWO_PI)
     return math.pi if w <= -math.pi else w
 
 
-def class_solution(problem: Problem, klass: int, *, samples: int = SEED_SAMPLES) -> Shot:
-    """The periodic solution of class ``klass`` at ``problem.theta0`` (the lowest r if several).
+def _refine_minimum(evaluator: _Evaluator, s: FloatArray, mus: FloatArray, i: int) -> FiberMinimum:
+    """Brent on r(s) in the scan's bracket [s_{i−1}, s_{i+1}], then the vertex of a polynomial fit.
 
-    Class 0 is tried first from μ₀ = 0 (the minimum-norm start, the paper's Step 1).
-    Otherwise the catalog of μ ∈ [−M_m, M_m] (:func:`core._catalog.catalog`, which
-    cannot miss a root) is asked; if the class is not in it, the local minima of
-    E(μ) over that range are refined by Gauss–Newton (which may end just outside the
-    range, where e.g. classes ±3 of Task 1 lie) and labelled by :func:`homotopy_class`.
+    ``s`` (increasing, unwrapped) and ``mus`` are the scan; μ_f is interpolated from it
+    to warm-start every search.
     """
-    require(int(klass) == klass, f"the homotopy class must be an integer, got {klass}")
-    if klass == 0:
-        result = search(problem, 0.0, method="newton", tol=SEARCH_TOL, max_iter=40)
-        if result.shot.ok and result.shot.E <= 10 * SEARCH_TOL and homotopy_class(problem, result.shot).value == 0:
-            return result.shot
-    listing = catalog(problem)
-    labels = {sol.homotopy_class for sol in listing.solutions if sol.homotopy_class is not None}
-    in_catalog = listing.by_class(int(klass))
-    if in_catalog:
-        best = min(in_catalog, key=lambda sol: sol.r)
-        result = search(problem, best.mu_f, method="newton", tol=SEARCH_TOL, max_iter=40)
-        if result.shot.ok and result.shot.E <= 10 * SEARCH_TOL:
-            return result.shot
-    lo, hi = listing.mu_range
-    shots = shoot_many(problem, np.linspace(lo, hi, int(samples)))
-    E = np.where(shots.ok, shots.E, np.inf)
-    candidates = [i for i in range(1, len(E) - 1) if np.isfinite(E[i]) and E[i] <= E[i - 1] and E[i] <= E[i + 1]]
-    found: list[Shot] = []
-    for i in candidates:
-        result = search(problem, shots.mu[i], method="newton", tol=SEARCH_TOL, max_iter=40)
-        shot = result.shot
-        if not (shot.ok and shot.E <= 10 * SEARCH_TOL):
-            continue
-        label = homotopy_class(problem, shot).value
-        if label is not None:
-            labels.add(label)
-        if label == klass:
-            found.append(shot)
-    if not found:
-        listed = ", ".join(str(v) for v in sorted(labels)) or "none"
-        raise RedundancyError(
-            f"no periodic solution of homotopy class {klass} found at θ(t₀) = {np.round(problem.theta0, 6).tolist()} "
-            f"with μ in [{lo:.4g}, {hi:.4g}] or next to it (classes found: {listed})"
-        )
-    return min(found, key=lambda shot: shot.r)
-
-
-def follow_around_fiber(
-    problem: Problem,
-    mu_f: FloatArray,
-    *,
-    steps: int = SCAN_STEPS,
-    progress: Callable[[float], None] | None = None,
-) -> Continuation:
-    """Follow the periodic solution (μ_f at ``problem.theta0``) once around the start fiber.
-
-    Each search is warm-started from the secant extrapolation of the last two μ_f;
-    where a search fails or lands far from the prediction (another class) the step
-    is halved, down to :data:`MIN_STEP`.
-    """
-    require(int(steps) == steps and steps >= 8, f"the continuation needs at least 8 steps, got {steps}")
-    evaluator = _Evaluator(problem)
-    s0 = fiber_coordinate(problem.arm, problem.task, problem.theta0)
-    first = evaluator.solve(s0, mu_f)
-    require(first is not None, "the given solution does not close at its own start")
-    assert first is not None
-    points = [first]
-    s_path = [s0]
-    failures: list[str] = []
-    h_nominal = TWO_PI / int(steps)
-    h = h_nominal
-    s_end = s0 + TWO_PI
-    while s_path[-1] < s_end - 1e-12:
-        s_next = min(s_path[-1] + h, s_end)
-        h_try = s_next - s_path[-1]
-        if len(points) >= 2:
-            slope = (points[-1].mu_f - points[-2].mu_f) / (s_path[-1] - s_path[-2])
-            guess = points[-1].mu_f + slope * h_try
-        else:
-            guess = points[-1].mu_f
-        point = evaluator.solve(s_next, guess)
-        jump = point is None or float(np.max(np.abs(point.mu_f - guess))) > 0.05 + 2.0 * abs(h_try)
-        if jump:
-            h = 0.5 * h_try
-            if h < MIN_STEP:
-                why = "the search did not converge" if point is None else "μ_f jumped (another solution branch)"
-                failures.append(f"continuation stops at s = {_wrap_s(s_path[-1]):.6g}: {why} with steps down to {MIN_STEP:g}")
-                break
-            continue
-        assert point is not None
-        points.append(point)
-        s_path.append(s_next)
-        h = min(h_nominal, 2.0 * h_try)
-        if progress is not None:
-            progress(min(1.0, (s_next - s0) / TWO_PI))
-    closes = not failures and bool(np.allclose(points[-1].mu_f, first.mu_f, atol=1e-6))
-    if not failures and not closes:
-        failures.append(
-            f"after one turn around the fiber μ_f = {points[-1].mu_f.tolist()} differs from the start's {first.mu_f.tolist()}"
-        )
-    return Continuation(
-        points=tuple(points),
-        s_unwrapped=np.array(s_path),
-        closes=closes,
-        failures=tuple(failures),
-        shots=evaluator.shots,
-    )
-
-
-def _refine_minimum(evaluator: _Evaluator, scan: Continuation, i: int) -> FiberMinimum:
-    """Brent on r(s) in the scan's bracket around point i, then the vertex of a polynomial fit."""
-    s = scan.s_unwrapped
-    mus = np.array([p.mu_f[0] for p in scan.points])
 
     def guess(x: float) -> FloatArray:
         return np.array([np.interp(x, s, mus)])
@@ -345,7 +220,7 @@ def _refine_minimum(evaluator: _Evaluator, scan: Continuation, i: int) -> FiberM
     s_brent = float(brent.x)
     xs = s_brent + np.linspace(-POLY_HALF_WIDTH, POLY_HALF_WIDTH, POLY_POINTS)
     rs = np.array([r_of(x) for x in xs])
-    require(bool(np.all(np.isfinite(rs))), f"r(s) could not be evaluated around s = {_wrap_s(s_brent):.6g}")
+    require(bool(np.all(np.isfinite(rs))), f"r(s) could not be evaluated around s = {wrap_s(s_brent):.6g}")
     poly = np.polynomial.Polynomial.fit(xs - s_brent, rs, POLY_DEGREE)
     d1 = poly.deriv()
     roots = d1.roots()
@@ -354,7 +229,7 @@ def _refine_minimum(evaluator: _Evaluator, scan: Continuation, i: int) -> FiberM
     offset = float(roots[np.argmin(np.abs(roots))]) if roots.size else 0.0
     s_star = s_brent + offset
     best = evaluator.solve(s_star, guess(s_star))
-    require(best is not None, f"the periodic solution at the refined minimiser s = {_wrap_s(s_star):.6g} does not close")
+    require(best is not None, f"the periodic solution at the refined minimiser s = {wrap_s(s_star):.6g} does not close")
     assert best is not None
 
     def along_z(x: float) -> float:
@@ -364,8 +239,8 @@ def _refine_minimum(evaluator: _Evaluator, scan: Continuation, i: int) -> FiberM
     lo, hi = along_z(a), along_z(b)
     s_zero = math.nan
     if np.isfinite(lo) and np.isfinite(hi) and lo * hi < 0:
-        s_zero = _wrap_s(brentq(along_z, a, b, xtol=1e-14, rtol=4 * np.finfo(float).eps))
-    return FiberMinimum(point=best, s_brent=_wrap_s(s_brent), s_from_mismatch=s_zero, curvature=float(d1.deriv()(offset)))
+        s_zero = wrap_s(brentq(along_z, a, b, xtol=1e-14, rtol=4 * np.finfo(float).eps))
+    return FiberMinimum(point=best, s_brent=wrap_s(s_brent), s_from_mismatch=s_zero, curvature=float(d1.deriv()(offset)))
 
 
 def optimize_start(
@@ -388,30 +263,31 @@ def optimize_start(
             class-K solution at the given start, or no minimum of r along the scan.
     """
     require(problem.arm.n == 3, f"optimising the start along its fiber needs 3 links, got {problem.arm.n}")
+    require(int(klass) == klass, f"the homotopy class must be an integer, got {klass}")
     tic = time.perf_counter()
-    seed = class_solution(problem, klass)
 
     def scan_progress(fraction: float) -> None:
         if progress is not None:
             progress(0.8 * fraction)
 
-    scan = follow_around_fiber(problem, seed.mu, steps=steps, progress=scan_progress)
-    points = scan.points
-    given = points[0]
-    # a point whose neighbours both have larger r; the scan is a closed loop when it closes
-    r = np.array([p.r for p in points])
-    candidates = [i for i in range(1, len(points) - 1) if r[i] <= r[i - 1] and r[i] <= r[i + 1]]
-    if scan.closes and r[0] <= r[1] and r[0] <= r[-2]:
-        candidates.append(0)  # the given start itself is the discrete minimum: refine around it
-    require(bool(candidates), "r(s) has no interior minimum along the continuation: " + "; ".join(scan.failures))
+    # the coarse scan r(s): the class followed once round the fiber, its class checked at every point
+    scan = continue_class(problem, klass=int(klass), steps=steps, tol=SEARCH_TOL, progress=scan_progress)
+    s_scan, mus, r = scan.s, scan.mu_f, scan.r
     evaluator = _Evaluator(problem)
+    given = evaluator.solve(s_scan[0], mus[:1])
+    require(given is not None, "the class's solution does not close at the given start")
+    assert given is not None
+    # points whose neighbours both have larger r; with a full closed turn the given start is one too
+    candidates = [i for i in range(1, len(r) - 1) if r[i] <= r[i - 1] and r[i] <= r[i + 1]]
+    if scan.closes and r[0] <= r[1] and r[0] <= r[-2]:
+        candidates.append(0)
+    require(bool(candidates), f"r(s) has no interior minimum along the continuation ({scan.failure or 'no failure'})")
     minima: list[FiberMinimum] = []
     for count, i in enumerate(candidates):
         if i == 0:
-            shifted, index = _shift_scan(scan)
-            minima.append(_refine_minimum(evaluator, shifted, index))
+            minima.append(_refine_minimum(evaluator, *_around_start(s_scan, mus)))
         else:
-            minima.append(_refine_minimum(evaluator, scan, i))
+            minima.append(_refine_minimum(evaluator, s_scan, mus, i))
         if progress is not None:
             progress(0.8 + 0.15 * (count + 1) / len(candidates))
     s_given = given.s
@@ -438,10 +314,10 @@ def optimize_start(
     )
 
 
-def _shift_scan(scan: Continuation) -> tuple[Continuation, int]:
-    """The closed scan re-indexed so that the given start sits inside it (s shifted by −2π before it), and its index."""
-    n = len(scan.points) - 1  # the last point repeats the first
+def _around_start(s: FloatArray, mus: FloatArray) -> tuple[FloatArray, FloatArray, int]:
+    """A closed scan re-indexed so that its first point (the given start) lies inside it, and that point's index."""
+    n = len(s) - 1  # the last point repeats the first, 2π later
     half = n // 2
-    order = list(range(half, n)) + list(range(0, half + 1))
-    s = np.concatenate([scan.s_unwrapped[half:n] - TWO_PI, scan.s_unwrapped[: half + 1]])
-    return dataclasses.replace(scan, points=tuple(scan.points[k] for k in order), s_unwrapped=s), n - half
+    s_new = np.concatenate([s[half:n] - TWO_PI, s[: half + 1]])
+    mus_new = np.concatenate([mus[half:n], mus[: half + 1]])
+    return s_new, mus_new, n - half

@@ -86,7 +86,7 @@ def test_optimize_start_kinetic_human_output(capsys) -> None:
         (["local", "--gradient", "home", "--home", "1,2"], "needs 3 values"),
         (["local", "--gradient", "manipulability", "--gain", "-1"], "gain"),
         (["optimize-start", "--steps", "3"], "--steps must be at least 8"),
-        (["optimize-start", "--class", "7"], "no periodic solution of homotopy class 7"),
+        (["optimize-start", "--class", "9"], "no periodic solution of class 9"),
         (["optimize-start", "--radius", "5"], "leaves the workspace"),
     ],
 )

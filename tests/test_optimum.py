@@ -96,11 +96,21 @@ def test_the_two_minima_are_mirror_images(optimum) -> None:
 
 def test_continuation_goes_once_round_and_closes(optimum) -> None:
     scan = optimum.continuation
-    assert scan.closes and not scan.failures
-    assert scan.s_unwrapped[-1] - scan.s_unwrapped[0] == pytest.approx(2 * math.pi)
-    r = np.array([p.r for p in scan.points])
+    assert scan.closes and scan.failure is None
+    assert scan.s[-1] - scan.s[0] == pytest.approx(2 * math.pi)
+    assert {p.homotopy_class for p in scan.points} == {0}  # the class is recomputed at every start
+    r = scan.r
     assert r.min() >= optimum.optimum.point.r - 1e-12
     assert 5.62 < r.max() <= 5.6373  # the two maxima (mirror images, r = 5.63726 refined) on the coarse grid
+
+
+def test_scan_mismatch_changes_sign_at_the_stationary_points_of_r(optimum) -> None:
+    # four stationary points of r(s) (two minima, two maxima); the mismatch crosses zero at each
+    crossings = optimum.continuation.periodic_velocity_points()
+    assert crossings.size == 4
+    minima = sorted(m.point.s % (2 * math.pi) for m in optimum.minima)
+    near = [min(abs(math.remainder(c - m, 2 * math.pi)) for c in crossings) for m in minima]
+    assert max(near) < 5e-3  # linear interpolation on the coarse grid
 
 
 def test_optimum_is_periodic_over_5_periods(optimum) -> None:
@@ -125,5 +135,5 @@ def test_kinetic_energy_optimum(optimum_kinetic) -> None:
 
 
 def test_a_missing_class_is_reported(problem_ab: Problem) -> None:
-    with pytest.raises(RedundancyError, match="no periodic solution of homotopy class 7"):
-        optimize_start(problem_ab, 7)
+    with pytest.raises(RedundancyError, match="no periodic solution of class 9"):
+        optimize_start(problem_ab, 9)
