@@ -3,8 +3,290 @@
 from __future__ import annotations
 
 import argparse
+from typing import Any
+
+import numpy as np
+
+from core import Problem, RedundancyError, start_configuration
+from core._arm import as_finite_vector
+from core._catalog import DEFAULT_SAMPLES, ROOT_TOLERANCE, Catalog, catalog
+from core._continuation import CORRECTOR_TOLERANCE, Continuation, Lift, LiftEnd, continue_class, lift
+from core._errors import require
+from core._fiber import fiber_coordinate
+from core._search import METHODS
+
+from ._output import Progress, dump_json, key_values, table
+from .cli import add_problem_arguments, number, numbers, problem_from_args
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # noqa: SLF001
-    """Add this module's subcommands (none yet)."""
-    del sub
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add this module's subcommands."""
+    p = sub.add_parser(
+        "catalog",
+        help="every periodic solution in a μ range, with its homotopy class",
+        description="Find ALL μ in [−M_m, M_m] (or the given range) with θ(t₁) = θ(t₀), label each with its homotopy "
+        "class (winding number around the stretched configuration in the θ₃–θ₂ plane, counter-clockwise positive) "
+        "and list the points where the paper's iteration (eq. 22) gets stuck (Zᵀe = 0, e ≠ 0).",
+    )
+    add_problem_arguments(p)
+    p.add_argument("--mu-min", type=number, default=None, help="left end of the range (default −M_m)")
+    p.add_argument("--mu-max", type=number, default=None, help="right end of the range (default +M_m)")
+    p.add_argument("--samples", type=int, default=DEFAULT_SAMPLES,
+                   help=f"initial μ samples, bisected where needed (default {DEFAULT_SAMPLES})")
+    p.add_argument("--tol", type=number, default=ROOT_TOLERANCE, help=f"E every solution reaches (default {ROOT_TOLERANCE:g})")
+    p.set_defaults(handler=run_catalog)
+
+    p = sub.add_parser(
+        "lift",
+        help="reuse μ₀ of one start configuration at another (the paper's Steps 1–2)",
+        description="Search from --mu0 at the start given by --theta0/--theta1 (Step 1) and from the same μ₀ at the target "
+        "start --to-theta0/--to-theta1 (Step 2); compare the homotopy classes, and continue the source solution "
+        "along the start fiber to the target.",
+    )
+    add_problem_arguments(p)
+    p.add_argument("--mu0", type=number, required=True, metavar="X", help="the initial μ₀ used at both starts")
+    p.add_argument("--to-theta0", type=numbers, default=None, metavar="A,B,C", help="explicit target θ(t₀) in radians")
+    p.add_argument("--to-theta1", type=numbers, default=None, metavar="X", help="target θ₁; the last two joints by IK (--elbow)")
+    p.add_argument("--method", choices=METHODS, default="paper", help="paper (eqs. 21–22, default) or newton")
+    p.add_argument("--sigma", type=number, default=0.5, help="step factor σ of eq. (22) (default 0.5)")
+    p.add_argument("--tol", type=number, default=1e-10, help="stop when E < tol (default 1e-10)")
+    p.add_argument("--max-iter", type=int, default=400, help="largest number of iterations (default 400)")
+    p.add_argument("--steps", type=int, default=24, help="continuation steps from source to target (default 24; 0 skips)")
+    p.set_defaults(handler=run_lift)
+
+    p = sub.add_parser(
+        "continue",
+        help="follow a homotopy class around the start fiber",
+        description="Follow the periodic solution of one class as the start configuration runs round the start fiber "
+        "(fiber coordinate s): μ_f(s), r(s) and the velocity mismatch ‖θ̇(t₁) − θ̇(t₀)‖(s).",
+    )
+    add_problem_arguments(p)
+    seed = p.add_mutually_exclusive_group()
+    seed.add_argument("--class", dest="klass", type=int, default=None, metavar="K",
+                      help="follow the cheapest solution of class K")
+    seed.add_argument("--mu0", type=number, default=None, metavar="X", help="follow the solution Gauss–Newton finds from μ₀")
+    p.add_argument("--steps", type=int, default=72, help="steps per turn round the fiber (default 72)")
+    p.add_argument("--turns", type=number, default=1.0, help="how far round the fiber (default 1; negative: decreasing s)")
+    p.add_argument("--tol", type=number, default=CORRECTOR_TOLERANCE,
+                   help=f"E every point reaches (default {CORRECTOR_TOLERANCE:g})")
+    p.set_defaults(handler=run_continue)
+
+
+def _cost_unit(problem: Problem) -> str:
+    return "rad²/s" if problem.cost == "velocity" else "kg·m²/s (mass·length²/time)"
+
+
+def _start_s(problem: Problem) -> float | None:
+    try:
+        return fiber_coordinate(problem.arm, problem.task, problem.theta0)
+    except RedundancyError:
+        return None
+
+
+def catalog_record(problem: Problem, result: Catalog) -> dict[str, Any]:
+    """The ``catalog`` JSON object (keys are only ever added)."""
+    return {
+        "solutions": [
+            {
+                "mu_f": s.mu_f,
+                "homotopy_class": s.homotopy_class,
+                "class_reason": s.class_reason,
+                "E": s.E,
+                "r": s.r,
+                "velocity_mismatch": s.velocity_mismatch,
+                "min_singular_value": s.min_singular_value,
+                "winding": s.winding,
+                "paper_attracting": s.paper_attracting,
+            }
+            for s in result.solutions
+        ],
+        "traps": [{"mu": t.mu, "E": t.E, "attracting": t.attracting} for t in result.traps],
+        "gaps": [{"mu_min": g.mu_range[0], "mu_max": g.mu_range[1], "reason": g.reason} for g in result.gaps],
+        "elapsed_s": result.elapsed_s,
+        "mu_range": list(result.mu_range),
+        "shots": result.shots,
+        "class_reason": result.class_reason,
+        "warnings": list(result.warnings),
+        "theta0": problem.theta0.tolist(),
+        "s0": _start_s(problem),
+        "manipulability": problem.manipulability,
+        "cost": problem.cost,
+    }
+
+
+def run_catalog(args: argparse.Namespace) -> int:
+    """``redundancy-lab catalog``."""
+    require(args.samples >= 3, f"the catalog needs at least 3 samples, got {args.samples}")
+    problem = problem_from_args(args)
+    with Progress("catalog", enabled=not args.json) as bar:
+        result = catalog(problem, mu_min=args.mu_min, mu_max=args.mu_max, samples=args.samples, tol=args.tol, progress=bar)
+    if args.json:
+        dump_json(catalog_record(problem, result))
+        return 0
+    print(problem.describe())
+    print(f"periodic solutions with μ in [{result.mu_range[0]:.6g}, {result.mu_range[1]:.6g}]:")
+    print(table(
+        ["μ_f", "class", "E [rad]", f"r [{_cost_unit(problem)}]", "‖θ̇(t₁) − θ̇(t₀)‖", "min σ(J)", "eq. 22 drawn in"],
+        [(s.mu_f, s.homotopy_class if s.homotopy_class is not None else "—", s.E, s.r, s.velocity_mismatch,
+          s.min_singular_value, s.paper_attracting) for s in result.solutions],
+        digits=9,
+    ))
+    if result.class_reason:
+        print(f"\nno homotopy classes: {result.class_reason}")
+    if result.traps:
+        print("\ntraps of the paper's iteration (Zᵀe = 0 but e ≠ 0):")
+        print(table(["μ", "E [rad]", "attracting"], [(t.mu, t.E, t.attracting) for t in result.traps], digits=9))
+    if result.gaps:
+        print("\nnot searched (solutions there may be missing):")
+        print(table(["μ from", "μ to", "reason"], [(g.mu_range[0], g.mu_range[1], g.reason) for g in result.gaps]))
+    for w in result.warnings:
+        print(f"warning: {w}")
+    print(f"\n{len(result.solutions)} solutions, {len(result.traps)} traps; {result.shots} shots in {result.elapsed_s:.3f} s")
+    return 0
+
+
+def _target(args: argparse.Namespace, problem: Problem) -> np.ndarray:
+    if (args.to_theta0 is None) == (args.to_theta1 is None):
+        raise RedundancyError("give the target start with exactly one of --to-theta0 or --to-theta1")
+    if args.to_theta0 is not None:
+        return as_finite_vector(args.to_theta0, "target θ(t₀)", length=problem.arm.n)
+    head = as_finite_vector(args.to_theta1, "target θ₁", length=problem.arm.n - 2)
+    return start_configuration(problem.arm, problem.task, head, elbow=args.elbow)
+
+
+def _end_record(end: LiftEnd) -> dict[str, Any]:
+    return {
+        "theta0": end.theta0.tolist(),
+        "s": end.s,
+        "mu_f": end.mu_f,
+        "status": end.status,
+        "message": end.message,
+        "E": end.E,
+        "r": end.r,
+        "velocity_mismatch": end.velocity_mismatch,
+        "homotopy_class": end.homotopy_class.value,
+        "class_reason": end.homotopy_class.reason,
+    }
+
+
+def lift_record(result: Lift) -> dict[str, Any]:
+    """The ``lift`` JSON object (keys are only ever added)."""
+    cont = result.continued
+    return {
+        "mu0": result.mu0,
+        "method": result.method,
+        "source": _end_record(result.source),
+        "target": _end_record(result.target),
+        "agree": result.agree,
+        "continued": None if cont is None else {
+            "complete": cont.complete,
+            "failure": cont.failure,
+            "mu_f": cont.points[-1].mu_f,
+            "s": cont.points[-1].s,
+            "steps": len(cont.points) - 1,
+        },
+        "continued_agrees": result.continued_agrees,
+    }
+
+
+def run_lift(args: argparse.Namespace) -> int:
+    """``redundancy-lab lift``."""
+    require(args.steps >= 0, f"--steps must be ≥ 0, got {args.steps}")
+    problem = problem_from_args(args)
+    target = _target(args, problem)
+    result = lift(problem, args.mu0, target, method=args.method, sigma=args.sigma, tol=args.tol,
+                  max_iter=args.max_iter, continuation_steps=args.steps)
+    if args.json:
+        dump_json(lift_record(result))
+    else:
+        print(problem.describe())
+        rows = []
+        for name, end in (("source (Step 1)", result.source), ("target (Step 2)", result.target)):
+            rows.append((name, end.theta0.tolist(), end.s, end.mu_f, end.homotopy_class.value if end.homotopy_class.ok else "—",
+                         end.E, end.r, end.status))
+        print(f"μ₀ = {result.mu0:g}, method {result.method}")
+        print(table(["start", "θ(t₀)", "s", "μ_f", "class", "E", "r", "status"], rows, digits=8))
+        print()
+        pairs: list[tuple[str, Any]] = [("same class", "—" if result.agree is None else result.agree)]
+        if result.continued is not None:
+            c = result.continued
+            pairs.append(("continued along the fiber to the target",
+                          f"μ_f = {c.points[-1].mu_f:.9g}" if c.complete else f"failed: {c.failure}"))
+            agrees = "—" if result.continued_agrees is None else result.continued_agrees
+            pairs.append(("continuation ends on the target's solution", agrees))
+        for end in (result.source, result.target):
+            if end.homotopy_class.reason:
+                pairs.append(("no class", end.homotopy_class.reason))
+        print(key_values(pairs))
+    return 0 if result.source.status == "converged" and result.target.status == "converged" else 1
+
+
+def continue_record(problem: Problem, result: Continuation) -> dict[str, Any]:
+    """The ``continue`` JSON object (keys are only ever added)."""
+    times = result.step_times
+    return {
+        "homotopy_class": result.homotopy_class,
+        "complete": result.complete,
+        "closes": result.closes,
+        "failure": result.failure,
+        "s_range": list(result.s_range),
+        "points": [
+            {
+                "s": p.s,
+                "theta0": p.theta0.tolist(),
+                "mu_f": p.mu_f,
+                "E": p.E,
+                "r": p.r,
+                "velocity_mismatch": p.velocity_mismatch,
+                "mismatch_along_fiber": p.mismatch_along_fiber,
+                "dr_ds": p.dr_ds,
+                "min_singular_value": p.min_singular_value,
+                "homotopy_class": p.homotopy_class,
+            }
+            for p in result.points
+        ],
+        "periodic_velocity_s": result.periodic_velocity_points().tolist(),
+        "step_time_mean_s": float(times.mean()) if times.size else None,
+        "step_time_max_s": float(times.max()) if times.size else None,
+        "elapsed_s": result.elapsed_s,
+        "shots": result.shots,
+        "cost": problem.cost,
+    }
+
+
+def run_continue(args: argparse.Namespace) -> int:
+    """``redundancy-lab continue``."""
+    require(args.steps >= 1, f"--steps must be ≥ 1, got {args.steps}")
+    problem = problem_from_args(args)
+    if args.klass is None and args.mu0 is None:
+        raise RedundancyError("give the solution to follow with --class K or --mu0 X")
+    with Progress("continue", enabled=not args.json) as bar:
+        result = continue_class(problem, mu0=args.mu0, klass=args.klass, steps=args.steps, turns=args.turns,
+                                tol=args.tol, progress=bar)
+    if args.json:
+        dump_json(continue_record(problem, result))
+        return 0 if result.complete else 1
+    print(problem.describe())
+    stride = max(1, len(result.points) // 36)
+    shown = list(range(0, len(result.points), stride))
+    if shown[-1] != len(result.points) - 1:
+        shown.append(len(result.points) - 1)
+    print(table(
+        ["s", "μ_f", "class", "E", f"r [{_cost_unit(problem)}]", "‖θ̇(t₁) − θ̇(t₀)‖", "dr/ds"],
+        [(p.s, p.mu_f, p.homotopy_class, p.E, p.r, p.velocity_mismatch, p.dr_ds) for p in (result.points[i] for i in shown)],
+        digits=8,
+    ))
+    zeros = result.periodic_velocity_points()
+    times = result.step_times
+    pairs: list[tuple[str, Any]] = [
+        ("class followed", result.homotopy_class if result.homotopy_class is not None else "—"),
+        ("went all the way", result.complete),
+        ("μ_f returns after the turn", "—" if result.closes is None else result.closes),
+        ("θ̇(t₁) = θ̇(t₀) too (r stationary) near s", zeros.tolist() if zeros.size else "nowhere on the path"),
+        ("steps / mean step time [s]", f"{len(result.points) - 1} / {times.mean():.4f}" if times.size else "0"),
+    ]
+    if result.failure:
+        pairs.append(("stopped", result.failure))
+    print()
+    print(key_values(pairs, digits=6))
+    return 0 if result.complete else 1
