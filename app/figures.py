@@ -116,7 +116,7 @@ def _meta(kind: str, problem: Problem | None, **extra: Any) -> dict[str, Any]:
     return meta
 
 
-def _layout(fig: go.Figure, title: str, meta: dict[str, Any], *, legend_y: float = -0.2) -> go.Figure:
+def _layout(fig: go.Figure, title: str, meta: dict[str, Any], *, legend_y: float = -0.2, bottom: int | None = None) -> go.Figure:
     fig.update_layout(
         title={
             "text": title,
@@ -128,7 +128,7 @@ def _layout(fig: go.Figure, title: str, meta: dict[str, Any], *, legend_y: float
             "yref": "container",
         },
         font=FONT,
-        margin=MARGIN,
+        margin=MARGIN if bottom is None else {**MARGIN, "b": bottom},
         template="plotly_white",
         legend={"orientation": "h", "x": 0.0, "y": legend_y, "yanchor": "top", "font": {"size": 10}},
         meta=meta,
@@ -145,6 +145,7 @@ def sweep_figure(
     solutions: Sequence[Solution] = (),
     selected: str | None = None,
     search_mu_f: float | None = None,
+    traps: Sequence[tuple[float, float]] = (),
     request: int | None = None,
 ) -> go.Figure:
     """E(μ) and r(μ) over [−M_m, M_m] (the paper's Fig. 2), E above and r below.
@@ -160,6 +161,7 @@ def sweep_figure(
         solutions: Found solutions, marked at (μ_f, E) and (μ_f, r) in their class colour.
         selected: Label of the solution drawn larger.
         search_mu_f: μ_f of the last search (stored in ``layout.meta`` only).
+        traps: (μ, E) where the paper's iteration gets stuck (Zᵀe = 0, e ≠ 0), from the catalog.
         request: Serial number of the request this answers (stored in ``layout.meta``).
     """
     mu = sweep.mu
@@ -192,6 +194,18 @@ def sweep_figure(
             row=1,
             col=1,
         )
+    if traps:
+        fig.add_trace(
+            go.Scatter(
+                x=[t[0] for t in traps],
+                y=[t[1] for t in traps],
+                mode="markers",
+                name="traps of eq. (22): Zᵀe=0, e≠0",
+                marker={"symbol": "triangle-down", "size": 8, "color": "#e67e22", "line": {"color": "#a04000", "width": 1}},
+            ),
+            row=1,
+            col=1,
+        )
     for sol in solutions:
         color = class_color(sol.homotopy_class)
         big = sol.label == selected
@@ -212,6 +226,9 @@ def sweep_figure(
                 text=[sol.label],
                 textposition="top center",
                 legendgroup=sol.label,
+                showlegend=False,
+                hovertext=[name],
+                hoverinfo="text",
                 textfont={"color": color, "size": 10},
             ),
             row=1,
@@ -220,6 +237,14 @@ def sweep_figure(
         fig.add_trace(
             go.Scatter(x=[sol.mu], y=[sol.r], mode="markers", name=name, marker=marker, legendgroup=sol.label, showlegend=False),
             row=2,
+            col=1,
+        )
+    for klass in sorted({sol.homotopy_class for sol in solutions}, key=lambda k: (k is None, abs(k or 0), k or 0)):
+        fig.add_trace(
+            go.Scatter(
+                x=[None], y=[None], mode="markers", name=class_label(klass), marker={"color": class_color(klass), "size": 8}
+            ),
+            row=1,
             col=1,
         )
     if mu0 is not None and math.isfinite(mu0):
@@ -246,10 +271,16 @@ def sweep_figure(
         f"{f', {n_failed} failed' if n_failed else ''}<br><span style='font-size:10px'>{describe_inputs(problem)}</span>"
     )
     meta = _meta(
-        "sweep", problem, samples=len(mu), failed=n_failed, request=request, mu0=mu0, search_mu_f=search_mu_f,
+        "sweep",
+        problem,
+        samples=len(mu),
+        failed=n_failed,
+        request=request,
+        mu0=mu0,
+        search_mu_f=search_mu_f,
         solutions=[{"label": s.label, "mu": s.mu, "class": s.homotopy_class} for s in solutions],
     )
-    return _layout(fig, title, meta, legend_y=-0.16)
+    return _layout(fig, title, meta, legend_y=-0.2, bottom=72)
 
 
 def invalid_figure(kind: str, title: str, message: str, *, request: int | None = None) -> go.Figure:
@@ -491,7 +522,9 @@ class ClassCurve:
 def lifting_figure(
     curves: Sequence[ClassCurve], problem: Problem, *, s_now: float | None = None, request: int | None = None
 ) -> go.Figure:
-    """μ_f(s) and r(s) of each class around the start fiber (topological lifting / continuation).
+    """μ_f(s), r(s) and ‖θ̇(t₁) − θ̇(t₀)‖(s) of each class around the start fiber (lifting / continuation).
+
+    s is wrapped into (−π, π]; a path that goes once round is drawn in pieces.
 
     Args:
         curves: One per class followed.
@@ -504,38 +537,25 @@ def lifting_figure(
     for c in curves:
         color = class_color(c.homotopy_class)
         name = class_label(c.homotopy_class)
-        fig.add_trace(
-            go.Scatter(x=c.s, y=c.mu, mode="lines", name=name, line={"color": color}, legendgroup=name, connectgaps=False),
-            row=1,
-            col=1,
-        )
-        fig.add_trace(
-            go.Scatter(
-                x=c.s,
-                y=c.r,
-                mode="lines",
-                name=name,
-                line={"color": color},
-                legendgroup=name,
-                showlegend=False,
-                connectgaps=False,
-            ),
-            row=2,
-            col=1,
-        )
-        if rows == 3 and c.velocity_mismatch is not None:
+        x = wrap_angle(c.s)
+        cut = np.flatnonzero(np.abs(np.diff(x)) > math.pi) + 1
+        x = np.insert(x, cut, np.nan)
+        ys = [c.mu, c.r] + ([c.velocity_mismatch] if rows == 3 else [])
+        for row, y in enumerate(ys, start=1):
+            if y is None:
+                continue
             fig.add_trace(
                 go.Scatter(
-                    x=c.s,
-                    y=c.velocity_mismatch,
+                    x=x,
+                    y=np.insert(y, cut, np.nan),
                     mode="lines",
                     name=name,
                     line={"color": color},
                     legendgroup=name,
-                    showlegend=False,
+                    showlegend=row == 1,
                     connectgaps=False,
                 ),
-                row=3,
+                row=row,
                 col=1,
             )
     if s_now is not None:
@@ -545,10 +565,12 @@ def lifting_figure(
     fig.update_yaxes(title_text=f"r [{cost_unit(problem.cost)}]", row=2, col=1)
     if rows == 3:
         fig.update_yaxes(title_text="‖θ̇(t₁)−θ̇(t₀)‖ [rad/s]", type="log", exponentformat="power", row=3, col=1)
+    fig.update_xaxes(range=[-math.pi, math.pi])
     fig.update_xaxes(title_text="fiber coordinate s of θ(t₀) [rad]", row=rows, col=1)
     title = (
-        "Classes followed around the start fiber (lifting)"
-        f"<br><span style='font-size:10px'>R={problem.task.radius:g}, C={problem.task.center:g}, {problem.cost} cost</span>"
+        "Classes followed once around the start fiber (lifting)"
+        f"<br><span style='font-size:10px'>R={problem.task.radius:g}, C={problem.task.center:g}, "
+        f"{problem.cost} cost; dashed: the current start</span>"
     )
     return _layout(fig, title, _meta("lifting", problem, request=request), legend_y=-0.12)
 

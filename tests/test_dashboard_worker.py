@@ -274,3 +274,25 @@ def test_loading_a_session_re_solves_its_solutions(engine: Engine) -> None:
         assert abs(t.solutions[1].mu - 4.88272) < 1e-4 and t.selected in ("S1", "S2")
     finally:
         other.close()
+
+
+def test_classes_of_a_and_b_and_the_catalog(engine: Engine) -> None:
+    engine.run_search(SearchParams(mu0=5.0))
+    assert engine.worker.wait_idle(30)
+    assert [f.homotopy_class for f in engine.state.solutions] == [0, -1]
+    engine.run_job("catalog")
+    assert engine.worker.wait_idle(60)
+    s = engine.state
+    assert s.catalog is not None and {f.homotopy_class for f in s.solutions} >= {-2, -1, 0, 1, 2}
+    assert len(s.solutions) == len({round(f.mu, 6) for f in s.solutions})  # A and B were not added twice
+    assert any("Catalog:" in m for m in s.messages)
+
+
+def test_long_jobs_are_cancelled_by_a_new_task(engine: Engine) -> None:
+    engine.run_job("lift")
+    time.sleep(0.05)
+    engine.set_inputs(Inputs(radius=1.05))
+    assert engine.worker.wait_idle(60)
+    s = engine.state
+    assert s.inputs.radius == 1.05 and s.error is None and s.sweep is not None
+    assert s.lifting == () or all(len(c.points) > 1 for c in s.lifting)

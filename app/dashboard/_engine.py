@@ -38,7 +38,12 @@ from core import (
     sweep,
     trajectory,
 )
+from core._catalog import Catalog, catalog
+from core._continuation import Continuation, continue_class
 from core._fiber import fiber_coordinate, fiber_curve, fiber_points, start_on_fiber
+from core._homotopy import homotopy_class
+from core._local import LocalVersusGlobal, compare
+from core._optimum import PeriodicOptimum, optimize_start
 
 from ._model import MAX_SOLUTIONS, TRAJECTORY_SAMPLES, Found, Inputs, LoadedSession, SearchParams
 from ._warmup import WARMUP, Warmup
@@ -52,6 +57,10 @@ SAME_ROOT = 1e-6
 """Two μ_f closer than this (relative to 1 + |μ|) are the same solution."""
 TRACK_MAX_ITER = 60
 """Iterations allowed when following a solution to a changed problem."""
+JOBS = ("catalog", "lift", "optimize", "local")
+"""Long jobs a session can run (cancellable, with progress)."""
+LIFT_STEPS = 72
+"""Continuation steps once around the start fiber."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -102,6 +111,14 @@ class State:
     """Label of the solution shown in 3D and highlighted in the plots."""
     compare: str | None = None
     """Label of a second solution shown beside the selected one."""
+    catalog: Catalog | None = None
+    """Every periodic solution for the current start (after "find all classes")."""
+    lifting: tuple[Continuation, ...] = ()
+    """Classes followed once around the start fiber (same arm, task and cost)."""
+    optimum: PeriodicOptimum | None = None
+    """The truly periodic optimum of a class (θ(t₀) free on the start fiber)."""
+    local: LocalVersusGlobal | None = None
+    """The local scheme (eq. 18) over K cycles beside the global solution."""
     status: Status = dataclasses.field(default_factory=Status)
     """The status line."""
     messages: tuple[str, ...] = ()
@@ -200,7 +217,13 @@ def fiber_set(problem: Problem) -> tuple[tuple[tuple[str, FloatArray], ...], tup
 
 def classify(problem: Problem, result: SearchResult) -> tuple[int | None, str | None]:
     """Homotopy class of a solution (winding number) and why it is ``None`` when it is."""
-    return None, "homotopy classes are not available yet"
+    klass = homotopy_class(problem, result.shot)
+    return klass.value, klass.reason
+
+
+def same_task(a: Inputs, b: Inputs) -> bool:
+    """Whether two inputs differ at most in the start (the start fiber and its classes are the same)."""
+    return dataclasses.replace(a, start=b.start, samples=b.samples) == b
 
 
 class Engine:
@@ -231,13 +254,28 @@ class Engine:
         with self._lock:
             return self._state
 
-    def set_inputs(self, inputs: Inputs) -> int:
-        """Recompute for new inputs; returns the request's serial number."""
+    def set_inputs(self, inputs: Inputs, *, also_track: tuple[tuple[float, str], ...] = ()) -> int:
+        """Recompute for new inputs; returns the request's serial number.
+
+        Args:
+            inputs: The new inputs.
+            also_track: (μ, origin) of further solutions to search for on the new problem.
+        """
         with self._lock:
             self._serial += 1
             serial = self._serial
-        self.worker.submit("problem", (serial, inputs))
+        self.worker.submit("problem", (serial, inputs, also_track))
         return serial
+
+    def run_job(self, name: str, **params: Any) -> None:
+        """Start a long job (``catalog``, ``lift``, ``optimize``, ``local``); a newer one replaces it."""
+        if name not in JOBS:
+            raise ValueError(f"unknown job {name!r}")
+        self.worker.submit("job", (name, params))
+
+    def cancel_job(self) -> None:
+        """Abandon the running long job at its next chunk."""
+        self.worker.submit("cancel")
 
     def run_search(self, params: SearchParams) -> None:
         """Search μ_f from ``params.mu0`` on the current problem and add what it finds."""
@@ -334,22 +372,32 @@ class Engine:
                 self._set(set(), search_params=loaded.search, selected=loaded.selected)
                 batch.drop("problem")
                 done.extend(self._problem(serial, loaded.inputs, rerun=True, messages=messages))
+            if "cancel" in batch:
+                batch.take("cancel")
+                batch.drop("job")
             if "problem" in batch:
-                serial, inputs = batch.take("problem")
-                done.extend(self._problem(serial, inputs, rerun="search" not in batch, messages=messages))
+                serial, inputs, extra = batch.take("problem")
+                done.extend(self._problem(serial, inputs, rerun="search" not in batch, messages=messages, extra=extra))
             if "search" in batch:
                 done.extend(self._search(batch.take("search"), messages=messages, origin="search"))
+            if "job" in batch:
+                name, params = batch.take("job")
+                done.extend(self._job(name, params, messages))
             for kind in batch.kinds:
                 batch.drop(kind)
         except Cancelled:
-            self._status("superseded by a newer request")
+            self._status(None, last="cancelled" if self.worker.superseded("cancel") else "superseded by a newer request")
             return
         elapsed = time.perf_counter() - tic
         if done:
             self._set({"status", "messages"}, status=Status(last=f"{'; '.join(done)}: {elapsed:.2f} s"), messages=tuple(messages))
 
-    def _problem(self, serial: int, inputs: Inputs, *, rerun: bool, messages: list[str]) -> list[str]:
+    def _problem(
+        self, serial: int, inputs: Inputs, *, rerun: bool, messages: list[str], extra: tuple[tuple[float, str], ...] = ()
+    ) -> list[str]:
         self._status("building the problem")
+        if not same_task(self.state.inputs, inputs):
+            self._set({"lifting", "optimum"}, lifting=(), optimum=None)
         try:
             problem, notes, s = build_problem(inputs)
         except RedundancyError as exc:
@@ -403,6 +451,15 @@ class Engine:
         tracked = self._follow(problem, stop, messages)
         if tracked:
             done.append(f"followed {tracked} solution{'s' if tracked > 1 else ''}")
+        for mu, origin in extra:
+            res = search(
+                problem, mu, method="newton", tol=self.state.search_params.tol, max_iter=TRACK_MAX_ITER, should_stop=stop
+            )
+            if res.converged:
+                label = self._add(problem, res, origin)
+                self._set({"selection"}, selected=label)
+            else:
+                messages.append(f"No solution from μ = {mu:.6g} ({origin}): {res.message}.")
         if rerun:
             params = self.state.search_params
             done.extend(self._search(params, messages=messages, origin="search", quiet=True))
@@ -438,9 +495,11 @@ class Engine:
     def _same(a: float, b: float) -> bool:
         return abs(a - b) <= SAME_ROOT * (1.0 + abs(a))
 
-    def _found(self, problem: Problem, label: str, result: SearchResult, origin: str) -> Found:
+    def _found(
+        self, problem: Problem, label: str, result: SearchResult, origin: str, klass: tuple[int | None, str | None] | None = None
+    ) -> Found:
         t, theta, _, _ = trajectory(problem, result.mu_f, samples=TRAJECTORY_SAMPLES)
-        klass, reason = classify(problem, result)
+        klass, reason = classify(problem, result) if klass is None else klass
         return Found(label=label, result=result, homotopy_class=klass, class_reason=reason, t=t, theta=theta, origin=origin)
 
     def _new_label(self) -> str:
@@ -482,19 +541,121 @@ class Engine:
         )
         return [] if quiet else [f"search converged in {res.iterations} iterations"]
 
-    def _add(self, problem: Problem, res: SearchResult, origin: str) -> str:
+    def _add(self, problem: Problem, res: SearchResult, origin: str, klass: tuple[int | None, str | None] | None = None) -> str:
         """Add a converged result as a solution (or refresh the one it equals); its label."""
         mu = float(res.mu_f[0])
         sols = list(self.state.solutions)
         for i, f in enumerate(sols):
             if self._same(f.mu, mu):
-                sols[i] = self._found(problem, f.label, res, f.origin)
+                sols[i] = self._found(problem, f.label, res, f.origin, klass)
                 self._set({"solutions"}, solutions=tuple(sols))
                 return f.label
         label = self._new_label()
-        sols.append(self._found(problem, label, res, origin))
+        sols.append(self._found(problem, label, res, origin, klass))
         if len(sols) > MAX_SOLUTIONS:
             sols = sols[-MAX_SOLUTIONS:]
         self._track = [(f.label, f.mu) for f in sols]
         self._set({"solutions"}, solutions=tuple(sols))
         return label
+
+    # Long jobs. ---------------------------------------------------------------------
+
+    def _job_stop(self) -> Callable[[], bool]:
+        return self.worker.stopper("problem", "load", "job", "cancel")
+
+    def _job_progress(self, what: str) -> Callable[[float], None]:
+        """Progress reporter that also cancels (for core functions without ``should_stop``)."""
+        stop = self._job_stop()
+        report = self._progress(what)
+
+        def progress(fraction: float) -> None:
+            if stop():
+                raise Cancelled(f"{what} cancelled")
+            report(fraction)
+
+        return progress
+
+    def _job(self, name: str, params: dict[str, Any], messages: list[str]) -> list[str]:
+        problem = self.state.problem
+        if problem is None:
+            messages.append(f"No {name}: the inputs are invalid." if self.state.error else f"No {name}: no problem yet.")
+            return []
+        try:
+            return getattr(self, f"_job_{name}")(problem, params, messages)
+        except RedundancyError as exc:
+            messages.append(f"The {name} job could not run: {exc}")
+            return [f"{name} (not possible)"]
+
+    def _job_catalog(self, problem: Problem, params: dict[str, Any], messages: list[str]) -> list[str]:
+        what = "catalog: every periodic solution on [−M_m, M_m]"
+        self._status(what, progress=0.0)
+        cat = catalog(problem, should_stop=self._job_stop(), progress=self._job_progress(what))
+        tol = self.state.search_params.tol
+        for sol in cat.solutions:
+            res = search(problem, sol.mu_f, method="newton", tol=tol, max_iter=TRACK_MAX_ITER, should_stop=self._job_stop())
+            if res.converged:
+                self._add(problem, res, "catalog", (sol.homotopy_class, sol.class_reason))
+        classes = sorted({s.homotopy_class for s in cat.solutions if s.homotopy_class is not None})
+        klass = f"classes {', '.join(f'{k:+d}' if k else '0' for k in classes)}" if classes else "no classes"
+        text = f"Catalog: {len(cat.solutions)} periodic solutions ({klass}), {len(cat.traps)} traps of the paper's iteration"
+        text += (
+            f" (Zᵀe = 0, e ≠ 0), {len(cat.gaps)} gaps" + (f": {'; '.join(g.reason for g in cat.gaps)}" if cat.gaps else "") + "."
+        )
+        messages.append(text)
+        messages.extend(cat.warnings)
+        self._set({"catalog", "solutions", "selection"}, catalog=cat)
+        return [f"catalog of {len(cat.solutions)} solutions"]
+
+    def _job_lift(self, problem: Problem, params: dict[str, Any], messages: list[str]) -> list[str]:
+        sel = self.state.solution(params.get("label") or self.state.selected)
+        if sel is None:
+            messages.append("Select a solution to follow around the start fiber.")
+            return []
+        what = f"following {sel.label} around the start fiber"
+        self._status(what, progress=0.0)
+        path = continue_class(
+            problem, mu0=sel.mu, steps=LIFT_STEPS, should_stop=self._job_stop(), progress=self._job_progress(what)
+        )
+        kept = tuple(c for c in self.state.lifting if c.homotopy_class != path.homotopy_class)
+        if path.failure:
+            messages.append(f"The continuation of {sel.label} stopped early: {path.failure}")
+        elif path.closes is False:
+            messages.append(f"The continuation of {sel.label} went once round but did not come back to its μ_f.")
+        self._set({"lifting"}, lifting=(*kept, path))
+        return [f"followed {sel.label} around the fiber ({len(path.points)} points)"]
+
+    def _job_optimize(self, problem: Problem, params: dict[str, Any], messages: list[str]) -> list[str]:
+        klass = params.get("klass")
+        if klass is None:
+            sel = self.state.solution(self.state.selected)
+            klass = sel.homotopy_class if sel is not None and sel.homotopy_class is not None else 0
+        what = f"optimising the start of class {klass} over the start fiber"
+        self._status(what, progress=0.0)
+        opt = optimize_start(problem, int(klass), progress=self._job_progress(what))
+        p = opt.optimum.point
+        gain = 100.0 * (1.0 - p.r / opt.given.r) if opt.given.r else 0.0
+        th = ", ".join(f"{v:.4f}" for v in p.theta0)
+        messages.append(
+            f"Optimal start of class {klass}: s* = {p.s:.5f}, θ(t₀)* = ({th}), r = {p.r:.6g} "
+            f"vs {opt.given.r:.6g} at the given start ({gain:.2f}% lower); ‖θ̇(t₁) − θ̇(t₀)‖ = {p.velocity_mismatch:.2e} "
+            f"there (vs {opt.given.velocity_mismatch:.2e}); "
+            f"closure after 5 periods {opt.closure_error_5:.2e} rad. Use the preset 'optimal start' to go there."
+        )
+        self._set({"optimum"}, optimum=opt)
+        return [f"optimal start of class {klass}"]
+
+    def _job_local(self, problem: Problem, params: dict[str, Any], messages: list[str]) -> list[str]:
+        cycles = int(params.get("cycles", 5))
+        gradient = str(params.get("gradient", "none"))
+        what = f"local scheme (eq. 18) for {cycles} cycles"
+        self._status(what, progress=0.0)
+        mu0 = self.state.solution(self.state.selected)
+        result = compare(
+            problem, cycles, gradient=gradient, mu0=0.0 if mu0 is None else mu0.mu, progress=self._job_progress(what)
+        )
+        messages.append(
+            f"Local scheme (y = {gradient}): drift after {cycles} cycles {result.local.drift[-1]:.3g} rad; "
+            f"global solution re-planned each cycle: {result.global_.drift[-1]:.2e} rad."
+        )
+        self._set({"local"}, local=result)
+        return [f"local scheme over {cycles} cycles"]

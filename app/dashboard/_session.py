@@ -48,7 +48,7 @@ TIME_SLIDER_INTERVAL_S = 0.1
 """Smallest interval between time-slider updates during playback."""
 TOLERANCES = ("1e-6", "1e-8", "1e-10")
 """Offered tolerances on E."""
-FIGURE_NAMES = ("E(μ) and r(μ)", "phase portrait", "search history")
+FIGURE_NAMES = ("E(μ) and r(μ)", "phase portrait", "search history", "lifting", "local vs global")
 """Figures offered for HTML export."""
 NONE = "none"
 """Dropdown entry for 'no solution'."""
@@ -117,6 +117,20 @@ class Controls:
     """The list of solutions."""
     clear: viser.GuiButtonHandle
     """Forget the solutions."""
+    find_all: viser.GuiButtonHandle
+    """Catalog: every periodic solution on [−M_m, M_m]."""
+    lift: viser.GuiButtonHandle
+    """Follow the shown solution's class around the start fiber."""
+    optimize: viser.GuiButtonHandle
+    """Optimise the start over the fiber within the shown class."""
+    cancel: viser.GuiButtonHandle
+    """Cancel the running long job."""
+    local_cycles: viser.GuiNumberHandle[int]
+    """Cycles of the local scheme."""
+    local_gradient: viser.GuiDropdownHandle[str]
+    """Criterion y of eq. (18)."""
+    local_run: viser.GuiButtonHandle
+    """Run the local scheme beside the global solution."""
     play: viser.GuiButtonHandle
     """Play / pause."""
     time: viser.GuiSliderHandle[float]
@@ -151,6 +165,10 @@ class Plots:
     """θ₃–θ₂ phase portrait (Fig. 4)."""
     history: viser.GuiPlotlyHandle
     """Search history."""
+    lifting: viser.GuiPlotlyHandle
+    """Classes followed around the start fiber."""
+    local: viser.GuiPlotlyHandle
+    """Local scheme vs global solution."""
 
 
 class Session:
@@ -176,8 +194,8 @@ class Session:
         self.scene = ArmScene(client.scene)
         self._draw_start(Inputs())
         with client.atomic():
-            self.controls = self._build_controls()
-            self.plots = self._build_plots()
+            self.plots, local = self._build_plots()
+            self.controls = self._build_controls(local)
         self.playback = Playback(self._show_time, name=f"client{client.client_id}-playback")
         self.engine = Engine(self, name=f"client{client.client_id}")
         self._bind()
@@ -196,7 +214,7 @@ class Session:
         self.scene.set_arm(arm.lengths, figures.class_rgb(0))
         self.scene.pose(theta0)
 
-    def _build_controls(self) -> Controls:
+    def _build_controls(self, local: dict[str, Any]) -> Controls:
         gui = self.client.gui
         gui.configure_theme(titlebar_content=None, dark_mode=False, show_logo=False)
         main = gui.main_panel
@@ -234,7 +252,7 @@ class Session:
             )
             theta1 = gui.add_slider("θ₁", -3.1416, 3.1416, 0.001, round(THETA1_AB, 4), hint="θ₁; θ₂, θ₃ by inverse kinematics")
             elbow = gui.add_dropdown("elbow", ("up", "down"), initial_value="up", hint="up: θ₃ < 0 (the paper's)")
-            presets = gui.add_button_group("preset", ("A/B start", "C/D start"))
+            presets = gui.add_button_group("preset", ("A/B start", "C/D start", "optimal"))
             theta0 = gui.add_markdown("θ(t₀) = …")
             typed = gui.add_vector3(
                 "type θ(t₀)", (0.7854, -0.8488, -1.3143), step=0.0001, hint="any θ(t₀); projected onto the start fiber"
@@ -252,6 +270,10 @@ class Session:
             selected = gui.add_dropdown("show", (NONE,), initial_value=NONE)
             compare = gui.add_dropdown("compare with", (NONE,), initial_value=NONE)
             solutions = gui.add_markdown("none yet")
+            find_all = gui.add_button("Find all classes (catalog)", hint="every periodic solution with μ in [−M_m, M_m]")
+            lift = gui.add_button("Follow class around the start fiber", hint="continuation of the shown solution (lifting)")
+            optimize = gui.add_button("Optimise the start (shown class)", hint="θ(t₀) free on the start fiber: θ and θ̇ periodic")
+            cancel = gui.add_button("Cancel job", color="red")
             clear = gui.add_button("Clear solutions")
         with gui.add_folder("Playback"):
             play = gui.add_button("Play", icon=viser.Icon.PLAYER_PLAY)
@@ -294,6 +316,10 @@ class Session:
             compare=compare,
             solutions=solutions,
             clear=clear,
+            find_all=find_all,
+            lift=lift,
+            optimize=optimize,
+            cancel=cancel,
             play=play,
             time=time_slider,
             speed=speed,
@@ -305,9 +331,10 @@ class Session:
             figure=figure,
             export_figure=export_figure,
             load=load,
+            **local,
         )
 
-    def _build_plots(self) -> Plots:
+    def _build_plots(self) -> tuple[Plots, dict[str, Any]]:
         gui = self.client.gui
         panel = gui.add_panel()
         waiting = figures.placeholder_figure("sweep", "E(μ) and r(μ)", "computing…")
@@ -316,9 +343,22 @@ class Session:
             phase = gui.add_plotly(figures.placeholder_figure("phase", "θ₃–θ₂ phase portrait", "computing…"), aspect=0.92)
         with panel.add_tab("Search history", viser.Icon.CHART_DOTS):
             history = gui.add_plotly(figures.placeholder_figure("history", "Search history", "no search yet"), aspect=0.9)
+        with panel.add_tab("Lifting", viser.Icon.ROUTE):
+            gui.add_markdown(
+                "Follow the shown solution's class once around the start fiber: "
+                "*Solutions → Follow class around the start fiber*."
+            )
+            lifting = gui.add_plotly(figures.placeholder_figure("lifting", "Lifting", "no class followed yet"), aspect=1.0)
+        with panel.add_tab("Local vs global", viser.Icon.REPEAT):
+            local = {
+                "local_cycles": gui.add_number("cycles K", 5, min=1, max=50, step=1),
+                "local_gradient": gui.add_dropdown("criterion y", ("none", "manipulability", "home"), initial_value="none"),
+                "local_run": gui.add_button("Run local scheme (eq. 18)"),
+            }
+            local_plot = gui.add_plotly(figures.placeholder_figure("local", "Local vs global", "not run yet"), aspect=0.8)
         panel.dock_right()
         panel.set_width(PLOT_WIDTH)
-        return Plots(sweep=sweep, phase=phase, history=history)
+        return Plots(sweep=sweep, phase=phase, history=history, lifting=lifting, local=local_plot), local
 
     def _bind(self) -> None:
         c = self.controls
@@ -345,6 +385,9 @@ class Session:
 
         @c.presets.on_click
         def _(event: viser.GuiEvent) -> None:
+            if c.presets.value == "optimal":
+                self._go_to_optimum(run_if_unknown=True)
+                return
             theta1 = THETA1_AB if c.presets.value == "A/B start" else THETA1_CD
             c.theta1.value = round(theta1, 4)
             c.elbow.value = "up"
@@ -369,6 +412,14 @@ class Session:
         @c.clear.on_click
         def _(event: viser.GuiEvent) -> None:
             self.engine.clear_solutions()
+
+        c.find_all.on_click(lambda event: self.engine.run_job("catalog"))
+        c.lift.on_click(lambda event: self.engine.run_job("lift"))
+        c.optimize.on_click(lambda event: self.engine.run_job("optimize"))
+        c.cancel.on_click(lambda event: self.engine.cancel_job())
+        c.local_run.on_click(
+            lambda event: self.engine.run_job("local", cycles=int(c.local_cycles.value), gradient=str(c.local_gradient.value))
+        )
 
         @c.play.on_click
         def _(event: viser.GuiEvent) -> None:
@@ -412,6 +463,27 @@ class Session:
             self._sync_inputs(loaded.inputs, loaded.search)
             self.engine.load(loaded)
             self._note(f"Loaded {upload.name}: {len(loaded.solutions)} solutions to re-solve.")
+
+    _apply_optimum = False
+
+    def _go_to_optimum(self, *, run_if_unknown: bool) -> None:
+        """Move the start to the optimum of the shown class (computing it first if needed)."""
+        state = self.engine.state
+        opt = state.optimum
+        sel = state.solution(state.selected)
+        klass = 0 if sel is None or sel.homotopy_class is None else sel.homotopy_class
+        if opt is None or (opt.homotopy_class is not None and opt.homotopy_class != klass):
+            if run_if_unknown:
+                self._apply_optimum = True
+                self.engine.run_job("optimize", klass=klass)
+            return
+        self._apply_optimum = False
+        point = opt.optimum.point
+        self._start_mode = "fiber"
+        self.controls.fiber_s.value = round(point.s, 3)
+        inputs = dataclasses.replace(self.inputs(), start=Start(mode="fiber", s=point.s))
+        origin = f"optimal start of {figures.class_label(opt.homotopy_class)}"
+        self.engine.set_inputs(inputs, also_track=((float(point.mu_f[0]), origin),))
 
     # Reading the controls. -----------------------------------------------------------
 
@@ -493,8 +565,14 @@ class Session:
                 self._render_messages(state)
             if "problem" in changed or "error" in changed:
                 self._render_problem(state)
-            if changed & {"sweep", "error", "solutions", "selection", "search"}:
+            if changed & {"sweep", "error", "solutions", "selection", "search", "catalog"}:
                 self._render_sweep(state)
+            if changed & {"lifting", "problem"}:
+                self._render_lifting(state)
+            if "local" in changed:
+                self._render_local(state)
+            if "optimum" in changed and state.optimum is not None and self._apply_optimum:
+                self._go_to_optimum(run_if_unknown=False)
             if changed & {"sweep", "error", "solutions", "selection"}:
                 self._render_phase(state, point=not self.playback.playing)
             if changed & {"search", "error"}:
@@ -594,8 +672,15 @@ class Session:
             return
         mu0 = state.search_params.mu0 if state.last_search is not None else None
         mu_f = None if state.last_search is None else float(state.last_search.mu_f[0])
+        traps = () if state.catalog is None else tuple((t.mu, t.E) for t in state.catalog.traps)
         fig = figures.sweep_figure(
-            state.sweep, state.problem, mu0=mu0, solutions=self._solutions(state), selected=state.selected, search_mu_f=mu_f,
+            state.sweep,
+            state.problem,
+            mu0=mu0,
+            solutions=self._solutions(state),
+            selected=state.selected,
+            search_mu_f=mu_f,
+            traps=traps,
             request=state.request,
         )
         self._set_figure("sweep", self.plots.sweep, fig)
@@ -628,6 +713,23 @@ class Session:
             request=state.request,
         )
         self._set_figure("phase", self.plots.phase, fig)
+
+    def _render_lifting(self, state: State) -> None:
+        if not state.lifting or state.problem is None:
+            return
+        curves = [
+            figures.ClassCurve(homotopy_class=c.homotopy_class, s=c.s, mu=c.mu_f, r=c.r, velocity_mismatch=c.velocity_mismatch)
+            for c in state.lifting
+        ]
+        self._set_figure("lifting", self.plots.lifting, figures.lifting_figure(curves, state.problem, s_now=state.fiber_s))
+
+    def _render_local(self, state: State) -> None:
+        if state.local is None or state.problem is None:
+            return
+        run = state.local
+        k = [c.k for c in run.local.cycles]
+        fig = figures.local_figure(k, run.local.drift, run.global_.drift, state.problem, gradient=run.local.gradient)
+        self._set_figure("local", self.plots.local, fig)
 
     def _render_search(self, state: State) -> None:
         c = self.controls
@@ -769,7 +871,14 @@ class Session:
 
     def _figure_filename(self) -> str:
         name = str(self.controls.figure.value)
-        return {"E(μ) and r(μ)": "sweep", "phase portrait": "phase", "search history": "history"}[name] + ".html"
+        names = {
+            "E(μ) and r(μ)": "sweep",
+            "phase portrait": "phase",
+            "search history": "history",
+            "lifting": "lifting",
+            "local vs global": "local",
+        }
+        return names[name] + ".html"
 
     def _figure_html(self) -> bytes:
         key = self._figure_filename().removesuffix(".html")

@@ -1,0 +1,114 @@
+"""The plotly figure builders: content, gaps, colours per class, titles and units."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from app import figures
+from core import Problem, Sweep, search, sweep, trajectory
+from core._fiber import fiber_curve
+
+
+@pytest.fixture(scope="module")
+def small_sweep(problem_ab: Problem) -> Sweep:
+    return sweep(problem_ab, samples=65)
+
+
+@pytest.fixture(scope="module")
+def solutions(problem_ab: Problem) -> list[figures.Solution]:
+    out = []
+    for label, mu0, klass in (("A", 0.0, 0), ("B", 5.0, -1)):
+        res = search(problem_ab, mu0)
+        _, theta, _, _ = trajectory(problem_ab, res.mu_f, samples=121)
+        out.append(figures.Solution(label, float(res.mu_f[0]), res.shot.E, res.shot.r, klass, theta))
+    return out
+
+
+def _with_failures(sw: Sweep, idx: list[int]) -> Sweep:
+    status = sw.shots.status.copy()
+    status[idx] = 3
+    E = sw.shots.E.copy()
+    E[idx] = np.nan
+    return dataclasses.replace(sw, shots=dataclasses.replace(sw.shots, status=status, E=E))
+
+
+def test_sweep_figure_has_both_curves_units_and_the_inputs(problem_ab: Problem, small_sweep: Sweep, solutions: list) -> None:
+    fig = figures.sweep_figure(small_sweep, problem_ab, mu0=0.0, solutions=solutions, selected="A", search_mu_f=-0.0345)
+    names = [t.name for t in fig.data]
+    assert names[:2] == ["E(μ)", "r(μ)"]
+    assert len(fig.data[0].x) == 65
+    assert "E [rad]" in fig.layout.yaxis.title.text and "rad²/s" in fig.layout.yaxis2.title.text
+    assert "μ" in fig.layout.xaxis2.title.text
+    title = fig.layout.title.text
+    assert "R=1" in title and "C=6" in title and "θ(t₀)=(0.785" in title and "65 samples" in title
+    meta = fig.layout.meta
+    assert meta["kind"] == "sweep" and meta["valid"] and meta["R"] == 1.0 and meta["search_mu_f"] == -0.0345
+    assert [s["label"] for s in meta["solutions"]] == ["A", "B"]
+    assert "class 0" in names and "class -1" in names  # one legend entry per class
+
+
+def test_failed_samples_are_gaps_and_marked(problem_ab: Problem, small_sweep: Sweep) -> None:
+    sw = _with_failures(small_sweep, [10, 11, 40])
+    fig = figures.sweep_figure(sw, problem_ab)
+    E = np.asarray(fig.data[0].y, dtype=float)
+    assert np.isnan(E[[10, 11, 40]]).all() and np.isfinite(np.delete(E, [10, 11, 40])).all()
+    assert fig.data[0].connectgaps is False
+    failed = next(t for t in fig.data if t.name.startswith("failed shots"))
+    assert len(failed.x) == 3 and "blew up" in failed.hovertext[0]
+    assert fig.layout.meta["failed"] == 3
+
+
+def test_one_colour_per_class_in_every_figure(problem_ab: Problem, small_sweep: Sweep, solutions: list) -> None:
+    sw = figures.sweep_figure(small_sweep, problem_ab, solutions=solutions)
+    curve = fiber_curve(problem_ab.arm, problem_ab.task.start_point, samples=91)
+    ph = figures.phase_figure(problem_ab, [("fiber at t₀", curve.theta)], solutions=solutions, selected="A")
+    for sol in solutions:
+        color = figures.class_color(sol.homotopy_class)
+        assert any(t.marker.color == color for t in sw.data if t.text == (sol.label,))
+        assert any(t.line.color == color for t in ph.data if t.name and t.name.startswith(sol.label))
+    assert figures.class_color(0) != figures.class_color(1) != figures.class_color(-1)
+    assert figures.class_color(None) == figures.UNKNOWN_CLASS_COLOR
+    assert figures.class_rgb(0) == (31, 119, 180)
+
+
+def test_phase_portrait_wraps_angles_without_false_lines(problem_ab: Problem, solutions: list) -> None:
+    curve = fiber_curve(problem_ab.arm, problem_ab.task.start_point, samples=91)
+    fig = figures.phase_figure(problem_ab, [("fiber at t₀", curve.theta)], solutions=solutions, point=(0.1, 0.2), time=0.5)
+    b = next(t for t in fig.data if t.name.startswith("B"))
+    x = np.asarray(b.x, dtype=float)
+    finite = x[np.isfinite(x)]
+    assert finite.min() >= -math.pi and finite.max() <= math.pi
+    steps = np.abs(np.diff(x))
+    assert np.nanmax(steps) < math.pi  # every jump across ±π was cut with a NaN
+    assert fig.layout.xaxis.title.text == "θ₃ [rad]" and fig.layout.yaxis.title.text == "θ₂ [rad]"
+    assert any(t.name == "θ(t), t=0.50" for t in fig.data)
+
+
+def test_history_figure_uses_a_log_axis_for_h(problem_ab: Problem) -> None:
+    res = search(problem_ab, 0.0)
+    fig = figures.history_figure(res, problem_ab, mu0=0.0, sigma=0.5, method="paper", tol=1e-8)
+    assert fig.layout.yaxis.type == "log" and "H_k" in fig.layout.yaxis.title.text
+    assert "σ_k" in fig.layout.yaxis2.title.text and fig.layout.xaxis2.title.text == "iteration k"
+    assert len(fig.data[0].x) == res.iterations + 1 and "converged" in fig.layout.title.text
+
+
+def test_invalid_figure_says_why(problem_ab: Problem) -> None:
+    fig = figures.invalid_figure("sweep", "E(μ) and r(μ)", "the circle leaves the workspace")
+    assert fig.layout.meta["valid"] is False and "leaves the workspace" in fig.layout.annotations[0].text
+    assert "invalid input" in fig.layout.title.text
+
+
+def test_lifting_and_local_figures_and_html(problem_ab: Problem) -> None:
+    s = np.linspace(-0.77, -0.77 + 2 * math.pi, 40)
+    curve = figures.ClassCurve(0, s, np.sin(s), 3 + np.cos(s), np.abs(np.sin(s)) + 1e-3)
+    fig = figures.lifting_figure([curve], problem_ab, s_now=-0.77)
+    x = np.asarray(fig.data[0].x, dtype=float)
+    assert np.isnan(x).sum() == 1 and np.nanmax(np.abs(x)) <= math.pi
+    loc = figures.local_figure([1, 2, 3], [0.01, 0.02, 0.03], [1e-12, 2e-12, 3e-12], problem_ab, gradient="none")
+    assert loc.layout.yaxis.type == "log"
+    html = figures.to_html(loc)
+    assert "<html>" in html[:200] and "plotly" in html.lower() and len(html) > 1_000_000
