@@ -18,8 +18,11 @@ and the periodic solutions of class K are *exactly* the points where λ = K. So
 3. in each run, find every crossing of every integer level between consecutive
    samples, and look between samples at every local extremum of λ that comes
    close to a level without crossing it (a pair of roots closer than the spacing);
-4. refine each bracket with Brent's method on λ − K, then polish with Gauss–Newton
-   (``search(method="newton")``) until E < ``tol``;
+4. refine all brackets together (each round one batch shot of the midpoint and the
+   regula-falsi point ± a small τ per bracket, keeping the smallest sub-interval with
+   a sign change: safeguarded like bisection, superlinear like the secant method)
+   to round-off in μ; polish with Gauss–Newton (``search(method="newton")``) only
+   where E is still above ``tol``;
 5. label each root with :func:`core._homotopy.homotopy_class` (an independent
    trajectory winding) and check it equals the level K.
 
