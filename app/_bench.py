@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from core import Arm, CircleTask, Problem, shoot, start_configuration, sweep
+from core import Arm, CircleTask, Problem, catalog, continue_class, shoot, start_configuration, sweep
 from core._reference import reference_shoot
 
 _START_SNIPPET = (
@@ -70,6 +70,12 @@ def bench(
             progress(0.6 + 0.35 * (k + 1) / naive_samples)
     naive = time.perf_counter() - tic
     rows.append(_row("naive: solve_ivp + np.linalg.pinv per μ, velocity", naive_samples, naive))
+    catalog(problem)  # warm up the catalog's own compiled paths
+    tic = time.perf_counter()
+    found = catalog(problem)
+    catalog_s = time.perf_counter() - tic
+    followed = continue_class(problem, mu0=0.0, steps=72)
+    step_s = float(np.mean(followed.step_times))
     start = second_process_start()
     if progress is not None:
         progress(1.0)
@@ -84,5 +90,13 @@ def bench(
         "naive_shots_per_s": naive_samples / naive,
         "ratio": ratio,
         "second_process_start_s": start,
-        "extra": [f"a second process: import to first solved shot in {start:.2f} s (compilation cached on disk)"],
+        "catalog_s": catalog_s,
+        "catalog_solutions": len(found.solutions),
+        "continuation_step_s": step_s,
+        "extra": [
+            f"catalog of every periodic solution in [−M_m, M_m]: {catalog_s * 1e3:.0f} ms ({len(found.solutions)} solutions)",
+            f"continuation of class 0 around the start fiber: {step_s * 1e3:.1f} ms per step "
+            f"(mean of {len(followed.step_times)})",
+            f"a second process: import to first solved shot in {start:.2f} s (compilation cached on disk)",
+        ],
     }

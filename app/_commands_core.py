@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from core import METHODS, Problem, SearchResult, search, sweep
+from core import METHODS, Problem, SearchResult, homotopy_class, search, sweep
 from core._errors import require
 
 from ._output import Progress, dump_json, key_values, table
@@ -65,6 +65,7 @@ def mu_start(problem: Problem, values: list[float] | None) -> np.ndarray:
 def solve_record(problem: Problem, result: SearchResult) -> dict[str, Any]:
     """The ``solve`` JSON object (the CLI contract: keys are only ever added)."""
     shot = result.shot
+    label = homotopy_class(problem, shot)
     return {
         "mu_f": result.mu_f.tolist(),
         "E": shot.E,
@@ -83,6 +84,8 @@ def solve_record(problem: Problem, result: SearchResult) -> dict[str, Any]:
         "velocity_mismatch": shot.velocity_mismatch,
         "min_singular_value": shot.min_singular_value,
         "cost": problem.cost,
+        "homotopy_class": label.value,
+        "homotopy_class_reason": label.reason,
         "history": [{"k": h.k, "mu": h.mu.tolist(), "H": h.H, "sigma": h.sigma, "E": h.E} for h in result.history],
     }
 
@@ -105,6 +108,12 @@ def run_solve(args: argparse.Namespace) -> int:
                 ("E = Σ|θ(t₁) − θ(t₀)|  [rad]", result.shot.E),
                 (f"r = ∫p dt  [{_cost_unit(problem)}]", result.shot.r),
                 ("iterations / shots", f"{result.iterations} / {result.shots}"),
+                (
+                    "homotopy class",
+                    record["homotopy_class"]
+                    if record["homotopy_class"] is not None
+                    else f"— ({record['homotopy_class_reason']})",
+                ),
                 ("θ̇(t₀)  [rad/s]", result.shot.theta_dot0.tolist()),
                 ("‖θ̇(t₁) − θ̇(t₀)‖  [rad/s]", result.shot.velocity_mismatch),
                 ("min σ(J) along the way", result.shot.min_singular_value),
@@ -195,7 +204,7 @@ def run_bench(args: argparse.Namespace) -> int:
     print(
         table(
             ["path", "shots", "total [s]", "per shot [µs]", "shots/s"],
-            [(r["path"], r["shots"], r["total_s"], r["per_shot_us"], r["shots_per_s"]) for r in report["rows"]],
+            [(r["path"], r["shots"], r["total_s"], r["per_shot_us"], round(r["shots_per_s"])) for r in report["rows"]],
             digits=4,
         )
     )

@@ -9,10 +9,17 @@ This package never imports viser or plotly.
 """
 
 from ._arm import Arm
+from ._catalog import Catalog, Trap, catalog
+from ._catalog import Solution as CatalogSolution
+from ._continuation import Continuation, ContinuationPoint, Lift, continue_class, lift
 from ._errors import RedundancyError
+from ._fiber import FiberCurve, fiber_coordinate, fiber_curve, start_on_fiber
+from ._homotopy import HomotopyClass, homotopy_class
+from ._local import LocalRun, LocalVersusGlobal, compare, local_scheme
+from ._optimum import PeriodicOptimum, optimize_start
 from ._problem import COSTS, Cost, Problem, start_configuration
 from ._search import METHODS, SearchResult, SearchStep, search
-from ._shoot import Cancelled, Shot, Shots, Sweep, shoot, shoot_many, sweep, trajectory
+from ._shoot import Cancelled, Shot, Shots, Sweep, cost_along, shoot, shoot_many, sweep, trajectory
 from ._task import CircleTask
 
 __all__ = [
@@ -20,8 +27,18 @@ __all__ = [
     "METHODS",
     "Arm",
     "Cancelled",
+    "Catalog",
+    "CatalogSolution",
     "CircleTask",
+    "Continuation",
+    "ContinuationPoint",
     "Cost",
+    "FiberCurve",
+    "HomotopyClass",
+    "Lift",
+    "LocalRun",
+    "LocalVersusGlobal",
+    "PeriodicOptimum",
     "Problem",
     "RedundancyError",
     "SearchResult",
@@ -29,10 +46,22 @@ __all__ = [
     "Shot",
     "Shots",
     "Sweep",
+    "Trap",
+    "catalog",
+    "compare",
+    "continue_class",
+    "cost_along",
+    "fiber_coordinate",
+    "fiber_curve",
+    "homotopy_class",
+    "lift",
+    "local_scheme",
+    "optimize_start",
     "search",
     "shoot",
     "shoot_many",
     "start_configuration",
+    "start_on_fiber",
     "sweep",
     "trajectory",
 ]
