@@ -13,10 +13,8 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-from core._catalog import catalog
 
-from core import Arm, CircleTask, Problem, search, start_configuration
-from core._shoot import cost_along
+from core import Arm, CircleTask, Problem, catalog, cost_along, search, start_configuration
 
 PRINTED_START_TOLERANCE = 1e-3
 """Allowed tip miss for the paper's rounded θ(t₀) (they miss (5, 0) by ~1e-4)."""
