@@ -295,6 +295,7 @@ def sweep(
     lo, hi = sweep_range(problem, mu_min, mu_max)
     mus = np.zeros((int(samples), problem.n_mu))
     mus[:, 0] = np.linspace(lo, hi, int(samples))
+    shoot_many(problem, mus[:0])  # compile or load the kernel outside the timing
     parts: list[Shots] = []
     elapsed = 0.0
     for start in range(0, len(mus), CHUNK):
