@@ -5,7 +5,10 @@ loops over the links so that numba turns it into tight machine code. The same
 functions are called from Python by :class:`core.Arm`, so the tests check exactly
 the code the integrator runs.
 
-State layout of one shot: ``y = (θ (n), θ̇ (n), r)`` where ``r = ∫ p dt`` (eq. 1).
+Two integrators share the DOP853 step control: the scalar :func:`integrate` (one shot,
+dense output for :func:`trajectory`; state ``y = (θ (n), θ̇ (n), r)`` with
+``r = ∫ p dt``, eq. 1) and the batched :func:`shoot_batch`, which steps LANES samples
+at once on an augmented, trigonometry-free state (see "Batched shooter" below).
 Compilation is cached on disk (``cache=True``), so only the first process compiles.
 """
 
@@ -14,7 +17,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import literal_unroll, njit
 from scipy.integrate._ivp import dop853_coefficients as _dop
 
 from ._errors import (
@@ -39,6 +42,9 @@ _E5 = np.ascontiguousarray(_dop.E5)
 _SAFETY = 0.9
 _MIN_FACTOR = 0.2
 _MAX_FACTOR = 10.0
+_H_MAX = 0.03
+"""Largest step (of the unit period): on long smooth steps DOP853's error estimate can
+read low, which showed up as isolated μ with 10x the error of their neighbours."""
 
 # Rows of the per-shot scratch array ``work`` (shape (_WORK_ROWS, n)).
 _PHI, _S, _CO, _PX, _PY, _JX, _JY, _V, _W, _AX, _AY, _PHID = range(12)
@@ -136,7 +142,7 @@ def coriolis(theta_dot, lengths, masses, work, out):
         out[j] = acc
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _cholesky_solve(L, b, n):
     """Solve (L Lᵀ) x = b in place of ``b``, L lower-triangular."""
     for i in range(n):
@@ -151,7 +157,7 @@ def _cholesky_solve(L, b, n):
         b[i] = acc / L[i, i]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _cholesky(M, L, n):
     """Lower Cholesky factor of the SPD matrix M into L; False if M is not SPD."""
     for j in range(n):
@@ -187,7 +193,7 @@ def smallest_singular_value(work, n):
     return math.sqrt(max(lam, 0.0))
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def rhs(t, y, dy, lengths, masses, radius, kinetic, work, mats):
     """Right-hand side of the Euler–Lagrange ODE for the circle task (eq. 24).
 
@@ -287,7 +293,7 @@ def rhs(t, y, dy, lengths, masses, radius, kinetic, work, mats):
     return det
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def integrate(
     y0, t0, t1, lengths, masses, radius, center, kinetic, rtol, atol, max_steps,
     sv_floor, t_out, y_out, work, mats, K, y_new, y_tmp, err5, err3,
@@ -297,6 +303,8 @@ def integrate(
     ``y0`` is overwritten with y(t1). If ``t_out`` is non-empty, steps are clipped to
     land on its (increasing) times and the state there is written to ``y_out``.
     Returns (status, steps, smallest singular value of J met at the steps, tip drift).
+    Error norm and step cap as in :func:`shoot_batch` (absolute on θ and θ̇, rtol on r
+    only, h ≤ _H_MAX), so both paths agree to the same accuracy at one tolerance.
     """
     n = lengths.shape[0]
     dim = 2 * n + 1
@@ -322,7 +330,7 @@ def integrate(
     d0 = math.sqrt(d0 / dim)
     d1 = math.sqrt(d1 / dim)
     h = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
-    h = min(h, t1 - t0)
+    h = min(h, t1 - t0, _H_MAX)
     steps = 0
     status = STATUS_OK
     while t < t1:
@@ -381,7 +389,7 @@ def integrate(
         for k in range(dim):
             if not math.isfinite(y_new[k]) or not math.isfinite(K[_NS, k]):
                 finite = False
-            sc = atol + max(abs(y[k]), abs(y_new[k])) * rtol
+            sc = atol + (max(abs(y[k]), abs(y_new[k])) * rtol if k == dim - 1 else 0.0)
             e5 += (err5[k] / sc) ** 2
             e3 += (err3[k] / sc) ** 2
         if not finite or not det > 0.0:
@@ -392,12 +400,9 @@ def integrate(
         err = abs(h_step) * e5 / math.sqrt(denom * dim) if denom > 0.0 else 0.0
         steps += 1
         if err < 1.0:
-            if err == 0.0:
-                factor = _MAX_FACTOR
-            else:
-                factor = min(_MAX_FACTOR, _SAFETY * err ** (-1.0 / 8.0))
+            factor = _MAX_FACTOR if err == 0.0 else min(_MAX_FACTOR, _SAFETY * err ** (-1.0 / 8.0))
             if not landing or h_step >= h:
-                h = h_step * factor
+                h = min(h_step * factor, _H_MAX)
             t = t_new
             for k in range(dim):
                 y[k] = y_new[k]
@@ -430,6 +435,679 @@ def integrate(
     return status, steps, sv_min, drift
 
 
+# ---------------------------------------------------------------------------
+# Batched shooter: up to LANES samples stepped together, SIMD over the samples
+# ---------------------------------------------------------------------------
+#
+# Lane arrays are flat float64 arrays holding (row, lane) at row·LANES + lane. The loops
+# that carry the arithmetic run over the lanes in flight (a run-time count, so LLVM's
+# loop vectorizer takes them) with the per-lane work, including the loops over the
+# links, unrolled inside: the link count is a compile-time constant when lengths and
+# masses arrive as tuples (see shoot_batch). Each lane has its own t, h and
+# accept/reject. A lane whose sample ends is written out and refilled with the next
+# pending sample or, once none is left, given the last lane's sample, so the lanes in
+# flight stay contiguous.
+#
+# A lane's state is augmented so that the right-hand side is pure arithmetic. Rows:
+#     θ̇ (n) | cos φ_k (n) | sin φ_k (n) | cos 2πt, sin 2πt | θ (n) | r
+# with φ_k = θ_1 + … + θ_k the absolute link angles, (cos φ_k, sin φ_k)' = φ̇_k (−sin, cos)
+# and (cos 2πt, sin 2πt)' = 2π (−sin, cos). This is the same ODE as eqs. (10)/(11) (the
+# extra rows are functions of θ and t). θ itself is still integrated, so θ(t₁) is the
+# unwrapped joint angle. The right-hand side reads only the first 3n + 2 rows, so the
+# stage states are formed for those only.
+
+LANES = 32
+"""Samples in flight in :func:`shoot_batch`."""
+
+DEFAULT_TOL = 2e-10
+"""rtol = atol for :func:`shoot_batch` and :func:`integrate` (the error norm, absolute
+on θ and θ̇, is described at shoot_batch): the loosest value that keeps θ(t₁) within
+3e-9 of the solve_ivp reference over Task 1's μ range, both costs."""
+
+_FM = {"contract"}  # FMA contraction only: NaN/inf stay visible to the failure checks
+
+# The solution weights and both error estimators use the same stages (0, 5, …, 11).
+_BJ = np.flatnonzero(_B)
+assert np.array_equal(_BJ, np.flatnonzero(_E5)) and np.array_equal(_BJ, np.flatnonzero(_E3))
+_BW = np.ascontiguousarray(_B[_BJ])
+_B5 = np.ascontiguousarray(_E5[_BJ])
+_B3 = np.ascontiguousarray(_E3[_BJ])
+_NB = _BJ.size
+# (s, stages it combines, their a_sj) for s = 1..11; tuples, so each length compiles
+# to its own fully unrolled loop.
+_STAGES = tuple(
+    (s, tuple(int(j) for j in np.flatnonzero(_A[s, :s])), tuple(float(a) for a in _A[s, :s] if a != 0.0))
+    for s in range(1, _NS)
+)
+
+
+@njit(cache=True, nogil=True)
+def _ix(row, lane):
+    """Flat index of (row, lane), unsigned: numba then skips its negative-index
+    wrap-around, whose selects would keep LLVM from vectorizing the lane loops."""
+    return np.uint64(row * LANES + lane)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
+def _lanes_velocity(y, f, hs, nl, lengths, w2r, aux, want_sv):
+    """θ̈ = J⁺(ẍ − J̇θ̇) (eq. 11) in lanes 0..nl−1: f ← h·y' of the augmented state.
+
+    aux row 0 ← det(JJᵀ) (≤ 0: singular); row 1 ← σ_min(J) if ``want_sv``.
+    """
+    n = len(lengths)
+    ic = n  # rows, see above
+    isn = 2 * n
+    iw = 3 * n
+    ith = 3 * n + 2
+    ir = 4 * n + 2
+    for l in range(nl):
+        h = hs[l]
+        # φ̇_k, u̇_k = φ̇_k ẑ×u_k, J̇θ̇ = −Σ φ̇_k² l_k u_k and 2p = |θ̇|²
+        pd = 0.0
+        jdx = 0.0
+        jdy = 0.0
+        en = 0.0
+        for k in range(n):
+            v = y[_ix(k, l)]
+            c = y[_ix(ic + k, l)]
+            sn = y[_ix(isn + k, l)]
+            pd += v
+            hpd = h * pd
+            f[_ix(ith + k, l)] = h * v
+            f[_ix(ic + k, l)] = -hpd * sn
+            f[_ix(isn + k, l)] = hpd * c
+            w2 = pd * pd * lengths[k]
+            jdx -= w2 * c
+            jdy -= w2 * sn
+            en += v * v
+        # JJᵀ; column k of J is Σ_{i≥k} l_i ẑ×u_i
+        jx = 0.0
+        jy = 0.0
+        g11 = 0.0
+        g12 = 0.0
+        g22 = 0.0
+        for kk in range(n):
+            k = n - 1 - kk
+            jx -= lengths[k] * y[_ix(isn + k, l)]
+            jy += lengths[k] * y[_ix(ic + k, l)]
+            g11 += jx * jx
+            g12 += jx * jy
+            g22 += jy * jy
+        # λ = (JJᵀ)⁻¹(ẍ − J̇θ̇) with ẍ = ω²R (cos 2πt, sin 2πt) of eq. (24); θ̈ = Jᵀλ
+        bx = w2r * y[_ix(iw, l)] - jdx
+        by = w2r * y[_ix(iw + 1, l)] - jdy
+        det = g11 * g22 - g12 * g12
+        inv = 1.0 / det
+        lx = (g22 * bx - g12 * by) * inv
+        ly = (g11 * by - g12 * bx) * inv
+        jx = 0.0
+        jy = 0.0
+        for kk in range(n):
+            k = n - 1 - kk
+            jx -= lengths[k] * y[_ix(isn + k, l)]
+            jy += lengths[k] * y[_ix(ic + k, l)]
+            f[_ix(k, l)] = h * (jx * lx + jy * ly)
+        f[_ix(iw, l)] = -(h * TWO_PI) * y[_ix(iw + 1, l)]
+        f[_ix(iw + 1, l)] = (h * TWO_PI) * y[_ix(iw, l)]
+        f[_ix(ir, l)] = h * (0.5 * en)
+        aux[_ix(0, l)] = det
+        if want_sv:
+            half = 0.5 * (g11 - g22)
+            lam = 0.5 * (g11 + g22) - math.sqrt(half * half + g12 * g12)
+            aux[_ix(1, l)] = math.sqrt(max(lam, 0.0))
+
+
+@njit(cache=True, nogil=True)
+def _kinetic_rows(n):
+    """Rows of lane scratch that :func:`_lanes_kinetic` needs."""
+    return 9 * n + 2 * n * n + 6
+
+
+@njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
+def _lanes_kinetic(y, f, hs, nl, lengths, masses, w2r, aux, want_sv, s):
+    """θ̈ = J_M⁺(ẍ − J̇θ̇) − (I − J_M⁺J)M⁻¹V_cc (eq. 10, ρ = 0) in lanes 0..nl−1.
+
+    Solved as in :func:`rhs`: θ̈ = Aλ − w with A = M⁻¹Jᵀ, w = M⁻¹V_cc and
+    λ = (JA)⁻¹(ẍ − J̇θ̇ + Jw), M = LDLᵀ (NaN where M is not positive definite).
+    With r_q = l_q u_q the link vectors, W_q = Σ_{i≥q} m_i and a_i = J̇_iθ̇ the mass
+    accelerations, the point-mass M = Σ m_i J_iᵀJ_i and V_cc = Σ m_i J_iᵀa_i are
+        M_jk = Σ_{a≥j} Σ_{b≥k} W_max(a,b) r_a·r_b,   V_j = Σ_{q≥j} (ẑ×r_q)·Σ_{i≥q} m_i a_i,
+    both built by suffix sums from the tip (O(n²) and O(n)).
+    ``s`` is lane scratch of :func:`_kinetic_rows` rows; aux as in
+    :func:`_lanes_velocity`, row 0 ← det(JA).
+    """
+    n = len(lengths)
+    ic = n  # state rows, see above
+    isn = 2 * n
+    iw = 3 * n
+    ith = 3 * n + 2
+    ir = 4 * n + 2
+    # scratch rows: a_k (x, y), J (x, y), A (x, y), w, D, 1/D, M (n²), L (n²), 6 more
+    rax = 0
+    ray = n
+    rjx = 2 * n
+    rjy = 3 * n
+    rxa = 4 * n
+    rya = 5 * n
+    rw = 6 * n
+    rd = 7 * n
+    rdi = 8 * n
+    rm = 9 * n
+    rl = rm + n * n
+    rex = rl + n * n  # J̇θ̇ (x, y), JJᵀ (3) and 2p, between the two passes
+    for l in range(nl):
+        h = hs[l]
+        # φ̇_k, u̇_k; a_k = −Σ_{i≤k} φ̇_i² r_i and v_k = Σ_{i≤k} φ̇_i ẑ×r_i (2p = Σ m_k |v_k|²)
+        pd = 0.0
+        ax = 0.0
+        ay = 0.0
+        vx = 0.0
+        vy = 0.0
+        en = 0.0
+        for k in range(n):
+            v = y[_ix(k, l)]
+            c = y[_ix(ic + k, l)]
+            sn = y[_ix(isn + k, l)]
+            lk = lengths[k]
+            pd += v
+            hpd = h * pd
+            f[_ix(ith + k, l)] = h * v
+            f[_ix(ic + k, l)] = -hpd * sn
+            f[_ix(isn + k, l)] = hpd * c
+            w2 = pd * pd * lk
+            ax -= w2 * c
+            ay -= w2 * sn
+            vx -= pd * lk * sn
+            vy += pd * lk * c
+            en += masses[k] * (vx * vx + vy * vy)
+            s[_ix(rax + k, l)] = ax
+            s[_ix(ray + k, l)] = ay
+        # from the tip down: J (column k = Σ_{q≥k} ẑ×r_q), JJᵀ, and V_cc into w
+        jx = 0.0
+        jy = 0.0
+        g11 = 0.0
+        g12 = 0.0
+        g22 = 0.0
+        max_ = 0.0  # Σ_{i≥q} m_i a_i
+        may = 0.0
+        vj = 0.0
+        for kk in range(n):
+            k = n - 1 - kk
+            rx = lengths[k] * y[_ix(ic + k, l)]
+            ry = lengths[k] * y[_ix(isn + k, l)]
+            jx -= ry
+            jy += rx
+            s[_ix(rjx + k, l)] = jx
+            s[_ix(rjy + k, l)] = jy
+            g11 += jx * jx
+            g12 += jx * jy
+            g22 += jy * jy
+            max_ += masses[k] * s[_ix(rax + k, l)]
+            may += masses[k] * s[_ix(ray + k, l)]
+            vj += rx * may - ry * max_
+            s[_ix(rw + k, l)] = vj
+        # M from the tip down, with R_j = Σ_{a≥j} W_a r_a:
+        #   M_jj = M_{j+1,j+1} + W_j l_j² + 2 r_j·R_{j+1},  M_jk = M_{j,k+1} + r_k·R_j (k < j)
+        rsx = 0.0
+        rsy = 0.0
+        wj = 0.0
+        mjj = 0.0
+        for jj in range(n):
+            j = n - 1 - jj
+            lj = lengths[j]
+            rx = lj * y[_ix(ic + j, l)]
+            ry = lj * y[_ix(isn + j, l)]
+            wj += masses[j]
+            mjj += wj * lj * lj + 2.0 * (rx * rsx + ry * rsy)
+            rsx += wj * rx
+            rsy += wj * ry
+            s[_ix(rm + j * n + j, l)] = mjj
+            acc = mjj
+            for kk in range(j):
+                k = j - 1 - kk
+                acc += lengths[k] * (y[_ix(ic + k, l)] * rsx + y[_ix(isn + k, l)] * rsy)
+                s[_ix(rm + j * n + k, l)] = acc
+        s[_ix(rex, l)] = ax
+        s[_ix(rex + 1, l)] = ay
+        s[_ix(rex + 2, l)] = g11
+        s[_ix(rex + 3, l)] = g12
+        s[_ix(rex + 4, l)] = g22
+        s[_ix(rex + 5, l)] = en
+    # second pass over the lanes (two smaller loop bodies unroll and vectorize for
+    # larger n than one)
+    for l in range(nl):
+        h = hs[l]
+        # M = L D Lᵀ (L unit lower triangular; no square roots): rows rl hold L, rdi 1/D
+        for j in range(n):
+            acc = s[_ix(rm + j * n + j, l)]
+            for k in range(j):
+                ljk = s[_ix(rl + j * n + k, l)]
+                acc -= ljk * ljk * s[_ix(rd + k, l)]
+            s[_ix(rd + j, l)] = acc
+            di = 1.0 / acc if acc > 0.0 else math.nan  # NaN: M not positive definite
+            s[_ix(rdi + j, l)] = di
+            for i in range(j + 1, n):
+                acc = s[_ix(rm + i * n + j, l)]
+                for k in range(j):
+                    acc -= s[_ix(rl + i * n + k, l)] * s[_ix(rl + j * n + k, l)] * s[_ix(rd + k, l)]
+                s[_ix(rl + i * n + j, l)] = acc * di
+        # (A_x, A_y, w) = M⁻¹ (J_xᵀ, J_yᵀ, V): L, then D, then Lᵀ substitution
+        for i in range(n):
+            xa = s[_ix(rjx + i, l)]
+            ya = s[_ix(rjy + i, l)]
+            w = s[_ix(rw + i, l)]
+            for k in range(i):
+                lik = s[_ix(rl + i * n + k, l)]
+                xa -= lik * s[_ix(rxa + k, l)]
+                ya -= lik * s[_ix(rya + k, l)]
+                w -= lik * s[_ix(rw + k, l)]
+            s[_ix(rxa + i, l)] = xa
+            s[_ix(rya + i, l)] = ya
+            s[_ix(rw + i, l)] = w
+        for ii in range(n):
+            i = n - 1 - ii
+            di = s[_ix(rdi + i, l)]
+            xa = s[_ix(rxa + i, l)] * di
+            ya = s[_ix(rya + i, l)] * di
+            w = s[_ix(rw + i, l)] * di
+            for k in range(i + 1, n):
+                lki = s[_ix(rl + k * n + i, l)]
+                xa -= lki * s[_ix(rxa + k, l)]
+                ya -= lki * s[_ix(rya + k, l)]
+                w -= lki * s[_ix(rw + k, l)]
+            s[_ix(rxa + i, l)] = xa
+            s[_ix(rya + i, l)] = ya
+            s[_ix(rw + i, l)] = w
+        # S = JA, Jw, λ = S⁻¹(ẍ − J̇θ̇ + Jw), θ̈ = Aλ − w
+        s11 = 0.0
+        s12 = 0.0
+        s22 = 0.0
+        jwx = 0.0
+        jwy = 0.0
+        for k in range(n):
+            jx = s[_ix(rjx + k, l)]
+            jy = s[_ix(rjy + k, l)]
+            xa = s[_ix(rxa + k, l)]
+            ya = s[_ix(rya + k, l)]
+            w = s[_ix(rw + k, l)]
+            s11 += jx * xa
+            s12 += jx * ya
+            s22 += jy * ya
+            jwx += jx * w
+            jwy += jy * w
+        gx = w2r * y[_ix(iw, l)] - s[_ix(rex, l)] + jwx
+        gy = w2r * y[_ix(iw + 1, l)] - s[_ix(rex + 1, l)] + jwy
+        det = s11 * s22 - s12 * s12
+        inv = 1.0 / det
+        lx = (s22 * gx - s12 * gy) * inv
+        ly = (s11 * gy - s12 * gx) * inv
+        for k in range(n):
+            f[_ix(k, l)] = h * (
+                s[_ix(rxa + k, l)] * lx + s[_ix(rya + k, l)] * ly - s[_ix(rw + k, l)]
+            )
+        f[_ix(iw, l)] = -(h * TWO_PI) * y[_ix(iw + 1, l)]
+        f[_ix(iw + 1, l)] = (h * TWO_PI) * y[_ix(iw, l)]
+        f[_ix(ir, l)] = h * (0.5 * s[_ix(rex + 5, l)])
+        aux[_ix(0, l)] = det
+        if want_sv:
+            g11 = s[_ix(rex + 2, l)]
+            g12 = s[_ix(rex + 3, l)]
+            g22 = s[_ix(rex + 4, l)]
+            half = 0.5 * (g11 - g22)
+            lam = 0.5 * (g11 + g22) - math.sqrt(half * half + g12 * g12)
+            aux[_ix(1, l)] = math.sqrt(max(lam, 0.0))
+
+
+@njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
+def _lanes_rhs(y, f, hs, nl, lengths, masses, w2r, kinetic, aux, want_sv, s):
+    if kinetic:
+        _lanes_kinetic(y, f, hs, nl, lengths, masses, w2r, aux, want_sv, s)
+    else:
+        _lanes_velocity(y, f, hs, nl, lengths, w2r, aux, want_sv)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
+def _combine(y, K, out, js, coef, lengths):
+    """out ← y + Σ_i coef[i]·K_{js[i]} over out's rows, all lanes (js, coef: tuples).
+
+    K is flat, stage j at j·(4n + 3)·LANES: a compile-time stride (n = len(lengths)),
+    so LLVM sees one array rather than one pointer per stage to check for overlap.
+    """
+    stride = (4 * len(lengths) + 3) * LANES
+    for q in range(out.shape[0]):
+        acc = y[q]
+        for i in range(len(js)):
+            acc += coef[i] * K[np.uint64(js[i] * stride + q)]
+        out[q] = acc
+
+
+@njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
+def _stage_input(st, y, K, y_tmp, lengths):
+    """y_tmp ← y + Σ_j a_sj K_j over the non-zero a_sj of stage st (K holds h·y')."""
+    for stage in literal_unroll(_STAGES):
+        if stage[0] == st:
+            _combine(y, K, y_tmp, stage[1], stage[2], lengths)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
+def _solution(y, K, y_new, e5v, e3v, lengths):
+    """y_new ← y + Σ b_j K_j and the 5th- and 3rd-order error estimates, all lanes."""
+    stride = (4 * len(lengths) + 3) * LANES
+    for q in range(y.shape[0]):
+        yn = y[q]
+        a5 = 0.0
+        a3 = 0.0
+        for jj in range(_NB):
+            kj = K[np.uint64(_BJ[jj] * stride + q)]
+            yn += _BW[jj] * kj
+            a5 += _B5[jj] * kj
+            a3 += _B3[jj] * kj
+        y_new[q] = yn
+        e5v[q] = a5
+        e3v[q] = a3
+
+
+@njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
+def _error_norms(y, y_new, f1, e5v, e3v, e5, e3, chk, nl, rtol, atol):
+    """Per lane, the squared scaled norms of both error estimates (scipy's
+    _estimate_error_norm for DOP853; rtol applies to the last row, r, only), and
+    chk = 0 where y_new and y'(y_new) are finite (NaN otherwise)."""
+    for l in range(nl):
+        e5[l] = 0.0
+        e3[l] = 0.0
+        chk[l] = 0.0
+    rows = y.shape[0] // LANES
+    for c in range(rows):
+        rt = rtol if c == rows - 1 else 0.0
+        for l in range(nl):
+            q = _ix(c, l)
+            inv = 1.0 / (atol + max(abs(y[q]), abs(y_new[q])) * rt)
+            q5 = e5v[q] * inv
+            q3 = e3v[q] * inv
+            e5[l] += q5 * q5
+            e3[l] += q3 * q3
+            chk[l] += y_new[q] * 0.0 + f1[q] * 0.0
+
+
+@njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
+def _step_factors(e5, e3, h_step, grow, shrink, nl, dim):
+    """scipy's DOP853 step control, per lane: the error norm of the step and the
+    next step if accepted (``grow``) or rejected (``shrink``); err^(−1/8) by square
+    roots. Returns nothing; ``e5`` receives the error norm (NaN if not finite)."""
+    for l in range(nl):
+        denom = e5[l] + 0.01 * e3[l]
+        err = e5[l] / math.sqrt(denom * dim) if denom > 0.0 else 0.0
+        r8 = math.sqrt(math.sqrt(math.sqrt(err)))  # err^(1/8)
+        hs = h_step[l]
+        grow[l] = hs * (_MAX_FACTOR if err == 0.0 else min(_MAX_FACTOR, _SAFETY / r8))
+        shrink[l] = hs * max(_MIN_FACTOR, _SAFETY / r8)
+        e5[l] = err
+
+
+@njit(cache=True, nogil=True)
+def _tip_drift(theta, lengths, radius, center):
+    """|f(θ) − x(t₁)| with x(t₁) = x(1) of eq. (24), from real sines and cosines."""
+    phi = 0.0
+    x = 0.0
+    y = 0.0
+    for k in range(theta.shape[0]):
+        phi += theta[k]
+        x += lengths[k] * math.cos(phi)
+        y += lengths[k] * math.sin(phi)
+    dx = x - (-radius * math.cos(TWO_PI) + center)
+    dy = y - (-radius * math.sin(TWO_PI))
+    return math.sqrt(dx * dx + dy * dy)
+
+
+@njit(cache=True, nogil=True)
+def _check_budget(t, h, steps, max_steps):
+    """The status that ends a lane before its next step (as in integrate), or −1."""
+    if steps >= max_steps:
+        return STATUS_MAX_STEPS
+    if math.isnan(h):  # the state or its derivative is not finite
+        return STATUS_NONFINITE
+    if h < 1e-13 and h < 10.0 * abs(np.nextafter(t, np.inf) - t):  # (≤ 2.3e-15 for t ≤ 1)
+        return STATUS_STEP_UNDERFLOW
+    return -1
+
+
+@njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
+def _start_lanes(
+    fresh, nl, sample, y, f0, f1, aux, s, ones, t, h, steps, sv_min, ending,
+    theta0, c0, s0, theta_dot_particular, Z, mus, lengths, masses, w2r, kinetic,
+    rtol, atol, max_steps,
+):
+    """Load the samples of the ``fresh`` lanes: y(0), y'(0) and the first step."""
+    n = len(lengths)
+    dim = 4 * n + 3
+    for l in range(nl):
+        if fresh[l]:
+            i = sample[l]
+            for k in range(n):
+                v = theta_dot_particular[k]
+                for j in range(Z.shape[1]):
+                    v -= Z[k, j] * mus[i, j]
+                y[_ix(k, l)] = v
+                y[_ix(n + k, l)] = c0[k]
+                y[_ix(2 * n + k, l)] = s0[k]
+                y[_ix(3 * n + 2 + k, l)] = theta0[k]
+            y[_ix(3 * n, l)] = 1.0  # cos 2πt, sin 2πt at t = 0
+            y[_ix(3 * n + 1, l)] = 0.0
+            y[_ix(4 * n + 2, l)] = 0.0  # r
+    _lanes_rhs(y, f1, ones, nl, lengths, masses, w2r, kinetic, aux, True, s)
+    for l in range(nl):
+        if not fresh[l]:
+            continue
+        fresh[l] = False
+        t[l] = 0.0
+        steps[l] = 0
+        sv_min[l] = aux[_ix(1, l)]
+        # initial step (Hairer's heuristic, as in integrate)
+        d0 = 0.0
+        d1 = 0.0
+        for c in range(dim):
+            q = _ix(c, l)
+            f0[q] = f1[q]
+            sc = atol + abs(y[q]) * rtol
+            d0 += (y[q] / sc) ** 2
+            d1 += (f0[q] / sc) ** 2
+        d0 = math.sqrt(d0 / dim)
+        d1 = math.sqrt(d1 / dim)
+        h[l] = min(1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1, _H_MAX)
+        ending[l] = _check_budget(0.0, h[l], 0, max_steps)
+
+
+@njit(cache=True, nogil=True)
+def _retire(
+    y, nl, sample, ending, steps, sv_min, lengths, radius, center, theta,
+    out_state, out_status, out_steps, out_sv, out_drift,
+):
+    """Write out every lane whose sample has ended and mark the lane idle (``theta``:
+    scratch of n)."""
+    n = len(lengths)
+    for l in range(nl):
+        i = sample[l]
+        if i < 0 or ending[l] < 0:
+            continue
+        status = ending[l]
+        for k in range(n):
+            theta[k] = y[_ix(3 * n + 2 + k, l)]
+            out_state[i, k] = theta[k]
+            out_state[i, n + k] = y[_ix(k, l)]
+        out_state[i, 2 * n] = y[_ix(4 * n + 2, l)]
+        drift = math.nan
+        if status == STATUS_OK:
+            for c in range(2 * n + 1):
+                if not math.isfinite(out_state[i, c]):
+                    status = STATUS_NONFINITE
+                    break
+        if status == STATUS_OK:
+            drift = _tip_drift(theta, lengths, radius, center)
+            if not drift <= 1e-6:
+                status = STATUS_DRIFT
+        out_status[i] = status
+        out_steps[i] = steps[l]
+        out_sv[i] = sv_min[l]
+        out_drift[i] = drift
+        sample[l] = -1
+        ending[l] = -1
+
+
+@njit(cache=True, nogil=True)
+def _compact(nl, sample, y, f0, t, h, steps, sv_min):
+    """Move running lanes down into idle ones; returns the number of lanes in flight."""
+    dim = y.shape[0] // LANES
+    l = 0
+    while l < nl:
+        if sample[l] >= 0:
+            l += 1
+            continue
+        last = nl - 1
+        while last > l and sample[last] < 0:
+            last -= 1
+        if last == l:
+            return l
+        for c in range(dim):
+            y[_ix(c, l)] = y[_ix(c, last)]
+            f0[_ix(c, l)] = f0[_ix(c, last)]
+        sample[l] = sample[last]
+        t[l] = t[last]
+        h[l] = h[last]
+        steps[l] = steps[last]
+        sv_min[l] = sv_min[last]
+        sample[last] = -1
+        nl = last
+        l += 1
+    return nl
+
+
+@njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
+def _shoot_lanes(
+    theta0, theta_dot_particular, Z, mus, lengths, masses, radius, center, kinetic,
+    rtol, atol, max_steps, sv_floor, out_state, out_status, out_steps, out_sv, out_drift,
+):
+    """:func:`shoot_batch` with ``lengths``/``masses`` as arrays or (faster) tuples."""
+    n = len(lengths)
+    dim = 4 * n + 3
+    N = mus.shape[0]
+    w2r = TWO_PI * TWO_PI * radius
+    y = np.zeros(dim * LANES)  # accepted state
+    y_new = np.zeros(dim * LANES)
+    y_tmp = np.zeros((3 * n + 2) * LANES)  # stage state: the rows the RHS reads
+    f0 = np.zeros(dim * LANES)  # y' at y (first same as last)
+    f1 = np.zeros(dim * LANES)  # y' at y_new
+    K = np.zeros(_NS * dim * LANES)  # h·y' at the stages, stage j at j·dim·LANES
+    e5v = np.zeros(dim * LANES)
+    e3v = np.zeros(dim * LANES)
+    aux = np.zeros(2 * LANES)  # det, σ_min of the last right-hand side
+    s = np.zeros(_kinetic_rows(n) * LANES if kinetic else LANES)
+    ones = np.ones(LANES)
+    t = np.zeros(LANES)
+    h = np.zeros(LANES)
+    h_step = np.zeros(LANES)
+    grow = np.zeros(LANES)
+    shrink = np.zeros(LANES)
+    e5 = np.zeros(LANES)
+    e3 = np.zeros(LANES)
+    chk = np.zeros(LANES)
+    sv_min = np.zeros(LANES)
+    landing = np.zeros(LANES, dtype=np.bool_)
+    accept = np.zeros(LANES, dtype=np.bool_)
+    fresh = np.zeros(LANES, dtype=np.bool_)
+    ending = np.full(LANES, -1, dtype=np.int64)  # −1 while running, else the final status
+    sample = np.full(LANES, -1, dtype=np.int64)  # −1: idle lane
+    steps = np.zeros(LANES, dtype=np.int64)
+    # (cos φ_k, sin φ_k) at θ0, shared by every sample
+    c0 = np.empty(n)
+    s0 = np.empty(n)
+    theta = np.empty(n)
+    phi = 0.0
+    for k in range(n):
+        phi += theta0[k]
+        c0[k] = math.cos(phi)
+        s0[k] = math.sin(phi)
+    next_sample = 0
+    nl = 0  # lanes in flight: 0..nl−1
+    while True:
+        # ---- refill idle lanes and start their samples (which may end at once)
+        while next_sample < N:
+            n_fresh = 0
+            for l in range(LANES):
+                if sample[l] < 0 and next_sample < N:
+                    sample[l] = next_sample
+                    fresh[l] = True
+                    next_sample += 1
+                    n_fresh += 1
+                    nl = max(nl, l + 1)
+            if n_fresh == 0:
+                break
+            _start_lanes(
+                fresh, nl, sample, y, f0, f1, aux, s, ones, t, h, steps, sv_min, ending,
+                theta0, c0, s0, theta_dot_particular, Z, mus, lengths, masses, w2r,
+                kinetic, rtol, atol, max_steps,
+            )
+            _retire(
+                y, nl, sample, ending, steps, sv_min, lengths, radius, center, theta,
+                out_state, out_status, out_steps, out_sv, out_drift,
+            )
+        # ---- no sample left to load: keep the lanes in flight contiguous
+        nl = _compact(nl, sample, y, f0, t, h, steps, sv_min)
+        if nl == 0:
+            return
+        # ---- one DOP853 step in every lane
+        for l in range(nl):
+            landing[l] = t[l] + h[l] >= 1.0
+            h_step[l] = 1.0 - t[l] if landing[l] else h[l]
+        K0 = K[: dim * LANES]
+        for c in range(dim):
+            for l in range(nl):
+                K0[_ix(c, l)] = h_step[l] * f0[_ix(c, l)]
+        for st in range(1, _NS):
+            _stage_input(st, y, K, y_tmp, lengths)
+            Ks = K[st * dim * LANES : (st + 1) * dim * LANES]
+            _lanes_rhs(y_tmp, Ks, h_step, nl, lengths, masses, w2r, kinetic, aux, False, s)
+        _solution(y, K, y_new, e5v, e3v, lengths)
+        _lanes_rhs(y_new, f1, ones, nl, lengths, masses, w2r, kinetic, aux, True, s)
+        _error_norms(y, y_new, f1, e5v, e3v, e5, e3, chk, nl, rtol, atol)
+        _step_factors(e5, e3, h_step, grow, shrink, nl, dim)
+        # ---- per-lane step control (scipy's, as in integrate)
+        for l in range(nl):
+            steps[l] += 1
+            accept[l] = False
+            if not (chk[l] == 0.0 and aux[_ix(0, l)] > 0.0):
+                h[l] *= _MIN_FACTOR  # non-finite or singular: retry smaller
+            elif e5[l] < 1.0:
+                accept[l] = True
+                if not landing[l] or h_step[l] >= h[l]:
+                    h[l] = min(grow[l], _H_MAX)
+                t[l] = 1.0 if landing[l] else t[l] + h_step[l]
+                sv = aux[_ix(1, l)]
+                sv_min[l] = min(sv_min[l], sv)
+                if sv < sv_floor:
+                    ending[l] = STATUS_SINGULAR
+                    continue
+                if landing[l]:
+                    ending[l] = STATUS_OK
+                    continue
+            else:
+                h[l] = shrink[l]
+            ending[l] = _check_budget(t[l], h[l], steps[l], max_steps)
+        for c in range(dim):
+            for l in range(nl):
+                q = _ix(c, l)
+                ok = accept[l]
+                a = y_new[q]  # (both loaded first, so the select vectorizes)
+                b = y[q]
+                y[q] = a if ok else b
+                a = f1[q]
+                b = f0[q]
+                f0[q] = a if ok else b
+        _retire(
+            y, nl, sample, ending, steps, sv_min, lengths, radius, center, theta,
+            out_state, out_status, out_steps, out_sv, out_drift,
+        )
+
+
 @njit(cache=True, nogil=True)
 def shoot_batch(
     theta0, theta_dot_particular, Z, mus, lengths, masses, radius, center, kinetic,
@@ -437,37 +1115,39 @@ def shoot_batch(
 ):
     """Shoot every row of ``mus``: θ̇(t₀) = J⁺ẋ(t₀) − Zμ (eq. 17), t from 0 to 1.
 
-    ``out_state[i]`` receives (θ(t₁), θ̇(t₁), r) of sample i.
+    ``out_state[i]`` receives (θ(t₁), θ̇(t₁), r) of sample i, ``out_status[i]`` its
+    status (``core._errors.STATUS_*``), ``out_steps[i]`` the attempted steps,
+    ``out_sv[i]`` the smallest σ_min(J) met and ``out_drift[i]`` |f(θ(t₁)) − x(t₁)|
+    (NaN unless the shot succeeded). A failed sample's ``out_state[i]`` is its last
+    accepted state.
+
+    Adaptive DOP853 with scipy's step control on the augmented state (see above),
+    LANES samples at a time, steps capped at _H_MAX. Error norm: scipy's (the RMS of
+    err/sc over the rows, here all 4n + 3 of the augmented state) with per-row scales
+    sc = atol for θ, θ̇ and the unit vectors (absolute: θ(t₁) is what must be
+    accurate) and sc = atol + rtol·max(|r|, |r_new|) for the cost r. At DEFAULT_TOL
+    θ(t₁) agrees with solve_ivp DOP853 at rtol = atol = 1e-12 to ≈ 2e-9 (Task 1,
+    both costs, worst over the μ range; see benchmarks/bench_kernel.py).
     """
     n = lengths.shape[0]
-    dim = 2 * n + 1
-    n_mu = Z.shape[1]
-    work = np.empty((_WORK_ROWS, n))
-    mats = np.empty((2, n, n))
-    K = np.empty((_NS + 1, dim))
-    y_new = np.empty(dim)
-    y_tmp = np.empty(dim)
-    err5 = np.empty(dim)
-    err3 = np.empty(dim)
-    t_out = np.empty(0)
-    y_out = np.empty((0, dim))
-    for i in range(mus.shape[0]):
-        y = out_state[i]
-        for k in range(n):
-            v = theta_dot_particular[k]
-            for j in range(n_mu):
-                v -= Z[k, j] * mus[i, j]
-            y[k] = theta0[k]
-            y[n + k] = v
-        y[2 * n] = 0.0
-        status, steps, sv, drift = integrate(
-            y, 0.0, 1.0, lengths, masses, radius, center, kinetic, rtol, atol,
-            max_steps, sv_floor, t_out, y_out, work, mats, K, y_new, y_tmp, err5, err3,
+    args = (rtol, atol, max_steps, sv_floor, out_state, out_status, out_steps, out_sv, out_drift)
+    # lengths/masses as tuples make n a compile-time constant, so the link loops unroll
+    if n == 3:
+        _shoot_lanes(
+            theta0, theta_dot_particular, Z, mus, (lengths[0], lengths[1], lengths[2]),
+            (masses[0], masses[1], masses[2]), radius, center, kinetic, *args,
         )
-        out_status[i] = status
-        out_steps[i] = steps
-        out_sv[i] = sv
-        out_drift[i] = drift
+    elif n == 4:
+        _shoot_lanes(
+            theta0, theta_dot_particular, Z, mus,
+            (lengths[0], lengths[1], lengths[2], lengths[3]),
+            (masses[0], masses[1], masses[2], masses[3]), radius, center, kinetic, *args,
+        )
+    else:
+        _shoot_lanes(
+            theta0, theta_dot_particular, Z, mus, lengths, masses, radius, center, kinetic,
+            *args,
+        )
 
 
 @njit(cache=True, nogil=True)

@@ -1,0 +1,129 @@
+"""Speed and accuracy of the batched shooter ``core._kernel.shoot_batch``.
+
+Times the paper's Task 1 sweep (2001 μ from −M_m to M_m, start A/B: l = (3, 2.5, 2),
+m = 1, R = 1, C = 6, θ₁ = π/4, θ₃ < 0) on one core for the velocity and the kinetic
+cost, and compares θ(t₁) on a subset of μ with the solve_ivp reference
+(``core._reference``, DOP853 at rtol = atol = 1e-12). Exits non-zero if θ(t₁) is off
+by more than --max-error anywhere (or, with --min-rate, if the velocity sweep is slower).
+
+    PYTHONPATH=. python benchmarks/bench_kernel.py [--ref-samples 41] [--repeats 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+
+import numpy as np
+
+from core import _kernel, _reference
+from core._errors import STATUS_OK
+
+
+def task1():
+    """θ(t₀), J⁺ẋ(t₀), Z = J₂×J₁/‖J₂×J₁‖ and M_m of Task 1, start A/B (FACTS.md)."""
+    lengths = np.array([3.0, 2.5, 2.0])
+    radius, center = 1.0, 6.0
+    theta1 = math.pi / 4
+    ex, ey = lengths[0] * math.cos(theta1), lengths[0] * math.sin(theta1)
+    dx, dy = center - radius - ex, -ey  # the remaining two links reach (C − R, 0)
+    c3 = (dx * dx + dy * dy - lengths[1] ** 2 - lengths[2] ** 2) / (2 * lengths[1] * lengths[2])
+    theta3 = -math.acos(c3)
+    phi2 = math.atan2(dy, dx) - math.atan2(lengths[2] * math.sin(theta3), lengths[1] + lengths[2] * math.cos(theta3))
+    theta0 = np.array([theta1, phi2 - theta1, theta3])
+    J, _ = _reference.tip_jacobian_and_bias(theta0, np.zeros(3), lengths)
+    z = np.cross(J[1], J[0])
+    return {
+        "theta0": theta0,
+        "theta_dot_particular": np.linalg.pinv(J) @ np.array([0.0, -2 * math.pi * radius]),
+        "Z": (z / np.linalg.norm(z))[:, None],
+        "Mm": float(np.prod(np.linalg.svd(J)[1])),
+        "lengths": lengths,
+        "masses": np.ones(3),
+        "radius": radius,
+        "center": center,
+    }
+
+
+def shoot(p, mus, kinetic, tol):
+    N = len(mus)
+    out = (np.empty((N, 7)), np.empty(N, np.int64), np.empty(N, np.int64), np.empty(N), np.empty(N))
+    _kernel.shoot_batch(
+        p["theta0"], p["theta_dot_particular"], p["Z"], np.ascontiguousarray(mus[:, None]), p["lengths"],
+        p["masses"], p["radius"], p["center"], kinetic, tol, tol, 20_000, 1e-5 * p["lengths"].sum(), *out,
+    )
+    return out
+
+
+def rate(p, mus, kinetic, tol, repeats, chunk):
+    """Best shots/s (process time, so other load on the machine counts less) of the sweep."""
+    best = math.inf
+    for _ in range(repeats):
+        start = time.process_time()
+        for i in range(0, len(mus), chunk):
+            shoot(p, mus[i : i + chunk], kinetic, tol)
+        best = min(best, time.process_time() - start)
+    return len(mus) / best
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--samples", type=int, default=2001, help="μ values in the timed sweep")
+    ap.add_argument("--ref-samples", type=int, default=41, help="μ values checked against the reference (0: none)")
+    ap.add_argument("--repeats", type=int, default=5, help="timed repeats (the best counts)")
+    ap.add_argument("--tol", type=float, default=_kernel.DEFAULT_TOL, help="rtol = atol")
+    ap.add_argument("--max-error", type=float, default=1e-8, help="largest allowed |θ(t₁) − θ_ref(t₁)|")
+    ap.add_argument("--min-rate", type=float, default=0.0, help="fail if the velocity sweep is slower (shots/s)")
+    args = ap.parse_args(argv)
+
+    p = task1()
+    mus = np.linspace(-p["Mm"], p["Mm"], args.samples)
+    print(f"Task 1: θ0 = {np.array2string(p['theta0'], precision=6)}, Z = {np.array2string(p['Z'][:, 0], precision=4)}, "
+          f"M_m = {p['Mm']:.4f}; {args.samples} μ in [−M_m, M_m]; tol = {args.tol:g}; LANES = {_kernel.LANES}")
+    ok = True
+    velocity_rate = 0.0
+    for kinetic in (False, True):
+        name = "kinetic " if kinetic else "velocity"
+        t0 = time.perf_counter()
+        shoot(p, mus[:4], kinetic, args.tol)  # compile or load from the cache
+        warm = time.perf_counter() - t0
+        _, status, steps, _, drift = shoot(p, mus, kinetic, args.tol)
+        r_all = rate(p, mus, kinetic, args.tol, args.repeats, len(mus))
+        r_256 = rate(p, mus, kinetic, args.tol, max(1, args.repeats // 2), 256)
+        if not kinetic:
+            velocity_rate = r_all
+        failed = int(np.sum(status != STATUS_OK))
+        print(f"{name}: {r_all:8.0f} shots/s ({r_256:.0f} in chunks of 256), steps/shot {steps.mean():.1f} "
+              f"(max {steps.max()}), failed {failed}, max drift {np.nanmax(drift):.1e}, first call {warm:.2f} s")
+        ok &= failed == 0
+        if args.ref_samples:
+            sub = np.linspace(-p["Mm"], p["Mm"], args.ref_samples)
+            got = shoot(p, sub, kinetic, args.tol)[0]
+            t0 = time.perf_counter()
+            ref = np.array([
+                _reference.reference_shoot(
+                    p["theta0"], p["theta_dot_particular"] - p["Z"][:, 0] * mu, p["lengths"], p["masses"],
+                    p["radius"], kinetic,
+                )
+                for mu in sub
+            ])
+            d_theta = np.abs(got[:, :3] - ref[:, :3]).max(axis=1)
+            d_theta_dot = (np.abs(got[:, 3:6] - ref[:, 3:6]) / (1 + np.abs(ref[:, 3:6]))).max()
+            d_r = (np.abs(got[:, 6] - ref[:, 6]) / np.abs(ref[:, 6])).max()
+            worst = int(np.argmax(d_theta))
+            good = bool(d_theta.max() <= args.max_error)
+            print(f"          vs reference on {args.ref_samples} μ ({time.perf_counter() - t0:.0f} s): "
+                  f"max |Δθ(t₁)| = {d_theta.max():.2e} at μ = {sub[worst]:+.4f}, "
+                  f"|Δθ̇|/(1+|θ̇|) ≤ {d_theta_dot:.1e}, |Δr|/r ≤ {d_r:.1e}  {'ok' if good else 'FAIL'}")
+            ok &= good
+    if args.min_rate and velocity_rate < args.min_rate:
+        print(f"velocity sweep {velocity_rate:.0f} shots/s < required {args.min_rate:.0f}  FAIL")
+        ok = False
+    print("PASS" if ok else "FAIL")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
