@@ -310,6 +310,9 @@ def integrate(
     dim = 2 * n + 1
     y = y0
     t = t0
+    fx0, fy0 = _tip(y[:n], lengths)
+    ex0 = fx0 - (-radius * math.cos(TWO_PI * t0) + center)
+    ey0 = fy0 - (-radius * math.sin(TWO_PI * t0))
     sv_min = math.inf
     n_out = t_out.shape[0]
     i_out = 0
@@ -425,10 +428,11 @@ def integrate(
                 status = STATUS_NONFINITE
                 break
     if status == STATUS_OK:
-        forward(y[:n], lengths, work)
+        # change of the task error f(θ) − x(t) over [t0, t1] (constant under eq. 10/11)
+        fx, fy = _tip(y[:n], lengths)
         arg = TWO_PI * t1
-        dx = work[_PX, n - 1] - (-radius * math.cos(arg) + center)
-        dyy = work[_PY, n - 1] - (-radius * math.sin(arg))
+        dx = fx - (-radius * math.cos(arg) + center) - ex0
+        dyy = fy - (-radius * math.sin(arg)) - ey0
         drift = math.sqrt(dx * dx + dyy * dyy)
         if drift > 1e-6:
             status = STATUS_DRIFT
@@ -845,8 +849,8 @@ def _step_factors(e5, e3, h_step, grow, shrink, nl, dim):
 
 
 @njit(cache=True, nogil=True)
-def _tip_drift(theta, lengths, radius, center):
-    """|f(θ) − x(t₁)| with x(t₁) = x(1) of eq. (24), from real sines and cosines."""
+def _tip(theta, lengths):
+    """f(θ) from real sines and cosines."""
     phi = 0.0
     x = 0.0
     y = 0.0
@@ -854,9 +858,19 @@ def _tip_drift(theta, lengths, radius, center):
         phi += theta[k]
         x += lengths[k] * math.cos(phi)
         y += lengths[k] * math.sin(phi)
-    dx = x - (-radius * math.cos(TWO_PI) + center)
-    dy = y - (-radius * math.sin(TWO_PI))
-    return math.sqrt(dx * dx + dy * dy)
+    return x, y
+
+
+@njit(cache=True, nogil=True)
+def _tip_drift(theta, theta0, lengths):
+    """How far the tip's task error moved over the period: |f(θ) − f(θ₀)|, as x(t₁) = x(t₀).
+
+    Eq. (10)/(11) keep f(θ(t)) − x(t) constant, so this is integration error alone,
+    also when θ₀ misses the start point (the paper's rounded starts).
+    """
+    x, y = _tip(theta, lengths)
+    x0, y0 = _tip(theta0, lengths)
+    return math.sqrt((x - x0) ** 2 + (y - y0) ** 2)
 
 
 @njit(cache=True, nogil=True)
@@ -919,7 +933,7 @@ def _start_lanes(
 
 @njit(cache=True, nogil=True)
 def _retire(
-    y, nl, sample, ending, steps, sv_min, lengths, radius, center, theta,
+    y, nl, sample, ending, steps, sv_min, lengths, theta0, theta,
     out_state, out_status, out_steps, out_sv, out_drift,
 ):
     """Write out every lane whose sample has ended and mark the lane idle (``theta``:
@@ -942,7 +956,7 @@ def _retire(
                     status = STATUS_NONFINITE
                     break
         if status == STATUS_OK:
-            drift = _tip_drift(theta, lengths, radius, center)
+            drift = _tip_drift(theta, theta0, lengths)
             if not drift <= 1e-6:
                 status = STATUS_DRIFT
         out_status[i] = status
@@ -1047,7 +1061,7 @@ def _shoot_lanes(
                 kinetic, rtol, atol, max_steps,
             )
             _retire(
-                y, nl, sample, ending, steps, sv_min, lengths, radius, center, theta,
+                y, nl, sample, ending, steps, sv_min, lengths, theta0, theta,
                 out_state, out_status, out_steps, out_sv, out_drift,
             )
         # ---- no sample left to load: keep the lanes in flight contiguous
@@ -1103,7 +1117,7 @@ def _shoot_lanes(
                 b = f0[q]
                 f0[q] = a if ok else b
         _retire(
-            y, nl, sample, ending, steps, sv_min, lengths, radius, center, theta,
+            y, nl, sample, ending, steps, sv_min, lengths, theta0, theta,
             out_state, out_status, out_steps, out_sv, out_drift,
         )
 
@@ -1117,7 +1131,7 @@ def shoot_batch(
 
     ``out_state[i]`` receives (θ(t₁), θ̇(t₁), r) of sample i, ``out_status[i]`` its
     status (``core._errors.STATUS_*``), ``out_steps[i]`` the attempted steps,
-    ``out_sv[i]`` the smallest σ_min(J) met and ``out_drift[i]`` |f(θ(t₁)) − x(t₁)|
+    ``out_sv[i]`` the smallest σ_min(J) met and ``out_drift[i]`` |f(θ(t₁)) − f(θ(t₀))|
     (NaN unless the shot succeeded). A failed sample's ``out_state[i]`` is its last
     accepted state.
 

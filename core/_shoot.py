@@ -16,7 +16,7 @@ from ._problem import Problem
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
-TOLERANCE: float = getattr(_kernel, "DEFAULT_TOL", 1e-11)  # FIXME: kernel constant pending
+TOLERANCE: float = _kernel.DEFAULT_TOL
 """rtol = atol of the compiled DOP853 (agrees with solve_ivp at 1e-12 to < 1e-8 in θ(t₁))."""
 MAX_STEPS = 20_000
 """Step budget of one shot; more means the motion is too fast to follow."""

@@ -51,8 +51,20 @@ def shoot(p, mus, kinetic, tol):
     N = len(mus)
     out = (np.empty((N, 7)), np.empty(N, np.int64), np.empty(N, np.int64), np.empty(N), np.empty(N))
     _kernel.shoot_batch(
-        p["theta0"], p["theta_dot_particular"], p["Z"], np.ascontiguousarray(mus[:, None]), p["lengths"],
-        p["masses"], p["radius"], p["center"], kinetic, tol, tol, 20_000, 1e-5 * p["lengths"].sum(), *out,
+        p["theta0"],
+        p["theta_dot_particular"],
+        p["Z"],
+        np.ascontiguousarray(mus[:, None]),
+        p["lengths"],
+        p["masses"],
+        p["radius"],
+        p["center"],
+        kinetic,
+        tol,
+        tol,
+        20_000,
+        1e-5 * p["lengths"].sum(),
+        *out,
     )
     return out
 
@@ -80,8 +92,10 @@ def main(argv=None) -> int:
 
     p = task1()
     mus = np.linspace(-p["Mm"], p["Mm"], args.samples)
-    print(f"Task 1: θ0 = {np.array2string(p['theta0'], precision=6)}, Z = {np.array2string(p['Z'][:, 0], precision=4)}, "
-          f"M_m = {p['Mm']:.4f}; {args.samples} μ in [−M_m, M_m]; tol = {args.tol:g}; LANES = {_kernel.LANES}")
+    print(
+        f"Task 1: θ0 = {np.array2string(p['theta0'], precision=6)}, Z = {np.array2string(p['Z'][:, 0], precision=4)}, "
+        f"M_m = {p['Mm']:.4f}; {args.samples} μ in [−M_m, M_m]; tol = {args.tol:g}; LANES = {_kernel.LANES}"
+    )
     ok = True
     velocity_rate = 0.0
     for kinetic in (False, True):
@@ -95,28 +109,38 @@ def main(argv=None) -> int:
         if not kinetic:
             velocity_rate = r_all
         failed = int(np.sum(status != STATUS_OK))
-        print(f"{name}: {r_all:8.0f} shots/s ({r_256:.0f} in chunks of 256), steps/shot {steps.mean():.1f} "
-              f"(max {steps.max()}), failed {failed}, max drift {np.nanmax(drift):.1e}, first call {warm:.2f} s")
+        print(
+            f"{name}: {r_all:8.0f} shots/s ({r_256:.0f} in chunks of 256), steps/shot {steps.mean():.1f} "
+            f"(max {steps.max()}), failed {failed}, max drift {np.nanmax(drift):.1e}, first call {warm:.2f} s"
+        )
         ok &= failed == 0
         if args.ref_samples:
             sub = np.linspace(-p["Mm"], p["Mm"], args.ref_samples)
             got = shoot(p, sub, kinetic, args.tol)[0]
             t0 = time.perf_counter()
-            ref = np.array([
-                _reference.reference_shoot(
-                    p["theta0"], p["theta_dot_particular"] - p["Z"][:, 0] * mu, p["lengths"], p["masses"],
-                    p["radius"], kinetic,
-                )
-                for mu in sub
-            ])
+            ref = np.array(
+                [
+                    _reference.reference_shoot(
+                        p["theta0"],
+                        p["theta_dot_particular"] - p["Z"][:, 0] * mu,
+                        p["lengths"],
+                        p["masses"],
+                        p["radius"],
+                        kinetic,
+                    )
+                    for mu in sub
+                ]
+            )
             d_theta = np.abs(got[:, :3] - ref[:, :3]).max(axis=1)
             d_theta_dot = (np.abs(got[:, 3:6] - ref[:, 3:6]) / (1 + np.abs(ref[:, 3:6]))).max()
             d_r = (np.abs(got[:, 6] - ref[:, 6]) / np.abs(ref[:, 6])).max()
             worst = int(np.argmax(d_theta))
             good = bool(d_theta.max() <= args.max_error)
-            print(f"          vs reference on {args.ref_samples} μ ({time.perf_counter() - t0:.0f} s): "
-                  f"max |Δθ(t₁)| = {d_theta.max():.2e} at μ = {sub[worst]:+.4f}, "
-                  f"|Δθ̇|/(1+|θ̇|) ≤ {d_theta_dot:.1e}, |Δr|/r ≤ {d_r:.1e}  {'ok' if good else 'FAIL'}")
+            print(
+                f"          vs reference on {args.ref_samples} μ ({time.perf_counter() - t0:.0f} s): "
+                f"max |Δθ(t₁)| = {d_theta.max():.2e} at μ = {sub[worst]:+.4f}, "
+                f"|Δθ̇|/(1+|θ̇|) ≤ {d_theta_dot:.1e}, |Δr|/r ≤ {d_r:.1e}  {'ok' if good else 'FAIL'}"
+            )
             ok &= good
     if args.min_rate and velocity_rate < args.min_rate:
         print(f"velocity sweep {velocity_rate:.0f} shots/s < required {args.min_rate:.0f}  FAIL")
