@@ -45,7 +45,7 @@ def _row(
         "from_exact": float(exact[0]) if scalar else exact.tolist(),
         "difference": float(diff[0]) if scalar else float(np.abs(diff).max()),
         "within_rounding": within,
-        "note": note or ("matches the printed digits" if within else "differs beyond the printed rounding"),
+        "note": note or ("✓ printed digits" if within else "✗ beyond the rounding"),
     }
 
 
@@ -85,7 +85,7 @@ def reproduce(progress: Callable[[float], None] | None = None) -> dict[str, Any]
                 printed,
                 f"tip misses (5, 0) by {miss:.2g}",
                 exact,
-                note=f"exact: θ₁ = {'π/4' if key == 'AB' else '−0.15π'}, elbow up (θ₃ < 0)",
+                note=f"exact: θ₁ = {'π/4' if key == 'AB' else '−0.15π'}, θ₃ < 0",
             )
         )
         mm = "15.24" if key == "AB" else "9.85"
@@ -107,7 +107,7 @@ def reproduce(progress: Callable[[float], None] | None = None) -> dict[str, Any]
         solutions[name] = res_ex
         note = ""
         if name == "D":
-            note = "the paper prints −6.4765; careful integration gives −6.47615 (FACTS.md)"
+            note = "✗ −6.47615 (as FACTS.md)"
         rows.append(
             _row(f"{name}: μ_f (μ₀ = {mu0:g}, σ = 0.5)", printed, float(res_pr.mu_f[0]), float(res_ex.mu_f[0]), note=note)
         )
@@ -125,7 +125,7 @@ def reproduce(progress: Callable[[float], None] | None = None) -> dict[str, Any]
     kin_pr = search(problems[("AB", "printed", "kinetic")], 0.0, sigma=0.5)
     kin_ex = search(problems[("AB", "exact", "kinetic")], 0.0, sigma=0.5)
     rows.append(_row("kinetic energy: μ_f (A start, μ₀ = 0)", "0.00971", float(kin_pr.mu_f[0]), float(kin_ex.mu_f[0])))
-    kinetic_note = "≈0.7% above the printed value, as FACTS.md reports (cause unknown); not tuned away"
+    kinetic_note = "≈0.7 % high (as FACTS.md)"
     rows.append(_row("kinetic energy: its cost r", "35.088", kin_pr.shot.r, kin_ex.shot.r, rel=0.01, note=kinetic_note))
     tick()
     a_pr = search(problems[("AB", "printed", "velocity")], 0.0, sigma=0.5)
@@ -157,7 +157,7 @@ def reproduce(progress: Callable[[float], None] | None = None) -> dict[str, Any]
             "from_exact": [round(m, 5) for m in mus_ex],
             "difference": float(np.max(np.abs(np.array(nearest) - np.array([float(v) for v in near])))),
             "within_rounding": bool(np.all(np.abs(np.array(nearest) - np.array([float(v) for v in near])) < 0.5)),
-            "note": "all periodic μ in [−M_m, M_m] by the catalog; the paper says 'near 0, ±5, ±10.5'",
+            "note": "catalog of [−M_m, M_m]",
         }
     )
     tick()
