@@ -19,7 +19,6 @@ from typing import Any
 import numpy as np
 import plotly.graph_objects as go
 from numpy.typing import NDArray
-from plotly.subplots import make_subplots
 
 from core import Problem, SearchResult, Sweep
 
@@ -45,6 +44,11 @@ FONT = {"size": 11}
 """Base font: readable in a 440-pixel panel."""
 MARGIN = {"l": 58, "r": 14, "t": 66, "b": 44}
 """Plot margins (room for a two-line title and the axis titles)."""
+GRID = "#e6e6e6"
+"""Colour of grid lines (the look of plotly's 'plotly_white' template, without its cost)."""
+VALIDATE = False
+"""Whether figures are validated by plotly when built. Off for speed (building a validated
+figure costs 30–60 ms, most of the dashboard's reaction time); the tests switch it on."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -116,25 +120,93 @@ def _meta(kind: str, problem: Problem | None, **extra: Any) -> dict[str, Any]:
     return meta
 
 
-def _layout(fig: go.Figure, title: str, meta: dict[str, Any], *, legend_y: float = -0.2, bottom: int | None = None) -> go.Figure:
-    fig.update_layout(
-        title={
-            "text": title,
-            "font": {"size": 12},
-            "x": 0.01,
-            "xanchor": "left",
-            "y": 0.975,
-            "yanchor": "top",
-            "yref": "container",
-        },
-        font=FONT,
-        margin=MARGIN if bottom is None else {**MARGIN, "b": bottom},
-        template="plotly_white",
-        legend={"orientation": "h", "x": 0.0, "y": legend_y, "yanchor": "top", "font": {"size": 10}},
-        meta=meta,
-        hovermode="closest",
-    )
-    return fig
+class _Spec:
+    """A figure as plain dicts: traces and layout, with rows of subplots sharing one x axis."""
+
+    def __init__(self, rows: Sequence[float] = (1.0,), *, spacing: float = 0.06) -> None:
+        self.data: list[dict[str, Any]] = []
+        self.shapes: list[dict[str, Any]] = []
+        self.annotations: list[dict[str, Any]] = []
+        self.layout: dict[str, Any] = {}
+        total = float(sum(rows))
+        free = 1.0 - spacing * (len(rows) - 1)
+        top = 1.0
+        for i, h in enumerate(rows, start=1):
+            height = free * h / total
+            last = i == len(rows)
+            self.layout[self.axis("y", i)] = {
+                "domain": [max(0.0, top - height), top],
+                "gridcolor": GRID,
+                "zerolinecolor": "#cccccc",
+            }
+            self.layout[self.axis("x", i)] = {
+                "anchor": f"y{'' if i == 1 else i}",
+                "gridcolor": GRID,
+                "zerolinecolor": "#cccccc",
+                "showticklabels": last,
+                **({} if i == 1 else {"matches": "x"}),
+            }
+            top -= height + spacing
+
+    @staticmethod
+    def axis(letter: str, row: int) -> str:
+        """Layout key of a row's axis: ``xaxis``, ``yaxis2``, …"""
+        return f"{letter}axis{'' if row == 1 else row}"
+
+    def trace(self, row: int = 1, **trace: Any) -> None:
+        """Add a scatter trace to ``row``."""
+        ref = "" if row == 1 else str(row)
+        self.data.append({"type": "scatter", "xaxis": f"x{ref}", "yaxis": f"y{ref}", **trace})
+
+    def vline(self, x: float, row: int = 1, **line: Any) -> None:
+        """A vertical line across ``row``."""
+        ref = "" if row == 1 else str(row)
+        self.shapes.append(
+            {"type": "line", "xref": f"x{ref}", "yref": f"y{ref} domain", "x0": x, "x1": x, "y0": 0, "y1": 1, "line": line}
+        )
+
+    def hline(self, y: float, row: int = 1, **line: Any) -> None:
+        """A horizontal line across ``row``."""
+        ref = "" if row == 1 else str(row)
+        self.shapes.append(
+            {"type": "line", "xref": f"x{ref} domain", "yref": f"y{ref}", "x0": 0, "x1": 1, "y0": y, "y1": y, "line": line}
+        )
+
+    def set(self, letter: str, row: int, **props: Any) -> None:
+        """Set properties of a row's x or y axis (``title`` is a string)."""
+        if "title" in props:
+            props["title"] = {"text": props["title"]}
+        self.layout[self.axis(letter, row)].update(props)
+
+    def figure(self, title: str, meta: dict[str, Any], *, legend_y: float = -0.2, bottom: int | None = None) -> go.Figure:
+        """The finished figure: title, fonts, margins, legend below, ``meta``."""
+        layout = {
+            **self.layout,
+            "title": {
+                "text": title,
+                "font": {"size": 12},
+                "x": 0.01,
+                "xanchor": "left",
+                "y": 0.975,
+                "yanchor": "top",
+                "yref": "container",
+            },
+            "font": FONT,
+            "margin": MARGIN if bottom is None else {**MARGIN, "b": bottom},
+            "paper_bgcolor": "white",
+            "plot_bgcolor": "white",
+            "legend": {"orientation": "h", "x": 0.0, "y": legend_y, "yanchor": "top", "font": {"size": 10}},
+            "meta": meta,
+            "hovermode": "closest",
+            "shapes": self.shapes,
+            "annotations": self.annotations,
+        }
+        return go.Figure(data=self.data, layout=layout, _validate=VALIDATE)
+
+
+def _floats(a: Any) -> list[float | None]:
+    """Numbers for JSON (NaN becomes a gap)."""
+    return [None if not math.isfinite(v) else float(v) for v in np.asarray(a, dtype=float).ravel()]
 
 
 def sweep_figure(
@@ -168,104 +240,92 @@ def sweep_figure(
     shots = sweep.shots
     E = np.where(shots.ok, shots.E, np.nan)
     r = np.where(shots.ok, shots.r, np.nan)
-    fig = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.06, row_heights=[0.58, 0.42])
-    fig.add_trace(
-        go.Scatter(x=mu, y=E, mode="lines", name="E(μ)", line={"color": "#222", "width": 1.4}, connectgaps=False), row=1, col=1
-    )
-    fig.add_trace(
-        go.Scatter(x=mu, y=r, mode="lines", name="r(μ)", line={"color": "#555", "width": 1.2, "dash": "dot"}, connectgaps=False),
-        row=2,
-        col=1,
-    )
+    spec = _Spec((0.58, 0.42))
+    spec.trace(1, x=mu, y=E, mode="lines", name="E(μ)", line={"color": "#222", "width": 1.4}, connectgaps=False)
+    spec.trace(2, x=mu, y=r, mode="lines", name="r(μ)", line={"color": "#555", "width": 1.2, "dash": "dot"}, connectgaps=False)
     failed = ~shots.ok
     n_failed = int(failed.sum())
     if n_failed:
         reasons = [f or "" for f, bad in zip(shots.failed, failed, strict=True) if bad]
-        fig.add_trace(
-            go.Scatter(
-                x=mu[failed],
-                y=np.zeros(n_failed),
-                mode="markers",
-                name=f"failed shots ({n_failed})",
-                marker={"symbol": "x-thin", "size": 6, "color": INVALID_COLOR, "line": {"width": 1, "color": INVALID_COLOR}},
-                hovertext=reasons,
-                hoverinfo="x+text",
-            ),
-            row=1,
-            col=1,
+        spec.trace(
+            1,
+            x=mu[failed],
+            y=np.zeros(n_failed),
+            mode="markers",
+            name=f"failed shots ({n_failed})",
+            hovertext=reasons,
+            hoverinfo="x+text",
+            marker={"symbol": "x-thin", "size": 6, "color": INVALID_COLOR, "line": {"width": 1, "color": INVALID_COLOR}},
         )
     if traps:
-        fig.add_trace(
-            go.Scatter(
-                x=[t[0] for t in traps],
-                y=[t[1] for t in traps],
-                mode="markers",
-                name="traps of eq. (22): Zᵀe=0, e≠0",
-                marker={"symbol": "triangle-down", "size": 8, "color": "#e67e22", "line": {"color": "#a04000", "width": 1}},
-            ),
-            row=1,
-            col=1,
+        spec.trace(
+            1,
+            x=[t[0] for t in traps],
+            y=[t[1] for t in traps],
+            mode="markers",
+            name="traps of eq. (22): Zᵀe=0, e≠0",
+            marker={"symbol": "triangle-down", "size": 8, "color": "#e67e22", "line": {"color": "#a04000", "width": 1}},
         )
     for sol in solutions:
         color = class_color(sol.homotopy_class)
-        big = sol.label == selected
         marker = {
             "color": color if sol.converged else "white",
-            "size": 11 if big else 8,
+            "size": 11 if sol.label == selected else 8,
             "line": {"color": color, "width": 2},
             "symbol": "circle",
         }
         name = f"{sol.label}: μ_f={sol.mu:.5g} ({class_label(sol.homotopy_class)})"
-        fig.add_trace(
-            go.Scatter(
-                x=[sol.mu],
-                y=[sol.E],
-                mode="markers+text",
-                name=name,
-                marker=marker,
-                text=[sol.label],
-                textposition="top center",
-                legendgroup=sol.label,
-                showlegend=False,
-                hovertext=[name],
-                hoverinfo="text",
-                textfont={"color": color, "size": 10},
-            ),
-            row=1,
-            col=1,
+        spec.trace(
+            1,
+            x=[sol.mu],
+            y=[sol.E],
+            mode="markers+text",
+            name=name,
+            marker=marker,
+            text=[sol.label],
+            textposition="top center",
+            legendgroup=sol.label,
+            showlegend=False,
+            hovertext=[name],
+            hoverinfo="text",
+            textfont={"color": color, "size": 10},
         )
-        fig.add_trace(
-            go.Scatter(x=[sol.mu], y=[sol.r], mode="markers", name=name, marker=marker, legendgroup=sol.label, showlegend=False),
-            row=2,
-            col=1,
+        spec.trace(
+            2,
+            x=[sol.mu],
+            y=[sol.r],
+            mode="markers",
+            name=name,
+            marker=marker,
+            legendgroup=sol.label,
+            showlegend=False,
+            hovertext=[name],
+            hoverinfo="text",
         )
     for klass in sorted({sol.homotopy_class for sol in solutions}, key=lambda k: (k is None, abs(k or 0), k or 0)):
-        fig.add_trace(
-            go.Scatter(
-                x=[None], y=[None], mode="markers", name=class_label(klass), marker={"color": class_color(klass), "size": 8}
-            ),
-            row=1,
-            col=1,
+        spec.trace(
+            1, x=[None], y=[None], mode="markers", name=class_label(klass), marker={"color": class_color(klass), "size": 8}
         )
     if mu0 is not None and math.isfinite(mu0):
         for row in (1, 2):
-            fig.add_vline(x=mu0, line={"color": "#888", "dash": "dash", "width": 1}, row=row, col=1)
-        fig.add_annotation(
-            x=mu0,
-            y=1.0,
-            yref="y domain",
-            text="μ₀",
-            showarrow=False,
-            yanchor="bottom",
-            font={"size": 10, "color": "#666"},
-            row=1,
-            col=1,
+            spec.vline(mu0, row, color="#888", dash="dash", width=1)
+        spec.annotations.append(
+            {
+                "x": mu0,
+                "y": 1.0,
+                "xref": "x",
+                "yref": "y domain",
+                "text": "μ₀",
+                "showarrow": False,
+                "yanchor": "bottom",
+                "font": {"size": 10, "color": "#666"},
+            }
         )
     lo, hi = sweep.mu_range
-    fig.update_xaxes(range=[lo, hi], row=1, col=1)
-    fig.update_xaxes(title_text="μ (null-space parameter of θ̇(t₀), rad/s)", range=[lo, hi], row=2, col=1)
-    fig.update_yaxes(title_text="E [rad]", rangemode="tozero", row=1, col=1)
-    fig.update_yaxes(title_text=f"r [{cost_unit(problem.cost)}]", row=2, col=1)
+    spec.set("x", 1, range=[lo, hi])
+    spec.set("x", 2, range=[lo, hi], title="μ (null-space parameter of θ̇(t₀), rad/s)")
+    spec.set("y", 1, title="E [rad]", rangemode="tozero")
+    spec.set("y", 2, title=f"r [{cost_unit(problem.cost)}]")
     title = (
         f"E(μ) and r(μ) on [−M_m, M_m], M_m={problem.manipulability:.3g}, {len(mu)} samples"
         f"{f', {n_failed} failed' if n_failed else ''}<br><span style='font-size:10px'>{describe_inputs(problem)}</span>"
@@ -280,7 +340,7 @@ def sweep_figure(
         search_mu_f=search_mu_f,
         solutions=[{"label": s.label, "mu": s.mu, "class": s.homotopy_class} for s in solutions],
     )
-    return _layout(fig, title, meta, legend_y=-0.2, bottom=72)
+    return spec.figure(title, meta, legend_y=-0.2, bottom=72)
 
 
 def invalid_figure(kind: str, title: str, message: str, *, request: int | None = None) -> go.Figure:
@@ -292,36 +352,45 @@ def invalid_figure(kind: str, title: str, message: str, *, request: int | None =
         message: Why it cannot: the solver's message.
         request: Serial number of the request this answers.
     """
-    fig = go.Figure()
+    spec = _Spec()
     wrapped = "<br>".join(_wrap_text(message, 60))
-    fig.add_annotation(
-        x=0.5,
-        y=0.5,
-        xref="paper",
-        yref="paper",
-        showarrow=False,
-        text=f"<b>no result: invalid input</b><br>{wrapped}",
-        font={"color": INVALID_COLOR, "size": 12},
-        bordercolor=INVALID_COLOR,
-        borderwidth=1,
-        borderpad=6,
-        bgcolor="#fff5f4",
+    spec.annotations.append(
+        {
+            "x": 0.5,
+            "y": 0.5,
+            "xref": "paper",
+            "yref": "paper",
+            "showarrow": False,
+            "text": f"<b>no result: invalid input</b><br>{wrapped}",
+            "font": {"color": INVALID_COLOR, "size": 12},
+            "bordercolor": INVALID_COLOR,
+            "borderwidth": 1,
+            "borderpad": 6,
+            "bgcolor": "#fff5f4",
+        }
     )
-    fig.update_xaxes(visible=False)
-    fig.update_yaxes(visible=False)
-    meta = {"kind": kind, "valid": False, "message": message, "request": request}
-    return _layout(fig, f"{title}: invalid input", meta)
+    spec.set("x", 1, visible=False)
+    spec.set("y", 1, visible=False)
+    return spec.figure(f"{title}: invalid input", {"kind": kind, "valid": False, "message": message, "request": request})
 
 
 def placeholder_figure(kind: str, title: str, message: str) -> go.Figure:
-    """Empty axes with a neutral note (e.g. 'compiling the solver' or 'no search yet')."""
-    fig = go.Figure()
-    fig.add_annotation(
-        x=0.5, y=0.5, xref="paper", yref="paper", showarrow=False, text=message, font={"color": "#666", "size": 12}
+    """Empty axes with a neutral note (e.g. 'computing…' or 'no search yet')."""
+    spec = _Spec()
+    spec.annotations.append(
+        {
+            "x": 0.5,
+            "y": 0.5,
+            "xref": "paper",
+            "yref": "paper",
+            "showarrow": False,
+            "text": message,
+            "font": {"color": "#666", "size": 12},
+        }
     )
-    fig.update_xaxes(visible=False)
-    fig.update_yaxes(visible=False)
-    return _layout(fig, title, {"kind": kind, "valid": None})
+    spec.set("x", 1, visible=False)
+    spec.set("y", 1, visible=False)
+    return spec.figure(title, {"kind": kind, "valid": None})
 
 
 def _wrap_text(text: str, width: int) -> list[str]:
@@ -354,6 +423,10 @@ def _broken(x: FloatArray, y: FloatArray) -> tuple[FloatArray, FloatArray]:
     return np.insert(xw, idx, np.nan), np.insert(yw, idx, np.nan)
 
 
+PI_TICKS = {"tickvals": [-math.pi, -math.pi / 2, 0.0, math.pi / 2, math.pi], "ticktext": ["−π", "−π/2", "0", "π/2", "π"]}
+"""Axis ticks at multiples of π/2."""
+
+
 def phase_figure(
     problem: Problem,
     fibers: Sequence[tuple[str, FloatArray]],
@@ -382,60 +455,42 @@ def phase_figure(
         note: A line under the title (e.g. why fibers are missing).
         request: Serial number of the request this answers.
     """
-    fig = go.Figure()
+    spec = _Spec()
     for (name, theta), color in zip(fibers, FIBER_COLORS * 4, strict=False):
         x, y = _broken(theta[:, 2], theta[:, 1])
-        fig.add_trace(go.Scatter(x=x, y=y, mode="lines", name=name, line={"color": color, "width": 2.5}, hoverinfo="name"))
+        spec.trace(x=x, y=y, mode="lines", name=name, line={"color": color, "width": 2.5}, hoverinfo="name")
     for sol in solutions:
         if sol.theta is None:
             continue
         color = class_color(sol.homotopy_class)
         focus = sol.label == selected
         x, y = _broken(sol.theta[:, 2], sol.theta[:, 1])
-        fig.add_trace(
-            go.Scatter(
-                x=x,
-                y=y,
-                mode="lines",
-                name=f"{sol.label} ({class_label(sol.homotopy_class)})",
-                line={"color": color, "width": 3 if focus else 1.6, "dash": "dash" if sol.label == compare else "solid"},
-                opacity=1.0 if focus or sol.label == compare or selected is None else 0.55,
-            )
+        spec.trace(
+            x=x,
+            y=y,
+            mode="lines",
+            name=f"{sol.label} ({class_label(sol.homotopy_class)})",
+            line={"color": color, "width": 3 if focus else 1.6, "dash": "dash" if sol.label == compare else "solid"},
+            opacity=1.0 if focus or sol.label == compare or selected is None else 0.55,
         )
     th0 = wrap_angle(problem.theta0)
-    fig.add_trace(
-        go.Scatter(
-            x=[th0[2]], y=[th0[1]], mode="markers", name="θ(t₀)", marker={"symbol": "diamond", "size": 10, "color": "#111"}
-        )
-    )
+    spec.trace(x=[th0[2]], y=[th0[1]], mode="markers", name="θ(t₀)", marker={"symbol": "diamond", "size": 10, "color": "#111"})
     if point is not None:
         p = wrap_angle(np.asarray(point))
         label = "θ(t)" if time is None else f"θ(t), t={time:.2f}"
-        fig.add_trace(
-            go.Scatter(
-                x=[p[0]],
-                y=[p[1]],
-                mode="markers",
-                name=label,
-                marker={"size": 12, "color": "#f1c40f", "line": {"color": "#111", "width": 1.5}},
-            )
+        spec.trace(
+            x=[p[0]],
+            y=[p[1]],
+            mode="markers",
+            name=label,
+            marker={"size": 12, "color": "#f1c40f", "line": {"color": "#111", "width": 1.5}},
         )
-    ticks = [-math.pi, -math.pi / 2, 0.0, math.pi / 2, math.pi]
-    labels = ["−π", "−π/2", "0", "π/2", "π"]
-    fig.update_xaxes(title_text="θ₃ [rad]", range=[-math.pi, math.pi], tickvals=ticks, ticktext=labels, zeroline=True)
-    fig.update_yaxes(
-        title_text="θ₂ [rad]",
-        range=[-math.pi, math.pi],
-        tickvals=ticks,
-        ticktext=labels,
-        zeroline=True,
-        scaleanchor="x",
-        scaleratio=1,
-    )
+    spec.set("x", 1, title="θ₃ [rad]", range=[-math.pi, math.pi], zeroline=True, **PI_TICKS)
+    spec.set("y", 1, title="θ₂ [rad]", range=[-math.pi, math.pi], zeroline=True, scaleanchor="x", scaleratio=1, **PI_TICKS)
     sub = describe_inputs(problem) if note is None else note
     title = f"θ₃–θ₂ phase portrait (Fig. 4): fibers and joint loops<br><span style='font-size:10px'>{sub}</span>"
     meta = _meta("phase", problem, request=request, point=None if point is None else [float(v) for v in point], time=time)
-    return _layout(fig, title, meta, legend_y=-0.14)
+    return spec.figure(title, meta, legend_y=-0.14)
 
 
 def history_figure(
@@ -456,42 +511,37 @@ def history_figure(
     H = np.array([h.H for h in result.history])
     s = np.array([h.sigma for h in result.history])
     mus = np.array([float(h.mu[0]) for h in result.history])
-    fig = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.08, row_heights=[0.62, 0.38])
-    fig.add_trace(
-        go.Scatter(
-            x=k,
-            y=np.maximum(H, 1e-300),
-            mode="lines+markers",
-            name="H_k = ½‖e_k‖²",
-            marker={"size": 5},
-            line={"color": "#1f77b4"},
-            hovertext=[f"μ={m:.8g}" for m in mus],
-        ),
-        row=1,
-        col=1,
+    spec = _Spec((0.62, 0.38), spacing=0.08)
+    spec.trace(
+        1,
+        x=k,
+        y=np.maximum(H, 1e-300),
+        mode="lines+markers",
+        name="H_k = ½‖e_k‖²",
+        marker={"size": 5},
+        line={"color": "#1f77b4"},
+        hovertext=[f"μ={m:.8g}" for m in mus],
     )
-    fig.add_hline(y=0.5 * tol**2 / problem.arm.n, line={"color": "#2ca02c", "dash": "dot", "width": 1}, row=1, col=1)
-    fig.add_annotation(
-        x=0.99,
-        xref="x domain",
-        y=math.log10(0.5 * tol**2 / problem.arm.n),
-        text="≈ H at E = tol",
-        showarrow=False,
-        xanchor="right",
-        yanchor="bottom",
-        font={"size": 9, "color": "#2ca02c"},
-        row=1,
-        col=1,
+    h_tol = 0.5 * tol**2 / problem.arm.n
+    spec.hline(h_tol, 1, color="#2ca02c", dash="dot", width=1)
+    spec.annotations.append(
+        {
+            "x": 0.99,
+            "xref": "x domain",
+            "y": math.log10(h_tol),
+            "yref": "y",
+            "text": "≈ H at E = tol",
+            "showarrow": False,
+            "xanchor": "right",
+            "yanchor": "bottom",
+            "font": {"size": 9, "color": "#2ca02c"},
+        }
     )
     label = "σ_k (step factor)" if method == "paper" else "backtracking factor"
-    fig.add_trace(
-        go.Scatter(x=k, y=s, mode="lines+markers", name=label, marker={"size": 5}, line={"color": "#ff7f0e", "shape": "hv"}),
-        row=2,
-        col=1,
-    )
-    fig.update_yaxes(title_text="H_k [rad²]", type="log", exponentformat="power", row=1, col=1)
-    fig.update_yaxes(title_text="σ_k [1]", rangemode="tozero", row=2, col=1)
-    fig.update_xaxes(title_text="iteration k", row=2, col=1)
+    spec.trace(2, x=k, y=s, mode="lines+markers", name=label, marker={"size": 5}, line={"color": "#ff7f0e", "shape": "hv"})
+    spec.set("y", 1, title="H_k [rad²]", type="log", exponentformat="power")
+    spec.set("y", 2, title="σ_k [1]", rangemode="tozero")
+    spec.set("x", 2, title="iteration k")
     status = {"converged": "converged", "stalled": "stalled", "max_iter": "hit max_iter", "failed": "failed"}[result.status]
     title = (
         f"Search ({method}) from μ₀={mu0:.4g}, σ={sigma:g}, tol={tol:g}: {status} after {result.iterations} iterations, "
@@ -500,7 +550,7 @@ def history_figure(
     meta = _meta(
         "history", problem, request=request, status=result.status, mu_f=float(result.mu_f[0]), iterations=result.iterations
     )
-    return _layout(fig, title, meta, legend_y=-0.14)
+    return spec.figure(title, meta, legend_y=-0.14)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -533,7 +583,7 @@ def lifting_figure(
         request: Serial number of the request this answers.
     """
     rows = 3 if any(c.velocity_mismatch is not None for c in curves) else 2
-    fig = make_subplots(rows=rows, cols=1, shared_xaxes=True, vertical_spacing=0.06)
+    spec = _Spec((1.0,) * rows)
     for c in curves:
         color = class_color(c.homotopy_class)
         name = class_label(c.homotopy_class)
@@ -544,64 +594,58 @@ def lifting_figure(
         for row, y in enumerate(ys, start=1):
             if y is None:
                 continue
-            fig.add_trace(
-                go.Scatter(
-                    x=x,
-                    y=np.insert(y, cut, np.nan),
-                    mode="lines",
-                    name=name,
-                    line={"color": color},
-                    legendgroup=name,
-                    showlegend=row == 1,
-                    connectgaps=False,
-                ),
-                row=row,
-                col=1,
+            spec.trace(
+                row,
+                x=x,
+                y=np.insert(y, cut, np.nan),
+                mode="lines",
+                name=name,
+                line={"color": color},
+                legendgroup=name,
+                showlegend=row == 1,
+                connectgaps=False,
             )
     if s_now is not None:
         for row in range(1, rows + 1):
-            fig.add_vline(x=s_now, line={"color": "#888", "dash": "dash", "width": 1}, row=row, col=1)
-    fig.update_yaxes(title_text="μ_f [rad/s]", row=1, col=1)
-    fig.update_yaxes(title_text=f"r [{cost_unit(problem.cost)}]", row=2, col=1)
+            spec.vline(s_now, row, color="#888", dash="dash", width=1)
+    spec.set("y", 1, title="μ_f [rad/s]")
+    spec.set("y", 2, title=f"r [{cost_unit(problem.cost)}]")
     if rows == 3:
-        fig.update_yaxes(title_text="‖θ̇(t₁)−θ̇(t₀)‖ [rad/s]", type="log", exponentformat="power", row=3, col=1)
-    fig.update_xaxes(range=[-math.pi, math.pi])
-    fig.update_xaxes(title_text="fiber coordinate s of θ(t₀) [rad]", row=rows, col=1)
+        spec.set("y", 3, title="‖θ̇(t₁)−θ̇(t₀)‖ [rad/s]", type="log", exponentformat="power")
+    for row in range(1, rows + 1):
+        spec.set("x", row, range=[-math.pi, math.pi])
+    spec.set("x", rows, title="fiber coordinate s of θ(t₀) [rad]")
     title = (
         "Classes followed once around the start fiber (lifting)"
         f"<br><span style='font-size:10px'>R={problem.task.radius:g}, C={problem.task.center:g}, "
         f"{problem.cost} cost; dashed: the current start</span>"
     )
-    return _layout(fig, title, _meta("lifting", problem, request=request), legend_y=-0.12)
+    return spec.figure(title, _meta("lifting", problem, request=request), legend_y=-0.12)
 
 
 def local_figure(
     cycles: Sequence[int], local_drift: Sequence[float], global_drift: Sequence[float], problem: Problem, *, gradient: str
 ) -> go.Figure:
     """Drift ‖θ(k t₁) − θ(t₀)‖ per cycle of the local scheme (eq. 18) beside the global solution."""
-    fig = go.Figure()
-    fig.add_trace(
-        go.Scatter(
-            x=list(cycles),
-            y=list(local_drift),
-            mode="lines+markers",
-            name=f"local, eq. (18), y={gradient}",
-            line={"color": "#d62728"},
-        )
+    spec = _Spec()
+    spec.trace(
+        x=list(cycles),
+        y=list(local_drift),
+        mode="lines+markers",
+        name=f"local, eq. (18), y={gradient}",
+        line={"color": "#d62728"},
     )
-    fig.add_trace(
-        go.Scatter(
-            x=list(cycles),
-            y=np.maximum(np.asarray(global_drift, dtype=float), 1e-16),
-            mode="lines+markers",
-            name="global (periodic)",
-            line={"color": "#1f77b4"},
-        )
+    spec.trace(
+        x=list(cycles),
+        y=np.maximum(np.asarray(global_drift, dtype=float), 1e-16),
+        mode="lines+markers",
+        name="global (periodic), re-planned each cycle",
+        line={"color": "#1f77b4"},
     )
-    fig.update_yaxes(title_text="drift ‖θ(k t₁) − θ(t₀)‖ [rad]", type="log", exponentformat="power")
-    fig.update_xaxes(title_text="cycle k", dtick=1)
+    spec.set("y", 1, title="drift ‖θ(k t₁) − θ(t₀)‖ [rad]", type="log", exponentformat="power")
+    spec.set("x", 1, title="cycle k", dtick=1)
     title = f"Local vs global over {len(cycles)} cycles<br><span style='font-size:10px'>{describe_inputs(problem)}</span>"
-    return _layout(fig, title, _meta("local", problem), legend_y=-0.2)
+    return spec.figure(title, _meta("local", problem), legend_y=-0.2)
 
 
 def to_html(fig: go.Figure) -> str:

@@ -13,6 +13,12 @@ from core import Problem, Sweep, search, sweep, trajectory
 from core._fiber import fiber_curve
 
 
+@pytest.fixture(autouse=True)
+def validated(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Build every figure with plotly's validation on (the dashboard skips it for speed)."""
+    monkeypatch.setattr(figures, "VALIDATE", True)
+
+
 @pytest.fixture(scope="module")
 def small_sweep(problem_ab: Problem) -> Sweep:
     return sweep(problem_ab, samples=65)
@@ -100,6 +106,14 @@ def test_invalid_figure_says_why(problem_ab: Problem) -> None:
     fig = figures.invalid_figure("sweep", "E(μ) and r(μ)", "the circle leaves the workspace")
     assert fig.layout.meta["valid"] is False and "leaves the workspace" in fig.layout.annotations[0].text
     assert "invalid input" in fig.layout.title.text
+
+
+def test_unvalidated_figures_equal_validated_ones(problem_ab: Problem, small_sweep: Sweep, solutions: list) -> None:
+    checked = figures.sweep_figure(small_sweep, problem_ab, mu0=0.0, solutions=solutions).to_plotly_json()
+    figures.VALIDATE = False
+    quick = figures.sweep_figure(small_sweep, problem_ab, mu0=0.0, solutions=solutions).to_plotly_json()
+    assert [t["name"] for t in quick["data"]] == [t["name"] for t in checked["data"]]
+    assert quick["layout"]["meta"] == checked["layout"]["meta"]
 
 
 def test_lifting_and_local_figures_and_html(problem_ab: Problem) -> None:

@@ -414,10 +414,15 @@ class Engine:
                 last_search=None,
                 last_search_label=None,
                 solutions=(),
+                catalog=None,
+                local=None,
             )
             return ["invalid input"]
+        # Nothing of the previous problem may be drawn with this one's inputs: its sweep,
+        # fibers, solutions and search are cleared until recomputed (figures keep showing
+        # the last result, labelled with its own inputs, meanwhile).
         self._set(
-            {"problem", "error"},
+            {"problem", "error", "catalog", "local"},
             request=serial,
             inputs=inputs,
             problem=problem,
@@ -425,8 +430,13 @@ class Engine:
             error=None,
             notes=notes,
             fiber_s=s,
+            sweep=None,
+            fibers=(),
             solutions=(),
             last_search=None,
+            last_search_label=None,
+            catalog=None,
+            local=None,
         )
         stop = self.worker.stopper("problem", "load")
         self._status(f"sweep of {inputs.samples} samples", progress=0.0)

@@ -5,6 +5,12 @@ frames ``/arm/j1/j2/j3`` rotated by the relative joint angles, so a pose update 
 one quaternion per joint. ``/arm_tip`` is a world-space marker at the tip (what the
 browser tests read). A second arm ``/compare`` shows another solution beside the
 selected one (drawn over it, thinner and translucent).
+
+Curves (the task circle, the workspace boundary, traces, ghosts, the floor grid) are
+thin flat ribbons of triangles, not viser's line segments or grid: in a software-
+rendered browser (headless Chromium, SwiftShader) fat lines and the grid shader
+made every frame ~90 ms, ribbons keep playback above 20 frames per second. Nodes are
+made once and then updated in place.
 """
 
 from __future__ import annotations
@@ -32,21 +38,52 @@ INVALID_COLOR: RGB = (200, 40, 40)
 START_COLOR: RGB = (20, 150, 60)
 JOINT_COLOR: RGB = (60, 60, 60)
 WORKSPACE_COLOR: RGB = (185, 185, 185)
+GRID_COLOR: RGB = (226, 226, 226)
+RIBBON = 0.045
+"""Width of the circle and trace ribbons [length units]."""
 
 
 def _rot_z(angle: float) -> tuple[float, float, float, float]:
     return (math.cos(angle / 2.0), 0.0, 0.0, math.sin(angle / 2.0))
 
 
-def _circle_points(cx: float, cy: float, r: float, n: int = 160, *, dashed: bool = False, z: float = 0.0) -> FloatArray:
-    a = np.linspace(0.0, 2.0 * math.pi, n + 1)
-    p = np.stack([cx + r * np.cos(a), cy + r * np.sin(a), np.full_like(a, z)], axis=1)
-    seg = np.stack([p[:-1], p[1:]], axis=1)
-    return seg[::2] if dashed else seg
-
-
 def _lighten(color: RGB, amount: float) -> RGB:
     return tuple(round(c + (255 - c) * amount) for c in color)  # type: ignore[return-value]
+
+
+def ribbons(paths: Sequence[FloatArray], width: float, *, z: float = 0.0) -> tuple[NDArray[np.float32], NDArray[np.uint32]]:
+    """One triangle mesh of flat ribbons of ``width`` along planar polylines (each (N, 2)), at height z."""
+    verts: list[FloatArray] = []
+    faces: list[NDArray[np.int64]] = []
+    base = 0
+    for path in paths:
+        p = np.asarray(path, dtype=float)
+        if len(p) < 2:
+            continue
+        d = np.gradient(p, axis=0)
+        d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-12)
+        normal = np.stack([-d[:, 1], d[:, 0]], axis=1) * (width / 2.0)
+        left, right = p + normal, p - normal
+        v = np.empty((2 * len(p), 3))
+        v[0::2, :2], v[1::2, :2], v[:, 2] = left, right, z
+        i = base + 2 * np.arange(len(p) - 1)
+        faces.append(np.concatenate([np.stack([i, i + 1, i + 2], 1), np.stack([i + 1, i + 3, i + 2], 1)]))
+        verts.append(v)
+        base += len(v)
+    if not verts:
+        return np.zeros((3, 3), np.float32), np.array([[0, 1, 2]], np.uint32)
+    return np.concatenate(verts).astype(np.float32), np.concatenate(faces).astype(np.uint32)
+
+
+def circle_path(cx: float, cy: float, r: float, n: int = 160) -> FloatArray:
+    """A closed polyline around a circle, shape (n+1, 2)."""
+    a = np.linspace(0.0, 2.0 * math.pi, n + 1)
+    return np.stack([cx + r * np.cos(a), cy + r * np.sin(a)], axis=1)
+
+
+def dashes(path: FloatArray, every: int = 2) -> list[FloatArray]:
+    """Every other piece of a polyline (a dashed line)."""
+    return [path[i : i + every] for i in range(0, len(path) - 1, 2 * (every - 1) or 2)]
 
 
 class _ArmNodes:
@@ -130,20 +167,11 @@ class ArmScene:
 
     def __init__(self, scene: viser.SceneApi) -> None:
         self._scene = scene
+        self._meshes: dict[str, viser.MeshHandle] = {}
         scene.configure_environment_map(None)
         scene.configure_default_lights(cast_shadow=False)
-        scene.add_grid(
-            "/grid",
-            width=18.0,
-            height=18.0,
-            plane="xy",
-            cell_size=0.5,
-            section_size=1.0,
-            position=(2.0, 0.0, -0.06),
-            shadow_opacity=0.0,
-            cell_color=(232, 232, 232),
-            section_color=(212, 212, 212),
-        )
+        grid = [np.array([[x, -8.0], [x, 8.0]]) for x in range(-5, 13)] + [np.array([[-5.0, y], [12.0, y]]) for y in range(-8, 9)]
+        self._mesh("/grid", grid, GRID_COLOR, width=0.02, z=-0.08)
         scene.add_cylinder(
             "/base",
             radius=0.32,
@@ -165,14 +193,34 @@ class ArmScene:
             cast_shadow=False,
             receive_shadow=False,
         )
-        self._trace: viser.LineSegmentsHandle | None = None
-        self._ghosts: viser.LineSegmentsHandle | None = None
-        self._circle: viser.LineSegmentsHandle | None = None
-        self._workspace: list[viser.LineSegmentsHandle] = []
         self._start: viser.IcosphereHandle | None = None
         self._label: viser.LabelHandle | None = None
         self._task_key: tuple[float, ...] | None = None
         self._reach_key: tuple[float, ...] | None = None
+
+    def _mesh(
+        self, name: str, paths: Sequence[FloatArray], color: RGB, *, width: float = RIBBON, z: float = 0.0
+    ) -> viser.MeshHandle:
+        """Create or update the ribbon mesh ``name`` (updated in place: no new scene node)."""
+        vertices, faces = ribbons(paths, width, z=z)
+        handle = self._meshes.get(name)
+        if handle is None or handle.faces.shape != faces.shape:
+            if handle is not None:
+                handle.remove()
+            handle = self._scene.add_mesh_simple(
+                name, vertices, faces, color=color, side="double", flat_shading=True, cast_shadow=False, receive_shadow=False
+            )
+            self._meshes[name] = handle
+            return handle
+        handle.vertices = vertices
+        handle.color = color
+        handle.visible = True
+        return handle
+
+    def _hide(self, name: str) -> None:
+        handle = self._meshes.get(name)
+        if handle is not None:
+            handle.visible = False
 
     def set_task(self, radius: float, center: float, *, valid: bool) -> None:
         """The task circle (red when it makes the inputs invalid) and its start point."""
@@ -180,19 +228,13 @@ class ArmScene:
         if key == self._task_key:
             return
         self._task_key = key
-        color = CIRCLE_COLOR if valid else INVALID_COLOR
-        self._circle = self._scene.add_line_segments(
-            "/task/circle", _circle_points(center, 0.0, radius, z=0.01), colors=color, thickness=0.05
-        )
-        self._start = self._scene.add_icosphere(
-            "/task/start",
-            radius=0.1,
-            color=START_COLOR if valid else INVALID_COLOR,
-            subdivisions=2,
-            position=(center - radius, 0.0, 0.02),
-            cast_shadow=False,
-            receive_shadow=False,
-        )
+        self._mesh("/task/circle", [circle_path(center, 0.0, radius)], CIRCLE_COLOR if valid else INVALID_COLOR, z=0.01)
+        if self._start is None:
+            self._start = self._scene.add_icosphere(
+                "/task/start", radius=0.1, color=START_COLOR, subdivisions=2, cast_shadow=False, receive_shadow=False
+            )
+        self._start.position = (center - radius, 0.0, 0.02)
+        self._start.color = START_COLOR if valid else INVALID_COLOR
 
     def set_workspace(self, inner: float, outer: float) -> None:
         """Dashed circles at the arm's reach (and its inner hole, if any)."""
@@ -200,19 +242,10 @@ class ArmScene:
         if key == self._reach_key:
             return
         self._reach_key = key
-        for h in self._workspace:
-            h.remove()
-        self._workspace = [
-            self._scene.add_line_segments(
-                "/workspace/outer", _circle_points(0, 0, outer, 240, dashed=True), colors=WORKSPACE_COLOR, thickness=0.03
-            )
-        ]
+        paths = dashes(circle_path(0.0, 0.0, outer, 240), 2)
         if inner > 1e-9:
-            self._workspace.append(
-                self._scene.add_line_segments(
-                    "/workspace/inner", _circle_points(0, 0, inner, 120, dashed=True), colors=WORKSPACE_COLOR, thickness=0.03
-                )
-            )
+            paths += dashes(circle_path(0.0, 0.0, inner, 120), 2)
+        self._mesh("/workspace", paths, WORKSPACE_COLOR, width=0.03, z=-0.02)
 
     def set_arm(self, lengths: Sequence[float], color: RGB, *, dim: bool = False) -> None:
         """(Re)build the arm for ``lengths``; ``dim`` greys it (kept from the last valid input)."""
@@ -249,40 +282,29 @@ class ArmScene:
             self._compare.pose(theta)
 
     def set_trace(self, joints: FloatArray | None, color: RGB) -> None:
-        """Paths of the joints and the tip over one period (joints: (T, n+1, 2)), or hide."""
-        if joints is None:
-            if self._trace is not None:
-                self._trace.visible = False
-            return
-        segs = []
-        colors = []
-        n = joints.shape[1] - 1
-        for j in range(1, n + 1):
-            p = np.concatenate([joints[:, j, :], np.full((joints.shape[0], 1), 0.03)], axis=1)
-            segs.append(np.stack([p[:-1], p[1:]], axis=1))
-            shade = _lighten(color, 0.55 * (n - j) / max(n - 1, 1))
-            colors.append(np.tile(np.array(shade, dtype=np.uint8), (p.shape[0] - 1, 2, 1)))
-        self._trace = self._scene.add_line_segments(
-            "/trace", np.concatenate(segs), colors=np.concatenate(colors), thickness=0.035
-        )
+        """Paths of the elbow joints over one period (joints: (T, n+1, 2)), or hide.
+
+        The tip's path is the task circle itself (drawn already), so it is left out.
+        """
+        n = 0 if joints is None else joints.shape[1] - 1
+        for j in range(1, 4):
+            name = f"/trace/joint{j}"
+            if joints is None or j >= n:
+                self._hide(name)
+                continue
+            shade = _lighten(color, 0.45 * (n - 1 - j) / max(n - 2, 1))
+            self._mesh(name, [joints[:, j, :]], shade, width=0.035, z=0.03)
 
     def set_ghosts(self, joints: FloatArray | None, color: RGB) -> None:
-        """Stroboscopic poses (joints: (K, n+1, 2), in time order), or hide."""
-        if joints is None:
-            if self._ghosts is not None:
-                self._ghosts.visible = False
-            return
-        segs = []
-        colors = []
-        K = joints.shape[0]
-        for k in range(K):
-            p = np.concatenate([joints[k], np.full((joints.shape[1], 1), -0.01)], axis=1)
-            segs.append(np.stack([p[:-1], p[1:]], axis=1))
-            shade = _lighten(color, 0.75 * (1.0 - k / max(K - 1, 1)))
-            colors.append(np.tile(np.array(shade, dtype=np.uint8), (p.shape[0] - 1, 2, 1)))
-        self._ghosts = self._scene.add_line_segments(
-            "/ghosts", np.concatenate(segs), colors=np.concatenate(colors), thickness=0.04
-        )
+        """Stroboscopic poses (joints: (K, n+1, 2), in time order), or hide; later thirds are darker."""
+        groups = [] if joints is None else np.array_split(np.arange(joints.shape[0]), 3)
+        for g in range(3):
+            name = f"/ghosts/part{g}"
+            if joints is None:
+                self._hide(name)
+                continue
+            part = [joints[k] for k in groups[g]]
+            self._mesh(name, part, _lighten(color, 0.6 - 0.25 * g), width=0.05, z=-0.01)
 
     def set_message(self, text: str | None) -> None:
         """A label in the scene (e.g. 'invalid input: last valid arm shown')."""

@@ -37,6 +37,7 @@ from ._model import (
 )
 from ._playback import Playback, pose_at
 from ._scene import GHOSTS, ArmScene, forward
+from ._throttle import Throttle
 
 CONTROL_WIDTH = 340
 """Width of the docked control panel [px]."""
@@ -44,6 +45,19 @@ PLOT_WIDTH = 470
 """Width of the docked plot panel [px]."""
 PHASE_POINT_INTERVAL_S = 0.25
 """Smallest interval between moving-point updates of the phase portrait during playback."""
+RENDER_INTERVAL_S = {
+    "status": 0.2,
+    "messages": 0.2,
+    "problem": 0.1,
+    "sweep": 0.15,
+    "phase": 0.3,
+    "history": 0.5,
+    "solutions": 0.25,
+    "motion": 0.25,
+    "lifting": 0.5,
+    "local": 0.5,
+}
+"""Smallest interval between two sends of each figure (the last result is always sent)."""
 TIME_SLIDER_INTERVAL_S = 0.1
 """Smallest interval between time-slider updates during playback."""
 TOLERANCES = ("1e-6", "1e-8", "1e-10")
@@ -183,7 +197,7 @@ class Session:
         self._render_lock = threading.RLock()
         self._closed = False
         self._figures: dict[str, go.Figure] = {}
-        self._last_point = 0.0
+        self._throttle = Throttle()
         self._last_time_sync = 0.0
         self._mm: float | None = None
         self.renders: dict[str, int] = {}
@@ -427,7 +441,7 @@ class Session:
                 self.playback.pause()
                 c.play.label = "Play"
                 c.play.icon = viser.Icon.PLAYER_PLAY
-                self._render_phase(self.engine.state, point=True)
+                self._later("phase", lambda st: self._render_phase(st, point=True))
             else:
                 self.playback.speed = float(c.speed.value)
                 self.playback.play()
@@ -438,7 +452,7 @@ class Session:
         def _(event: viser.GuiEvent) -> None:
             if _user(event):
                 self.playback.seek(float(c.time.value))
-                self._render_phase(self.engine.state, point=True)
+                self._later("phase", lambda st: self._render_phase(st, point=True))
 
         @c.speed.on_update
         def _(event: viser.GuiEvent) -> None:
@@ -554,32 +568,53 @@ class Session:
     # Rendering (View protocol). -------------------------------------------------------
 
     def update(self, state: State, changed: frozenset[str]) -> None:
-        """Re-render what changed (called from the worker or a GUI thread)."""
+        """Re-render what changed (called from the worker or a GUI thread).
+
+        Text and the arm at θ(t₀) are updated at once; figures and the motion go
+        through :class:`Throttle`, so a burst of results costs the browser a bounded
+        number of redraws and the newest result is always drawn last.
+        """
         if self._closed:
             return
-        with self._render_lock:
-            state = self.engine.state if hasattr(self, "engine") else state
-            if "status" in changed:
-                self._render_status(state)
-            if "messages" in changed or "error" in changed or "problem" in changed:
-                self._render_messages(state)
-            if "problem" in changed or "error" in changed:
-                self._render_problem(state)
-            if changed & {"sweep", "error", "solutions", "selection", "search", "catalog"}:
-                self._render_sweep(state)
-            if changed & {"lifting", "problem"}:
-                self._render_lifting(state)
-            if "local" in changed:
-                self._render_local(state)
-            if "optimum" in changed and state.optimum is not None and self._apply_optimum:
-                self._go_to_optimum(run_if_unknown=False)
-            if changed & {"sweep", "error", "solutions", "selection"}:
-                self._render_phase(state, point=not self.playback.playing)
-            if changed & {"search", "error"}:
-                self._render_search(state)
-            if changed & {"solutions", "selection", "error"}:
-                self._render_solutions(state)
-                self._render_motion(state)
+        if "optimum" in changed and state.optimum is not None and self._apply_optimum:
+            self._go_to_optimum(run_if_unknown=False)
+        if "status" in changed:
+            self._later("status", self._render_status)
+        if changed & {"messages", "error", "problem"}:
+            self._later("messages", self._render_messages)
+        if changed & {"problem", "error"}:
+            self._later("problem", self._render_problem)
+        if changed & {"sweep", "error", "solutions", "selection", "search", "catalog"}:
+            self._later("sweep", self._render_sweep)
+        if changed & {"sweep", "error", "solutions", "selection"}:
+            self._later("phase", lambda st: self._render_phase(st, point=True))
+        if changed & {"search", "error"}:
+            self._later("history", self._render_search)
+        if changed & {"solutions", "selection", "error"}:
+            self._later("solutions", self._render_solutions)
+            self._later("motion", self._render_motion)
+        if changed & {"lifting", "problem"}:
+            self._later("lifting", self._render_lifting)
+        if "local" in changed:
+            self._later("local", self._render_local)
+
+    def _later(self, key: str, render: Callable[[State], bool | None]) -> None:
+        """Render ``key`` from the newest state, at most once per :data:`RENDER_INTERVAL_S` entry.
+
+        ``render`` returns False when the state has nothing to draw for ``key`` yet.
+        """
+
+        def run() -> bool | None:
+            if self._closed:
+                return False
+            with self._render_lock:
+                return render(self.engine.state)
+
+        self._throttle(key, RENDER_INTERVAL_S[key], run)
+
+    def settled(self) -> bool:
+        """Whether the worker is idle and every render has been sent (for tests and benchmarks)."""
+        return not self.engine.worker.busy and self._throttle.idle()
 
     def _count(self, part: str) -> None:
         self.renders[part] = self.renders.get(part, 0) + 1
@@ -662,14 +697,14 @@ class Session:
         handle.figure = fig
         self._count(key)
 
-    def _render_sweep(self, state: State) -> None:
+    def _render_sweep(self, state: State) -> bool:
         if state.error is not None:
             self._set_figure(
                 "sweep", self.plots.sweep, figures.invalid_figure("sweep", "E(μ) and r(μ)", state.error, request=state.request)
             )
-            return
+            return True
         if state.sweep is None or state.problem is None:
-            return
+            return False
         mu0 = state.search_params.mu0 if state.last_search is not None else None
         mu_f = None if state.last_search is None else float(state.last_search.mu_f[0])
         traps = () if state.catalog is None else tuple((t.mu, t.E) for t in state.catalog.traps)
@@ -684,17 +719,18 @@ class Session:
             request=state.request,
         )
         self._set_figure("sweep", self.plots.sweep, fig)
+        return True
 
-    def _render_phase(self, state: State, *, point: bool) -> None:
+    def _render_phase(self, state: State, *, point: bool) -> bool:
         if state.error is not None:
             self._set_figure(
                 "phase",
                 self.plots.phase,
                 figures.invalid_figure("phase", "θ₃–θ₂ phase portrait", state.error, request=state.request),
             )
-            return
+            return True
         if state.problem is None or not state.fibers:
-            return
+            return False
         at = None
         t = None
         sel = state.solution(state.selected)
@@ -713,25 +749,28 @@ class Session:
             request=state.request,
         )
         self._set_figure("phase", self.plots.phase, fig)
+        return True
 
-    def _render_lifting(self, state: State) -> None:
+    def _render_lifting(self, state: State) -> bool:
         if not state.lifting or state.problem is None:
-            return
+            return False
         curves = [
             figures.ClassCurve(homotopy_class=c.homotopy_class, s=c.s, mu=c.mu_f, r=c.r, velocity_mismatch=c.velocity_mismatch)
             for c in state.lifting
         ]
         self._set_figure("lifting", self.plots.lifting, figures.lifting_figure(curves, state.problem, s_now=state.fiber_s))
+        return True
 
-    def _render_local(self, state: State) -> None:
+    def _render_local(self, state: State) -> bool:
         if state.local is None or state.problem is None:
-            return
+            return False
         run = state.local
         k = [c.k for c in run.local.cycles]
         fig = figures.local_figure(k, run.local.drift, run.global_.drift, state.problem, gradient=run.local.gradient)
         self._set_figure("local", self.plots.local, fig)
+        return True
 
-    def _render_search(self, state: State) -> None:
+    def _render_search(self, state: State) -> bool:
         c = self.controls
         res = state.last_search
         if state.error is not None:
@@ -741,10 +780,10 @@ class Session:
                 self.plots.history,
                 figures.invalid_figure("history", "Search history", state.error, request=state.request),
             )
-            return
+            return True
         if res is None or state.problem is None:
-            c.result.content = "no search yet"
-            return
+            c.result.content = "searching…" if self.engine.worker.busy else "no search yet"
+            return False
         p = state.search_params
         shot = res.shot
         found = state.solution(state.last_search_label)
@@ -764,6 +803,7 @@ class Session:
                 res, state.problem, mu0=p.mu0, sigma=p.sigma, method=p.method, tol=p.tol, request=state.request
             ),
         )
+        return True
 
     def _render_solutions(self, state: State) -> None:
         c = self.controls
@@ -838,10 +878,9 @@ class Session:
             if now - self._last_time_sync >= TIME_SLIDER_INTERVAL_S:
                 self._last_time_sync = now
                 self.controls.time.value = round(t, 3)
-            if now - self._last_point >= PHASE_POINT_INTERVAL_S:
-                self._last_point = now
-                with self._render_lock:
-                    self._render_phase(state, point=True)
+            self._throttle(
+                "point", PHASE_POINT_INTERVAL_S, lambda: self._later("phase", lambda st: self._render_phase(st, point=True))
+            )
 
     # Export. ---------------------------------------------------------------------------
 
@@ -900,6 +939,7 @@ class Session:
     def close(self) -> None:
         """Stop this tab's work (the tab was closed)."""
         self._closed = True
+        self._throttle.close()
         self.playback.close()
         self.engine.close()
 

@@ -101,3 +101,26 @@ def pixel_counts(pg: Any, png: bytes, colors: dict[str, tuple[int, int, int, int
     """How many pixels of a screenshot lie within ``tol`` of each (r, g, b, tol) (decoded by the browser)."""
     url = "data:image/png;base64," + base64.b64encode(png).decode()
     return pg.evaluate(PIXEL_JS, [url, {k: list(v) for k, v in colors.items()}])
+
+
+SET_R = """() => {
+    const label = [...document.querySelectorAll('label')].find((e) => e.textContent.trim() === 'R');
+    let row = label;
+    while (row && !(row.classList && row.classList.contains('mantine-Flex-root'))) row = row.parentElement;
+    const input = row.querySelector('input.mantine-NumberInput-input');
+    const setter = Object.getOwnPropertyDescriptor(HTMLInputElement.prototype, 'value').set;
+    window.__setR = (v) => { setter.call(input, String(v)); input.dispatchEvent(new Event('input', { bubbles: true })); };
+    return true;
+}"""
+"""Defines ``window.__setR(v)``, which does what typing v into R's number box does (from inside the page)."""
+
+SPAM = """([values, interval]) => new Promise((done) => {
+    let i = 0;
+    const t0 = performance.now();
+    const id = setInterval(() => {
+        window.__setR(values[i]);
+        i += 1;
+        if (i >= values.length) { clearInterval(id); done(performance.now() - t0); }
+    }, interval);
+})"""
+"""Sets R to each value in turn every ``interval`` ms (needs :data:`SET_R`); the milliseconds it took."""

@@ -15,7 +15,18 @@ from typing import Any
 
 from app import cli, figures
 
-from .helpers import click_button, meta, open_dashboard, open_folder, pixel_counts, set_number, tip_position, wait_meta
+from .helpers import (
+    SET_R,
+    SPAM,
+    click_button,
+    meta,
+    open_dashboard,
+    open_folder,
+    pixel_counts,
+    set_number,
+    tip_position,
+    wait_meta,
+)
 
 
 def test_page_shows_arm_circle_and_both_plots(page: Any, dashboard: Any) -> None:
@@ -117,3 +128,35 @@ def test_export_downloads_a_valid_session_json(page: Any) -> None:
     assert doc["format"] == "redundancy-lab-session" and doc["version"] == 1
     assert doc["inputs"]["radius"] == 1.0 and doc["solutions"][0]["label"] == "S1"
     assert abs(doc["solutions"][0]["mu_f"][0] - (-0.0345)) < 1e-4
+
+
+def test_find_all_classes_colours_every_class(page: Any) -> None:
+    click_button(page, "Find all classes (catalog)")
+    m = wait_meta(page, "sweep", "m.solutions.length >= 5", timeout_ms=60_000)
+    classes = sorted(s["class"] for s in m["solutions"])
+    assert classes[:5] == [-2, -1, 0, 1, 2]
+    colours = page.evaluate(
+        "() => window.__plot('sweep').data.filter((t) => t.text && t.text.length === 1).map((t) => [t.text[0], t.marker.color])"
+    )
+    by_label = {s["label"]: s["class"] for s in m["solutions"]}
+    for label, colour in colours:
+        assert colour == figures.class_color(by_label[label])
+
+
+def test_slider_spam_leaves_no_backlog(page: Any) -> None:
+    page.evaluate(SET_R)
+    values = [round(0.9 + 0.01 * (i % 30), 2) for i in range(60)]
+    values[-1] = 1.37
+    page.evaluate(SPAM, [values, 20])  # as fast as the page takes them (goal 50/s), for about 2–8 s
+    tic = time.monotonic()
+    wait_meta(page, "sweep", "m.R === 1.37 && m.valid === true", timeout_ms=10_000)
+    assert time.monotonic() - tic < 1.0
+
+
+def test_loading_a_bad_session_file_says_why(page: Any, tmp_path: Any) -> None:
+    bad = tmp_path / "broken.json"
+    bad.write_text('{"format": "redundancy-lab-session", "version": 1, "inputs": {"radius": "big", "center": 6}}')
+    open_folder(page, "Export")
+    page.locator("input[type=file]").first.set_input_files(str(bad))
+    page.get_by_text("inputs.radius must be a number").first.wait_for(timeout=10_000)
+    assert meta(page, "sweep")["valid"] is True  # the session is untouched
