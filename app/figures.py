@@ -178,7 +178,9 @@ class _Spec:
             props["title"] = {"text": props["title"]}
         self.layout[self.axis(letter, row)].update(props)
 
-    def figure(self, title: str, meta: dict[str, Any], *, legend_y: float = -0.2, bottom: int | None = None) -> go.Figure:
+    def figure(
+        self, title: str, meta: dict[str, Any], *, legend_y: float = -0.2, bottom: int | None = None, per_row: int = 2
+    ) -> go.Figure:
         """The finished figure: title, fonts, margins, legend below, ``meta``."""
         layout = {
             **self.layout,
@@ -195,7 +197,16 @@ class _Spec:
             "margin": MARGIN if bottom is None else {**MARGIN, "b": bottom},
             "paper_bgcolor": "white",
             "plot_bgcolor": "white",
-            "legend": {"orientation": "h", "x": 0.0, "y": legend_y, "yanchor": "top", "font": {"size": 10}},
+            "legend": {
+                "orientation": "h",
+                "x": 0.0,
+                "y": legend_y,
+                "yanchor": "top",
+                "font": {"size": 10},
+                "entrywidth": 1.0 / per_row - 0.01,
+                "traceorder": "normal",
+                "entrywidthmode": "fraction",
+            },
             "meta": meta,
             "hovermode": "closest",
             "shapes": self.shapes,
@@ -263,7 +274,7 @@ def sweep_figure(
             x=[t[0] for t in traps],
             y=[t[1] for t in traps],
             mode="markers",
-            name="traps of eq. (22): Zᵀe=0, e≠0",
+            name="traps: Zᵀe=0, e≠0",
             marker={"symbol": "triangle-down", "size": 8, "color": "#e67e22", "line": {"color": "#a04000", "width": 1}},
         )
     for sol in solutions:
@@ -284,7 +295,6 @@ def sweep_figure(
             marker=marker,
             text=[sol.label],
             textposition="top center",
-            legendgroup=sol.label,
             showlegend=False,
             hovertext=[name],
             hoverinfo="text",
@@ -297,7 +307,6 @@ def sweep_figure(
             mode="markers",
             name=name,
             marker=marker,
-            legendgroup=sol.label,
             showlegend=False,
             hovertext=[name],
             hoverinfo="text",
@@ -325,7 +334,7 @@ def sweep_figure(
     spec.set("x", 1, range=[lo, hi])
     spec.set("x", 2, range=[lo, hi], title="μ (null-space parameter of θ̇(t₀), rad/s)")
     spec.set("y", 1, title="E [rad]", rangemode="tozero")
-    spec.set("y", 2, title=f"r [{cost_unit(problem.cost)}]")
+    spec.set("y", 2, title=f"r [{cost_unit(problem.cost)}]", rangemode="tozero")
     title = (
         f"E(μ) and r(μ) on [−M_m, M_m], M_m={problem.manipulability:.3g}, {len(mu)} samples"
         f"{f', {n_failed} failed' if n_failed else ''}<br><span style='font-size:10px'>{describe_inputs(problem)}</span>"
@@ -340,7 +349,7 @@ def sweep_figure(
         search_mu_f=search_mu_f,
         solutions=[{"label": s.label, "mu": s.mu, "class": s.homotopy_class} for s in solutions],
     )
-    return spec.figure(title, meta, legend_y=-0.2, bottom=72)
+    return spec.figure(title, meta, legend_y=-0.2, bottom=72, per_row=4)
 
 
 def invalid_figure(kind: str, title: str, message: str, *, request: int | None = None) -> go.Figure:
