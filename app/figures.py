@@ -274,7 +274,7 @@ def sweep_figure(
             x=[t[0] for t in traps],
             y=[t[1] for t in traps],
             mode="markers",
-            name="traps: Zᵀe=0, e≠0",
+            name="traps (Zᵀe=0)",
             marker={"symbol": "triangle-down", "size": 8, "color": "#e67e22", "line": {"color": "#a04000", "width": 1}},
         )
     for sol in solutions:

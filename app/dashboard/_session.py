@@ -643,7 +643,7 @@ class Session:
                 + ("  \n*The 3D view keeps the last valid arm (grey).*" if state.shown else "")
             )
         parts.extend(f"ℹ {n}" for n in state.notes)
-        parts.extend(f"⚠ {m}" for m in state.messages)
+        parts.extend(f"• {m}" for m in state.messages)
         self._note("\n\n".join(parts))
 
     def _note(self, text: str, *, error: bool = False) -> None:
