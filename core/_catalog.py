@@ -43,6 +43,7 @@ from numpy.typing import NDArray
 from scipy.optimize import minimize_scalar
 
 from ._errors import STATUS_OK, failure_reason, require
+from ._fiber import wrap_angle
 from ._homotopy import (
     CLOSED_TOLERANCE,
     StartFiber,
@@ -199,10 +200,6 @@ class _Grid:
         return (self.status == STATUS_OK) & np.isfinite(self.delta)
 
 
-def _wrap(a: FloatArray | float) -> FloatArray:
-    return (np.asarray(a, dtype=float) + math.pi) % TWO_PI - math.pi
-
-
 @dataclasses.dataclass(frozen=True)
 class _Bracket:
     """A sign change to refine: of λ − level (``level`` set) or of g = Zᵀe (``level`` None)."""
@@ -239,7 +236,7 @@ class _Evaluator:
             if br.level is None:
                 out[k] = g[k]
             else:
-                out[k] = br.ref_lambda + self.o * float(_wrap(d - br.ref_delta)) / TWO_PI - br.level
+                out[k] = br.ref_lambda + self.o * float(wrap_angle(d - br.ref_delta)) / TWO_PI - br.level
         out[~shots.ok] = np.nan
         return out
 
@@ -388,7 +385,7 @@ def _bisect(grid: _Grid, width: float, should_stop: Callable[[], bool] | None) -
         mu = grid.mu
         both = ok[:-1] & ok[1:]
         jump = np.zeros(mu.size - 1, dtype=bool)
-        jump[both] = np.abs(_wrap(np.diff(grid.delta)[both])) > MAX_DELTA_STEP
+        jump[both] = np.abs(wrap_angle(np.diff(grid.delta)[both])) > MAX_DELTA_STEP
         edge = (ok[:-1] != ok[1:]) & (np.diff(mu) > GAP_RESOLUTION * width)
         split = (jump | edge) & (np.diff(mu) > floor)
         if not np.any(split):
@@ -398,7 +395,7 @@ def _bisect(grid: _Grid, width: float, should_stop: Callable[[], bool] | None) -
     ok = grid.ok
     both = ok[:-1] & ok[1:]
     bad = np.zeros(grid.mu.size - 1, dtype=bool)
-    bad[both] = np.abs(_wrap(np.diff(grid.delta)[both])) > MAX_DELTA_STEP
+    bad[both] = np.abs(wrap_angle(np.diff(grid.delta)[both])) > MAX_DELTA_STEP
     return set(np.flatnonzero(bad).tolist())
 
 
@@ -424,7 +421,7 @@ def _unwrap(grid: _Grid, run: NDArray[np.int64], support: str | None, warnings: 
     """λ on one run: δ unwrapped along μ, anchored by the winding of a trajectory (module docstring)."""
     o = grid.fiber.orientation or 1
     delta = grid.delta[run]
-    relative = (delta[0] + np.concatenate([[0.0], np.cumsum(_wrap(np.diff(delta)))])) * o / TWO_PI
+    relative = (delta[0] + np.concatenate([[0.0], np.cumsum(wrap_angle(np.diff(delta)))])) * o / TWO_PI
     if support is not None:
         return relative  # levels still mark the roots (δ = 0); the integer labels carry no class
     anchors = sorted({0, len(run) // 2, len(run) - 1})
@@ -527,7 +524,7 @@ def _solutions(
     out: list[Solution] = []
     for k, (_, br) in enumerate(unique):
         mu, closure = float(mus[k]), float(batch.E[k])
-        modulo = float(np.abs(_wrap(batch.e[k])).sum())
+        modulo = float(np.abs(wrap_angle(batch.e[k])).sum())
         if modulo < CLOSED_TOLERANCE <= closure:
             warnings.append(
                 f"μ = {mu:.12g} returns to θ(t₀) only modulo 2π (E = {closure:.6g}: a joint makes a full turn); "
@@ -538,24 +535,26 @@ def _solutions(
             warnings.append(f"the solution near μ = {mu:.12g} (level {br.level}) reaches only E = {closure:.3g} (tol {tol:g})")
         if not closure < CLOSED_TOLERANCE:
             continue
-        slope = o * float(_wrap(delta[2 * n + k] - delta[n + k])) / TWO_PI / (2 * h[k])
+        slope = o * float(wrap_angle(delta[2 * n + k] - delta[n + k])) / TWO_PI / (2 * h[k])
         g_slope = float(g[2 * n + k] - g[n + k]) / (2 * h[k])
         hc = homotopy_class(problem, mu)
         if support is None and hc.value is not None and hc.value != br.level:
             warnings.append(f"the solution at μ = {mu:.12g} has class {hc.value} but was found at level {br.level} of λ")
-        out.append(Solution(
-            mu_f=mu,
-            homotopy_class=hc.value,
-            class_reason=hc.reason,
-            level=br.level if support is None else None,
-            winding=hc.winding,
-            E=closure,
-            r=float(batch.r[k]),
-            velocity_mismatch=float(batch.velocity_mismatch[k]),
-            min_singular_value=float(batch.min_singular_value[k]),
-            paper_attracting=bool(g_slope < 0),
-            lifted_slope=slope,
-        ))
+        out.append(
+            Solution(
+                mu_f=mu,
+                homotopy_class=hc.value,
+                class_reason=hc.reason,
+                level=br.level if support is None else None,
+                winding=hc.winding,
+                E=closure,
+                r=float(batch.r[k]),
+                velocity_mismatch=float(batch.velocity_mismatch[k]),
+                min_singular_value=float(batch.min_singular_value[k]),
+                paper_attracting=bool(g_slope < 0),
+                lifted_slope=slope,
+            )
+        )
     return out
 
 

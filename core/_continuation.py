@@ -31,7 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._arm import as_finite_vector
 from ._errors import RedundancyError, require
-from ._fiber import fiber_coordinate, start_on_fiber
+from ._fiber import fiber_coordinate, start_on_fiber, wrap_angle
 from ._homotopy import HomotopyClass, homotopy_class
 from ._problem import Problem
 from ._search import METHODS, search
@@ -187,10 +187,6 @@ def _start_s(problem: Problem) -> float:
     return fiber_coordinate(problem.arm, problem.task, problem.theta0)
 
 
-def _wrap(a: FloatArray | float) -> FloatArray:
-    return (np.asarray(a, dtype=float) + math.pi) % TWO_PI - math.pi
-
-
 class _Corrector:
     """Newton's method on δ(μ) at one start configuration."""
 
@@ -206,7 +202,7 @@ class _Corrector:
         shots = shoot_many(self.problem, mus[:, None])
         self.shots += len(shots)
         s1 = fiber_coordinates(self.problem.arm, self.problem.task.start_point, shots.theta1)
-        return _wrap(s1 - self.s), shots.E
+        return wrap_angle(s1 - self.s), shots.E
 
     def solve(self, mu: float, tol: float) -> tuple[float, float, float, int, str | None]:
         """(μ, E, dδ/dμ, iterations, failure reason)."""
@@ -217,9 +213,9 @@ class _Corrector:
             if not np.all(np.isfinite(delta)):
                 return mu, math.nan, slope, k, f"a shot near μ = {mu:.9g} failed"
             if closure[0] < tol:
-                slope = float(_wrap(delta[2] - delta[1])) / (2 * h)
+                slope = float(wrap_angle(delta[2] - delta[1])) / (2 * h)
                 return mu, float(closure[0]), slope, k, None
-            slope = float(_wrap(delta[2] - delta[1])) / (2 * h)
+            slope = float(wrap_angle(delta[2] - delta[1])) / (2 * h)
             if slope == 0.0 or not math.isfinite(slope):
                 return mu, float(closure[0]), slope, k, f"dδ/dμ = 0 at μ = {mu:.9g} (a fold)"
             mu = mu - float(delta[0]) / slope
@@ -323,8 +319,19 @@ def continue_class(
     require(math.isfinite(turns) and turns != 0.0, f"turns must be a non-zero number, got {turns}")
     s0 = _start_s(problem)
     mu, klass_value = seed_solution(problem, mu0=mu0, klass=klass, tol=tol)
-    return _follow(problem, s0, s0 + TWO_PI * turns, mu, klass_value, int(steps), tol, should_stop, progress, tic,
-                   full_turn=abs(abs(turns) - 1.0) < 1e-12)
+    return _follow(
+        problem,
+        s0,
+        s0 + TWO_PI * turns,
+        mu,
+        klass_value,
+        int(steps),
+        tol,
+        should_stop,
+        progress,
+        tic,
+        full_turn=abs(abs(turns) - 1.0) < 1e-12,
+    )
 
 
 def _follow(
@@ -369,7 +376,7 @@ def _follow(
                 guess += (here.mu_f - prev.mu_f) / (here.s - prev.s) * h
             try:
                 at = problem.with_start(start_on_fiber(problem.arm, problem.task, s_new))
-                corrector = _Corrector(at, float(_wrap(s_new)))
+                corrector = _Corrector(at, float(wrap_angle(s_new)))
                 mu_new, closure, slope, iters, why = corrector.solve(guess, tol)
                 shots += corrector.shots
                 if why is None:
@@ -422,7 +429,7 @@ def continue_to(
 ) -> Continuation:
     """Continue the solution at μ (of ``problem``) along the shorter arc of the start fiber to ``s_target``."""
     s0 = _start_s(problem)
-    s_end = s0 + float(_wrap(s_target - s0))
+    s_end = s0 + float(wrap_angle(s_target - s0))
     klass = homotopy_class(problem, mu).value
     return _follow(problem, s0, s_end, mu, klass, steps, tol, None, None, time.perf_counter(), full_turn=False)
 
@@ -492,6 +499,11 @@ def lift(
             end = continued.points[-1].mu_f
             continued_agrees = abs(end - target.mu_f) < 1e-6 * (1.0 + abs(end))
     return Lift(
-        mu0=mu0, method=method, source=source, target=target, agree=agree,
-        continued=continued, continued_agrees=continued_agrees,
+        mu0=mu0,
+        method=method,
+        source=source,
+        target=target,
+        agree=agree,
+        continued=continued,
+        continued_agrees=continued_agrees,
     )

@@ -146,15 +146,21 @@ def _geometry(arm: Arm, x: ArrayLike) -> _Geometry:
     margin = MARGIN * (l1 + l2 + l3)
     where = f"|x| = {d:.9g} (x = ({xv[0]:.6g}, {xv[1]:.6g}))"
     inner, outer = arm.reach
-    require(abs(d - l1) < l2 + l3 - margin,
-            f"{where} is on or beyond the workspace boundary (reach [{inner:g}, {outer:g}]): "
-            "the fiber is a point or empty, not a closed curve")
-    require(d + l1 > l2 + l3 + margin,
-            f"{where}: θ₁ can turn all the way round (|x| + l₁ ≤ l₂ + l₃ = {l2 + l3:g}); the fiber is not the simple "
-            "closed curve over a θ₁ interval this module handles")
-    require(abs(d - l1) > abs(l2 - l3) + margin,
-            f"{where}: the folded bound |l₂ − l₃| = {abs(l2 - l3):g} becomes active (||x| − l₁| ≤ |l₂ − l₃|); the fiber "
-            "has more than the two joined elbow branches")
+    require(
+        abs(d - l1) < l2 + l3 - margin,
+        f"{where} is on or beyond the workspace boundary (reach [{inner:g}, {outer:g}]): "
+        "the fiber is a point or empty, not a closed curve",
+    )
+    require(
+        d + l1 > l2 + l3 + margin,
+        f"{where}: θ₁ can turn all the way round (|x| + l₁ ≤ l₂ + l₃ = {l2 + l3:g}); the fiber is not the simple "
+        "closed curve over a θ₁ interval this module handles",
+    )
+    require(
+        abs(d - l1) > abs(l2 - l3) + margin,
+        f"{where}: the folded bound |l₂ − l₃| = {abs(l2 - l3):g} becomes active (||x| − l₁| ≤ |l₂ − l₃|); the fiber "
+        "has more than the two joined elbow branches",
+    )
     cos_alpha = (l1 * l1 + d * d - (l2 + l3) ** 2) / (2.0 * l1 * d)
     alpha = math.acos(min(1.0, max(-1.0, cos_alpha)))
     phi = math.atan2(xv[1], xv[0])
@@ -192,7 +198,7 @@ def _points(geo: _Geometry, s: FloatArray) -> FloatArray:
     return np.stack([geo.phi + u, _theta2(geo, u, theta3), theta3], axis=-1)
 
 
-def _wrap(a: FloatArray | float) -> FloatArray:
+def wrap_angle(a: FloatArray | float) -> FloatArray:
     """Angles into [−π, π)."""
     return (np.asarray(a, dtype=float) + math.pi) % TWO_PI - math.pi
 
@@ -206,8 +212,8 @@ def _coordinates(geo: _Geometry, theta: FloatArray) -> FloatArray:
     """
     l1, l2, l3 = geo.lengths
     alpha = geo.alpha
-    u = _wrap(theta[:, 0] - geo.phi)
-    theta3 = _wrap(theta[:, 2])
+    u = wrap_angle(theta[:, 0] - geo.phi)
+    theta3 = wrap_angle(theta[:, 2])
     # P = sin((α+u)/2)·sin((α−u)/2) from θ₃; the smaller half-gap g solves sin g·sin(α − g) = P,
     # i.e. tan g = 2P / (sin α + sqrt(1 − (cos α + 2P)²)) (the stable root of a quadratic).
     P = l2 * l3 * np.sin(0.5 * theta3) ** 2 / (l1 * geo.d)
@@ -251,8 +257,12 @@ def fiber_curve(arm: Arm, x: ArrayLike, *, samples: int = 721) -> FiberCurve:
         turns = np.sum(np.diff(np.unwrap(np.arctan2(theta[:, 1], theta[:, 2])))) / TWO_PI
         orientation = round(turns)
     return FiberCurve(
-        s=s, theta=theta, x=geo.x, theta1_range=(geo.phi - geo.alpha, geo.phi + geo.alpha),
-        hole=hole, orientation=orientation,
+        s=s,
+        theta=theta,
+        x=geo.x,
+        theta1_range=(geo.phi - geo.alpha, geo.phi + geo.alpha),
+        hole=hole,
+        orientation=orientation,
     )
 
 
@@ -299,12 +309,14 @@ def fiber_coordinate(arm: Arm, task: CircleTask, theta0: ArrayLike) -> float:
     geo = _geometry(arm, task.start_point)
     th = as_finite_vector(theta0, "θ(t₀)", length=3)
     miss = float(np.linalg.norm(arm.tip(th) - geo.x))
-    require(miss <= ON_FIBER_TOLERANCE * float(arm.lengths.sum()),
-            f"θ(t₀) = {np.round(th, 6).tolist()} is not on the fiber of the start point: its tip is {miss:.3g} away "
-            f"from ({geo.x[0]:g}, {geo.x[1]:g})")
+    require(
+        miss <= ON_FIBER_TOLERANCE * float(arm.lengths.sum()),
+        f"θ(t₀) = {np.round(th, 6).tolist()} is not on the fiber of the start point: its tip is {miss:.3g} away "
+        f"from ({geo.x[0]:g}, {geo.x[1]:g})",
+    )
     s = float(_coordinates(geo, th[None, :])[0])
     back = _points(geo, np.array([s]))[0]
-    gap = float(np.max(np.abs(_wrap(th - back))))
+    gap = float(np.max(np.abs(wrap_angle(th - back))))
     if gap > ON_FIBER_TOLERANCE:
         raise RedundancyError(
             f"θ(t₀) = {np.round(th, 6).tolist()} is not on the fiber of the start point: the fiber point at "

@@ -39,7 +39,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._fiber import MARGIN, fiber_coordinates, fiber_curve, fiber_points, hole_band
+from ._fiber import MARGIN, fiber_coordinates, fiber_curve, fiber_points, hole_band, wrap_angle
 from ._problem import Problem
 from ._shoot import Shot, trajectory
 
@@ -103,9 +103,7 @@ def class_support(problem: Problem) -> str | None:
     near, far = problem.task.distance_range()
     margin = MARGIN * upper
     if near <= lower + margin:
-        where = (
-            f" (first at t = {problem.task.first_time_at_distance(lower):.4f})" if far > lower else ""
-        )
+        where = f" (first at t = {problem.task.first_time_at_distance(lower):.4f})" if far > lower else ""
         return (
             f"the fibers do not all encircle the stretched configuration: |x(t)| comes down to {near:.6g}, "
             f"not above the critical value {lower:.6g} of the tip distance{where}, so the fiber changes shape "
@@ -127,13 +125,9 @@ def _angles(theta: FloatArray, center: tuple[float, float]) -> FloatArray:
     return np.arctan2(theta[:, 1] - center[0], theta[:, 2] - center[1])
 
 
-def _wrap(a: FloatArray | float) -> FloatArray:
-    return (np.asarray(a, dtype=float) + math.pi) % TWO_PI - math.pi
-
-
 def swept_turns(theta: FloatArray, center: tuple[float, float]) -> tuple[float, float]:
     """(angle swept by the polyline θ[:, 2], θ[:, 1] around ``center`` in turns, largest increment in rad)."""
-    steps = _wrap(np.diff(_angles(theta, center)))
+    steps = wrap_angle(np.diff(_angles(theta, center)))
     return float(steps.sum() / TWO_PI), float(np.max(np.abs(steps))) if steps.size else 0.0
 
 
@@ -222,7 +216,7 @@ def start_fiber(problem: Problem) -> StartFiber:
 def fiber_offsets(problem: Problem, fiber: StartFiber, theta1: ArrayLike) -> FloatArray:
     """δ = wrap(s₁ − s₀) ∈ [−π, π) of end configurations θ(t₁), shape (N,); NaN where θ(t₁) is NaN."""
     s1 = fiber_coordinates(problem.arm, problem.task.start_point, np.atleast_2d(theta1))
-    return _wrap(s1 - fiber.s0)
+    return wrap_angle(s1 - fiber.s0)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -257,4 +251,3 @@ def lifted_turns(problem: Problem, mu: ArrayLike, fiber: StartFiber | None = Non
     total = winding.turns + closing_turns
     k = round(total)
     return Lifted(k + fiber.orientation * delta / TWO_PI, delta, total - k, None)
-

@@ -120,6 +120,21 @@ class Shot:
         return 0.5 * float(self.e @ self.e)
 
 
+def _kernel_options(problem: Problem, max_steps: int) -> tuple[object, ...]:
+    """The arm, task, cost and accuracy arguments every kernel entry point takes, in order."""
+    return (
+        problem.arm.lengths,
+        problem.arm.masses,
+        problem.task.radius,
+        problem.task.center,
+        problem.kinetic,
+        TOLERANCE,
+        TOLERANCE,
+        max_steps,
+        SINGULAR_FLOOR * float(problem.arm.lengths.sum()),
+    )
+
+
 def _as_mu_rows(problem: Problem, mus: ArrayLike) -> FloatArray:
     arr = np.asarray(mus, dtype=float)
     if arr.ndim <= 1 and problem.n_mu == 1:
@@ -147,15 +162,7 @@ def shoot_many(problem: Problem, mus: ArrayLike) -> Shots:
         problem.theta_dot_particular,
         np.ascontiguousarray(problem.Z),
         mu,
-        problem.arm.lengths,
-        problem.arm.masses,
-        problem.task.radius,
-        problem.task.center,
-        problem.kinetic,
-        TOLERANCE,
-        TOLERANCE,
-        MAX_STEPS,
-        SINGULAR_FLOOR * float(problem.arm.lengths.sum()),
+        *_kernel_options(problem, MAX_STEPS),
         state,
         status,
         steps,
@@ -223,20 +230,7 @@ def _trajectory(
     t = np.linspace(problem.task.t0, problem.task.t0 + periods * (problem.task.t1 - problem.task.t0), samples)
     y0 = np.concatenate([problem.theta0, problem.theta_dot0(mu), [0.0]])
     y = np.full((samples, 2 * n + 1), np.nan)
-    _kernel.trajectory(
-        y0,
-        t,
-        problem.arm.lengths,
-        problem.arm.masses,
-        problem.task.radius,
-        problem.task.center,
-        problem.kinetic,
-        TOLERANCE,
-        TOLERANCE,
-        MAX_STEPS * periods,
-        SINGULAR_FLOOR * float(problem.arm.lengths.sum()),
-        y,
-    )
+    _kernel.trajectory(y0, t, *_kernel_options(problem, MAX_STEPS * periods), y)
     return t, y[:, :n], y[:, n : 2 * n], y[:, 2 * n]
 
 
