@@ -25,6 +25,11 @@ VIEWPORT = {"width": 1280, "height": 800}
 """Page size of every test."""
 
 
+def pytest_configure(config: pytest.Config) -> None:
+    # A render racing a tab's disconnect queues one last message; viser warns and drops it (harmless).
+    config.addinivalue_line("filterwarnings", "ignore:Queued a .* on a closed connection:UserWarning")
+
+
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     here = Path(__file__).parent
     for item in items:

@@ -89,9 +89,10 @@ def test_playback_moves_the_arm(page: Any) -> None:
     assert abs(((moved[0] - 6.0) ** 2 + moved[1] ** 2) ** 0.5 - 1.0) < 0.02
 
 
-def test_two_tabs_stay_independent(page: Any, browser: Any, dashboard: Any) -> None:
+def test_two_tabs_stay_independent_and_closing_one_stops_its_work(page: Any, browser: Any, dashboard: Any) -> None:
     other_context = browser.new_context(viewport={"width": 1280, "height": 800})
     other = other_context.new_page()
+    before = set(dashboard.sessions)
     try:
         open_dashboard(other, dashboard.url)
         set_number(page, "R", 0.8)
@@ -101,9 +102,16 @@ def test_two_tabs_stay_independent(page: Any, browser: Any, dashboard: Any) -> N
         time.sleep(0.5)
         assert meta(other, "sweep")["R"] == 1.0
         assert meta(page, "sweep")["C"] == 6.0 and meta(page, "sweep")["R"] == 0.8
-        assert len(dashboard.sessions) >= 2
+        (new_id,) = set(dashboard.sessions) - before
+        session = dashboard.sessions[new_id]
     finally:
         other_context.close()
+    deadline = time.monotonic() + 10
+    while new_id in dashboard.sessions and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert new_id not in dashboard.sessions
+    assert session.engine.worker.closed and not session.playback.playing
+    assert meta(page, "sweep")["R"] == 0.8  # the remaining tab is unaffected
 
 
 def test_unreachable_circle_shows_its_message_and_the_server_keeps_serving(page: Any, dashboard: Any) -> None:
@@ -118,7 +126,7 @@ def test_unreachable_circle_shows_its_message_and_the_server_keeps_serving(page:
     assert wait_meta(page, "sweep", "m.valid === true && m.R === 1")["valid"] is True
 
 
-def test_export_downloads_a_valid_session_json(page: Any) -> None:
+def test_export_downloads_a_valid_session_json_that_loads_back(page: Any) -> None:
     open_folder(page, "Export")
     with page.expect_download(timeout=20_000) as info:
         click_button(page, "Session JSON")
@@ -128,6 +136,12 @@ def test_export_downloads_a_valid_session_json(page: Any) -> None:
     assert doc["format"] == "redundancy-lab-session" and doc["version"] == 1
     assert doc["inputs"]["radius"] == 1.0 and doc["solutions"][0]["label"] == "S1"
     assert abs(doc["solutions"][0]["mu_f"][0] - (-0.0345)) < 1e-4
+    assert doc["solutions"][0]["homotopy_class"] == 0 and doc["solutions"][0]["history"]
+    set_number(page, "R", 1.3)
+    wait_meta(page, "sweep", "m.R === 1.3")
+    page.locator("input[type=file]").first.set_input_files(path)
+    m = wait_meta(page, "sweep", "m.R === 1 && m.solutions.length >= 1")
+    assert abs(m["solutions"][0]["mu"] - (-0.0345)) < 1e-4
 
 
 def test_find_all_classes_colours_every_class(page: Any) -> None:
