@@ -729,8 +729,8 @@ class Session:
                 figures.invalid_figure("phase", "θ₃–θ₂ phase portrait", state.error, request=state.request),
             )
             return True
-        if state.problem is None or not state.fibers:
-            return False
+        if state.problem is None or state.sweep is None:
+            return False  # the fibers come with the sweep
         at = None
         t = None
         sel = state.solution(state.selected)
@@ -746,6 +746,7 @@ class Session:
             compare=state.compare,
             point=at,
             time=t,
+            note=None if state.fibers else "no fiber curves: the fibers of this task are not simple closed curves",
             request=state.request,
         )
         self._set_figure("phase", self.plots.phase, fig)
