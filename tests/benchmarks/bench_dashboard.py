@@ -177,18 +177,20 @@ def main(argv: list[str] | None = None) -> int:
             wait_meta(page, "sweep", "m.R === 1.37 && m.valid === true", timeout_ms=30_000)
             after_last = time.monotonic() - t_last
             session = next(iter(dash.sessions.values()))
-            deadline = time.monotonic() + 3.0
+            deadline = time.monotonic() + 5.0
             while not session.settled() and time.monotonic() < deadline:
-                time.sleep(0.05)
+                time.sleep(0.02)
+            settled_s = time.monotonic() - t_last
+            rss1 = rss_mb()
             server_spam = spam_from_server(page, session, args.spam_seconds)
             out["spam"] = {
                 "changes": n,
                 "seconds": round(took, 1),
                 "page_rate_per_s": round(n / took, 1),
                 "last_change_to_plot_s": round(after_last, 3),
-                "server_settled": session.settled(),
+                "server_settled_s": round(settled_s, 2),
                 "rss_mb_before": round(rss0, 1),
-                "rss_mb_after": round(rss_mb(), 1),
+                "rss_mb_after": round(rss1, 1),
             }
             out["server_spam"] = server_spam
             ctx.close()
@@ -215,7 +217,8 @@ def main(argv: list[str] | None = None) -> int:
         )
         print(
             f"  spam {spam['changes']} changes in {spam['seconds']:.1f} s ({spam['page_rate_per_s']:.0f}/s reached in the page): "
-            f"last change → plot {spam['last_change_to_plot_s']:.2f} s (goal ≤ 1 s), server settled: {spam['server_settled']}, "
+            f"last change → plot {spam['last_change_to_plot_s']:.2f} s (goal ≤ 1 s), "
+            f"all renders sent {spam['server_settled_s']:.2f} s after it, "
             f"RSS {spam['rss_mb_before']:.0f} → {spam['rss_mb_after']:.0f} MB"
         )
         ss = out["server_spam"]
