@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from app.dashboard import Engine, Inputs, SearchParams, SessionFileError, Start, State, Worker, session_from_json, session_to_json
+from app.dashboard._warmup import WarmupStatus
 from app.dashboard._worker import Batch
 
 
@@ -296,3 +297,38 @@ def test_long_jobs_are_cancelled_by_a_new_task(engine: Engine) -> None:
     s = engine.state
     assert s.inputs.radius == 1.05 and s.error is None and s.sweep is not None
     assert s.lifting == () or all(len(c.points) > 1 for c in s.lifting)
+
+
+class SlowWarmup:
+    """A warm-up that pretends to compile for ``seconds``."""
+
+    def __init__(self, seconds: float) -> None:
+        self.t0 = time.monotonic()
+        self.seconds = seconds
+
+    def start(self) -> SlowWarmup:
+        return self
+
+    def wait(self, timeout: float | None = None) -> bool:
+        time.sleep(min(timeout or 0.0, max(0.0, self.t0 + self.seconds - time.monotonic())))
+        return time.monotonic() >= self.t0 + self.seconds
+
+    def status(self) -> WarmupStatus:
+        elapsed = time.monotonic() - self.t0
+        return WarmupStatus(done=elapsed >= self.seconds, stage=1, elapsed_s=elapsed, stage_elapsed_s=elapsed - 0.1, error=None)
+
+
+def test_a_cold_compile_is_announced_with_progress_and_then_the_work_is_done() -> None:
+    view = Recorder()
+    eng = Engine(view, warmup=SlowWarmup(1.2), name="cold")  # type: ignore[arg-type]
+    try:
+        eng.set_inputs(Inputs())
+        assert eng.worker.wait_idle(60)
+        statuses = [st.status for changed, st in view.updates if "status" in changed]
+        compiling = [s for s in statuses if s.compiling]
+        assert compiling and "compiling the solver (first run only)" in compiling[0].running
+        assert all(0.0 < s.progress < 1.0 for s in compiling)
+        assert eng.state.sweep is not None
+        assert any("compiled the solver" in (s.last or "") for s in statuses)
+    finally:
+        eng.close()
