@@ -174,3 +174,15 @@ def test_loading_a_bad_session_file_says_why(page: Any, tmp_path: Any) -> None:
     page.locator("input[type=file]").first.set_input_files(str(bad))
     page.get_by_text("inputs.radius must be a number").first.wait_for(timeout=10_000)
     assert meta(page, "sweep")["valid"] is True  # the session is untouched
+
+
+def test_fiber_slider_moves_the_arm_with_the_tip_held(page: Any) -> None:
+    rot = "() => { const q = window.__viserMutable.nodeRefFromName['/arm/j1'].quaternion; return [q.w, q.x, q.y, q.z]; }"
+    before = page.evaluate(rot)
+    set_number(page, "fiber s", -2.0)
+    wait_meta(page, "sweep", "Math.abs(m.theta0[0] - 0.7854) > 0.05")
+    time.sleep(0.3)
+    after = page.evaluate(rot)
+    tip = tip_position(page)
+    assert max(abs(a - b) for a, b in zip(before, after, strict=True)) > 0.01
+    assert abs(tip[0] - 5.0) < 1e-6 and abs(tip[1]) < 1e-6
