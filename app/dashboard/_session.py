@@ -200,6 +200,12 @@ class Session:
         self._throttle = Throttle()
         self._last_time_sync = 0.0
         self._mm: float | None = None
+        self._start_mode = "theta1"
+        """How the controls choose θ(t₀): ``theta1``, ``fiber`` or ``theta0`` (the last one touched)."""
+        self._preset_theta1: float | None = THETA1_AB
+        """The exact θ₁ of the last preset (the slider shows it rounded)."""
+        self._apply_optimum = False
+        """Whether to move the start to the optimum once the running optimisation ends."""
         self.renders: dict[str, int] = {}
         """Count of renders per part (for tests)."""
         client.camera.position = (3.3, -3.2, 12.5)
@@ -478,8 +484,6 @@ class Session:
             self.engine.load(loaded)
             self._note(f"Loaded {upload.name}: {len(loaded.solutions)} solutions to re-solve.")
 
-    _apply_optimum = False
-
     def _go_to_optimum(self, *, run_if_unknown: bool) -> None:
         """Move the start to the optimum of the shown class (computing it first if needed)."""
         state = self.engine.state
@@ -500,9 +504,6 @@ class Session:
         self.engine.set_inputs(inputs, also_track=((float(point.mu_f[0]), origin),))
 
     # Reading the controls. -----------------------------------------------------------
-
-    _start_mode: str = "theta1"
-    _preset_theta1: float | None = THETA1_AB
 
     def inputs(self) -> Inputs:
         """The inputs the controls describe now."""

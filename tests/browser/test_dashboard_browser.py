@@ -186,3 +186,12 @@ def test_fiber_slider_moves_the_arm_with_the_tip_held(page: Any) -> None:
     tip = tip_position(page)
     assert max(abs(a - b) for a, b in zip(before, after, strict=True)) > 0.01
     assert abs(tip[0] - 5.0) < 1e-6 and abs(tip[1]) < 1e-6
+
+
+def test_optimal_start_preset_moves_to_the_truly_periodic_optimum(page: Any, dashboard: Any) -> None:
+    click_button(page, "optimal")
+    m = wait_meta(page, "sweep", "Math.abs(m.theta0[0] - 0.8297) < 1e-3 && m.solutions.length >= 1", timeout_ms=60_000)
+    assert abs(m["theta0"][1] - (-0.9396)) < 1e-3
+    session = next(s for s in dashboard.sessions.values() if s.engine.state.inputs.start.mode == "fiber")
+    best = session.engine.state.solution(session.engine.state.selected)
+    assert best is not None and best.homotopy_class == 0 and best.result.shot.velocity_mismatch < 1e-6
