@@ -31,8 +31,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_problem_arguments(p)
     p.add_argument("--mu-min", type=number, default=None, help="left end of the range (default −M_m)")
     p.add_argument("--mu-max", type=number, default=None, help="right end of the range (default +M_m)")
-    p.add_argument("--samples", type=int, default=DEFAULT_SAMPLES,
-                   help=f"initial μ samples, bisected where needed (default {DEFAULT_SAMPLES})")
+    p.add_argument(
+        "--samples",
+        type=int,
+        default=DEFAULT_SAMPLES,
+        help=f"initial μ samples, bisected where needed (default {DEFAULT_SAMPLES})",
+    )
     p.add_argument("--tol", type=number, default=ROOT_TOLERANCE, help=f"E every solution reaches (default {ROOT_TOLERANCE:g})")
     p.set_defaults(handler=run_catalog)
 
@@ -62,13 +66,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     add_problem_arguments(p)
     seed = p.add_mutually_exclusive_group()
-    seed.add_argument("--class", dest="klass", type=int, default=None, metavar="K",
-                      help="follow the cheapest solution of class K")
+    seed.add_argument(
+        "--class", dest="klass", type=int, default=None, metavar="K", help="follow the cheapest solution of class K"
+    )
     seed.add_argument("--mu0", type=number, default=None, metavar="X", help="follow the solution Gauss–Newton finds from μ₀")
     p.add_argument("--steps", type=int, default=72, help="steps per turn round the fiber (default 72)")
     p.add_argument("--turns", type=number, default=1.0, help="how far round the fiber (default 1; negative: decreasing s)")
-    p.add_argument("--tol", type=number, default=CORRECTOR_TOLERANCE,
-                   help=f"E every point reaches (default {CORRECTOR_TOLERANCE:g})")
+    p.add_argument(
+        "--tol", type=number, default=CORRECTOR_TOLERANCE, help=f"E every point reaches (default {CORRECTOR_TOLERANCE:g})"
+    )
     p.set_defaults(handler=run_continue)
 
 
@@ -125,12 +131,24 @@ def run_catalog(args: argparse.Namespace) -> int:
         return 0
     print(problem.describe())
     print(f"periodic solutions with μ in [{result.mu_range[0]:.6g}, {result.mu_range[1]:.6g}]:")
-    print(table(
-        ["μ_f", "class", "E [rad]", f"r [{_cost_unit(problem)}]", "‖θ̇(t₁) − θ̇(t₀)‖", "min σ(J)", "eq. 22 drawn in"],
-        [(s.mu_f, s.homotopy_class if s.homotopy_class is not None else "—", s.E, s.r, s.velocity_mismatch,
-          s.min_singular_value, s.paper_attracting) for s in result.solutions],
-        digits=9,
-    ))
+    print(
+        table(
+            ["μ_f", "class", "E [rad]", f"r [{_cost_unit(problem)}]", "‖θ̇(t₁) − θ̇(t₀)‖", "min σ(J)", "eq. 22 drawn in"],
+            [
+                (
+                    s.mu_f,
+                    s.homotopy_class if s.homotopy_class is not None else "—",
+                    s.E,
+                    s.r,
+                    s.velocity_mismatch,
+                    s.min_singular_value,
+                    s.paper_attracting,
+                )
+                for s in result.solutions
+            ],
+            digits=9,
+        )
+    )
     if result.class_reason:
         print(f"\nno homotopy classes: {result.class_reason}")
     if result.traps:
@@ -178,7 +196,9 @@ def lift_record(result: Lift) -> dict[str, Any]:
         "source": _end_record(result.source),
         "target": _end_record(result.target),
         "agree": result.agree,
-        "continued": None if cont is None else {
+        "continued": None
+        if cont is None
+        else {
             "complete": cont.complete,
             "failure": cont.failure,
             "mu_f": cont.points[-1].mu_f,
@@ -194,24 +214,46 @@ def run_lift(args: argparse.Namespace) -> int:
     require(args.steps >= 0, f"--steps must be ≥ 0, got {args.steps}")
     problem = problem_from_args(args)
     target = _target(args, problem)
-    result = lift(problem, args.mu0, target, method=args.method, sigma=args.sigma, tol=args.tol,
-                  max_iter=args.max_iter, continuation_steps=args.steps)
+    result = lift(
+        problem,
+        args.mu0,
+        target,
+        method=args.method,
+        sigma=args.sigma,
+        tol=args.tol,
+        max_iter=args.max_iter,
+        continuation_steps=args.steps,
+    )
     if args.json:
         dump_json(lift_record(result))
     else:
         print(problem.describe())
         rows = []
         for name, end in (("source (Step 1)", result.source), ("target (Step 2)", result.target)):
-            rows.append((name, end.theta0.tolist(), end.s, end.mu_f, end.homotopy_class.value if end.homotopy_class.ok else "—",
-                         end.E, end.r, end.status))
+            rows.append(
+                (
+                    name,
+                    end.theta0.tolist(),
+                    end.s,
+                    end.mu_f,
+                    end.homotopy_class.value if end.homotopy_class.ok else "—",
+                    end.E,
+                    end.r,
+                    end.status,
+                )
+            )
         print(f"μ₀ = {result.mu0:g}, method {result.method}")
         print(table(["start", "θ(t₀)", "s", "μ_f", "class", "E", "r", "status"], rows, digits=8))
         print()
         pairs: list[tuple[str, Any]] = [("same class", "—" if result.agree is None else result.agree)]
         if result.continued is not None:
             c = result.continued
-            pairs.append(("continued along the fiber to the target",
-                          f"μ_f = {c.points[-1].mu_f:.9g}" if c.complete else f"failed: {c.failure}"))
+            pairs.append(
+                (
+                    "continued along the fiber to the target",
+                    f"μ_f = {c.points[-1].mu_f:.9g}" if c.complete else f"failed: {c.failure}",
+                )
+            )
             agrees = "—" if result.continued_agrees is None else result.continued_agrees
             pairs.append(("continuation ends on the target's solution", agrees))
         for end in (result.source, result.target):
@@ -261,8 +303,9 @@ def run_continue(args: argparse.Namespace) -> int:
     if args.klass is None and args.mu0 is None:
         raise RedundancyError("give the solution to follow with --class K or --mu0 X")
     with Progress("continue", enabled=not args.json) as bar:
-        result = continue_class(problem, mu0=args.mu0, klass=args.klass, steps=args.steps, turns=args.turns,
-                                tol=args.tol, progress=bar)
+        result = continue_class(
+            problem, mu0=args.mu0, klass=args.klass, steps=args.steps, turns=args.turns, tol=args.tol, progress=bar
+        )
     if args.json:
         dump_json(continue_record(problem, result))
         return 0 if result.complete else 1
@@ -271,11 +314,13 @@ def run_continue(args: argparse.Namespace) -> int:
     shown = list(range(0, len(result.points), stride))
     if shown[-1] != len(result.points) - 1:
         shown.append(len(result.points) - 1)
-    print(table(
-        ["s", "μ_f", "class", "E", f"r [{_cost_unit(problem)}]", "‖θ̇(t₁) − θ̇(t₀)‖", "dr/ds"],
-        [(p.s, p.mu_f, p.homotopy_class, p.E, p.r, p.velocity_mismatch, p.dr_ds) for p in (result.points[i] for i in shown)],
-        digits=8,
-    ))
+    print(
+        table(
+            ["s", "μ_f", "class", "E", f"r [{_cost_unit(problem)}]", "‖θ̇(t₁) − θ̇(t₀)‖", "dr/ds"],
+            [(p.s, p.mu_f, p.homotopy_class, p.E, p.r, p.velocity_mismatch, p.dr_ds) for p in (result.points[i] for i in shown)],
+            digits=8,
+        )
+    )
     zeros = result.periodic_velocity_points()
     times = result.step_times
     pairs: list[tuple[str, Any]] = [

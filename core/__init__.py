@@ -13,7 +13,7 @@ from ._catalog import Catalog, Trap, catalog
 from ._catalog import Solution as CatalogSolution
 from ._continuation import Continuation, ContinuationPoint, Lift, continue_class, lift
 from ._errors import RedundancyError
-from ._fiber import FiberCurve, fiber_coordinate, fiber_curve, start_on_fiber
+from ._fiber import FiberCurve, fiber_coordinate, fiber_curve, fiber_points, start_on_fiber
 from ._homotopy import HomotopyClass, homotopy_class
 from ._local import LocalRun, LocalVersusGlobal, compare, local_scheme
 from ._optimum import PeriodicOptimum, optimize_start
@@ -53,6 +53,7 @@ __all__ = [
     "cost_along",
     "fiber_coordinate",
     "fiber_curve",
+    "fiber_points",
     "homotopy_class",
     "lift",
     "local_scheme",

@@ -34,7 +34,7 @@ def test_paper_mu_f_recomputed(solutions: dict[str, tuple[Problem, SearchResult]
     # the printed digits (FACTS.md: D comes out −6.47615, printed −6.4765)
     printed = {"A": (-0.0345, 4), "B": (4.88272, 5), "C": (-0.004345, 6), "D": (-6.4761, 4)}
     for name, (value, digits) in printed.items():
-        assert round(float(solutions[name][1].mu_f[0]), digits) == pytest.approx(value, abs=10.0 ** -digits), name
+        assert round(float(solutions[name][1].mu_f[0]), digits) == pytest.approx(value, abs=10.0**-digits), name
 
 
 def test_class_labels_of_a_b_c_d(solutions: dict[str, tuple[Problem, SearchResult]]) -> None:

@@ -95,20 +95,38 @@ def shoot(p, mus, kinetic, *, tol=None, max_steps=20_000, sv_floor=None):
     tol = _kernel.DEFAULT_TOL if tol is None else tol
     floor = 1e-5 * p["lengths"].sum() if sv_floor is None else sv_floor
     _kernel.shoot_batch(
-        p["theta0"], p["theta_dot_particular"], p["Z"], mus, p["lengths"], p["masses"], p["radius"],
-        p["center"], kinetic, tol, tol, max_steps, floor, *out,
+        p["theta0"],
+        p["theta_dot_particular"],
+        p["Z"],
+        mus,
+        p["lengths"],
+        p["masses"],
+        p["radius"],
+        p["center"],
+        kinetic,
+        tol,
+        tol,
+        max_steps,
+        floor,
+        *out,
     )
     return out
 
 
 def reference(p, mus, kinetic):
-    return np.array([
-        _reference.reference_shoot(
-            p["theta0"], p["theta_dot_particular"] - p["Z"] @ np.atleast_1d(mu), p["lengths"], p["masses"],
-            p["radius"], kinetic,
-        )
-        for mu in mus
-    ])
+    return np.array(
+        [
+            _reference.reference_shoot(
+                p["theta0"],
+                p["theta_dot_particular"] - p["Z"] @ np.atleast_1d(mu),
+                p["lengths"],
+                p["masses"],
+                p["radius"],
+                kinetic,
+            )
+            for mu in mus
+        ]
+    )
 
 
 def assert_matches_reference(p, mus, kinetic):
@@ -176,8 +194,18 @@ def test_scalar_trajectory_agrees_with_batch(kinetic):
         y0 = np.concatenate([p["theta0"], p["theta_dot_particular"] - p["Z"][:, 0] * mu, [0.0]])
         y_out = np.full((2, 2 * n + 1), np.nan)
         result = _kernel.trajectory(
-            y0, np.array([0.0, 1.0]), p["lengths"], p["masses"], p["radius"], p["center"], kinetic,
-            _kernel.DEFAULT_TOL, _kernel.DEFAULT_TOL, 20_000, 1e-5, y_out,
+            y0,
+            np.array([0.0, 1.0]),
+            p["lengths"],
+            p["masses"],
+            p["radius"],
+            p["center"],
+            kinetic,
+            _kernel.DEFAULT_TOL,
+            _kernel.DEFAULT_TOL,
+            20_000,
+            1e-5,
+            y_out,
         )
         assert result[0] == STATUS_OK
         np.testing.assert_allclose(y_out[1, :n], row[:n], rtol=0, atol=THETA_TOL)
@@ -197,15 +225,31 @@ def test_lane_right_hand_side_matches_scalar_one(n, kinetic):
     radius = 0.8
     phi = np.cumsum(theta, axis=1)
     # rows: θ̇ | cos φ_k | sin φ_k | cos 2πt, sin 2πt | θ | r
-    y = np.concatenate([
-        theta_dot.T, np.cos(phi).T, np.sin(phi).T, [np.cos(2 * np.pi * t), np.sin(2 * np.pi * t)], theta.T, np.zeros((1, lanes)),
-    ])
+    y = np.concatenate(
+        [
+            theta_dot.T,
+            np.cos(phi).T,
+            np.sin(phi).T,
+            [np.cos(2 * np.pi * t), np.sin(2 * np.pi * t)],
+            theta.T,
+            np.zeros((1, lanes)),
+        ]
+    )
     f = np.zeros(y.size)
     aux = np.zeros(2 * lanes)
     scratch = np.zeros(_kernel._kinetic_rows(n) * lanes)
     _kernel._lanes_rhs(
-        y.ravel(), f, np.ones(lanes), lanes, tuple(lengths), tuple(masses), 4 * np.pi**2 * radius, kinetic, aux,
-        True, scratch,
+        y.ravel(),
+        f,
+        np.ones(lanes),
+        lanes,
+        tuple(lengths),
+        tuple(masses),
+        4 * np.pi**2 * radius,
+        kinetic,
+        aux,
+        True,
+        scratch,
     )
     f = f.reshape(y.shape)
     for i in range(lanes):

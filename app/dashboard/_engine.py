@@ -28,22 +28,29 @@ from numpy.typing import NDArray
 from core import (
     Arm,
     Cancelled,
+    Catalog,
     CircleTask,
+    Continuation,
+    LocalVersusGlobal,
+    PeriodicOptimum,
     Problem,
     RedundancyError,
     SearchResult,
     Sweep,
+    catalog,
+    compare,
+    continue_class,
+    fiber_coordinate,
+    fiber_curve,
+    fiber_points,
+    homotopy_class,
+    optimize_start,
     search,
     start_configuration,
+    start_on_fiber,
     sweep,
     trajectory,
 )
-from core._catalog import Catalog, catalog
-from core._continuation import Continuation, continue_class
-from core._fiber import fiber_coordinate, fiber_curve, fiber_points, start_on_fiber
-from core._homotopy import homotopy_class
-from core._local import LocalVersusGlobal, compare
-from core._optimum import PeriodicOptimum, optimize_start
 
 from ._model import MAX_SOLUTIONS, TRAJECTORY_SAMPLES, Found, Inputs, LoadedSession, SearchParams
 from ._warmup import WARMUP, Warmup
