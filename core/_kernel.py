@@ -103,7 +103,10 @@ def inertia(lengths, masses, work, out):
             yk = work[_PY, k - 1] if k > 0 else 0.0
             acc = 0.0
             for i in range(k, n):
-                acc += masses[i] * ((work[_PX, i] - xj) * (work[_PX, i] - xk) + (work[_PY, i] - yj) * (work[_PY, i] - yk))
+                acc += masses[i] * (
+                    (work[_PX, i] - xj) * (work[_PX, i] - xk)
+                    + (work[_PY, i] - yj) * (work[_PY, i] - yk)
+                )
             out[j, k] = acc
             out[k, j] = acc
 
@@ -133,7 +136,9 @@ def coriolis(theta_dot, lengths, masses, work, out):
         acc = 0.0
         for i in range(j, n):
             # (ẑ × (p_i − p_{j−1})) · a_i
-            acc += masses[i] * (-(work[_PY, i] - yj) * work[_AX, i] + (work[_PX, i] - xj) * work[_AY, i])
+            acc += masses[i] * (
+                -(work[_PY, i] - yj) * work[_AX, i] + (work[_PX, i] - xj) * work[_AY, i]
+            )
         out[j] = acc
 
 
@@ -290,27 +295,8 @@ def rhs(t, y, dy, lengths, masses, radius, kinetic, work, mats):
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def integrate(
-    y0,
-    t0,
-    t1,
-    lengths,
-    masses,
-    radius,
-    center,
-    kinetic,
-    rtol,
-    atol,
-    max_steps,
-    sv_floor,
-    t_out,
-    y_out,
-    work,
-    mats,
-    K,
-    y_new,
-    y_tmp,
-    err5,
-    err3,
+    y0, t0, t1, lengths, masses, radius, center, kinetic, rtol, atol, max_steps,
+    sv_floor, t_out, y_out, work, mats, K, y_new, y_tmp, err5, err3,
 ):
     """Adaptive DOP853 from t0 to t1 (scipy's step control, written for numba).
 
@@ -494,7 +480,8 @@ _NB = _BJ.size
 # (s, stages it combines, their a_sj) for s = 1..11; tuples, so each length compiles
 # to its own fully unrolled loop.
 _STAGES = tuple(
-    (s, tuple(int(j) for j in np.flatnonzero(_A[s, :s])), tuple(float(a) for a in _A[s, :s] if a != 0.0)) for s in range(1, _NS)
+    (s, tuple(int(j) for j in np.flatnonzero(_A[s, :s])), tuple(float(a) for a in _A[s, :s] if a != 0.0))
+    for s in range(1, _NS)
 )
 
 
@@ -759,7 +746,9 @@ def _lanes_kinetic(y, f, hs, nl, lengths, masses, w2r, aux, want_sv, s):
         lx = (s22 * gx - s12 * gy) * inv
         ly = (s11 * gy - s12 * gx) * inv
         for k in range(n):
-            f[_ix(k, l)] = h * (s[_ix(rxa + k, l)] * lx + s[_ix(rya + k, l)] * ly - s[_ix(rw + k, l)])
+            f[_ix(k, l)] = h * (
+                s[_ix(rxa + k, l)] * lx + s[_ix(rya + k, l)] * ly - s[_ix(rw + k, l)]
+            )
         f[_ix(iw, l)] = -(h * TWO_PI) * y[_ix(iw + 1, l)]
         f[_ix(iw + 1, l)] = (h * TWO_PI) * y[_ix(iw, l)]
         f[_ix(ir, l)] = h * (0.5 * s[_ix(rex + 5, l)])
@@ -898,33 +887,9 @@ def _check_budget(t, h, steps, max_steps):
 
 @njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
 def _start_lanes(
-    fresh,
-    nl,
-    sample,
-    y,
-    f0,
-    f1,
-    aux,
-    s,
-    ones,
-    t,
-    h,
-    steps,
-    sv_min,
-    ending,
-    theta0,
-    c0,
-    s0,
-    theta_dot_particular,
-    Z,
-    mus,
-    lengths,
-    masses,
-    w2r,
-    kinetic,
-    rtol,
-    atol,
-    max_steps,
+    fresh, nl, sample, y, f0, f1, aux, s, ones, t, h, steps, sv_min, ending,
+    theta0, c0, s0, theta_dot_particular, Z, mus, lengths, masses, w2r, kinetic,
+    rtol, atol, max_steps,
 ):
     """Load the samples of the ``fresh`` lanes: y(0), y'(0) and the first step."""
     n = len(lengths)
@@ -968,20 +933,8 @@ def _start_lanes(
 
 @njit(cache=True, nogil=True)
 def _retire(
-    y,
-    nl,
-    sample,
-    ending,
-    steps,
-    sv_min,
-    lengths,
-    theta0,
-    theta,
-    out_state,
-    out_status,
-    out_steps,
-    out_sv,
-    out_drift,
+    y, nl, sample, ending, steps, sv_min, lengths, theta0, theta,
+    out_state, out_status, out_steps, out_sv, out_drift,
 ):
     """Write out every lane whose sample has ended and mark the lane idle (``theta``:
     scratch of n)."""
@@ -1044,24 +997,8 @@ def _compact(nl, sample, y, f0, t, h, steps, sv_min):
 
 @njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
 def _shoot_lanes(
-    theta0,
-    theta_dot_particular,
-    Z,
-    mus,
-    lengths,
-    masses,
-    radius,
-    center,
-    kinetic,
-    rtol,
-    atol,
-    max_steps,
-    sv_floor,
-    out_state,
-    out_status,
-    out_steps,
-    out_sv,
-    out_drift,
+    theta0, theta_dot_particular, Z, mus, lengths, masses, radius, center, kinetic,
+    rtol, atol, max_steps, sv_floor, out_state, out_status, out_steps, out_sv, out_drift,
 ):
     """:func:`shoot_batch` with ``lengths``/``masses`` as arrays or (faster) tuples."""
     n = len(lengths)
@@ -1119,49 +1056,13 @@ def _shoot_lanes(
             if n_fresh == 0:
                 break
             _start_lanes(
-                fresh,
-                nl,
-                sample,
-                y,
-                f0,
-                f1,
-                aux,
-                s,
-                ones,
-                t,
-                h,
-                steps,
-                sv_min,
-                ending,
-                theta0,
-                c0,
-                s0,
-                theta_dot_particular,
-                Z,
-                mus,
-                lengths,
-                masses,
-                w2r,
-                kinetic,
-                rtol,
-                atol,
-                max_steps,
+                fresh, nl, sample, y, f0, f1, aux, s, ones, t, h, steps, sv_min, ending,
+                theta0, c0, s0, theta_dot_particular, Z, mus, lengths, masses, w2r,
+                kinetic, rtol, atol, max_steps,
             )
             _retire(
-                y,
-                nl,
-                sample,
-                ending,
-                steps,
-                sv_min,
-                lengths,
-                theta0,
-                theta,
-                out_state,
-                out_status,
-                out_steps,
-                out_sv,
-                out_drift,
+                y, nl, sample, ending, steps, sv_min, lengths, theta0, theta,
+                out_state, out_status, out_steps, out_sv, out_drift,
             )
         # ---- no sample left to load: keep the lanes in flight contiguous
         nl = _compact(nl, sample, y, f0, t, h, steps, sv_min)
@@ -1216,43 +1117,15 @@ def _shoot_lanes(
                 b = f0[q]
                 f0[q] = a if ok else b
         _retire(
-            y,
-            nl,
-            sample,
-            ending,
-            steps,
-            sv_min,
-            lengths,
-            theta0,
-            theta,
-            out_state,
-            out_status,
-            out_steps,
-            out_sv,
-            out_drift,
+            y, nl, sample, ending, steps, sv_min, lengths, theta0, theta,
+            out_state, out_status, out_steps, out_sv, out_drift,
         )
 
 
 @njit(cache=True, nogil=True)
 def shoot_batch(
-    theta0,
-    theta_dot_particular,
-    Z,
-    mus,
-    lengths,
-    masses,
-    radius,
-    center,
-    kinetic,
-    rtol,
-    atol,
-    max_steps,
-    sv_floor,
-    out_state,
-    out_status,
-    out_steps,
-    out_sv,
-    out_drift,
+    theta0, theta_dot_particular, Z, mus, lengths, masses, radius, center, kinetic,
+    rtol, atol, max_steps, sv_floor, out_state, out_status, out_steps, out_sv, out_drift,
 ):
     """Shoot every row of ``mus``: θ̇(t₀) = J⁺ẋ(t₀) − Zμ (eq. 17), t from 0 to 1.
 
@@ -1275,59 +1148,25 @@ def shoot_batch(
     # lengths/masses as tuples make n a compile-time constant, so the link loops unroll
     if n == 3:
         _shoot_lanes(
-            theta0,
-            theta_dot_particular,
-            Z,
-            mus,
-            (lengths[0], lengths[1], lengths[2]),
-            (masses[0], masses[1], masses[2]),
-            radius,
-            center,
-            kinetic,
-            *args,
+            theta0, theta_dot_particular, Z, mus, (lengths[0], lengths[1], lengths[2]),
+            (masses[0], masses[1], masses[2]), radius, center, kinetic, *args,
         )
     elif n == 4:
         _shoot_lanes(
-            theta0,
-            theta_dot_particular,
-            Z,
-            mus,
+            theta0, theta_dot_particular, Z, mus,
             (lengths[0], lengths[1], lengths[2], lengths[3]),
-            (masses[0], masses[1], masses[2], masses[3]),
-            radius,
-            center,
-            kinetic,
-            *args,
+            (masses[0], masses[1], masses[2], masses[3]), radius, center, kinetic, *args,
         )
     else:
         _shoot_lanes(
-            theta0,
-            theta_dot_particular,
-            Z,
-            mus,
-            lengths,
-            masses,
-            radius,
-            center,
-            kinetic,
+            theta0, theta_dot_particular, Z, mus, lengths, masses, radius, center, kinetic,
             *args,
         )
 
 
 @njit(cache=True, nogil=True)
 def trajectory(
-    y0,
-    t_out,
-    lengths,
-    masses,
-    radius,
-    center,
-    kinetic,
-    rtol,
-    atol,
-    max_steps,
-    sv_floor,
-    y_out,
+    y0, t_out, lengths, masses, radius, center, kinetic, rtol, atol, max_steps, sv_floor, y_out,
 ):
     """Integrate from t=0 to t_out[-1] writing the state at every t_out into ``y_out``."""
     n = lengths.shape[0]
@@ -1341,27 +1180,8 @@ def trajectory(
     err3 = np.empty(dim)
     y = y0.copy()
     return integrate(
-        y,
-        0.0,
-        t_out[-1],
-        lengths,
-        masses,
-        radius,
-        center,
-        kinetic,
-        rtol,
-        atol,
-        max_steps,
-        sv_floor,
-        t_out,
-        y_out,
-        work,
-        mats,
-        K,
-        y_new,
-        y_tmp,
-        err5,
-        err3,
+        y, 0.0, t_out[-1], lengths, masses, radius, center, kinetic, rtol, atol,
+        max_steps, sv_floor, t_out, y_out, work, mats, K, y_new, y_tmp, err5, err3,
     )
 
 
