@@ -215,11 +215,6 @@ class _Spec:
         return go.Figure(data=self.data, layout=layout, _validate=VALIDATE)
 
 
-def _floats(a: Any) -> list[float | None]:
-    """Numbers for JSON (NaN becomes a gap)."""
-    return [None if not math.isfinite(v) else float(v) for v in np.asarray(a, dtype=float).ravel()]
-
-
 def sweep_figure(
     sweep: Sweep,
     problem: Problem,

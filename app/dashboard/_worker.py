@@ -38,10 +38,6 @@ class Batch:
         self.taken.add(kind)
         return self.requests[kind]
 
-    def peek(self, kind: str, default: Any = None) -> Any:
-        """The payload of ``kind`` without consuming it."""
-        return self.requests[kind] if kind in self else default
-
     def drop(self, kind: str) -> None:
         """Consume ``kind`` without using it (if present)."""
         if kind in self.requests:
