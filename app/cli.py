@@ -76,7 +76,7 @@ def problem_from_args(args: argparse.Namespace) -> Problem:
         if args.theta1 is None and arm.n != 3:
             raise RedundancyError(f"for {arm.n} links give --theta0 or --theta1 with {arm.n - 2} values")
         head = [PAPER_THETA1] if args.theta1 is None else args.theta1
-        task.check_workspace(arm)
+        task.check_workspace(arm)  # before the IK, so an unreachable circle is what gets reported
         theta0 = start_configuration(arm, task, np.asarray(head), elbow=args.elbow)
     return Problem.create(arm, task, theta0, cost=args.cost)
 
