@@ -16,12 +16,12 @@ from typing import Any
 
 import numpy as np
 
-from core import Arm, CircleTask, Problem, catalog, continue_class, shoot, start_configuration, sweep
-from core._reference import reference_shoot
+from redundancy_lab.core import Arm, CircleTask, Problem, catalog, continue_class, shoot, start_configuration, sweep
+from redundancy_lab.core._reference import reference_shoot
 
 _START_SNIPPET = (
     "import time, math; t = time.perf_counter()\n"
-    "from core import Arm, CircleTask, Problem, shoot, start_configuration\n"
+    "from redundancy_lab.core import Arm, CircleTask, Problem, shoot, start_configuration\n"
     "arm = Arm.create([3, 2.5, 2]); task = CircleTask.create(1, 6)\n"
     "p = Problem.create(arm, task, start_configuration(arm, task, math.pi / 4))\n"
     "shoot(p, 0.0); print(time.perf_counter() - t)\n"

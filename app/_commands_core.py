@@ -7,8 +7,8 @@ from typing import Any
 
 import numpy as np
 
-from core import METHODS, Problem, SearchResult, homotopy_class, search, sweep
-from core._errors import require
+from redundancy_lab.core import METHODS, Problem, SearchResult, homotopy_class, search, sweep
+from redundancy_lab.core._errors import require
 
 from ._output import Progress, dump_json, key_values, table
 from .cli import add_problem_arguments, number, numbers, problem_from_args

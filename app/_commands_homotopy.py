@@ -7,13 +7,13 @@ from typing import Any
 
 import numpy as np
 
-from core import Problem, RedundancyError, start_configuration
-from core._arm import as_finite_vector
-from core._catalog import DEFAULT_SAMPLES, ROOT_TOLERANCE, Catalog, catalog
-from core._continuation import CORRECTOR_TOLERANCE, Continuation, Lift, LiftEnd, continue_class, lift
-from core._errors import require
-from core._fiber import fiber_coordinate
-from core._search import METHODS
+from redundancy_lab.core import Problem, RedundancyError, start_configuration
+from redundancy_lab.core._arm import as_finite_vector
+from redundancy_lab.core._catalog import DEFAULT_SAMPLES, ROOT_TOLERANCE, Catalog, catalog
+from redundancy_lab.core._continuation import CORRECTOR_TOLERANCE, Continuation, Lift, LiftEnd, continue_class, lift
+from redundancy_lab.core._errors import require
+from redundancy_lab.core._fiber import fiber_coordinate
+from redundancy_lab.core._search import METHODS
 
 from ._output import Progress, dump_json, key_values, table
 from .cli import add_problem_arguments, number, numbers, problem_from_args

@@ -7,9 +7,9 @@ from typing import Any
 
 import numpy as np
 
-from core._errors import require
-from core._local import GRADIENTS, LocalVersusGlobal, compare
-from core._optimum import SCAN_STEPS, FiberPoint, PeriodicOptimum, optimize_start, wrap_s
+from redundancy_lab.core._errors import require
+from redundancy_lab.core._local import GRADIENTS, LocalVersusGlobal, compare
+from redundancy_lab.core._optimum import SCAN_STEPS, FiberPoint, PeriodicOptimum, optimize_start, wrap_s
 
 from ._output import Progress, dump_json, key_values, table
 from .cli import add_problem_arguments, number, numbers, problem_from_args

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from core import Arm, CircleTask, Problem, catalog, cost_along, search, start_configuration
+from redundancy_lab.core import Arm, CircleTask, Problem, catalog, cost_along, search, start_configuration
 
 PRINTED_START_TOLERANCE = 1e-3
 """Allowed tip miss for the paper's rounded θ(t₀) (they miss (5, 0) by ~1e-4)."""

@@ -15,8 +15,8 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from core import Arm, CircleTask, Problem, RedundancyError, start_configuration
-from core._arm import as_finite_vector
+from redundancy_lab.core import Arm, CircleTask, Problem, RedundancyError, start_configuration
+from redundancy_lab.core._arm import as_finite_vector
 
 EXIT_BAD_INPUT = 2
 

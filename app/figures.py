@@ -20,7 +20,7 @@ import numpy as np
 import plotly.graph_objects as go
 from numpy.typing import NDArray
 
-from core import Problem, SearchResult, Sweep
+from redundancy_lab.core import Problem, SearchResult, Sweep
 
 FloatArray = NDArray[np.float64]
 

@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from core import Arm, CircleTask, Problem, start_configuration
+from redundancy_lab.core import Arm, CircleTask, Problem, start_configuration
 
 PAPER_LINKS = (3.0, 2.5, 2.0)
 PAPER_MASSES = (1.0, 1.0, 1.0)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from core import Arm, CircleTask, _kernel, _reference
+from redundancy_lab.core import Arm, CircleTask, _kernel, _reference
 
 RNG = np.random.default_rng(20261212)
 ARMS = [

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from core import Arm, CircleTask, Problem, RedundancyError, search, shoot_many, start_configuration, sweep
+from redundancy_lab.core import Arm, CircleTask, Problem, RedundancyError, search, shoot_many, start_configuration, sweep
 
 
 @pytest.mark.parametrize(

@@ -8,11 +8,11 @@ import time
 import numpy as np
 import pytest
 
-from core import Problem, search
-from core._catalog import Catalog, catalog
-from core._errors import STATUS_SINGULAR
-from core._homotopy import homotopy_class
-from core._shoot import Shots, shoot_many
+from redundancy_lab.core import Problem, search
+from redundancy_lab.core._catalog import Catalog, catalog
+from redundancy_lab.core._errors import STATUS_SINGULAR
+from redundancy_lab.core._homotopy import homotopy_class
+from redundancy_lab.core._shoot import Shots, shoot_many
 
 
 @pytest.fixture(scope="module")
@@ -123,7 +123,7 @@ def test_failed_samples_split_the_range(problem_ab: Problem, catalog_ab: Catalog
         shots.status[bad] = STATUS_SINGULAR
         return shots
 
-    monkeypatch.setattr("core._catalog.shoot_many", failing)
+    monkeypatch.setattr("redundancy_lab.core._catalog.shoot_many", failing)
     cat = catalog(problem_ab)
     assert len(cat.gaps) == 1
     lo, hi = cat.gaps[0].mu_range

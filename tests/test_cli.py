@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from app.cli import main
+from redundancy_lab.app.cli import main
 
 SOLVE_KEYS = {
     "mu_f",
@@ -103,7 +103,8 @@ def test_bad_input_exits_2_with_a_short_message(capsys, argv, message) -> None:
 
 
 def test_unparsable_number_exits_2() -> None:
-    proc = subprocess.run([sys.executable, "-m", "app.cli", "solve", "--radius", "one"], capture_output=True, text=True)
+    cmd = [sys.executable, "-m", "redundancy_lab", "solve", "--radius", "one"]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
     assert proc.returncode == 2
     assert "cannot read 'one' as a number" in proc.stderr
     assert "Traceback" not in proc.stderr

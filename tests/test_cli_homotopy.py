@@ -7,8 +7,8 @@ import math
 
 import pytest
 
-from app.cli import main
-from core import Problem, search
+from redundancy_lab.app.cli import main
+from redundancy_lab.core import Problem, search
 
 SOLUTION_KEYS = {"mu_f", "homotopy_class", "E", "r", "velocity_mismatch", "min_singular_value"}
 CD = f"{-0.15 * math.pi!r}"

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from app.cli import main
+from redundancy_lab.app.cli import main
 
 LOCAL_KEYS = {"cycles", "global", "theta0", "n_cycles", "gradient", "gain", "home", "cost"}
 LOCAL_CYCLE_KEYS = {"k", "drift", "cost_velocity", "cost_kinetic"}

@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from core import Problem, RedundancyError, search
-from core._continuation import Continuation, continue_class, continue_to, lift
-from core._fiber import fiber_coordinate
-from core._homotopy import homotopy_class
+from redundancy_lab.core import Problem, RedundancyError, search
+from redundancy_lab.core._continuation import Continuation, continue_class, continue_to, lift
+from redundancy_lab.core._fiber import fiber_coordinate
+from redundancy_lab.core._homotopy import homotopy_class
 
 
 def _mu_f(problem: Problem, mu0: float) -> float:
@@ -101,7 +101,7 @@ def test_kinetic_continuation_steps(problem_ab_kinetic: Problem) -> None:
 
 def test_failure_is_reported_not_raised(problem_ab: Problem, monkeypatch: pytest.MonkeyPatch) -> None:
     s0 = fiber_coordinate(problem_ab.arm, problem_ab.task, problem_ab.theta0)
-    from core import _continuation
+    from redundancy_lab.core import _continuation
 
     real = _continuation.start_on_fiber
 

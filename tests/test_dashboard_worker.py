@@ -15,9 +15,19 @@ import time
 import numpy as np
 import pytest
 
-from app.dashboard import Engine, Inputs, SearchParams, SessionFileError, Start, State, Worker, session_from_json, session_to_json
-from app.dashboard._warmup import WarmupStatus
-from app.dashboard._worker import Batch
+from redundancy_lab.app.dashboard import (
+    Engine,
+    Inputs,
+    SearchParams,
+    SessionFileError,
+    Start,
+    State,
+    Worker,
+    session_from_json,
+    session_to_json,
+)
+from redundancy_lab.app.dashboard._warmup import WarmupStatus
+from redundancy_lab.app.dashboard._worker import Batch
 
 
 class Recorder:

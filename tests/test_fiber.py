@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from core import Arm, CircleTask, RedundancyError
-from core._fiber import (
+from redundancy_lab.core import Arm, CircleTask, RedundancyError
+from redundancy_lab.core._fiber import (
     critical_distances,
     fiber_coordinate,
     fiber_coordinates,

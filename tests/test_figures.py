@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from app import figures
-from core import Problem, Sweep, search, sweep, trajectory
-from core._fiber import fiber_curve
+from redundancy_lab.app import figures
+from redundancy_lab.core import Problem, Sweep, search, sweep, trajectory
+from redundancy_lab.core._fiber import fiber_curve
 
 
 @pytest.fixture(autouse=True)

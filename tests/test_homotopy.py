@@ -7,15 +7,15 @@ import math
 import numpy as np
 import pytest
 
-from core import Arm, CircleTask, Problem, search, start_configuration
-from core._homotopy import (
+from redundancy_lab.core import Arm, CircleTask, Problem, search, start_configuration
+from redundancy_lab.core._homotopy import (
     class_support,
     homotopy_class,
     lifted_turns,
     open_winding,
     swept_turns,
 )
-from core._search import SearchResult
+from redundancy_lab.core._search import SearchResult
 
 
 @pytest.fixture(scope="module")
@@ -60,7 +60,7 @@ def test_sampler_refines_a_coarse_grid(
     solutions: dict[str, tuple[Problem, SearchResult]], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     problem, result = solutions["B"]
-    monkeypatch.setattr("core._homotopy.MAX_INCREMENT", 0.01)  # demand < 0.01 rad between samples
+    monkeypatch.setattr("redundancy_lab.core._homotopy.MAX_INCREMENT", 0.01)  # demand < 0.01 rad between samples
     fine = homotopy_class(problem, result.mu_f, samples=17)
     assert fine.samples > 600 and fine.value == -1
 

@@ -12,8 +12,8 @@ import math
 import numpy as np
 import pytest
 
-from core import _kernel, _reference
-from core._errors import (
+from redundancy_lab.core import _kernel, _reference
+from redundancy_lab.core._errors import (
     STATUS_MAX_STEPS,
     STATUS_NONFINITE,
     STATUS_OK,

@@ -12,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from core import Problem, RedundancyError
-from core._local import (
+from redundancy_lab.core import Problem, RedundancyError
+from redundancy_lab.core._local import (
     criterion_gradient,
     global_cycles,
     local_scheme,
@@ -103,7 +103,7 @@ def test_gradient_variants_differ_from_the_pseudoinverse(problem_ab: Problem, ps
 
 
 def test_kinetic_cost_uses_the_inertia_weighted_pseudoinverse(problem_ab: Problem, problem_ab_kinetic: Problem) -> None:
-    from core._local import _rate, criterion_gradient
+    from redundancy_lab.core._local import _rate, criterion_gradient
 
     grad_h = criterion_gradient("none")
     plain, M = _rate(0.0, problem_ab.theta0, problem_ab, grad_h, 0.0, False)

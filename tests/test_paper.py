@@ -10,9 +10,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from core import Problem, search, shoot
-from core._reference import reference_shoot
-from core._shoot import cost_along
+from redundancy_lab.core import Problem, search, shoot
+from redundancy_lab.core._reference import reference_shoot
+from redundancy_lab.core._shoot import cost_along
 
 from .conftest import PRINTED_THETA0_AB, PRINTED_THETA0_CD
 

@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from app._reproduce import reproduce
+from redundancy_lab.app._reproduce import reproduce
 
 
 @pytest.fixture(scope="module")
@@ -65,6 +65,9 @@ def test_fig2_solutions_and_velocity_mismatch(report) -> None:
 
 
 def test_core_never_imports_viser_or_plotly() -> None:
-    code = "import sys, core; core.catalog; print(sorted(m for m in sys.modules if m.split('.')[0] in ('viser', 'plotly')))"
+    code = (
+        "import sys, redundancy_lab.core as core; core.catalog; "
+        "print(sorted(m for m in sys.modules if m.split('.')[0] in ('viser', 'plotly')))"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert json.loads(out.replace("'", '"')) == []

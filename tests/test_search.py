@@ -7,7 +7,7 @@ import itertools
 import numpy as np
 import pytest
 
-from core import Arm, Cancelled, CircleTask, Problem, search, shoot, start_configuration, sweep
+from redundancy_lab.core import Arm, Cancelled, CircleTask, Problem, search, shoot, start_configuration, sweep
 
 
 def test_paper_iteration_follows_eq_22_and_never_increases_h(problem_ab) -> None:

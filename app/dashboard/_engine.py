@@ -25,7 +25,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from core import (
+from redundancy_lab.core import (
     Arm,
     Cancelled,
     Catalog,

@@ -17,7 +17,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from core import COSTS, METHODS, SearchResult
+from redundancy_lab.core import COSTS, METHODS, SearchResult
 
 from .. import figures
 

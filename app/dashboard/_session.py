@@ -19,7 +19,7 @@ import numpy as np
 import plotly.graph_objects as go
 import viser
 
-from core import METHODS, Arm, CircleTask, start_configuration
+from redundancy_lab.core import METHODS, Arm, CircleTask, start_configuration
 
 from .. import figures
 from ._engine import Engine, State

@@ -103,7 +103,7 @@ class Warmup:
     def _run(self) -> None:
         steps: list[Callable[[], object]] = []
         try:
-            from core import Arm, CircleTask, Problem, shoot, shoot_many, start_configuration
+            from redundancy_lab.core import Arm, CircleTask, Problem, shoot, shoot_many, start_configuration
 
             arm = Arm.create((3.0, 2.5, 2.0))
             task = CircleTask.create(1.0, 6.0)

@@ -119,7 +119,7 @@ def main(argv: list[str] | None = None) -> int:
 
     from playwright.sync_api import sync_playwright
 
-    from app.dashboard import WARMUP, start
+    from redundancy_lab.app.dashboard import WARMUP, start
 
     dash = start(host="127.0.0.1", port=0)
     tic = time.monotonic()

@@ -18,8 +18,8 @@ import time
 
 import numpy as np
 
-from core import _kernel, _reference
-from core._errors import STATUS_OK
+from redundancy_lab.core import _kernel, _reference
+from redundancy_lab.core._errors import STATUS_OK
 
 
 def task1():

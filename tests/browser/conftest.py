@@ -40,7 +40,7 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
 @pytest.fixture(scope="session")
 def dashboard() -> Iterator[Any]:
     """The dashboard server, started in-process on a free port."""
-    from app.dashboard import WARMUP, start
+    from redundancy_lab.app.dashboard import WARMUP, start
 
     dash = start(host="127.0.0.1", port=0)
     assert WARMUP.wait(120), "the solver did not compile within 120 s"

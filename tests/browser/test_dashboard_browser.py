@@ -13,7 +13,7 @@ import time
 import urllib.request
 from typing import Any
 
-from app import cli, figures
+from redundancy_lab.app import cli, figures
 
 from .helpers import (
     SET_R,
