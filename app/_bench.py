@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from redundancy_lab.core import Arm, CircleTask, Problem, catalog, continue_class, shoot, start_configuration, sweep
+from redundancy_lab.core import PAPER, CircleTask, Problem, catalog, continue_class, shoot, start_configuration, sweep
 from redundancy_lab.core._reference import reference_shoot
 
 _START_SNIPPET = (
@@ -48,7 +48,7 @@ def bench(
     *, samples: int = 2001, naive_samples: int = 6, repeats: int = 3, progress: Callable[[float], None] | None = None
 ) -> dict[str, Any]:
     """Time the fast sweep (best of ``repeats``) and the naive baseline on Task 1."""
-    arm = Arm.create([3.0, 2.5, 2.0], [1.0, 1.0, 1.0])
+    arm = PAPER.arm()
     task = CircleTask.create(1.0, 6.0)
     theta0 = start_configuration(arm, task, np.pi / 4)
     rows = []

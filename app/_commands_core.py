@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from redundancy_lab.core import METHODS, Problem, SearchResult, homotopy_class, search, sweep
+from redundancy_lab.core import METHODS, Problem, SearchResult, cost_unit, homotopy_class, search, sweep
 from redundancy_lab.core._errors import require
 
 from ._output import Progress, dump_json, key_values, table
@@ -41,7 +41,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "reproduce",
         help="recompute every number the paper prints",
-        description="Recompute the paper's numbers (FACTS.md) from the printed and the exact start configurations.",
+        description="Recompute the paper's numbers from the printed and the exact start configurations.",
     )
     p.add_argument("--json", action="store_true", help="machine-readable output on stdout")
     p.set_defaults(handler=run_reproduce)
@@ -106,7 +106,7 @@ def run_solve(args: argparse.Namespace) -> int:
                 ("status", f"{result.status} ({result.message})"),
                 ("μ_f", result.mu_f.tolist()),
                 ("E = Σ|θ(t₁) − θ(t₀)|  [rad]", result.shot.E),
-                (f"r = ∫p dt  [{_cost_unit(problem)}]", result.shot.r),
+                (f"r = ∫p dt  [{cost_unit(problem.cost)}]", result.shot.r),
                 ("iterations / shots", f"{result.iterations} / {result.shots}"),
                 (
                     "homotopy class",
@@ -123,10 +123,6 @@ def run_solve(args: argparse.Namespace) -> int:
         )
     )
     return 0 if result.converged else 1
-
-
-def _cost_unit(problem: Problem) -> str:
-    return "rad²/s" if problem.cost == "velocity" else "kg·m²/s (mass·length²/time)"
 
 
 def run_sweep(args: argparse.Namespace) -> int:
@@ -155,7 +151,7 @@ def run_sweep(args: argparse.Namespace) -> int:
     print(problem.describe())
     stride = max(1, len(shots) // 40)
     rows = [(result.mu[i], shots.E[i], shots.r[i], failed[i] or "") for i in range(0, len(shots), stride)]
-    print(table(["μ", "E [rad]", f"r [{_cost_unit(problem)}]", "failure"], rows))
+    print(table(["μ", "E [rad]", f"r [{cost_unit(problem.cost)}]", "failure"], rows))
     n_failed = sum(f is not None for f in failed)
     print(
         f"\n{len(shots)} samples on [{result.mu_range[0]:.6g}, {result.mu_range[1]:.6g}]"

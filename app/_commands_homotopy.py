@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from redundancy_lab.core import Problem, RedundancyError, start_configuration
+from redundancy_lab.core import Problem, RedundancyError, cost_unit, start_configuration
 from redundancy_lab.core._arm import as_finite_vector
 from redundancy_lab.core._catalog import DEFAULT_SAMPLES, ROOT_TOLERANCE, Catalog, catalog
 from redundancy_lab.core._continuation import CORRECTOR_TOLERANCE, Continuation, Lift, LiftEnd, continue_class, lift
@@ -78,10 +78,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=run_continue)
 
 
-def _cost_unit(problem: Problem) -> str:
-    return "rad²/s" if problem.cost == "velocity" else "kg·m²/s (mass·length²/time)"
-
-
 def _start_s(problem: Problem) -> float | None:
     try:
         return fiber_coordinate(problem.arm, problem.task, problem.theta0)
@@ -133,7 +129,7 @@ def run_catalog(args: argparse.Namespace) -> int:
     print(f"periodic solutions with μ in [{result.mu_range[0]:.6g}, {result.mu_range[1]:.6g}]:")
     print(
         table(
-            ["μ_f", "class", "E [rad]", f"r [{_cost_unit(problem)}]", "‖θ̇(t₁) − θ̇(t₀)‖", "min σ(J)", "eq. 22 drawn in"],
+            ["μ_f", "class", "E [rad]", f"r [{cost_unit(problem.cost)}]", "‖θ̇(t₁) − θ̇(t₀)‖", "min σ(J)", "eq. 22 drawn in"],
             [
                 (
                     s.mu_f,
@@ -316,7 +312,7 @@ def run_continue(args: argparse.Namespace) -> int:
         shown.append(len(result.points) - 1)
     print(
         table(
-            ["s", "μ_f", "class", "E", f"r [{_cost_unit(problem)}]", "‖θ̇(t₁) − θ̇(t₀)‖", "dr/ds"],
+            ["s", "μ_f", "class", "E", f"r [{cost_unit(problem.cost)}]", "‖θ̇(t₁) − θ̇(t₀)‖", "dr/ds"],
             [(p.s, p.mu_f, p.homotopy_class, p.E, p.r, p.velocity_mismatch, p.dr_ds) for p in (result.points[i] for i in shown)],
             digits=8,
         )

@@ -1,4 +1,4 @@
-"""Recompute every number the paper prints (the table of FACTS.md).
+"""Recompute every number the paper prints (the table of the README's "Conventions" section).
 
 Each number is recomputed twice: from the start configuration as printed (rounded
 to 4–5 digits, so the tip misses (5, 0) by ~1e-4) and from the exact one
@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from redundancy_lab.core import Arm, CircleTask, Problem, catalog, cost_along, search, start_configuration
+from redundancy_lab.core import PAPER, Problem, catalog, cost_along, search, start_configuration
 
 PRINTED_START_TOLERANCE = 1e-3
 """Allowed tip miss for the paper's rounded θ(t₀) (they miss (5, 0) by ~1e-4)."""
@@ -51,11 +51,11 @@ def _row(
 
 def reproduce(progress: Callable[[float], None] | None = None) -> dict[str, Any]:
     """The full comparison as a JSON-able dict (``rows`` and ``velocity_mismatch``)."""
-    arm = Arm.create([3.0, 2.5, 2.0], [1.0, 1.0, 1.0])
-    task = CircleTask.create(1.0, 6.0)
+    arm = PAPER.arm()
+    task = PAPER.task()
     starts = {
-        "AB": (["0.7854", "-0.8488", "-1.3143"], math.pi / 4),
-        "CD": (["-0.47124", "1.7875", "-1.8734"], -0.15 * math.pi),
+        "AB": ([f"{v:g}" for v in PAPER.printed_theta0_ab], PAPER.theta1_ab),
+        "CD": ([f"{v:g}" for v in PAPER.printed_theta0_cd], PAPER.theta1_cd),
     }
     rows: list[dict[str, Any]] = []
     mismatch: list[dict[str, Any]] = []
@@ -107,7 +107,7 @@ def reproduce(progress: Callable[[float], None] | None = None) -> dict[str, Any]
         solutions[name] = res_ex
         note = ""
         if name == "D":
-            note = "✗ −6.47615 (as FACTS.md)"
+            note = "✗ −6.47615 (known: see README)"
         rows.append(
             _row(f"{name}: μ_f (μ₀ = {mu0:g}, σ = 0.5)", printed, float(res_pr.mu_f[0]), float(res_ex.mu_f[0]), note=note)
         )
@@ -125,7 +125,7 @@ def reproduce(progress: Callable[[float], None] | None = None) -> dict[str, Any]
     kin_pr = search(problems[("AB", "printed", "kinetic")], 0.0, sigma=0.5)
     kin_ex = search(problems[("AB", "exact", "kinetic")], 0.0, sigma=0.5)
     rows.append(_row("kinetic energy: μ_f (A start, μ₀ = 0)", "0.00971", float(kin_pr.mu_f[0]), float(kin_ex.mu_f[0])))
-    kinetic_note = "≈0.7 % high (as FACTS.md)"
+    kinetic_note = "≈0.7 % high (known: see README)"
     rows.append(_row("kinetic energy: its cost r", "35.088", kin_pr.shot.r, kin_ex.shot.r, rel=0.01, note=kinetic_note))
     tick()
     a_pr = search(problems[("AB", "printed", "velocity")], 0.0, sigma=0.5)

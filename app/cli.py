@@ -8,20 +8,16 @@ reported in a line or two on stderr with exit status 2 (no traceback).
 from __future__ import annotations
 
 import argparse
-import math
 import re
 import sys
 from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from redundancy_lab.core import Arm, CircleTask, Problem, RedundancyError, start_configuration
+from redundancy_lab.core import PAPER, Arm, CircleTask, Problem, RedundancyError, start_configuration
 from redundancy_lab.core._arm import as_finite_vector
 
 EXIT_BAD_INPUT = 2
-
-PAPER_THETA1 = math.pi / 4
-"""θ₁ of the paper's solutions A and B (FACTS.md)."""
 
 Handler = Callable[[argparse.Namespace], int]
 
@@ -50,7 +46,9 @@ def number(text: str) -> float:
 def add_problem_arguments(parser: argparse.ArgumentParser) -> None:
     """The task, arm, cost and start flags every solver command shares."""
     g = parser.add_argument_group("task and arm (defaults: the paper's Task 1)")
-    g.add_argument("--links", type=numbers, default=[3.0, 2.5, 2.0], metavar="L1,L2,...", help="link lengths (default 3,2.5,2)")
+    g.add_argument(
+        "--links", type=numbers, default=list(PAPER.lengths), metavar="L1,L2,...", help="link lengths (default 3,2.5,2)"
+    )
     g.add_argument(
         "--masses", type=numbers, default=None, metavar="M1,M2,...", help="point masses at the link ends (default 1 each)"
     )
@@ -75,7 +73,7 @@ def problem_from_args(args: argparse.Namespace) -> Problem:
     else:
         if args.theta1 is None and arm.n != 3:
             raise RedundancyError(f"for {arm.n} links give --theta0 or --theta1 with {arm.n - 2} values")
-        head = [PAPER_THETA1] if args.theta1 is None else args.theta1
+        head = [PAPER.theta1_ab] if args.theta1 is None else args.theta1
         task.check_workspace(arm)  # before the IK, so an unreachable circle is what gets reported
         theta0 = start_configuration(arm, task, np.asarray(head), elbow=args.elbow)
     return Problem.create(arm, task, theta0, cost=args.cost)

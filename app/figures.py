@@ -20,7 +20,7 @@ import numpy as np
 import plotly.graph_objects as go
 from numpy.typing import NDArray
 
-from redundancy_lab.core import Problem, SearchResult, Sweep
+from redundancy_lab.core import Problem, SearchResult, Sweep, cost_unit, wrap_angle
 
 FloatArray = NDArray[np.float64]
 
@@ -92,11 +92,6 @@ def class_label(value: int | None) -> str:
     if value is None:
         return "class ?"
     return f"class {value:+d}" if value else "class 0"
-
-
-def cost_unit(cost: str) -> str:
-    """Unit of r for a cost name (lengths and masses in the arm's units)."""
-    return "rad²/s" if cost == "velocity" else "mass·length²/s"
 
 
 def describe_inputs(problem: Problem) -> str:
@@ -409,12 +404,6 @@ def _wrap_text(text: str, width: int) -> list[str]:
     if line:
         lines.append(line)
     return lines or [""]
-
-
-def wrap_angle(a: FloatArray) -> FloatArray:
-    """Angles into (−π, π]."""
-    out = (np.asarray(a, dtype=float) + math.pi) % (2 * math.pi) - math.pi
-    return np.where(out == -math.pi, math.pi, out)
 
 
 def _broken(x: FloatArray, y: FloatArray) -> tuple[FloatArray, FloatArray]:

@@ -106,7 +106,7 @@ class Arm:
         """Orthonormal basis Z of the null space of J(θ), shape (n, n−2).
 
         Deterministic convention (independent of LAPACK):
-          * n = 3: Z = (J₂ × J₁)/‖J₂ × J₁‖ with J₁, J₂ the rows of J (FACTS.md;
+          * n = 3: Z = (J₂ × J₁)/‖J₂ × J₁‖ with J₁, J₂ the rows of J (the
             gives the paper's Z for both start configurations);
           * n ≥ 4: Gram–Schmidt on the columns of the null projector P = I − J⁺J,
             each time taking the remaining column of largest norm (lowest index on

@@ -54,11 +54,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._arm import Arm, as_finite_vector
+from ._common import TWO_PI, wrap_angle
 from ._errors import RedundancyError, require
 from ._task import CircleTask
 
 FloatArray = NDArray[np.float64]
-TWO_PI = 2.0 * math.pi
 
 ON_FIBER_TOLERANCE = 1e-6
 """Largest joint-space distance (rad, modulo 2π) of a θ accepted as lying on a fiber."""
@@ -196,11 +196,6 @@ def _points(geo: _Geometry, s: FloatArray) -> FloatArray:
     u = geo.alpha * np.cos(s)
     theta3 = _theta3(geo, s)
     return np.stack([geo.phi + u, _theta2(geo, u, theta3), theta3], axis=-1)
-
-
-def wrap_angle(a: FloatArray | float) -> FloatArray:
-    """Angles into [−π, π)."""
-    return (np.asarray(a, dtype=float) + math.pi) % TWO_PI - math.pi
 
 
 def _coordinates(geo: _Geometry, theta: FloatArray) -> FloatArray:

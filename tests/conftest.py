@@ -1,22 +1,20 @@
 """Shared fixtures: the paper's arm, Task 1 and its two start configurations.
 
 The exact starts are θ₁ = π/4 (solutions A, B) and θ₁ = −0.15π (C, D) on the elbow-up
-branch (θ₃ < 0), as FACTS.md states; the printed ones are rounded to 4–5 digits.
+branch (θ₃ < 0), as the README's Conventions state; the printed ones are rounded to 4–5 digits.
 """
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
-from redundancy_lab.core import Arm, CircleTask, Problem, start_configuration
+from redundancy_lab.core import PAPER, Arm, CircleTask, Problem, start_configuration
 
-PAPER_LINKS = (3.0, 2.5, 2.0)
-PAPER_MASSES = (1.0, 1.0, 1.0)
-THETA1_AB = math.pi / 4
-THETA1_CD = -0.15 * math.pi
+PAPER_LINKS = PAPER.lengths
+PAPER_MASSES = PAPER.masses
+THETA1_AB = PAPER.theta1_ab
+THETA1_CD = PAPER.theta1_cd
 PRINTED_THETA0_AB = (0.7854, -0.8488, -1.3143)
 PRINTED_THETA0_CD = (-0.47124, 1.7875, -1.8734)
 

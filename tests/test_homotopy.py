@@ -31,7 +31,7 @@ def solutions(problem_ab: Problem, problem_cd: Problem) -> dict[str, tuple[Probl
 
 
 def test_paper_mu_f_recomputed(solutions: dict[str, tuple[Problem, SearchResult]]) -> None:
-    # the printed digits (FACTS.md: D comes out −6.47615, printed −6.4765)
+    # the printed digits (D comes out −6.47615, printed −6.4765: README, Conventions)
     printed = {"A": (-0.0345, 4), "B": (4.88272, 5), "C": (-0.004345, 6), "D": (-6.4761, 4)}
     for name, (value, digits) in printed.items():
         assert round(float(solutions[name][1].mu_f[0]), digits) == pytest.approx(value, abs=10.0**-digits), name

@@ -67,7 +67,7 @@ def _problem(lengths, masses, radius, center, theta_fixed, z=None):
 
 def task1():
     """The paper's Task 1, start A/B: l = (3, 2.5, 2), m = 1, R = 1, C = 6, θ₁ = π/4,
-    θ₂, θ₃ by inverse kinematics on the branch θ₃ < 0; Z = J₂×J₁/‖J₂×J₁‖ (FACTS.md)."""
+    θ₂, θ₃ by inverse kinematics on the branch θ₃ < 0; Z = J₂×J₁/‖J₂×J₁‖ (README, Conventions)."""
     p = _problem((3.0, 2.5, 2.0), (1.0, 1.0, 1.0), 1.0, 6.0, [math.pi / 4])
     J, _ = _reference.tip_jacobian_and_bias(p["theta0"], np.zeros(3), p["lengths"])
     z = np.cross(J[1], J[0])

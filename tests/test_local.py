@@ -49,7 +49,7 @@ def test_local_scheme_is_integrated_accurately(problem_ab: Problem, pseudoinvers
 def test_local_costs_are_above_the_global_ones(problem_ab: Problem, pseudoinverse_run) -> None:
     glob = global_cycles(problem_ab, 2)
     assert glob.r == pytest.approx(2.633963, abs=1e-6)
-    # the quadrature of the other cost (Simpson on 2001 samples) agrees with FACTS.md (≈37.09)
+    # the quadrature of the other cost (Simpson on 2001 samples) agrees with the README's Conventions (≈37.09)
     assert glob.cost_kinetic == pytest.approx(37.0929, abs=1e-3)
     assert pseudoinverse_run.cycles[0].cost_velocity > glob.cost_velocity
 

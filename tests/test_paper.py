@@ -1,8 +1,8 @@
-"""The paper's numbers, recomputed (FACTS.md lists them and what the paper leaves out).
+"""The paper's numbers, recomputed (the README's Conventions list them and what the paper leaves out).
 
 Tolerances are the printed rounding: a value printed with d decimals must agree to
 half a unit in its last digit. Known differences (D, the kinetic costs) are checked
-at the tolerance FACTS.md states, not tuned away.
+at the tolerance the README states, not tuned away.
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ def test_start_configuration_manipulability_and_null_vector(request, fixture, pr
         ("problem_ab", 0.0, -0.034507, 5e-7),  # A, printed −0.0345
         ("problem_ab", 5.0, 4.88272, 5e-6),  # B
         ("problem_cd", 0.0, -0.004345, 5e-7),  # C
-        ("problem_cd", -6.0, -6.4765, 1e-3),  # D: −6.47615 here, −6.4765 printed (FACTS.md)
+        ("problem_cd", -6.0, -6.4765, 1e-3),  # D: −6.47615 here, −6.4765 printed (README, Conventions)
     ],
     ids=["A", "B", "C", "D"],
 )
@@ -59,7 +59,7 @@ def test_kinetic_energy_solution_and_costs(problem_ab, problem_ab_kinetic) -> No
     kinetic = search(problem_ab_kinetic, 0.0, sigma=0.5)
     assert kinetic.converged, kinetic.message
     assert abs(kinetic.mu_f[0] - 0.00971) <= 5e-6
-    # costs: printed 35.088 (its own) and 36.824 (along A); ~0.7% higher here, as FACTS.md says
+    # costs: printed 35.088 (its own) and 36.824 (along A); ~0.7% higher here, as the README says
     assert kinetic.shot.r == pytest.approx(35.088, rel=0.01)
     a = search(problem_ab, 0.0, sigma=0.5)
     along_a = cost_along(problem_ab, a.mu_f, "kinetic")

@@ -47,7 +47,7 @@ def test_known_differences_are_reported_not_hidden(report) -> None:
     assert abs(d["from_exact"] - d["printed"]) < 1e-3
     for prefix in ("kinetic energy: its cost", "kinetic energy along solution A"):
         row = _row(report, prefix)
-        assert row["within_rounding"]  # checked at 1 % for these two (FACTS.md)
+        assert row["within_rounding"]  # checked at 1 % for these two (README, Conventions)
         assert 0.003 < row["difference"] / row["printed"] < 0.01
 
 

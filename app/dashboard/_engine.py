@@ -16,7 +16,6 @@ and ``State.shown`` keeps the last valid problem for the 3D arm.
 from __future__ import annotations
 
 import dataclasses
-import math
 import threading
 import time
 from collections.abc import Callable
@@ -50,6 +49,7 @@ from redundancy_lab.core import (
     start_on_fiber,
     sweep,
     trajectory,
+    wrap_angle,
 )
 
 from ._model import MAX_SOLUTIONS, TRAJECTORY_SAMPLES, Found, Inputs, LoadedSession, SearchParams
@@ -143,11 +143,6 @@ class View(Protocol):
         """Show what changed; ``state`` is the newest state."""
 
 
-def wrap(a: FloatArray | float) -> FloatArray:
-    """Angles into [−π, π)."""
-    return (np.asarray(a, dtype=float) + math.pi) % (2.0 * math.pi) - math.pi
-
-
 def project_onto_fiber(arm: Arm, task: CircleTask, theta: tuple[float, float, float]) -> tuple[FloatArray, str | None]:
     """The point of the start fiber nearest to a typed θ(t₀) (angles modulo 2π).
 
@@ -158,14 +153,14 @@ def project_onto_fiber(arm: Arm, task: CircleTask, theta: tuple[float, float, fl
     typed = np.asarray(theta, dtype=float)
     x = task.start_point
     curve = fiber_curve(arm, x, samples=1441)
-    dist = np.linalg.norm(wrap(curve.theta - typed[None, :]), axis=1)
+    dist = np.linalg.norm(wrap_angle(curve.theta - typed[None, :]), axis=1)
     i = int(np.argmin(dist))
     ds = curve.s[1] - curve.s[0]
     grid = np.linspace(curve.s[i] - ds, curve.s[i] + ds, 201)
     pts = fiber_points(arm, x, grid)
-    j = int(np.argmin(np.linalg.norm(wrap(pts - typed[None, :]), axis=1)))
-    projected = typed + wrap(pts[j] - typed)
-    moved = float(np.linalg.norm(wrap(projected - typed)))
+    j = int(np.argmin(np.linalg.norm(wrap_angle(pts - typed[None, :]), axis=1)))
+    projected = typed + wrap_angle(pts[j] - typed)
+    moved = float(np.linalg.norm(wrap_angle(projected - typed)))
     if moved < 1e-7:
         return projected, None
     miss = float(np.linalg.norm(arm.tip(typed) - x))

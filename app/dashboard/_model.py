@@ -17,7 +17,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from redundancy_lab.core import COSTS, METHODS, SearchResult
+from redundancy_lab.core import COSTS, METHODS, PAPER, SearchResult
 
 from .. import figures
 
@@ -35,15 +35,6 @@ MAX_SOLUTIONS = 24
 TRAJECTORY_SAMPLES = 241
 """Samples per period of each solution's trajectory (phase portrait, playback, CSV)."""
 
-PAPER_LENGTHS = (3.0, 2.5, 2.0)
-"""Link lengths of the paper's arm (FACTS.md)."""
-PAPER_MASSES = (1.0, 1.0, 1.0)
-"""Point masses of the paper's kinetic-energy case."""
-THETA1_AB = math.pi / 4
-"""θ₁ of the paper's start of solutions A and B (elbow up)."""
-THETA1_CD = -0.15 * math.pi
-"""θ₁ of the paper's start of solutions C and D (elbow up)."""
-
 
 @dataclasses.dataclass(frozen=True)
 class Start:
@@ -51,7 +42,7 @@ class Start:
 
     mode: StartMode = "theta1"
     """``theta1`` (θ₁ and the elbow branch), ``fiber`` (coordinate s) or ``theta0`` (typed, projected)."""
-    theta1: float = THETA1_AB
+    theta1: float = PAPER.theta1_ab
     """θ₁ [rad] in mode ``theta1``."""
     elbow: str = "up"
     """``up`` (θ₃ < 0, the paper's) or ``down``, in mode ``theta1``."""
@@ -69,9 +60,9 @@ class Inputs:
     """Circle radius R."""
     center: float = 6.0
     """Circle centre (C, 0)."""
-    lengths: tuple[float, float, float] = PAPER_LENGTHS
+    lengths: tuple[float, float, float] = PAPER.lengths
     """Link lengths l₁, l₂, l₃."""
-    masses: tuple[float, float, float] = PAPER_MASSES
+    masses: tuple[float, float, float] = PAPER.masses
     """Point masses at the distal link ends."""
     cost: str = "velocity"
     """``velocity`` (½‖θ̇‖²) or ``kinetic`` (½θ̇ᵀMθ̇)."""
@@ -193,7 +184,7 @@ def inputs_from_dict(d: Any) -> Inputs:
     theta0 = start_d.get("theta0")
     start = Start(
         mode=mode,  # type: ignore[arg-type]
-        theta1=_finite(start_d.get("theta1", THETA1_AB), "inputs.start.theta1", lo=-100, hi=100),
+        theta1=_finite(start_d.get("theta1", PAPER.theta1_ab), "inputs.start.theta1", lo=-100, hi=100),
         elbow=_choice(start_d.get("elbow", "up"), "inputs.start.elbow", ("up", "down")),
         s=_finite(start_d.get("s", -math.pi / 2), "inputs.start.s", lo=-100, hi=100),
         theta0=None if theta0 is None else _triple(theta0, "inputs.start.theta0", positive=False),
@@ -206,8 +197,8 @@ def inputs_from_dict(d: Any) -> Inputs:
     return Inputs(
         radius=_finite(d.get("radius"), "inputs.radius", lo=1e-6, hi=1e6),
         center=_finite(d.get("center"), "inputs.center", lo=-1e6, hi=1e6),
-        lengths=_triple(d.get("lengths", list(PAPER_LENGTHS)), "inputs.lengths", positive=True),
-        masses=_triple(d.get("masses", list(PAPER_MASSES)), "inputs.masses", positive=True),
+        lengths=_triple(d.get("lengths", list(PAPER.lengths)), "inputs.lengths", positive=True),
+        masses=_triple(d.get("masses", list(PAPER.masses)), "inputs.masses", positive=True),
         cost=_choice(d.get("cost", "velocity"), "inputs.cost", COSTS),
         start=start,
         samples=samples,

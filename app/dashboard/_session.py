@@ -19,13 +19,11 @@ import numpy as np
 import plotly.graph_objects as go
 import viser
 
-from redundancy_lab.core import METHODS, Arm, CircleTask, start_configuration
+from redundancy_lab.core import METHODS, PAPER, Arm, CircleTask, cost_unit, start_configuration
 
 from .. import figures
 from ._engine import Engine, State
 from ._model import (
-    THETA1_AB,
-    THETA1_CD,
     Inputs,
     SearchParams,
     SessionFileError,
@@ -202,7 +200,7 @@ class Session:
         self._mm: float | None = None
         self._start_mode = "theta1"
         """How the controls choose θ(t₀): ``theta1``, ``fiber`` or ``theta0`` (the last one touched)."""
-        self._preset_theta1: float | None = THETA1_AB
+        self._preset_theta1: float | None = PAPER.theta1_ab
         """The exact θ₁ of the last preset (the slider shows it rounded)."""
         self._apply_optimum = False
         """Whether to move the start to the optimum once the running optimisation ends."""
@@ -250,7 +248,7 @@ class Session:
             with gui.add_folder("Arm and cost", expand_by_default=False):
                 lengths = gui.add_vector3(
                     "lengths",
-                    (3.0, 2.5, 2.0),
+                    PAPER.lengths,
                     min=(0.05, 0.05, 0.05),
                     max=(10.0, 10.0, 10.0),
                     step=0.01,
@@ -270,7 +268,9 @@ class Session:
             fiber_s = gui.add_slider(
                 "fiber s", -3.1416, 3.1416, 0.001, -1.5708, hint="position along the self-motion manifold of the start point"
             )
-            theta1 = gui.add_slider("θ₁", -3.1416, 3.1416, 0.001, round(THETA1_AB, 4), hint="θ₁; θ₂, θ₃ by inverse kinematics")
+            theta1 = gui.add_slider(
+                "θ₁", -3.1416, 3.1416, 0.001, round(PAPER.theta1_ab, 4), hint="θ₁; θ₂, θ₃ by inverse kinematics"
+            )
             elbow = gui.add_dropdown("elbow", ("up", "down"), initial_value="up", hint="up: θ₃ < 0 (the paper's)")
             presets = gui.add_button_group("preset", ("A/B start", "C/D start", "optimal"))
             theta0 = gui.add_markdown("θ(t₀) = …")
@@ -408,7 +408,7 @@ class Session:
             if c.presets.value == "optimal":
                 self._go_to_optimum(run_if_unknown=True)
                 return
-            theta1 = THETA1_AB if c.presets.value == "A/B start" else THETA1_CD
+            theta1 = PAPER.theta1_ab if c.presets.value == "A/B start" else PAPER.theta1_cd
             c.theta1.value = round(theta1, 4)
             c.elbow.value = "up"
             self._start_mode = "theta1"
@@ -791,7 +791,7 @@ class Session:
         found = state.solution(state.last_search_label)
         klass = figures.class_label(found.homotopy_class) if found else "—"
         reason = f" ({found.class_reason})" if found and found.class_reason else ""
-        unit = figures.cost_unit(state.problem.cost)
+        unit = cost_unit(state.problem.cost)
         c.result.content = (
             f"**{res.status}** after {res.iterations} iterations ({res.shots} shots){' → ' + found.label if found else ''}  \n"
             f"μ_f = **{float(res.mu_f[0]):.6g}** · E = {shot.E:.3g} rad · r = {shot.r:.5g} {unit}  \n"
@@ -820,7 +820,7 @@ class Session:
         if not state.solutions:
             c.solutions.content = "none yet" if state.error is None else "none (invalid input)"
             return
-        unit = figures.cost_unit(state.problem.cost) if state.problem else ""
+        unit = cost_unit(state.problem.cost) if state.problem else ""
         rows = ["| | class | μ_f | r | E | ‖Δθ̇‖ |", "|---|---|---|---|---|---|"]
         for f in state.solutions:
             shot = f.result.shot

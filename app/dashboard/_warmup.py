@@ -103,9 +103,9 @@ class Warmup:
     def _run(self) -> None:
         steps: list[Callable[[], object]] = []
         try:
-            from redundancy_lab.core import Arm, CircleTask, Problem, shoot, shoot_many, start_configuration
+            from redundancy_lab.core import PAPER, CircleTask, Problem, shoot, shoot_many, start_configuration
 
-            arm = Arm.create((3.0, 2.5, 2.0))
+            arm = PAPER.arm()
             task = CircleTask.create(1.0, 6.0)
             holder: dict[str, Problem] = {}
 

@@ -23,7 +23,7 @@ from redundancy_lab.core._errors import STATUS_OK
 
 
 def task1():
-    """θ(t₀), J⁺ẋ(t₀), Z = J₂×J₁/‖J₂×J₁‖ and M_m of Task 1, start A/B (FACTS.md)."""
+    """θ(t₀), J⁺ẋ(t₀), Z = J₂×J₁/‖J₂×J₁‖ and M_m of Task 1, start A/B (README, Conventions)."""
     lengths = np.array([3.0, 2.5, 2.0])
     radius, center = 1.0, 6.0
     theta1 = math.pi / 4
