@@ -106,9 +106,28 @@ def start(*, host: str = "127.0.0.1", port: int = 8080) -> Dashboard:
         with contextlib.redirect_stdout(io.StringIO()):
             server.stop()
         raise PortBusyError(errno.EADDRINUSE, f"port {port} on {host} is already in use (viser would have moved to {real})")
+    return attach(server, host=host)
+
+
+def attach(server: viser.ViserServer, *, host: str | None = None) -> Dashboard:
+    """Serve the dashboard on a viser server you made: every tab that connects gets a session.
+
+    The dashboard builds each tab's GUI and scene on ``client.gui`` and ``client.scene``
+    only, so whatever the server shows to all tabs (``server.scene``, ``server.gui``) stays
+    yours. It turns off the server's environment map (it freezes software-rendered
+    browsers) and its shadows, and starts compiling the solver in the background.
+
+    Args:
+        server: A running ``viser.ViserServer``.
+        host: The host it was bound to, for :attr:`Dashboard.url` (default: ``localhost``).
+
+    Returns:
+        The dashboard; call :meth:`Dashboard.stop` to end its sessions and the server.
+    """
+    WARMUP.start()
     server.scene.configure_environment_map(None)
     server.scene.configure_default_lights(cast_shadow=False)
-    return Dashboard(server, host)
+    return Dashboard(server, host or "localhost")
 
 
 def serve(*, host: str = "127.0.0.1", port: int = 8080) -> int:
