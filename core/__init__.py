@@ -23,6 +23,8 @@ from ._problem import COSTS, Cost, Problem, start_configuration
 from ._search import METHODS, SearchResult, SearchStep, search
 from ._shoot import Cancelled, Shot, Shots, Sweep, cost_along, shoot, shoot_many, sweep, trajectory
 from ._task import CircleTask
+from ._track import PARAMS as TRACK_PARAMS
+from ._track import Track, TrackEvent, TrackPoint, track
 
 __all__ = [
     "COSTS",
@@ -51,6 +53,10 @@ __all__ = [
     "Shot",
     "Shots",
     "Sweep",
+    "TRACK_PARAMS",
+    "Track",
+    "TrackEvent",
+    "TrackPoint",
     "Trap",
     "catalog",
     "compare",
@@ -70,6 +76,7 @@ __all__ = [
     "start_configuration",
     "start_on_fiber",
     "sweep",
+    "track",
     "trajectory",
     "wrap_angle",
 ]
