@@ -17,8 +17,9 @@ the fiber offset the catalog and the continuation along the fiber also solve
 (:mod:`core._catalog`, :mod:`core._continuation`). Its solution set in the (p, μ)
 plane is a curve (where ∇δ ≠ 0), and μ_f(p) is a branch of it.
 
-Pseudo-arclength continuation. The curve is followed in scaled coordinates
-y = ((p − p₀)/P, μ/M), P = |p_end − p₀|, M = M_m (the natural μ scale, section 4).
+Pseudo-arclength continuation. The curve is followed in the coordinates
+y = ((p − p₀)/P, μ), P = |p_end − p₀| (the parameter scaled to the requested span, μ
+in its own units).
 At a point with gradient g = ∇δ the unit tangent is t ⟂ g, oriented like the
 previous tangent (at the seed: towards the target p). A step of length h predicts
 y + h·t and corrects by Newton's method on
@@ -85,8 +86,8 @@ FD_STEP = 1e-6
 """Relative step of the central differences of δ in p and in μ."""
 MAX_NEWTON = 8
 """Newton iterations of one corrector."""
-MAX_HALVINGS = 12
-"""A track is lost when a step of (nominal step)/2^MAX_HALVINGS fails."""
+MAX_HALVINGS = 20
+"""A track is lost when a step of (nominal step)/2^MAX_HALVINGS fails (folds can be very sharp in μ)."""
 MAX_TURN = 0.5
 """Largest angle (rad) between consecutive unit tangents (in scaled coordinates) of an accepted step."""
 FOLD_TOLERANCE = 1e-10
@@ -436,8 +437,8 @@ def track(
     require(math.isfinite(mu0), f"μ₀ must be finite, got {mu0}")
     family = _Family(problem, param, hold)
     p0 = family.value()
-    require(math.isfinite(to) and to != p0, f"--to must be a finite value other than the current {param} = {p0:g}, got {to}")
-    tracker = _Tracker(family, abs(to - p0), max(1.0, problem.manipulability), tol)
+    require(math.isfinite(to) and to != p0, f"the target must be finite and differ from the current {param} = {p0:g}, got {to}")
+    tracker = _Tracker(family, abs(to - p0), 1.0, tol)
     node = _seed(family, p0, mu0, method, tracker)
     direction = math.copysign(1.0, to - p0)
     t = tracker.tangent(node, None, direction)
