@@ -64,7 +64,7 @@ from scipy.optimize import brentq
 from ._arm import Arm
 from ._errors import RedundancyError, require
 from ._fiber import fiber_coordinate, fiber_coordinates, start_on_fiber, wrap_angle
-from ._homotopy import homotopy_class
+from ._homotopy import HomotopyClass, homotopy_class
 from ._problem import Problem, start_configuration
 from ._search import METHODS, search
 from ._shoot import Cancelled, shoot_many
@@ -188,6 +188,8 @@ class _Family:
         self.elbow = "up" if problem.theta0[2] < 0 else "down"
         self.s_held = fiber_coordinate(problem.arm, problem.task, problem.theta0) if hold == "s" else math.nan
         self.shots = 0
+        self.last: tuple[float, float, float, float, float] = (math.nan,) * 5
+        """(p, μ, E, r, ‖θ̇(t₁) − θ̇(t₀)‖) of the last first-in-batch shot."""
         self._cache: dict[float, tuple[Problem, float]] = {}
 
     def value(self) -> float:
@@ -225,23 +227,42 @@ class _Family:
         return problem, s0
 
     def offsets(self, p: float, mus: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """(δ, E) of the μ values at parameter p (one batch shot); NaN where a shot failed."""
+        """(δ, E) of the μ values at parameter p (one batch shot); NaN where a shot failed.
+
+        The first μ's shot is remembered (:attr:`last`) so a point needs no second shot.
+        """
         problem, s0 = self.at(p)
         shots = shoot_many(problem, mus[:, None])
         self.shots += len(shots)
+        self.last = (p, float(mus[0]), float(shots.E[0]), float(shots.r[0]), float(shots.velocity_mismatch[0]))
         s1 = fiber_coordinates(problem.arm, problem.task.start_point, shots.theta1)
         return wrap_angle(s1 - s0), shots.E
 
-    def gradient(self, p: float, mu: float, d_p: float | None = None) -> tuple[float, float, float, float]:
-        """(δ, E, ∂δ/∂p, ∂δ/∂μ) at (p, μ) by central differences (3 shots, + 2 of other Problems unless ``d_p`` is given)."""
+    def gradient(
+        self, p: float, mu: float, d_p: float | None = None, *, central: bool = False
+    ) -> tuple[float, float, float, float]:
+        """(δ, E, ∂δ/∂p, ∂δ/∂μ) at (p, μ) by finite differences.
+
+        Forward differences (2 shots, + 1 of another Problem unless ``d_p`` is given) for
+        the corrector, central ones (3 + 2) where the derivative itself is the answer
+        (the fold).
+        """
         hm = FD_STEP * max(1.0, abs(mu))
-        delta, closure = self.offsets(p, np.array([mu, mu - hm, mu + hm]))
-        d_mu = float(wrap_angle(delta[2] - delta[1])) / (2 * hm)
-        if d_p is None:
-            hp = FD_STEP * max(1.0, abs(p))
-            ahead, _ = self.offsets(p + hp, np.array([mu]))
-            behind, _ = self.offsets(p - hp, np.array([mu]))
-            d_p = float(wrap_angle(ahead[0] - behind[0])) / (2 * hp)
+        hp = FD_STEP * max(1.0, abs(p))
+        if central:
+            if d_p is None:
+                ahead, _ = self.offsets(p + hp, np.array([mu]))
+                behind, _ = self.offsets(p - hp, np.array([mu]))
+                d_p = float(wrap_angle(ahead[0] - behind[0])) / (2 * hp)
+            delta, closure = self.offsets(p, np.array([mu, mu - hm, mu + hm]))
+            d_mu = float(wrap_angle(delta[2] - delta[1])) / (2 * hm)
+        else:
+            if d_p is None:
+                ahead, _ = self.offsets(p + hp, np.array([mu]))
+            delta, closure = self.offsets(p, np.array([mu, mu + hm]))
+            d_mu = float(wrap_angle(delta[1] - delta[0])) / hm
+            if d_p is None:
+                d_p = float(wrap_angle(ahead[0] - delta[0])) / hp
         values = (float(delta[0]), float(closure[0]), d_p, d_mu)
         if not all(math.isfinite(v) for v in values):
             raise RedundancyError(f"a shot near (p, μ) = ({p:.9g}, {mu:.9g}) failed")
@@ -313,13 +334,13 @@ class _Tracker:
         p = p_guess
         d_p: float | None = None
         for _ in range(MAX_NEWTON):
-            delta, closure, d_p, d_mu = self.family.gradient(p, mu, d_p)
+            delta, closure, d_p, d_mu = self.family.gradient(p, mu, d_p, central=True)
             require(d_p != 0.0, f"∂δ/∂p = 0 at (p, μ) = ({p:.9g}, {mu:.9g})")
             step = -delta / d_p
             p += step
             if abs(step) <= 1e-10 * max(1.0, abs(p)) or closure <= 1e-2 * self.tol:
                 break
-        delta, closure, d_p, d_mu = self.family.gradient(p, mu, d_p)
+        delta, closure, d_p, d_mu = self.family.gradient(p, mu, d_p, central=True)
         return p, d_mu, closure
 
     def fold(self, a: _Node, b: _Node) -> tuple[float, float]:
@@ -351,17 +372,18 @@ class _Tracker:
         return p, mu
 
 
-def _point(family: _Family, node: _Node, tangent_param: float) -> TrackPoint:
+def _point(family: _Family, node: _Node, tangent_param: float, label: HomotopyClass | None = None) -> TrackPoint:
     problem, _ = family.at(node.p)
-    one = shoot_many(problem, np.array([[node.mu]]))
-    family.shots += 1
-    label = homotopy_class(problem, node.mu)
+    if family.last[:2] != (node.p, node.mu):
+        family.offsets(node.p, np.array([node.mu]))
+    _, _, closure, r, mismatch = family.last
+    label = homotopy_class(problem, node.mu) if label is None else label
     return TrackPoint(
         param=node.p,
         mu_f=node.mu,
-        E=float(one.E[0]),
-        r=float(one.r[0]),
-        velocity_mismatch=float(one.velocity_mismatch[0]),
+        E=closure,
+        r=r,
+        velocity_mismatch=mismatch,
         homotopy_class=label.value,
         theta0=problem.theta0.copy(),
         slope=node.d_mu,
@@ -465,7 +487,7 @@ def track(
         step_tic = time.perf_counter()
         halvings = 0
         last_reason = ""
-        accepted: tuple[_Node, FloatArray] | None = None
+        accepted: tuple[_Node, FloatArray, HomotopyClass] | None = None
         while accepted is None:
             y = np.array([node.p / tracker.P, node.mu / tracker.M])
             pred = y + h * t
@@ -495,7 +517,7 @@ def track(
                         if label.value is not None
                         else f"no homotopy class at p = {new.p:.9g}: {label.reason}"
                     )
-                accepted = (new, t_new)
+                accepted = (new, t_new, label)
             except RedundancyError as exc:
                 last_reason = str(exc)
                 halvings += 1
@@ -513,7 +535,7 @@ def track(
                 )
             )
             break
-        new, t_new = accepted
+        new, t_new, new_label = accepted
         if t_new[0] * t[0] < 0:  # p turned back between node and new: a fold
             folds += 1
             try:
@@ -543,7 +565,7 @@ def track(
                 step_times.append(time.perf_counter() - step_tic)
                 break
         node, t = new, t_new
-        points.append(_point(family, node, float(t[0])))
+        points.append(_point(family, node, float(t[0]), new_label))
         step_times.append(time.perf_counter() - step_tic)
         if halvings == 0 and node.iterations <= 3:
             h = min(4.0 * nominal, 1.5 * h)
