@@ -117,9 +117,10 @@ def run_track(args: argparse.Namespace) -> int:
     for e in result.events:
         print(f"{e.kind} at {args.param} = {fmt(e.param, 10)}: {e.reason}")
     mean = f"{result.step_times.mean() * 1e3:.1f} ms" if result.step_times.size else "—"
-    status = "reached" if result.complete else "did not reach"
-    print(
-        f"\n{status} {args.param} = {result.to:g}; {len(result.points)} points, {result.shots} shots, "
-        f"mean step {mean}, {result.elapsed_s:.2f} s"
-    )
+    status = f"reached {args.param} = {result.to:g}" if result.complete else f"did not reach {args.param} = {result.to:g}"
+    folds = len(result.folds)
+    if not result.complete and folds and result.points[-1].param == result.start:
+        status += f": turned at {folds} fold{'s' if folds > 1 else ''} and came back to {args.param} = {result.start:g}"
+        status += f" on another branch (μ_f = {result.points[-1].mu_f:.9g}, was {result.points[0].mu_f:.9g})"
+    print(f"\n{status}; {len(result.points)} points, {result.shots} shots, mean step {mean}, {result.elapsed_s:.2f} s")
     return 0 if result.complete else 1

@@ -19,17 +19,17 @@ plane is a curve (where ∇δ ≠ 0), and μ_f(p) is a branch of it.
 
 Pseudo-arclength continuation. The curve is followed in the coordinates
 y = ((p − p₀)/P, μ), P = |p_end − p₀| (the parameter scaled to the requested span, μ
-in its own units).
-At a point with gradient g = ∇δ the unit tangent is t ⟂ g, oriented like the
+in its own units). At a point with gradient g = ∇δ the unit tangent is t ⟂ g, oriented like the
 previous tangent (at the seed: towards the target p). A step of length h predicts
 y + h·t and corrects by Newton's method on
 
     δ(y) = 0,   t·(y − y_pred) = 0        (the arclength constraint),
 
-with ∇δ by central differences: the shots (p, μ), (p, μ ± h_μ) are one batch of
-:func:`core._shoot.shoot_many`, (p ± h_p, μ) are shots of two other Problems. A
-point is accepted when E = Σ|θ(t₁) − θ(t₀)| ≤ :data:`CORRECTOR_TOLERANCE` and its
-homotopy class, recomputed from its trajectory (:func:`core._homotopy.homotopy_class`),
+with ∇δ by forward differences: the shots (p, μ) and (p, μ + h_μ) are one batch of
+:func:`core._shoot.shoot_many` (one Problem, many μ); ∂δ/∂p needs a shot of another
+Problem, (p + h_p, μ), and is taken once per step (a chord in p). A point is
+accepted when E = Σ|θ(t₁) − θ(t₀)| ≤ :data:`CORRECTOR_TOLERANCE`, it lies within h/2
+of the prediction, and its homotopy class, recomputed from its trajectory (:func:`core._homotopy.homotopy_class`),
 is the seed's. The class is constant along a connected branch (the lifted quantity
 λ = k + δ/2π is continuous and equals the class where δ = 0), so a class change
 means the corrector jumped to another branch: the step is halved, as for a Newton
@@ -42,7 +42,8 @@ along the curve: two solutions of the class meet and, beyond, neither exists. A
 fold shows as a sign change of the p-component of the tangent between two accepted
 points. It is located as the extremum of the branch as a graph p = P(μ) (near a
 simple fold ∂δ/∂p ≠ 0): P(μ) solves δ(P(μ), μ) = 0 by Newton in p, and the fold is
-the root of ∂δ/∂μ(P(μ), μ) in the μ bracket of the two points (Brent's method),
+the root of ∂δ/∂μ(P(μ), μ) (central differences) in the μ bracket of the two points
+(Brent's method),
 which puts the fold's p to the noise floor of δ (≪ 1e-6). Then the track either
 stops there (``at_fold="stop"``) or turns and follows the other branch back
 (``"turn"``), which at the fold's far side is the neighbouring solution of the same
@@ -79,9 +80,13 @@ AtFold = Literal["stop", "turn"]
 AT_FOLD: tuple[str, ...] = get_args(AtFold)
 
 CORRECTOR_TOLERANCE = 1e-8
-"""E = Σ|θ(t₁) − θ(t₀)| every tracked point reaches. To be taken from the tolerance model (issue 7,
-item 1) once it exists; 1e-8 sits two orders above the integrator's noise floor of E on Task 1
-(rtol = atol = 2e-10; E at the roots of classes −2…+2 is a few 1e-10), so Newton can always reach it."""
+"""E = Σ|θ(t₁) − θ(t₀)| every tracked point reaches (the one tolerance of this module).
+
+To be taken from the tolerance model (issue 7, item 1) once it exists. Measured on Task 1 (A/B
+start, classes −2…+2, both costs): at the catalog's roots the integrator (rtol = atol = 2e-10)
+reports E = 8e-12…1e-10, and an rtol-1e-13 integration of the same μ gives E = 1e-11…1.7e-9. So
+1e-8 is reachable by Newton with room to spare, and a point that meets it is periodic to
+≲ 1.2e-8 in truth, not only in the integrator's view."""
 FD_STEP = 1e-6
 """Relative step of the central differences of δ in p and in μ."""
 MAX_NEWTON = 8

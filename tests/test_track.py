@@ -119,6 +119,17 @@ def test_stepping_r_does_not_turn_class_2_into_class_3() -> None:
     assert path.points[-1].mu_f == pytest.approx(_catalog_solution(_problem(1.3), 2), abs=1e-7)
 
 
+def test_towards_the_workspace_edge_the_branch_is_lost_not_swapped() -> None:
+    """C = 6 and R → 1.6: the circle reaches the arm's full reach 7.5 at R = 1.5."""
+    path = track(_problem(), "radius", 1.6, mu0=0.0)
+    assert not path.complete
+    assert [e.kind for e in path.events] == ["lost"]
+    assert 1.49 < path.events[0].param < 1.5
+    assert "no step down to" in path.events[0].reason
+    assert {q.homotopy_class for q in path.points} == {0}
+    assert all(q.E <= CORRECTOR_TOLERANCE for q in path.points)
+
+
 def test_hold_s_keeps_the_fiber_coordinate() -> None:
     start = _problem()
     s0 = fiber_coordinate(start.arm, start.task, start.theta0)
@@ -250,6 +261,8 @@ def test_cli_fold_json_and_text(capsys: pytest.CaptureFixture[str]) -> None:
     assert main([*args, "--steps", "40"]) == 1
     text = capsys.readouterr().out
     assert "fold at center = 4.98" in text and "did not reach center = 5.05" in text
+    assert main([*args, "--at-fold", "turn"]) == 1
+    assert "came back to center = 4.95 on another branch" in capsys.readouterr().out
 
 
 def test_cli_hold_s_and_bad_input(capsys: pytest.CaptureFixture[str]) -> None:
