@@ -9,7 +9,9 @@ Two integrators share the DOP853 step control: the scalar :func:`integrate` (one
 dense output for :func:`trajectory`; state ``y = (θ (n), θ̇ (n), r)`` with
 ``r = ∫ p dt``, eq. 1) and the batched :func:`shoot_batch`, which steps LANES samples
 at once on an augmented, trigonometry-free state (see "Batched shooter" below).
-Compilation is cached on disk (``cache=True``), so only the first process compiles.
+Compilation is cached on disk (``cache=True``), so only the first process compiles;
+``core._cache.njit`` discards and rebuilds a corrupt cache entry, and compiles in
+memory when no cache location is writable.
 """
 
 from __future__ import annotations
@@ -17,9 +19,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import literal_unroll, njit
+from numba import literal_unroll
 from scipy.integrate._ivp import dop853_coefficients as _dop
 
+from ._cache import njit
 from ._errors import (
     STATUS_DRIFT,
     STATUS_MAX_STEPS,
