@@ -9,6 +9,7 @@ This package never imports viser or plotly.
 """
 
 from ._arm import Arm
+from ._cache import cache_notes
 from ._catalog import Catalog, Trap, catalog
 from ._catalog import Solution as CatalogSolution
 from ._continuation import Continuation, ContinuationPoint, Lift, continue_class, lift
@@ -47,6 +48,7 @@ __all__ = [
     "Shots",
     "Sweep",
     "Trap",
+    "cache_notes",
     "catalog",
     "compare",
     "continue_class",

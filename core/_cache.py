@@ -87,6 +87,18 @@ class _CheckedCacheFile(caching.IndexDataCacheFile):
         base = os.path.join(self._cache_path, glob.escape(self.filename_base))
         return sorted({*glob.glob(base + ".nbi"), *glob.glob(base + ".*.nbc")})
 
+    def load(self, key: Any) -> object:
+        # As numba's, except that only a missing data file reads as a miss: numba also
+        # swallows other OSErrors (a directory or an unreadable file in its place), which
+        # would then break the save of the recompiled function.
+        data_name = self._load_index().get(key)
+        if data_name is None:
+            return None
+        try:
+            return self._load_data(data_name)
+        except FileNotFoundError:
+            return None
+
     def _load_index(self) -> dict[Any, str]:
         # As numba's, except that an index of another numba version is noted and its
         # entries discarded (numba would silently ignore it, leaving its data files).
