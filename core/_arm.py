@@ -14,6 +14,30 @@ from ._errors import RedundancyError, require
 
 FloatArray = NDArray[np.float64]
 
+REACH_RANGE = (1e-3, 1e4)
+"""Smallest and largest reach (total link length) of an arm.
+
+The solver's length tolerances are absolute (1e-6 for the start point, the workspace
+margin and the tip's drift over a cycle) while the optimum does not change when the
+lengths, R and C are scaled together: the paper's Task 1 scaled by 1e-4..1e4 (reach
+7.5e-4..7.5e4) gives the same μ_f to 8 digits; scaled by 1e6 every shot fails the
+drift check, and by 1e-6 the margin swallows the workspace.
+"""
+MASS_RANGE = (1e-50, 1e50)
+"""Smallest and largest point mass. The kinetic cost's optimum does not change when
+all masses are scaled together (measured: the same μ_f from 1e-150 to 1e100); near
+1e±150 products of M(θ) under- or overflow and every shot fails."""
+MASS_RATIO = 1e6
+"""Largest ratio of the heaviest to the lightest mass (shots fail from 1e12 on)."""
+ANGLE_LIMIT = 1e3
+"""Largest |θ| accepted as an input joint angle [rad] (about 159 turns): the spacing
+of floats near 1e3 rad is ~1e-13 rad, well below the closure tolerance 1e-8."""
+
+
+def _shown(values: ArrayLike) -> list[float]:
+    """Values rounded to 6 decimals for a message (Python's round: no overflow warning)."""
+    return [round(float(v), 6) for v in np.asarray(values, dtype=float).reshape(-1)]
+
 
 def as_finite_vector(values: ArrayLike, name: str, *, length: int | None = None) -> FloatArray:
     """A 1-D float array of finite numbers, or a :class:`RedundancyError` naming ``name``."""
@@ -24,6 +48,17 @@ def as_finite_vector(values: ArrayLike, name: str, *, length: int | None = None)
     require(bool(np.all(np.isfinite(arr))), f"{name} must be finite numbers, got {arr.tolist()}")
     if length is not None:
         require(arr.size == length, f"{name} needs {length} values, got {arr.size}")
+    return arr
+
+
+def as_angles(values: ArrayLike, name: str, *, length: int | None = None) -> FloatArray:
+    """Joint angles: :func:`as_finite_vector`, each within ±:data:`ANGLE_LIMIT` rad."""
+    arr = as_finite_vector(values, name, length=length)
+    worst = float(np.max(np.abs(arr), initial=0.0))
+    require(
+        worst <= ANGLE_LIMIT,
+        f"{name} = {arr.tolist()}: joint angles must lie within ±{ANGLE_LIMIT:g} rad, got |θ| = {worst:g} (give them modulo 2π)",
+    )
     return arr
 
 
@@ -47,9 +82,26 @@ class Arm:
         n = lengths_arr.size
         require(n >= 3, f"a redundant planar arm needs at least 3 links, got {n}")
         require(bool(np.all(lengths_arr > 0)), f"link lengths must be positive, got {lengths_arr.tolist()}")
+        total = float(np.sum(lengths_arr))
+        low, high = REACH_RANGE
+        require(
+            low <= total <= high,
+            f"the arm's reach (sum of link lengths) is {total:g}, outside [{low:g}, {high:g}] where the solver's "
+            "absolute length tolerances hold: scale the lengths, R and C together (the optimum does not change)",
+        )
         masses_arr = np.ones(n) if masses is None else as_finite_vector(masses, "masses")
         require(masses_arr.size == n, f"{n} links need {n} masses, got {masses_arr.size}")
         require(bool(np.all(masses_arr > 0)), f"masses must be positive, got {masses_arr.tolist()}")
+        light, heavy = float(masses_arr.min()), float(masses_arr.max())
+        require(
+            MASS_RANGE[0] <= light and heavy <= MASS_RANGE[1],
+            f"masses must lie within [{MASS_RANGE[0]:g}, {MASS_RANGE[1]:g}] (scale them together: the optimum "
+            f"does not change), got {masses_arr.tolist()}",
+        )
+        require(
+            heavy <= MASS_RATIO * light,
+            f"the heaviest mass is {heavy / light:.3g} times the lightest, more than {MASS_RATIO:g}: got {masses_arr.tolist()}",
+        )
         lengths_arr.setflags(write=False)
         masses_arr.setflags(write=False)
         return cls(lengths=lengths_arr, masses=masses_arr)
@@ -145,8 +197,8 @@ class Arm:
         clockwise, so the elbow sits above the line to the tip), ``"down"`` θ_n > 0.
         """
         require(elbow in ("up", "down"), f"elbow must be 'up' or 'down', got {elbow!r}")
-        head_arr = as_finite_vector(head, "θ₁..θₙ₋₂", length=self.n - 2)
-        tx, ty = (float(v) for v in target)
+        head_arr = as_angles(head, "θ₁..θₙ₋₂", length=self.n - 2)
+        tx, ty = (float(v) for v in as_finite_vector(target, "target", length=2))
         l = self.lengths
         phi = 0.0
         x = y = 0.0
@@ -160,7 +212,7 @@ class Arm:
         cos_last = (d * d - a * a - b * b) / (2 * a * b)
         require(
             -1.0 <= cos_last <= 1.0,
-            f"with θ₁..θₙ₋₂ = {np.round(head_arr, 6).tolist()} the last two links cannot reach the start "
+            f"with θ₁..θₙ₋₂ = {_shown(head_arr)} the last two links cannot reach the start "
             f"point: it is {d:.6g} away from joint {self.n - 1}, outside [{abs(a - b):.6g}, {a + b:.6g}]",
         )
         last = math.acos(cos_last) * (-1.0 if elbow == "up" else 1.0)

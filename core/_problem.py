@@ -8,7 +8,7 @@ from typing import Literal, get_args
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._arm import Arm, as_finite_vector
+from ._arm import Arm, _shown, as_angles, as_finite_vector
 from ._errors import require
 from ._task import CircleTask
 
@@ -28,7 +28,7 @@ def start_configuration(arm: Arm, task: CircleTask, theta1: float | ArrayLike, *
     The paper's starts are ``theta1=π/4`` (solutions A, B) and ``theta1=-0.15π``
     (C, D), both with ``elbow="up"`` (θₙ < 0).
     """
-    return arm.two_link_ik(np.atleast_1d(np.asarray(theta1, dtype=float)), task.start_point, elbow=elbow)
+    return arm.two_link_ik(theta1, task.start_point, elbow=elbow)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -68,13 +68,13 @@ class Problem:
         rounded θ(t₀) as printed.)
         """
         require(cost in COSTS, f"cost must be one of {', '.join(COSTS)}, got {cost!r}")
-        theta0_arr = as_finite_vector(theta0, "θ(t₀)")
+        theta0_arr = as_angles(theta0, "θ(t₀)")
         require(theta0_arr.size == arm.n, f"θ(t₀) needs {arm.n} angles for a {arm.n}-link arm, got {theta0_arr.size}")
         task.check_workspace(arm)
         miss = float(np.linalg.norm(arm.tip(theta0_arr) - task.start_point))
         require(
             miss <= start_tolerance,
-            f"θ(t₀) = {np.round(theta0_arr, 6).tolist()} puts the tip {miss:.3g} away from the start point "
+            f"θ(t₀) = {_shown(theta0_arr)} puts the tip {miss:.3g} away from the start point "
             f"({task.start_point[0] + 0.0:g}, {task.start_point[1] + 0.0:g}); allowed is {start_tolerance:g}",
         )
         sv_min = arm.smallest_singular_value(theta0_arr)

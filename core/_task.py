@@ -14,6 +14,12 @@ from ._errors import require
 FloatArray = NDArray[np.float64]
 TWO_PI = 2.0 * math.pi
 
+RADIUS_FLOOR = 1e-3
+"""Smallest R relative to the arm's reach. θ̇ scales with R/reach and the periodicity
+error E roughly with its square, so a smaller circle closes to the search tolerance
+(E < 1e-8) at any μ: with the paper's arm, R = 1e-4 "converges" at μ₀ = 0 without a
+single update, while R = 1e-2 (R/reach = 1.3e-3) takes eight."""
+
 
 @dataclasses.dataclass(frozen=True)
 class CircleTask:
@@ -71,24 +77,44 @@ class CircleTask:
         r, c = self.radius, self.center
         if c == 0.0:
             return self.t0
+        # In units of max(R, |C|), so that neither tiny nor huge lengths under- or overflow.
+        k = max(r, abs(c))
+        r, c, d = r / k, c / k, d / k
         cos_a = (r * r + c * c - d * d) / (2.0 * r * c)
         return self.t0 + math.acos(min(1.0, max(-1.0, cos_a))) / TWO_PI
 
     def check_workspace(self, arm: Arm, *, margin: float = 1e-6) -> None:
-        """Raise unless the whole circle lies strictly inside the arm's annular workspace.
+        """Raise unless the circle fits the arm: R ≥ :data:`RADIUS_FLOOR` × reach, and the
+        whole circle lies inside the arm's annular workspace, ``margin`` away from its edges.
 
-        The message says at which t the circle first leaves it.
+        The message says at which t the circle first leaves the workspace.
         """
         inner, outer = arm.reach
+        circle = f"the circle (R={self.radius:g}, C={self.center:g})"
+        floor = RADIUS_FLOOR * outer
+        require(
+            self.radius >= floor,
+            f"the radius R={self.radius:g} is below {RADIUS_FLOOR:g} of the arm's reach {outer:g} (R ≥ {floor:g}): "
+            "so small a circle meets the closure tolerance at almost any μ",
+        )
         near, far = self.distance_range()
         require(
+            far < outer,
+            f"{circle} leaves the workspace of reach {outer:g}: |x(t)| reaches {outer:g} first at "
+            f"t = {self.first_time_at_distance(outer):.4f} (its farthest point is {far:g} from the base)",
+        )
+        require(
             far < outer - margin,
-            f"the circle (R={self.radius:g}, C={self.center:g}) leaves the workspace of reach {outer:g}: "
-            f"|x(t)| reaches {outer:g} first at t = {self.first_time_at_distance(outer):.4f} "
-            f"(its farthest point is {far:g} from the base)",
+            f"{circle} comes within {margin:g} of the edge of the workspace (reach {outer:g}): its farthest "
+            f"point, at t = {self.first_time_at_distance(far):.4f}, is {far:.9g} from the base",
+        )
+        require(
+            inner == 0.0 or near > inner,
+            f"{circle} enters the unreachable disc of radius {inner:g} around the base, "
+            f"first at t = {self.first_time_at_distance(inner):.4f}",
         )
         require(
             inner == 0.0 or near > inner + margin,
-            f"the circle (R={self.radius:g}, C={self.center:g}) enters the unreachable disc of radius "
-            f"{inner:g} around the base, first at t = {self.first_time_at_distance(inner):.4f}",
+            f"{circle} comes within {margin:g} of the unreachable disc of radius {inner:g} around the base: "
+            f"its nearest point, at t = {self.first_time_at_distance(near):.4f}, is {near:.9g} from the base",
         )
