@@ -34,7 +34,7 @@ ANGLE_LIMIT = 1e3
 of floats near 1e3 rad is ~1e-13 rad, well below the closure tolerance 1e-8."""
 
 
-def _shown(values: ArrayLike) -> list[float]:
+def rounded(values: ArrayLike) -> list[float]:
     """Values rounded to 6 decimals for a message (Python's round: no overflow warning)."""
     return [round(float(v), 6) for v in np.asarray(values, dtype=float).reshape(-1)]
 
@@ -212,7 +212,7 @@ class Arm:
         cos_last = (d * d - a * a - b * b) / (2 * a * b)
         require(
             -1.0 <= cos_last <= 1.0,
-            f"with θ₁..θₙ₋₂ = {_shown(head_arr)} the last two links cannot reach the start "
+            f"with θ₁..θₙ₋₂ = {rounded(head_arr)} the last two links cannot reach the start "
             f"point: it is {d:.6g} away from joint {self.n - 1}, outside [{abs(a - b):.6g}, {a + b:.6g}]",
         )
         last = math.acos(cos_last) * (-1.0 if elbow == "up" else 1.0)

@@ -8,7 +8,7 @@ from typing import Literal, get_args
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._arm import Arm, _shown, as_angles, as_finite_vector
+from ._arm import Arm, rounded, as_angles, as_finite_vector
 from ._errors import require
 from ._task import CircleTask
 
@@ -74,7 +74,7 @@ class Problem:
         miss = float(np.linalg.norm(arm.tip(theta0_arr) - task.start_point))
         require(
             miss <= start_tolerance,
-            f"θ(t₀) = {_shown(theta0_arr)} puts the tip {miss:.3g} away from the start point "
+            f"θ(t₀) = {rounded(theta0_arr)} puts the tip {miss:.3g} away from the start point "
             f"({task.start_point[0] + 0.0:g}, {task.start_point[1] + 0.0:g}); allowed is {start_tolerance:g}",
         )
         sv_min = arm.smallest_singular_value(theta0_arr)
