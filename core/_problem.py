@@ -8,7 +8,7 @@ from typing import Literal, get_args
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._arm import Arm, rounded, as_angles, as_finite_vector
+from ._arm import Arm, as_angles, as_finite_vector, rounded
 from ._errors import require
 from ._task import CircleTask
 
