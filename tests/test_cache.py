@@ -9,6 +9,8 @@ run must load the rebuilt entry from disk with no note.
 
 from __future__ import annotations
 
+import hashlib
+import io
 import json
 import os
 import pickle
@@ -104,8 +106,6 @@ def _data(folder: Path) -> list[Path]:
 
 def _checked(payload: bytes) -> bytes:
     """A data file in core/_cache's format whose digest matches ``payload``."""
-    import hashlib
-
     return _cache._MAGIC + hashlib.sha256(payload).digest() + payload
 
 
@@ -121,8 +121,6 @@ def _flip_middle(raw: bytes) -> bytes:
 
 
 def _foreign_version_index(raw: bytes) -> bytes:
-    import io
-
     f = io.BytesIO(raw)
     pickle.load(f)  # numba's version header
     return pickle.dumps("0.1.0", protocol=-1) + f.read()
