@@ -9,6 +9,7 @@ This package never imports viser or plotly.
 """
 
 from ._arm import Arm
+from ._cache import cache_notes
 from ._catalog import Catalog, Trap, catalog
 from ._catalog import Solution as CatalogSolution
 from ._common import COST_UNITS, cost_unit, wrap_angle
@@ -58,6 +59,7 @@ __all__ = [
     "TrackEvent",
     "TrackPoint",
     "Trap",
+    "cache_notes",
     "catalog",
     "compare",
     "continue_class",
