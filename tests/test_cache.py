@@ -93,13 +93,19 @@ def cache_copy(tmp_path: Path, warm_kernel_cache: Path) -> tuple[Path, Path]:
     return root, folder
 
 
+def _entry() -> str:
+    """File-name stem of arm_terms' cache entry: numba names it by the function's first line, so
+    a working tree that has seen older versions of core/_kernel.py holds stale entries beside it."""
+    return f"_kernel.arm_terms-{_kernel.arm_terms.py_func.__code__.co_firstlineno}."
+
+
 def _index(folder: Path) -> Path:
-    (index,) = folder.glob("_kernel.arm_terms-*.nbi")
+    (index,) = folder.glob(f"{_entry()}*nbi")
     return index
 
 
 def _data(folder: Path) -> list[Path]:
-    files = sorted(folder.glob("_kernel.arm_terms-*.nbc"))
+    files = sorted(folder.glob(f"{_entry()}*nbc"))
     assert files
     return files
 
