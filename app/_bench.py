@@ -1,7 +1,7 @@
 """``redundancy-lab bench``: the compiled shooter against the naive baseline, in one run.
 
 The baseline is what one would write first: one ``solve_ivp`` (DOP853, rtol 1e-12)
-call per μ with ``np.linalg.pinv`` in the right-hand side (``core._reference``). Both
+call per μ with ``np.linalg.pinv`` in the right-hand side (``core.reference_shoot``). Both
 are timed here, now, on this machine, and reported as a ratio, so the number does
 not depend on how busy a shared machine happens to be.
 """
@@ -16,8 +16,17 @@ from typing import Any
 
 import numpy as np
 
-from redundancy_lab.core import PAPER, CircleTask, Problem, catalog, continue_class, shoot, start_configuration, sweep
-from redundancy_lab.core._reference import reference_shoot
+from redundancy_lab.core import (
+    PAPER,
+    CircleTask,
+    Problem,
+    catalog,
+    continue_class,
+    reference_shoot,
+    shoot,
+    start_configuration,
+    sweep,
+)
 
 _START_SNIPPET = (
     "import time, math; t = time.perf_counter()\n"

@@ -8,10 +8,11 @@ from typing import Any
 import numpy as np
 
 from redundancy_lab.core import METHODS, Problem, SearchResult, cost_unit, homotopy_class, search, sweep
-from redundancy_lab.core._errors import require
 
+from ._arguments import add_problem_arguments, count, number, numbers, problem_from_args
+from ._exit import EXIT_OK, EXIT_SEARCH_FAILED
+from ._limits import ITERATIONS, NAIVE_SAMPLES, SWEEP_SAMPLES
 from ._output import Progress, dump_json, key_values, table
-from .cli import add_problem_arguments, number, numbers, problem_from_args
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -25,7 +26,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--mu0", type=numbers, default=None, metavar="MU", help="initial μ₀ (default 0); for n > 3 links a comma list")
     p.add_argument("--sigma", type=number, default=0.5, help="step factor σ ∈ (0, 1) of eq. (22) (default 0.5)")
     p.add_argument("--tol", type=number, default=1e-8, help="stop when E = Σ|eᵢ| < tol (default 1e-8)")
-    p.add_argument("--max-iter", type=int, default=200, help="largest number of iterations (default 200)")
+    p.add_argument(
+        "--max-iter",
+        type=count(ITERATIONS),
+        default=200,
+        help=f"largest number of iterations, ≤ {ITERATIONS.high:g} (default 200)",
+    )
     p.add_argument("--method", choices=METHODS, default="paper", help="paper (eqs. 21–22, default) or newton (Gauss–Newton)")
     p.set_defaults(handler=run_solve)
 
@@ -33,7 +39,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         "sweep", help="E(μ) and r(μ) over [−M_m, M_m] (Fig. 2)", description="Shoot N equally spaced μ and report E(μ) and r(μ)."
     )
     add_problem_arguments(p)
-    p.add_argument("--samples", type=int, default=401, help="number of μ samples N (default 401)")
+    p.add_argument(
+        "--samples",
+        type=count(SWEEP_SAMPLES),
+        default=401,
+        help=f"number of μ samples N, {SWEEP_SAMPLES.low:g} to {SWEEP_SAMPLES.high:g} (default 401)",
+    )
     p.add_argument("--mu-min", type=number, default=None, help="left end of the range (default −M_m)")
     p.add_argument("--mu-max", type=number, default=None, help="right end of the range (default +M_m)")
     p.set_defaults(handler=run_sweep)
@@ -51,8 +62,18 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="speed of the compiled shooter against the naive baseline",
         description="Time a 2001-sample sweep of Task 1 against one solve_ivp call per μ with np.linalg.pinv.",
     )
-    p.add_argument("--samples", type=int, default=2001, help="samples of the timed sweep (default 2001)")
-    p.add_argument("--naive-samples", type=int, default=6, help="μ values timed with the naive baseline (default 6)")
+    p.add_argument(
+        "--samples",
+        type=count(SWEEP_SAMPLES),
+        default=2001,
+        help=f"samples of the timed sweep, {SWEEP_SAMPLES.low:g} to {SWEEP_SAMPLES.high:g} (default 2001)",
+    )
+    p.add_argument(
+        "--naive-samples",
+        type=count(NAIVE_SAMPLES),
+        default=6,
+        help=f"μ values timed with the naive baseline, {NAIVE_SAMPLES.low:g} to {NAIVE_SAMPLES.high:g} (default 6)",
+    )
     p.add_argument("--json", action="store_true", help="machine-readable output on stdout")
     p.set_defaults(handler=run_bench)
 
@@ -96,9 +117,10 @@ def run_solve(args: argparse.Namespace) -> int:
     mu0 = mu_start(problem, args.mu0)
     result = search(problem, mu0, sigma=args.sigma, tol=args.tol, max_iter=args.max_iter, method=args.method)
     record = solve_record(problem, result)
+    status = EXIT_OK if result.converged else EXIT_SEARCH_FAILED
     if args.json:
         dump_json(record)
-        return 0
+        return status
     print(problem.describe())
     print(
         key_values(
@@ -122,12 +144,11 @@ def run_solve(args: argparse.Namespace) -> int:
             ]
         )
     )
-    return 0 if result.converged else 1
+    return status
 
 
 def run_sweep(args: argparse.Namespace) -> int:
     """``redundancy-lab sweep``."""
-    require(args.samples >= 2, f"a sweep needs at least 2 samples, got {args.samples}")
     problem = problem_from_args(args)
     with Progress("sweep", enabled=not args.json) as bar:
         result = sweep(problem, samples=args.samples, mu_min=args.mu_min, mu_max=args.mu_max, progress=bar)

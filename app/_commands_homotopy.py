@@ -7,16 +7,30 @@ from typing import Any
 
 import numpy as np
 
-from redundancy_lab.core import Problem, RedundancyError, cost_unit, start_configuration
-from redundancy_lab.core._arm import as_finite_vector
-from redundancy_lab.core._catalog import DEFAULT_SAMPLES, ROOT_TOLERANCE, Catalog, catalog
-from redundancy_lab.core._continuation import CORRECTOR_TOLERANCE, Continuation, Lift, LiftEnd, continue_class, lift
-from redundancy_lab.core._errors import require
-from redundancy_lab.core._fiber import fiber_coordinate
-from redundancy_lab.core._search import METHODS
+from redundancy_lab.core import (
+    CATALOG_SAMPLES,
+    CORRECTOR_TOLERANCE,
+    METHODS,
+    ROOT_TOLERANCE,
+    Catalog,
+    Continuation,
+    Lift,
+    LiftEnd,
+    Problem,
+    RedundancyError,
+    catalog,
+    continue_class,
+    cost_unit,
+    fiber_coordinate,
+    lift,
+    start_configuration,
+)
 
+from ._arguments import add_problem_arguments, bounded, check, count, integer, number, numbers, problem_from_args, project_start
+from ._exit import EXIT_OK, EXIT_SEARCH_FAILED
+from ._limits import CATALOG_SAMPLES as CATALOG_SAMPLES_LIMIT
+from ._limits import CONTINUATION_POINTS, CONTINUATION_STEPS, CONTINUATION_TURNS, ITERATIONS, LIFT_STEPS
 from ._output import Progress, dump_json, key_values, table
-from .cli import add_problem_arguments, number, numbers, problem_from_args
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -33,9 +47,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--mu-max", type=number, default=None, help="right end of the range (default +M_m)")
     p.add_argument(
         "--samples",
-        type=int,
-        default=DEFAULT_SAMPLES,
-        help=f"initial μ samples, bisected where needed (default {DEFAULT_SAMPLES})",
+        type=count(CATALOG_SAMPLES_LIMIT),
+        default=CATALOG_SAMPLES,
+        help=f"initial μ samples, bisected where needed, {CATALOG_SAMPLES_LIMIT.low:g} to {CATALOG_SAMPLES_LIMIT.high:g} "
+        f"(default {CATALOG_SAMPLES})",
     )
     p.add_argument("--tol", type=number, default=ROOT_TOLERANCE, help=f"E every solution reaches (default {ROOT_TOLERANCE:g})")
     p.set_defaults(handler=run_catalog)
@@ -54,8 +69,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--method", choices=METHODS, default="paper", help="paper (eqs. 21–22, default) or newton")
     p.add_argument("--sigma", type=number, default=0.5, help="step factor σ of eq. (22) (default 0.5)")
     p.add_argument("--tol", type=number, default=1e-10, help="stop when E < tol (default 1e-10)")
-    p.add_argument("--max-iter", type=int, default=400, help="largest number of iterations (default 400)")
-    p.add_argument("--steps", type=int, default=24, help="continuation steps from source to target (default 24; 0 skips)")
+    p.add_argument(
+        "--max-iter",
+        type=count(ITERATIONS),
+        default=400,
+        help=f"largest number of iterations, ≤ {ITERATIONS.high:g} (default 400)",
+    )
+    p.add_argument(
+        "--steps",
+        type=count(LIFT_STEPS),
+        default=24,
+        help=f"continuation steps from source to target, ≤ {LIFT_STEPS.high:g} (default 24; 0 skips)",
+    )
     p.set_defaults(handler=run_lift)
 
     p = sub.add_parser(
@@ -67,11 +92,22 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_problem_arguments(p)
     seed = p.add_mutually_exclusive_group()
     seed.add_argument(
-        "--class", dest="klass", type=int, default=None, metavar="K", help="follow the cheapest solution of class K"
+        "--class", dest="klass", type=integer, default=None, metavar="K", help="follow the cheapest solution of class K"
     )
     seed.add_argument("--mu0", type=number, default=None, metavar="X", help="follow the solution Gauss–Newton finds from μ₀")
-    p.add_argument("--steps", type=int, default=72, help="steps per turn round the fiber (default 72)")
-    p.add_argument("--turns", type=number, default=1.0, help="how far round the fiber (default 1; negative: decreasing s)")
+    p.add_argument(
+        "--steps",
+        type=count(CONTINUATION_STEPS),
+        default=72,
+        help=f"steps per turn round the fiber, ≤ {CONTINUATION_STEPS.high:g} (default 72)",
+    )
+    p.add_argument(
+        "--turns",
+        type=bounded(CONTINUATION_TURNS),
+        default=1.0,
+        help=f"how far round the fiber, {CONTINUATION_TURNS.low:g} to {CONTINUATION_TURNS.high:g} "
+        f"(default 1; negative: decreasing s; steps × |turns| ≤ {CONTINUATION_POINTS.high:g})",
+    )
     p.add_argument(
         "--tol", type=number, default=CORRECTOR_TOLERANCE, help=f"E every point reaches (default {CORRECTOR_TOLERANCE:g})"
     )
@@ -118,13 +154,13 @@ def catalog_record(problem: Problem, result: Catalog) -> dict[str, Any]:
 
 def run_catalog(args: argparse.Namespace) -> int:
     """``redundancy-lab catalog``."""
-    require(args.samples >= 3, f"the catalog needs at least 3 samples, got {args.samples}")
     problem = problem_from_args(args)
     with Progress("catalog", enabled=not args.json) as bar:
         result = catalog(problem, mu_min=args.mu_min, mu_max=args.mu_max, samples=args.samples, tol=args.tol, progress=bar)
+    status = EXIT_OK if result.solutions else EXIT_SEARCH_FAILED
     if args.json:
         dump_json(catalog_record(problem, result))
-        return 0
+        return status
     print(problem.describe())
     print(f"periodic solutions with μ in [{result.mu_range[0]:.6g}, {result.mu_range[1]:.6g}]:")
     print(
@@ -156,15 +192,16 @@ def run_catalog(args: argparse.Namespace) -> int:
     for w in result.warnings:
         print(f"warning: {w}")
     print(f"\n{len(result.solutions)} solutions, {len(result.traps)} traps; {result.shots} shots in {result.elapsed_s:.3f} s")
-    return 0
+    return status
 
 
 def _target(args: argparse.Namespace, problem: Problem) -> np.ndarray:
     if (args.to_theta0 is None) == (args.to_theta1 is None):
         raise RedundancyError("give the target start with exactly one of --to-theta0 or --to-theta1")
     if args.to_theta0 is not None:
-        return as_finite_vector(args.to_theta0, "target θ(t₀)", length=problem.arm.n)
-    head = as_finite_vector(args.to_theta1, "target θ₁", length=problem.arm.n - 2)
+        return project_start(problem.arm, problem.task, args.to_theta0, name="target θ(t₀)")
+    head = np.asarray(args.to_theta1, dtype=float)
+    check(head.size == problem.arm.n - 2, f"target θ₁ needs {problem.arm.n - 2} values, got {head.size}")
     return start_configuration(problem.arm, problem.task, head, elbow=args.elbow)
 
 
@@ -207,7 +244,6 @@ def lift_record(result: Lift) -> dict[str, Any]:
 
 def run_lift(args: argparse.Namespace) -> int:
     """``redundancy-lab lift``."""
-    require(args.steps >= 0, f"--steps must be ≥ 0, got {args.steps}")
     problem = problem_from_args(args)
     target = _target(args, problem)
     result = lift(
@@ -256,7 +292,8 @@ def run_lift(args: argparse.Namespace) -> int:
             if end.homotopy_class.reason:
                 pairs.append(("no class", end.homotopy_class.reason))
         print(key_values(pairs))
-    return 0 if result.source.status == "converged" and result.target.status == "converged" else 1
+    converged = result.source.status == "converged" and result.target.status == "converged"
+    return EXIT_OK if converged else EXIT_SEARCH_FAILED
 
 
 def continue_record(problem: Problem, result: Continuation) -> dict[str, Any]:
@@ -294,7 +331,8 @@ def continue_record(problem: Problem, result: Continuation) -> dict[str, Any]:
 
 def run_continue(args: argparse.Namespace) -> int:
     """``redundancy-lab continue``."""
-    require(args.steps >= 1, f"--steps must be ≥ 1, got {args.steps}")
+    points = CONTINUATION_POINTS.problem(round(args.steps * abs(args.turns)))
+    check(points is None, f"--steps × |--turns| (the points computed) {points}")
     problem = problem_from_args(args)
     if args.klass is None and args.mu0 is None:
         raise RedundancyError("give the solution to follow with --class K or --mu0 X")
@@ -304,7 +342,7 @@ def run_continue(args: argparse.Namespace) -> int:
         )
     if args.json:
         dump_json(continue_record(problem, result))
-        return 0 if result.complete else 1
+        return EXIT_OK if result.complete else EXIT_SEARCH_FAILED
     print(problem.describe())
     stride = max(1, len(result.points) // 36)
     shown = list(range(0, len(result.points), stride))
@@ -330,4 +368,4 @@ def run_continue(args: argparse.Namespace) -> int:
         pairs.append(("stopped", result.failure))
     print()
     print(key_values(pairs, digits=6))
-    return 0 if result.complete else 1
+    return EXIT_OK if result.complete else EXIT_SEARCH_FAILED

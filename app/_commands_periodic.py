@@ -7,12 +7,20 @@ from typing import Any
 
 import numpy as np
 
-from redundancy_lab.core._errors import require
-from redundancy_lab.core._local import GRADIENTS, LocalVersusGlobal, compare
-from redundancy_lab.core._optimum import SCAN_STEPS, FiberPoint, PeriodicOptimum, optimize_start, wrap_s
+from redundancy_lab.core import (
+    GRADIENTS,
+    SCAN_STEPS,
+    FiberPoint,
+    LocalVersusGlobal,
+    PeriodicOptimum,
+    compare,
+    optimize_start,
+    wrap_angle,
+)
 
+from ._arguments import add_problem_arguments, bounded, count, integer, numbers, problem_from_args
+from ._limits import CYCLES, GAIN, OPTIMUM_STEPS
 from ._output import Progress, dump_json, key_values, table
-from .cli import add_problem_arguments, number, numbers, problem_from_args
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -25,7 +33,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         "(Euler–Lagrange, periodic) solution from the same θ(t₀).",
     )
     add_problem_arguments(p)
-    p.add_argument("--cycles", type=int, default=10, metavar="K", help="number of cycles K (default 10)")
+    p.add_argument(
+        "--cycles",
+        type=count(CYCLES),
+        default=10,
+        metavar="K",
+        help=f"number of cycles K, {CYCLES.low:g} to {CYCLES.high:g} (default 10)",
+    )
     p.add_argument(
         "--gradient",
         choices=GRADIENTS,
@@ -33,7 +47,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="criterion H: none (y = 0, pseudoinverse), manipulability (raise √det JJᵀ) "
         "or home (H = ½‖θ − θ_home‖²) (default none)",
     )
-    p.add_argument("--gain", type=number, default=1.0, metavar="ALPHA", help="gain α ≥ 0 of eq. (18) (default 1)")
+    p.add_argument(
+        "--gain",
+        type=bounded(GAIN),
+        default=1.0,
+        metavar="ALPHA",
+        help=f"gain α of eq. (18), {GAIN.low:g} to {GAIN.high:g} (default 1)",
+    )
     p.add_argument("--home", type=numbers, default=None, metavar="A,B,C", help="θ_home of --gradient home (default θ(t₀))")
     p.add_argument("--mu0", type=numbers, default=None, metavar="MU", help="μ₀ of the global solution's search (default 0)")
     p.set_defaults(handler=run_local)
@@ -46,13 +66,15 @@ def register(sub: argparse._SubParsersAction) -> None:
         "and that the solution repeats over 5 periods. The given θ(t₀) is where the continuation starts.",
     )
     add_problem_arguments(p)
-    p.add_argument("--class", dest="klass", type=int, default=0, metavar="K", help="homotopy class K (winding number, default 0)")
+    p.add_argument(
+        "--class", dest="klass", type=integer, default=0, metavar="K", help="homotopy class K (winding number, default 0)"
+    )
     p.add_argument(
         "--steps",
-        type=int,
+        type=count(OPTIMUM_STEPS),
         default=SCAN_STEPS,
         metavar="N",
-        help=f"continuation steps once around the fiber (default {SCAN_STEPS})",
+        help=f"continuation steps once around the fiber, {OPTIMUM_STEPS.low:g} to {OPTIMUM_STEPS.high:g} (default {SCAN_STEPS})",
     )
     p.set_defaults(handler=run_optimize_start)
 
@@ -100,7 +122,6 @@ def local_record(comparison: LocalVersusGlobal, cost: str) -> dict[str, Any]:
 
 def run_local(args: argparse.Namespace) -> int:
     """``redundancy-lab local``."""
-    require(args.cycles >= 1, f"--cycles must be at least 1, got {args.cycles}")
     problem = problem_from_args(args)
     mu0 = np.zeros(problem.n_mu) if args.mu0 is None else problem.mu_vector(args.mu0)
     with Progress("local", enabled=not args.json) as bar:
@@ -182,7 +203,7 @@ def optimum_record(result: PeriodicOptimum, cost: str) -> dict[str, Any]:
             {**_point_record(m.point), "s_from_mismatch": m.s_from_mismatch, "curvature": m.curvature} for m in result.minima
         ],
         "scan": {
-            "s": [wrap_s(p.s) for p in scan.points],
+            "s": [-float(wrap_angle(-p.s)) for p in scan.points],  # into (−π, π]
             "r": [p.r for p in scan.points],
             "mu_f": [p.mu_f for p in scan.points],
             "velocity_mismatch": [p.velocity_mismatch for p in scan.points],
@@ -200,7 +221,6 @@ def optimum_record(result: PeriodicOptimum, cost: str) -> dict[str, Any]:
 
 def run_optimize_start(args: argparse.Namespace) -> int:
     """``redundancy-lab optimize-start``."""
-    require(args.steps >= 8, f"--steps must be at least 8, got {args.steps}")
     problem = problem_from_args(args)
     with Progress("optimize-start", enabled=not args.json) as bar:
         result = optimize_start(problem, args.klass, steps=args.steps, progress=bar)

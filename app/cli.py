@@ -1,98 +1,85 @@
 """The ``redundancy-lab`` command line.
 
 ``redundancy-lab`` alone starts the dashboard; subcommands run the solver. Every
-solver command takes the same task and start flags and ``--json``. Bad input is
-reported in a line or two on stderr with exit status 2 (no traceback).
+solver command takes the same task and start flags and ``--json``.
+
+Exit statuses (the table in :mod:`._exit`): 0 done; 1 the command ran but its search
+failed or found no solution (``--json`` still prints the result); 2 bad input, said in
+one line on stderr (no traceback): unreadable numbers, counts outside their bound in
+:mod:`._limits`, an unreachable task, a start off the start fiber, a busy port;
+3 internal error (a bug, one line; ``REDUNDANCY_LAB_TRACEBACK=1`` shows the traceback);
+130 interrupted by Ctrl-C, also during the first imports; 141 stdout closed by its reader.
+
+Imports. This module imports only the standard library at load time; numpy, numba
+and the solver are imported inside :func:`main`, so a Ctrl-C while they load (the
+first ~0.3 s, or the first compilation) is an exit 130 with one line, not a traceback.
+Dependencies run one way: ``cli`` → ``_commands_*`` → ``_arguments`` → ``core``.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import sys
 from collections.abc import Callable, Sequence
+from typing import NoReturn
 
-import numpy as np
-
-from redundancy_lab.core import PAPER, Arm, CircleTask, Problem, RedundancyError, start_configuration
-from redundancy_lab.core._arm import as_finite_vector
-
-EXIT_BAD_INPUT = 2
+from ._exit import EPILOG, EXIT_BAD_INPUT, EXIT_BROKEN_PIPE, EXIT_INTERNAL, EXIT_INTERRUPTED
 
 Handler = Callable[[argparse.Namespace], int]
 
+TRACEBACK_VARIABLE = "REDUNDANCY_LAB_TRACEBACK"
+"""Environment variable: set to 1 to see the traceback of an internal error."""
+
 _NUMBER_LIST = re.compile(r"^-[\d.]*\d[\d.eE+\-]*(,[+\-]?[\d.eE+\-]*)*$|^-(nan|inf)", re.IGNORECASE)
+_BOUND_MESSAGE = re.compile(r"^argument ([^:]+): (must |the number )")
 
 
-def numbers(text: str) -> list[float]:
-    """Parse '1,2.5,-3' into floats (argparse type)."""
-    try:
-        values = [float(v) for v in text.split(",") if v.strip() != ""]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"cannot read {text!r} as comma-separated numbers") from None
-    if not values:
-        raise argparse.ArgumentTypeError("expected at least one number")
-    return values
+def one_line(text: str) -> str:
+    """``text`` on one line: line breaks shown as ``\\n`` (a message never spans lines)."""
+    return text.replace("\r", "\\r").replace("\n", "\\n")
 
 
-def number(text: str) -> float:
-    """Parse one float (argparse type); NaN/inf are rejected later with a clear message."""
-    try:
-        return float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"cannot read {text!r} as a number") from None
+def say(message: str) -> None:
+    """``redundancy-lab: message`` on stderr, on one line."""
+    print(f"redundancy-lab: {one_line(message)}", file=sys.stderr)
 
 
-def add_problem_arguments(parser: argparse.ArgumentParser) -> None:
-    """The task, arm, cost and start flags every solver command shares."""
-    g = parser.add_argument_group("task and arm (defaults: the paper's Task 1)")
-    g.add_argument(
-        "--links", type=numbers, default=list(PAPER.lengths), metavar="L1,L2,...", help="link lengths (default 3,2.5,2)"
-    )
-    g.add_argument(
-        "--masses", type=numbers, default=None, metavar="M1,M2,...", help="point masses at the link ends (default 1 each)"
-    )
-    g.add_argument("--radius", type=number, default=1.0, metavar="R", help="circle radius R (default 1)")
-    g.add_argument("--center", type=number, default=6.0, metavar="C", help="circle centre (C, 0) (default 6)")
-    g.add_argument("--cost", choices=("velocity", "kinetic"), default="velocity", help="p = ½‖θ̇‖² or ½θ̇ᵀMθ̇ (default velocity)")
-    s = parser.add_argument_group("start configuration θ(t₀) (default: θ₁ = π/4, elbow up: solutions A/B)")
-    s.add_argument("--theta0", type=numbers, default=None, metavar="A,B,C", help="explicit θ(t₀) in radians")
-    s.add_argument("--theta1", type=numbers, default=None, metavar="X", help="θ₁ (θ₁..θₙ₋₂ for n > 3); the last two joints by IK")
-    s.add_argument("--elbow", choices=("up", "down"), default="up", help="branch of the IK: up = θₙ < 0 (default, the paper's)")
-    parser.add_argument("--json", action="store_true", help="machine-readable output on stdout")
+class Parser(argparse.ArgumentParser):
+    """An argparse parser whose errors are one line (no usage block) and exit status 2."""
 
-
-def problem_from_args(args: argparse.Namespace) -> Problem:
-    """Build and validate the :class:`core.Problem` the flags describe."""
-    arm = Arm.create(args.links, args.masses)
-    task = CircleTask.create(args.radius, args.center)
-    if args.theta0 is not None and args.theta1 is not None:
-        raise RedundancyError("give either --theta0 or --theta1, not both")
-    if args.theta0 is not None:
-        theta0 = as_finite_vector(args.theta0, "θ(t₀)")
-    else:
-        if args.theta1 is None and arm.n != 3:
-            raise RedundancyError(f"for {arm.n} links give --theta0 or --theta1 with {arm.n - 2} values")
-        head = [PAPER.theta1_ab] if args.theta1 is None else args.theta1
-        task.check_workspace(arm)  # before the IK, so an unreachable circle is what gets reported
-        theta0 = start_configuration(arm, task, np.asarray(head), elbow=args.elbow)
-    return Problem.create(arm, task, theta0, cost=args.cost)
+    def error(self, message: str) -> NoReturn:
+        """Print ``prog: error: message`` on one line and exit 2."""
+        message = _BOUND_MESSAGE.sub(r"\1 \2", one_line(message))  # "--samples must be between …"
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The full parser: dashboard flags plus one subparser per command."""
     from . import _commands_core, _commands_homotopy, _commands_periodic
+    from ._arguments import count
+    from ._limits import PORT
 
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="redundancy-lab",
         description="Globally optimal redundancy resolution of a planar arm on a cyclic circle task. "
         "Without a command, starts the dashboard.",
+        epilog=EPILOG,
     )
     parser.add_argument("--host", default="127.0.0.1", help="dashboard host (default 127.0.0.1; 0.0.0.0 shares it)")
-    parser.add_argument("--port", type=int, default=8080, help="dashboard port (default 8080; 0 picks a free one)")
+    parser.add_argument(
+        "--port",
+        type=count(PORT),
+        default=8080,
+        help=f"dashboard port, {int(PORT.low)} to {int(PORT.high)} (default 8080; 0 picks a free one)",
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for module in (_commands_core, _commands_homotopy, _commands_periodic):
         module.register(sub)
+    for choice in sub.choices.values():
+        if choice.epilog is None:
+            choice.epilog = EPILOG
     return parser
 
 
@@ -124,10 +111,23 @@ def _merge_negative_values(argv: Sequence[str], parser: argparse.ArgumentParser)
     return out
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``redundancy-lab`` console script."""
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null so the interpreter's last flush does not fail again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # stdout is not a real file (tests, embedding)
+        pass
+
+
+def _run(argv: Sequence[str] | None) -> int:
+    from redundancy_lab.core import RedundancyError  # numpy, numba: inside main's Ctrl-C handling
+
     parser = build_parser()
-    args = parser.parse_args(_merge_negative_values(sys.argv[1:] if argv is None else argv, parser))
+    try:
+        args = parser.parse_args(_merge_negative_values(sys.argv[1:] if argv is None else argv, parser))
+    except SystemExit as exc:  # --help (0) or a parse error (2, already printed)
+        return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
     try:
         if args.command is None:
             from .dashboard import serve
@@ -136,14 +136,25 @@ def main(argv: Sequence[str] | None = None) -> int:
         handler: Handler = args.handler
         return handler(args)
     except RedundancyError as exc:
-        print(f"redundancy-lab: error: {exc}", file=sys.stderr)
+        say(f"error: {exc}")
         return EXIT_BAD_INPUT
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``redundancy-lab`` console script; returns the exit status (see :mod:`._exit`)."""
+    try:
+        return _run(argv)
     except KeyboardInterrupt:
-        print("redundancy-lab: interrupted", file=sys.stderr)
-        return 130
+        say("interrupted")
+        return EXIT_INTERRUPTED
     except BrokenPipeError:  # e.g. `redundancy-lab sweep --json | head`
-        sys.stderr.close()
-        return 0
+        _silence_stdout()
+        return EXIT_BROKEN_PIPE
+    except Exception as exc:  # a bug: one line, not a traceback (unless asked for)
+        if os.environ.get(TRACEBACK_VARIABLE, "") not in ("", "0"):
+            raise
+        say(f"internal error: {type(exc).__name__}: {exc} (a bug; {TRACEBACK_VARIABLE}=1 shows the traceback)")
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":

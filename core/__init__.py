@@ -9,26 +9,33 @@ This package never imports viser or plotly.
 """
 
 from ._arm import Arm
-from ._catalog import Catalog, Trap, catalog
+from ._catalog import DEFAULT_SAMPLES as CATALOG_SAMPLES
+from ._catalog import ROOT_TOLERANCE, Catalog, Trap, catalog
 from ._catalog import Solution as CatalogSolution
 from ._common import COST_UNITS, cost_unit, wrap_angle
-from ._continuation import Continuation, ContinuationPoint, Lift, continue_class, lift
+from ._continuation import CORRECTOR_TOLERANCE, Continuation, ContinuationPoint, Lift, LiftEnd, continue_class, lift
 from ._errors import RedundancyError
 from ._fiber import FiberCurve, fiber_coordinate, fiber_curve, fiber_points, start_on_fiber
 from ._homotopy import HomotopyClass, homotopy_class
-from ._local import LocalRun, LocalVersusGlobal, compare, local_scheme
-from ._optimum import PeriodicOptimum, optimize_start
+from ._local import GRADIENTS, LocalRun, LocalVersusGlobal, compare, local_scheme
+from ._optimum import SCAN_STEPS, FiberPoint, PeriodicOptimum, optimize_start
 from ._paper import PAPER, PaperExample
 from ._problem import COSTS, Cost, Problem, start_configuration
+from ._reference import reference_shoot
 from ._search import METHODS, SearchResult, SearchStep, search
 from ._shoot import Cancelled, Shot, Shots, Sweep, cost_along, shoot, shoot_many, sweep, trajectory
 from ._task import CircleTask
 
 __all__ = [
+    "CATALOG_SAMPLES",
+    "CORRECTOR_TOLERANCE",
     "COSTS",
     "COST_UNITS",
+    "GRADIENTS",
     "METHODS",
     "PAPER",
+    "ROOT_TOLERANCE",
+    "SCAN_STEPS",
     "Arm",
     "Cancelled",
     "Catalog",
@@ -38,8 +45,10 @@ __all__ = [
     "ContinuationPoint",
     "Cost",
     "FiberCurve",
+    "FiberPoint",
     "HomotopyClass",
     "Lift",
+    "LiftEnd",
     "LocalRun",
     "LocalVersusGlobal",
     "PaperExample",
@@ -64,6 +73,7 @@ __all__ = [
     "lift",
     "local_scheme",
     "optimize_start",
+    "reference_shoot",
     "search",
     "shoot",
     "shoot_many",

@@ -84,14 +84,14 @@ def test_kinetic_cost_solve(capsys) -> None:
     ("argv", "message"),
     [
         (["solve", "--radius", "3"], "leaves the workspace"),
-        (["solve", "--theta0", "-0.47124,1.7875,-1.8734"], "away from the start point"),
+        (["solve", "--theta0", "-0.3,1.79,-1.87"], "away from the start point"),
         (["solve", "--sigma", "1.5"], "σ must lie in (0, 1)"),
         (["solve", "--links", "3,2.5"], "at least 3 links"),
         (["solve", "--links", "3,-2.5,2"], "positive"),
         (["solve", "--masses", "1,0,1"], "positive"),
         (["solve", "--radius", "-1"], "positive"),
         (["solve", "--mu0", "nan"], "finite"),
-        (["sweep", "--samples", "1"], "at least 2 samples"),
+        (["sweep", "--samples", "1"], "--samples must be between 2 and 20001, got 1"),
         (["solve", "--theta1", "3.14159"], "cannot reach"),
     ],
 )

@@ -85,7 +85,7 @@ def test_continue_table_kinetic(capsys: pytest.CaptureFixture[str]) -> None:
         (["lift", "--mu0", "0", "--to-theta0", "0.1,0.2,0.3"], "start point"),
         (["continue"], "--class K or --mu0"),
         (["continue", "--class", "9", "--steps", "2"], "class 9"),
-        (["catalog", "--samples", "2"], "at least 3 samples"),
+        (["catalog", "--samples", "2"], "--samples must be between 3 and 20001, got 2"),
         (["catalog", "--mu-min", "5", "--mu-max", "1"], "mu_min < mu_max"),
         (["catalog", "--center", "4", "--radius", "0.8", "--theta1", "0.3"], "folded bound"),
     ],
@@ -93,10 +93,9 @@ def test_continue_table_kinetic(capsys: pytest.CaptureFixture[str]) -> None:
 def test_bad_input_exits_2(capsys: pytest.CaptureFixture[str], argv: list[str], message: str) -> None:
     assert main(argv) == 2
     err = capsys.readouterr().err
-    assert err.startswith("redundancy-lab: error:") and message in err
+    assert err.startswith("redundancy-lab") and "error: " in err and message in err
+    assert len(err.strip().splitlines()) == 1
 
 
 def test_class_and_mu0_are_exclusive() -> None:
-    with pytest.raises(SystemExit) as info:
-        main(["continue", "--class", "0", "--mu0", "0"])
-    assert info.value.code == 2
+    assert main(["continue", "--class", "0", "--mu0", "0"]) == 2

@@ -81,11 +81,11 @@ def test_optimize_start_kinetic_human_output(capsys) -> None:
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["local", "--cycles", "0"], "--cycles must be at least 1"),
+        (["local", "--cycles", "0"], "--cycles must be between 1 and 1000, got 0"),
         (["local", "--home", "1,2,3"], "only used by the home criterion"),
         (["local", "--gradient", "home", "--home", "1,2"], "needs 3 values"),
         (["local", "--gradient", "manipulability", "--gain", "-1"], "gain"),
-        (["optimize-start", "--steps", "3"], "--steps must be at least 8"),
+        (["optimize-start", "--steps", "3"], "--steps must be between 8 and 4096, got 3"),
         (["optimize-start", "--class", "9"], "no periodic solution of class 9"),
         (["optimize-start", "--radius", "5"], "leaves the workspace"),
     ],

@@ -63,7 +63,7 @@ class Dashboard:
     def url(self) -> str:
         """The address to open in a browser."""
         host = "localhost" if self.host in ("0.0.0.0", "::") else self.host
-        return f"http://{host}:{self.port}/"
+        return f"http://[{host}]:{self.port}/" if ":" in host else f"http://{host}:{self.port}/"  # IPv6 in brackets
 
     def _connect(self, client: viser.ClientHandle) -> None:
         session = Session(client)

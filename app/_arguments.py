@@ -1,0 +1,241 @@
+"""The flags every solver command shares, the argparse types, and the problem they describe.
+
+The command modules (``_commands_*``) import from here; :mod:`.cli` imports them, so the
+dependency runs one way: ``cli`` → ``_commands_*`` → ``_arguments`` → :mod:`redundancy_lab.core`.
+
+Numbers are checked as they are read: a value that is not a finite number, or a count
+outside its bound in :mod:`._limits`, is refused by argparse with a one-line message
+that quotes the bound (exit status 2).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from redundancy_lab.core import PAPER, Arm, CircleTask, Problem, RedundancyError, start_configuration
+
+from ._limits import LINKS, START_ROUNDING, Limit
+
+FloatArray = NDArray[np.float64]
+
+SHOWN_TEXT = 40
+"""Characters of an unreadable value quoted in a message (longer ones are cut)."""
+ON_START_POINT = 1e-12
+"""Relative tip miss (times l₁ + … + lₙ) below which a typed θ(t₀) is used unchanged."""
+PROJECTION_NOTE = 1e-7
+"""Joint-space distance (rad) a projected θ(t₀) must move before the CLI says so."""
+PROJECTION_ITERATIONS = 20
+"""Largest number of minimum-norm Newton steps of the projection onto the start fiber."""
+
+
+def check(condition: bool, message: str) -> None:
+    """Refuse bad input: raise :class:`RedundancyError` (exit 2 in the CLI) unless ``condition``."""
+    if not condition:
+        raise RedundancyError(message)
+
+
+def note(message: str) -> None:
+    """A one-line note on stderr (stdout stays the result, also with ``--json``)."""
+    print(f"redundancy-lab: note: {message}", file=sys.stderr)
+
+
+def _quoted(text: str) -> str:
+    shown = text if len(text) <= SHOWN_TEXT else f"{text[:SHOWN_TEXT]}…"
+    return repr(shown)
+
+
+def _float(text: str, what: str) -> float:
+    try:
+        value = float(text)
+    except (ValueError, OverflowError):
+        raise argparse.ArgumentTypeError(f"cannot read {_quoted(text)} as {what}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {_quoted(text)}")
+    return value
+
+
+def number(text: str) -> float:
+    """Parse one finite float (argparse type); NaN, ±inf and overflow (1e999) are refused."""
+    return _float(text, "a number")
+
+
+def numbers(text: str) -> list[float]:
+    """Parse '1,2.5,-3' into finite floats (argparse type)."""
+    parts = [v for v in text.split(",") if v.strip() != ""]
+    if not parts:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {_quoted(text)}")
+    values = []
+    for part in parts:
+        try:
+            values.append(_float(part, "comma-separated numbers"))
+        except argparse.ArgumentTypeError:
+            raise argparse.ArgumentTypeError(
+                f"cannot read {_quoted(text)} as comma-separated finite numbers ({_quoted(part)} is not one)"
+            ) from None
+    return values
+
+
+def _integer(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        pass  # '1e4', '2.0', or more than Python's 4300 digits
+    try:
+        value = float(text)
+    except (ValueError, OverflowError):
+        raise argparse.ArgumentTypeError(f"cannot read {_quoted(text)} as a whole number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite whole number, got {_quoted(text)}")
+    if value != math.floor(value):
+        raise argparse.ArgumentTypeError(f"must be a whole number, got {_quoted(text)}")
+    return int(value)
+
+
+def integer(text: str) -> int:
+    """Parse a whole number (argparse type): '12', also '1e3' or '12.0'; '1.5' is refused."""
+    return _integer(text)
+
+
+def count(limit: Limit) -> Callable[[str], int]:
+    """An argparse type reading a whole number inside ``limit`` (the bound is quoted when it is not)."""
+
+    def parse(text: str) -> int:
+        value = _integer(text)
+        problem = limit.problem(value)
+        if problem is not None:
+            raise argparse.ArgumentTypeError(problem)
+        return value
+
+    parse.__name__ = "count"  # argparse names the type in some messages
+    return parse
+
+
+def bounded(limit: Limit) -> Callable[[str], float]:
+    """An argparse type reading a finite float inside ``limit``."""
+
+    def parse(text: str) -> float:
+        value = number(text)
+        problem = limit.problem(value)
+        if problem is not None:
+            raise argparse.ArgumentTypeError(problem)
+        return value
+
+    parse.__name__ = "number"
+    return parse
+
+
+def add_problem_arguments(parser: argparse.ArgumentParser) -> None:
+    """The task, arm, cost and start flags every solver command shares."""
+    g = parser.add_argument_group("task and arm (defaults: the paper's Task 1)")
+    g.add_argument(
+        "--links",
+        type=numbers,
+        default=list(PAPER.lengths),
+        metavar="L1,L2,...",
+        help=f"link lengths, {int(LINKS.low)} to {int(LINKS.high)} of them (default 3,2.5,2)",
+    )
+    g.add_argument(
+        "--masses", type=numbers, default=None, metavar="M1,M2,...", help="point masses at the link ends (default 1 each)"
+    )
+    g.add_argument("--radius", type=number, default=1.0, metavar="R", help="circle radius R (default 1)")
+    g.add_argument("--center", type=number, default=6.0, metavar="C", help="circle centre (C, 0) (default 6)")
+    g.add_argument("--cost", choices=("velocity", "kinetic"), default="velocity", help="p = ½‖θ̇‖² or ½θ̇ᵀMθ̇ (default velocity)")
+    s = parser.add_argument_group("start configuration θ(t₀) (default: θ₁ = π/4, elbow up: solutions A/B)")
+    s.add_argument(
+        "--theta0",
+        type=numbers,
+        default=None,
+        metavar="A,B,C",
+        help="explicit θ(t₀) in radians; a rounded one is projected onto the start fiber (with a note)",
+    )
+    s.add_argument("--theta1", type=numbers, default=None, metavar="X", help="θ₁ (θ₁..θₙ₋₂ for n > 3); the last two joints by IK")
+    s.add_argument("--elbow", choices=("up", "down"), default="up", help="branch of the IK: up = θₙ < 0 (default, the paper's)")
+    parser.add_argument("--json", action="store_true", help="machine-readable output on stdout")
+
+
+def _shown(theta: FloatArray) -> str:
+    return "(" + ", ".join(f"{v:.6g}" for v in theta) + ")"
+
+
+def project_start(arm: Arm, task: CircleTask, theta: list[float] | FloatArray, *, name: str = "θ(t₀)") -> FloatArray:
+    """A typed start configuration on the start fiber f⁻¹(x(t₀)): projected if it misses a little.
+
+    A θ(t₀) typed with a few decimals puts the tip near, not on, the start point. If the
+    miss is at most what errors of :data:`._limits.START_ROUNDING` rad in every angle
+    could cause, θ is moved to the nearby fiber point by minimum-norm Newton steps
+    θ ← θ − J⁺(θ)(f(θ) − x(t₀)) (to first order the fiber point nearest θ; angles are
+    not wrapped, so the representative stays the typed one) and a note on stderr says
+    how far. A start farther off is refused.
+
+    Args:
+        arm: The arm.
+        task: The circle task; its start point x(t₀) is the target.
+        theta: The typed joint angles, shape (n,).
+        name: How the messages name the start (``"θ(t₀)"``, ``"target θ(t₀)"``).
+
+    Returns:
+        θ(t₀) with f(θ(t₀)) = x(t₀) to ~1e-12, shape (n,).
+
+    Raises:
+        RedundancyError: Wrong number of angles, a tip miss beyond the bound, or a
+            projection that does not converge (a start at a singular configuration).
+    """
+    typed = np.asarray(theta, dtype=float).reshape(-1)
+    check(typed.size == arm.n, f"{name} needs {arm.n} angles for a {arm.n}-link arm, got {typed.size}")
+    x = task.start_point
+    reach = float(arm.lengths.sum())
+    miss = float(np.linalg.norm(arm.tip(typed) - x))
+    if miss <= ON_START_POINT * reach:
+        return typed
+    lever = float(np.sum(np.arange(1, arm.n + 1) * arm.lengths))  # Σⱼ j·lⱼ ≥ Σₖ |tip − joint k|
+    allowed = START_ROUNDING * lever
+    point = f"({x[0] + 0.0:g}, {x[1] + 0.0:g})"
+    check(
+        miss <= allowed,
+        f"{name} = {_shown(typed)} puts the tip {miss:.3g} away from the start point {point}; a typed start is "
+        f"projected onto the start fiber only if it misses by ≤ {allowed:.3g} (angles rounded to ~{START_ROUNDING:g} rad)",
+    )
+    projected = typed.copy()
+    for _ in range(PROJECTION_ITERATIONS):
+        residual = arm.tip(projected) - x
+        if float(np.linalg.norm(residual)) <= ON_START_POINT * reach:
+            break
+        projected = projected - np.linalg.pinv(arm.jacobian(projected)) @ residual
+    left = float(np.linalg.norm(arm.tip(projected) - x))
+    check(
+        bool(np.all(np.isfinite(projected))) and left <= ON_START_POINT * reach,
+        f"{name} = {_shown(typed)} could not be projected onto the start fiber (the tip stays {left:.3g} away): "
+        "is it at a singular configuration?",
+    )
+    moved = float(np.linalg.norm(projected - typed))
+    if moved > PROJECTION_NOTE:
+        note(
+            f"{name} = {_shown(typed)} puts the tip {miss:.3g} away from the start point {point}; "
+            f"projected onto the start fiber: {name} = {_shown(projected)}, {moved:.3g} rad away"
+        )
+    return projected
+
+
+def problem_from_args(args: argparse.Namespace) -> Problem:
+    """Build and validate the :class:`core.Problem` the flags describe."""
+    if len(args.links) > LINKS.high:
+        raise RedundancyError(f"--links: the number of links {LINKS.problem(len(args.links))}")
+    arm = Arm.create(args.links, args.masses)
+    task = CircleTask.create(args.radius, args.center)
+    if args.theta0 is not None and args.theta1 is not None:
+        raise RedundancyError("give either --theta0 or --theta1, not both")
+    task.check_workspace(arm)  # before the start, so an unreachable circle is what gets reported
+    if args.theta0 is not None:
+        theta0 = project_start(arm, task, args.theta0)
+    else:
+        if args.theta1 is None and arm.n != 3:
+            raise RedundancyError(f"for {arm.n} links give --theta0 or --theta1 with {arm.n - 2} values")
+        head = [PAPER.theta1_ab] if args.theta1 is None else args.theta1
+        theta0 = start_configuration(arm, task, np.asarray(head), elbow=args.elbow)
+    return Problem.create(arm, task, theta0, cost=args.cost)

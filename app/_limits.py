@@ -1,0 +1,85 @@
+"""Every size a user can ask for, bounded, in one table (the CLI's and, later, the dashboard's).
+
+Each bound keeps one request within about a minute of one core and well under 100 MB,
+or is a hard fact (a TCP port); its docstring says which. A request outside a bound
+is refused before any work, with the bound in the message::
+
+    redundancy-lab sweep: error: --samples must be between 2 and 20001, got 10000000
+
+Times quoted are for Task 1 on one core of the development machine (first-import
+compilation excluded); they are the reason for the bound, not a promise.
+
+This module imports nothing heavy, so it can be read before numpy loads.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+
+@dataclasses.dataclass(frozen=True)
+class Limit:
+    """A closed interval [low, high] a user-given number must lie in."""
+
+    low: float
+    """Smallest allowed value."""
+    high: float
+    """Largest allowed value."""
+    integer: bool = True
+    """Whether the value is a count (an ``int``); otherwise any finite float in range."""
+
+    def problem(self, value: float) -> str | None:
+        """What is wrong with ``value`` ("must be between 2 and 20001, got 10000000"), or ``None``."""
+        if not (isinstance(value, int) or math.isfinite(value)):
+            return f"must be a finite number between {self._bound(self.low)} and {self._bound(self.high)}, got {value}"
+        if self.low <= value <= self.high:
+            return None
+        return f"must be between {self._bound(self.low)} and {self._bound(self.high)}, got {self._shown(value)}"
+
+    def _bound(self, v: float) -> str:
+        return str(int(v)) if self.integer else f"{v:g}"
+
+    @staticmethod
+    def _shown(value: float) -> str:
+        text = str(value) if isinstance(value, int) else f"{value:g}"
+        return text if len(text) <= 40 else f"{text[:12]}…({len(text)} digits)"
+
+
+SWEEP_SAMPLES = Limit(2, 20001)
+"""μ samples of ``sweep`` (and of ``bench``'s timed sweep). 20001 samples take ~0.2 s and a few MB;
+the dashboard's session loader has the same bound. (10⁷ took 717 MB; 10¹² ran out of memory.)"""
+CATALOG_SAMPLES = Limit(3, 20001)
+"""Initial μ grid of ``catalog`` (bisected where needed): 20001 take ~0.5 s on Task 1."""
+NAIVE_SAMPLES = Limit(1, 60)
+"""μ values of ``bench``'s naive baseline: one ``solve_ivp`` shot costs 0.15–0.8 s, so ≤ ~50 s."""
+ITERATIONS = Limit(1, 10000)
+"""``--max-iter`` of ``solve``/``lift``: one iteration is one or two shots (~1 ms), so ≤ ~20 s."""
+CYCLES = Limit(1, 1000)
+"""``local --cycles``: one cycle of eq. (18) plus the global solution's re-search costs ~30 ms at α = 1."""
+GAIN = Limit(0.0, 100.0, integer=False)
+"""``local --gain`` α of eq. (18). The null-space term relaxes at a rate ∝ α and DOP853 is explicit,
+so its steps per cycle grow ∝ α once α dominates: α = 1000 costs ~9 s a cycle, α = 10⁶ hours.
+At α = 100 a cycle costs ≤ ~1 s and the self-motion already settles within a small part of a cycle."""
+CONTINUATION_STEPS = Limit(1, 10000)
+"""``continue --steps`` per turn round the fiber: one step (predictor + corrector) costs ~5 ms."""
+CONTINUATION_TURNS = Limit(-10.0, 10.0, integer=False)
+"""``continue --turns``: a class's μ_f(s) repeats after one turn (or a few, if it changes class), so
+ten turns either way show everything; the steps of all turns are bounded by :data:`CONTINUATION_POINTS`."""
+CONTINUATION_POINTS = Limit(1, 20000)
+"""``--steps`` × ``|--turns|`` of ``continue``: the points computed and stored, ≤ ~100 s."""
+LIFT_STEPS = Limit(0, 10000)
+"""``lift --steps`` of the continuation from source to target (0 skips it): ~5 ms a step."""
+OPTIMUM_STEPS = Limit(8, 4096)
+"""``optimize-start --steps`` round the fiber: ≥ 8 to see r(s) at all; ~8 ms a step, so ≤ ~35 s."""
+LINKS = Limit(3, 20)
+"""Number of links: n ≥ 3 for redundancy on a planar task; each Gauss–Newton iteration shoots
+n − 1 times and each shot solves n×n systems at every step, so beyond ~20 links a search takes minutes."""
+PORT = Limit(0, 65535)
+"""``--port`` of the dashboard: a TCP port (0 lets the system pick a free one)."""
+START_ROUNDING = 0.01
+"""rad. A typed θ(t₀) whose tip misses the start point is projected onto the start fiber when the
+miss is at most what an error of this size in every angle could cause, 0.01·Σⱼ j·lⱼ (0.14 for
+Task 1's arm): twice the worst case of angles rounded to two decimals (error ≤ 0.005 rad each,
+moving the tip by ≤ 0.005 × the distance from that joint to the tip). A start farther off is a
+different start, and is refused."""
