@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 
 from redundancy_lab.core import PAPER, Arm, CircleTask, Problem, RedundancyError, start_configuration
 
-from ._limits import LINKS, START_ROUNDING, Limit
+from ._limits import ANGLE, LINKS, START_ROUNDING, Limit
 
 FloatArray = NDArray[np.float64]
 
@@ -78,6 +78,15 @@ def numbers(text: str) -> list[float]:
             raise argparse.ArgumentTypeError(
                 f"cannot read {_quoted(text)} as comma-separated finite numbers ({_quoted(part)} is not one)"
             ) from None
+    return values
+
+
+def angles(text: str) -> list[float]:
+    """Parse comma-separated joint angles in radians, each inside :data:`._limits.ANGLE` (argparse type)."""
+    values = numbers(text)
+    for value in values:
+        if ANGLE.problem(value) is not None:
+            raise argparse.ArgumentTypeError(f"must hold angles between {ANGLE.low:g} and {ANGLE.high:g} rad, got {value:g}")
     return values
 
 
@@ -149,12 +158,12 @@ def add_problem_arguments(parser: argparse.ArgumentParser) -> None:
     s = parser.add_argument_group("start configuration θ(t₀) (default: θ₁ = π/4, elbow up: solutions A/B)")
     s.add_argument(
         "--theta0",
-        type=numbers,
+        type=angles,
         default=None,
         metavar="A,B,C",
         help="explicit θ(t₀) in radians; a rounded one is projected onto the start fiber (with a note)",
     )
-    s.add_argument("--theta1", type=numbers, default=None, metavar="X", help="θ₁ (θ₁..θₙ₋₂ for n > 3); the last two joints by IK")
+    s.add_argument("--theta1", type=angles, default=None, metavar="X", help="θ₁ (θ₁..θₙ₋₂ for n > 3); the last two joints by IK")
     s.add_argument("--elbow", choices=("up", "down"), default="up", help="branch of the IK: up = θₙ < 0 (default, the paper's)")
     parser.add_argument("--json", action="store_true", help="machine-readable output on stdout")
 

@@ -26,7 +26,17 @@ from redundancy_lab.core import (
     start_configuration,
 )
 
-from ._arguments import add_problem_arguments, bounded, check, count, integer, number, numbers, problem_from_args, project_start
+from ._arguments import (
+    add_problem_arguments,
+    angles,
+    bounded,
+    check,
+    count,
+    integer,
+    number,
+    problem_from_args,
+    project_start,
+)
 from ._exit import EXIT_OK, EXIT_SEARCH_FAILED
 from ._limits import CATALOG_SAMPLES as CATALOG_SAMPLES_LIMIT
 from ._limits import CONTINUATION_POINTS, CONTINUATION_STEPS, CONTINUATION_TURNS, ITERATIONS, LIFT_STEPS
@@ -64,8 +74,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     add_problem_arguments(p)
     p.add_argument("--mu0", type=number, required=True, metavar="X", help="the initial μ₀ used at both starts")
-    p.add_argument("--to-theta0", type=numbers, default=None, metavar="A,B,C", help="explicit target θ(t₀) in radians")
-    p.add_argument("--to-theta1", type=numbers, default=None, metavar="X", help="target θ₁; the last two joints by IK (--elbow)")
+    p.add_argument("--to-theta0", type=angles, default=None, metavar="A,B,C", help="explicit target θ(t₀) in radians")
+    p.add_argument("--to-theta1", type=angles, default=None, metavar="X", help="target θ₁; the last two joints by IK (--elbow)")
     p.add_argument("--method", choices=METHODS, default="paper", help="paper (eqs. 21–22, default) or newton")
     p.add_argument("--sigma", type=number, default=0.5, help="step factor σ of eq. (22) (default 0.5)")
     p.add_argument("--tol", type=number, default=1e-10, help="stop when E < tol (default 1e-10)")

@@ -75,6 +75,10 @@ OPTIMUM_STEPS = Limit(8, 4096)
 LINKS = Limit(3, 20)
 """Number of links: n ≥ 3 for redundancy on a planar task; each Gauss–Newton iteration shoots
 n − 1 times and each shot solves n×n systems at every step, so beyond ~20 links a search takes minutes."""
+ANGLE = Limit(-1000.0, 1000.0, integer=False)
+"""rad, any typed joint angle (``--theta0``, ``--theta1``, ``--home``, …). Angles count modulo 2π;
+at 1000 rad a float still resolves 1e-13 rad, well below the 1e-10 the solutions close to, while
+at 1e17 its spacing exceeds 2π and the angle means nothing (1e308 overflowed the inverse kinematics)."""
 PORT = Limit(0, 65535)
 """``--port`` of the dashboard: a TCP port (0 lets the system pick a free one)."""
 START_ROUNDING = 0.01

@@ -18,14 +18,34 @@ Dependencies run one way: ``cli`` → ``_commands_*`` → ``_arguments`` → ``c
 
 from __future__ import annotations
 
-import argparse
 import os
-import re
+import signal
 import sys
-from collections.abc import Callable, Sequence
-from typing import NoReturn
 
-from ._exit import EPILOG, EXIT_BAD_INPUT, EXIT_BROKEN_PIPE, EXIT_INTERNAL, EXIT_INTERRUPTED
+
+def _quiet_interrupt(signum: int, frame: object) -> None:
+    """Ctrl-C before :func:`main` runs (while the modules load): one line, exit 130, no traceback."""
+    os.write(2, b"redundancy-lab: interrupted\n")
+    os._exit(130)
+
+
+def _launched_as_program() -> bool:
+    """Whether this process is ``redundancy-lab`` or ``python -m redundancy_lab`` (not a test importing us)."""
+    spec = getattr(sys.modules.get("__main__"), "__spec__", None)
+    launched = os.path.basename(sys.argv[0] if sys.argv else "").startswith("redundancy-lab")
+    return launched or getattr(spec, "name", "") in ("redundancy_lab.__main__", "redundancy_lab.app.cli")
+
+
+if _launched_as_program() and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+    signal.signal(signal.SIGINT, _quiet_interrupt)  # before argparse, numpy and numba load
+
+# The handler above goes first on purpose: these imports are the window it covers.
+import argparse  # noqa: E402
+import re  # noqa: E402
+from collections.abc import Callable, Sequence  # noqa: E402
+from typing import NoReturn  # noqa: E402
+
+from ._exit import EPILOG, EXIT_BAD_INPUT, EXIT_BROKEN_PIPE, EXIT_INTERNAL, EXIT_INTERRUPTED  # noqa: E402
 
 Handler = Callable[[argparse.Namespace], int]
 
@@ -33,7 +53,7 @@ TRACEBACK_VARIABLE = "REDUNDANCY_LAB_TRACEBACK"
 """Environment variable: set to 1 to see the traceback of an internal error."""
 
 _NUMBER_LIST = re.compile(r"^-[\d.]*\d[\d.eE+\-]*(,[+\-]?[\d.eE+\-]*)*$|^-(nan|inf)", re.IGNORECASE)
-_BOUND_MESSAGE = re.compile(r"^argument ([^:]+): (must |the number )")
+_BOUND_MESSAGE = re.compile(r"^argument ([^:]+): (must )")
 
 
 def one_line(text: str) -> str:
@@ -121,6 +141,8 @@ def _silence_stdout() -> None:
 
 
 def _run(argv: Sequence[str] | None) -> int:
+    if signal.getsignal(signal.SIGINT) is _quiet_interrupt:
+        signal.signal(signal.SIGINT, signal.default_int_handler)  # from here on Ctrl-C is a KeyboardInterrupt
     from redundancy_lab.core import RedundancyError  # numpy, numba: inside main's Ctrl-C handling
 
     parser = build_parser()
