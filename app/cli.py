@@ -57,8 +57,8 @@ _BOUND_MESSAGE = re.compile(r"^argument ([^:]+): (must )")
 
 
 def one_line(text: str) -> str:
-    """``text`` on one line: line breaks shown as ``\\n`` (a message never spans lines)."""
-    return text.replace("\r", "\\r").replace("\n", "\\n")
+    """``text`` on one line: control and line-separator characters shown escaped (``\\n``, ``\\x1e``)."""
+    return "".join(ch if ch.isprintable() else ascii(ch)[1:-1] for ch in text)
 
 
 def say(message: str) -> None:
