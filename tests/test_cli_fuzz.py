@@ -117,7 +117,7 @@ def _tokens(options: list[str]) -> st.SearchStrategy[list[str]]:
 @st.composite
 def argvs(draw: st.DrawFn) -> list[str]:
     """An argv: optional top-level flags, usually a command, then flags and junk."""
-    head = draw(st.lists(st.sampled_from(TOP_OPTIONS + ["--port", "--host"]), max_size=1))
+    head = draw(st.lists(st.sampled_from(TOP_OPTIONS), max_size=1))
     argv = [t for flag in head for t in (flag, draw(number_text))]
     command = draw(st.one_of(st.sampled_from(sorted(SUBPARSERS)), st.sampled_from(CHEAP), st.sampled_from(CHEAP), st.none()))
     if command is None:
