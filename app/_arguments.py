@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 
 from redundancy_lab.core import PAPER, Arm, CircleTask, Problem, RedundancyError, start_configuration
 
-from ._limits import ANGLE, LINKS, START_ROUNDING, Limit
+from ._limits import ANGLE, COORDINATE, LENGTH, LINKS, MASS, MU, START_ROUNDING, Limit
 
 FloatArray = NDArray[np.float64]
 
@@ -81,13 +81,24 @@ def numbers(text: str) -> list[float]:
     return values
 
 
-def angles(text: str) -> list[float]:
-    """Parse comma-separated joint angles in radians, each inside :data:`._limits.ANGLE` (argparse type)."""
-    values = numbers(text)
-    for value in values:
-        if ANGLE.problem(value) is not None:
-            raise argparse.ArgumentTypeError(f"must hold angles between {ANGLE.low:g} and {ANGLE.high:g} rad, got {value:g}")
-    return values
+def numbers_within(limit: Limit, what: str) -> Callable[[str], list[float]]:
+    """An argparse type reading comma-separated finite floats, each inside ``limit``; ``what`` names them."""
+
+    def parse(text: str) -> list[float]:
+        values = numbers(text)
+        for value in values:
+            if limit.problem(value) is not None:
+                raise argparse.ArgumentTypeError(f"must hold {what} between {limit.low:g} and {limit.high:g}, got {value:g}")
+        return values
+
+    parse.__name__ = "numbers"
+    return parse
+
+
+angles = numbers_within(ANGLE, "angles (rad)")
+"""Comma-separated joint angles in radians, each inside :data:`._limits.ANGLE` (argparse type)."""
+mus = numbers_within(MU, "μ values (rad/s)")
+"""Comma-separated μ components, each inside :data:`._limits.MU` (argparse type)."""
 
 
 def _integer(text: str) -> int:
@@ -144,16 +155,20 @@ def add_problem_arguments(parser: argparse.ArgumentParser) -> None:
     g = parser.add_argument_group("task and arm (defaults: the paper's Task 1)")
     g.add_argument(
         "--links",
-        type=numbers,
+        type=numbers_within(LENGTH, "lengths"),
         default=list(PAPER.lengths),
         metavar="L1,L2,...",
         help=f"link lengths, {int(LINKS.low)} to {int(LINKS.high)} of them (default 3,2.5,2)",
     )
     g.add_argument(
-        "--masses", type=numbers, default=None, metavar="M1,M2,...", help="point masses at the link ends (default 1 each)"
+        "--masses",
+        type=numbers_within(MASS, "masses"),
+        default=None,
+        metavar="M1,M2,...",
+        help="point masses at the link ends (default 1 each)",
     )
-    g.add_argument("--radius", type=number, default=1.0, metavar="R", help="circle radius R (default 1)")
-    g.add_argument("--center", type=number, default=6.0, metavar="C", help="circle centre (C, 0) (default 6)")
+    g.add_argument("--radius", type=bounded(LENGTH), default=1.0, metavar="R", help="circle radius R (default 1)")
+    g.add_argument("--center", type=bounded(COORDINATE), default=6.0, metavar="C", help="circle centre (C, 0) (default 6)")
     g.add_argument("--cost", choices=("velocity", "kinetic"), default="velocity", help="p = ½‖θ̇‖² or ½θ̇ᵀMθ̇ (default velocity)")
     s = parser.add_argument_group("start configuration θ(t₀) (default: θ₁ = π/4, elbow up: solutions A/B)")
     s.add_argument(

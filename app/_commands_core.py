@@ -9,9 +9,9 @@ import numpy as np
 
 from redundancy_lab.core import METHODS, Problem, SearchResult, cost_unit, homotopy_class, search, sweep
 
-from ._arguments import add_problem_arguments, count, number, numbers, problem_from_args
+from ._arguments import add_problem_arguments, bounded, count, mus, number, problem_from_args
 from ._exit import EXIT_OK, EXIT_SEARCH_FAILED
-from ._limits import ITERATIONS, NAIVE_SAMPLES, SWEEP_SAMPLES
+from ._limits import ITERATIONS, MU, NAIVE_SAMPLES, SWEEP_SAMPLES
 from ._output import Progress, dump_json, key_values, table
 
 
@@ -23,7 +23,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Search the null-space parameter μ of θ̇(t₀) = J⁺ẋ(t₀) − Zμ until θ(t₁) = θ(t₀).",
     )
     add_problem_arguments(p)
-    p.add_argument("--mu0", type=numbers, default=None, metavar="MU", help="initial μ₀ (default 0); for n > 3 links a comma list")
+    p.add_argument("--mu0", type=mus, default=None, metavar="MU", help="initial μ₀ (default 0); for n > 3 links a comma list")
     p.add_argument("--sigma", type=number, default=0.5, help="step factor σ ∈ (0, 1) of eq. (22) (default 0.5)")
     p.add_argument("--tol", type=number, default=1e-8, help="stop when E = Σ|eᵢ| < tol (default 1e-8)")
     p.add_argument(
@@ -45,8 +45,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=401,
         help=f"number of μ samples N, {SWEEP_SAMPLES.low:g} to {SWEEP_SAMPLES.high:g} (default 401)",
     )
-    p.add_argument("--mu-min", type=number, default=None, help="left end of the range (default −M_m)")
-    p.add_argument("--mu-max", type=number, default=None, help="right end of the range (default +M_m)")
+    p.add_argument("--mu-min", type=bounded(MU), default=None, help="left end of the range (default −M_m)")
+    p.add_argument("--mu-max", type=bounded(MU), default=None, help="right end of the range (default +M_m)")
     p.set_defaults(handler=run_sweep)
 
     p = sub.add_parser(

@@ -39,7 +39,7 @@ from ._arguments import (
 )
 from ._exit import EXIT_OK, EXIT_SEARCH_FAILED
 from ._limits import CATALOG_SAMPLES as CATALOG_SAMPLES_LIMIT
-from ._limits import CONTINUATION_POINTS, CONTINUATION_STEPS, CONTINUATION_TURNS, ITERATIONS, LIFT_STEPS
+from ._limits import CONTINUATION_POINTS, CONTINUATION_STEPS, CONTINUATION_TURNS, ITERATIONS, LIFT_STEPS, MU
 from ._output import Progress, dump_json, key_values, table
 
 
@@ -53,8 +53,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "and list the points where the paper's iteration (eq. 22) gets stuck (Zᵀe = 0, e ≠ 0).",
     )
     add_problem_arguments(p)
-    p.add_argument("--mu-min", type=number, default=None, help="left end of the range (default −M_m)")
-    p.add_argument("--mu-max", type=number, default=None, help="right end of the range (default +M_m)")
+    p.add_argument("--mu-min", type=bounded(MU), default=None, help="left end of the range (default −M_m)")
+    p.add_argument("--mu-max", type=bounded(MU), default=None, help="right end of the range (default +M_m)")
     p.add_argument(
         "--samples",
         type=count(CATALOG_SAMPLES_LIMIT),
@@ -73,7 +73,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "along the start fiber to the target.",
     )
     add_problem_arguments(p)
-    p.add_argument("--mu0", type=number, required=True, metavar="X", help="the initial μ₀ used at both starts")
+    p.add_argument("--mu0", type=bounded(MU), required=True, metavar="X", help="the initial μ₀ used at both starts")
     p.add_argument("--to-theta0", type=angles, default=None, metavar="A,B,C", help="explicit target θ(t₀) in radians")
     p.add_argument("--to-theta1", type=angles, default=None, metavar="X", help="target θ₁; the last two joints by IK (--elbow)")
     p.add_argument("--method", choices=METHODS, default="paper", help="paper (eqs. 21–22, default) or newton")
@@ -104,7 +104,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     seed.add_argument(
         "--class", dest="klass", type=integer, default=None, metavar="K", help="follow the cheapest solution of class K"
     )
-    seed.add_argument("--mu0", type=number, default=None, metavar="X", help="follow the solution Gauss–Newton finds from μ₀")
+    seed.add_argument("--mu0", type=bounded(MU), default=None, metavar="X", help="follow the solution Gauss–Newton finds from μ₀")
     p.add_argument(
         "--steps",
         type=count(CONTINUATION_STEPS),

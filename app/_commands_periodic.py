@@ -18,7 +18,7 @@ from redundancy_lab.core import (
     wrap_angle,
 )
 
-from ._arguments import add_problem_arguments, angles, bounded, count, integer, numbers, problem_from_args
+from ._arguments import add_problem_arguments, angles, bounded, count, integer, mus, problem_from_args
 from ._limits import CYCLES, GAIN, OPTIMUM_STEPS
 from ._output import Progress, dump_json, key_values, table
 
@@ -55,7 +55,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help=f"gain α of eq. (18), {GAIN.low:g} to {GAIN.high:g} (default 1)",
     )
     p.add_argument("--home", type=angles, default=None, metavar="A,B,C", help="θ_home of --gradient home (default θ(t₀))")
-    p.add_argument("--mu0", type=numbers, default=None, metavar="MU", help="μ₀ of the global solution's search (default 0)")
+    p.add_argument("--mu0", type=mus, default=None, metavar="MU", help="μ₀ of the global solution's search (default 0)")
     p.set_defaults(handler=run_local)
 
     p = sub.add_parser(

@@ -47,8 +47,10 @@ class Limit:
 
 
 SWEEP_SAMPLES = Limit(2, 20001)
-"""μ samples of ``sweep`` (and of ``bench``'s timed sweep). 20001 samples take ~0.2 s and a few MB;
-the dashboard's session loader has the same bound. (10⁷ took 717 MB; 10¹² ran out of memory.)"""
+"""μ samples of ``sweep`` (and of ``bench``'s timed sweep). 20001 samples over [−M_m, M_m] take ~0.2 s
+and a few MB; the dashboard's session loader has the same bound. (10⁷ took 717 MB; 10¹² ran out of
+memory.) A range far beyond M_m costs up to one step budget (~0.35 s) a shot: the sweep then shows
+progress and stops on Ctrl-C."""
 CATALOG_SAMPLES = Limit(3, 20001)
 """Initial μ grid of ``catalog`` (bisected where needed): 20001 take ~0.5 s on Task 1."""
 NAIVE_SAMPLES = Limit(1, 60)
@@ -75,6 +77,21 @@ OPTIMUM_STEPS = Limit(8, 4096)
 LINKS = Limit(3, 20)
 """Number of links: n ≥ 3 for redundancy on a planar task; each Gauss–Newton iteration shoots
 n − 1 times and each shot solves n×n systems at every step, so beyond ~20 links a search takes minutes."""
+LENGTH = Limit(1e-3, 1e3, integer=False)
+"""Link lengths and the circle radius R, in the paper's length unit (its arm is 3, 2.5, 2; R = 1).
+Six decades cover any arm in sensible units; far outside them J Jᵀ overflowed (lengths 1e150) and
+the tolerances tied to l₁ + … + lₙ meet the resolution of a float."""
+COORDINATE = Limit(-1e4, 1e4, integer=False)
+"""The circle centre C, same unit: |C| beyond the longest reach (20 links × 1000) is never in the
+workspace; the bound only keeps the arithmetic of the workspace check finite."""
+MASS = Limit(1e-3, 1e3, integer=False)
+"""Point masses m₁..mₙ (the paper's are 1): mass ratios up to 10⁶ keep the mass matrix M of the
+kinetic cost (eq. 10) well conditioned."""
+MU = Limit(-1e6, 1e6, integer=False)
+"""rad/s, any μ typed (``--mu0``, ``--mu-min``, ``--mu-max``); Task 1's M_m is 15. A shot's work grows
+with |μ| (1 ms at 15, 0.3 s at 1000) up to the integrator's step budget (~0.35 s: beyond ~2000 every
+shot ends "too many integration steps"), so this bound does not bound the work, the step budget and
+the sample counts do; it keeps μ's arithmetic finite (±1e308 overflowed the sweep's grid)."""
 ANGLE = Limit(-1000.0, 1000.0, integer=False)
 """rad, any typed joint angle (``--theta0``, ``--theta1``, ``--home``, …). Angles count modulo 2π;
 at 1000 rad a float still resolves 1e-13 rad, well below the 1e-10 the solutions close to, while
