@@ -74,9 +74,10 @@ LIFT_STEPS = Limit(0, 10000)
 """``lift --steps`` of the continuation from source to target (0 skips it): ~5 ms a step."""
 OPTIMUM_STEPS = Limit(8, 4096)
 """``optimize-start --steps`` round the fiber: ≥ 8 to see r(s) at all; ~8 ms a step, so ≤ ~35 s."""
-LINKS = Limit(3, 20)
-"""Number of links: n ≥ 3 for redundancy on a planar task; each Gauss–Newton iteration shoots
-n − 1 times and each shot solves n×n systems at every step, so beyond ~20 links a search takes minutes."""
+LINKS = Limit(3, 100)
+"""Number of links: n ≥ 3 for redundancy on a planar task. A shot of a 100-link arm takes ~20 ms
+and a Gauss–Newton iteration ~2n shots (~4 s), so beyond ~100 links a search of a few iterations
+takes minutes and its n×(n−2) null-space basis fills the output."""
 LENGTH = Limit(1e-3, 1e3, integer=False)
 """Link lengths and the circle radius R, in the paper's length unit (its arm is 3, 2.5, 2; R = 1).
 Six decades cover any arm in sensible units; far outside them J Jᵀ overflowed (lengths 1e150) and
