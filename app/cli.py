@@ -6,7 +6,7 @@ solver command takes the same task and start flags and ``--json``.
 Exit statuses (the table in :mod:`._exit`): 0 done; 1 the command ran but its search
 failed or found no solution (``--json`` still prints the result); 2 bad input, said in
 one line on stderr (no traceback): unreadable numbers, counts outside their bound in
-:mod:`._limits`, an unreachable task, a start off the start fiber, a busy port;
+:mod:`._limits`, an unreachable task, a start far off the start fiber, a busy port;
 3 internal error (a bug, one line; ``REDUNDANCY_LAB_TRACEBACK=1`` shows the traceback);
 130 interrupted by Ctrl-C, also during the first imports; 141 stdout closed by its reader.
 
