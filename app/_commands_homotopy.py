@@ -32,14 +32,13 @@ from ._arguments import (
     bounded,
     check,
     count,
-    integer,
     number,
     problem_from_args,
     project_start,
 )
 from ._exit import EXIT_OK, EXIT_SEARCH_FAILED
 from ._limits import CATALOG_SAMPLES as CATALOG_SAMPLES_LIMIT
-from ._limits import CONTINUATION_POINTS, CONTINUATION_STEPS, CONTINUATION_TURNS, ITERATIONS, LIFT_STEPS, MU
+from ._limits import CONTINUATION_POINTS, CONTINUATION_STEPS, CONTINUATION_TURNS, HOMOTOPY_CLASS, ITERATIONS, LIFT_STEPS, MU
 from ._output import Progress, dump_json, key_values, table
 
 
@@ -102,7 +101,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_problem_arguments(p)
     seed = p.add_mutually_exclusive_group()
     seed.add_argument(
-        "--class", dest="klass", type=integer, default=None, metavar="K", help="follow the cheapest solution of class K"
+        "--class",
+        dest="klass",
+        type=count(HOMOTOPY_CLASS),
+        default=None,
+        metavar="K",
+        help="follow the cheapest solution of class K",
     )
     seed.add_argument("--mu0", type=bounded(MU), default=None, metavar="X", help="follow the solution Gauss–Newton finds from μ₀")
     p.add_argument(

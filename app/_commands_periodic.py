@@ -18,8 +18,8 @@ from redundancy_lab.core import (
     wrap_angle,
 )
 
-from ._arguments import add_problem_arguments, angles, bounded, count, integer, mus, problem_from_args
-from ._limits import CYCLES, GAIN, OPTIMUM_STEPS
+from ._arguments import add_problem_arguments, angles, bounded, count, mus, problem_from_args
+from ._limits import CYCLES, GAIN, HOMOTOPY_CLASS, OPTIMUM_STEPS
 from ._output import Progress, dump_json, key_values, table
 
 
@@ -67,7 +67,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     add_problem_arguments(p)
     p.add_argument(
-        "--class", dest="klass", type=integer, default=0, metavar="K", help="homotopy class K (winding number, default 0)"
+        "--class",
+        dest="klass",
+        type=count(HOMOTOPY_CLASS),
+        default=0,
+        metavar="K",
+        help="homotopy class K (winding number, default 0)",
     )
     p.add_argument(
         "--steps",

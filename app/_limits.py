@@ -78,6 +78,10 @@ LINKS = Limit(3, 100)
 """Number of links: n ≥ 3 for redundancy on a planar task. A shot of a 100-link arm takes ~20 ms
 and a Gauss–Newton iteration ~2n shots (~4 s), so beyond ~100 links a search of a few iterations
 takes minutes and its n×(n−2) null-space basis fills the output."""
+HOMOTOPY_CLASS = Limit(-1000, 1000)
+"""``--class K``: a winding number round the stretched configuration. Task 1's periodic solutions
+have classes −2..2 (μ up to ±3 M_m); no cycle of a bounded-speed solution winds a thousand times,
+and the bound keeps a 300-digit K out of the messages."""
 LENGTH = Limit(1e-3, 1e3, integer=False)
 """Link lengths and the circle radius R, in the paper's length unit (its arm is 3, 2.5, 2; R = 1).
 Six decades cover any arm in sensible units; far outside them J Jᵀ overflowed (lengths 1e150) and

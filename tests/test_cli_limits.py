@@ -49,6 +49,8 @@ APP = pathlib.Path(__file__).resolve().parents[1] / "app"
         (["continue", "--class", "0", "--steps", "0"], "--steps must be between 1 and 10000, got 0"),
         (["continue", "--class", "0", "--turns", "1e9"], "--turns must be between -10 and 10, got 1e+09"),
         (["continue", "--class", "0", "--steps", "5000", "--turns", "5"], "must be between 1 and 20000, got 25000"),
+        (["optimize-start", "--class", "1e300"], "--class must be between -1000 and 1000, got 100000000000…(301 digits)"),
+        (["continue", "--class", "-1001"], "--class must be between -1000 and 1000, got -1001"),
         (["optimize-start", "--steps", "1e6"], "--steps must be between 8 and 4096, got 1000000"),
         (["solve", "--links", ",".join(["1"] * 101)], "the number of links must be between 3 and 100, got 101"),
         (["solve", "--theta1", "1e308"], "--theta1 must hold angles (rad) between -1000 and 1000, got 1e+308"),
