@@ -25,7 +25,7 @@ from ._limits import ANGLE, COORDINATE, LENGTH, LINKS, MASS, MU, START_ROUNDING,
 FloatArray = NDArray[np.float64]
 
 SHOWN_TEXT = 40
-"""Characters of an unreadable value quoted in a message (longer ones are cut)."""
+"""Most characters of an unreadable value quoted (as a Python literal) in a message; longer ones are cut."""
 ON_START_POINT = 1e-12
 """Relative tip miss (times l₁ + … + lₙ) below which a typed θ(t₀) is used unchanged."""
 PROJECTION_NOTE = 1e-7
@@ -46,8 +46,13 @@ def note(message: str) -> None:
 
 
 def _quoted(text: str) -> str:
-    shown = text if len(text) <= SHOWN_TEXT else f"{text[:SHOWN_TEXT]}…"
-    return repr(shown)
+    """``text`` as a quoted literal of at most ~:data:`SHOWN_TEXT` characters (escapes count too)."""
+    if len(repr(text)) <= SHOWN_TEXT:
+        return repr(text)
+    k = SHOWN_TEXT
+    while k > 1 and len(repr(text[:k])) > SHOWN_TEXT:
+        k -= 1
+    return f"{repr(text[:k])[:-1]}…{repr(text[:k])[-1]}"
 
 
 def _float(text: str, what: str) -> float:
@@ -75,9 +80,8 @@ def numbers(text: str) -> list[float]:
         try:
             values.append(_float(part, "comma-separated numbers"))
         except argparse.ArgumentTypeError:
-            raise argparse.ArgumentTypeError(
-                f"cannot read {_quoted(text)} as comma-separated finite numbers ({_quoted(part)} is not one)"
-            ) from None
+            which = f" ({_quoted(part)} is not one)" if len(parts) > 1 else ""
+            raise argparse.ArgumentTypeError(f"cannot read {_quoted(text)} as comma-separated finite numbers{which}") from None
     return values
 
 

@@ -52,6 +52,9 @@ Handler = Callable[[argparse.Namespace], int]
 TRACEBACK_VARIABLE = "REDUNDANCY_LAB_TRACEBACK"
 """Environment variable: set to 1 to see the traceback of an internal error."""
 
+MESSAGE_LENGTH = 400
+"""Longest argparse error message shown (in characters); the rest is cut."""
+
 _NUMBER_LIST = re.compile(r"^-[\d.]*\d[\d.eE+\-]*(,[+\-]?[\d.eE+\-]*)*$|^-(nan|inf)", re.IGNORECASE)
 _BOUND_MESSAGE = re.compile(r"^argument ([^:]+): (must )")
 
@@ -72,6 +75,8 @@ class Parser(argparse.ArgumentParser):
     def error(self, message: str) -> NoReturn:
         """Print ``prog: error: message`` on one line and exit 2."""
         message = _BOUND_MESSAGE.sub(r"\1 \2", one_line(message))  # "--samples must be between …"
+        if len(message) > MESSAGE_LENGTH:  # argparse quotes a bad choice or unknown argument whole
+            message = f"{message[: MESSAGE_LENGTH - 1]}…"
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 

@@ -192,7 +192,7 @@ def test_every_argparse_type_reads_or_refuses_in_one_line(text: str) -> None:
             parse(text)
         except argparse.ArgumentTypeError as exc:
             message = str(exc)
-            assert message and "\n" not in message and len(message) < 300, message
+            assert message and message.isprintable() and len(message) < 200, message
 
 
 @pytest.mark.parametrize(
@@ -203,8 +203,10 @@ def test_every_argparse_type_reads_or_refuses_in_one_line(text: str) -> None:
         ["solve", "--theta0", "\n1,2,3"],
         ["solve", "--bogus\nflag"],
         ["--port", "\n"],
+        ["solve", "--cost", "x" * 5000],
+        ["solve", "y" * 5000],
     ],
 )
 def test_hostile_tokens_give_one_line(argv: list[str]) -> None:
     code, _, err = run(argv)
-    assert code == 2 and len(err.strip().splitlines()) == 1 and len(err) < 400, err
+    assert code == 2 and len(err.strip().splitlines()) == 1 and len(err) < 500, err
