@@ -5,12 +5,22 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from redundancy_lab.core import TRACK_PARAMS, Problem, RedundancyError, Track, cost_unit, start_on_fiber, track
-from redundancy_lab.core._search import METHODS
-from redundancy_lab.core._track import AT_FOLD, CORRECTOR_TOLERANCE
+from redundancy_lab.core import (
+    METHODS,
+    TRACK_AT_FOLD,
+    TRACK_PARAMS,
+    TRACK_TOLERANCE,
+    Problem,
+    RedundancyError,
+    Track,
+    cost_unit,
+    start_on_fiber,
+    track,
+)
 
+from ._arguments import add_problem_arguments, bounded, count, problem_from_args
+from ._limits import ANGLE, COORDINATE, MU, TRACK_STEPS
 from ._output import Progress, dump_json, fmt, table
-from .cli import add_problem_arguments, number, problem_from_args
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -27,18 +37,22 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     add_problem_arguments(p)
     p.add_argument("--param", choices=TRACK_PARAMS, required=True, help="the parameter that moves")
-    p.add_argument("--to", type=number, required=True, metavar="VALUE", help="its final value")
-    p.add_argument("--mu0", type=number, default=0.0, metavar="X", help="initial μ₀ of the seed search (default 0)")
+    p.add_argument("--to", type=bounded(COORDINATE), required=True, metavar="VALUE", help="its final value")
+    p.add_argument("--mu0", type=bounded(MU), default=0.0, metavar="X", help="initial μ₀ of the seed search (default 0)")
     p.add_argument("--method", choices=METHODS, default="paper", help="seed search: paper (eqs. 21–22, default) or newton")
     p.add_argument(
         "--hold-s",
-        type=number,
+        type=bounded(ANGLE),
         default=None,
         metavar="S",
         help="start at fiber coordinate S of the start fiber and keep it (instead of θ₁ and the elbow branch)",
     )
-    p.add_argument("--at-fold", choices=AT_FOLD, default="stop", help="at a fold: stop (default) or turn onto the other branch")
-    p.add_argument("--steps", type=int, default=20, help="nominal number of continuation steps (default 20; adaptive)")
+    p.add_argument(
+        "--at-fold", choices=TRACK_AT_FOLD, default="stop", help="at a fold: stop (default) or turn onto the other branch"
+    )
+    p.add_argument(
+        "--steps", type=count(TRACK_STEPS), default=20, help="nominal number of continuation steps (default 20; adaptive)"
+    )
     p.set_defaults(handler=run_track)
 
 
@@ -75,7 +89,7 @@ def track_record(result: Track) -> dict[str, Any]:
             for q in result.points
         ],
         "events": [{"kind": e.kind, "param": e.param, "mu": e.mu, "reason": e.reason} for e in result.events],
-        "tolerance": CORRECTOR_TOLERANCE,
+        "tolerance": TRACK_TOLERANCE,
         "shots": result.shots,
         "step_time_mean_s": float(result.step_times.mean()) if result.step_times.size else None,
         "elapsed_s": result.elapsed_s,
@@ -105,7 +119,7 @@ def run_track(args: argparse.Namespace) -> int:
     held = "θ₁ and the elbow branch" if hold == "theta1" else "the fiber coordinate s"
     print(
         f"tracking the solution of class {result.homotopy_class} found from μ₀ = {args.mu0:g} as {args.param} goes "
-        f"{result.start:g} → {result.to:g} (start held by {held}; every point E ≤ {CORRECTOR_TOLERANCE:g})"
+        f"{result.start:g} → {result.to:g} (start held by {held}; every point E ≤ {TRACK_TOLERANCE:g})"
     )
     print(
         table(

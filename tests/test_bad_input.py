@@ -201,16 +201,18 @@ def test_first_time_at_distance_is_scale_free(scale) -> None:
     [
         (
             ["--links", "1e-9,1e-9,1e-9", "--radius", "1e-10", "--center", "1.5e-9"],
-            "the arm's reach (sum of link lengths) is 3e-09",
+            "--links must hold lengths between 0.001 and 1000, got 1e-09",
         ),
         (
             ["--links", "1e-300,1e-300,1e-300", "--radius", "1e-301", "--center", "1.5e-300"],
-            "reach (sum of link lengths) is 3e-300",
+            "--links must hold lengths between 0.001 and 1000, got 1e-300",
         ),
-        (["--theta1", "1e308"], "joint angles must lie within ±1000 rad"),
-        (["--theta0", "1e308,0,0"], "joint angles must lie within ±1000 rad"),
-        (["--radius", "1e-300"], "R=1e-300 is below 0.001 of the arm's reach"),
-        (["--masses", "1e-300,1e-300,1e-300", "--cost", "kinetic"], "masses must lie within [1e-50, 1e+50]"),
+        (["--theta1", "1e308"], "--theta1 must hold angles (rad) between -1000 and 1000, got 1e+308"),
+        (["--theta0", "1e308,0,0"], "--theta0 must hold angles (rad) between -1000 and 1000, got 1e+308"),
+        (["--radius", "1e-300"], "--radius must be between 0.001 and 1000, got 1e-300"),
+        (["--masses", "1e-300,1e-300,1e-300", "--cost", "kinetic"], "--masses must hold masses between 0.001 and 1000"),
+        # within the CLI's per-flag bounds, the core's own scale checks speak
+        (["--radius", "0.001", "--center", "5"], "R=0.001 is below 0.001 of the arm's reach"),
     ],
 )
 def test_the_cli_reports_tiny_and_huge_inputs_in_one_line(capsys, argv, message) -> None:

@@ -1,0 +1,113 @@
+"""Every size a user can ask for, bounded, in one table (the CLI's and, later, the dashboard's).
+
+Each bound keeps one request within about a minute of one core and well under 100 MB,
+or is a hard fact (a TCP port); its docstring says which. A request outside a bound
+is refused before any work, with the bound in the message::
+
+    redundancy-lab sweep: error: --samples must be between 2 and 20001, got 10000000
+
+Times quoted are for Task 1 on one core of the development machine (first-import
+compilation excluded); they are the reason for the bound, not a promise.
+
+This module imports nothing heavy, so it can be read before numpy loads.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+
+@dataclasses.dataclass(frozen=True)
+class Limit:
+    """A closed interval [low, high] a user-given number must lie in."""
+
+    low: float
+    """Smallest allowed value."""
+    high: float
+    """Largest allowed value."""
+    integer: bool = True
+    """Whether the value is a count (an ``int``); otherwise any finite float in range."""
+
+    def problem(self, value: float) -> str | None:
+        """What is wrong with ``value`` ("must be between 2 and 20001, got 10000000"), or ``None``."""
+        if not (isinstance(value, int) or math.isfinite(value)):
+            return f"must be a finite number between {self._bound(self.low)} and {self._bound(self.high)}, got {value}"
+        if self.low <= value <= self.high:
+            return None
+        return f"must be between {self._bound(self.low)} and {self._bound(self.high)}, got {self._shown(value)}"
+
+    def _bound(self, v: float) -> str:
+        return str(int(v)) if self.integer else f"{v:g}"
+
+    @staticmethod
+    def _shown(value: float) -> str:
+        text = str(value) if isinstance(value, int) else f"{value:g}"
+        return text if len(text) <= 40 else f"{text[:12]}…({len(text)} digits)"
+
+
+SWEEP_SAMPLES = Limit(2, 20001)
+"""μ samples of ``sweep`` (and of ``bench``'s timed sweep). 20001 samples over [−M_m, M_m] take ~0.2 s
+and a few MB; the dashboard's session loader has the same bound. (10⁷ took 717 MB; 10¹² ran out of
+memory.) A range far beyond M_m costs up to one step budget (~0.35 s) a shot: the sweep then shows
+progress and stops on Ctrl-C."""
+CATALOG_SAMPLES = Limit(3, 20001)
+"""Initial μ grid of ``catalog`` (bisected where needed): 20001 take ~0.5 s on Task 1."""
+NAIVE_SAMPLES = Limit(1, 60)
+"""μ values of ``bench``'s naive baseline: one ``solve_ivp`` shot costs 0.15–0.8 s, so ≤ ~50 s."""
+ITERATIONS = Limit(1, 10000)
+"""``--max-iter`` of ``solve``/``lift``: one iteration is one or two shots (~1 ms), so ≤ ~20 s."""
+CYCLES = Limit(1, 1000)
+"""``local --cycles``: one cycle of eq. (18) plus the global solution's re-search costs ~30 ms at α = 1."""
+GAIN = Limit(0.0, 100.0, integer=False)
+"""``local --gain`` α of eq. (18). The null-space term relaxes at a rate ∝ α and DOP853 is explicit,
+so its steps per cycle grow ∝ α once α dominates: α = 1000 costs ~9 s a cycle, α = 10⁶ hours.
+At α = 100 a cycle costs ≤ ~1 s and the self-motion already settles within a small part of a cycle."""
+CONTINUATION_STEPS = Limit(1, 10000)
+"""``continue --steps`` per turn round the fiber: one step (predictor + corrector) costs ~5 ms."""
+CONTINUATION_TURNS = Limit(-10.0, 10.0, integer=False)
+"""``continue --turns``: a class's μ_f(s) repeats after one turn (or a few, if it changes class), so
+ten turns either way show everything; the steps of all turns are bounded by :data:`CONTINUATION_POINTS`."""
+CONTINUATION_POINTS = Limit(1, 20000)
+"""``--steps`` × ``|--turns|`` of ``continue``: the points computed and stored, ≤ ~100 s."""
+TRACK_STEPS = Limit(1, 10000)
+"""``track --steps``: nominal continuation steps (each some 15–25 ms; halving adapts below it)."""
+LIFT_STEPS = Limit(0, 10000)
+"""``lift --steps`` of the continuation from source to target (0 skips it): ~5 ms a step."""
+OPTIMUM_STEPS = Limit(8, 4096)
+"""``optimize-start --steps`` round the fiber: ≥ 8 to see r(s) at all; ~8 ms a step, so ≤ ~35 s."""
+LINKS = Limit(3, 100)
+"""Number of links: n ≥ 3 for redundancy on a planar task. A shot of a 100-link arm takes ~20 ms
+and a Gauss–Newton iteration ~2n shots (~4 s), so beyond ~100 links a search of a few iterations
+takes minutes and its n×(n−2) null-space basis fills the output."""
+HOMOTOPY_CLASS = Limit(-1000, 1000)
+"""``--class K``: a winding number round the stretched configuration. Task 1's periodic solutions
+have classes −2..2 (μ up to ±3 M_m); no cycle of a bounded-speed solution winds a thousand times,
+and the bound keeps a 300-digit K out of the messages."""
+LENGTH = Limit(1e-3, 1e3, integer=False)
+"""Link lengths and the circle radius R, in the paper's length unit (its arm is 3, 2.5, 2; R = 1).
+Six decades cover any arm in sensible units; far outside them J Jᵀ overflowed (lengths 1e150) and
+the tolerances tied to l₁ + … + lₙ meet the resolution of a float."""
+COORDINATE = Limit(-1e4, 1e4, integer=False)
+"""The circle centre C, same unit: |C| beyond the longest reach (20 links × 1000) is never in the
+workspace; the bound only keeps the arithmetic of the workspace check finite."""
+MASS = Limit(1e-3, 1e3, integer=False)
+"""Point masses m₁..mₙ (the paper's are 1): mass ratios up to 10⁶ keep the mass matrix M of the
+kinetic cost (eq. 10) well conditioned."""
+MU = Limit(-1e6, 1e6, integer=False)
+"""rad/s, any μ typed (``--mu0``, ``--mu-min``, ``--mu-max``); Task 1's M_m is 15. A shot's work grows
+with |μ| (1 ms at 15, 0.3 s at 1000) up to the integrator's step budget (~0.35 s: beyond ~2000 every
+shot ends "too many integration steps"), so this bound does not bound the work, the step budget and
+the sample counts do; it keeps μ's arithmetic finite (±1e308 overflowed the sweep's grid)."""
+ANGLE = Limit(-1000.0, 1000.0, integer=False)
+"""rad, any typed joint angle (``--theta0``, ``--theta1``, ``--home``, …). Angles count modulo 2π;
+at 1000 rad a float still resolves 1e-13 rad, well below the 1e-10 the solutions close to, while
+at 1e17 its spacing exceeds 2π and the angle means nothing (1e308 overflowed the inverse kinematics)."""
+PORT = Limit(0, 65535)
+"""``--port`` of the dashboard: a TCP port (0 lets the system pick a free one)."""
+START_ROUNDING = 0.01
+"""rad. A typed θ(t₀) whose tip misses the start point is projected onto the start fiber when the
+miss is at most what an error of this size in every angle could cause, 0.01·Σⱼ j·lⱼ (0.14 for
+Task 1's arm): twice the worst case of angles rounded to two decimals (error ≤ 0.005 rad each,
+moving the tip by ≤ 0.005 × the distance from that joint to the tip). A start farther off is a
+different start, and is refused."""
