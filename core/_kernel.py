@@ -50,8 +50,11 @@ _H_MAX = 0.03
 read low, which showed up as isolated μ with 10x the error of their neighbours."""
 
 # Rows of the per-shot scratch array ``work`` (shape (_WORK_ROWS, n)).
-_PHI, _S, _CO, _PX, _PY, _JX, _JY, _V, _W, _AX, _AY, _PHID = range(12)
-_WORK_ROWS = 12
+_PHI, _S, _CO, _PX, _PY, _JX, _JY, _V, _W, _AX, _AY, _PHID, _G = range(13)
+_WORK_ROWS = 13
+
+SEGMENT_BLEND = 0.05
+"""δ of the smoothed clamp in the obstacle potential (core._cost documents g)."""
 
 
 @njit(cache=True, nogil=True)
@@ -197,7 +200,7 @@ def smallest_singular_value(work, n):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def rhs(t, y, dy, lengths, masses, radius, kinetic, work, mats):
+def _rhs_plain(t, y, dy, lengths, masses, radius, kinetic, work, mats):
     """Right-hand side of the Euler–Lagrange ODE for the circle task (eq. 24).
 
     velocity cost, p = ½‖θ̇‖²:   θ̈ = J⁺(ẍ − J̇θ̇)                               (eq. 11)
@@ -296,9 +299,276 @@ def rhs(t, y, dy, lengths, masses, radius, kinetic, work, mats):
     return det
 
 
+# ---------------------------------------------------------------------------
+# The whole cost of eq. (6): p = ½θ̇ᵀMθ̇ + ρ g(θ)
+# ---------------------------------------------------------------------------
+#
+# ``cp`` = (metric, mats, ρ, potential, discs, s) as core._cost.CostSpec.kernel_parameters
+# gives it: metric 0 = velocity (M = I), 1 = kinetic (point-mass M(θ)), 2 = weighted
+# (M = W constant, mats = [W, W⁻¹]); potential 0 = none, 1 = manipulability
+# w = √det(JJᵀ), 2 = obstacles (discs (cₓ, c_y, R) rows, range s). The definitions of g
+# are in core._cost; here are g and its analytic gradient g_θ.
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _smooth_clamp(u, delta):
+    """σ(u) and σ'(u): the C² smoothing of clamp(u, 0, 1) of core._cost (blend width δ)."""
+    if u <= -delta:
+        return 0.0, 0.0
+    if u < delta:
+        x = (u + delta) / (2.0 * delta)
+        return 2.0 * delta * (x * x * x - 0.5 * x * x * x * x), x * x * (3.0 - 2.0 * x)
+    if u <= 1.0 - delta:
+        return u, 1.0
+    if u < 1.0 + delta:
+        x = (1.0 - u + delta) / (2.0 * delta)
+        return 1.0 - 2.0 * delta * (x * x * x - 0.5 * x * x * x * x), x * x * (3.0 - 2.0 * x)
+    return 1.0, 0.0
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _potential(lengths, potential, discs, reach_s, work, grad):
+    """g(θ) (returned) and g_θ (into ``grad``, shape (n,)) from rows _S, _CO, _PX, _PY.
+
+    Manipulability: with P_m = f − p_{m−1} (p_{−1} = 0), column m of J is ẑ×P_m and
+    ∂J_j/∂θ_k = −P_max(j,k), so ∂(JJᵀ)/∂θ_k = −(X_k + X_kᵀ) with
+    X_k = P_k (Σ_{j<k} J_j)ᵀ + Σ_{j≥k} P_j J_jᵀ, and ∂w = ∂det(JJᵀ)/(2w).
+    Obstacles: a point of link i moves by ∂q/∂θ_k = ẑ×(q − p_{k−1}) (k ≤ i) and
+    ∂u/∂θ_k = r×(c − p_{k−1})/l², so ∂g/∂θ_k = Σ_{i≥k} (c − p_{k−1})×ẽ_i with
+    ẽ = φ'(d)/|e| · (e − σ'(u)(e·r)/l² · r), e = q − c: suffix sums from the tip.
+    """
+    n = lengths.shape[0]
+    for k in range(n):
+        grad[k] = 0.0
+    fx = work[_PX, n - 1]
+    fy = work[_PY, n - 1]
+    if potential == 1:
+        g11 = 0.0
+        g12 = 0.0
+        g22 = 0.0
+        t00 = 0.0
+        t01 = 0.0
+        t10 = 0.0
+        t11 = 0.0
+        for m in range(n):
+            bx = work[_PX, m - 1] if m > 0 else 0.0
+            by = work[_PY, m - 1] if m > 0 else 0.0
+            px = fx - bx
+            py = fy - by
+            jx = -py
+            jy = px
+            g11 += jx * jx
+            g12 += jx * jy
+            g22 += jy * jy
+            t00 += px * jx
+            t01 += px * jy
+            t10 += py * jx
+            t11 += py * jy
+        det = g11 * g22 - g12 * g12
+        w = math.sqrt(max(det, 0.0))
+        sx = 0.0  # Σ_{j<k} J_j
+        sy = 0.0
+        for k in range(n):
+            bx = work[_PX, k - 1] if k > 0 else 0.0
+            by = work[_PY, k - 1] if k > 0 else 0.0
+            px = fx - bx
+            py = fy - by
+            x00 = px * sx + t00
+            x01 = px * sy + t01
+            x10 = py * sx + t10
+            x11 = py * sy + t11
+            ddet = -2.0 * (g22 * x00 + g11 * x11) + 2.0 * g12 * (x01 + x10)
+            grad[k] = ddet / (2.0 * w)
+            jx = -py
+            jy = px
+            sx += jx
+            sy += jy
+            t00 -= px * jx  # Σ_{j≥k+1} P_j J_jᵀ
+            t01 -= px * jy
+            t10 -= py * jx
+            t11 -= py * jy
+        return w
+    # obstacles
+    g = 0.0
+    fsx = 0.0  # Σ_{i≥k} ẽ_i and Σ_{i≥k} c×ẽ_i
+    fsy = 0.0
+    ts = 0.0
+    inv_s = 1.0 / reach_s
+    for ii in range(n):
+        i = n - 1 - ii
+        ax = work[_PX, i - 1] if i > 0 else 0.0
+        ay = work[_PY, i - 1] if i > 0 else 0.0
+        li = lengths[i]
+        rx = li * work[_CO, i]
+        ry = li * work[_S, i]
+        l2 = li * li
+        for o in range(discs.shape[0]):
+            cx = discs[o, 0]
+            cy = discs[o, 1]
+            u = ((cx - ax) * rx + (cy - ay) * ry) / l2
+            sig, dsig = _smooth_clamp(u, SEGMENT_BLEND)
+            ex = ax + sig * rx - cx
+            ey = ay + sig * ry - cy
+            dist = math.sqrt(ex * ex + ey * ey)
+            d = dist - discs[o, 2]
+            if d < reach_s:
+                z = 1.0 - d * inv_s
+                g += z * z * z
+                if dist > 0.0:
+                    coef = -3.0 * z * z * inv_s / dist
+                    beta = dsig * (ex * rx + ey * ry) / l2
+                    etx = coef * (ex - beta * rx)
+                    ety = coef * (ey - beta * ry)
+                    fsx += etx
+                    fsy += ety
+                    ts += cx * ety - cy * etx
+        grad[i] = ts - (ax * fsy - ay * fsx)
+    return g
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _accel(theta_dot, xddx, xddy, lengths, masses, cp, work, mats, acc):
+    """θ̈ of eq. (9)/(10) with the whole cost ``cp`` into ``acc``; returns (det(JM⁻¹Jᵀ), p).
+
+    Needs rows _S, _CO, _PX, _PY of ``work`` (``forward``). Solved as Mθ̈ + V = Jᵀλ,
+    Jθ̈ = ẍ − J̇θ̇ with V = V_cc − ρ g_θ (V_cc = 0 for a constant M): θ̈ = Aλ − w,
+    A = M⁻¹Jᵀ, w = M⁻¹V, λ = (JA)⁻¹(ẍ − J̇θ̇ + Jw). ``mats``: (2, n, n) scratch.
+    """
+    n = lengths.shape[0]
+    kind = cp[0]
+    rho = cp[2]
+    jacobian_rows(lengths, work)
+    V = work[_V]
+    if kind == 1:
+        coriolis(theta_dot, lengths, masses, work, V)
+        jdx = work[_AX, n - 1]
+        jdy = work[_AY, n - 1]
+    else:
+        phid = 0.0
+        jdx = 0.0
+        jdy = 0.0
+        for k in range(n):
+            phid += theta_dot[k]
+            w2 = phid * phid
+            jdx -= w2 * lengths[k] * work[_CO, k]
+            jdy -= w2 * lengths[k] * work[_S, k]
+            V[k] = 0.0
+    g = 0.0
+    if cp[3] != 0:
+        g = _potential(lengths, cp[3], cp[4], cp[5], work, work[_G])
+        for k in range(n):
+            V[k] -= rho * work[_G, k]
+    bx = xddx - jdx
+    by = xddy - jdy
+    ax_ = work[_AX]
+    ay_ = work[_AY]
+    w = work[_W]
+    energy = 0.0
+    if kind == 1:
+        M = mats[0]
+        L = mats[1]
+        inertia(lengths, masses, work, M)
+        if not _cholesky(M, L, n):
+            for k in range(n):
+                acc[k] = math.nan
+            return 0.0, math.nan
+        for k in range(n):
+            ax_[k] = work[_JX, k]
+            ay_[k] = work[_JY, k]
+            w[k] = V[k]
+        _cholesky_solve(L, ax_, n)
+        _cholesky_solve(L, ay_, n)
+        _cholesky_solve(L, w, n)
+        for k in range(n):
+            mq = 0.0
+            for j in range(n):
+                mq += M[k, j] * theta_dot[j]
+            energy += theta_dot[k] * mq
+    elif kind == 2:
+        Wm = cp[1][0]
+        Wi = cp[1][1]
+        for k in range(n):
+            a = 0.0
+            b = 0.0
+            c = 0.0
+            mq = 0.0
+            for j in range(n):
+                a += Wi[k, j] * work[_JX, j]
+                b += Wi[k, j] * work[_JY, j]
+                c += Wi[k, j] * V[j]
+                mq += Wm[k, j] * theta_dot[j]
+            ax_[k] = a
+            ay_[k] = b
+            w[k] = c
+            energy += theta_dot[k] * mq
+    else:
+        for k in range(n):
+            ax_[k] = work[_JX, k]
+            ay_[k] = work[_JY, k]
+            w[k] = V[k]
+            energy += theta_dot[k] * theta_dot[k]
+    s11 = 0.0
+    s12 = 0.0
+    s22 = 0.0
+    jwx = 0.0
+    jwy = 0.0
+    for k in range(n):
+        s11 += work[_JX, k] * ax_[k]
+        s12 += work[_JX, k] * ay_[k]
+        s22 += work[_JY, k] * ay_[k]
+        jwx += work[_JX, k] * w[k]
+        jwy += work[_JY, k] * w[k]
+    det = s11 * s22 - s12 * s12
+    gx = bx + jwx
+    gy = by + jwy
+    lx = (s22 * gx - s12 * gy) / det
+    ly = (s11 * gy - s12 * gx) / det
+    for k in range(n):
+        acc[k] = ax_[k] * lx + ay_[k] * ly - w[k]
+    return det, 0.5 * energy + rho * g
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def rhs(t, y, dy, lengths, masses, radius, cp, work, mats):
+    """Right-hand side of eq. (9)/(10) for the circle task (eq. 24) and the cost ``cp``.
+
+    velocity cost, p = ½‖θ̇‖²:   θ̈ = J⁺(ẍ − J̇θ̇)                               (eq. 11)
+    kinetic cost, p = ½θ̇ᵀMθ̇:   θ̈ = J_M⁺(ẍ − J̇θ̇) − (I − J_M⁺J) M⁻¹ V_cc    (eq. 10, ρ = 0)
+    on their own path (:func:`_rhs_plain`); a weighted metric or a potential term ρ g
+    through :func:`_accel`. Writes dy = (θ̇, θ̈, p) and returns det(JM⁻¹Jᵀ) (≤ 0: singular).
+    """
+    if cp[3] == 0 and cp[0] != 2:
+        return _rhs_plain(t, y, dy, lengths, masses, radius, cp[0] == 1, work, mats)
+    n = lengths.shape[0]
+    forward(y[:n], lengths, work)
+    omega2r = TWO_PI * TWO_PI * radius
+    arg = TWO_PI * t
+    for k in range(n):
+        dy[k] = y[n + k]
+    det, p = _accel(y[n : 2 * n], omega2r * math.cos(arg), omega2r * math.sin(arg), lengths, masses, cp, work, mats, dy[n : 2 * n])
+    dy[2 * n] = p
+    if not det > 0.0 or not math.isfinite(p):
+        for k in range(2 * n + 1):
+            dy[k] = math.nan
+    return det
+
+
+@njit(cache=True, nogil=True)
+def potential_terms(theta, lengths, cp):
+    """(g(θ), g_θ (n,)) of the cost ``cp`` at one configuration (0 and zeros without one)."""
+    n = lengths.shape[0]
+    work = np.empty((_WORK_ROWS, n))
+    grad = np.zeros(n)
+    if cp[3] == 0:
+        return 0.0, grad
+    forward(theta, lengths, work)
+    g = _potential(lengths, cp[3], cp[4], cp[5], work, grad)
+    return g, grad
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
 def integrate(
-    y0, t0, t1, lengths, masses, radius, center, kinetic, rtol, atol, max_steps,
+    y0, t0, t1, lengths, masses, radius, center, cp, rtol, atol, max_steps,
     sv_floor, t_out, y_out, work, mats, K, y_new, y_tmp, err5, err3,
 ):
     """Adaptive DOP853 from t0 to t1 (scipy's step control, written for numba).
@@ -323,7 +593,7 @@ def integrate(
         for k in range(dim):
             y_out[i_out, k] = y[k]
         i_out += 1
-    rhs(t, y, K[0], lengths, masses, radius, kinetic, work, mats)
+    rhs(t, y, K[0], lengths, masses, radius, cp, work, mats)
     sv = smallest_singular_value(work, n)
     sv_min = min(sv_min, sv)
     # initial step (Hairer's heuristic, as scipy's select_initial_step)
@@ -365,7 +635,7 @@ def integrate(
                     Kj = K[j]
                     for k in range(dim):
                         y_tmp[k] += a * Kj[k]
-            rhs(t + _C[s] * h_step, y_tmp, K[s], lengths, masses, radius, kinetic, work, mats)
+            rhs(t + _C[s] * h_step, y_tmp, K[s], lengths, masses, radius, cp, work, mats)
         for k in range(dim):
             y_new[k] = y[k]
         for j in range(_NS):
@@ -377,7 +647,7 @@ def integrate(
         t_new = t + h_step
         if landing:
             t_new = target
-        det = rhs(t_new, y_new, K[_NS], lengths, masses, radius, kinetic, work, mats)
+        det = rhs(t_new, y_new, K[_NS], lengths, masses, radius, cp, work, mats)
         # error estimate (scipy's _estimate_error_norm for DOP853)
         for k in range(dim):
             err5[k] = 0.0
@@ -765,12 +1035,77 @@ def _lanes_kinetic(y, f, hs, nl, lengths, masses, w2r, aux, want_sv, s):
             aux[_ix(1, l)] = math.sqrt(max(lam, 0.0))
 
 
+@njit(cache=True, nogil=True)
+def _general_scratch(lengths, masses):
+    """Scratch of :func:`_lanes_general`: (lengths, masses as arrays, work, mats, θ̇, θ̈)."""
+    n = len(lengths)
+    la = np.empty(n)
+    ma = np.empty(n)
+    for k in range(n):
+        la[k] = lengths[k]
+        ma[k] = masses[k]
+    return la, ma, np.zeros((_WORK_ROWS, n)), np.zeros((2, n, n)), np.zeros(n), np.zeros(n)
+
+
 @njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
-def _lanes_rhs(y, f, hs, nl, lengths, masses, w2r, kinetic, aux, want_sv, s):
-    if kinetic:
+def _lanes_general(y, f, hs, nl, w2r, cp, aux, want_sv, gs):
+    """Eq. (9)/(10) with the whole cost (weighted metric and/or ρ g) in lanes 0..nl−1.
+
+    Lane by lane through :func:`_accel` (the same code as the scalar :func:`rhs`),
+    on the augmented state: the positions come from the (cos φ_k, sin φ_k) rows.
+    """
+    la, ma, work, mats, td, acc = gs
+    n = la.shape[0]
+    ic = n
+    isn = 2 * n
+    iw = 3 * n
+    ith = 3 * n + 2
+    ir = 4 * n + 2
+    for l in range(nl):
+        h = hs[l]
+        pd = 0.0
+        x = 0.0
+        yy = 0.0
+        for k in range(n):
+            v = y[_ix(k, l)]
+            c = y[_ix(ic + k, l)]
+            sn = y[_ix(isn + k, l)]
+            td[k] = v
+            work[_CO, k] = c
+            work[_S, k] = sn
+            x += la[k] * c
+            yy += la[k] * sn
+            work[_PX, k] = x
+            work[_PY, k] = yy
+            pd += v
+            hpd = h * pd
+            f[_ix(ith + k, l)] = h * v
+            f[_ix(ic + k, l)] = -hpd * sn
+            f[_ix(isn + k, l)] = hpd * c
+        det, p = _accel(td, w2r * y[_ix(iw, l)], w2r * y[_ix(iw + 1, l)], la, ma, cp, work, mats, acc)
+        if not math.isfinite(p):
+            det = math.nan
+        for k in range(n):
+            f[_ix(k, l)] = h * acc[k]
+        f[_ix(iw, l)] = -(h * TWO_PI) * y[_ix(iw + 1, l)]
+        f[_ix(iw + 1, l)] = (h * TWO_PI) * y[_ix(iw, l)]
+        f[_ix(ir, l)] = h * p
+        aux[_ix(0, l)] = det
+        if want_sv:
+            aux[_ix(1, l)] = smallest_singular_value(work, n)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
+def _lanes_rhs(y, f, hs, nl, lengths, masses, w2r, cp, aux, want_sv, s, gs):
+    """The right-hand side in lanes 0..nl−1 for the cost ``cp`` (see :func:`rhs`): the
+    plain velocity and kinetic costs on their vectorised paths, everything else
+    (weighted metric, a potential term) on :func:`_lanes_general`."""
+    if cp[3] == 0 and cp[0] == 0:
+        _lanes_velocity(y, f, hs, nl, lengths, w2r, aux, want_sv)
+    elif cp[3] == 0 and cp[0] == 1:
         _lanes_kinetic(y, f, hs, nl, lengths, masses, w2r, aux, want_sv, s)
     else:
-        _lanes_velocity(y, f, hs, nl, lengths, w2r, aux, want_sv)
+        _lanes_general(y, f, hs, nl, w2r, cp, aux, want_sv, gs)
 
 
 @njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
@@ -891,8 +1226,8 @@ def _check_budget(t, h, steps, max_steps):
 @njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
 def _start_lanes(
     fresh, nl, sample, y, f0, f1, aux, s, ones, t, h, steps, sv_min, ending,
-    theta0, c0, s0, theta_dot_particular, Z, mus, lengths, masses, w2r, kinetic,
-    rtol, atol, max_steps,
+    theta0, c0, s0, theta_dot_particular, Z, mus, lengths, masses, w2r, cp,
+    rtol, atol, max_steps, gs,
 ):
     """Load the samples of the ``fresh`` lanes: y(0), y'(0) and the first step."""
     n = len(lengths)
@@ -911,7 +1246,7 @@ def _start_lanes(
             y[_ix(3 * n, l)] = 1.0  # cos 2πt, sin 2πt at t = 0
             y[_ix(3 * n + 1, l)] = 0.0
             y[_ix(4 * n + 2, l)] = 0.0  # r
-    _lanes_rhs(y, f1, ones, nl, lengths, masses, w2r, kinetic, aux, True, s)
+    _lanes_rhs(y, f1, ones, nl, lengths, masses, w2r, cp, aux, True, s, gs)
     for l in range(nl):
         if not fresh[l]:
             continue
@@ -1000,7 +1335,7 @@ def _compact(nl, sample, y, f0, t, h, steps, sv_min):
 
 @njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
 def _shoot_lanes(
-    theta0, theta_dot_particular, Z, mus, lengths, masses, radius, center, kinetic,
+    theta0, theta_dot_particular, Z, mus, lengths, masses, radius, center, cp,
     rtol, atol, max_steps, sv_floor, out_state, out_status, out_steps, out_sv, out_drift,
 ):
     """:func:`shoot_batch` with ``lengths``/``masses`` as arrays or (faster) tuples."""
@@ -1017,7 +1352,8 @@ def _shoot_lanes(
     e5v = np.zeros(dim * LANES)
     e3v = np.zeros(dim * LANES)
     aux = np.zeros(2 * LANES)  # det, σ_min of the last right-hand side
-    s = np.zeros(_kinetic_rows(n) * LANES if kinetic else LANES)
+    s = np.zeros(_kinetic_rows(n) * LANES if cp[0] == 1 and cp[3] == 0 else LANES)
+    gs = _general_scratch(lengths, masses)
     ones = np.ones(LANES)
     t = np.zeros(LANES)
     h = np.zeros(LANES)
@@ -1061,7 +1397,7 @@ def _shoot_lanes(
             _start_lanes(
                 fresh, nl, sample, y, f0, f1, aux, s, ones, t, h, steps, sv_min, ending,
                 theta0, c0, s0, theta_dot_particular, Z, mus, lengths, masses, w2r,
-                kinetic, rtol, atol, max_steps,
+                cp, rtol, atol, max_steps, gs,
             )
             _retire(
                 y, nl, sample, ending, steps, sv_min, lengths, theta0, theta,
@@ -1082,9 +1418,9 @@ def _shoot_lanes(
         for st in range(1, _NS):
             _stage_input(st, y, K, y_tmp, lengths)
             Ks = K[st * dim * LANES : (st + 1) * dim * LANES]
-            _lanes_rhs(y_tmp, Ks, h_step, nl, lengths, masses, w2r, kinetic, aux, False, s)
+            _lanes_rhs(y_tmp, Ks, h_step, nl, lengths, masses, w2r, cp, aux, False, s, gs)
         _solution(y, K, y_new, e5v, e3v, lengths)
-        _lanes_rhs(y_new, f1, ones, nl, lengths, masses, w2r, kinetic, aux, True, s)
+        _lanes_rhs(y_new, f1, ones, nl, lengths, masses, w2r, cp, aux, True, s, gs)
         _error_norms(y, y_new, f1, e5v, e3v, e5, e3, chk, nl, rtol, atol)
         _step_factors(e5, e3, h_step, grow, shrink, nl, dim)
         # ---- per-lane step control (scipy's, as in integrate)
@@ -1127,7 +1463,7 @@ def _shoot_lanes(
 
 @njit(cache=True, nogil=True)
 def shoot_batch(
-    theta0, theta_dot_particular, Z, mus, lengths, masses, radius, center, kinetic,
+    theta0, theta_dot_particular, Z, mus, lengths, masses, radius, center, cp,
     rtol, atol, max_steps, sv_floor, out_state, out_status, out_steps, out_sv, out_drift,
 ):
     """Shoot every row of ``mus``: θ̇(t₀) = J⁺ẋ(t₀) − Zμ (eq. 17), t from 0 to 1.
@@ -1152,24 +1488,24 @@ def shoot_batch(
     if n == 3:
         _shoot_lanes(
             theta0, theta_dot_particular, Z, mus, (lengths[0], lengths[1], lengths[2]),
-            (masses[0], masses[1], masses[2]), radius, center, kinetic, *args,
+            (masses[0], masses[1], masses[2]), radius, center, cp, *args,
         )
     elif n == 4:
         _shoot_lanes(
             theta0, theta_dot_particular, Z, mus,
             (lengths[0], lengths[1], lengths[2], lengths[3]),
-            (masses[0], masses[1], masses[2], masses[3]), radius, center, kinetic, *args,
+            (masses[0], masses[1], masses[2], masses[3]), radius, center, cp, *args,
         )
     else:
         _shoot_lanes(
-            theta0, theta_dot_particular, Z, mus, lengths, masses, radius, center, kinetic,
+            theta0, theta_dot_particular, Z, mus, lengths, masses, radius, center, cp,
             *args,
         )
 
 
 @njit(cache=True, nogil=True)
 def trajectory(
-    y0, t_out, lengths, masses, radius, center, kinetic, rtol, atol, max_steps, sv_floor, y_out,
+    y0, t_out, lengths, masses, radius, center, cp, rtol, atol, max_steps, sv_floor, y_out,
 ):
     """Integrate from t=0 to t_out[-1] writing the state at every t_out into ``y_out``."""
     n = lengths.shape[0]
@@ -1183,19 +1519,19 @@ def trajectory(
     err3 = np.empty(dim)
     y = y0.copy()
     return integrate(
-        y, 0.0, t_out[-1], lengths, masses, radius, center, kinetic, rtol, atol,
+        y, 0.0, t_out[-1], lengths, masses, radius, center, cp, rtol, atol,
         max_steps, sv_floor, t_out, y_out, work, mats, K, y_new, y_tmp, err5, err3,
     )
 
 
 @njit(cache=True, nogil=True)
-def evaluate_rhs(t, y, lengths, masses, radius, kinetic):
+def evaluate_rhs(t, y, lengths, masses, radius, cp):
     """One right-hand side evaluation from Python (tests, reference comparison)."""
     n = lengths.shape[0]
     work = np.empty((_WORK_ROWS, n))
     mats = np.empty((2, n, n))
     dy = np.empty(2 * n + 1)
-    rhs(t, y, dy, lengths, masses, radius, kinetic, work, mats)
+    rhs(t, y, dy, lengths, masses, radius, cp, work, mats)
     return dy
 
 

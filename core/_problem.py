@@ -9,11 +9,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._arm import Arm, as_angles, as_finite_vector, rounded
+from ._cost import CostSpec
 from ._errors import require
 from ._task import CircleTask
 
 FloatArray = NDArray[np.float64]
-Cost = Literal["velocity", "kinetic"]
+Cost = Literal["velocity", "kinetic", "weighted"]
 COSTS: tuple[str, ...] = get_args(Cost)
 
 START_TOLERANCE = 1e-6
@@ -42,13 +43,15 @@ class Problem:
     theta0: FloatArray
     """Start configuration θ(t₀), shape (n,), with f(θ₀) = x(t₀)."""
     cost: Cost
-    """``"velocity"`` (p = ½‖θ̇‖², eq. 11) or ``"kinetic"`` (p = ½θ̇ᵀMθ̇, eq. 10)."""
+    """The metric: ``"velocity"`` (M = I, eq. 11), ``"kinetic"`` (M(θ), eq. 10) or ``"weighted"`` (M = W)."""
     Z: FloatArray
     """Orthonormal null-space basis of J(θ₀), shape (n, n−2) (see :meth:`Arm.null_basis`)."""
     theta_dot_particular: FloatArray
     """J⁺ẋ(t₀), shape (n,): the particular part of θ̇(t₀) in eq. (17)."""
     manipulability: float
     """M_m = product of the singular values of J(θ₀); the sweep covers [−M_m, M_m]."""
+    cost_spec: CostSpec
+    """The whole integrand p = ½θ̇ᵀMθ̇ + ρg(θ) (eq. 6): metric, weight W, ρ, potential, obstacles."""
 
     @classmethod
     def create(
@@ -57,17 +60,44 @@ class Problem:
         task: CircleTask,
         theta0: ArrayLike,
         *,
-        cost: str = "velocity",
+        cost: str | CostSpec = "velocity",
+        weights: ArrayLike | None = None,
+        weight_matrix: ArrayLike | None = None,
+        rho: float = 0.0,
+        potential: str = "none",
+        obstacles: ArrayLike = (),
         start_tolerance: float = START_TOLERANCE,
     ) -> Problem:
         """Validate the start and precompute Z, J⁺ẋ(t₀) and M_m.
+
+        ``cost`` names the metric (``weights``/``weight_matrix``, ``rho``, ``potential``
+        and ``obstacles`` complete it, see :class:`CostSpec`) or is a ready
+        :class:`CostSpec` (then the other cost arguments must be left at their defaults).
 
         Raises :class:`RedundancyError` if the circle leaves the workspace, θ₀ misses
         the start point by more than ``start_tolerance`` or J(θ₀) is (nearly) singular.
         (Only ``redundancy-lab reproduce`` loosens the tolerance, to run the paper's
         rounded θ(t₀) as printed.)
         """
-        require(cost in COSTS, f"cost must be one of {', '.join(COSTS)}, got {cost!r}")
+        if isinstance(cost, CostSpec):
+            require(
+                weights is None and weight_matrix is None and rho == 0.0 and potential == "none" and np.size(obstacles) == 0,
+                "give the cost either as a CostSpec or by its parts, not both",
+            )
+            require(cost.weight.shape == (arm.n, arm.n), f"the cost's weight is {cost.weight.shape}, the arm has {arm.n} links")
+            spec = cost
+        else:
+            require(cost in COSTS, f"cost must be one of {', '.join(COSTS)}, got {cost!r}")
+            spec = CostSpec.create(
+                cost,
+                n=arm.n,
+                reach=float(arm.lengths.sum()),
+                weights=weights,
+                weight_matrix=weight_matrix,
+                rho=rho,
+                potential=potential,
+                obstacles=obstacles,
+            )
         theta0_arr = as_angles(theta0, "θ(t₀)")
         require(theta0_arr.size == arm.n, f"θ(t₀) needs {arm.n} angles for a {arm.n}-link arm, got {theta0_arr.size}")
         task.check_workspace(arm)
@@ -90,7 +120,8 @@ class Problem:
             arm=arm,
             task=task,
             theta0=theta0_arr,
-            cost=cost,  # type: ignore[arg-type]
+            cost=spec.kind,  # type: ignore[arg-type]
+            cost_spec=spec,
             Z=arm.null_basis(theta0_arr),
             theta_dot_particular=pinv @ task.velocity(task.t0),
             manipulability=arm.manipulability(theta0_arr),
@@ -106,6 +137,12 @@ class Problem:
         """Whether the cost is the kinetic energy."""
         return self.cost == "kinetic"
 
+    def metric(self, theta: ArrayLike) -> FloatArray:
+        """M(θ) of the cost's ½θ̇ᵀMθ̇ (I, W or the inertia), shape (n, n)."""
+        if self.cost == "kinetic":
+            return self.arm.inertia(theta)
+        return np.array(self.cost_spec.weight)
+
     def theta_dot0(self, mu: ArrayLike) -> FloatArray:
         """θ̇(t₀) = J⁺ẋ(t₀) − Zμ (eq. 17)."""
         return self.theta_dot_particular - self.Z @ self.mu_vector(mu)
@@ -116,10 +153,10 @@ class Problem:
 
     def with_start(self, theta0: ArrayLike) -> Problem:
         """The same arm, task and cost from another start configuration."""
-        return Problem.create(self.arm, self.task, theta0, cost=self.cost)
+        return Problem.create(self.arm, self.task, theta0, cost=self.cost_spec)
 
     def describe(self) -> str:
         """One line naming the inputs, for titles and tables."""
         lengths = ",".join(f"{v:g}" for v in self.arm.lengths)
         th = ", ".join(f"{v:.4f}" for v in self.theta0)
-        return f"l=({lengths}), R={self.task.radius:g}, C={self.task.center:g}, cost={self.cost}, θ(t₀)=({th})"
+        return f"l=({lengths}), R={self.task.radius:g}, C={self.task.center:g}, cost={self.cost_spec.describe()}, θ(t₀)=({th})"

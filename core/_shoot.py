@@ -127,7 +127,7 @@ def _kernel_options(problem: Problem, max_steps: int) -> tuple[object, ...]:
         problem.arm.masses,
         problem.task.radius,
         problem.task.center,
-        problem.kinetic,
+        problem.cost_spec.kernel_parameters(),
         TOLERANCE,
         TOLERANCE,
         max_steps,

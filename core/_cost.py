@@ -1,0 +1,198 @@
+"""The integrand p of eq. (6): p = ½θ̇ᵀM(θ)θ̇ + ρ g(θ), described once for every command.
+
+Three metrics M (the ``kind``):
+
+* ``velocity``: M = I, p = ½‖θ̇‖² (eq. 11);
+* ``weighted``: M = W, a constant symmetric positive definite matrix ("the weighted
+  norm of joint velocity"); a diagonal W from per-joint weights, or a full matrix
+  (a 4R arm with its end-effector orientation held fixed reduces to a 3R arm with
+  W = I + 𝟙𝟙ᵀ);
+* ``kinetic``: M(θ) the inertia of point masses at the link ends (eq. 10).
+
+and three potentials g (the ``potential``; the term is ρ g, ρ any real number):
+
+* ``none``: g = 0;
+* ``manipulability``: g(θ) = w(θ) = √det(J(θ)J(θ)ᵀ), the measure of manipulability
+  (ρ < 0 rewards it);
+* ``obstacles``: discs (cₓ, c_y, R) in the plane, and
+
+      g(θ) = Σ_discs Σ_links φ(d),   φ(d) = (1 − d/s)³ for d < s, 0 for d ≥ s,
+
+  with d = |q − c| − R the clearance of the link's point q nearest the disc centre
+  c and s the range of the potential (:data:`OBSTACLE_RANGE` × the arm's reach).
+  For the link from joint a to joint b (vector r = b − a, length l),
+  q = a + σ(u) r with u = (c − a)·r / l², and σ a C² smoothing of the clamp of u to
+  [0, 1]: σ(u) = u on [δ, 1 − δ], 0 below −δ, 1 above 1 + δ, and in between
+  σ(u) = 2δ(x³ − x⁴/2), x = (u + δ)/(2δ) (mirrored at the far end, σ(u) = 1 − σ(1 − u)),
+  δ = :data:`SEGMENT_BLEND`. So d is the exact segment-to-disc clearance except
+  within δ·l of the link ends, where it reads at most 3δl/16 high; g is C² wherever
+  no link passes through a disc centre itself; φ = 1 on the disc's rim, grows
+  cubically inside it and vanishes (with two derivatives) a distance s outside.
+
+The Euler–Lagrange equation of r = ∫p dt is Mθ̈ + V_cc − ρ g_θ = Jᵀλ with
+Jθ̈ = ẍ − J̇θ̇, i.e. eq. (9)/(10): θ̈ = J_M⁺(ẍ − J̇θ̇) − (I − J_M⁺J)M⁻¹(V_cc − ρ g_θ),
+V_cc = 0 for a constant M.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Literal, get_args
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ._errors import require
+
+FloatArray = NDArray[np.float64]
+CostKind = Literal["velocity", "weighted", "kinetic"]
+COST_KINDS: tuple[str, ...] = get_args(CostKind)
+Potential = Literal["none", "manipulability", "obstacles"]
+POTENTIALS: tuple[str, ...] = get_args(Potential)
+
+KIND_CODES = {"velocity": 0, "kinetic": 1, "weighted": 2}
+"""The kernel's integer code of each metric."""
+POTENTIAL_CODES = {"none": 0, "manipulability": 1, "obstacles": 2}
+"""The kernel's integer code of each potential."""
+
+OBSTACLE_RANGE = 0.1
+"""Range s of the obstacle potential as a fraction of the arm's reach l₁ + … + lₙ
+(0.75 for the paper's arm): φ(d) vanishes at clearance d ≥ s."""
+SEGMENT_BLEND = 0.05
+"""δ of the smoothed clamp σ (fraction of a link) in the obstacle potential."""
+WEIGHT_CONDITION = 1e8
+"""Largest condition number of a weight matrix W (beyond it J_W⁺ loses the digits
+the closure tolerance needs)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class CostSpec:
+    """The integrand p = ½θ̇ᵀMθ̇ + ρg(θ) (eq. 6): build with :meth:`create`."""
+
+    kind: str
+    """``"velocity"`` (M = I), ``"weighted"`` (M = W constant) or ``"kinetic"`` (M(θ) inertia)."""
+    weight: FloatArray
+    """W, shape (n, n): the identity unless ``kind == "weighted"``."""
+    rho: float
+    """ρ, the weight of the potential term (0: no potential)."""
+    potential: str
+    """``"none"``, ``"manipulability"`` or ``"obstacles"``."""
+    obstacles: FloatArray
+    """Discs (cₓ, c_y, R), shape (k, 3) (k = 0 unless the potential is ``obstacles``)."""
+    obstacle_range: float
+    """Range s of the obstacle potential (length units)."""
+
+    @classmethod
+    def create(
+        cls,
+        kind: str = "velocity",
+        *,
+        n: int,
+        reach: float,
+        weights: ArrayLike | None = None,
+        weight_matrix: ArrayLike | None = None,
+        rho: float = 0.0,
+        potential: str = "none",
+        obstacles: ArrayLike = (),
+    ) -> CostSpec:
+        """Validated description of the cost for an ``n``-link arm of the given reach.
+
+        Raises :class:`RedundancyError` for an unknown kind or potential, a weight of
+        the wrong size, a matrix that is not symmetric positive definite, an obstacle
+        that is not (x, y, R > 0), or a potential without what it needs.
+        """
+        require(kind in COST_KINDS, f"cost must be one of {', '.join(COST_KINDS)}, got {kind!r}")
+        require(potential in POTENTIALS, f"potential must be one of {', '.join(POTENTIALS)}, got {potential!r}")
+        require(np.isfinite(rho), f"ρ must be a finite number, got {rho}")
+        W = np.eye(n)
+        if kind == "weighted":
+            require(
+                (weights is None) != (weight_matrix is None),
+                "the weighted cost needs either weights (a diagonal W) or a weight matrix, not both",
+            )
+            W = weight_from(n, weights=weights, weight_matrix=weight_matrix)
+        else:
+            require(
+                weights is None and weight_matrix is None,
+                f"weights are for the weighted cost, not the {kind} cost",
+            )
+        obs = np.asarray(obstacles, dtype=float).reshape(-1, 3) if np.size(obstacles) else np.zeros((0, 3))
+        require(bool(np.all(np.isfinite(obs))), f"obstacles must be finite numbers, got {obs.tolist()}")
+        for x, y, radius in obs:
+            require(radius > 0, f"an obstacle's radius must be positive, got ({x:g}, {y:g}, {radius:g})")
+        if potential == "obstacles":
+            require(obs.shape[0] >= 1, "the obstacle potential needs at least one obstacle (x, y, radius)")
+        else:
+            require(obs.shape[0] == 0, f"obstacles need the obstacle potential, not {potential!r}")
+        require(rho == 0.0 or potential != "none", f"ρ = {rho:g} needs a potential (manipulability or obstacles)")
+        W.setflags(write=False)
+        obs.setflags(write=False)
+        return cls(
+            kind=kind,
+            weight=W,
+            rho=float(rho),
+            potential=potential,
+            obstacles=obs,
+            obstacle_range=OBSTACLE_RANGE * float(reach),
+        )
+
+    @property
+    def has_potential(self) -> bool:
+        """Whether ρ g contributes (ρ ≠ 0 and a potential chosen)."""
+        return self.rho != 0.0 and self.potential != "none"
+
+    def kernel_parameters(self) -> tuple[int, FloatArray, float, int, FloatArray, float]:
+        """(metric code, [W, W⁻¹] (2, n, n), ρ, potential code, discs (k, 3), s) for core._kernel."""
+        W = np.ascontiguousarray(self.weight)
+        mats = np.ascontiguousarray(np.stack([W, np.linalg.inv(W)]))
+        code = POTENTIAL_CODES[self.potential] if self.has_potential else 0
+        obs = np.ascontiguousarray(self.obstacles) if self.obstacles.size else np.zeros((0, 3))
+        return (KIND_CODES[self.kind], mats, self.rho, code, obs, self.obstacle_range)
+
+    def describe(self) -> str:
+        """Short text: the kind, plus the potential term if any."""
+        text = self.kind
+        if self.kind == "weighted":
+            W = self.weight
+            if np.allclose(W, np.diag(np.diag(W)), rtol=0, atol=0):
+                text += "(" + ",".join(f"{v:g}" for v in np.diag(W)) + ")"
+            else:
+                text += "(full W)"
+        if self.has_potential:
+            text += f" + {self.rho:g}·{self.potential}"
+        return text
+
+
+def weight_from(n: int, *, weights: ArrayLike | None = None, weight_matrix: ArrayLike | None = None) -> FloatArray:
+    """W from per-joint weights (diagonal) or n·n numbers (row-major), checked SPD.
+
+    Raises :class:`RedundancyError` saying why a matrix is refused: wrong count, not
+    symmetric, not positive definite, or condition number above :data:`WEIGHT_CONDITION`.
+    """
+    if weights is not None:
+        w = np.asarray(weights, dtype=float).reshape(-1)
+        require(w.size == n, f"{n} links need {n} weights, got {w.size}")
+        require(bool(np.all(np.isfinite(w)) and np.all(w > 0)), f"weights must be positive numbers, got {w.tolist()}")
+        W = np.diag(w)
+    else:
+        m = np.asarray(weight_matrix, dtype=float).reshape(-1)
+        require(m.size == n * n, f"a weight matrix for {n} links needs {n * n} numbers (row-major), got {m.size}")
+        require(bool(np.all(np.isfinite(m))), "the weight matrix must be finite numbers")
+        W = m.reshape(n, n)
+        scale = float(np.max(np.abs(W)))
+        asym = float(np.max(np.abs(W - W.T)))
+        require(asym <= 1e-12 * scale, f"the weight matrix is not symmetric (|W − Wᵀ| up to {asym:.3g})")
+        W = 0.5 * (W + W.T)
+    eig = np.linalg.eigvalsh(W)
+    require(eig[0] > 0, f"the weight matrix is not positive definite (smallest eigenvalue {eig[0]:.3g})")
+    cond = float(eig[-1] / eig[0])
+    require(cond <= WEIGHT_CONDITION, f"the weight matrix is too ill-conditioned (condition {cond:.3g} > {WEIGHT_CONDITION:g})")
+    return np.ascontiguousarray(W)
+
+
+def velocity_spec(n: int, reach: float) -> CostSpec:
+    """The plain velocity cost (M = I, ρ = 0)."""
+    return CostSpec.create("velocity", n=n, reach=reach)
+
+
+
