@@ -24,7 +24,8 @@ from ._paper import PAPER, PaperExample
 from ._problem import COSTS, Cost, Problem, start_configuration
 from ._reference import reference_shoot
 from ._search import METHODS, SearchResult, SearchStep, search
-from ._shoot import Cancelled, Shot, Shots, Sweep, cost_along, shoot, shoot_many, sweep, trajectory
+from ._cost import COST_KINDS, POTENTIALS, CostSpec, weight_from
+from ._shoot import Cancelled, Shot, Shots, Sweep, cost_along, cost_parts, potential_along, shoot, shoot_many, sweep, trajectory
 from ._task import CircleTask
 from ._track import AT_FOLD as TRACK_AT_FOLD
 from ._track import CORRECTOR_TOLERANCE as TRACK_TOLERANCE
@@ -35,10 +36,12 @@ __all__ = [
     "CATALOG_SAMPLES",
     "CORRECTOR_TOLERANCE",
     "COSTS",
+    "COST_KINDS",
     "COST_UNITS",
     "GRADIENTS",
     "METHODS",
     "PAPER",
+    "POTENTIALS",
     "ROOT_TOLERANCE",
     "SCAN_STEPS",
     "TRACK_AT_FOLD",
@@ -52,6 +55,7 @@ __all__ = [
     "Continuation",
     "ContinuationPoint",
     "Cost",
+    "CostSpec",
     "FiberCurve",
     "FiberPoint",
     "HomotopyClass",
@@ -77,6 +81,7 @@ __all__ = [
     "compare",
     "continue_class",
     "cost_along",
+    "cost_parts",
     "cost_unit",
     "fiber_coordinate",
     "fiber_curve",
@@ -85,6 +90,7 @@ __all__ = [
     "lift",
     "local_scheme",
     "optimize_start",
+    "potential_along",
     "reference_shoot",
     "search",
     "shoot",
@@ -94,5 +100,6 @@ __all__ = [
     "sweep",
     "track",
     "trajectory",
+    "weight_from",
     "wrap_angle",
 ]

@@ -12,6 +12,7 @@ TWO_PI = 2.0 * math.pi
 COST_UNITS: dict[str, str] = {
     "velocity": "rad²/s",
     "kinetic": "mass·length²/s",
+    "weighted": "W·rad²/s",
 }
 """Unit of r = ∫p dt (eq. 1) per cost, with lengths and masses in the arm's own units."""
 

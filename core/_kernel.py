@@ -1555,3 +1555,9 @@ def arm_terms(theta, theta_dot, lengths, masses):
     coriolis(theta_dot, lengths, masses, work, V)
     jdot = np.array([work[_AX, n - 1], work[_AY, n - 1]])
     return points, J, jdot, M, V
+
+
+def plain_cost(n, kinetic):
+    """The cost argument ``cp`` of the plain velocity (``kinetic=False``) or kinetic cost, ρ = 0."""
+    eye = np.eye(n)
+    return (1 if kinetic else 0, np.ascontiguousarray(np.stack([eye, eye])), 0.0, 0, np.zeros((0, 3)), 1.0)

@@ -6,6 +6,10 @@ J, J̇ and M are built from joint positions with numpy, the pseudoinverses come
 from ``np.linalg.pinv`` / ``np.linalg.solve``, and V_cc is taken from its Lagrangian
 definition V_cc = Ṁθ̇ − ∂/∂θ(½θ̇ᵀMθ̇) with ∂M/∂θ by complex-step differentiation
 (exact to round-off, unlike finite differences).
+
+The potential term ρ g(θ) of eq. (6) (``core._cost`` defines g) is evaluated here from
+its definition alone, with numpy on joint positions, and its gradient g_θ is taken by
+complex-step differentiation of g, independently of the kernel's analytic g_θ.
 """
 
 from __future__ import annotations
@@ -13,6 +17,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
+
+from ._cost import SEGMENT_BLEND, CostSpec
 
 FloatArray = NDArray[np.float64]
 
@@ -77,12 +83,81 @@ def circle_acceleration(t: float, radius: float) -> FloatArray:
     return w * w * radius * np.array([np.cos(w * t), np.sin(w * t)])
 
 
-def reference_rhs(t: float, y: FloatArray, lengths: FloatArray, masses: FloatArray, radius: float, kinetic: bool) -> FloatArray:
-    """Eq. (11) or eq. (10) (ρ = 0) with numpy linear algebra; y = (θ, θ̇, r)."""
+def _smooth_clamp(u: NDArray, delta: float) -> NDArray:
+    """σ(u) of core._cost, branch chosen on Re u (so it is analytic for the complex step)."""
+    ur = np.real(u)
+    x_lo = (u + delta) / (2 * delta)
+    x_hi = (1 - u + delta) / (2 * delta)
+    lo = 2 * delta * (x_lo**3 - 0.5 * x_lo**4)
+    hi = 1 - 2 * delta * (x_hi**3 - 0.5 * x_hi**4)
+    return np.where(ur <= -delta, 0 * u, np.where(ur < delta, lo, np.where(ur <= 1 - delta, u, np.where(ur < 1 + delta, hi, 0 * u + 1))))
+
+
+def potential_value(theta: NDArray, lengths: FloatArray, spec: CostSpec) -> complex | float:
+    """g(θ) of ``spec`` straight from its definition (works for complex θ too)."""
+    if spec.potential == "manipulability":
+        J = point_jacobians(theta, lengths)[-1]
+        return np.sqrt(np.linalg.det(J @ J.T))
+    if spec.potential == "none":
+        return 0.0
+    p = joint_positions(theta, lengths)
+    a = np.vstack([np.zeros((1, 2), dtype=p.dtype), p[:-1]])
+    r = p - a
+    s = spec.obstacle_range
+    total = 0.0
+    for cx, cy, radius in spec.obstacles:
+        c = np.array([cx, cy])
+        u = ((c - a) * r).sum(axis=1) / lengths**2
+        q = a + _smooth_clamp(u, SEGMENT_BLEND)[:, None] * r
+        e = q - c
+        d = np.sqrt((e * e).sum(axis=1)) - radius
+        z = 1 - d / s
+        total = total + np.sum(np.where(np.real(d) < s, z**3, 0 * z))
+    return total
+
+
+def potential_gradient(theta: FloatArray, lengths: FloatArray, spec: CostSpec) -> FloatArray:
+    """g_θ by complex-step differentiation of :func:`potential_value`."""
+    n = len(theta)
+    h = 1e-30
+    out = np.zeros(n)
+    for k in range(n):
+        tc = theta.astype(complex)
+        tc[k] += 1j * h
+        out[k] = np.imag(potential_value(tc, lengths, spec)) / h
+    return out
+
+
+def reference_rhs(
+    t: float,
+    y: FloatArray,
+    lengths: FloatArray,
+    masses: FloatArray,
+    radius: float,
+    kinetic: bool,
+    spec: CostSpec | None = None,
+) -> FloatArray:
+    """Eq. (11), (10) or, with ``spec``, eq. (9)/(10) with the whole cost; y = (θ, θ̇, r)."""
     n = len(lengths)
     theta, theta_dot = y[:n], y[n : 2 * n]
     J, bias = tip_jacobian_and_bias(theta, theta_dot, lengths)
     b = circle_acceleration(t, radius) - bias
+    if spec is not None and (spec.kind == "weighted" or spec.has_potential):
+        if spec.kind == "kinetic":
+            M = mass_matrix(theta, lengths, masses)
+            V = coriolis_lagrangian(theta, theta_dot, lengths, masses)
+        else:
+            M = np.asarray(spec.weight, dtype=float)
+            V = np.zeros(n)
+        g = 0.0
+        if spec.has_potential:
+            g = float(np.real(potential_value(theta, lengths, spec)))
+            V = V - spec.rho * potential_gradient(theta, lengths, spec)
+        Minv = np.linalg.inv(M)
+        JM = Minv @ J.T @ np.linalg.inv(J @ Minv @ J.T)  # J_M⁺, eq. (9)
+        acc = JM @ b - (np.eye(n) - JM @ J) @ Minv @ V
+        power = 0.5 * theta_dot @ M @ theta_dot + spec.rho * g
+        return np.concatenate([theta_dot, acc, [power]])
     if not kinetic:
         acc = np.linalg.pinv(J) @ b
         power = 0.5 * theta_dot @ theta_dot
@@ -106,8 +181,9 @@ def reference_shoot(
     *,
     rtol: float = 1e-12,
     atol: float = 1e-12,
+    spec: CostSpec | None = None,
 ) -> FloatArray:
-    """(θ(t₁), θ̇(t₁), r) by ``solve_ivp`` DOP853 over t ∈ [0, 1]."""
+    """(θ(t₁), θ̇(t₁), r) by ``solve_ivp`` DOP853 over t ∈ [0, 1] (``spec``: the whole cost)."""
     y0 = np.concatenate([theta0, theta_dot0, [0.0]])
     sol = solve_ivp(
         reference_rhs,
@@ -116,7 +192,7 @@ def reference_shoot(
         method="DOP853",
         rtol=rtol,
         atol=atol,
-        args=(np.asarray(lengths, float), np.asarray(masses, float), radius, kinetic),
+        args=(np.asarray(lengths, float), np.asarray(masses, float), radius, kinetic, spec),
     )
     if not sol.success:
         raise RuntimeError(sol.message)

@@ -319,6 +319,29 @@ def power(problem: Problem, theta: FloatArray, theta_dot: FloatArray, cost: str)
     return np.array([0.5 * v @ problem.arm.inertia(q) @ v for q, v in zip(theta, theta_dot)])
 
 
+def potential_along(problem: Problem, theta: FloatArray) -> FloatArray:
+    """g(θ) of the problem's potential at each row of θ (zeros without one), shape (T,)."""
+    cp = problem.cost_spec.kernel_parameters()
+    lengths = problem.arm.lengths
+    return np.array([_kernel.potential_terms(np.ascontiguousarray(q), lengths, cp)[0] for q in theta])
+
+
+def cost_parts(problem: Problem, mu: ArrayLike, *, samples: int = 2001) -> tuple[float, float]:
+    """(∫½θ̇ᵀMθ̇ dt, ∫ρg dt) of the problem's own cost along its solution from μ (eq. 6).
+
+    Simpson's rule on the dense trajectory; the two add up to the shot's r (which the
+    integrator accumulates) to ~1e-10 relative on Task 1.
+    """
+    from scipy.integrate import simpson
+
+    t, theta, theta_dot, _ = trajectory(problem, mu, samples=samples)
+    require(bool(np.all(np.isfinite(theta))), "the trajectory failed; its cost is undefined")
+    motion = np.array([0.5 * v @ problem.metric(q) @ v for q, v in zip(theta, theta_dot, strict=True)])
+    spec = problem.cost_spec
+    potential = spec.rho * potential_along(problem, theta) if spec.has_potential else np.zeros(len(t))
+    return float(simpson(motion, x=t)), float(simpson(potential, x=t))
+
+
 def cost_along(problem: Problem, mu: ArrayLike, cost: str, *, samples: int = 2001) -> float:
     """∫p dt of ``cost`` along the solution of ``problem`` (which may minimise another cost).
 

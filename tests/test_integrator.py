@@ -103,7 +103,7 @@ def shoot(p, mus, kinetic, *, tol=None, max_steps=20_000, sv_floor=None):
         p["masses"],
         p["radius"],
         p["center"],
-        kinetic,
+        kinetic if isinstance(kinetic, tuple) else _kernel.plain_cost(n, kinetic),
         tol,
         tol,
         max_steps,
@@ -200,7 +200,7 @@ def test_scalar_trajectory_agrees_with_batch(kinetic):
             p["masses"],
             p["radius"],
             p["center"],
-            kinetic,
+            _kernel.plain_cost(n, kinetic),
             _kernel.DEFAULT_TOL,
             _kernel.DEFAULT_TOL,
             20_000,
@@ -246,14 +246,17 @@ def test_lane_right_hand_side_matches_scalar_one(n, kinetic):
         tuple(lengths),
         tuple(masses),
         4 * np.pi**2 * radius,
-        kinetic,
+        _kernel.plain_cost(n, kinetic),
         aux,
         True,
         scratch,
+        _kernel._general_scratch(lengths, masses),
     )
     f = f.reshape(y.shape)
     for i in range(lanes):
-        expected = _kernel.evaluate_rhs(t[i], np.concatenate([theta[i], theta_dot[i], [0.0]]), lengths, masses, radius, kinetic)
+        expected = _kernel.evaluate_rhs(
+            t[i], np.concatenate([theta[i], theta_dot[i], [0.0]]), lengths, masses, radius, _kernel.plain_cost(n, kinetic)
+        )
         got = np.concatenate([f[3 * n + 2 : 4 * n + 2, i], f[:n, i], f[4 * n + 2 : 4 * n + 3, i]])
         np.testing.assert_allclose(got, expected, rtol=1e-11, atol=1e-11 * np.abs(expected).max())
         np.testing.assert_allclose(f[n : 2 * n, i], -theta_dot[i].cumsum() * np.sin(phi[i]), rtol=1e-13, atol=1e-13)
