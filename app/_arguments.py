@@ -20,7 +20,20 @@ from numpy.typing import NDArray
 
 from redundancy_lab.core import PAPER, Arm, CircleTask, Problem, RedundancyError, start_configuration
 
-from ._limits import ANGLE, COORDINATE, LENGTH, LINKS, MASS, MU, START_ROUNDING, Limit
+from ._limits import (
+    ANGLE,
+    COORDINATE,
+    LENGTH,
+    LINKS,
+    MASS,
+    MU,
+    OBSTACLE_RADIUS,
+    OBSTACLES,
+    RHO,
+    START_ROUNDING,
+    WEIGHT,
+    Limit,
+)
 
 FloatArray = NDArray[np.float64]
 
@@ -99,6 +112,30 @@ def numbers_within(limit: Limit, what: str) -> Callable[[str], list[float]]:
     return parse
 
 
+def weight_entries(text: str) -> list[float]:
+    """Parse the n·n entries of a weight matrix, each |entry| within :data:`._limits.WEIGHT` or 0 (argparse type)."""
+    values = numbers(text)
+    for value in values:
+        if value != 0.0 and WEIGHT.problem(abs(value)) is not None:
+            raise argparse.ArgumentTypeError(
+                f"must hold entries of magnitude between {WEIGHT.low:g} and {WEIGHT.high:g} (or 0), got {value:g}"
+            )
+    return values
+
+
+def obstacle(text: str) -> list[float]:
+    """Parse one disc 'X,Y,RADIUS' (argparse type): centre within :data:`._limits.COORDINATE`, radius in :data:`._limits.OBSTACLE_RADIUS`."""
+    values = numbers(text)
+    if len(values) != 3:
+        raise argparse.ArgumentTypeError(f"needs three numbers X,Y,RADIUS, got {len(values)} in {_quoted(text)}")
+    for value in values[:2]:
+        if COORDINATE.problem(value) is not None:
+            raise argparse.ArgumentTypeError(f"the centre {COORDINATE.problem(value)}")
+    if OBSTACLE_RADIUS.problem(values[2]) is not None:
+        raise argparse.ArgumentTypeError(f"the radius {OBSTACLE_RADIUS.problem(values[2])}")
+    return values
+
+
 angles = numbers_within(ANGLE, "angles (rad)")
 """Comma-separated joint angles in radians, each inside :data:`._limits.ANGLE` (argparse type)."""
 mus = numbers_within(MU, "μ values (rad/s)")
@@ -173,7 +210,42 @@ def add_problem_arguments(parser: argparse.ArgumentParser) -> None:
     )
     g.add_argument("--radius", type=bounded(LENGTH), default=1.0, metavar="R", help="circle radius R (default 1)")
     g.add_argument("--center", type=bounded(COORDINATE), default=6.0, metavar="C", help="circle centre (C, 0) (default 6)")
-    g.add_argument("--cost", choices=("velocity", "kinetic"), default="velocity", help="p = ½‖θ̇‖² or ½θ̇ᵀMθ̇ (default velocity)")
+    g.add_argument(
+        "--cost",
+        choices=("velocity", "weighted", "kinetic"),
+        default="velocity",
+        help="p = ½θ̇ᵀMθ̇ (+ ρg) with M = I, a constant W or the inertia M(θ) (default velocity)",
+    )
+    c = parser.add_argument_group("the whole cost p = ½θ̇ᵀMθ̇ + ρ g(θ) (eq. 6)")
+    c.add_argument(
+        "--weights",
+        type=numbers_within(WEIGHT, "weights"),
+        default=None,
+        metavar="W1,W2,...",
+        help="--cost weighted: the diagonal of W, one positive weight a joint",
+    )
+    c.add_argument(
+        "--weight-matrix",
+        type=weight_entries,
+        default=None,
+        metavar="W11,W12,...",
+        help="--cost weighted: W as n·n numbers, row-major, symmetric positive definite",
+    )
+    c.add_argument("--rho", type=bounded(RHO), default=0.0, metavar="RHO", help="ρ of the potential term ρg (default 0)")
+    c.add_argument(
+        "--potential",
+        choices=("none", "manipulability", "obstacles"),
+        default="none",
+        help="g = √det(JJᵀ) (ρ < 0 rewards it) or the obstacle penalty (default none)",
+    )
+    c.add_argument(
+        "--obstacle",
+        type=obstacle,
+        action="append",
+        default=None,
+        metavar="X,Y,RADIUS",
+        help=f"a disc for --potential obstacles (repeatable, up to {int(OBSTACLES.high)})",
+    )
     s = parser.add_argument_group("start configuration θ(t₀) (default: θ₁ = π/4, elbow up: solutions A/B)")
     s.add_argument(
         "--theta0",
@@ -266,4 +338,17 @@ def problem_from_args(args: argparse.Namespace) -> Problem:
             raise RedundancyError(f"for {arm.n} links give --theta0 or --theta1 with {arm.n - 2} values")
         head = [PAPER.theta1_ab] if args.theta1 is None else args.theta1
         theta0 = start_configuration(arm, task, np.asarray(head), elbow=args.elbow)
-    return Problem.create(arm, task, theta0, cost=args.cost)
+    obstacles = getattr(args, "obstacle", None) or []
+    if len(obstacles) > OBSTACLES.high:
+        raise RedundancyError(f"--obstacle: the number of discs {OBSTACLES.problem(len(obstacles))}")
+    return Problem.create(
+        arm,
+        task,
+        theta0,
+        cost=args.cost,
+        weights=getattr(args, "weights", None),
+        weight_matrix=getattr(args, "weight_matrix", None),
+        rho=getattr(args, "rho", 0.0),
+        potential=getattr(args, "potential", "none"),
+        obstacles=obstacles,
+    )

@@ -3,11 +3,24 @@
 from __future__ import annotations
 
 import argparse
+import csv
 from typing import Any
 
 import numpy as np
 
-from redundancy_lab.core import METHODS, Problem, SearchResult, cost_unit, homotopy_class, search, sweep
+from redundancy_lab.core import (
+    METHODS,
+    Problem,
+    RedundancyError,
+    SearchResult,
+    cost_parts,
+    cost_unit,
+    homotopy_class,
+    potential_along,
+    search,
+    sweep,
+    trajectory,
+)
 
 from ._arguments import add_problem_arguments, bounded, count, mus, number, problem_from_args
 from ._exit import EXIT_OK, EXIT_SEARCH_FAILED
@@ -33,6 +46,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         help=f"largest number of iterations, ≤ {ITERATIONS.high:g} (default 200)",
     )
     p.add_argument("--method", choices=METHODS, default="paper", help="paper (eqs. 21–22, default) or newton (Gauss–Newton)")
+    p.add_argument(
+        "--trajectory-csv",
+        default=None,
+        metavar="PATH",
+        help="also write θᵢ(t), θ̇ᵢ(t) and p(t) with its two parts over one period of the solution found (CSV)",
+    )
     p.set_defaults(handler=run_solve)
 
     p = sub.add_parser(
@@ -83,6 +102,51 @@ def mu_start(problem: Problem, values: list[float] | None) -> np.ndarray:
     return np.zeros(problem.n_mu) if values is None else problem.mu_vector(values)
 
 
+TRAJECTORY_SAMPLES = 401
+"""Rows of ``solve --trajectory-csv`` (equally spaced over one period, ends included)."""
+
+
+def cost_record(problem: Problem) -> dict[str, Any]:
+    """The cost's description for ``--json`` (eq. 6): metric, W, ρ, potential, discs."""
+    spec = problem.cost_spec
+    return {
+        "cost_description": spec.describe(),
+        "weight": spec.weight.tolist(),
+        "rho": spec.rho,
+        "potential": spec.potential,
+        "obstacles": spec.obstacles.tolist(),
+        "obstacle_range": spec.obstacle_range,
+    }
+
+
+def cost_parts_record(problem: Problem, mu: np.ndarray, ok: bool) -> dict[str, Any]:
+    """``r_motion`` = ∫½θ̇ᵀMθ̇ dt and ``r_potential`` = ∫ρg dt (Simpson on a dense trajectory), null if the shot failed."""
+    if not ok:
+        return {"r_motion": None, "r_potential": None}
+    motion, potential = cost_parts(problem, mu)
+    return {"r_motion": motion, "r_potential": potential}
+
+
+def write_trajectory_csv(path: str, problem: Problem, mu: np.ndarray) -> None:
+    """θᵢ(t), θ̇ᵢ(t), p(t), ½θ̇ᵀMθ̇ and ρg over one period into ``path`` (text fields quoted)."""
+    t, theta, theta_dot, _ = trajectory(problem, mu, samples=TRAJECTORY_SAMPLES)
+    n = problem.arm.n
+    motion = np.array([0.5 * v @ problem.metric(q) @ v for q, v in zip(theta, theta_dot, strict=True)])
+    spec = problem.cost_spec
+    potential = spec.rho * potential_along(problem, theta) if spec.has_potential else np.zeros(len(t))
+    header = ["t", *(f"theta{i + 1}" for i in range(n)), *(f"theta_dot{i + 1}" for i in range(n)), "p", "p_motion", "p_potential"]
+    try:
+        with open(path, "w", newline="", encoding="utf-8") as fh:
+            writer = csv.writer(fh, quoting=csv.QUOTE_NONNUMERIC)
+            writer.writerow(header)
+            for i in range(len(t)):
+                writer.writerow(
+                    [float(t[i]), *map(float, theta[i]), *map(float, theta_dot[i]), float(motion[i] + potential[i]), float(motion[i]), float(potential[i])]
+                )
+    except OSError as exc:
+        raise RedundancyError(f"--trajectory-csv: cannot write {path!r}: {exc.strerror or exc}") from None
+
+
 def solve_record(problem: Problem, result: SearchResult) -> dict[str, Any]:
     """The ``solve`` JSON object (the CLI contract: keys are only ever added)."""
     shot = result.shot
@@ -108,6 +172,8 @@ def solve_record(problem: Problem, result: SearchResult) -> dict[str, Any]:
         "homotopy_class": label.value,
         "homotopy_class_reason": label.reason,
         "history": [{"k": h.k, "mu": h.mu.tolist(), "H": h.H, "sigma": h.sigma, "E": h.E} for h in result.history],
+        **cost_record(problem),
+        **cost_parts_record(problem, shot.mu, shot.ok),
     }
 
 
@@ -118,6 +184,11 @@ def run_solve(args: argparse.Namespace) -> int:
     result = search(problem, mu0, sigma=args.sigma, tol=args.tol, max_iter=args.max_iter, method=args.method)
     record = solve_record(problem, result)
     status = EXIT_OK if result.converged else EXIT_SEARCH_FAILED
+    if args.trajectory_csv is not None:
+        if result.shot.ok:
+            write_trajectory_csv(args.trajectory_csv, problem, result.shot.mu)
+        else:
+            raise RedundancyError(f"--trajectory-csv: the last shot failed ({result.shot.reason}), no trajectory to write")
     if args.json:
         dump_json(record)
         return status
@@ -129,6 +200,11 @@ def run_solve(args: argparse.Namespace) -> int:
                 ("μ_f", result.mu_f.tolist()),
                 ("E = Σ|θ(t₁) − θ(t₀)|  [rad]", result.shot.E),
                 (f"r = ∫p dt  [{cost_unit(problem.cost)}]", result.shot.r),
+                *(
+                    [("  ∫½θ̇ᵀMθ̇ dt / ∫ρg dt", f"{record['r_motion']:.10g} / {record['r_potential']:.10g}")]
+                    if problem.cost_spec.has_potential and record["r_motion"] is not None
+                    else []
+                ),
                 ("iterations / shots", f"{result.iterations} / {result.shots}"),
                 (
                     "homotopy class",

@@ -94,6 +94,20 @@ workspace; the bound only keeps the arithmetic of the workspace check finite."""
 MASS = Limit(1e-3, 1e3, integer=False)
 """Point masses m₁..mₙ (the paper's are 1): mass ratios up to 10⁶ keep the mass matrix M of the
 kinetic cost (eq. 10) well conditioned."""
+WEIGHT = Limit(1e-6, 1e6, integer=False)
+"""``--weights`` (the diagonal of W) and every |entry| of ``--weight-matrix``: twelve decades;
+the core also refuses a W whose condition number exceeds 1e8 (J_W⁺ then loses the digits the
+1e-10 closure needs)."""
+RHO = Limit(-1e4, 1e4, integer=False)
+"""``--rho`` ρ of the potential term ρ g (eq. 6). Both potentials are O(1)–O(100) on sensible arms
+(w = M_m is 15 on Task 1; an obstacle's φ is 1 on its rim), against a velocity part of a few
+units: |ρ| = 10⁴ already makes the potential dominate by four decades, and the ODE stiffens
+(steps grow ∝ √|ρ|) so a shot then takes up to the step budget."""
+OBSTACLES = Limit(1, 32)
+"""Number of ``--obstacle`` discs: each adds n segment-to-disc distances to every right-hand
+side (~3 % of a velocity shot per disc for 3 links), so 32 discs cost ~2x a shot."""
+OBSTACLE_RADIUS = Limit(1e-3, 1e3, integer=False)
+"""An obstacle's radius, in the arm's length unit (as :data:`LENGTH`); it must be positive."""
 MU = Limit(-1e6, 1e6, integer=False)
 """rad/s, any μ typed (``--mu0``, ``--mu-min``, ``--mu-max``); Task 1's M_m is 15. A shot's work grows
 with |μ| (1 ms at 15, 0.3 s at 1000) up to the integrator's step budget (~0.35 s: beyond ~2000 every

@@ -237,7 +237,7 @@ def _point(problem: Problem, s: float, mu: float, closure: float, slope: float, 
     one = shoot_many(problem, np.array([[mu]]))
     mismatch = one.theta_dot1[0] - problem.theta_dot0(mu)
     tangent = fiber_tangent(problem, s)
-    M = problem.arm.inertia(problem.theta0) if problem.kinetic else np.eye(problem.arm.n)
+    M = problem.metric(problem.theta0)
     return ContinuationPoint(
         s=s,
         theta0=problem.theta0.copy(),

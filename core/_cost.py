@@ -16,18 +16,21 @@ and three potentials g (the ``potential``; the term is ρ g, ρ any real number)
   (ρ < 0 rewards it);
 * ``obstacles``: discs (cₓ, c_y, R) in the plane, and
 
-      g(θ) = Σ_discs Σ_links φ(d),   φ(d) = (1 − d/s)³ for d < s, 0 for d ≥ s,
+      g(θ) = Σ_discs Σ_links φ(d),   φ(d) = (1 − d/s)⁵ for d < s, 0 for d ≥ s,
 
   with d = |q − c| − R the clearance of the link's point q nearest the disc centre
   c and s the range of the potential (:data:`OBSTACLE_RANGE` × the arm's reach).
   For the link from joint a to joint b (vector r = b − a, length l),
-  q = a + σ(u) r with u = (c − a)·r / l², and σ a C² smoothing of the clamp of u to
+  q = a + σ(u) r with u = (c − a)·r / l², and σ a C⁴ smoothing of the clamp of u to
   [0, 1]: σ(u) = u on [δ, 1 − δ], 0 below −δ, 1 above 1 + δ, and in between
-  σ(u) = 2δ(x³ − x⁴/2), x = (u + δ)/(2δ) (mirrored at the far end, σ(u) = 1 − σ(1 − u)),
-  δ = :data:`SEGMENT_BLEND`. So d is the exact segment-to-disc clearance except
-  within δ·l of the link ends, where it reads at most 3δl/16 high; g is C² wherever
-  no link passes through a disc centre itself; φ = 1 on the disc's rim, grows
-  cubically inside it and vanishes (with two derivatives) a distance s outside.
+  σ(u) = 2δ(7x⁵ − 14x⁶ + 10x⁷ − 2.5x⁸), x = (u + δ)/(2δ) (so σ' is the C³
+  smoothstep 35x⁴ − 84x⁵ + 70x⁶ − 20x⁷), mirrored at the far end,
+  σ(u) = 1 − σ(1 − u); δ = :data:`SEGMENT_BLEND`. So d is the exact
+  segment-to-disc clearance except within δ·l of the link ends, where it reads at
+  most 0.14·δ·l high; g is C⁴ wherever no link passes through a disc centre
+  itself; φ = 1 on the disc's rim, grows as (1 + |d|/s)⁵ inside it and vanishes
+  (with four derivatives) a distance s outside. (C⁴ rather than C²: the
+  eighth-order integrator loses accuracy where a lower derivative jumps.)
 
 The Euler–Lagrange equation of r = ∫p dt is Mθ̈ + V_cc − ρ g_θ = Jᵀλ with
 Jθ̈ = ẍ − J̇θ̇, i.e. eq. (9)/(10): θ̈ = J_M⁺(ẍ − J̇θ̇) − (I − J_M⁺J)M⁻¹(V_cc − ρ g_θ),

@@ -312,17 +312,19 @@ def _rhs_plain(t, y, dy, lengths, masses, radius, kinetic, work, mats):
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _smooth_clamp(u, delta):
-    """σ(u) and σ'(u): the C² smoothing of clamp(u, 0, 1) of core._cost (blend width δ)."""
+    """σ(u) and σ'(u): the C⁴ smoothing of clamp(u, 0, 1) of core._cost (blend width δ)."""
     if u <= -delta:
         return 0.0, 0.0
     if u < delta:
         x = (u + delta) / (2.0 * delta)
-        return 2.0 * delta * (x * x * x - 0.5 * x * x * x * x), x * x * (3.0 - 2.0 * x)
+        x4 = x * x * x * x
+        return 2.0 * delta * x4 * x * (7.0 + x * (-14.0 + x * (10.0 - 2.5 * x))), x4 * (35.0 + x * (-84.0 + x * (70.0 - 20.0 * x)))
     if u <= 1.0 - delta:
         return u, 1.0
     if u < 1.0 + delta:
         x = (1.0 - u + delta) / (2.0 * delta)
-        return 1.0 - 2.0 * delta * (x * x * x - 0.5 * x * x * x * x), x * x * (3.0 - 2.0 * x)
+        x4 = x * x * x * x
+        return 1.0 - 2.0 * delta * x4 * x * (7.0 + x * (-14.0 + x * (10.0 - 2.5 * x))), x4 * (35.0 + x * (-84.0 + x * (70.0 - 20.0 * x)))
     return 1.0, 0.0
 
 
@@ -413,9 +415,10 @@ def _potential(lengths, potential, discs, reach_s, work, grad):
             d = dist - discs[o, 2]
             if d < reach_s:
                 z = 1.0 - d * inv_s
-                g += z * z * z
+                z4 = z * z * z * z
+                g += z4 * z
                 if dist > 0.0:
-                    coef = -3.0 * z * z * inv_s / dist
+                    coef = -5.0 * z4 * inv_s / dist
                     beta = dsig * (ex * rx + ey * ry) / l2
                     etx = coef * (ex - beta * rx)
                     ety = coef * (ey - beta * ry)

@@ -173,7 +173,7 @@ class _Evaluator:
 
     def point(self, problem: Problem, s: float, shot: Shot) -> FiberPoint:
         mismatch = shot.theta_dot1 - shot.theta_dot0
-        M = self.arm.inertia(problem.theta0) if problem.kinetic else np.eye(self.arm.n)
+        M = problem.metric(problem.theta0)
         return FiberPoint(
             s=wrap_s(s),
             theta0=problem.theta0.copy(),

@@ -88,8 +88,8 @@ def _smooth_clamp(u: NDArray, delta: float) -> NDArray:
     ur = np.real(u)
     x_lo = (u + delta) / (2 * delta)
     x_hi = (1 - u + delta) / (2 * delta)
-    lo = 2 * delta * (x_lo**3 - 0.5 * x_lo**4)
-    hi = 1 - 2 * delta * (x_hi**3 - 0.5 * x_hi**4)
+    lo = 2 * delta * (7 * x_lo**5 - 14 * x_lo**6 + 10 * x_lo**7 - 2.5 * x_lo**8)
+    hi = 1 - 2 * delta * (7 * x_hi**5 - 14 * x_hi**6 + 10 * x_hi**7 - 2.5 * x_hi**8)
     return np.where(ur <= -delta, 0 * u, np.where(ur < delta, lo, np.where(ur <= 1 - delta, u, np.where(ur < 1 + delta, hi, 0 * u + 1))))
 
 
@@ -112,7 +112,7 @@ def potential_value(theta: NDArray, lengths: FloatArray, spec: CostSpec) -> comp
         e = q - c
         d = np.sqrt((e * e).sum(axis=1)) - radius
         z = 1 - d / s
-        total = total + np.sum(np.where(np.real(d) < s, z**3, 0 * z))
+        total = total + np.sum(np.where(np.real(d) < s, z**5, 0 * z))
     return total
 
 

@@ -224,7 +224,7 @@ class _Family:
             theta0 = start_on_fiber(arm, task, self.s_held)
         else:
             theta0 = start_configuration(arm, task, self.theta1, elbow=self.elbow)
-        problem = Problem.create(arm, task, theta0, cost=self.base.cost)
+        problem = Problem.create(arm, task, theta0, cost=self.base.cost_spec)
         s0 = float(fiber_coordinates(arm, task.start_point, theta0[None, :])[0])
         if len(self._cache) > 64:
             self._cache.clear()

@@ -115,8 +115,8 @@ def test_obstacle_potential_is_the_penalty_of_the_segment_clearance() -> None:
         spec = _cost.CostSpec.create("velocity", n=3, reach=4.0, rho=1.0, potential="obstacles", obstacles=[[1.0, height, radius]])
         g, _ = _kernel.potential_terms(theta, arm.lengths, spec.kernel_parameters())
         d = height - radius  # link 1 passes under the centre; links 2, 3 are farther than 1 + radius
-        others = sum(max(0.0, 1 - (np.hypot(x - 1.0, height) - radius) / s) ** 3 for x in (2.0, 3.0))
-        assert g == pytest.approx((1 - d / s) ** 3 + others, rel=1e-12)
+        others = sum(max(0.0, 1 - (np.hypot(x - 1.0, height) - radius) / s) ** 5 for x in (2.0, 3.0))
+        assert g == pytest.approx((1 - d / s) ** 5 + others, rel=1e-12)
     far = _cost.CostSpec.create("velocity", n=3, reach=4.0, rho=1.0, potential="obstacles", obstacles=[[1.0, 5.0, 0.5]])
     assert _kernel.potential_terms(theta, arm.lengths, far.kernel_parameters())[0] == 0.0
 
