@@ -10,9 +10,12 @@ offered criteria H are
 
 * ``manipulability``: H = −w(θ) with w = √det(JJᵀ) (the measure of manipulability
   M_m of section 4), so −α P ∇H = +α P ∇w raises w for α > 0;
-* ``home``: H = ½‖θ − θ_home‖², a posture pulled towards θ_home.
+* ``home``: H = ½‖θ − θ_home‖², a posture pulled towards θ_home;
+* ``potential``: H = ρ g(θ), the problem's own potential term of eq. (6)
+  (manipulability or obstacles; ∇H by complex step of g, :mod:`core._reference`).
 
-For the kinetic-energy cost the local scheme uses the inertia-weighted
+For the weighted cost (M = W) the local scheme uses J_W⁺ = W⁻¹Jᵀ(JW⁻¹Jᵀ)⁻¹ in the
+same way (the metric of the problem's cost). For the kinetic-energy cost it uses the inertia-weighted
 pseudoinverse of eq. (9), J_M⁺ = M⁻¹Jᵀ(JM⁻¹Jᵀ)⁻¹, i.e.
 θ̇ = J_M⁺ẋ − α(I − J_M⁺J)M⁻¹∇H: with y = 0 it minimises ½θ̇ᵀMθ̇ at every instant,
 the local counterpart of the global kinetic-energy solution (``weighted=False``
@@ -44,12 +47,12 @@ from scipy.integrate import simpson, solve_ivp
 from ._arm import as_finite_vector
 from ._errors import require
 from ._problem import Problem
-from ._reference import joint_positions, mass_matrix, point_jacobians
+from ._reference import joint_positions, mass_matrix, point_jacobians, potential_gradient
 from ._search import search
 from ._shoot import shoot, trajectory
 
 FloatArray = NDArray[np.float64]
-Gradient = Literal["none", "manipulability", "home"]
+Gradient = Literal["none", "manipulability", "home", "potential"]
 GRADIENTS: tuple[str, ...] = get_args(Gradient)
 
 LOCAL_RTOL = 1e-12
@@ -80,15 +83,26 @@ def manipulability_gradient(theta: ArrayLike, lengths: ArrayLike) -> FloatArray:
     return grad
 
 
-def criterion_gradient(gradient: str, *, home: FloatArray | None = None) -> Callable[[FloatArray, FloatArray], FloatArray]:
+def criterion_gradient(
+    gradient: str, *, home: FloatArray | None = None, problem: Problem | None = None
+) -> Callable[[FloatArray, FloatArray], FloatArray]:
     """∇H(θ) of the named criterion, as a function of (θ, link lengths).
 
     Args:
-        gradient: ``"none"`` (y = 0), ``"manipulability"`` (H = −√det JJᵀ) or
-            ``"home"`` (H = ½‖θ − θ_home‖²).
+        gradient: ``"none"`` (y = 0), ``"manipulability"`` (H = −√det JJᵀ),
+            ``"home"`` (H = ½‖θ − θ_home‖²) or ``"potential"`` (H = ρ g of the problem's cost).
         home: θ_home, needed for ``"home"``.
+        problem: The problem whose potential ``"potential"`` uses.
     """
     require(gradient in GRADIENTS, f"gradient must be one of {', '.join(GRADIENTS)}, got {gradient!r}")
+    if gradient == "potential":
+        require(
+            problem is not None and problem.cost_spec.has_potential,
+            "the potential criterion needs a cost with a potential term (ρ ≠ 0 and a potential)",
+        )
+        assert problem is not None
+        spec = problem.cost_spec
+        return lambda theta, lengths: spec.rho * potential_gradient(np.asarray(theta, dtype=float), np.asarray(lengths, dtype=float), spec)
     if gradient == "none":
         return lambda theta, lengths: np.zeros_like(theta)
     if gradient == "manipulability":
@@ -164,9 +178,10 @@ def _rate(
     M = np.einsum("i,iaj,iak->jk", problem.arm.masses, Ji, Ji)
     y = grad_h(theta, lengths)
     if weighted:
-        Minv_JT = np.linalg.solve(M, J.T)
+        metric = M if problem.cost != "weighted" else problem.cost_spec.weight  # the cost's metric (eq. 9)
+        Minv_JT = np.linalg.solve(metric, J.T)
         pinv = Minv_JT @ np.linalg.inv(J @ Minv_JT)  # J_M⁺ = M⁻¹Jᵀ(JM⁻¹Jᵀ)⁻¹ (eq. 9)
-        y = np.linalg.solve(M, y)  # the gradient in the metric M
+        y = np.linalg.solve(metric, y)  # the gradient in the metric M
     else:
         pinv = J.T @ np.linalg.inv(J @ J.T)  # J⁺ = Jᵀ(JJᵀ)⁻¹
     null_term = y - pinv @ (J @ y)  # (I − J⁺J)∇H
@@ -213,9 +228,9 @@ def local_scheme(
         home_arr = problem.theta0.copy() if home is None else as_finite_vector(home, "θ_home", length=n)
     else:
         require(home is None, f"θ_home is only used by the home criterion, not by {gradient!r}")
-    grad_h = criterion_gradient(gradient, home=home_arr)
+    grad_h = criterion_gradient(gradient, home=home_arr, problem=problem)
     alpha = 0.0 if gradient == "none" else float(gain)
-    use_inertia = problem.kinetic if weighted is None else bool(weighted)
+    use_inertia = problem.cost != "velocity" if weighted is None else bool(weighted)
     period = problem.task.t1 - problem.task.t0
 
     def rhs(t: float, y: FloatArray) -> FloatArray:
@@ -338,8 +353,9 @@ def global_cycles(problem: Problem, cycles: int, *, mu0: ArrayLike = 0.0, tol: f
     lengths, masses = problem.arm.lengths, problem.arm.masses
     p_velocity = 0.5 * np.einsum("ij,ij->i", thd, thd)
     p_kinetic = np.array([0.5 * v @ mass_matrix(q, lengths, masses) @ v for q, v in zip(th, thd, strict=True)])
-    cost_velocity = shot.r if not problem.kinetic else float(simpson(p_velocity, x=t))
-    cost_kinetic = shot.r if problem.kinetic else float(simpson(p_kinetic, x=t))
+    plain = not problem.cost_spec.has_potential
+    cost_velocity = shot.r if plain and problem.cost == "velocity" else float(simpson(p_velocity, x=t))
+    cost_kinetic = shot.r if plain and problem.kinetic else float(simpson(p_kinetic, x=t))
     return GlobalCycles(
         mu_f=mu_f,
         r=shot.r,

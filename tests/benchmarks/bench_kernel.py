@@ -1,10 +1,14 @@
 """Speed and accuracy of the batched shooter ``core._kernel.shoot_batch``.
 
 Times the paper's Task 1 sweep (2001 μ from −M_m to M_m, start A/B: l = (3, 2.5, 2),
-m = 1, R = 1, C = 6, θ₁ = π/4, θ₃ < 0) on one core for the velocity and the kinetic
-cost, and compares θ(t₁) on a subset of μ with the solve_ivp reference
-(``core._reference``, DOP853 at rtol = atol = 1e-12). Exits non-zero if θ(t₁) is off
-by more than --max-error anywhere (or, with --min-rate, if the velocity sweep is slower).
+m = 1, R = 1, C = 6, θ₁ = π/4, θ₃ < 0) on one core for every cost of eq. (6) — the
+velocity and kinetic costs, a weighted metric W = I + 𝟙𝟙ᵀ, and the potential terms
+(manipulability, two obstacle discs) — each as a ratio to the velocity cost in the same
+run, and compares θ(t₁) on a subset of μ with the solve_ivp reference
+(``core._reference``, DOP853 at rtol = atol = 1e-12; g_θ there by complex step). Exits
+non-zero if θ(t₁) is off by more than --max-error anywhere, if a potential cost runs at
+less than --min-potential-ratio of the velocity cost's shots/s, or (with --min-rate)
+if the velocity sweep is slower.
 
     PYTHONPATH=. python benchmarks/bench_kernel.py [--ref-samples 41] [--repeats 5]
 """
@@ -18,8 +22,25 @@ import time
 
 import numpy as np
 
-from redundancy_lab.core import _kernel, _reference
+from redundancy_lab.core import CostSpec, _kernel, _reference
 from redundancy_lab.core._errors import STATUS_OK
+
+DISCS = [[2.5, 3.0, 0.6], [5.0, 2.0, 0.4]]
+"""Two obstacle discs near Task 1's arm motions."""
+COSTS = {
+    "velocity": dict(kind="velocity"),
+    "kinetic": dict(kind="kinetic"),
+    "weighted": dict(kind="weighted", weight_matrix=(np.eye(3) + 1.0).ravel()),
+    "velocity+manip": dict(kind="velocity", rho=-0.2, potential="manipulability"),
+    "velocity+obst": dict(kind="velocity", rho=0.5, potential="obstacles", obstacles=DISCS),
+    "kinetic+manip": dict(kind="kinetic", rho=0.3, potential="manipulability"),
+}
+"""The timed costs (name: CostSpec.create arguments)."""
+
+
+def spec_of(name: str) -> CostSpec:
+    """The CostSpec of a named cost for Task 1's arm (reach 7.5)."""
+    return CostSpec.create(n=3, reach=7.5, **COSTS[name])
 
 
 def task1():
@@ -47,7 +68,7 @@ def task1():
     }
 
 
-def shoot(p, mus, kinetic, tol):
+def shoot(p, mus, spec, tol):
     N = len(mus)
     out = (np.empty((N, 7)), np.empty(N, np.int64), np.empty(N, np.int64), np.empty(N), np.empty(N))
     _kernel.shoot_batch(
@@ -59,7 +80,7 @@ def shoot(p, mus, kinetic, tol):
         p["masses"],
         p["radius"],
         p["center"],
-        kinetic,
+        spec.kernel_parameters(),
         tol,
         tol,
         20_000,
@@ -69,13 +90,13 @@ def shoot(p, mus, kinetic, tol):
     return out
 
 
-def rate(p, mus, kinetic, tol, repeats, chunk):
+def rate(p, mus, spec, tol, repeats, chunk):
     """Best shots/s (process time, so other load on the machine counts less) of the sweep."""
     best = math.inf
     for _ in range(repeats):
         start = time.process_time()
         for i in range(0, len(mus), chunk):
-            shoot(p, mus[i : i + chunk], kinetic, tol)
+            shoot(p, mus[i : i + chunk], spec, tol)
         best = min(best, time.process_time() - start)
     return len(mus) / best
 
@@ -88,6 +109,11 @@ def main(argv=None) -> int:
     ap.add_argument("--tol", type=float, default=_kernel.DEFAULT_TOL, help="rtol = atol")
     ap.add_argument("--max-error", type=float, default=1e-8, help="largest allowed |θ(t₁) − θ_ref(t₁)|")
     ap.add_argument("--min-rate", type=float, default=0.0, help="fail if the velocity sweep is slower (shots/s)")
+    ap.add_argument(
+        "--min-potential-ratio", type=float, default=0.5, help="fail if a cost with a potential is slower than this × velocity"
+    )
+    ap.add_argument("--extra-ref-samples", type=int, default=9, help="μ values checked for the costs beyond velocity/kinetic")
+    ap.add_argument("--costs", default=",".join(COSTS), help="comma list of the costs to time")
     args = ap.parse_args(argv)
 
     p = task1()
@@ -98,25 +124,31 @@ def main(argv=None) -> int:
     )
     ok = True
     velocity_rate = 0.0
-    for kinetic in (False, True):
-        name = "kinetic " if kinetic else "velocity"
+    names = ["velocity", *[c for c in args.costs.split(",") if c != "velocity"]]
+    for name in names:
+        spec = spec_of(name)
+        kinetic = spec.kind == "kinetic"
         t0 = time.perf_counter()
-        shoot(p, mus[:4], kinetic, args.tol)  # compile or load from the cache
+        shoot(p, mus[:4], spec, args.tol)  # compile or load from the cache
         warm = time.perf_counter() - t0
-        _, status, steps, _, drift = shoot(p, mus, kinetic, args.tol)
-        r_all = rate(p, mus, kinetic, args.tol, args.repeats, len(mus))
-        r_256 = rate(p, mus, kinetic, args.tol, max(1, args.repeats // 2), 256)
-        if not kinetic:
+        _, status, steps, _, drift = shoot(p, mus, spec, args.tol)
+        r_all = rate(p, mus, spec, args.tol, args.repeats, len(mus))
+        r_256 = rate(p, mus, spec, args.tol, max(1, args.repeats // 2), 256)
+        if name == "velocity":
             velocity_rate = r_all
+        ratio = r_all / velocity_rate
         failed = int(np.sum(status != STATUS_OK))
+        slow = spec.has_potential and ratio < args.min_potential_ratio
         print(
-            f"{name}: {r_all:8.0f} shots/s ({r_256:.0f} in chunks of 256), steps/shot {steps.mean():.1f} "
-            f"(max {steps.max()}), failed {failed}, max drift {np.nanmax(drift):.1e}, first call {warm:.2f} s"
+            f"{name:15s}: {r_all:8.0f} shots/s = {ratio:.2f} × velocity ({r_256:.0f} in chunks of 256), "
+            f"steps/shot {steps.mean():.1f} (max {steps.max()}), failed {failed}, max drift {np.nanmax(drift):.1e}, "
+            f"first call {warm:.2f} s{'  TOO SLOW' if slow else ''}"
         )
-        ok &= failed == 0
-        if args.ref_samples:
-            sub = np.linspace(-p["Mm"], p["Mm"], args.ref_samples)
-            got = shoot(p, sub, kinetic, args.tol)[0]
+        ok &= failed == 0 and not slow
+        k_ref = args.ref_samples if name in ("velocity", "kinetic") else min(args.ref_samples, args.extra_ref_samples)
+        if k_ref:
+            sub = np.linspace(-p["Mm"], p["Mm"], k_ref)
+            got = shoot(p, sub, spec, args.tol)[0]
             t0 = time.perf_counter()
             ref = np.array(
                 [
@@ -127,6 +159,7 @@ def main(argv=None) -> int:
                         p["masses"],
                         p["radius"],
                         kinetic,
+                        spec=spec,
                     )
                     for mu in sub
                 ]
@@ -137,7 +170,7 @@ def main(argv=None) -> int:
             worst = int(np.argmax(d_theta))
             good = bool(d_theta.max() <= args.max_error)
             print(
-                f"          vs reference on {args.ref_samples} μ ({time.perf_counter() - t0:.0f} s): "
+                f"                 vs reference on {k_ref} μ ({time.perf_counter() - t0:.0f} s): "
                 f"max |Δθ(t₁)| = {d_theta.max():.2e} at μ = {sub[worst]:+.4f}, "
                 f"|Δθ̇|/(1+|θ̇|) ≤ {d_theta_dot:.1e}, |Δr|/r ≤ {d_r:.1e}  {'ok' if good else 'FAIL'}"
             )
