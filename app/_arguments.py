@@ -124,7 +124,10 @@ def weight_entries(text: str) -> list[float]:
 
 
 def obstacle(text: str) -> list[float]:
-    """Parse one disc 'X,Y,RADIUS' (argparse type): centre within :data:`._limits.COORDINATE`, radius in :data:`._limits.OBSTACLE_RADIUS`."""
+    """Parse one disc 'X,Y,RADIUS' (argparse type).
+
+    The centre must lie within :data:`._limits.COORDINATE`, the radius in :data:`._limits.OBSTACLE_RADIUS`.
+    """
     values = numbers(text)
     if len(values) != 3:
         raise argparse.ArgumentTypeError(f"needs three numbers X,Y,RADIUS, got {len(values)} in {_quoted(text)}")

@@ -141,7 +141,14 @@ def write_trajectory_csv(path: str, problem: Problem, mu: np.ndarray) -> None:
             writer.writerow(header)
             for i in range(len(t)):
                 writer.writerow(
-                    [float(t[i]), *map(float, theta[i]), *map(float, theta_dot[i]), float(motion[i] + potential[i]), float(motion[i]), float(potential[i])]
+                    [
+                        float(t[i]),
+                        *map(float, theta[i]),
+                        *map(float, theta_dot[i]),
+                        float(motion[i] + potential[i]),
+                        float(motion[i]),
+                        float(potential[i]),
+                    ]
                 )
     except OSError as exc:
         raise RedundancyError(f"--trajectory-csv: cannot write {path!r}: {exc.strerror or exc}") from None
@@ -281,6 +288,15 @@ def run_reproduce(args: argparse.Namespace) -> int:
             [(m["solution"], m["mu_f"], m["E"], m["velocity_mismatch"]) for m in report["velocity_mismatch"]],
         )
     )
+    exc = report["joint_one_excursion"]
+    print("\nJoint one moves much less in Fig. 6 than in solution A (the paper's remark), as max − min of θ₁:")
+    print(
+        table(
+            ["solution", "μ_f", "min θ₁ [rad]", "max θ₁ [rad]", "excursion [rad]"],
+            [(k, v["mu_f"], v["theta1_min"], v["theta1_max"], v["excursion"]) for k, v in exc.items() if isinstance(v, dict)],
+        )
+    )
+    print(f"kinetic / A: {exc['ratio_kinetic_to_A']:.3f}")
     return 0
 
 

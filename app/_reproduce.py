@@ -14,8 +14,10 @@ from typing import Any
 
 import numpy as np
 
-from redundancy_lab.core import PAPER, Problem, catalog, cost_along, search, start_configuration
+from redundancy_lab.core import PAPER, Problem, catalog, cost_along, search, start_configuration, trajectory
 
+EXCURSION_SAMPLES = 2001
+"""Samples of θ₁(t) over one period for the excursion max − min of joint one (Fig. 6)."""
 PRINTED_START_TOLERANCE = 1e-3
 """Allowed tip miss for the paper's rounded θ(t₀) (they miss (5, 0) by ~1e-4)."""
 
@@ -59,7 +61,7 @@ def reproduce(progress: Callable[[float], None] | None = None) -> dict[str, Any]
     }
     rows: list[dict[str, Any]] = []
     mismatch: list[dict[str, Any]] = []
-    steps = 12
+    steps = 13
     done = 0
 
     def tick() -> None:
@@ -141,6 +143,22 @@ def reproduce(progress: Callable[[float], None] | None = None) -> dict[str, Any]
             "velocity_mismatch": kin_ex.shot.velocity_mismatch,
         }
     )
+    # Fig. 6's remark ("the motions of joint one have moved much less than that of
+    # solution A") as numbers: max − min of θ₁ over one period, from the exact start.
+    excursion: dict[str, Any] = {}
+    for label, prob, mu in (
+        ("A", problems[("AB", "exact", "velocity")], solutions["A"].mu_f),
+        ("kinetic (Fig. 6)", problems[("AB", "exact", "kinetic")], kin_ex.mu_f),
+    ):
+        _, theta, _, _ = trajectory(prob, mu, samples=EXCURSION_SAMPLES)
+        first = theta[:, 0]
+        excursion[label] = {
+            "mu_f": float(np.ravel(mu)[0]),
+            "theta1_min": float(np.min(first)),
+            "theta1_max": float(np.max(first)),
+            "excursion": float(np.max(first) - np.min(first)),
+        }
+    excursion["ratio_kinetic_to_A"] = excursion["kinetic (Fig. 6)"]["excursion"] / excursion["A"]["excursion"]
     tick()
 
     found_pr = catalog(problems[("AB", "printed", "velocity")])
@@ -165,4 +183,5 @@ def reproduce(progress: Callable[[float], None] | None = None) -> dict[str, Any]
         "title": "The paper's numbers recomputed (Task 1: l = (3, 2.5, 2), R = 1, C = 6; t₁ − t₀ = 1)",
         "rows": rows,
         "velocity_mismatch": mismatch,
+        "joint_one_excursion": excursion,
     }

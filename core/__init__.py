@@ -15,6 +15,7 @@ from ._catalog import ROOT_TOLERANCE, Catalog, Trap, catalog
 from ._catalog import Solution as CatalogSolution
 from ._common import COST_UNITS, cost_unit, wrap_angle
 from ._continuation import CORRECTOR_TOLERANCE, Continuation, ContinuationPoint, Lift, LiftEnd, continue_class, lift
+from ._cost import COST_KINDS, POTENTIALS, CostSpec, weight_from
 from ._errors import RedundancyError
 from ._fiber import FiberCurve, fiber_coordinate, fiber_curve, fiber_points, start_on_fiber
 from ._homotopy import HomotopyClass, homotopy_class
@@ -24,7 +25,6 @@ from ._paper import PAPER, PaperExample
 from ._problem import COSTS, Cost, Problem, start_configuration
 from ._reference import reference_shoot
 from ._search import METHODS, SearchResult, SearchStep, search
-from ._cost import COST_KINDS, POTENTIALS, CostSpec, weight_from
 from ._shoot import Cancelled, Shot, Shots, Sweep, cost_along, cost_parts, potential_along, shoot, shoot_many, sweep, trajectory
 from ._task import CircleTask
 from ._track import AT_FOLD as TRACK_AT_FOLD

@@ -196,6 +196,3 @@ def weight_from(n: int, *, weights: ArrayLike | None = None, weight_matrix: Arra
 def velocity_spec(n: int, reach: float) -> CostSpec:
     """The plain velocity cost (M = I, ρ = 0)."""
     return CostSpec.create("velocity", n=n, reach=reach)
-
-
-

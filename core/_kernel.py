@@ -318,13 +318,15 @@ def _smooth_clamp(u, delta):
     if u < delta:
         x = (u + delta) / (2.0 * delta)
         x4 = x * x * x * x
-        return 2.0 * delta * x4 * x * (7.0 + x * (-14.0 + x * (10.0 - 2.5 * x))), x4 * (35.0 + x * (-84.0 + x * (70.0 - 20.0 * x)))
+        sig = 2.0 * delta * x4 * x * (7.0 + x * (-14.0 + x * (10.0 - 2.5 * x)))
+        return sig, x4 * (35.0 + x * (-84.0 + x * (70.0 - 20.0 * x)))
     if u <= 1.0 - delta:
         return u, 1.0
     if u < 1.0 + delta:
         x = (1.0 - u + delta) / (2.0 * delta)
         x4 = x * x * x * x
-        return 1.0 - 2.0 * delta * x4 * x * (7.0 + x * (-14.0 + x * (10.0 - 2.5 * x))), x4 * (35.0 + x * (-84.0 + x * (70.0 - 20.0 * x)))
+        sig = 1.0 - 2.0 * delta * x4 * x * (7.0 + x * (-14.0 + x * (10.0 - 2.5 * x)))
+        return sig, x4 * (35.0 + x * (-84.0 + x * (70.0 - 20.0 * x)))
     return 1.0, 0.0
 
 
@@ -548,7 +550,9 @@ def rhs(t, y, dy, lengths, masses, radius, cp, work, mats):
     arg = TWO_PI * t
     for k in range(n):
         dy[k] = y[n + k]
-    det, p = _accel(y[n : 2 * n], omega2r * math.cos(arg), omega2r * math.sin(arg), lengths, masses, cp, work, mats, dy[n : 2 * n])
+    xddx = omega2r * math.cos(arg)
+    xddy = omega2r * math.sin(arg)
+    det, p = _accel(y[n : 2 * n], xddx, xddy, lengths, masses, cp, work, mats, dy[n : 2 * n])
     dy[2 * n] = p
     if not det > 0.0 or not math.isfinite(p):
         for k in range(2 * n + 1):

@@ -102,7 +102,9 @@ def criterion_gradient(
         )
         assert problem is not None
         spec = problem.cost_spec
-        return lambda theta, lengths: spec.rho * potential_gradient(np.asarray(theta, dtype=float), np.asarray(lengths, dtype=float), spec)
+        return lambda theta, lengths: (
+            spec.rho * potential_gradient(np.asarray(theta, dtype=float), np.asarray(lengths, dtype=float), spec)
+        )
     if gradient == "none":
         return lambda theta, lengths: np.zeros_like(theta)
     if gradient == "manipulability":

@@ -90,7 +90,9 @@ def _smooth_clamp(u: NDArray, delta: float) -> NDArray:
     x_hi = (1 - u + delta) / (2 * delta)
     lo = 2 * delta * (7 * x_lo**5 - 14 * x_lo**6 + 10 * x_lo**7 - 2.5 * x_lo**8)
     hi = 1 - 2 * delta * (7 * x_hi**5 - 14 * x_hi**6 + 10 * x_hi**7 - 2.5 * x_hi**8)
-    return np.where(ur <= -delta, 0 * u, np.where(ur < delta, lo, np.where(ur <= 1 - delta, u, np.where(ur < 1 + delta, hi, 0 * u + 1))))
+    return np.where(
+        ur <= -delta, 0 * u, np.where(ur < delta, lo, np.where(ur <= 1 - delta, u, np.where(ur < 1 + delta, hi, 0 * u + 1)))
+    )
 
 
 def potential_value(theta: NDArray, lengths: FloatArray, spec: CostSpec) -> complex | float:

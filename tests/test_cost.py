@@ -2,12 +2,26 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from scipy.integrate import simpson
 
-from redundancy_lab.core import Arm, CircleTask, Problem, RedundancyError, search, shoot, shoot_many, start_configuration, trajectory
-from redundancy_lab.core import _cost, _kernel, _reference
+from redundancy_lab.core import (
+    Arm,
+    CircleTask,
+    Problem,
+    RedundancyError,
+    _cost,
+    _kernel,
+    _reference,
+    search,
+    shoot,
+    shoot_many,
+    start_configuration,
+    trajectory,
+)
 from redundancy_lab.core._errors import STATUS_OK
 
 THETA_TOL = 1e-8
@@ -87,7 +101,9 @@ def test_kernel_matches_the_oracle_four_links(name: str) -> None:
 @pytest.mark.parametrize("arm", [ARM3, ARM4], ids=["3", "4"])
 def test_analytic_gradient_matches_the_complex_step(arm: Arm, potential: str) -> None:
     obstacles = [[2.0, 2.0, 0.5], [4.0, -1.0, 0.7], [1.0, 0.5, 0.3]] if potential == "obstacles" else ()
-    spec = _cost.CostSpec.create("velocity", n=arm.n, reach=float(arm.lengths.sum()), rho=1.0, potential=potential, obstacles=obstacles)
+    spec = _cost.CostSpec.create(
+        "velocity", n=arm.n, reach=float(arm.lengths.sum()), rho=1.0, potential=potential, obstacles=obstacles
+    )
     cp = spec.kernel_parameters()
     rng = np.random.default_rng(3)
     for _ in range(40):
@@ -112,7 +128,9 @@ def test_obstacle_potential_is_the_penalty_of_the_segment_clearance() -> None:
     theta = np.zeros(3)  # all links along +x, from 0 to 4
     s = _cost.OBSTACLE_RANGE * 4.0
     for height, radius in [(0.5, 0.2), (0.3, 0.25), (1.0, 0.9)]:
-        spec = _cost.CostSpec.create("velocity", n=3, reach=4.0, rho=1.0, potential="obstacles", obstacles=[[1.0, height, radius]])
+        spec = _cost.CostSpec.create(
+            "velocity", n=3, reach=4.0, rho=1.0, potential="obstacles", obstacles=[[1.0, height, radius]]
+        )
         g, _ = _kernel.potential_terms(theta, arm.lengths, spec.kernel_parameters())
         d = height - radius  # link 1 passes under the centre; links 2, 3 are farther than 1 + radius
         others = sum(max(0.0, 1 - (np.hypot(x - 1.0, height) - radius) / s) ** 5 for x in (2.0, 3.0))
@@ -173,9 +191,7 @@ def _cost_of_path(problem: Problem, theta: np.ndarray, theta_dot: np.ndarray, t:
     return float(simpson(p, x=t))
 
 
-@pytest.mark.parametrize(
-    "name", ["velocity", "weighted-full", "velocity+manip", "kinetic+manip", "velocity+obst", "kinetic"]
-)
+@pytest.mark.parametrize("name", ["velocity", "weighted-full", "velocity+manip", "kinetic+manip", "velocity+obst", "kinetic"])
 def test_r_is_stationary_under_null_space_perturbations_with_fixed_ends(name: str) -> None:
     """θ_ε(t) = θ*(t) + ε η(t), η ∈ null J(θ*) with η(t₀) = η(t₁) = 0, then projected back
     onto the task f(θ) = x(t): r(ε) − r(0) = O(ε²) (ratio at ε and ε/2 near 4)."""
@@ -183,7 +199,7 @@ def test_r_is_stationary_under_null_space_perturbations_with_fixed_ends(name: st
     problem = _problem(ARM3, TASK3, **cost)
     sol = search(problem, 0.0, tol=1e-11, max_iter=100)
     assert sol.shot.ok
-    t, theta, theta_dot, _ = trajectory(problem, sol.mu_f, samples=4001)
+    t, theta, _, _ = trajectory(problem, sol.mu_f, samples=4001)
     arm, task = problem.arm, problem.task
 
     def path(eps: float) -> tuple[np.ndarray, np.ndarray]:
@@ -222,7 +238,7 @@ def test_large_rho_keeps_the_links_outside_the_obstacle() -> None:
         worst = np.inf
         for q in theta:
             pts = ARM3.joint_positions(q)
-            for a_, b_ in zip(pts[:-1], pts[1:], strict=True):
+            for a_, b_ in itertools.pairwise(pts):
                 seg = a_[None, :] + s[:, None] * (b_ - a_)[None, :]
                 worst = min(worst, float(np.min(np.hypot(seg[:, 0] - disc[0], seg[:, 1] - disc[1]))) - disc[2])
         return worst
