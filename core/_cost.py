@@ -63,6 +63,12 @@ OBSTACLE_RANGE = 0.1
 (0.75 for the paper's arm): φ(d) vanishes at clearance d ≥ s."""
 SEGMENT_BLEND = 0.05
 """δ of the smoothed clamp σ (fraction of a link) in the obstacle potential."""
+POTENTIAL_TOLERANCE = 1e-11
+"""rtol = atol of the compiled DOP853 when the cost has a potential term (the kernel's
+DEFAULT_TOL = 2e-10 otherwise). g_θ of the obstacle potential turns on and off as links
+enter and leave a disc's range, which DOP853's error estimate under-reads at 2e-10:
+θ(t₁) was 6e-8 off the solve_ivp oracle at μ = 0.6·M_m on Task 1 with two discs; at
+1e-11 it is within 1e-8 (≈1.35x the steps)."""
 WEIGHT_CONDITION = 1e8
 """Largest condition number of a weight matrix W (beyond it J_W⁺ loses the digits
 the closure tolerance needs)."""
@@ -143,6 +149,10 @@ class CostSpec:
     def has_potential(self) -> bool:
         """Whether ρ g contributes (ρ ≠ 0 and a potential chosen)."""
         return self.rho != 0.0 and self.potential != "none"
+
+    def tolerance(self, default: float) -> float:
+        """rtol = atol for the integrator: :data:`POTENTIAL_TOLERANCE` with a potential term, else ``default``."""
+        return min(default, POTENTIAL_TOLERANCE) if self.has_potential else default
 
     def kernel_parameters(self) -> tuple[int, FloatArray, float, int, FloatArray, float]:
         """(metric code, [W, W⁻¹] (2, n, n), ρ, potential code, discs (k, 3), s) for core._kernel."""

@@ -128,8 +128,8 @@ def _kernel_options(problem: Problem, max_steps: int) -> tuple[object, ...]:
         problem.task.radius,
         problem.task.center,
         problem.cost_spec.kernel_parameters(),
-        TOLERANCE,
-        TOLERANCE,
+        problem.cost_spec.tolerance(TOLERANCE),
+        problem.cost_spec.tolerance(TOLERANCE),
         max_steps,
         SINGULAR_FLOOR * float(problem.arm.lengths.sum()),
     )

@@ -128,12 +128,13 @@ def main(argv=None) -> int:
     for name in names:
         spec = spec_of(name)
         kinetic = spec.kind == "kinetic"
+        tol = spec.tolerance(args.tol)  # tighter with a potential term (core._cost.POTENTIAL_TOLERANCE)
         t0 = time.perf_counter()
-        shoot(p, mus[:4], spec, args.tol)  # compile or load from the cache
+        shoot(p, mus[:4], spec, tol)  # compile or load from the cache
         warm = time.perf_counter() - t0
-        _, status, steps, _, drift = shoot(p, mus, spec, args.tol)
-        r_all = rate(p, mus, spec, args.tol, args.repeats, len(mus))
-        r_256 = rate(p, mus, spec, args.tol, max(1, args.repeats // 2), 256)
+        _, status, steps, _, drift = shoot(p, mus, spec, tol)
+        r_all = rate(p, mus, spec, tol, args.repeats, len(mus))
+        r_256 = rate(p, mus, spec, tol, max(1, args.repeats // 2), 256)
         if name == "velocity":
             velocity_rate = r_all
         ratio = r_all / velocity_rate
@@ -142,13 +143,13 @@ def main(argv=None) -> int:
         print(
             f"{name:15s}: {r_all:8.0f} shots/s = {ratio:.2f} × velocity ({r_256:.0f} in chunks of 256), "
             f"steps/shot {steps.mean():.1f} (max {steps.max()}), failed {failed}, max drift {np.nanmax(drift):.1e}, "
-            f"first call {warm:.2f} s{'  TOO SLOW' if slow else ''}"
+            f"tol {tol:g}, first call {warm:.2f} s{'  TOO SLOW' if slow else ''}"
         )
         ok &= failed == 0 and not slow
         k_ref = args.ref_samples if name in ("velocity", "kinetic") else min(args.ref_samples, args.extra_ref_samples)
         if k_ref:
             sub = np.linspace(-p["Mm"], p["Mm"], k_ref)
-            got = shoot(p, sub, spec, args.tol)[0]
+            got = shoot(p, sub, spec, tol)[0]
             t0 = time.perf_counter()
             ref = np.array(
                 [
