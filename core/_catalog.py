@@ -57,6 +57,7 @@ from ._problem import Problem
 from ._search import search
 from ._shoot import CHUNK, Cancelled, Shots, shoot_many, sweep_range
 from ._shoot import concatenate as concatenate_shots
+from ._tolerance import ESTIMATE_FLOOR, error_estimate, floor_of, model
 
 FloatArray = NDArray[np.float64]
 TWO_PI = 2.0 * math.pi
@@ -72,7 +73,9 @@ MAX_ROUNDS = 40
 GAP_RESOLUTION = 1e-6
 """Failed regions are located to this fraction of the range."""
 ROOT_TOLERANCE = 1e-10
-"""E = Σ|θ(t₁) − θ(t₀)| every catalogued solution reaches."""
+"""E = Σ|θ(t₁) − θ(t₀)| every catalogued solution reaches, true error included: a root whose estimated
+integration error (:func:`core._tolerance.error_estimate`) would hide more is polished again with the
+integrator tightened for it (:mod:`core._tolerance`)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -101,6 +104,12 @@ class Solution:
     """Whether the paper's iteration μ ← μ + σZᵀe (eq. 22) is drawn to μ_f for small σ (d(Zᵀe)/dμ < 0)."""
     lifted_slope: float
     """dλ/dμ at μ_f (turns per unit μ): how sharply the solution is isolated."""
+    E_error: float = float("nan")
+    """Estimated integration error of E (and of Σ|θ(t₁)|), from a shot at a much tighter tolerance."""
+    r_error: float = float("nan")
+    """Estimated integration error of r."""
+    integrator_tol: float = float("nan")
+    """rtol = atol of DOP853 for this solution's μ_f, E and r (tightened where the default could not deliver ``tol``)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -515,6 +524,7 @@ def _solutions(
         grid.count += polished.shots
         if polished.shot.ok and first.E[k] > polished.shot.E and abs(polished.mu_f[0] - mu) < br.b - br.a + 1e-9:
             mus[k] = float(polished.mu_f[0])
+    mus, tols, values = _tighten(problem, mus, tol, grid)
     h = 1e-6 * (1.0 + np.abs(mus))
     batch = shoot_many(problem, np.concatenate([mus, mus - h, mus + h])[:, None])
     grid.count += len(batch)
@@ -523,7 +533,7 @@ def _solutions(
     g = (batch.e @ problem.Z)[:, 0]
     out: list[Solution] = []
     for k, (_, br) in enumerate(unique):
-        mu, closure = float(mus[k]), float(batch.E[k])
+        mu, closure = float(mus[k]), float(values.E[k])
         modulo = float(np.abs(wrap_angle(batch.e[k])).sum())
         if modulo < CLOSED_TOLERANCE <= closure:
             warnings.append(
@@ -531,8 +541,12 @@ def _solutions(
                 "not a periodic solution of θ"
             )
             continue
-        if not closure < tol:
-            warnings.append(f"the solution near μ = {mu:.12g} (level {br.level}) reaches only E = {closure:.3g} (tol {tol:g})")
+        goal = max(tol, floor_of(problem.with_integrator_tol(float(tols[k])), float(batch.steps[k])))
+        if not closure + values.E_error[k] - ESTIMATE_FLOOR < goal:
+            warnings.append(
+                f"the solution near μ = {mu:.12g} (level {br.level}) reaches only E = {closure:.3g} "
+                f"± {values.E_error[k]:.2g} (tol {tol:g}, integrator tol {tols[k]:.2g})"
+            )
         if not closure < CLOSED_TOLERANCE:
             continue
         slope = o * float(wrap_angle(delta[2 * n + k] - delta[n + k])) / TWO_PI / (2 * h[k])
@@ -548,14 +562,62 @@ def _solutions(
                 level=br.level if support is None else None,
                 winding=hc.winding,
                 E=closure,
-                r=float(batch.r[k]),
-                velocity_mismatch=float(batch.velocity_mismatch[k]),
+                r=float(values.r[k]),
+                velocity_mismatch=float(values.velocity_mismatch[k]),
                 min_singular_value=float(batch.min_singular_value[k]),
                 paper_attracting=bool(g_slope < 0),
                 lifted_slope=slope,
+                E_error=float(values.E_error[k]),
+                r_error=float(values.r_error[k]),
+                integrator_tol=float(tols[k]),
             )
         )
     return out
+
+
+def _tighten(problem: Problem, mus: FloatArray, tol: float, grid: _Grid) -> tuple[FloatArray, FloatArray, _RootValues]:
+    """Re-polish the roots whose true E may exceed ``tol``, with the integrator tightened for each.
+
+    Returns (μ, integrator tolerance, values with error estimates) per root. A root
+    whose E plus estimated error stays below ``tol`` keeps the default integrator.
+    """
+    tols = np.full(mus.size, problem.integrator_tol)
+    here = shoot_many(problem, mus[:, None])
+    est = error_estimate(problem, mus[:, None], base=here)
+    grid.count += 2 * mus.size
+    values = _RootValues(here.E.copy(), here.r.copy(), here.velocity_mismatch.copy(), est.theta1.copy(), est.r.copy())
+    for k in np.flatnonzero(~(values.E + values.E_error - ESTIMATE_FLOOR < tol)):
+        tau = model(problem).tightened(tol, float(values.E_error[k]))
+        if not tau < problem.integrator_tol:
+            continue
+        tight = problem.with_integrator_tol(tau)
+        polished = search(tight, float(mus[k]), method="newton", tol=tol, max_iter=20)
+        grid.count += polished.shots
+        if not polished.shot.ok or abs(polished.mu_f[0] - mus[k]) > 1e-6 * (1.0 + abs(mus[k])):
+            continue
+        mus[k], tols[k] = float(polished.mu_f[0]), tau
+        one = error_estimate(tight, polished.mu_f[None, :])
+        grid.count += 2
+        shot = polished.shot
+        values.E[k], values.r[k], values.velocity_mismatch[k] = shot.E, shot.r, shot.velocity_mismatch
+        values.E_error[k], values.r_error[k] = float(one.theta1[0]), float(one.r[0])
+    return mus, tols, values
+
+
+@dataclasses.dataclass
+class _RootValues:
+    """E, r and the velocity mismatch of each root at its own integrator tolerance, with error estimates."""
+
+    E: FloatArray
+    """Σ|θ(t₁) − θ(t₀)|, shape (N,)."""
+    r: FloatArray
+    """Cost, shape (N,)."""
+    velocity_mismatch: FloatArray
+    """‖θ̇(t₁) − θ̇(t₀)‖, shape (N,)."""
+    E_error: FloatArray
+    """Estimated error of E, shape (N,)."""
+    r_error: FloatArray
+    """Estimated error of r, shape (N,)."""
 
 
 def _traps(problem: Problem, grid: _Grid, roots: FloatArray, solutions: list[Solution], warnings: list[str]) -> list[Trap]:

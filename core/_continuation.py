@@ -36,12 +36,14 @@ from ._homotopy import HomotopyClass, homotopy_class
 from ._problem import Problem
 from ._search import METHODS, search
 from ._shoot import Cancelled, shoot_many
+from ._tolerance import accepted
 
 FloatArray = NDArray[np.float64]
 TWO_PI = 2.0 * math.pi
 
 CORRECTOR_TOLERANCE = 1e-10
-"""E = Σ|θ(t₁) − θ(t₀)| each continuation point reaches."""
+"""E = Σ|θ(t₁) − θ(t₀)| each continuation point is asked to reach; raised to the integrator's noise floor
+where that is higher (:mod:`core._tolerance`)."""
 MAX_NEWTON = 12
 """Newton iterations of one corrector."""
 MAX_HALVINGS = 10
@@ -77,6 +79,8 @@ class ContinuationPoint:
     """dδ/dμ at μ_f: zero at a fold, where the solution meets another one."""
     newton_iterations: int
     """Corrector iterations used."""
+    accepted_E: float = float("nan")
+    """The E the corrector accepted here: max(tol, the integrator's noise floor) (:mod:`core._tolerance`)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -188,41 +192,49 @@ def _start_s(problem: Problem) -> float:
 
 
 class _Corrector:
-    """Newton's method on δ(μ) at one start configuration."""
+    """Newton's method on δ(μ) at one start configuration.
+
+    Accepts E < max(tol, E_floor) (:mod:`core._tolerance`: the integrator's noise floor
+    at the shot's step count and slope), so a tolerance below the floor ends at the
+    floor rather than failing "E = 1e-10 is not < 1e-10".
+    """
 
     def __init__(self, problem: Problem, s: float) -> None:
         self.problem = problem
         self.s = s
         self.shots = 0
+        self.goal = math.nan
 
-    def offsets(self, mus: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """(δ, E) of a batch of μ; NaN where a shot failed."""
+    def offsets(self, mus: FloatArray) -> tuple[FloatArray, FloatArray, NDArray[np.int64]]:
+        """(δ, E, DOP853 steps) of a batch of μ; NaN where a shot failed."""
         from ._fiber import fiber_coordinates
 
         shots = shoot_many(self.problem, mus[:, None])
         self.shots += len(shots)
         s1 = fiber_coordinates(self.problem.arm, self.problem.task.start_point, shots.theta1)
-        return wrap_angle(s1 - self.s), shots.E
+        return wrap_angle(s1 - self.s), shots.E, shots.steps
 
     def solve(self, mu: float, tol: float) -> tuple[float, float, float, int, str | None]:
         """(μ, E, dδ/dμ, iterations, failure reason)."""
         slope = math.nan
+        goal = tol
         for k in range(1, MAX_NEWTON + 1):
             h = 1e-7 * (1.0 + abs(mu))
-            delta, closure = self.offsets(np.array([mu, mu - h, mu + h]))
+            delta, closure, steps = self.offsets(np.array([mu, mu - h, mu + h]))
             if not np.all(np.isfinite(delta)):
                 return mu, math.nan, slope, k, f"a shot near μ = {mu:.9g} failed"
-            if closure[0] < tol:
-                slope = float(wrap_angle(delta[2] - delta[1])) / (2 * h)
-                return mu, float(closure[0]), slope, k, None
             slope = float(wrap_angle(delta[2] - delta[1])) / (2 * h)
+            goal = self.goal = accepted(self.problem, tol, float(steps[0]), abs(slope), abs(mu))
+            if closure[0] < goal:
+                return mu, float(closure[0]), slope, k, None
             if slope == 0.0 or not math.isfinite(slope):
                 return mu, float(closure[0]), slope, k, f"dδ/dμ = 0 at μ = {mu:.9g} (a fold)"
             mu = mu - float(delta[0]) / slope
-        delta, closure = self.offsets(np.array([mu]))
-        if math.isfinite(closure[0]) and closure[0] < tol:
+        delta, closure, steps = self.offsets(np.array([mu]))
+        goal = self.goal = accepted(self.problem, tol, float(steps[0]), abs(slope), abs(mu))
+        if math.isfinite(closure[0]) and closure[0] < goal:
             return mu, float(closure[0]), slope, MAX_NEWTON, None
-        return mu, float(closure[0]), slope, MAX_NEWTON, f"Newton did not reach E < {tol:g} (E = {closure[0]:.3g})"
+        return mu, float(closure[0]), slope, MAX_NEWTON, f"Newton did not reach E < {goal:.3g} (E = {closure[0]:.3g})"
 
 
 def fiber_tangent(problem: Problem, s: float) -> FloatArray:
@@ -233,7 +245,9 @@ def fiber_tangent(problem: Problem, s: float) -> FloatArray:
     return (ahead - behind) / (2 * h)
 
 
-def _point(problem: Problem, s: float, mu: float, closure: float, slope: float, iterations: int) -> ContinuationPoint:
+def _point(
+    problem: Problem, s: float, mu: float, closure: float, slope: float, iterations: int, accepted_E: float = math.nan
+) -> ContinuationPoint:
     one = shoot_many(problem, np.array([[mu]]))
     mismatch = one.theta_dot1[0] - problem.theta_dot0(mu)
     tangent = fiber_tangent(problem, s)
@@ -251,6 +265,7 @@ def _point(problem: Problem, s: float, mu: float, closure: float, slope: float, 
         dr_ds=float(mismatch @ M @ tangent),
         slope=slope,
         newton_iterations=iterations,
+        accepted_E=accepted_E,
     )
 
 
@@ -268,7 +283,7 @@ def seed_solution(
         require(math.isfinite(mu0), f"μ₀ must be finite, got {mu0}")
         result = search(problem, mu0, method="newton", tol=tol, max_iter=60)
         require(
-            result.shot.E < 1e-8,
+            result.converged or result.shot.E < 1e-8,
             f"the search from μ₀ = {mu0:g} does not close the cycle ({result.message}); try another μ₀ or --class",
         )
         mu = float(result.mu_f[0])
@@ -353,7 +368,7 @@ def _follow(
     shots = first.shots
     if why is not None:
         raise RedundancyError(f"the seed at s = {s_start:.6g} does not close: {why}")
-    points = [_point(problem, s_start, mu, closure, slope, iters)]
+    points = [_point(problem, s_start, mu, closure, slope, iters, first.goal)]
     shots += 1
     nominal = (s_end - s_start) / steps
     h = nominal
@@ -380,7 +395,7 @@ def _follow(
                 mu_new, closure, slope, iters, why = corrector.solve(guess, tol)
                 shots += corrector.shots
                 if why is None:
-                    point = _point(at, s_new, mu_new, closure, slope, iters)
+                    point = _point(at, s_new, mu_new, closure, slope, iters, corrector.goal)
                     shots += 1
                     if klass is None or point.homotopy_class == klass:
                         break

@@ -19,17 +19,18 @@ does. This module does not assume it: it minimises r(s) from values of r alone,
 then reports the mismatch there, the zero of the mismatch found independently, and
 dr/ds from the formula against finite differences of r along the scan.
 
-Method. (1)–(2) The coarse scan: :func:`core._continuation.continue_class` seeds
-the class at the given start from the catalog (the cheapest class-K solution) and
-follows it once round the fiber, s = s_given + 2πj/N, each point warm-started by
-the secant through its neighbours and its class recomputed from its trajectory.
-(3) Each discrete minimum of r along the scan is refined by Brent's method
-(``minimize_scalar``, bounded; every value of r(s) is a Gauss–Newton search from
-μ_f interpolated along the scan) and then by the vertex of a degree-6 least-squares
-polynomial through 13 values of r within ±0.024 of it: r is smooth to about 1e-13
-here while Brent alone stops at |s − s*| ≈ 1e-8 (r is flat to second order).
-(4) The optimum is integrated over 5 periods with :func:`core._shoot.trajectory`
-and its closure ‖θ(k t₁) − θ(t₀)‖ reported for k = 1..5.
+Method. (1) The coarse scan: :func:`core._continuation.continue_class` seeds the
+class at the given start from the catalog (the cheapest class-K solution) and follows
+it once round the fiber, s = s_given + 2πj/N, its class recomputed at every point.
+(2) Seeds: every sign change of dr/ds from − to + along the scan and every discrete
+minimum of r. (3) Each seed is refined by the direct periodic solve
+(:func:`core._periodic.solve_periodic`: Gauss–Newton on θ(t₁) = θ(t₀), θ̇(t₁) = θ̇(t₀)
+for (s, μ) together, the integrator tightened for it where its error estimate asks),
+which lands on the stationary point of r; its class is checked, and r is solved at
+s* ± :data:`CURVATURE_STEP` for d²r/ds² (a minimum needs > 0) and, from r alone, the
+parabola's vertex as an independent estimate of s*. (4) The optimum is integrated
+over 5 periods with :func:`core._shoot.trajectory` and its closure
+‖θ(k t₁) − θ(t₀)‖ reported for k = 1..5.
 
 On Task 1 the problem is symmetric under θ → −θ with time reversed (the mirror
 image of the circle about the x-axis, run backwards, is the same circle), so r(s)
@@ -46,12 +47,12 @@ from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import brentq, minimize_scalar
 
 from ._continuation import Continuation, continue_class
 from ._errors import RedundancyError, require
 from ._fiber import start_on_fiber
 from ._homotopy import homotopy_class
+from ._periodic import GOAL, PeriodicSolve, solve_periodic
 from ._problem import Problem
 from ._search import search
 from ._shoot import Shot, trajectory
@@ -61,14 +62,16 @@ TWO_PI = 2.0 * math.pi
 
 SEARCH_TOL = 1e-10
 """E = Σ|eᵢ| each Newton search must reach (Newton's last step usually lands near 1e-12)."""
-SCAN_STEPS = 128
-"""Continuation steps once around the fiber (Δs = 2π/128 ≈ 0.049)."""
-POLY_HALF_WIDTH = 0.024
-"""Half-width in s of the polynomial fit that refines each minimum."""
-POLY_POINTS = 13
-"""Values of r in that fit."""
-POLY_DEGREE = 6
-"""Degree of that fit."""
+SCAN_STEPS = 48
+"""Continuation steps once around the fiber (Δs = 2π/48 ≈ 0.13): only seeds the direct solve."""
+CURVATURE_STEP = 1e-3
+"""Offset in s of the two fixed-start solves that give d²r/ds² and the parabola vertex."""
+DUPLICATE_S = 1e-6
+"""Minima closer than this in s are the same one."""
+CLOSURE_GOAL = 1e-8
+"""‖θ(5t₁) − θ₀*‖ and ‖θ̇(5t₁) − θ̇₀*‖ the optimum is solved accurately enough for (where float64 allows)."""
+CLOSURE_RETRIES = 3
+"""More accurate re-solves of the optimum at most."""
 PERIODS = 5
 """Periods integrated from the optimum to check its periodicity."""
 TIE = 1e-9
@@ -97,6 +100,16 @@ class FiberPoint:
     """(M(θ̇(t₁) − θ̇(t₀)))·dθ₀/ds: dr/ds from the boundary terms of the first variation."""
     theta_dot0: FloatArray
     """θ̇(t₀) = J⁺ẋ(t₀) − μ_f Z, shape (3,)."""
+    E_error: float = float("nan")
+    """Estimated integration error of E (:func:`core._tolerance.error_estimate`; NaN if not estimated)."""
+    velocity_error: float = float("nan")
+    """Estimated integration error of θ̇(t₁), so of the velocity mismatch."""
+    r_error: float = float("nan")
+    """Estimated integration error of r."""
+    integrator_tol: float = float("nan")
+    """rtol = atol of DOP853 for these values."""
+    problem: Problem | None = dataclasses.field(default=None, repr=False, compare=False)
+    """The problem at θ₀(s) with that integrator tolerance (None if not kept)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -106,11 +119,12 @@ class FiberMinimum:
     point: FiberPoint
     """The solution at the refined minimiser s*."""
     s_brent: float
-    """s* from Brent's method on r alone (before the polynomial refinement)."""
+    """s* from values of r alone: the vertex of the parabola through r(s* − h), r(s*), r(s* + h),
+    h = CURVATURE_STEP (the name is kept from an earlier Brent search; independent of the mismatch)."""
     s_from_mismatch: float
-    """The zero of Zᵀ(θ̇(t₁) − θ̇(t₀)) in the same bracket, found independently (NaN if no sign change)."""
+    """The zero of θ̇(t₁) − θ̇(t₀) (with θ(t₁) = θ(t₀)) from the direct periodic solve: s* itself."""
     curvature: float
-    """d²r/ds² at s* (from the polynomial fit)."""
+    """d²r/ds² at s*: central difference of the boundary term dr/ds at s* ± CURVATURE_STEP."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -135,6 +149,8 @@ class PeriodicOptimum:
     """‖θ̇(k t₁) − θ̇₀*‖ for k = 1..5."""
     elapsed_s: float
     """Wall time."""
+    notes: tuple[str, ...] = ()
+    """Seeds of the scan that gave no minimum of the class, and why (e.g. a maximum of r)."""
 
     @property
     def closure_error_5(self) -> float:
@@ -159,7 +175,10 @@ class _Evaluator:
         return (self.theta0(s + h) - self.theta0(s - h)) / (2.0 * h)
 
     def solve(self, s: float, mu_guess: FloatArray) -> FiberPoint | None:
-        """The periodic solution from θ₀(s) by Gauss–Newton from ``mu_guess``; None if it does not close."""
+        """The periodic solution from θ₀(s) by Gauss–Newton from ``mu_guess``; None if it does not close.
+
+        "Closes" is the search's own acceptance: E < max(SEARCH_TOL, the noise floor).
+        """
         try:
             problem = self.problem.with_start(self.theta0(s))
         except RedundancyError:
@@ -167,11 +186,11 @@ class _Evaluator:
         result = search(problem, mu_guess, method="newton", tol=SEARCH_TOL, max_iter=40)
         self.shots += result.shots
         shot = result.shot
-        if not (shot.ok and shot.E <= 10 * SEARCH_TOL):
+        if not (shot.ok and result.converged):
             return None
         return self.point(problem, s, shot)
 
-    def point(self, problem: Problem, s: float, shot: Shot) -> FiberPoint:
+    def point(self, problem: Problem, s: float, shot: Shot, solved: PeriodicSolve | None = None) -> FiberPoint:
         mismatch = shot.theta_dot1 - shot.theta_dot0
         M = self.arm.inertia(problem.theta0) if problem.kinetic else np.eye(self.arm.n)
         return FiberPoint(
@@ -184,13 +203,18 @@ class _Evaluator:
             mismatch_along_z=float(problem.Z[:, 0] @ mismatch),
             dr_ds=float((M @ mismatch) @ self.tangent(s)),
             theta_dot0=shot.theta_dot0.copy(),
+            E_error=math.nan if solved is None else solved.E_error,
+            velocity_error=math.nan if solved is None else solved.velocity_error,
+            r_error=math.nan if solved is None else solved.r_error,
+            integrator_tol=problem.integrator_tol,
+            problem=problem,
         )
 
 
 def periodic_at(problem: Problem, s: float, mu_guess: ArrayLike) -> FiberPoint | None:
     """The periodic solution from the start θ₀(s) on ``problem``'s start fiber, by Gauss–Newton from ``mu_guess``.
 
-    Returns None where the search does not close the cycle (E > 10·:data:`SEARCH_TOL`).
+    Returns None where the search does not close the cycle (E above SEARCH_TOL or the noise floor).
     """
     return _Evaluator(problem).solve(float(s), np.atleast_1d(np.asarray(mu_guess, dtype=float)))
 
@@ -201,46 +225,101 @@ def wrap_s(s: float) -> float:
     return math.pi if w <= -math.pi else w
 
 
-def _refine_minimum(evaluator: _Evaluator, s: FloatArray, mus: FloatArray, i: int) -> FiberMinimum:
-    """Brent on r(s) in the scan's bracket [s_{i−1}, s_{i+1}], then the vertex of a polynomial fit.
+def _seeds(scan: Continuation) -> list[tuple[float, float]]:
+    """(s, μ_f) seeds of the minima of r(s) along the scan.
 
-    ``s`` (increasing, unwrapped) and ``mus`` are the scan; μ_f is interpolated from it
-    to warm-start every search.
+    Every sign change of dr/ds from − to + between neighbouring points (dr/ds is the
+    exact boundary term of the first variation, so a minimum between two points shows
+    even where r itself looks flat), at the linear zero; and every discrete minimum of
+    r not already seeded (on a closed turn the first point counts too).
     """
+    s, mus, r, d = scan.s, scan.mu_f, scan.r, scan.dr_ds
+    seeds: list[tuple[float, float]] = []
+    for i in range(len(s) - 1):
+        if d[i] < 0.0 <= d[i + 1]:
+            w = -d[i] / (d[i + 1] - d[i])
+            seeds.append((float(s[i] + w * (s[i + 1] - s[i])), float(mus[i] + w * (mus[i + 1] - mus[i]))))
+    spacing = float(np.max(np.abs(np.diff(s)))) if len(s) > 1 else 0.0
+    closed = bool(scan.closes)
+    last = len(r) - 1
+    for i in range(len(r)):
+        if i == 0 and not closed:
+            continue
+        if i == last and closed:
+            continue  # the same point as the first
+        before = r[i - 1] if i > 0 else r[last - 1]
+        after = r[i + 1] if i < last else math.inf
+        if r[i] <= before and r[i] <= after and all(abs(math.remainder(s[i] - q, TWO_PI)) > spacing for q, _ in seeds):
+            seeds.append((float(s[i]), float(mus[i])))
+    return seeds
 
-    def guess(x: float) -> FloatArray:
-        return np.array([np.interp(x, s, mus)])
 
-    def r_of(x: float) -> float:
-        point = evaluator.solve(x, guess(x))
-        return math.inf if point is None else point.r
+def _refine(problem: Problem, klass: int, seed: tuple[float, float]) -> FiberMinimum | str:
+    """The minimum of r(s) near ``seed`` by the direct periodic solve, or why there is none.
 
-    a, b = s[i - 1], s[i + 1]
-    brent = minimize_scalar(r_of, bounds=(a, b), method="bounded", options={"xatol": 1e-10})
-    s_brent = float(brent.x)
-    xs = s_brent + np.linspace(-POLY_HALF_WIDTH, POLY_HALF_WIDTH, POLY_POINTS)
-    rs = np.array([r_of(x) for x in xs])
-    require(bool(np.all(np.isfinite(rs))), f"r(s) could not be evaluated around s = {wrap_s(s_brent):.6g}")
-    poly = np.polynomial.Polynomial.fit(xs - s_brent, rs, POLY_DEGREE)
-    d1 = poly.deriv()
-    roots = d1.roots()
-    roots = roots[np.abs(roots.imag) < 1e-9].real
-    roots = roots[np.abs(roots) < POLY_HALF_WIDTH / 2]
-    offset = float(roots[np.argmin(np.abs(roots))]) if roots.size else 0.0
-    s_star = s_brent + offset
-    best = evaluator.solve(s_star, guess(s_star))
-    require(best is not None, f"the periodic solution at the refined minimiser s = {wrap_s(s_star):.6g} does not close")
-    assert best is not None
+    The solve (:func:`core._periodic.solve_periodic`) makes θ and θ̇ periodic at once,
+    i.e. it finds the stationary point of r(s) (dr/ds vanishes with the mismatch). Then
+    r is solved for at the fixed starts s* ± :data:`CURVATURE_STEP` (Gauss–Newton on μ
+    only), which gives d²r/ds² (from the boundary terms dr/ds there) and, from the three
+    values of r alone, the vertex of their parabola (``s_brent``), an estimate of s*
+    independent of the mismatch.
+    """
+    solved = solve_periodic(problem, seed[0], seed[1], goal=GOAL)
+    if not solved.converged:
+        return f"the periodic solve from s = {wrap_s(seed[0]):.6g} did not converge: {solved.message}"
+    hc = homotopy_class(solved.problem, solved.mu_f)
+    if hc.value != klass:
+        return f"the periodic solve from s = {wrap_s(seed[0]):.6g} landed on class {hc.value}, not {klass} ({hc.reason})"
+    evaluator = _Evaluator(solved.problem)
+    star = evaluator.point(solved.problem, solved.s, solved.shot, solved)
+    h = CURVATURE_STEP
+    ahead = evaluator.solve(solved.s + h, solved.mu_f)
+    behind = evaluator.solve(solved.s - h, solved.mu_f)
+    if ahead is None or behind is None:
+        return f"r(s) could not be evaluated beside s = {star.s:.6g}"
+    curvature = (ahead.dr_ds - behind.dr_ds) / (2 * h)
+    if not curvature > 0:
+        return f"the stationary point at s = {star.s:.6g} is not a minimum (d²r/ds² = {curvature:.3g})"
+    second = ahead.r - 2 * star.r + behind.r
+    vertex = solved.s + h * (behind.r - ahead.r) / (2 * second) if second > 0 else solved.s
+    return FiberMinimum(point=star, s_brent=wrap_s(vertex), s_from_mismatch=star.s, curvature=float(curvature))
 
-    def along_z(x: float) -> float:
-        point = evaluator.solve(x, guess(x))
-        return math.nan if point is None else point.mismatch_along_z
 
-    lo, hi = along_z(a), along_z(b)
-    s_zero = math.nan
-    if np.isfinite(lo) and np.isfinite(hi) and lo * hi < 0:
-        s_zero = wrap_s(brentq(along_z, a, b, xtol=1e-14, rtol=4 * np.finfo(float).eps))
-    return FiberMinimum(point=best, s_brent=wrap_s(s_brent), s_from_mismatch=s_zero, curvature=float(d1.deriv()(offset)))
+def _closure(point: FiberPoint) -> tuple[FloatArray, FloatArray]:
+    """(‖θ(k t₁) − θ₀‖, ‖θ̇(k t₁) − θ̇₀‖) for k = 1..PERIODS, integrated at the point's own tolerance."""
+    assert point.problem is not None
+    _, theta_k, theta_dot_k, _ = trajectory(point.problem, point.mu_f, samples=PERIODS + 1, periods=PERIODS)
+    return np.linalg.norm(theta_k[1:] - point.theta0, axis=1), np.linalg.norm(theta_dot_k[1:] - point.theta_dot0, axis=1)
+
+
+def _periodic_over_periods(problem: Problem, best: FiberMinimum) -> tuple[FiberMinimum, FloatArray, FloatArray]:
+    """The optimum, solved again more accurately while its 5-period closure exceeds :data:`CLOSURE_GOAL`.
+
+    An unstable periodic solution amplifies its residual and each period's integration
+    error by its largest Floquet multiplier every period (≈ 8× for class ±1 of Task 1),
+    so a closure of 1e-8 after 5 periods needs the first period right to about
+    1e-8/G, G = c₅/c₁ the measured amplification over periods 1→5. The direct solve is
+    repeated from the optimum with goal 0.2·CLOSURE_GOAL/G (which tightens the
+    integrator, :mod:`core._tolerance`), at most :data:`CLOSURE_RETRIES` times.
+    """
+    closure, velocity = _closure(best.point)
+    goal = GOAL
+    for _ in range(CLOSURE_RETRIES):
+        worst = max(float(closure[-1]), float(velocity[-1]))
+        if worst < CLOSURE_GOAL or not np.all(np.isfinite(closure)):
+            break
+        growth = worst / max(float(closure[0]), float(velocity[0]), 1e-300)
+        goal = max(1e-14, min(0.1 * goal, 0.2 * CLOSURE_GOAL / max(growth, 1.0)))
+        solved = solve_periodic(best.point.problem or problem, best.point.s, float(best.point.mu_f[0]), goal=goal)
+        if not solved.converged:
+            break
+        point = _Evaluator(solved.problem).point(solved.problem, solved.s, solved.shot, solved)
+        new_closure, new_velocity = _closure(point)
+        if not max(new_closure[-1], new_velocity[-1]) < worst:
+            break
+        best = dataclasses.replace(best, point=point, s_from_mismatch=point.s)
+        closure, velocity = new_closure, new_velocity
+    return best, closure, velocity
 
 
 def optimize_start(
@@ -272,33 +351,34 @@ def optimize_start(
 
     # the coarse scan r(s): the class followed once round the fiber, its class checked at every point
     scan = continue_class(problem, klass=int(klass), steps=steps, tol=SEARCH_TOL, progress=scan_progress)
-    s_scan, mus, r = scan.s, scan.mu_f, scan.r
     evaluator = _Evaluator(problem)
-    given = evaluator.solve(s_scan[0], mus[:1])
+    given = evaluator.solve(scan.s[0], scan.mu_f[:1])
     require(given is not None, "the class's solution does not close at the given start")
     assert given is not None
-    # points whose neighbours both have larger r; with a full closed turn the given start is one too
-    candidates = [i for i in range(1, len(r) - 1) if r[i] <= r[i - 1] and r[i] <= r[i + 1]]
-    if scan.closes and r[0] <= r[1] and r[0] <= r[-2]:
-        candidates.append(0)
-    require(bool(candidates), f"r(s) has no interior minimum along the continuation ({scan.failure or 'no failure'})")
+    seeds = _seeds(scan)
     minima: list[FiberMinimum] = []
-    for count, i in enumerate(candidates):
-        if i == 0:
-            minima.append(_refine_minimum(evaluator, *_around_start(s_scan, mus)))
-        else:
-            minima.append(_refine_minimum(evaluator, s_scan, mus, i))
+    notes: list[str] = []
+    for count, seed in enumerate(seeds):
+        found = _refine(problem, int(klass), seed)
+        if isinstance(found, str):
+            notes.append(found)
+        elif all(abs(math.remainder(found.point.s - m.point.s, TWO_PI)) > DUPLICATE_S for m in minima):
+            minima.append(found)
         if progress is not None:
-            progress(0.8 + 0.15 * (count + 1) / len(candidates))
+            progress(0.8 + 0.15 * (count + 1) / len(seeds))
+    require(
+        bool(minima),
+        f"r(s) has no minimum along the continuation ({scan.failure or 'no failure'}; {'; '.join(notes) or 'no seeds'})",
+    )
     s_given = given.s
     r_best = min(m.point.r for m in minima)
     tied = [m for m in minima if m.point.r <= r_best * (1.0 + TIE)]
     best = min(tied, key=lambda m: abs(math.remainder(m.point.s - s_given, TWO_PI)))
-    star = problem.with_start(best.point.theta0)
+    chosen = best
+    best, closure, velocity_closure = _periodic_over_periods(problem, best)
+    minima = [best if m is chosen else m for m in minima]
+    star = best.point.problem if best.point.problem is not None else problem.with_start(best.point.theta0)
     klass_star = homotopy_class(star, best.point.mu_f)
-    _, theta_k, theta_dot_k, _ = trajectory(star, best.point.mu_f, samples=PERIODS + 1, periods=PERIODS)
-    closure = np.linalg.norm(theta_k[1:] - star.theta0, axis=1)
-    velocity_closure = np.linalg.norm(theta_dot_k[1:] - best.point.theta_dot0, axis=1)
     if progress is not None:
         progress(1.0)
     return PeriodicOptimum(
@@ -311,13 +391,5 @@ def optimize_start(
         closure_errors=closure,
         velocity_closure_errors=velocity_closure,
         elapsed_s=time.perf_counter() - tic,
+        notes=tuple(notes),
     )
-
-
-def _around_start(s: FloatArray, mus: FloatArray) -> tuple[FloatArray, FloatArray, int]:
-    """A closed scan re-indexed so that its first point (the given start) lies inside it, and that point's index."""
-    n = len(s) - 1  # the last point repeats the first, 2π later
-    half = n // 2
-    s_new = np.concatenate([s[half:n] - TWO_PI, s[: half + 1]])
-    mus_new = np.concatenate([mus[half:n], mus[: half + 1]])
-    return s_new, mus_new, n - half

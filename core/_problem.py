@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Literal, get_args
 
 import numpy as np
@@ -11,6 +12,7 @@ from numpy.typing import ArrayLike, NDArray
 from ._arm import Arm, as_finite_vector
 from ._errors import require
 from ._task import CircleTask
+from ._tolerance import INTEGRATOR_TOL, TIGHTEST_TOL
 
 FloatArray = NDArray[np.float64]
 Cost = Literal["velocity", "kinetic"]
@@ -49,6 +51,8 @@ class Problem:
     """J⁺ẋ(t₀), shape (n,): the particular part of θ̇(t₀) in eq. (17)."""
     manipulability: float
     """M_m = product of the singular values of J(θ₀); the sweep covers [−M_m, M_m]."""
+    integrator_tol: float = INTEGRATOR_TOL
+    """rtol = atol of the compiled DOP853 for every shot of this problem (see :mod:`core._tolerance`)."""
 
     @classmethod
     def create(
@@ -115,8 +119,14 @@ class Problem:
         return as_finite_vector(mu, "μ", length=self.n_mu)
 
     def with_start(self, theta0: ArrayLike) -> Problem:
-        """The same arm, task and cost from another start configuration."""
-        return Problem.create(self.arm, self.task, theta0, cost=self.cost)
+        """The same arm, task, cost and integrator tolerance from another start configuration."""
+        start = Problem.create(self.arm, self.task, theta0, cost=self.cost)
+        return start if self.integrator_tol == start.integrator_tol else start.with_integrator_tol(self.integrator_tol)
+
+    def with_integrator_tol(self, tol: float) -> Problem:
+        """The same problem integrated at rtol = atol = ``tol`` (clipped to [TIGHTEST_TOL, 1e-6])."""
+        require(math.isfinite(tol) and tol > 0, f"the integrator tolerance must be positive, got {tol}")
+        return dataclasses.replace(self, integrator_tol=float(min(max(tol, TIGHTEST_TOL), 1e-6)))
 
     def describe(self) -> str:
         """One line naming the inputs, for titles and tables."""

@@ -6,6 +6,12 @@ Zᵀe → 0 with e ≠ 0 (stalled, section 3 after eq. 23), or after ``max_iter`
 
 ``newton`` is Gauss–Newton on the periodicity residual e(μ) with a central-difference
 Jacobian de/dμ from batched shots and backtracking on H; it is verified by E too.
+
+Both accept E < max(tol, E_floor), E_floor the integrator's noise floor of E at the
+current shot (:mod:`core._tolerance`): a tolerance below what the integrator can
+resolve ends the search at the floor ("converged at the noise floor") instead of
+stalling there. To reach a smaller *true* E, search a problem with a tighter
+``integrator_tol``.
 """
 
 from __future__ import annotations
@@ -20,6 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 from ._errors import require
 from ._problem import Problem
 from ._shoot import Cancelled, Shot, shoot, shoot_many
+from ._tolerance import accepted
 
 FloatArray = NDArray[np.float64]
 Method = Literal["paper", "newton"]
@@ -62,6 +69,8 @@ class SearchResult:
     """How many integrations the search used."""
     message: str
     """A sentence saying why the search stopped."""
+    accepted_tol: float = float("nan")
+    """The E the search accepted at μ_f: max(tol, the integrator's noise floor there) (:mod:`core._tolerance`)."""
 
     @property
     def mu_f(self) -> FloatArray:
@@ -132,13 +141,16 @@ def _paper(
     history = [SearchStep(0, mu, current.H, sigma, current.E)]
 
     def done(status: Status, message: str) -> SearchResult:
-        return SearchResult(status, current, tuple(history), counter.count, message)
+        return SearchResult(status, current, tuple(history), counter.count, message, goal(current))
+
+    def goal(shot: Shot) -> float:
+        return accepted(problem, tol, shot.steps, mu_scale=float(np.abs(shot.mu).max()))
 
     if not current.ok:
         return done("failed", f"the shot at μ₀ failed: {current.reason}")
     for k in range(1, max_iter + 1):
-        if tol > current.E:
-            return done("converged", f"E = {current.E:.3g} < {tol:g} after {k - 1} iterations")
+        if goal(current) > current.E:
+            return done("converged", _converged(current.E, tol, goal(current), k - 1))
         g = problem.Z.T @ current.e  # Zᵀe_k, eq. (22)
         if np.linalg.norm(g) <= STALL_RATIO * np.linalg.norm(current.e):
             return done("stalled", f"Zᵀe = 0 but E = {current.E:.3g}: the paper's trap (eq. 23 with e ≠ 0)")
@@ -156,8 +168,8 @@ def _paper(
             return done("stalled", f"μ no longer moves (σZᵀe below round-off) at E = {current.E:.3g}")
         current = candidate
         history.append(SearchStep(k, current.mu, current.H, sigma, current.E))
-    if tol > current.E:
-        return done("converged", f"E = {current.E:.3g} < {tol:g} after {max_iter} iterations")
+    if goal(current) > current.E:
+        return done("converged", _converged(current.E, tol, goal(current), max_iter))
     return done("max_iter", f"E = {current.E:.3g} after {max_iter} iterations (tolerance {tol:g})")
 
 
@@ -169,15 +181,20 @@ def _newton(
     current = counter.shoot(mu)
     history = [SearchStep(0, mu, current.H, 1.0, current.E)]
 
+    sensitivity = 0.0  # ‖de/dμ‖, once known
+
+    def goal(shot: Shot) -> float:
+        return accepted(problem, tol, shot.steps, sensitivity, float(np.abs(shot.mu).max()))
+
     def done(status: Status, message: str) -> SearchResult:
-        return SearchResult(status, current, tuple(history), counter.count, message)
+        return SearchResult(status, current, tuple(history), counter.count, message, goal(current))
 
     if not current.ok:
         return done("failed", f"the shot at μ₀ failed: {current.reason}")
     k_mu = problem.n_mu
     for k in range(1, max_iter + 1):
-        if tol > current.E:
-            return done("converged", f"E = {current.E:.3g} < {tol:g} after {k - 1} iterations")
+        if goal(current) > current.E:
+            return done("converged", _converged(current.E, tol, goal(current), k - 1))
         if should_stop is not None and should_stop():
             raise Cancelled("search cancelled")
         h = 1e-6 * (1.0 + float(np.abs(current.mu).max()))
@@ -190,6 +207,9 @@ def _newton(
         if not np.all(fd.ok):
             return done("failed", f"a shot next to μ = {current.mu.tolist()} failed: {fd.failed}")
         D = (fd.e[0::2] - fd.e[1::2]).T / (2 * h)  # de/dμ, shape (n, n−2)
+        sensitivity = float(np.linalg.norm(D, 2))
+        if goal(current) > current.E:
+            return done("converged", _converged(current.E, tol, goal(current), k - 1))
         step, *_ = np.linalg.lstsq(D, -current.e, rcond=None)
         if np.linalg.norm(D.T @ current.e) <= STALL_RATIO * np.linalg.norm(D) * np.linalg.norm(current.e):
             return done("stalled", f"(de/dμ)ᵀe = 0 but E = {current.E:.3g}: a stationary point of H that is not a solution")
@@ -203,6 +223,16 @@ def _newton(
                 return done("stalled", f"no step along the Gauss–Newton direction decreases H at E = {current.E:.3g}")
         current = candidate
         history.append(SearchStep(k, current.mu, current.H, factor, current.E))
-    if tol > current.E:
-        return done("converged", f"E = {current.E:.3g} < {tol:g} after {max_iter} iterations")
+    if goal(current) > current.E:
+        return done("converged", _converged(current.E, tol, goal(current), max_iter))
     return done("max_iter", f"E = {current.E:.3g} after {max_iter} iterations (tolerance {tol:g})")
+
+
+def _converged(E: float, tol: float, goal: float, iterations: int) -> str:
+    """The converged message; says so when the tolerance was raised to the integrator's noise floor."""
+    if goal > tol:
+        return (
+            f"E = {E:.3g} < {goal:.3g} after {iterations} iterations: the integrator's noise floor, "
+            f"above the requested {tol:g} (tighten the integrator to go lower)"
+        )
+    return f"E = {E:.3g} < {tol:g} after {iterations} iterations"

@@ -17,7 +17,8 @@ FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
 TOLERANCE: float = _kernel.DEFAULT_TOL
-"""rtol = atol of the compiled DOP853 (agrees with solve_ivp at 1e-12 to < 1e-8 in θ(t₁))."""
+"""Default rtol = atol of the compiled DOP853 (agrees with solve_ivp at 1e-12 to < 1e-8 in θ(t₁));
+a problem's own ``integrator_tol`` (:mod:`core._tolerance`) is what a shot uses."""
 MAX_STEPS = 20_000
 """Step budget of one shot; more means the motion is too fast to follow."""
 SINGULAR_FLOOR = 1e-5
@@ -121,15 +122,19 @@ class Shot:
 
 
 def _kernel_options(problem: Problem, max_steps: int) -> tuple[object, ...]:
-    """The arm, task, cost and accuracy arguments every kernel entry point takes, in order."""
+    """The arm, task, cost and accuracy arguments every kernel entry point takes, in order.
+
+    The step budget grows as the tolerance tightens (DOP853 is 8th order: steps ∝ tol^(−1/8)).
+    """
+    max_steps = int(max_steps * max(1.0, (TOLERANCE / problem.integrator_tol) ** 0.125))
     return (
         problem.arm.lengths,
         problem.arm.masses,
         problem.task.radius,
         problem.task.center,
         problem.kinetic,
-        TOLERANCE,
-        TOLERANCE,
+        problem.integrator_tol,
+        problem.integrator_tol,
         max_steps,
         SINGULAR_FLOOR * float(problem.arm.lengths.sum()),
     )

@@ -1,0 +1,229 @@
+"""The direct periodic solve: θ and θ̇ periodic, for the start-fiber coordinate s and μ together.
+
+For the 3-link arm a fully periodic solution of a task is a start θ₀(s) on the start
+fiber f⁻¹(x(t₀)) (:mod:`core._fiber`) and a μ with
+
+    F(s, μ) = ( θ(t₁) − θ₀(s),  θ̇(t₁) − θ̇₀(s, μ) ) = 0 ∈ R⁶,
+    θ̇₀(s, μ) = J⁺(θ₀(s))ẋ(t₀) − μ Z(θ₀(s))           (eq. 17).
+
+Only two of the six equations are independent (θ(t₁) stays on the start fiber, and
+J(θ₀)θ̇(t₁) = ẋ(t₁) = ẋ(t₀) = J(θ₀)θ̇₀ once θ(t₁) = θ₀), so F = 0 is solved by
+Gauss–Newton on all six (a least-squares step, which needs no fiber coordinate of
+θ(t₁)), with backtracking on ‖F‖.
+
+Derivatives. The 6×2 Jacobian ∂F/∂(s, μ) is taken by **central finite differences
+of batched shots**, not by integrating the variational equations: one compiled batch
+call shoots μ and μ ± h_μ from θ₀(s) (three lanes), and one call each shoots μ from
+θ₀(s ± h_s). The step h ≈ 1e-5 keeps the truncation error (∝ h²) and the integrator
+noise amplified by 1/h (≈ 1e-5 relative at τ = 2e-10) both far below what Newton
+needs: the converged point is limited by the residual's noise, not the Jacobian.
+
+Tolerances (:mod:`core._tolerance`). The iteration stops when E and the velocity
+mismatch are below max(goal, E_floor); then the true error of θ(t₁), θ̇(t₁) and r is
+estimated by a tighter shot, and if it exceeds ``goal`` the solve is repeated from
+the converged point with the integrator tightened so that it does not (down to
+:data:`core._tolerance.TIGHTEST_TOL`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ._errors import RedundancyError, require
+from ._fiber import start_on_fiber
+from ._problem import Problem
+from ._shoot import Shot, shoot, shoot_many
+from ._tolerance import ESTIMATE_FLOOR, error_estimate, floor_of, model
+
+FloatArray = NDArray[np.float64]
+
+GOAL = 1e-9
+"""Default accuracy: E, the velocity mismatch and their estimated integration errors all below this."""
+MAX_ITERATIONS = 20
+"""Gauss–Newton iterations of one solve (at one integrator tolerance)."""
+MAX_TIGHTENINGS = 2
+"""Re-solves with a tighter integrator when the error estimate exceeds the goal."""
+H_S = 1e-5
+"""Finite-difference step in s."""
+H_MU = 1e-5
+"""Finite-difference step in μ (times 1 + |μ|)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class PeriodicSolve:
+    """Outcome of :func:`solve_periodic`."""
+
+    converged: bool
+    """Whether F(s, μ) = 0 was reached to the goal (or the noise floor) and the error estimate holds the goal."""
+    s: float
+    """Fiber coordinate of θ(t₀) (unwrapped: near the seed)."""
+    problem: Problem
+    """The problem at θ₀(s), with the integrator tolerance of the final solve."""
+    shot: Shot
+    """The shot at (s, μ)."""
+    iterations: int
+    """Gauss–Newton iterations over all tolerances."""
+    shots: int
+    """Integrations used (error estimates included)."""
+    E_error: float
+    """Estimated integration error of E = Σ|θ(t₁) − θ(t₀)| (:func:`core._tolerance.error_estimate`)."""
+    velocity_error: float
+    """Estimated integration error of θ̇(t₁) (so of the velocity mismatch)."""
+    r_error: float
+    """Estimated integration error of r."""
+    jacobian: FloatArray
+    """∂F/∂(s, μ) at the solution (central differences), shape (6, 2)."""
+    message: str
+    """Why the solve stopped."""
+
+    @property
+    def mu_f(self) -> FloatArray:
+        """μ of the solution, shape (1,)."""
+        return self.shot.mu
+
+
+def _residual(problem: Problem, shots: object, k: int) -> FloatArray:
+    theta1 = shots.theta1[k]  # type: ignore[attr-defined]
+    theta_dot1 = shots.theta_dot1[k]  # type: ignore[attr-defined]
+    mu = shots.mu[k]  # type: ignore[attr-defined]
+    return np.concatenate([theta1 - problem.theta0, theta_dot1 - problem.theta_dot0(mu)])
+
+
+class _Map:
+    """F(s, μ) and its finite-difference Jacobian; counts shots."""
+
+    def __init__(self, problem: Problem) -> None:
+        self.base = problem
+        self.shots = 0
+
+    def at(self, s: float) -> Problem:
+        return self.base.with_start(start_on_fiber(self.base.arm, self.base.task, s))
+
+    def value(self, s: float, mu: float) -> tuple[Problem, FloatArray, object]:
+        here = self.at(s)
+        shots = shoot_many(here, np.array([[mu]]))
+        self.shots += 1
+        return here, _residual(here, shots, 0), shots
+
+    def jacobian(self, s: float, mu: float) -> tuple[Problem, FloatArray, FloatArray, object]:
+        """(problem at s, F, ∂F/∂(s, μ) shape (6, 2), the centre's shots)."""
+        here = self.at(s)
+        h_mu = H_MU * (1.0 + abs(mu))
+        centre = shoot_many(here, np.array([[mu], [mu - h_mu], [mu + h_mu]]))
+        plus_p, minus_p = self.at(s + H_S), self.at(s - H_S)
+        plus = shoot_many(plus_p, np.array([[mu]]))
+        minus = shoot_many(minus_p, np.array([[mu]]))
+        self.shots += 5
+        F = _residual(here, centre, 0)
+        d_mu = (_residual(here, centre, 2) - _residual(here, centre, 1)) / (2 * h_mu)
+        d_s = (_residual(plus_p, plus, 0) - _residual(minus_p, minus, 0)) / (2 * H_S)
+        return here, F, np.stack([d_s, d_mu], axis=1), centre
+
+
+def _measures(problem: Problem, F: FloatArray) -> tuple[float, float]:
+    """(E, velocity mismatch) of a residual."""
+    n = problem.arm.n
+    return float(np.abs(F[:n]).sum()), float(np.linalg.norm(F[n:]))
+
+
+def _newton(fmap: _Map, s: float, mu: float, goal: float) -> tuple[float, float, int, FloatArray, str | None]:
+    """Gauss–Newton at fmap's tolerance: (s, μ, iterations, Jacobian, failure or None)."""
+    D = np.full((6, 2), np.nan)
+    for k in range(1, MAX_ITERATIONS + 1):
+        try:
+            here, F, D, centre = fmap.jacobian(s, mu)
+        except RedundancyError as exc:
+            return s, mu, k, D, f"no valid start at s = {s:.9g}: {exc}"
+        if not np.all(np.isfinite(F)) or not np.all(np.isfinite(D)):
+            return s, mu, k, D, f"a shot near (s, μ) = ({s:.9g}, {mu:.9g}) failed"
+        E, v = _measures(here, F)
+        floor = floor_of(here, float(centre.steps[0]), float(np.linalg.norm(D, 2)), abs(mu))  # type: ignore[attr-defined]
+        if max(E, v) < max(goal, floor):
+            return s, mu, k, D, None
+        step, *_ = np.linalg.lstsq(D, -F, rcond=None)
+        norm0 = float(np.linalg.norm(F))
+        factor = 1.0
+        while True:
+            s_try, mu_try = s + factor * float(step[0]), mu + factor * float(step[1])
+            try:
+                _, F_try, _ = fmap.value(s_try, mu_try)
+                ok = bool(np.all(np.isfinite(F_try))) and float(np.linalg.norm(F_try)) < norm0
+            except RedundancyError:
+                ok = False
+            if ok:
+                break
+            factor *= 0.5
+            if factor < 1e-6:
+                if max(E, v) < 10.0 * max(goal, floor):
+                    return s, mu, k, D, None  # no further decrease: at the noise floor
+                return s, mu, k, D, f"no Gauss–Newton step decreases ‖F‖ at E = {E:.3g}, mismatch = {v:.3g}"
+        s, mu = s_try, mu_try
+    return s, mu, MAX_ITERATIONS, D, f"no convergence in {MAX_ITERATIONS} iterations"
+
+
+def solve_periodic(problem: Problem, s: float, mu: float, *, goal: float = GOAL) -> PeriodicSolve:
+    """Solve θ(t₁) = θ(t₀), θ̇(t₁) = θ̇(t₀) for (s, μ) by Gauss–Newton from the seed (s, μ).
+
+    Args:
+        problem: Arm, task and cost (3 links); its start only fixes the start fiber.
+        s: Seed fiber coordinate (e.g. a minimum of r(s) along a continuation).
+        mu: Seed μ (e.g. the class's μ_f there).
+        goal: E, the velocity mismatch and their estimated integration errors should
+            all fall below this; the integrator is tightened for this solve if needed.
+
+    Returns:
+        The solve (never raises on non-convergence: ``converged`` and ``message`` say).
+    """
+    require(problem.arm.n == 3, f"the direct periodic solve is implemented for 3 links, got {problem.arm.n}")
+    require(math.isfinite(s) and math.isfinite(mu), f"the seed must be finite, got s = {s}, μ = {mu}")
+    require(math.isfinite(goal) and goal > 0, f"the goal must be positive, got {goal}")
+    fmap = _Map(problem)
+    iterations = 0
+    failure: str | None = None
+    D = np.full((6, 2), np.nan)
+    for attempt in range(MAX_TIGHTENINGS + 1):
+        s, mu, used, D, failure = _newton(fmap, float(s), float(mu), goal)
+        iterations += used
+        if failure is not None:
+            break
+        here = fmap.at(s)
+        shots = shoot_many(here, np.array([[mu]]))
+        est = error_estimate(here, np.array([[mu]]), base=shots)
+        fmap.shots += 2
+        error = max(float(est.theta1[0]), float(est.theta_dot1[0]))
+        if error - ESTIMATE_FLOOR < goal or attempt == MAX_TIGHTENINGS:
+            break
+        tau = model(here).tightened(goal, error)
+        if not tau < fmap.base.integrator_tol:
+            break
+        fmap.base = fmap.base.with_integrator_tol(tau)
+    here = fmap.at(s)
+    shot = shoot(here, mu)
+    est = error_estimate(here, np.array([[mu]]))
+    fmap.shots += 3
+    E_err, v_err, r_err = float(est.theta1[0]), float(est.theta_dot1[0]), float(est.r[0])
+    converged = failure is None and shot.ok
+    if converged:
+        message = (
+            f"E = {shot.E:.3g} ± {E_err:.2g}, velocity mismatch = {shot.velocity_mismatch:.3g} ± {v_err:.2g} "
+            f"after {iterations} iterations (integrator tol {here.integrator_tol:.2g})"
+        )
+    else:
+        message = failure or f"the shot at the solution failed: {shot.reason}"
+    return PeriodicSolve(
+        converged=converged,
+        s=float(s),
+        problem=here,
+        shot=shot,
+        iterations=iterations,
+        shots=fmap.shots,
+        E_error=E_err,
+        velocity_error=v_err,
+        r_error=r_err,
+        jacobian=D,
+        message=message,
+    )
