@@ -70,6 +70,8 @@ TOUCH = 0.05
 """A local extremum of λ within this many turns of a level is examined for a hidden pair of roots."""
 MAX_ROUNDS = 40
 """Bisection rounds of the grid."""
+MAX_TIGHTENINGS = 3
+"""Rounds of tightening the integrator for one root."""
 GAP_RESOLUTION = 1e-6
 """Failed regions are located to this fraction of the range."""
 ROOT_TOLERANCE = 1e-10
@@ -586,9 +588,12 @@ def _tighten(problem: Problem, mus: FloatArray, tol: float, grid: _Grid) -> tupl
     est = error_estimate(problem, mus[:, None], base=here)
     grid.count += 2 * mus.size
     values = _RootValues(here.E.copy(), here.r.copy(), here.velocity_mismatch.copy(), est.theta1.copy(), est.r.copy())
-    for k in np.flatnonzero(~(values.E + values.E_error - ESTIMATE_FLOOR < tol)):
-        tau = model(problem).tightened(tol, float(values.E_error[k]))
-        if not tau < problem.integrator_tol:
+    for k, _ in itertools.product(range(mus.size), range(MAX_TIGHTENINGS)):
+        if values.E[k] + values.E_error[k] - ESTIMATE_FLOOR < tol:
+            continue
+        current = problem.with_integrator_tol(float(tols[k]))
+        tau = model(current).tightened(tol, float(values.E_error[k]))
+        if not tau < current.integrator_tol:
             continue
         tight = problem.with_integrator_tol(tau)
         polished = search(tight, float(mus[k]), method="newton", tol=tol, max_iter=20)

@@ -387,7 +387,14 @@ def _follow(
             h = math.copysign(min(abs(h), abs(remaining)), remaining)
             s_new = here.s + h
             guess = here.mu_f
-            if prev is not None:  # secant predictor through the last two points
+            if len(points) >= 3:  # quadratic predictor through the last three points (Lagrange)
+                (s0, m0), (s1, m1), (s2, m2) = ((q.s, q.mu_f) for q in points[-3:])
+                guess = (
+                    m0 * (s_new - s1) * (s_new - s2) / ((s0 - s1) * (s0 - s2))
+                    + m1 * (s_new - s0) * (s_new - s2) / ((s1 - s0) * (s1 - s2))
+                    + m2 * (s_new - s0) * (s_new - s1) / ((s2 - s0) * (s2 - s1))
+                )
+            elif prev is not None:  # secant predictor through the last two points
                 guess += (here.mu_f - prev.mu_f) / (here.s - prev.s) * h
             try:
                 at = problem.with_start(start_on_fiber(problem.arm, problem.task, s_new))

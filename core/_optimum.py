@@ -52,7 +52,7 @@ from ._continuation import Continuation, continue_class
 from ._errors import RedundancyError, require
 from ._fiber import start_on_fiber
 from ._homotopy import homotopy_class
-from ._periodic import GOAL, PeriodicSolve, solve_periodic
+from ._periodic import GOAL, PeriodicSolve, floquet_multipliers, solve_periodic
 from ._problem import Problem
 from ._search import search
 from ._shoot import Shot, trajectory
@@ -151,6 +151,20 @@ class PeriodicOptimum:
     """Wall time."""
     notes: tuple[str, ...] = ()
     """Seeds of the scan that gave no minimum of the class, and why (e.g. a maximum of r)."""
+    multipliers: NDArray[np.complex128] = dataclasses.field(default_factory=lambda: np.empty(0, complex))
+    """Floquet multipliers of the optimum (eigenvalues of the one-period monodromy, largest modulus first), shape (6,)."""
+
+    @property
+    def closure_floor(self) -> float:
+        """The 5-period closure that the first period's error alone explains: c₁·Σ_{k<5} |λ_max|ᵏ.
+
+        For an unstable solution (|λ_max| ≫ 1) no float64 integration can close much better
+        than this, however accurately the solution is solved: each period's integration
+        error is amplified by |λ_max| in every later one.
+        """
+        growth = float(np.abs(self.multipliers[0])) if self.multipliers.size else 1.0
+        first = max(float(self.closure_errors[0]), float(self.velocity_closure_errors[0]))
+        return first * sum(growth**k for k in range(PERIODS))
 
     @property
     def closure_error_5(self) -> float:
@@ -392,4 +406,5 @@ def optimize_start(
         velocity_closure_errors=velocity_closure,
         elapsed_s=time.perf_counter() - tic,
         notes=tuple(notes),
+        multipliers=floquet_multipliers(star, best.point.mu_f),
     )

@@ -31,7 +31,7 @@ import dataclasses
 import math
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from ._errors import RedundancyError, require
 from ._fiber import start_on_fiber
@@ -227,3 +227,34 @@ def solve_periodic(problem: Problem, s: float, mu: float, *, goal: float = GOAL)
         jacobian=D,
         message=message,
     )
+
+
+def floquet_multipliers(problem: Problem, mu: ArrayLike, *, h: float = 1e-6) -> NDArray[np.complex128]:
+    """Eigenvalues of the one-period monodromy matrix ∂(θ, θ̇)(t₁)/∂(θ, θ̇)(t₀) at ``problem``'s start and μ.
+
+    Central differences (step ``h``) of twelve single trajectories of the scalar DOP853
+    (:func:`core._kernel.trajectory`), at ``problem``'s integrator tolerance; sorted by
+    decreasing modulus. A modulus above 1 is how much a small error along that mode
+    grows per period: it bounds how well the periodicity of an unstable solution can be
+    seen by integrating on over several periods.
+    """
+    from . import _kernel
+    from ._shoot import MAX_STEPS, _kernel_options
+
+    n = problem.arm.n
+    y0 = np.concatenate([problem.theta0, problem.theta_dot0(mu)])
+    t = np.array([0.0, problem.task.t1 - problem.task.t0])
+    options = _kernel_options(problem, MAX_STEPS)
+
+    def flow(state: FloatArray) -> FloatArray:
+        out = np.full((2, 2 * n + 1), np.nan)
+        _kernel.trajectory(np.concatenate([state, [0.0]]), t, *options, out)
+        return out[-1, : 2 * n]
+
+    monodromy = np.empty((2 * n, 2 * n))
+    for j in range(2 * n):
+        step = np.zeros(2 * n)
+        step[j] = h
+        monodromy[:, j] = (flow(y0 + step) - flow(y0 - step)) / (2 * h)
+    values = np.linalg.eigvals(monodromy)
+    return values[np.argsort(-np.abs(values))]
