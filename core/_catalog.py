@@ -164,6 +164,8 @@ class Catalog:
     """Integrations used."""
     elapsed_s: float
     """Wall time of the whole catalog."""
+    start: FloatArray | None = None
+    """θ(t₀) of the catalogued problem, shape (3,)."""
 
     def by_class(self, value: int) -> tuple[Solution, ...]:
         """The solutions of homotopy class ``value``."""
@@ -382,6 +384,7 @@ def catalog(
         E=grid.E.copy(),
         r=grid.r.copy(),
         class_reason=support,
+        start=problem.theta0.copy(),
         warnings=tuple(warnings),
         shots=grid.count,
         elapsed_s=time.perf_counter() - tic,

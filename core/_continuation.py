@@ -25,6 +25,7 @@ import dataclasses
 import math
 import time
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -38,12 +39,17 @@ from ._search import METHODS, search
 from ._shoot import Cancelled, shoot_many
 from ._tolerance import accepted
 
+if TYPE_CHECKING:
+    from ._catalog import Catalog
+
 FloatArray = NDArray[np.float64]
 TWO_PI = 2.0 * math.pi
 
 CORRECTOR_TOLERANCE = 1e-10
 """E = Σ|θ(t₁) − θ(t₀)| each continuation point is asked to reach; raised to the integrator's noise floor
 where that is higher (:mod:`core._tolerance`)."""
+CLASS_SAMPLES = 33
+"""Initial time samples of each point's class (the sampler doubles them until every angle step is < π/4)."""
 MAX_NEWTON = 12
 """Newton iterations of one corrector."""
 MAX_HALVINGS = 10
@@ -260,7 +266,7 @@ def _point(
         r=float(one.r[0]),
         velocity_mismatch=float(one.velocity_mismatch[0]),
         min_singular_value=float(one.min_singular_value[0]),
-        homotopy_class=homotopy_class(problem, mu).value,
+        homotopy_class=homotopy_class(problem, mu, samples=CLASS_SAMPLES).value,
         mismatch_along_fiber=float(mismatch @ tangent) / float(np.linalg.norm(tangent)),
         dr_ds=float(mismatch @ M @ tangent),
         slope=slope,
@@ -270,9 +276,17 @@ def _point(
 
 
 def seed_solution(
-    problem: Problem, *, mu0: float | None = None, klass: int | None = None, tol: float = CORRECTOR_TOLERANCE
+    problem: Problem,
+    *,
+    mu0: float | None = None,
+    klass: int | None = None,
+    tol: float = CORRECTOR_TOLERANCE,
+    listing: Catalog | None = None,
 ) -> tuple[float, int | None]:
     """μ_f and class of the solution to follow: from ``mu0`` (Gauss–Newton) or the cheapest of class ``klass`` in the catalog.
+
+    ``listing``: a catalog of this problem's start already computed (used first, so
+    that following every class of a start needs one catalog, not one per class).
 
     Raises:
         RedundancyError: If neither or both are given, the search does not close, or
@@ -291,7 +305,18 @@ def seed_solution(
     from ._catalog import catalog
 
     m = problem.manipulability
+    if listing is not None:
+        require(
+            bool(np.array_equal(listing.start, problem.theta0)) if listing.start is not None else True,
+            "the catalog given is of another start configuration",
+        )
+        found = listing.by_class(int(klass))  # type: ignore[arg-type]
+        if found:
+            best = min(found, key=lambda sol: sol.r)
+            return best.mu_f, best.homotopy_class
     for width in (m, 3.0 * m):
+        if listing is not None and listing.mu_range[0] <= -width and listing.mu_range[1] >= width:
+            continue  # already searched
         listing = catalog(problem, mu_min=-width, mu_max=width, tol=tol)
         found = listing.by_class(int(klass))  # type: ignore[arg-type]
         if found:
@@ -310,6 +335,7 @@ def continue_class(
     tol: float = CORRECTOR_TOLERANCE,
     should_stop: Callable[[], bool] | None = None,
     progress: Callable[[float], None] | None = None,
+    listing: Catalog | None = None,
 ) -> Continuation:
     """Follow a periodic solution's class along the start fiber.
 
@@ -323,6 +349,7 @@ def continue_class(
         tol: E each point reaches.
         should_stop: Polled between steps; True raises :class:`Cancelled`.
         progress: Told the fraction done.
+        listing: A catalog of this start already computed, to seed ``klass`` from.
 
     Returns:
         The path (never raises once seeded): ``failure`` says where and why it
@@ -333,7 +360,7 @@ def continue_class(
     require(int(steps) == steps and steps >= 1, f"steps must be a positive integer, got {steps}")
     require(math.isfinite(turns) and turns != 0.0, f"turns must be a non-zero number, got {turns}")
     s0 = _start_s(problem)
-    mu, klass_value = seed_solution(problem, mu0=mu0, klass=klass, tol=tol)
+    mu, klass_value = seed_solution(problem, mu0=mu0, klass=klass, tol=tol, listing=listing)
     return _follow(
         problem,
         s0,

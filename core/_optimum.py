@@ -48,11 +48,12 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._catalog import Catalog
 from ._continuation import Continuation, continue_class
 from ._errors import RedundancyError, require
 from ._fiber import start_on_fiber
 from ._homotopy import homotopy_class
-from ._periodic import GOAL, PeriodicSolve, floquet_multipliers, solve_periodic
+from ._periodic import GOAL, PeriodicSolve, floquet_multipliers, monodromy, solve_periodic
 from ._problem import Problem
 from ._search import search
 from ._shoot import Shot, trajectory
@@ -151,20 +152,35 @@ class PeriodicOptimum:
     """Wall time."""
     notes: tuple[str, ...] = ()
     """Seeds of the scan that gave no minimum of the class, and why (e.g. a maximum of r)."""
-    multipliers: NDArray[np.complex128] = dataclasses.field(default_factory=lambda: np.empty(0, complex))
-    """Floquet multipliers of the optimum (eigenvalues of the one-period monodromy, largest modulus first), shape (6,)."""
+    monodromy: FloatArray = dataclasses.field(default_factory=lambda: np.eye(6))
+    """One-period monodromy ∂(θ, θ̇)(t₁)/∂(θ, θ̇)(t₀) at the optimum (finite differences), shape (6, 6)."""
+
+    @property
+    def multipliers(self) -> NDArray[np.complex128]:
+        """Floquet multipliers of the optimum (eigenvalues of the monodromy), largest modulus first, shape (6,)."""
+        return floquet_multipliers(self.monodromy)
 
     @property
     def closure_floor(self) -> float:
-        """The 5-period closure that the first period's error alone explains: c₁·Σ_{k<5} |λ_max|ᵏ.
+        """The 5-period closure that one period's error explains: ε·Σ_{k<5} |λ_max|ᵏ.
 
-        For an unstable solution (|λ_max| ≫ 1) no float64 integration can close much better
-        than this, however accurately the solution is solved: each period's integration
-        error is amplified by |λ_max| in every later one.
+        ε = the largest of the first period's closure (this integration's own one-period
+        error) and the estimated true errors of θ(t₁), θ̇(t₁) (:mod:`core._tolerance`);
+        λ_max = the largest Floquet multiplier. An error made in one period grows by
+        about |λ_max| in every later one, so for an unstable solution no float64
+        integration closes much better than this however accurately it is solved.
+        (‖Mᵏ‖ would bound it rigorously but is useless here: M also maps the directions
+        off the task's constraint, which the solution never takes, and they grow ≈ 10⁶.)
         """
-        growth = float(np.abs(self.multipliers[0])) if self.multipliers.size else 1.0
-        first = max(float(self.closure_errors[0]), float(self.velocity_closure_errors[0]))
-        return first * sum(growth**k for k in range(PERIODS))
+        point = self.optimum.point
+        eps = max(
+            float(self.closure_errors[0]),
+            float(self.velocity_closure_errors[0]),
+            float(np.nan_to_num(point.E_error)),
+            float(np.nan_to_num(point.velocity_error)),
+        )
+        growth = max(1.0, float(np.abs(self.multipliers[0])))
+        return eps * sum(growth**k for k in range(PERIODS))
 
     @property
     def closure_error_5(self) -> float:
@@ -342,6 +358,7 @@ def optimize_start(
     *,
     steps: int = SCAN_STEPS,
     progress: Callable[[float], None] | None = None,
+    listing: Catalog | None = None,
 ) -> PeriodicOptimum:
     """Minimise r over the start fiber within homotopy class ``klass`` (the fully periodic solution).
 
@@ -350,6 +367,7 @@ def optimize_start(
         klass: The homotopy class K (winding number, :func:`core._homotopy.homotopy_class`).
         steps: Continuation steps once around the fiber (the coarse scan of r(s)).
         progress: Told the fraction done.
+        listing: A catalog of the given start already computed (seeds the class without another).
 
     Raises:
         RedundancyError: For n ≠ 3, a start fiber that is not one closed curve, no
@@ -364,7 +382,7 @@ def optimize_start(
             progress(0.8 * fraction)
 
     # the coarse scan r(s): the class followed once round the fiber, its class checked at every point
-    scan = continue_class(problem, klass=int(klass), steps=steps, tol=SEARCH_TOL, progress=scan_progress)
+    scan = continue_class(problem, klass=int(klass), steps=steps, tol=SEARCH_TOL, progress=scan_progress, listing=listing)
     evaluator = _Evaluator(problem)
     given = evaluator.solve(scan.s[0], scan.mu_f[:1])
     require(given is not None, "the class's solution does not close at the given start")
@@ -406,5 +424,5 @@ def optimize_start(
         velocity_closure_errors=velocity_closure,
         elapsed_s=time.perf_counter() - tic,
         notes=tuple(notes),
-        multipliers=floquet_multipliers(star, best.point.mu_f),
+        monodromy=monodromy(star, best.point.mu_f),
     )

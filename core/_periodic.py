@@ -229,14 +229,13 @@ def solve_periodic(problem: Problem, s: float, mu: float, *, goal: float = GOAL)
     )
 
 
-def floquet_multipliers(problem: Problem, mu: ArrayLike, *, h: float = 1e-6) -> NDArray[np.complex128]:
-    """Eigenvalues of the one-period monodromy matrix ∂(θ, θ̇)(t₁)/∂(θ, θ̇)(t₀) at ``problem``'s start and μ.
+def monodromy(problem: Problem, mu: ArrayLike, *, h: float = 1e-6) -> FloatArray:
+    """The one-period monodromy matrix ∂(θ, θ̇)(t₁)/∂(θ, θ̇)(t₀) at ``problem``'s start and μ, shape (2n, 2n).
 
     Central differences (step ``h``) of twelve single trajectories of the scalar DOP853
-    (:func:`core._kernel.trajectory`), at ``problem``'s integrator tolerance; sorted by
-    decreasing modulus. A modulus above 1 is how much a small error along that mode
-    grows per period: it bounds how well the periodicity of an unstable solution can be
-    seen by integrating on over several periods.
+    (:func:`core._kernel.trajectory`) at ``problem``'s integrator tolerance (finite
+    differences, not the variational equations). Its eigenvalues are the Floquet
+    multipliers; ‖Mᵏ‖ is how much an error made in one period can grow k periods later.
     """
     from . import _kernel
     from ._shoot import MAX_STEPS, _kernel_options
@@ -251,10 +250,15 @@ def floquet_multipliers(problem: Problem, mu: ArrayLike, *, h: float = 1e-6) -> 
         _kernel.trajectory(np.concatenate([state, [0.0]]), t, *options, out)
         return out[-1, : 2 * n]
 
-    monodromy = np.empty((2 * n, 2 * n))
+    matrix = np.empty((2 * n, 2 * n))
     for j in range(2 * n):
         step = np.zeros(2 * n)
         step[j] = h
-        monodromy[:, j] = (flow(y0 + step) - flow(y0 - step)) / (2 * h)
-    values = np.linalg.eigvals(monodromy)
+        matrix[:, j] = (flow(y0 + step) - flow(y0 - step)) / (2 * h)
+    return matrix
+
+
+def floquet_multipliers(matrix: FloatArray) -> NDArray[np.complex128]:
+    """Eigenvalues of a monodromy matrix (:func:`monodromy`), largest modulus first."""
+    values = np.linalg.eigvals(matrix)
     return values[np.argsort(-np.abs(values))]

@@ -4,9 +4,9 @@ Measured on Task 1, class 0 followed from the A/B start (s = −0.77063, solutio
 r(s) has two minima, mirror images under θ → −θ (the circle mirrored about the x-axis
 and run backwards is itself), at s* = −0.7106042618 (elbow up, returned: nearer the
 given start) and s = 2.4309883918 (elbow down), both with r = 2.6261744913 < r_A =
-2.6339626140. At s* the velocity mismatch is 3e-11 (against 0.1095 for A), the zero of
-the mismatch found independently lies 2e-11 away, and integrating on from (θ₀*, θ̇₀*)
-closes to 2e-9 after 5 periods. Kinetic energy: r* = 30.4485271 against 35.3048113 at
+2.6339626140. At s* (found by the direct periodic solve) the velocity mismatch is 4e-11
+(against 0.1095 for A), the vertex of the parabola through values of r alone lies 2e-7
+away, and integrating on from (θ₀*, θ̇₀*) closes to 5e-9 after 5 periods. Kinetic energy: r* = 30.4485271 against 35.3048113 at
 the A start, mismatch 8e-12 (4.26 for the paper's solution).
 """
 
@@ -53,12 +53,12 @@ def test_optimum_is_cheaper_than_a_and_in_class_0(optimum) -> None:
 
 def test_velocity_mismatch_vanishes_at_the_minimum_of_r(optimum) -> None:
     best = optimum.optimum
-    # found from r alone, yet θ̇(t₁) = θ̇(t₀) there to 1e-9 (measured 3e-11)
+    # the direct periodic solve makes θ̇(t₁) = θ̇(t₀) there to 1e-9 (measured 4e-11)
     assert best.point.velocity_mismatch < 1e-9
     assert abs(best.point.mismatch_along_z) < 1e-9
-    # the independently found zero of the mismatch is the same point (measured 2e-11 apart)
     assert abs(best.point.s - best.s_from_mismatch) < 1e-9
-    # Brent alone on r is limited by r's flatness: |s − s*| ≈ 1e-8
+    # and it is the minimum of r: the vertex of the parabola through r(s* ± 1e-3) alone (measured 2e-7 off,
+    # the parabola's own error)
     assert abs(best.s_brent - best.s_from_mismatch) < 1e-6
 
 
