@@ -103,6 +103,9 @@ def catalog_record(problem: Problem, result: Catalog) -> dict[str, Any]:
                 "min_singular_value": s.min_singular_value,
                 "winding": s.winding,
                 "paper_attracting": s.paper_attracting,
+                "E_error": s.E_error,
+                "r_error": s.r_error,
+                "integrator_tol": s.integrator_tol,
             }
             for s in result.solutions
         ],
@@ -284,6 +287,7 @@ def continue_record(problem: Problem, result: Continuation) -> dict[str, Any]:
                 "dr_ds": p.dr_ds,
                 "min_singular_value": p.min_singular_value,
                 "homotopy_class": p.homotopy_class,
+                "accepted_E": p.accepted_E,
             }
             for p in result.points
         ],

@@ -152,6 +152,10 @@ def _point_record(point: FiberPoint) -> dict[str, Any]:
         "velocity_mismatch": point.velocity_mismatch,
         "mismatch_along_z": point.mismatch_along_z,
         "dr_ds": point.dr_ds,
+        "E_error": point.E_error,
+        "velocity_error": point.velocity_error,
+        "r_error": point.r_error,
+        "integrator_tol": point.integrator_tol,
     }
 
 
@@ -195,6 +199,13 @@ def optimum_record(result: PeriodicOptimum, cost: str) -> dict[str, Any]:
         "shots": scan.shots,
         "cost": cost,
         "elapsed_s": result.elapsed_s,
+        "E_error": star.E_error,
+        "velocity_error": star.velocity_error,
+        "r_error": star.r_error,
+        "integrator_tol": star.integrator_tol,
+        "floquet_multipliers_abs": np.abs(result.multipliers).tolist(),
+        "closure_floor": result.closure_floor,
+        "notes": list(result.notes),
     }
 
 
@@ -225,6 +236,9 @@ def run_optimize_start(args: argparse.Namespace) -> int:
                 ("d²r/ds² at s*", best.curvature),
                 ("homotopy class at θ₀*", result.homotopy_class if result.homotopy_class is not None else result.class_reason),
                 ("‖θ(5t₁) − θ₀*‖  [rad]", result.closure_error_5),
+                ("estimated error of E, r", [star.E_error, star.r_error]),
+                ("integrator rtol = atol", star.integrator_tol),
+                ("largest Floquet multiplier |λ|", float(np.abs(result.multipliers[0]))),
             ]
         )
     )

@@ -56,7 +56,7 @@ def test_full_turn_keeps_the_class_and_closes(turn_a: Continuation) -> None:
     assert turn_a.closes is True
     assert {p.homotopy_class for p in turn_a.points} == {0}
     # every point reaches the requested 1e-10 or, where the integrator cannot resolve that, its noise floor
-    assert all(p.E < p.accepted_E for p in turn_a.points)
+    assert all(p.accepted_E > p.E for p in turn_a.points)
     assert all(p.accepted_E == max(1e-10, p.accepted_E) < 5e-10 for p in turn_a.points)
     assert turn_a.s[-1] - turn_a.s[0] == pytest.approx(2 * math.pi)
     assert turn_a.mu_f[0] == pytest.approx(-0.0345067, abs=1e-6)
