@@ -17,10 +17,12 @@ from ._fiber import FiberCurve, fiber_coordinate, fiber_curve, fiber_points, sta
 from ._homotopy import HomotopyClass, homotopy_class
 from ._local import LocalRun, LocalVersusGlobal, compare, local_scheme
 from ._optimum import PeriodicOptimum, optimize_start
+from ._periodic import PeriodicSolve, solve_periodic
 from ._problem import COSTS, Cost, Problem, start_configuration
 from ._search import METHODS, SearchResult, SearchStep, search
 from ._shoot import Cancelled, Shot, Shots, Sweep, cost_along, shoot, shoot_many, sweep, trajectory
 from ._task import CircleTask
+from ._tolerance import ErrorEstimate, ToleranceModel, error_estimate
 
 __all__ = [
     "COSTS",
@@ -33,12 +35,14 @@ __all__ = [
     "Continuation",
     "ContinuationPoint",
     "Cost",
+    "ErrorEstimate",
     "FiberCurve",
     "HomotopyClass",
     "Lift",
     "LocalRun",
     "LocalVersusGlobal",
     "PeriodicOptimum",
+    "PeriodicSolve",
     "Problem",
     "RedundancyError",
     "SearchResult",
@@ -46,11 +50,13 @@ __all__ = [
     "Shot",
     "Shots",
     "Sweep",
+    "ToleranceModel",
     "Trap",
     "catalog",
     "compare",
     "continue_class",
     "cost_along",
+    "error_estimate",
     "fiber_coordinate",
     "fiber_curve",
     "fiber_points",
@@ -61,6 +67,7 @@ __all__ = [
     "search",
     "shoot",
     "shoot_many",
+    "solve_periodic",
     "start_configuration",
     "start_on_fiber",
     "sweep",

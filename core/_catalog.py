@@ -57,7 +57,7 @@ from ._problem import Problem
 from ._search import search
 from ._shoot import CHUNK, Cancelled, Shots, shoot_many, sweep_range
 from ._shoot import concatenate as concatenate_shots
-from ._tolerance import ESTIMATE_FLOOR, error_estimate, floor_of, model
+from ._tolerance import ESTIMATE_FLOOR, REQUESTED_E, error_estimate, floor_of, model
 
 FloatArray = NDArray[np.float64]
 TWO_PI = 2.0 * math.pi
@@ -74,7 +74,7 @@ MAX_TIGHTENINGS = 3
 """Rounds of tightening the integrator for one root."""
 GAP_RESOLUTION = 1e-6
 """Failed regions are located to this fraction of the range."""
-ROOT_TOLERANCE = 1e-10
+ROOT_TOLERANCE = REQUESTED_E
 """E = Σ|θ(t₁) − θ(t₀)| every catalogued solution reaches, true error included: a root whose estimated
 integration error (:func:`core._tolerance.error_estimate`) would hide more is polished again with the
 integrator tightened for it (:mod:`core._tolerance`)."""

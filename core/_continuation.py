@@ -37,7 +37,7 @@ from ._homotopy import HomotopyClass, homotopy_class
 from ._problem import Problem
 from ._search import METHODS, search
 from ._shoot import Cancelled, shoot_many
-from ._tolerance import accepted
+from ._tolerance import REQUESTED_E, accepted
 
 if TYPE_CHECKING:
     from ._catalog import Catalog
@@ -45,7 +45,7 @@ if TYPE_CHECKING:
 FloatArray = NDArray[np.float64]
 TWO_PI = 2.0 * math.pi
 
-CORRECTOR_TOLERANCE = 1e-10
+CORRECTOR_TOLERANCE = REQUESTED_E
 """E = Σ|θ(t₁) − θ(t₀)| each continuation point is asked to reach; raised to the integrator's noise floor
 where that is higher (:mod:`core._tolerance`)."""
 CLASS_SAMPLES = 33

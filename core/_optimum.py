@@ -57,19 +57,21 @@ from ._periodic import GOAL, PeriodicSolve, floquet_multipliers, monodromy, solv
 from ._problem import Problem
 from ._search import search
 from ._shoot import Shot, trajectory
+from ._tolerance import CLOSURE_GOAL as TOLERANCE_CLOSURE_GOAL
+from ._tolerance import REQUESTED_E
 
 FloatArray = NDArray[np.float64]
 TWO_PI = 2.0 * math.pi
 
-SEARCH_TOL = 1e-10
+SEARCH_TOL = REQUESTED_E
 """E = Σ|eᵢ| each Newton search must reach (Newton's last step usually lands near 1e-12)."""
-SCAN_STEPS = 48
-"""Continuation steps once around the fiber (Δs = 2π/48 ≈ 0.13): only seeds the direct solve."""
+SCAN_STEPS = 32
+"""Continuation steps once around the fiber (Δs = 2π/32 ≈ 0.2): only seeds the direct solve."""
 CURVATURE_STEP = 1e-3
 """Offset in s of the two fixed-start solves that give d²r/ds² and the parabola vertex."""
 DUPLICATE_S = 1e-6
 """Minima closer than this in s are the same one."""
-CLOSURE_GOAL = 1e-8
+CLOSURE_GOAL = TOLERANCE_CLOSURE_GOAL
 """‖θ(5t₁) − θ₀*‖ and ‖θ̇(5t₁) − θ̇₀*‖ the optimum is solved accurately enough for (where float64 allows)."""
 CLOSURE_RETRIES = 3
 """More accurate re-solves of the optimum at most."""

@@ -37,11 +37,11 @@ from ._errors import RedundancyError, require
 from ._fiber import start_on_fiber
 from ._problem import Problem
 from ._shoot import Shot, shoot, shoot_many
-from ._tolerance import ESTIMATE_FLOOR, error_estimate, floor_of, model
+from ._tolerance import ESTIMATE_FLOOR, PERIODIC_GOAL, error_estimate, floor_of, model
 
 FloatArray = NDArray[np.float64]
 
-GOAL = 1e-9
+GOAL = PERIODIC_GOAL
 """Default accuracy: E, the velocity mismatch and their estimated integration errors all below this."""
 MAX_ITERATIONS = 20
 """Gauss–Newton iterations of one solve (at one integrator tolerance)."""

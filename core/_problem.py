@@ -119,9 +119,43 @@ class Problem:
         return as_finite_vector(mu, "μ", length=self.n_mu)
 
     def with_start(self, theta0: ArrayLike) -> Problem:
-        """The same arm, task, cost and integrator tolerance from another start configuration."""
-        start = Problem.create(self.arm, self.task, theta0, cost=self.cost)
-        return start if self.integrator_tol == start.integrator_tol else start.with_integrator_tol(self.integrator_tol)
+        """The same arm, task, cost and integrator tolerance from another start configuration.
+
+        The checks of :meth:`create` except the workspace (same arm and task), from one
+        kernel call: the tip miss, σ_min(J) = √λ_min(JJᵀ) and M_m = √det(JJᵀ) in closed
+        form (the continuation and the periodic solve build thousands of these).
+        """
+        th = as_finite_vector(theta0, "θ(t₀)")
+        arm, task = self.arm, self.task
+        require(th.size == arm.n, f"θ(t₀) needs {arm.n} angles for a {arm.n}-link arm, got {th.size}")
+        points, J = arm.terms(th)[:2]
+        start = task.start_point
+        miss = float(math.hypot(points[-1, 0] - start[0], points[-1, 1] - start[1]))
+        require(
+            miss <= START_TOLERANCE,
+            f"θ(t₀) = {np.round(th, 6).tolist()} puts the tip {miss:.3g} away from the start point "
+            f"({start[0] + 0.0:g}, {start[1] + 0.0:g}); allowed is {START_TOLERANCE:g}",
+        )
+        G = J @ J.T
+        det = float(G[0, 0] * G[1, 1] - G[0, 1] * G[1, 0])
+        half = 0.5 * float(G[0, 0] + G[1, 1])
+        sv_min = math.sqrt(max(half - math.sqrt(max(half * half - det, 0.0)), 0.0))
+        limit = SINGULAR_START * float(arm.lengths.sum())
+        require(sv_min > limit, f"θ(t₀) is at or near a singular configuration: σ_min(J) = {sv_min:.3g} (needs > {limit:.3g})")
+        if arm.n == 3:
+            z = np.cross(J[1], J[0])
+            Z = (z / float(np.linalg.norm(z)))[:, None]
+        else:
+            Z = arm.null_basis(th)
+        G_inv = np.array([[G[1, 1], -G[0, 1]], [-G[1, 0], G[0, 0]]]) / det
+        th.setflags(write=False)
+        return dataclasses.replace(
+            self,
+            theta0=th,
+            Z=Z,
+            theta_dot_particular=J.T @ (G_inv @ task.velocity(task.t0)),
+            manipulability=math.sqrt(max(det, 0.0)),
+        )
 
     def with_integrator_tol(self, tol: float) -> Problem:
         """The same problem integrated at rtol = atol = ``tol`` (clipped to [TIGHTEST_TOL, 1e-6])."""

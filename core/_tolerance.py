@@ -29,6 +29,10 @@ and the solver needs both:
    :data:`ESTIMATE_SAFETY`, plus the floor :data:`ESTIMATE_FLOOR` that no tightening
    removes, as the reported ``E_error``/``r_error``.
 
+The accuracies asked for by default (:data:`REQUESTED_E`, :data:`PERIODIC_GOAL`,
+:data:`CLOSURE_GOAL`) are defined here too; :mod:`core._search`, :mod:`core._continuation`,
+:mod:`core._catalog`, :mod:`core._periodic` and :mod:`core._optimum` take them from here.
+
 A solve whose estimated true error exceeds what it must deliver tightens the
 integrator for that solve: :meth:`ToleranceModel.tightened` picks
 τ' = τ·(goal/error)·:data:`TIGHTEN_MARGIN` (error ∝ τ), clipped to [TIGHTEST_TOL, τ].
@@ -67,6 +71,14 @@ that does not scale with τ, so the difference of two shots cannot see it."""
 TIGHTEN_MARGIN = 0.1
 """A tightened solve aims its estimated true error at this fraction of its goal."""
 EPS = float(np.finfo(float).eps)
+
+# The accuracies asked for by default; every module takes its default from here.
+REQUESTED_E = 1e-10
+"""E = Σ|θ(t₁) − θ(t₀)| a search, corrector or catalogued root is asked for (raised to E_floor where higher)."""
+PERIODIC_GOAL = 1e-9
+"""E, velocity mismatch and their estimated true errors the direct periodic solve delivers."""
+CLOSURE_GOAL = 1e-8
+"""‖θ(5t₁) − θ₀*‖, ‖θ̇(5t₁) − θ̇₀*‖ an optimum is re-solved for (where its Floquet multipliers allow)."""
 
 
 @dataclasses.dataclass(frozen=True)
