@@ -1,7 +1,7 @@
 """The tolerance model (core._tolerance, issue 7 item 1).
 
 Measured: class +6 at R = 1, C = 6.4 (A/B start) computes E = 1.5e-10 at the default
-τ = 2e-10, but an integration at τ = 1e-13 (and solve_ivp at 1e-13) gives E = 5.3e-8:
+τ = 2e-10, but an integration at τ = 1e-13 (and solve_ivp at its tightest) gives E = 5.3e-8:
 the noise floor of E is not its error. The error estimate sees it (≈ 1e-7), and the
 catalog tightens the integrator for that root until its E holds with the error bar.
 """
@@ -40,9 +40,12 @@ def edge_catalog(edge: Problem):
 
 
 def _true_E_and_r(problem: Problem, mu: float) -> tuple[float, float]:
-    """E and r from solve_ivp DOP853 at rtol = atol = 1e-13 (core._reference)."""
+    """E and r from solve_ivp DOP853 at rtol = 2.3e-14 (its smallest), atol = 1e-14 (core._reference).
+
+    At rtol = atol = 1e-13 solve_ivp itself is off by 2e-10 for class +6 here.
+    """
     y = reference_shoot(
-        problem.theta0, problem.theta_dot0(mu), problem.arm.lengths, problem.arm.masses, 1.0, False, rtol=1e-13, atol=1e-13
+        problem.theta0, problem.theta_dot0(mu), problem.arm.lengths, problem.arm.masses, 1.0, False, rtol=2.3e-14, atol=1e-14
     )
     return float(np.abs(y[:3] - problem.theta0).sum()), float(y[6])
 
