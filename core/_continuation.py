@@ -10,13 +10,16 @@ sense, so the two answers can be compared.
 Continuation. The start configurations of a task form the start fiber f⁻¹(x(t₀)),
 a closed curve parameterised by the fiber coordinate s (:mod:`core._fiber`). A
 periodic solution of class K at s₀ is followed as s runs once round the fiber
-(s₀ → s₀ ± 2π): each step predicts μ by the secant through the last two points,
-then corrects it by Newton's method on the fiber offset δ(μ) = wrap(s₁ − s)
+(s₀ → s₀ ± 2π): each step predicts μ by the parabola through the last three points
+(the secant at the second step), then corrects it by Newton's method on the fiber
+offset δ(μ) = wrap(s₁ − s)
 (θ(t₁) lies on the start fiber, and δ = 0 is periodicity), with dδ/dμ from a batch
 of three shots; the class of every new point is recomputed from its trajectory
 (:func:`core._homotopy.homotopy_class`) and must stay K. A step that fails is
 halved; when the step cannot be made small enough the continuation stops and says
 where and why (e.g. a fold, where dδ/dμ → 0 and the solution meets another one).
+The corrector accepts E < max(tol, E_floor), the integrator's noise floor at that shot
+(:mod:`core._tolerance`), so no step fails because E = 1.0e-10 is "not < 1e-10".
 """
 
 from __future__ import annotations
@@ -36,7 +39,7 @@ from ._fiber import fiber_coordinate, start_on_fiber, wrap_angle
 from ._homotopy import HomotopyClass, homotopy_class
 from ._problem import Problem
 from ._search import METHODS, search
-from ._shoot import Cancelled, shoot_many
+from ._shoot import Cancelled, Shots, shoot_many
 from ._tolerance import REQUESTED_E, accepted
 
 if TYPE_CHECKING:
@@ -210,12 +213,13 @@ class _Corrector:
         self.s = s
         self.shots = 0
         self.goal = math.nan
+        self.last: Shots | None = None
 
     def offsets(self, mus: FloatArray) -> tuple[FloatArray, FloatArray, NDArray[np.int64]]:
         """(δ, E, DOP853 steps) of a batch of μ; NaN where a shot failed."""
         from ._fiber import fiber_coordinates
 
-        shots = shoot_many(self.problem, mus[:, None])
+        shots = self.last = shoot_many(self.problem, mus[:, None])
         self.shots += len(shots)
         s1 = fiber_coordinates(self.problem.arm, self.problem.task.start_point, shots.theta1)
         return wrap_angle(s1 - self.s), shots.E, shots.steps
@@ -252,9 +256,17 @@ def fiber_tangent(problem: Problem, s: float) -> FloatArray:
 
 
 def _point(
-    problem: Problem, s: float, mu: float, closure: float, slope: float, iterations: int, accepted_E: float = math.nan
+    problem: Problem,
+    s: float,
+    mu: float,
+    closure: float,
+    slope: float,
+    iterations: int,
+    accepted_E: float = math.nan,
+    shots: Shots | None = None,
 ) -> ContinuationPoint:
-    one = shoot_many(problem, np.array([[mu]]))
+    """The point at (s, μ); ``shots`` (row 0 at μ, e.g. the corrector's last batch) saves a shot."""
+    one = shots if shots is not None and shots.mu[0, 0] == mu else shoot_many(problem, np.array([[mu]]))
     mismatch = one.theta_dot1[0] - problem.theta_dot0(mu)
     tangent = fiber_tangent(problem, s)
     M = problem.arm.inertia(problem.theta0) if problem.kinetic else np.eye(problem.arm.n)
@@ -395,8 +407,7 @@ def _follow(
     shots = first.shots
     if why is not None:
         raise RedundancyError(f"the seed at s = {s_start:.6g} does not close: {why}")
-    points = [_point(problem, s_start, mu, closure, slope, iters, first.goal)]
-    shots += 1
+    points = [_point(problem, s_start, mu, closure, slope, iters, first.goal, first.last)]
     nominal = (s_end - s_start) / steps
     h = nominal
     step_times: list[float] = []
@@ -429,8 +440,7 @@ def _follow(
                 mu_new, closure, slope, iters, why = corrector.solve(guess, tol)
                 shots += corrector.shots
                 if why is None:
-                    point = _point(at, s_new, mu_new, closure, slope, iters, corrector.goal)
-                    shots += 1
+                    point = _point(at, s_new, mu_new, closure, slope, iters, corrector.goal, corrector.last)
                     if klass is None or point.homotopy_class == klass:
                         break
                     why = f"the corrector landed on class {point.homotopy_class} instead of {klass} (μ = {mu_new:.9g})"
