@@ -58,7 +58,9 @@ class PeriodicSolve:
     """Outcome of :func:`solve_periodic`."""
 
     converged: bool
-    """Whether F(s, μ) = 0 was reached to the goal (or the noise floor) and the error estimate holds the goal."""
+    """Whether F(s, μ) = 0 was reached to the goal (or the noise floor); ``E_error`` and ``velocity_error`` say how
+    far the result can be trusted (the integrator was tightened, up to MAX_TIGHTENINGS times, to bring them under
+    the goal plus the estimate's floor)."""
     s: float
     """Fiber coordinate of θ(t₀) (unwrapped: near the seed)."""
     problem: Problem
