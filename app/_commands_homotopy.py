@@ -37,7 +37,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=DEFAULT_SAMPLES,
         help=f"initial μ samples, bisected where needed (default {DEFAULT_SAMPLES})",
     )
-    p.add_argument("--tol", type=number, default=ROOT_TOLERANCE, help=f"E every solution reaches (default {ROOT_TOLERANCE:g})")
+    p.add_argument(
+        "--tol",
+        type=number,
+        default=ROOT_TOLERANCE,
+        help=f"E every solution reaches, error bar included (default {ROOT_TOLERANCE:g}; the integrator is tightened for it)",
+    )
     p.set_defaults(handler=run_catalog)
 
     p = sub.add_parser(
@@ -73,7 +78,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--steps", type=int, default=72, help="steps per turn round the fiber (default 72)")
     p.add_argument("--turns", type=number, default=1.0, help="how far round the fiber (default 1; negative: decreasing s)")
     p.add_argument(
-        "--tol", type=number, default=CORRECTOR_TOLERANCE, help=f"E every point reaches (default {CORRECTOR_TOLERANCE:g})"
+        "--tol",
+        type=number,
+        default=CORRECTOR_TOLERANCE,
+        help=f"E every point reaches (default {CORRECTOR_TOLERANCE:g}; raised to the integrator's noise floor where higher)",
     )
     p.set_defaults(handler=run_continue)
 
