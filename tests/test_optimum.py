@@ -137,3 +137,19 @@ def test_kinetic_energy_optimum(optimum_kinetic) -> None:
 def test_a_missing_class_is_reported(problem_ab: Problem) -> None:
     with pytest.raises(RedundancyError, match="no periodic solution of class 9"):
         optimize_start(problem_ab, 9)
+
+
+def test_direct_periodic_solve_from_solution_a(problem_ab: Problem, optimum) -> None:
+    # Gauss–Newton on (s, μ) from solution A (the given start) lands on the optimum of class 0 directly
+    from redundancy_lab.core import fiber_coordinate, solve_periodic
+
+    s0 = fiber_coordinate(problem_ab.arm, problem_ab.task, problem_ab.theta0)
+    solved = solve_periodic(problem_ab, s0, -0.0345067)
+    assert solved.converged, solved.message
+    star = optimum.optimum.point
+    assert solved.s == pytest.approx(star.s, abs=1e-8)
+    assert solved.shot.r == pytest.approx(star.r, abs=1e-9)
+    assert solved.shot.E < 1e-9 and solved.shot.velocity_mismatch < 1e-9
+    assert solved.E_error < 1e-9 and solved.velocity_error < 1e-9
+    assert np.linalg.matrix_rank(solved.jacobian) == 2  # an isolated solution in (s, μ)
+    assert solved.iterations <= 8
