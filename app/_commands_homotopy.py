@@ -61,7 +61,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         help=f"initial μ samples, bisected where needed, {CATALOG_SAMPLES_LIMIT.low:g} to {CATALOG_SAMPLES_LIMIT.high:g} "
         f"(default {CATALOG_SAMPLES})",
     )
-    p.add_argument("--tol", type=number, default=ROOT_TOLERANCE, help=f"E every solution reaches (default {ROOT_TOLERANCE:g})")
+    p.add_argument(
+        "--tol",
+        type=number,
+        default=ROOT_TOLERANCE,
+        help=f"E every solution reaches, error bar included (default {ROOT_TOLERANCE:g}; the integrator is tightened for it)",
+    )
     p.set_defaults(handler=run_catalog)
 
     p = sub.add_parser(
@@ -123,7 +128,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         f"(default 1; negative: decreasing s; steps × |turns| ≤ {CONTINUATION_POINTS.high:g})",
     )
     p.add_argument(
-        "--tol", type=number, default=CORRECTOR_TOLERANCE, help=f"E every point reaches (default {CORRECTOR_TOLERANCE:g})"
+        "--tol",
+        type=number,
+        default=CORRECTOR_TOLERANCE,
+        help=f"E every point reaches (default {CORRECTOR_TOLERANCE:g}; raised to the integrator's noise floor where higher)",
     )
     p.set_defaults(handler=run_continue)
 
@@ -149,6 +157,9 @@ def catalog_record(problem: Problem, result: Catalog) -> dict[str, Any]:
                 "min_singular_value": s.min_singular_value,
                 "winding": s.winding,
                 "paper_attracting": s.paper_attracting,
+                "E_error": s.E_error,
+                "r_error": s.r_error,
+                "integrator_tol": s.integrator_tol,
             }
             for s in result.solutions
         ],
@@ -331,6 +342,7 @@ def continue_record(problem: Problem, result: Continuation) -> dict[str, Any]:
                 "dr_ds": p.dr_ds,
                 "min_singular_value": p.min_singular_value,
                 "homotopy_class": p.homotopy_class,
+                "accepted_E": p.accepted_E,
             }
             for p in result.points
         ],

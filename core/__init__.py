@@ -21,11 +21,13 @@ from ._homotopy import HomotopyClass, homotopy_class
 from ._local import GRADIENTS, LocalRun, LocalVersusGlobal, compare, local_scheme
 from ._optimum import SCAN_STEPS, FiberPoint, PeriodicOptimum, optimize_start
 from ._paper import PAPER, PaperExample
+from ._periodic import PeriodicSolve, solve_periodic
 from ._problem import COSTS, Cost, Problem, start_configuration
 from ._reference import reference_shoot
 from ._search import METHODS, SearchResult, SearchStep, search
 from ._shoot import Cancelled, Shot, Shots, Sweep, cost_along, shoot, shoot_many, sweep, trajectory
 from ._task import CircleTask
+from ._tolerance import ErrorEstimate, ToleranceModel, error_estimate
 from ._track import AT_FOLD as TRACK_AT_FOLD
 from ._track import CORRECTOR_TOLERANCE as TRACK_TOLERANCE
 from ._track import PARAMS as TRACK_PARAMS
@@ -52,6 +54,7 @@ __all__ = [
     "Continuation",
     "ContinuationPoint",
     "Cost",
+    "ErrorEstimate",
     "FiberCurve",
     "FiberPoint",
     "HomotopyClass",
@@ -61,6 +64,7 @@ __all__ = [
     "LocalVersusGlobal",
     "PaperExample",
     "PeriodicOptimum",
+    "PeriodicSolve",
     "Problem",
     "RedundancyError",
     "SearchResult",
@@ -68,6 +72,7 @@ __all__ = [
     "Shot",
     "Shots",
     "Sweep",
+    "ToleranceModel",
     "Track",
     "TrackEvent",
     "TrackPoint",
@@ -78,6 +83,7 @@ __all__ = [
     "continue_class",
     "cost_along",
     "cost_unit",
+    "error_estimate",
     "fiber_coordinate",
     "fiber_curve",
     "fiber_points",
@@ -89,6 +95,7 @@ __all__ = [
     "search",
     "shoot",
     "shoot_many",
+    "solve_periodic",
     "start_configuration",
     "start_on_fiber",
     "sweep",
