@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from redundancy_lab.core import LimitCycle, RedundancyError, local_limit_cycle
 from redundancy_lab.core._errors import require
 from redundancy_lab.core._local import GRADIENTS, LocalVersusGlobal, compare
 from redundancy_lab.core._optimum import SCAN_STEPS, FiberPoint, PeriodicOptimum, optimize_start, wrap_s
@@ -57,9 +58,35 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=run_optimize_start)
 
 
-def local_record(comparison: LocalVersusGlobal, cost: str) -> dict[str, Any]:
-    """The ``local`` JSON object."""
+def limit_cycle_record(cycle: LimitCycle | str) -> dict[str, Any]:
+    """The ``limit_cycle`` JSON object: the found cycle, or ``found: false`` and the reason."""
+    if isinstance(cycle, str):
+        return {"found": False, "message": cycle}
+    return {
+        "found": True,
+        "message": None,
+        "theta0": cycle.theta0.tolist(),
+        "s": cycle.s,
+        "r": cycle.r,
+        "cost_velocity": cycle.cost_velocity,
+        "cost_kinetic": cycle.cost_kinetic,
+        "multipliers": cycle.multipliers.real.tolist(),
+        "multipliers_imag": cycle.multipliers.imag.tolist(),
+        "stable": cycle.stable,
+        "settle_cycles": cycle.settle_cycles,
+        "closure": cycle.closure,
+        "tip_error": cycle.tip_error,
+        "cycles_integrated": cycle.cycles_integrated,
+        "newton_iterations": cycle.newton_iterations,
+        "method": cycle.method,
+        "elapsed_s": cycle.elapsed_s,
+    }
+
+
+def local_record(comparison: LocalVersusGlobal, cost: str, cycle: LimitCycle | str | None = None) -> dict[str, Any]:
+    """The ``local`` JSON object (with ``limit_cycle`` when ``cycle`` is given: a :class:`LimitCycle` or why none)."""
     run, glob = comparison.local, comparison.global_
+    extra = {} if cycle is None else {"limit_cycle": limit_cycle_record(cycle)}
     return {
         "cycles": [
             {
@@ -95,6 +122,7 @@ def local_record(comparison: LocalVersusGlobal, cost: str) -> dict[str, Any]:
         "weighted": run.weighted,
         "rtol": run.rtol,
         "elapsed_s": run.elapsed_s,
+        **extra,
     }
 
 
@@ -105,7 +133,12 @@ def run_local(args: argparse.Namespace) -> int:
     mu0 = np.zeros(problem.n_mu) if args.mu0 is None else problem.mu_vector(args.mu0)
     with Progress("local", enabled=not args.json) as bar:
         comparison = compare(problem, args.cycles, gradient=args.gradient, gain=args.gain, home=args.home, mu0=mu0, progress=bar)
-    record = local_record(comparison, problem.cost)
+        cycle: LimitCycle | str
+        try:
+            cycle = local_limit_cycle(problem, gradient=args.gradient, gain=args.gain, home=args.home)
+        except RedundancyError as exc:
+            cycle = str(exc)
+    record = local_record(comparison, problem.cost, cycle)
     if args.json:
         dump_json(record)
         return 0
@@ -135,6 +168,26 @@ def run_local(args: argparse.Namespace) -> int:
             ]
         )
     )
+    print()
+    if isinstance(cycle, str):
+        print(f"limit cycle of eq. (18): none found: {cycle}")
+    else:
+        lam = ", ".join(f"{v.real:.6g}" if abs(v.imag) < 1e-12 else f"{v.real:.6g}{v.imag:+.6g}i" for v in cycle.multipliers)
+        settle = "never (unstable)" if not cycle.stable else f"{cycle.settle_cycles:.3g} cycles per e-fold"
+        print("limit cycle of eq. (18) (fixed point of the return map on the start fiber, by Newton):")
+        print(
+            key_values(
+                [
+                    ("θ(t₀) of the cycle  [rad]", cycle.theta0.tolist()),
+                    *([("fiber coordinate s", cycle.s)] if cycle.s is not None else []),
+                    (f"r per cycle ({problem.cost})", cycle.r),
+                    ("multipliers λ", lam),
+                    ("settles", settle),
+                    ("‖θ(t₁) − θ(t₀)‖ on the cycle", cycle.closure),
+                    ("found in", f"{cycle.elapsed_s:.2f} s ({cycle.cycles_integrated} cycles integrated, {cycle.method})"),
+                ]
+            )
+        )
     print(
         "\nglobal drift: μ re-searched at each cycle's start; 'not restarted' integrates eq. "
         f"({'10' if problem.kinetic else '11'}) on through the cycles, which leaves the cycle because θ̇(t₁) ≠ θ̇(t₀)."

@@ -16,6 +16,7 @@ from ._errors import RedundancyError
 from ._fiber import FiberCurve, fiber_coordinate, fiber_curve, fiber_points, start_on_fiber
 from ._homotopy import HomotopyClass, homotopy_class
 from ._local import LocalRun, LocalVersusGlobal, compare, local_scheme
+from ._local_cycle import LimitCycle, local_limit_cycle
 from ._optimum import PeriodicOptimum, optimize_start
 from ._problem import COSTS, Cost, Problem, start_configuration
 from ._search import METHODS, SearchResult, SearchStep, search
@@ -36,6 +37,7 @@ __all__ = [
     "FiberCurve",
     "HomotopyClass",
     "Lift",
+    "LimitCycle",
     "LocalRun",
     "LocalVersusGlobal",
     "PeriodicOptimum",
@@ -56,6 +58,7 @@ __all__ = [
     "fiber_points",
     "homotopy_class",
     "lift",
+    "local_limit_cycle",
     "local_scheme",
     "optimize_start",
     "search",

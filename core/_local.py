@@ -80,6 +80,25 @@ def manipulability_gradient(theta: ArrayLike, lengths: ArrayLike) -> FloatArray:
     return grad
 
 
+def manipulability_gradient_closed_form(theta: ArrayLike, lengths: ArrayLike) -> NDArray:
+    """∇w(θ) in closed form, analytic in θ (so complex θ works, for a complex step through eq. 18).
+
+    ∂w/∂θₖ = w·tr(G⁻¹DₖJᵀ) with G = JJᵀ and Dₖ = ∂J/∂θₖ, whose column j is −(p_tip − b_max(j,k)),
+    b_j the position of joint j (b₀ = 0): column j of J is ẑ × (p_tip − b_j).
+    """
+    th = np.asarray(theta)
+    lv = np.asarray(lengths, dtype=float)
+    n = lv.size
+    p = joint_positions(th, lv)
+    base = np.vstack([np.zeros((1, 2), dtype=p.dtype), p[:-1]])
+    J = point_jacobians(th, lv)[-1]
+    G = J @ J.T
+    w = np.sqrt(G[0, 0] * G[1, 1] - G[0, 1] * G[1, 0])
+    later = np.maximum.outer(np.arange(n), np.arange(n))  # [k, j] -> max(j, k)
+    D = -(p[-1][None, None, :] - base[later])  # [k, j, axis]
+    return w * np.einsum("ab,kjb,aj->k", np.linalg.inv(G), D, J)
+
+
 def criterion_gradient(gradient: str, *, home: FloatArray | None = None) -> Callable[[FloatArray, FloatArray], FloatArray]:
     """∇H(θ) of the named criterion, as a function of (θ, link lengths).
 
@@ -92,7 +111,7 @@ def criterion_gradient(gradient: str, *, home: FloatArray | None = None) -> Call
     if gradient == "none":
         return lambda theta, lengths: np.zeros_like(theta)
     if gradient == "manipulability":
-        return lambda theta, lengths: -manipulability_gradient(theta, lengths)
+        return lambda theta, lengths: -manipulability_gradient_closed_form(theta, lengths)
     require(home is not None, "the home criterion needs θ_home")
     assert home is not None
     return lambda theta, lengths: theta - home
