@@ -27,8 +27,8 @@ orientation-preserving homeomorphism of it (the time-t₁ map of a flow), so the
 displacement g(s) = s(P(θ₀(s))) − s keeps its sign between fixed points and the scheme's orbit
 from s₀ moves monotonically in the direction of g(s₀) to the *first* fixed point that way (if
 s₀ < s* and P(s₀) > s₀, then s₀ < P(s₀) < P(s*) = s*). So the start is marched along the fiber in
-steps of 2π/:data:`MARCH_STEPS` in that direction until g changes sign, which brackets the fixed
-point the scheme settles on; Newton on g (g′ = ⟨T₁, ΦT₀⟩/‖T₁‖² − 1, T = dθ/ds) then converges in
+steps of 2π/:data:`MARCH_STEPS` (or of the scheme's own step g, when longer: P(s) cannot pass the
+fixed point) in that direction until g changes sign, which brackets the fixed point the scheme settles on; Newton on g (g′ = ⟨T₁, ΦT₀⟩/‖T₁‖² − 1, T = dθ/ds) then converges in
 a few cycles, safeguarded by bisection in the bracket. If g keeps its sign all the way round
 the fiber, P has no fixed point there (its rotation number is not 0: the arm walks round the
 fiber forever). Limitation: a pair of fixed points closer together than the march step, with
@@ -223,6 +223,7 @@ def local_limit_cycle(
     weighted: bool | None = None,
     rtol: float = LOCAL_RTOL,
     tol: float = CYCLE_TOL,
+    max_cycles: int = MAX_CYCLES,
     progress: Callable[[float], None] | None = None,
 ) -> LimitCycle:
     """The cycle the local scheme of eq. (18) settles on from ``problem.theta0``, by Newton on its return map.
@@ -235,6 +236,7 @@ def local_limit_cycle(
         weighted: Use J_M⁺ instead of J⁺; default: whether the cost is the kinetic energy.
         rtol: rtol = atol of DOP853.
         tol: Newton stops when its step is below this (s, or ‖δ‖ in rad for n ≥ 4).
+        max_cycles: Cycles allowed to the map-and-Newton iteration (n ≥ 4 or a fiber that is not simple).
         progress: Told a rough fraction done.
 
     Raises:
@@ -245,6 +247,7 @@ def local_limit_cycle(
     require(np.isfinite(gain) and gain >= 0.0, f"the gain α must be a finite number ≥ 0, got {gain}")
     require(np.isfinite(rtol) and 0.0 < rtol < 1e-3, f"rtol must lie in (0, 1e-3), got {rtol}")
     require(np.isfinite(tol) and tol > 0.0, f"tol must be a positive number, got {tol}")
+    require(int(max_cycles) == max_cycles and max_cycles >= 1, f"max_cycles must be a positive integer, got {max_cycles}")
     n = problem.arm.n
     home_arr: FloatArray | None = None
     if gradient == "home":
@@ -258,7 +261,7 @@ def local_limit_cycle(
         theta_star, newton = _march_and_newton(problem, pmap, tol, progress)
         method = "march+newton"
     else:
-        theta_star, newton = _iterate_and_newton(problem, pmap, tol, progress)
+        theta_star, newton = _iterate_and_newton(problem, pmap, tol, int(max_cycles), progress)
         method = "iterate+newton"
     # the final check: one more cycle from θ* with the derivative along the fiber's tangent space
     Z = problem.arm.null_basis(theta_star)
@@ -328,11 +331,15 @@ def _march_and_newton(
     step = TWO_PI / MARCH_STEPS
     a, ga = s0, g0
     b = gb = math.nan
-    for k in range(1, MARCH_STEPS + 1):
-        s = s0 + direction * k * step
+    travelled = 0.0
+    while travelled < TWO_PI:
+        # a step of the scheme itself (to P(a)) cannot pass the fixed point: take it when it is longer
+        advance = max(step, abs(ga))
+        s = a + direction * advance
+        travelled += advance
         gs = g(s, near=ga)
         if progress is not None:
-            progress(0.5 * k / MARCH_STEPS)
+            progress(0.5 * min(1.0, travelled / TWO_PI))
         if gs * direction <= 0.0:
             b, gb = s, gs
             break
@@ -340,7 +347,7 @@ def _march_and_newton(
     require(
         math.isfinite(b),
         f"the local scheme has no limit cycle here: its return map moves every start on the fiber the same way "
-        f"(sampled at {MARCH_STEPS} points, |s(θ(t₁)) − s(θ(t₀))| ≥ {min(abs(ga), abs(g0)):.3g}): the arm walks round "
+        f"(marched once round it, |s(θ(t₁)) − s(θ(t₀))| ≥ {min(abs(ga), abs(g0)):.3g} everywhere): the arm walks round "
         "the self-motion manifold, cycle after cycle",
     )
     if gb == 0.0:
@@ -373,19 +380,19 @@ def _march_and_newton(
 
 
 def _iterate_and_newton(
-    problem: Problem, pmap: _ReturnMap, tol: float, progress: Callable[[float], None] | None
+    problem: Problem, pmap: _ReturnMap, tol: float, max_cycles: int, progress: Callable[[float], None] | None
 ) -> tuple[FloatArray, int]:
     """Any n: the map iterated, with Newton steps in the tangent chart where it contracts (module docstring)."""
     theta = problem.theta0.copy()
     Z = problem.arm.null_basis(theta)
     theta1, V, _, _ = pmap(theta, Z)
     newton = 0
-    for k in range(MAX_CYCLES):
+    for k in range(max_cycles):
         assert V is not None
         residual = wrap_angle(theta1 - theta)
         size = float(np.linalg.norm(residual))
         if progress is not None:
-            progress(min(0.9, k / MAX_CYCLES))
+            progress(min(0.9, k / max_cycles))
         A = Z.T @ V
         candidate: FloatArray | None = None
         if float(np.max(np.abs(np.linalg.eigvals(A)))) < 1.0:
@@ -410,6 +417,6 @@ def _iterate_and_newton(
         Z = problem.arm.null_basis(theta)
         theta1, V, _, _ = pmap(theta, Z)
     raise RedundancyError(
-        f"the local scheme did not settle within {MAX_CYCLES} cycles (last drift per cycle "
+        f"the local scheme did not settle within {max_cycles} cycles (last drift per cycle "
         f"{float(np.linalg.norm(wrap_angle(theta1 - theta))):.3g} rad): no attracting limit cycle was found"
     )

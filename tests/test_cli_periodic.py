@@ -61,6 +61,35 @@ def test_local_human_output(capsys) -> None:
     assert "local drift" in text and "global drift" in text and "manipulability" in text
 
 
+LIMIT_CYCLE_KEYS = {"found", "theta0", "s", "r", "multipliers", "stable", "closure", "elapsed_s"}
+
+
+def test_local_reports_the_limit_cycle(capsys) -> None:
+    out = run_json(capsys, "local", "--cycles", "1", "--gradient", "home")
+    cycle = out["limit_cycle"]
+    assert cycle.keys() >= LIMIT_CYCLE_KEYS and cycle["found"] and cycle["stable"]
+    assert cycle["multipliers"][0] == pytest.approx(0.311387, abs=1e-5) and cycle["multipliers_imag"] == [0.0]
+    assert cycle["closure"] < 1e-11 and cycle["elapsed_s"] > 0
+    assert cycle["r"] == cycle["cost_velocity"] and len(cycle["theta0"]) == 3
+    assert main(["local", "--cycles", "1", "--gradient", "home"]) == 0
+    text = capsys.readouterr().out
+    assert "limit cycle of eq. (18)" in text and "multipliers λ" in text and "0.311387" in text
+
+
+def test_local_says_when_there_is_no_limit_cycle(capsys, monkeypatch: pytest.MonkeyPatch) -> None:
+    from redundancy_lab.app import _commands_periodic
+    from redundancy_lab.core import RedundancyError
+
+    def none(*args, **kwargs):
+        raise RedundancyError("the local scheme has no limit cycle here: test")
+
+    monkeypatch.setattr(_commands_periodic, "local_limit_cycle", none)
+    out = run_json(capsys, "local", "--cycles", "1")
+    assert out["limit_cycle"] == {"found": False, "message": "the local scheme has no limit cycle here: test"}
+    assert main(["local", "--cycles", "1"]) == 0
+    assert "limit cycle of eq. (18): none found: the local scheme has no limit cycle here" in capsys.readouterr().out
+
+
 def test_optimize_start_json_contract(capsys) -> None:
     out = run_json(capsys, "optimize-start")
     assert out.keys() >= OPTIMUM_KEYS

@@ -12,14 +12,26 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from redundancy_lab.core import Problem, RedundancyError
+from redundancy_lab.core import (
+    Arm,
+    CircleTask,
+    Problem,
+    RedundancyError,
+    fiber_coordinate,
+    local_limit_cycle,
+    start_configuration,
+)
+from redundancy_lab.core._fiber import fiber_coordinates, fiber_points
 from redundancy_lab.core._local import (
     criterion_gradient,
     global_cycles,
     local_scheme,
     manipulability_gradient,
+    manipulability_gradient_closed_form,
     manipulability_measure,
 )
+from redundancy_lab.core._local_cycle import _ReturnMap
+from tests.conftest import PAPER_LINKS
 
 CYCLES = 5
 
@@ -134,3 +146,176 @@ def test_bad_input(problem_ab: Problem, kwargs: dict, match: str) -> None:
     cycles = kwargs.pop("cycles")
     with pytest.raises(RedundancyError, match=match):
         local_scheme(problem_ab, cycles, **kwargs)
+
+
+# --- the limit cycle of eq. (18): a fixed point of the return map on the start fiber (issue 7 item 8) ---
+
+
+def wrapped(a: np.ndarray) -> np.ndarray:
+    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+
+
+def brute_force(problem: Problem, gradient: str, *, until: float, max_cycles: int, chunk: int = 50) -> np.ndarray:
+    """θ(k t₁), k = 0..K, of eq. (18) iterated until ‖θ(k t₁) − θ((k−1) t₁)‖ (mod 2π) < ``until``; shape (K+1, n)."""
+    home = problem.theta0 if gradient == "home" else None
+    thetas = [problem.theta0.copy()]
+    start = problem
+    while len(thetas) <= max_cycles:
+        run = local_scheme(start, chunk, gradient=gradient, home=home, samples_per_cycle=2)
+        for c in run.cycles:
+            thetas.append(c.theta)
+            if np.linalg.norm(wrapped(thetas[-1] - thetas[-2])) < until:
+                return np.array(thetas)
+        start = problem.with_start(thetas[-1])
+    return np.array(thetas)
+
+
+def step_sizes(thetas: np.ndarray) -> np.ndarray:
+    return np.linalg.norm(wrapped(np.diff(thetas, axis=0)), axis=1)
+
+
+def observed_rates(steps: np.ndarray, lo: float = 1e-8, hi: float = 1e-4) -> np.ndarray:
+    """Ratios of successive steps while both lie in [lo, hi] (near the cycle, above the integration noise)."""
+    keep = (steps[:-1] >= lo) & (steps[:-1] <= hi) & (steps[1:] >= lo) & (steps[1:] <= hi)
+    return (steps[1:] / steps[:-1])[keep]
+
+
+def test_closed_form_manipulability_gradient_matches_the_complex_step() -> None:
+    rng = np.random.default_rng(7)
+    for n in (3, 4, 5):
+        theta, lengths = rng.normal(size=n), rng.uniform(1.0, 3.0, size=n)
+        np.testing.assert_allclose(
+            manipulability_gradient_closed_form(theta, lengths).real, manipulability_gradient(theta, lengths), atol=1e-12
+        )
+
+
+@pytest.mark.slow
+def test_limit_cycle_of_the_pseudoinverse_agrees_with_brute_force(problem_ab: Problem) -> None:
+    """y = 0 from A's start: Newton after a march, against about 470 cycles of eq. (18).
+
+    Measured: the scheme walks from s = −0.771 through s = ±π and settles at s* = 2.4874010 (elbow
+    down) with multiplier λ = 0.96137 (26 cycles per e-fold); Newton needs 22 one-period integrations.
+    """
+    cycle = local_limit_cycle(problem_ab)
+    assert cycle.method == "march+newton" and cycle.stable
+    assert cycle.closure < 1e-11 and cycle.tip_error < 1e-11
+    lam = float(cycle.multipliers[0].real)
+    assert abs(cycle.multipliers[0].imag) == 0.0 and 0.9 < lam < 0.99
+    thetas = brute_force(problem_ab, "none", until=1e-9, max_cycles=800)
+    steps = step_sizes(thetas)
+    assert steps[-1] < 1e-9  # it did settle
+    # a contraction by λ per cycle leaves θ_K at λ/(1−λ) times its last step from the fixed point
+    tail = steps[-1] * lam / (1.0 - lam)
+    gap = np.abs(wrapped(thetas[-1] - cycle.theta0)).max()
+    assert gap < 1.5 * tail + 1e-10
+    extrapolated = thetas[-1] + wrapped(thetas[-1] - thetas[-2]) * lam / (1.0 - lam)
+    assert np.abs(wrapped(extrapolated - cycle.theta0)).max() < 2e-10
+    assert fiber_coordinate(problem_ab.arm, problem_ab.task, thetas[-1]) == pytest.approx(cycle.s, abs=1.5 * tail + 1e-10)
+    # the multiplier is the observed rate at which the brute-force drift per cycle shrinks
+    rates = observed_rates(steps)
+    assert rates.size >= 100
+    np.testing.assert_allclose(rates, lam, rtol=1e-4)
+    # and the cost of one cycle is the brute force's last cycle's
+    last = local_scheme(problem_ab.with_start(thetas[-1]), 1, samples_per_cycle=2)
+    assert last.cycles[0].cost_velocity == pytest.approx(cycle.r, abs=1e-7)
+
+
+@pytest.mark.parametrize(
+    ("fixture", "gradient"),
+    [("problem_ab", "manipulability"), ("problem_ab", "home"), ("problem_ab_kinetic", "none")],
+)
+def test_limit_cycle_agrees_with_brute_force(request: pytest.FixtureRequest, fixture: str, gradient: str) -> None:
+    """The other criteria (and J_M⁺ for the kinetic energy) settle fast: λ = 0.0328, 0.311 and 0.210."""
+    problem = request.getfixturevalue(fixture)
+    cycle = local_limit_cycle(problem, gradient=gradient)
+    assert cycle.stable and cycle.closure < 1e-11
+    thetas = brute_force(problem, gradient, until=1e-11, max_cycles=60)
+    steps = step_sizes(thetas)
+    assert steps[-1] < 1e-11
+    lam = float(cycle.multipliers[0].real)
+    np.testing.assert_allclose(wrapped(thetas[-1] - cycle.theta0), 0.0, atol=1e-10 + 2 * steps[-1] / (1 - lam))
+    rates = observed_rates(steps)
+    assert rates.size >= 2
+    np.testing.assert_allclose(rates, lam, rtol=2e-3)
+    assert local_scheme(problem.with_start(thetas[-1]), 1, gradient=gradient, home=cycle_home(problem, gradient)).cycles[
+        0
+    ].cost_kinetic == pytest.approx(cycle.cost_kinetic, abs=1e-8)
+
+
+def cycle_home(problem: Problem, gradient: str) -> np.ndarray | None:
+    return problem.theta0 if gradient == "home" else None
+
+
+def test_return_map_jacobian_keeps_the_tip_error(problem_ab: Problem) -> None:
+    """Φ = DP at the cycle: J(θ*)Φ = J(θ*) (the tip error is conserved), so its eigenvalues are 1, 1 and λ."""
+    cycle = local_limit_cycle(problem_ab, gradient="home")
+    pmap = _ReturnMap(problem_ab, gradient="home", gain=1.0, home=problem_ab.theta0, weighted=False, rtol=1e-12)
+    theta1, Phi, _, _ = pmap(cycle.theta0, np.eye(3))
+    J = problem_ab.arm.jacobian(cycle.theta0)
+    np.testing.assert_allclose(J @ Phi, J, atol=1e-9)
+    eig = np.sort(np.linalg.eigvals(Phi).real)
+    np.testing.assert_allclose(eig, np.sort([1.0, 1.0, cycle.multipliers[0].real]), atol=1e-8)
+    # the complex-step derivative against central differences of the map itself
+    Z = problem_ab.arm.null_basis(cycle.theta0)[:, 0]
+    h = 1e-5
+    fd = (pmap(cycle.theta0 + h * Z)[0] - pmap(cycle.theta0 - h * Z)[0]) / (2 * h)
+    np.testing.assert_allclose(Phi @ Z, fd, atol=1e-7)
+
+
+def test_four_links_limit_cycle_agrees_with_brute_force() -> None:
+    """n = 4: the fiber is two-dimensional, two multipliers; the map-and-Newton iteration (manipulability, α = 1).
+
+    (With y = 0 this arm needs about 1400 brute-force cycles to settle; the iteration found the same
+    cycle, λ = 0.982 and 0.960, in 90 integrations.)
+    """
+    arm = Arm.create((2.0, 2.0, 2.0, 2.0))
+    task = CircleTask.create(1.0, 5.0)
+    problem = Problem.create(arm, task, start_configuration(arm, task, [np.pi / 4, -0.5]))
+    cycle = local_limit_cycle(problem, gradient="manipulability")
+    assert cycle.method == "iterate+newton" and cycle.s is None
+    assert cycle.multipliers.shape == (2,) and cycle.stable and cycle.closure < 1e-11
+    thetas = brute_force(problem, "manipulability", until=1e-11, max_cycles=60)
+    steps = step_sizes(thetas)
+    assert steps[-1] < 1e-11
+    np.testing.assert_allclose(wrapped(thetas[-1] - cycle.theta0), 0.0, atol=1e-10)
+    rates = observed_rates(steps)
+    assert rates.size >= 2
+    np.testing.assert_allclose(rates, abs(cycle.multipliers[0]), rtol=2e-2)
+
+
+def test_no_fixed_point_is_reported(problem_ab: Problem, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A return map that moves every start 0.3 along the fiber (a rotation) has no fixed point: said so."""
+    arm, x0 = problem_ab.arm, problem_ab.task.start_point
+
+    def rotation(self, theta, directions=None):
+        s = fiber_coordinates(arm, x0, theta)[0]
+        return fiber_points(arm, x0, s + 0.3), None, 0.0, 0.0
+
+    monkeypatch.setattr(_ReturnMap, "__call__", rotation)
+    with pytest.raises(RedundancyError, match="no limit cycle here: its return map moves every start"):
+        local_limit_cycle(problem_ab)
+
+
+def test_a_scheme_that_walks_round_is_reported() -> None:
+    """R = 1, C = 4: the start fiber has the folded bound active (not a simple curve), and eq. (18) with
+    y = 0 walks round it (θ₃ passes π after about 240 cycles and goes on): no cycle, a clear message."""
+    arm = Arm.create(PAPER_LINKS)
+    task = CircleTask.create(1.0, 4.0)
+    problem = Problem.create(arm, task, start_configuration(arm, task, np.pi / 4))
+    with pytest.raises(RedundancyError, match="did not settle within 20 cycles"):
+        local_limit_cycle(problem, max_cycles=20)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"gradient": "nope"}, "gradient must be one of"),
+        ({"gain": -1.0, "gradient": "home"}, "gain"),
+        ({"home": [1.0, 2.0, 3.0]}, "only used by the home"),
+        ({"tol": 0.0}, "tol must be"),
+        ({"max_cycles": 0}, "max_cycles"),
+    ],
+)
+def test_limit_cycle_bad_input(problem_ab: Problem, kwargs: dict, match: str) -> None:
+    with pytest.raises(RedundancyError, match=match):
+        local_limit_cycle(problem_ab, **kwargs)
