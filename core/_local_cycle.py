@@ -28,11 +28,12 @@ displacement g(s) = s(P(θ₀(s))) − s keeps its sign between fixed points and
 from s₀ moves monotonically in the direction of g(s₀) to the *first* fixed point that way (if
 s₀ < s* and P(s₀) > s₀, then s₀ < P(s₀) < P(s*) = s*). So the start is marched along the fiber in
 steps of 2π/:data:`MARCH_STEPS` (or of the scheme's own step g, when longer: P(s) cannot pass the
-fixed point) in that direction until g changes sign, which brackets the fixed point the scheme settles on; Newton on g (g′ = ⟨T₁, ΦT₀⟩/‖T₁‖² − 1, T = dθ/ds) then converges in
-a few cycles, safeguarded by bisection in the bracket. If g keeps its sign all the way round
-the fiber, P has no fixed point there (its rotation number is not 0: the arm walks round the
-fiber forever). Limitation: a pair of fixed points closer together than the march step, with
-g of one sign on both sides, is stepped over.
+fixed point) in that direction until g changes sign, which brackets the fixed point the scheme
+settles on; Newton on g (g′ = ⟨T₁, ΦT₀⟩/‖T₁‖² − 1, T = dθ/ds) then converges in a few cycles,
+safeguarded by bisection in the bracket. If g keeps its sign all the way round the fiber, P has
+no fixed point there (its rotation number is not 0: the arm walks round the fiber forever).
+Limitation: a pair of fixed points closer together than the march step, with g of one sign on
+both sides, is stepped over.
 
 Method, other arms (n ≥ 4, or a fiber that is not one simple curve). There is no order on the
 fiber: the map is iterated from θ(t₀) and, wherever the local restriction ZᵀΦZ is a

@@ -250,7 +250,7 @@ def test_return_map_jacobian_keeps_the_tip_error(problem_ab: Problem) -> None:
     """Φ = DP at the cycle: J(θ*)Φ = J(θ*) (the tip error is conserved), so its eigenvalues are 1, 1 and λ."""
     cycle = local_limit_cycle(problem_ab, gradient="home")
     pmap = _ReturnMap(problem_ab, gradient="home", gain=1.0, home=problem_ab.theta0, weighted=False, rtol=1e-12)
-    theta1, Phi, _, _ = pmap(cycle.theta0, np.eye(3))
+    _, Phi, _, _ = pmap(cycle.theta0, np.eye(3))
     J = problem_ab.arm.jacobian(cycle.theta0)
     np.testing.assert_allclose(J @ Phi, J, atol=1e-9)
     eig = np.sort(np.linalg.eigvals(Phi).real)
