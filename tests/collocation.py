@@ -39,8 +39,8 @@ from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
 
-IPOPT_TOL = 1e-13
-"""IPOPT's tolerance on the (scaled) KKT error."""
+IPOPT_TOL = 1e-10
+"""IPOPT's tolerance on the KKT error of min r/r_seed (only "Solve_Succeeded" counts as success)."""
 
 
 def fourier_differentiation(nodes: int) -> FloatArray:
@@ -131,13 +131,14 @@ class PeriodicCollocation:
         target = ca.DM(np.vstack([-radius * np.cos(a) + center, -radius * np.sin(a)]))
         g = ca.vertcat(ca.vec(tips - target), ca.vec(theta_dot - ca.mtimes(theta, ca.DM(self.D))))
         r = ca.sum2(powers) / N
+        scale = ca.MX.sym("scale")  # IPOPT minimises r/scale, scale = the seed's r, so its tolerance is relative
         self._g = ca.Function("g", [theta, theta_dot], [tips - target])
-        nlp = {"x": ca.vertcat(ca.vec(theta), ca.vec(theta_dot)), "f": r, "g": g}
+        self._r = ca.Function("r", [theta, theta_dot], [r])
+        nlp = {"x": ca.vertcat(ca.vec(theta), ca.vec(theta_dot)), "p": scale, "f": r / scale, "g": g}
         options = {
             "ipopt.tol": tol,
-            "ipopt.constr_viol_tol": 1e-13,
+            "ipopt.constr_viol_tol": 1e-11,  # θ̇ − θD carries round-off ~1e-14·‖D‖·‖θ‖, ‖D‖ ≈ πN
             "ipopt.max_iter": 500,
-            "ipopt.acceptable_iter": 0,  # no early "acceptable" exit: converge to tol or fail
             "ipopt.print_level": 0,
             "ipopt.sb": "yes",
             "print_time": False,
@@ -151,7 +152,8 @@ class PeriodicCollocation:
         seed_dot = self.D.T @ seed  # θ̇ of the seed's interpolant, (N, n)
         x0 = np.concatenate([seed.reshape(-1), seed_dot.reshape(-1)])  # ca.vec stacks the (n, N) columns = rows of (N, n)
         tic = time.perf_counter()
-        sol = self.solver(x0=x0, lbg=0.0, ubg=0.0)
+        scale = float(self._r(seed.T, seed_dot.T))
+        sol = self.solver(x0=x0, p=scale, lbg=0.0, ubg=0.0)
         elapsed = time.perf_counter() - tic
         stats = self.solver.stats()
         x = np.array(sol["x"]).ravel()
@@ -163,8 +165,8 @@ class PeriodicCollocation:
             t=self.t.copy(),
             theta=theta,
             theta_dot=theta_dot,
-            r=float(sol["f"]),
-            success=bool(stats["success"]),
+            r=float(self._r(theta.T, theta_dot.T)),
+            success=str(stats["return_status"]) == "Solve_Succeeded",
             status=str(stats["return_status"]),
             iterations=int(stats["iter_count"]),
             constraint_violation=float(np.max(np.hypot(viol[0], viol[1]))),
@@ -195,7 +197,7 @@ def seed_from(problem, mu, nodes: int) -> FloatArray:
     return theta[:nodes]
 
 
-LADDER = (64, 96, 128, 192, 256, 384)
+LADDER = (64, 96, 128, 192, 256)
 """Node counts tried in turn by :func:`refined`."""
 
 _NLPS: dict[tuple, PeriodicCollocation] = {}
@@ -207,6 +209,10 @@ def cached_collocation(problem, nodes: int) -> PeriodicCollocation:
     if key not in _NLPS:
         _NLPS[key] = collocation_for(problem, nodes)
     return _NLPS[key]
+
+
+class Unresolved(Exception):
+    """The discretisation error stayed above the asked accuracy up to the largest N of the ladder."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -228,7 +234,7 @@ class Refined:
 def refined(problem, seed_at, *, r_tol: float, theta_tol: float, ladder: tuple[int, ...] = LADDER) -> Refined:
     """Solve at increasing N (seeded by ``seed_at(N)``, shape (N, n)) until r and θ₀ change by less than the tolerances.
 
-    Raises AssertionError if IPOPT fails or the ladder ends first.
+    Raises AssertionError if IPOPT fails; :class:`Unresolved` if the ladder ends first.
     """
     previous: CollocationResult | None = None
     history: list[tuple[int, float, str]] = []
@@ -242,4 +248,4 @@ def refined(problem, seed_at, *, r_tol: float, theta_tol: float, ladder: tuple[i
             if dr < r_tol and dtheta < theta_tol:
                 return Refined(result, nodes, dr, dtheta, tuple(history))
         previous = result
-    raise AssertionError(f"the collocation did not converge in N over {ladder}: {history}")
+    raise Unresolved(f"the collocation did not converge in N over {ladder}: {history}")

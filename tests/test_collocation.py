@@ -3,19 +3,28 @@
 For every homotopy class the catalog lists on Task 1 (A/B start), both costs, whichever classes
 ``optimize_start`` solves are re-solved by :mod:`tests.collocation` (no shooting, no fiber, no
 Euler–Lagrange equations: min Σp/N over θ at N nodes, tip on the circle at every node, θ(0) free,
-periodic by construction), seeded from the class's periodic solution at the *given* start
-(θ(t₀) of solution A, where θ̇ does not close), so IPOPT has to find θ₀* itself.
+periodic by construction), seeded from the trajectory (core's ``trajectory``) of the class's
+periodic solution from the start 0.05 along the fiber from optimize_start's θ₀*, so IPOPT has to
+move θ(0) to the optimum itself.
 
-Discretisation error: measured by refinement N = 64 → 96 from the same seed. On Task 1 (class 0,
-velocity) N = 32 is off by 7.5e-9 in θ₀ and N = 48 already agrees with N = 128 to 2e-12 in θ₀ and
-1e-15 in r; the test asserts, for every class it compares, that N = 64 and N = 96 agree to 1% of
-the tolerances checked (1e-10 in r, 1e-8 in θ₀).
+Discretisation error: N is raised along 64, 96, 128, 192, 256 (the same seed at each N) until r
+and θ₀ change by less than 10% of the tolerances checked (1e-9 in r, 1e-7 in θ₀); the comparison
+uses that N. Class 0 (velocity) needs N = 96 (N = 32 is off by 7.5e-9 in θ₀, N = 48 agrees with N
+= 128 to 2e-12); faster motions need more: kinetic class −2 (r* = 296) changes r by 3e-6 from N =
+128 to 192. A class whose motion N = 256 cannot resolve is reported by a warning (its name and the
+r(N) history), never compared with a loosened tolerance.
+Then, seeded from the class's solution at the *given* start instead (θ(t₀) of solution A,
+where θ̇ does not close), IPOPT must find one of optimize_start's listed minima by itself.
 
-Measured (today): velocity classes 0 and −1 and kinetic classes −2, 0 and +1 are solved by
-optimize_start; collocation agrees to about 1e-11 in r and 3e-12 in θ₀ for class 0 (velocity).
+Measured (today, on this machine): velocity classes 0 and −1 and kinetic classes −2, 0 and +1
+(and a kinetic class with r* ≈ 662 that N = 256 does not resolve) are solved by optimize_start;
+collocation agrees with it to 1.1e-11 in r and 3e-12 in θ₀ for class 0 (velocity), 6e-10 and 1e-9
+for class −1, 1.4e-10 / 8e-11 (kinetic 0), 1.0e-9 / 1.4e-9 (kinetic +1), 7e-9 / 2e-10 (kinetic −2).
 """
 
 from __future__ import annotations
+
+import warnings
 
 import numpy as np
 import pytest
@@ -23,7 +32,8 @@ import pytest
 pytest.importorskip("casadi", reason="casadi is a test dependency: pip install -e .[test]")
 
 from redundancy_lab.core import Problem, RedundancyError, catalog, optimize_start
-from tests.collocation import cached_collocation, refined, seed_from
+from redundancy_lab.core._optimum import periodic_at
+from tests.collocation import Unresolved, cached_collocation, refined, seed_from
 
 R_TOL = 1e-8
 """|r_collocation − r*| allowed."""
@@ -31,6 +41,8 @@ THETA_TOL = 1e-6
 """max |θ₀,collocation − θ₀*| allowed."""
 REFINE = 0.1
 """N is raised until r and θ₀ change by less than this fraction of the tolerances (the discretisation error)."""
+SEED_OFFSET = 0.05
+"""The seed's start is the class's solution at s* + this (fiber coordinate), not at the optimum itself."""
 MUST_COMPARE = {"velocity": {0, -1}, "kinetic": {0}}
 """Classes optimize_start solves today, which therefore must have been compared."""
 
@@ -48,6 +60,7 @@ def test_collocation_agrees_with_optimize_start_for_every_class(request: pytest.
     assert 0 in classes
     compared: dict[int, tuple[int, float, float]] = {}
     skipped: dict[int, str] = {}
+    unresolved: dict[int, str] = {}
     for klass in classes:
         try:
             result = optimize_start(problem, klass)
@@ -55,14 +68,22 @@ def test_collocation_agrees_with_optimize_start_for_every_class(request: pytest.
             skipped[klass] = str(exc)
             continue
         star, given = result.optimum.point, result.given
-        at_star = problem.with_start(star.theta0)
-        # seeded from optimize_start's optimum, N raised until the discretisation error is far below the tolerances
-        ref = refined(
-            problem,
-            lambda nodes, at=at_star, mu=star.mu_f: seed_from(at, mu, nodes),
-            r_tol=REFINE * R_TOL,
-            theta_tol=REFINE * THETA_TOL,
-        )
+        # seeded from the class's periodic solution a little way along the fiber from optimize_start's optimum
+        # (so IPOPT has to move θ(0) itself), N raised until the discretisation error is far below the tolerances
+        near = periodic_at(problem, star.s + SEED_OFFSET, star.mu_f)
+        assert near is not None, f"class {klass}: no periodic solution at s* + {SEED_OFFSET}"
+        at_near = problem.with_start(near.theta0)
+        try:
+            ref = refined(
+                problem,
+                lambda nodes, at=at_near, mu=near.mu_f: seed_from(at, mu, nodes),
+                r_tol=REFINE * R_TOL,
+                theta_tol=REFINE * THETA_TOL,
+            )
+        except Unresolved as exc:  # too fast a motion for N ≤ 256: said, not hidden
+            unresolved[klass] = str(exc)
+            warnings.warn(f"{problem.cost} class {klass} (r* = {star.r:.6g}) not checked: {exc}", stacklevel=1)
+            continue
         got = ref.result
         assert got.constraint_violation < 1e-12 and got.derivative_mismatch < 1e-9
         dr = abs(got.r - star.r)

@@ -5,7 +5,8 @@ costs and every class the catalog lists, one run times:
 
 * ``optimize_start`` warm (the compiled kernel loaded by a first, untimed call), and
 * the collocation of ``tests/collocation.py`` warm: N is first chosen by refinement (untimed; the
-  smallest N of its ladder whose r and θ₀ agree with the previous N to 1e-9 and 1e-7), the NLP is
+  smallest N of its ladder whose r and θ₀ agree with the previous N to 1e-9 and 1e-7, seeded 0.05
+  along the fiber from the optimum), the NLP is
   built once per cost and N (untimed), then IPOPT's solve alone is timed, seeded from the class's
   periodic solution at the given start (as the test does) and, separately, from optimize_start's
   optimum;
@@ -38,7 +39,8 @@ from redundancy_lab.core import (
     optimize_start,
     start_configuration,
 )
-from tests.collocation import cached_collocation, refined, seed_from
+from redundancy_lab.core._optimum import periodic_at
+from tests.collocation import Unresolved, cached_collocation, refined, seed_from
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -65,8 +67,18 @@ def main(argv: list[str] | None = None) -> int:
                 continue
             row["optimize_s"] = time.perf_counter() - tic
             star, given = result.optimum.point, result.given
-            at_star = problem.with_start(star.theta0)
-            ref = refined(problem, lambda n, at=at_star, mu=star.mu_f: seed_from(at, mu, n), r_tol=1e-9, theta_tol=1e-7)
+            near = periodic_at(problem, star.s + 0.05, star.mu_f)
+            if near is None:
+                row.update(error="no periodic solution at s* + 0.05 to seed the refinement")
+                rows.append(row)
+                continue
+            at_near = problem.with_start(near.theta0)
+            try:
+                ref = refined(problem, lambda n, at=at_near, mu=near.mu_f: seed_from(at, mu, n), r_tol=1e-9, theta_tol=1e-7)
+            except Unresolved as exc:
+                row.update(error=f"collocation unresolved up to N = 256 ({exc})"[:200])
+                rows.append(row)
+                continue
             nodes = ref.nodes
             nlp = cached_collocation(problem, nodes)
             row["nodes"] = nodes
@@ -98,7 +110,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     for row in rows:
         if "error" in row:
-            failed = f"optimize_start failed: {row['error'][:70]}"
+            failed = f"failed: {row['error'][:90]}"
             print(f"{row['cost']:8}  {row['class']:5d}  {'':4}  {row['optimize_s']:12.2f}  {failed}")
             continue
         print(
