@@ -16,10 +16,12 @@ r(N) history), never compared with a loosened tolerance.
 Then, seeded from the class's solution at the *given* start instead (θ(t₀) of solution A,
 where θ̇ does not close), IPOPT must find one of optimize_start's listed minima by itself.
 
-Measured (today, on this machine): velocity classes 0 and −1 and kinetic classes −2, 0 and +1
-(and a kinetic class with r* ≈ 662 that N = 256 does not resolve) are solved by optimize_start;
-collocation agrees with it to 1.1e-11 in r and 3e-12 in θ₀ for class 0 (velocity), 6e-10 and 1e-9
-for class −1, 1.4e-10 / 8e-11 (kinetic 0), 1.0e-9 / 1.4e-9 (kinetic +1), 7e-9 / 2e-10 (kinetic −2).
+Measured (today): optimize_start solves velocity classes 0 and −1 and kinetic classes −2, 0, +1,
++2 and +3 of the catalog's −2…+2 (velocity) and −2…+3 (kinetic); kinetic +3 (r* ≈ 661.92, r still
+changing by 1e-8 from N = 192 to 256) is beyond N = 256 and warned about. Agreement |Δr*|, |Δθ₀*|:
+velocity 0: 1.1e-11, 3e-12 (N = 96); velocity −1: 6e-10, 1e-9 (N = 128); kinetic 0: 1.4e-10,
+8e-11; kinetic +1: 1e-9, 1.4e-9 (N = 96); kinetic ±2: 7e-9 / 3e-9, 2e-10 / 5e-9 (N = 256; the mirror
+classes agree with each other to 4e-9 in r*).
 """
 
 from __future__ import annotations
@@ -43,7 +45,7 @@ REFINE = 0.1
 """N is raised until r and θ₀ change by less than this fraction of the tolerances (the discretisation error)."""
 SEED_OFFSET = 0.05
 """The seed's start is the class's solution at s* + this (fiber coordinate), not at the optimum itself."""
-MUST_COMPARE = {"velocity": {0, -1}, "kinetic": {0}}
+MUST_COMPARE = {"velocity": {0, -1}, "kinetic": {-2, 0, 1, 2}}
 """Classes optimize_start solves today, which therefore must have been compared."""
 
 
@@ -85,7 +87,7 @@ def test_collocation_agrees_with_optimize_start_for_every_class(request: pytest.
             warnings.warn(f"{problem.cost} class {klass} (r* = {star.r:.6g}) not checked: {exc}", stacklevel=1)
             continue
         got = ref.result
-        assert got.constraint_violation < 1e-12 and got.derivative_mismatch < 1e-9
+        assert got.constraint_violation < 1e-10 and got.derivative_mismatch < 1e-9  # IPOPT constr_viol_tol = 1e-11
         dr = abs(got.r - star.r)
         dtheta = float(np.abs(got.theta0 - star.theta0).max())
         assert dr < R_TOL, f"class {klass}: r = {got.r!r} by collocation (N = {ref.nodes}), {star.r!r} by optimize_start"
