@@ -19,6 +19,7 @@ from ._errors import RedundancyError
 from ._fiber import FiberCurve, fiber_coordinate, fiber_curve, fiber_points, start_on_fiber
 from ._homotopy import HomotopyClass, homotopy_class
 from ._local import GRADIENTS, LocalRun, LocalVersusGlobal, compare, local_scheme
+from ._local_cycle import LimitCycle, local_limit_cycle
 from ._optimum import SCAN_STEPS, FiberPoint, PeriodicOptimum, optimize_start
 from ._paper import PAPER, PaperExample
 from ._periodic import PeriodicSolve, solve_periodic
@@ -60,6 +61,7 @@ __all__ = [
     "HomotopyClass",
     "Lift",
     "LiftEnd",
+    "LimitCycle",
     "LocalRun",
     "LocalVersusGlobal",
     "PaperExample",
@@ -89,6 +91,7 @@ __all__ = [
     "fiber_points",
     "homotopy_class",
     "lift",
+    "local_limit_cycle",
     "local_scheme",
     "optimize_start",
     "reference_shoot",

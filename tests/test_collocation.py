@@ -1,0 +1,116 @@
+"""optimize_start against an independent method: periodic Fourier collocation with CasADi + IPOPT (issue 7 item 5).
+
+For every homotopy class the catalog lists on Task 1 (A/B start), both costs, whichever classes
+``optimize_start`` solves are re-solved by :mod:`tests.collocation` (no shooting, no fiber, no
+Euler–Lagrange equations: min Σp/N over θ at N nodes, tip on the circle at every node, θ(0) free,
+periodic by construction), seeded from the trajectory (core's ``trajectory``) of the class's
+periodic solution from the start 0.05 along the fiber from optimize_start's θ₀*, so IPOPT has to
+move θ(0) to the optimum itself.
+
+Discretisation error: N is raised along 64, 96, 128, 192, 256 (the same seed at each N) until r
+and θ₀ change by less than 10% of the tolerances checked (1e-9 in r, 1e-7 in θ₀); the comparison
+uses that N. Class 0 (velocity) needs N = 96 (N = 32 is off by 7.5e-9 in θ₀, N = 48 agrees with N
+= 128 to 2e-12); faster motions need more: kinetic class −2 (r* = 296) changes r by 3e-6 from N =
+128 to 192. A class whose motion N = 256 cannot resolve is reported by a warning (its name and the
+r(N) history), never compared with a loosened tolerance.
+Then, seeded from the class's solution at the *given* start instead (θ(t₀) of solution A,
+where θ̇ does not close), IPOPT must find one of optimize_start's listed minima by itself.
+
+Measured (today): optimize_start solves velocity classes 0 and −1 and kinetic classes −2, 0, +1,
++2 and +3 of the catalog's −2…+2 (velocity) and −2…+3 (kinetic); kinetic +3 (r* ≈ 661.92, r still
+changing by 1e-8 from N = 192 to 256) is beyond N = 256 and warned about. Agreement |Δr*|, |Δθ₀*|:
+velocity 0: 1.1e-11, 3e-12 (N = 96); velocity −1: 6e-10, 1e-9 (N = 128); kinetic 0: 1.4e-10,
+8e-11; kinetic +1: 1e-9, 1.4e-9 (N = 96); kinetic ±2: 7e-9 / 3e-9, 2e-10 / 5e-9 (N = 256; the mirror
+classes agree with each other to 4e-9 in r*).
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+pytest.importorskip("casadi", reason="casadi is a test dependency: pip install -e .[test]")
+
+from redundancy_lab.core import Problem, RedundancyError, catalog, optimize_start
+from redundancy_lab.core._optimum import periodic_at
+from tests.collocation import Unresolved, cached_collocation, refined, seed_from
+
+R_TOL = 1e-8
+"""|r_collocation − r*| allowed."""
+THETA_TOL = 1e-6
+"""max |θ₀,collocation − θ₀*| allowed."""
+REFINE = 0.1
+"""N is raised until r and θ₀ change by less than this fraction of the tolerances (the discretisation error)."""
+SEED_OFFSET = 0.05
+"""The seed's start is the class's solution at s* + this (fiber coordinate), not at the optimum itself."""
+MUST_COMPARE = {"velocity": {0, -1}, "kinetic": {-2, 0, 1, 2}}
+"""Classes optimize_start solves today, which therefore must have been compared."""
+
+
+def catalog_classes(problem: Problem) -> list[int]:
+    return sorted({s.homotopy_class for s in catalog(problem).solutions if s.homotopy_class is not None})
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(1200)
+@pytest.mark.parametrize("fixture", ["problem_ab", "problem_ab_kinetic"])
+def test_collocation_agrees_with_optimize_start_for_every_class(request: pytest.FixtureRequest, fixture: str) -> None:
+    problem: Problem = request.getfixturevalue(fixture)
+    classes = catalog_classes(problem)
+    assert 0 in classes
+    compared: dict[int, tuple[int, float, float]] = {}
+    skipped: dict[int, str] = {}
+    unresolved: dict[int, str] = {}
+    for klass in classes:
+        try:
+            result = optimize_start(problem, klass)
+        except RedundancyError as exc:  # a class optimize_start cannot do yet (issue 7 item 2)
+            skipped[klass] = str(exc)
+            continue
+        star, given = result.optimum.point, result.given
+        # seeded from the class's periodic solution a little way along the fiber from optimize_start's optimum
+        # (so IPOPT has to move θ(0) itself), N raised until the discretisation error is far below the tolerances
+        near = periodic_at(problem, star.s + SEED_OFFSET, star.mu_f)
+        assert near is not None, f"class {klass}: no periodic solution at s* + {SEED_OFFSET}"
+        at_near = problem.with_start(near.theta0)
+        try:
+            ref = refined(
+                problem,
+                lambda nodes, at=at_near, mu=near.mu_f: seed_from(at, mu, nodes),
+                r_tol=REFINE * R_TOL,
+                theta_tol=REFINE * THETA_TOL,
+            )
+        except Unresolved as exc:  # too fast a motion for N ≤ 256: said, not hidden
+            unresolved[klass] = str(exc)
+            warnings.warn(f"{problem.cost} class {klass} (r* = {star.r:.6g}) not checked: {exc}", stacklevel=1)
+            continue
+        got = ref.result
+        assert got.constraint_violation < 1e-10 and got.derivative_mismatch < 1e-9  # IPOPT constr_viol_tol = 1e-11
+        dr = abs(got.r - star.r)
+        dtheta = float(np.abs(got.theta0 - star.theta0).max())
+        assert dr < R_TOL, f"class {klass}: r = {got.r!r} by collocation (N = {ref.nodes}), {star.r!r} by optimize_start"
+        assert dtheta < THETA_TOL, f"class {klass}: θ₀ = {got.theta0} by collocation, {star.theta0} by optimize_start"
+        # seeded at the given start instead (θ̇ not periodic there), IPOPT must find one of the listed minima itself
+        start = problem.with_start(given.theta0)
+        free = cached_collocation(problem, ref.nodes).solve(seed_from(start, given.mu_f, ref.nodes))
+        assert free.success, f"class {klass}: IPOPT {free.status} from the given start"
+        nearest = min(result.minima, key=lambda m: float(np.abs(m.point.theta0 - free.theta0).max()))
+        assert abs(free.r - nearest.point.r) < R_TOL
+        assert np.abs(free.theta0 - nearest.point.theta0).max() < THETA_TOL
+        compared[klass] = (ref.nodes, dr, dtheta)
+    missing = MUST_COMPARE[problem.cost] - compared.keys()
+    assert not missing, f"classes {sorted(missing)} were not compared (optimize_start failed: {skipped})"
+
+
+def test_fourier_collocation_is_periodic_and_exact_on_trigonometric_data() -> None:
+    from tests.collocation import fourier_differentiation
+
+    for nodes in (15, 16):
+        t = np.arange(nodes) / nodes
+        D = fourier_differentiation(nodes)
+        f = np.sin(2 * np.pi * t) + 0.3 * np.cos(6 * np.pi * t)
+        df = 2 * np.pi * np.cos(2 * np.pi * t) - 0.3 * 6 * np.pi * np.sin(6 * np.pi * t)
+        np.testing.assert_allclose(f @ D, df, atol=1e-12)
+        np.testing.assert_allclose(np.ones(nodes) @ D, 0.0, atol=1e-12)
