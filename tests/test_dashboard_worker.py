@@ -16,8 +16,10 @@ import numpy as np
 import pytest
 
 from redundancy_lab.app.dashboard import (
+    CatalogRequest,
     Engine,
     Inputs,
+    LiftRequest,
     SearchParams,
     SessionFileError,
     Start,
@@ -291,7 +293,7 @@ def test_classes_of_a_and_b_and_the_catalog(engine: Engine) -> None:
     engine.run_search(SearchParams(mu0=5.0))
     assert engine.worker.wait_idle(30)
     assert [f.homotopy_class for f in engine.state.solutions] == [0, -1]
-    engine.run_job("catalog")
+    engine.run_job(CatalogRequest())
     assert engine.worker.wait_idle(60)
     s = engine.state
     assert s.catalog is not None and {f.homotopy_class for f in s.solutions} >= {-2, -1, 0, 1, 2}
@@ -300,7 +302,7 @@ def test_classes_of_a_and_b_and_the_catalog(engine: Engine) -> None:
 
 
 def test_long_jobs_are_cancelled_by_a_new_task(engine: Engine) -> None:
-    engine.run_job("lift")
+    engine.run_job(LiftRequest())
     time.sleep(0.05)
     engine.set_inputs(Inputs(radius=1.05))
     assert engine.worker.wait_idle(60)

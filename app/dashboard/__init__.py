@@ -9,23 +9,64 @@ Use :func:`start` to run the server in-process (tests, scripts) and :func:`serve
 to block until interrupted.
 """
 
-from ._engine import Engine, State, Status, View, build_problem, project_onto_fiber
-from ._model import Found, Inputs, LoadedSession, SearchParams, SessionFileError, Start, session_from_json, session_to_json
+from ._engine import Engine, State, Status, View, build_problem, changed_fields, project_onto_fiber
+from ._export import NothingToExport, sweep_csv, trajectories_csv
+from ._model import (
+    BOUNDS,
+    Found,
+    Inputs,
+    LoadedSession,
+    SearchParams,
+    SessionFileError,
+    Start,
+    session_from_json,
+    session_to_json,
+)
+from ._render import PARTS, Part, parts_for
+from ._requests import (
+    CancelRequest,
+    CatalogRequest,
+    ClearRequest,
+    JobRequest,
+    LiftRequest,
+    LoadRequest,
+    LocalRequest,
+    OptimizeRequest,
+    ProblemRequest,
+    Request,
+    SearchRequest,
+)
 from ._server import Dashboard, PortBusyError, serve, start
 from ._session import Session
+from ._text import escape_markdown
 from ._warmup import WARMUP, Warmup
 from ._worker import Batch, Worker
 
 __all__ = [
+    "BOUNDS",
+    "PARTS",
     "WARMUP",
     "Batch",
+    "CancelRequest",
+    "CatalogRequest",
+    "ClearRequest",
     "Dashboard",
     "Engine",
     "Found",
     "Inputs",
+    "JobRequest",
+    "LiftRequest",
+    "LoadRequest",
     "LoadedSession",
+    "LocalRequest",
+    "NothingToExport",
+    "OptimizeRequest",
+    "Part",
     "PortBusyError",
+    "ProblemRequest",
+    "Request",
     "SearchParams",
+    "SearchRequest",
     "Session",
     "SessionFileError",
     "Start",
@@ -35,9 +76,14 @@ __all__ = [
     "Warmup",
     "Worker",
     "build_problem",
+    "changed_fields",
+    "escape_markdown",
+    "parts_for",
     "project_onto_fiber",
     "serve",
     "session_from_json",
     "session_to_json",
     "start",
+    "sweep_csv",
+    "trajectories_csv",
 ]

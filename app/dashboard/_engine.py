@@ -7,6 +7,11 @@ found so far to the new problem, re-runs the last search and publishes each step
 as a new :class:`State` to a :class:`View` (the viser session, or a recorder in
 tests). Nothing here imports viser.
 
+Requests are the typed dataclasses of :mod:`._requests`; long jobs are dispatched
+by type through :attr:`Engine.JOB_HANDLERS`. What changed between two states is
+computed by :func:`changed_fields` (the view is told the names of the ``State``
+fields that differ), never kept by hand.
+
 Newest request wins: a sweep is abandoned at its next chunk once a newer problem
 waits; searches and long jobs likewise. Bad input never raises out of the worker:
 it becomes ``State.error`` with the solver's message, the figures say "invalid",
@@ -19,7 +24,8 @@ import dataclasses
 import threading
 import time
 from collections.abc import Callable
-from typing import Any, Protocol
+from types import NoneType
+from typing import Any, ClassVar, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -52,7 +58,31 @@ from redundancy_lab.core import (
     wrap_angle,
 )
 
-from ._model import MAX_SOLUTIONS, TRAJECTORY_SAMPLES, Found, Inputs, LoadedSession, SearchParams
+from ._model import (
+    MAX_SOLUTIONS,
+    TRAJECTORY_SAMPLES,
+    Found,
+    Inputs,
+    LoadedSession,
+    SearchParams,
+    check_inputs,
+    check_search,
+)
+from ._requests import (
+    LOCAL_GRADIENTS,
+    MAX_LOCAL_CYCLES,
+    CancelRequest,
+    CatalogRequest,
+    ClearRequest,
+    JobRequest,
+    LiftRequest,
+    LoadRequest,
+    LocalRequest,
+    OptimizeRequest,
+    ProblemRequest,
+    Request,
+    SearchRequest,
+)
 from ._warmup import WARMUP, Warmup
 from ._worker import Batch, Worker
 
@@ -64,10 +94,10 @@ SAME_ROOT = 1e-6
 """Two μ_f closer than this (relative to 1 + |μ|) are the same solution."""
 TRACK_MAX_ITER = 60
 """Iterations allowed when following a solution to a changed problem."""
-JOBS = ("catalog", "lift", "optimize", "local")
-"""Long jobs a session can run (cancellable, with progress)."""
 LIFT_STEPS = 72
 """Continuation steps once around the start fiber."""
+MU0_SLACK = 0.01
+"""How far beyond ±M_m a search may start (the μ₀ slider's range is ±M_m rounded to 0.01)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -136,11 +166,37 @@ class State:
         return next((f for f in self.solutions if f.label == label), None)
 
 
+STATE_FIELDS = tuple(f.name for f in dataclasses.fields(State))
+"""Names of the fields of :class:`State`, in order."""
+_COMPARED_BY_VALUE = (NoneType, bool, int, float, str, Status, Inputs, SearchParams)
+"""Field types cheap to compare by value; any other field counts as changed when its object is replaced."""
+
+
+def _same(a: Any, b: Any) -> bool:
+    if a is b:
+        return True
+    if isinstance(a, _COMPARED_BY_VALUE) and type(a) is type(b):
+        return bool(a == b)
+    if isinstance(a, tuple) and isinstance(b, tuple) and all(isinstance(v, str) for v in (*a, *b)):
+        return a == b  # notes, messages (and two empty tuples)
+    return False
+
+
+def changed_fields(old: State, new: State) -> frozenset[str]:
+    """Names of the :class:`State` fields that differ between ``old`` and ``new``.
+
+    Small values (numbers, strings, :class:`Status`, :class:`Inputs`, tuples of strings)
+    are compared by value; results holding arrays (problems, sweeps, solutions, …) by
+    identity, which is exact because a state only ever changes by replacing a field's object.
+    """
+    return frozenset(name for name in STATE_FIELDS if not _same(getattr(old, name), getattr(new, name)))
+
+
 class View(Protocol):
     """Receives every new :class:`State` (from the worker thread or a GUI thread)."""
 
     def update(self, state: State, changed: frozenset[str]) -> None:
-        """Show what changed; ``state`` is the newest state."""
+        """Show what changed: ``changed`` names the :class:`State` fields that differ from the previous state."""
 
 
 def project_onto_fiber(arm: Arm, task: CircleTask, theta: tuple[float, float, float]) -> tuple[FloatArray, str | None]:
@@ -180,6 +236,7 @@ def build_problem(inputs: Inputs) -> tuple[Problem, tuple[str, ...], float | Non
         RedundancyError: The solver's message for bad input (circle outside the
             workspace, start near a singularity, …).
     """
+    check_inputs(inputs)
     arm = Arm.create(inputs.lengths, inputs.masses)
     task = CircleTask.create(inputs.radius, inputs.center)
     task.check_workspace(arm)
@@ -263,45 +320,50 @@ class Engine:
             inputs: The new inputs.
             also_track: (μ, origin) of further solutions to search for on the new problem.
         """
-        with self._lock:
-            self._serial += 1
-            serial = self._serial
-        self.worker.submit("problem", (serial, inputs, also_track))
+        serial = self._next_serial()
+        self.submit(ProblemRequest(serial, inputs, also_track))
         return serial
 
-    def run_job(self, name: str, **params: Any) -> None:
-        """Start a long job (``catalog``, ``lift``, ``optimize``, ``local``); a newer one replaces it."""
-        if name not in JOBS:
-            raise ValueError(f"unknown job {name!r}")
-        self.worker.submit("job", (name, params))
+    def submit(self, request: Request) -> None:
+        """Queue a request; it replaces a waiting one of the same ``kind``."""
+        self.worker.submit(request.kind, request)
+
+    def run_job(self, request: JobRequest) -> None:
+        """Start a long job (catalog, lift, optimize, local); a newer one replaces it."""
+        if type(request) not in self.JOB_HANDLERS:
+            raise TypeError(f"not a job request: {request!r}")
+        self.submit(request)
 
     def cancel_job(self) -> None:
         """Abandon the running long job at its next chunk."""
-        self.worker.submit("cancel")
+        self.submit(CancelRequest())
 
     def run_search(self, params: SearchParams) -> None:
         """Search μ_f from ``params.mu0`` on the current problem and add what it finds."""
-        self.worker.submit("search", params)
+        self.submit(SearchRequest(params))
 
     def load(self, loaded: LoadedSession) -> int:
         """Replace inputs, search settings and solutions by a loaded session (re-solved)."""
+        serial = self._next_serial()
+        self.submit(LoadRequest(serial, loaded))
+        return serial
+
+    def _next_serial(self) -> int:
         with self._lock:
             self._serial += 1
-            serial = self._serial
-        self.worker.submit("load", (serial, loaded))
-        return serial
+            return self._serial
 
     def select(self, label: str | None) -> None:
         """Show another solution (no computation: trajectories are kept)."""
-        self._set({"selection"}, selected=label)
+        self._set(selected=label)
 
     def set_compare(self, label: str | None) -> None:
         """Show a second solution beside the selected one (``None``: none)."""
-        self._set({"selection"}, compare=label)
+        self._set(compare=label)
 
     def clear_solutions(self) -> None:
         """Forget all solutions (queued, so it cannot race with a running job)."""
-        self.worker.submit("clear")
+        self.submit(ClearRequest())
 
     def close(self) -> None:
         """Stop the worker; running work abandons itself at its next chunk."""
@@ -309,11 +371,14 @@ class Engine:
 
     # Worker side. --------------------------------------------------------------------
 
-    def _set(self, changed: set[str], **fields: Any) -> State:
+    def _set(self, **fields: Any) -> State:
         with self._lock:
-            self._state = dataclasses.replace(self._state, **fields)
+            old = self._state
+            self._state = dataclasses.replace(old, **fields)
             state = self._state
-        self._view.update(state, frozenset(changed))
+        changed = changed_fields(old, state)
+        if changed:
+            self._view.update(state, changed)
         return state
 
     def _status(
@@ -321,7 +386,6 @@ class Engine:
     ) -> None:
         old = self.state.status
         self._set(
-            {"status"},
             status=Status(running=running, progress=progress, last=old.last if last is None else last, compiling=compiling),
         )
 
@@ -339,7 +403,6 @@ class Engine:
 
         traceback.print_exception(exc)
         self._set(
-            {"status", "messages"},
             status=Status(last=f"internal error: {type(exc).__name__}: {exc}"),
             messages=(f"Internal error (the server keeps serving): {type(exc).__name__}: {exc}",),
         )
@@ -350,10 +413,10 @@ class Engine:
                 return False
             st = self._warmup.status()
             if st.visible:
-                self._set({"status"}, status=Status(running=st.describe(), progress=st.fraction, compiling=True))
+                self._set(status=Status(running=st.describe(), progress=st.fraction, compiling=True))
         if self.state.status.compiling:
             st = self._warmup.status()
-            self._set({"status"}, status=Status(last=f"compiled the solver in {st.elapsed_s:.1f} s (first run only)"))
+            self._set(status=Status(last=f"compiled the solver in {st.elapsed_s:.1f} s (first run only)"))
         return True
 
     def _handle(self, batch: Batch) -> None:
@@ -363,48 +426,49 @@ class Engine:
         done: list[str] = []
         messages: list[str] = []
         try:
-            if "clear" in batch:
-                batch.take("clear")
+            if ClearRequest.kind in batch:
+                batch.take(ClearRequest.kind)
                 self._track = []
-                self._set({"solutions", "selection"}, solutions=(), selected=None, compare=None, last_search_label=None)
+                self._set(solutions=(), selected=None, compare=None, last_search_label=None)
                 done.append("cleared the solutions")
-            if "load" in batch:
-                serial, loaded = batch.take("load")
-                self._track = list(loaded.solutions)
-                self._set(set(), search_params=loaded.search, selected=loaded.selected)
-                batch.drop("problem")
-                done.extend(self._problem(serial, loaded.inputs, rerun=True, messages=messages))
-            if "cancel" in batch:
-                batch.take("cancel")
+            if LoadRequest.kind in batch:
+                load: LoadRequest = batch.take(LoadRequest.kind)
+                self._track = list(load.loaded.solutions)
+                self._set(search_params=load.loaded.search, selected=load.loaded.selected)
+                batch.drop(ProblemRequest.kind)
+                done.extend(self._problem(load.serial, load.loaded.inputs, rerun=True, messages=messages))
+            if CancelRequest.kind in batch:
+                batch.take(CancelRequest.kind)
                 batch.drop("job")
-            if "problem" in batch:
-                serial, inputs, extra = batch.take("problem")
-                done.extend(self._problem(serial, inputs, rerun="search" not in batch, messages=messages, extra=extra))
-            if "search" in batch:
-                done.extend(self._search(batch.take("search"), messages=messages, origin="search"))
+            if ProblemRequest.kind in batch:
+                req: ProblemRequest = batch.take(ProblemRequest.kind)
+                rerun = SearchRequest.kind not in batch
+                done.extend(self._problem(req.serial, req.inputs, rerun=rerun, messages=messages, extra=req.also_track))
+            if SearchRequest.kind in batch:
+                done.extend(self._search(batch.take(SearchRequest.kind).params, messages=messages, origin="search"))
             if "job" in batch:
-                name, params = batch.take("job")
-                done.extend(self._job(name, params, messages))
+                done.extend(self._job(batch.take("job"), messages))
             for kind in batch.kinds:
                 batch.drop(kind)
         except Cancelled:
-            self._status(None, last="cancelled" if self.worker.superseded("cancel") else "superseded by a newer request")
+            self._status(
+                None, last="cancelled" if self.worker.superseded(CancelRequest.kind) else "superseded by a newer request"
+            )
             return
         elapsed = time.perf_counter() - tic
         if done:
-            self._set({"status", "messages"}, status=Status(last=f"{'; '.join(done)}: {elapsed:.2f} s"), messages=tuple(messages))
+            self._set(status=Status(last=f"{'; '.join(done)}: {elapsed:.2f} s"), messages=tuple(messages))
 
     def _problem(
         self, serial: int, inputs: Inputs, *, rerun: bool, messages: list[str], extra: tuple[tuple[float, str], ...] = ()
     ) -> list[str]:
         self._status("building the problem")
         if not same_task(self.state.inputs, inputs):
-            self._set({"lifting", "optimum"}, lifting=(), optimum=None)
+            self._set(lifting=(), optimum=None)
         try:
             problem, notes, s = build_problem(inputs)
         except RedundancyError as exc:
             self._set(
-                {"problem", "error", "sweep", "solutions", "search", "selection"},
                 request=serial,
                 inputs=inputs,
                 problem=None,
@@ -424,7 +488,6 @@ class Engine:
         # fibers, solutions and search are cleared until recomputed (figures keep showing
         # the last result, labelled with its own inputs, meanwhile).
         self._set(
-            {"problem", "error", "catalog", "local"},
             request=serial,
             inputs=inputs,
             problem=problem,
@@ -450,13 +513,12 @@ class Engine:
             reasons = [f for f in result.shots.failed if f]
             common = max(set(reasons), key=reasons.count) if reasons else "unknown"
             self._set(
-                {"error", "sweep", "search", "solutions"},
                 error=f"Every shot of the sweep failed (mostly: {common}).",
                 sweep=None,
                 fibers=fibers,
             )
             return [f"sweep of {inputs.samples} samples (all failed)"]
-        self._set({"sweep"}, sweep=result, fibers=fibers, notes=notes + fiber_notes)
+        self._set(sweep=result, fibers=fibers, notes=notes + fiber_notes)
         done = [f"sweep of {inputs.samples} samples"]
         if stop():
             raise Cancelled("superseded")
@@ -469,7 +531,7 @@ class Engine:
             )
             if res.converged:
                 label = self._add(problem, res, origin)
-                self._set({"selection"}, selected=label)
+                self._set(selected=label)
             else:
                 messages.append(f"No solution from μ = {mu:.6g} ({origin}): {res.message}.")
         if rerun:
@@ -500,7 +562,7 @@ class Engine:
         state = self.state
         selected = state.selected if any(f.label == state.selected for f in found) else (found[0].label if found else None)
         compare = state.compare if any(f.label == state.compare for f in found) else None
-        self._set({"solutions", "selection"}, solutions=tuple(found), selected=selected, compare=compare)
+        self._set(solutions=tuple(found), selected=selected, compare=compare)
         return len(found)
 
     @staticmethod
@@ -530,6 +592,12 @@ class Engine:
             return []
         self._status(f"search from μ₀ = {params.mu0:.4g} ({params.method})")
         try:
+            check_search(params)
+            mm = problem.manipulability
+            if abs(params.mu0) > mm + MU0_SLACK:
+                raise RedundancyError(
+                    f"μ₀ = {params.mu0:.6g} is outside [−M_m, M_m] = [{-mm:.4g}, {mm:.4g}] (the range of its slider)"
+                )
             res = search(
                 problem,
                 params.mu0,
@@ -541,16 +609,14 @@ class Engine:
             )
         except RedundancyError as exc:
             messages.append(f"Search not run: {exc}")
-            self._set({"search"}, search_params=params, last_search=None, last_search_label=None)
+            self._set(search_params=params, last_search=None, last_search_label=None)
             return ["search (bad settings)"]
         if not res.converged:
             messages.append(f"The search {res.status}: {res.message}.")
-            self._set({"search"}, search_params=params, last_search=res, last_search_label=None)
+            self._set(search_params=params, last_search=res, last_search_label=None)
             return [f"search {res.status}"]
         label = self._add(problem, res, f"{origin} from μ₀ = {params.mu0:.4g} ({params.method})")
-        self._set(
-            {"search", "solutions", "selection"}, search_params=params, last_search=res, last_search_label=label, selected=label
-        )
+        self._set(search_params=params, last_search=res, last_search_label=label, selected=label)
         return [] if quiet else [f"search converged in {res.iterations} iterations"]
 
     def _add(self, problem: Problem, res: SearchResult, origin: str, klass: tuple[int | None, str | None] | None = None) -> str:
@@ -560,14 +626,14 @@ class Engine:
         for i, f in enumerate(sols):
             if self._same(f.mu, mu):
                 sols[i] = self._found(problem, f.label, res, f.origin, klass)
-                self._set({"solutions"}, solutions=tuple(sols))
+                self._set(solutions=tuple(sols))
                 return f.label
         label = self._new_label()
         sols.append(self._found(problem, label, res, origin, klass))
         if len(sols) > MAX_SOLUTIONS:
             sols = sols[-MAX_SOLUTIONS:]
         self._track = [(f.label, f.mu) for f in sols]
-        self._set({"solutions"}, solutions=tuple(sols))
+        self._set(solutions=tuple(sols))
         return label
 
     # Long jobs. ---------------------------------------------------------------------
@@ -587,18 +653,19 @@ class Engine:
 
         return progress
 
-    def _job(self, name: str, params: dict[str, Any], messages: list[str]) -> list[str]:
+    def _job(self, request: JobRequest, messages: list[str]) -> list[str]:
+        name = request.name
         problem = self.state.problem
         if problem is None:
             messages.append(f"No {name}: the inputs are invalid." if self.state.error else f"No {name}: no problem yet.")
             return []
         try:
-            return getattr(self, f"_job_{name}")(problem, params, messages)
+            return self.JOB_HANDLERS[type(request)](self, problem, request, messages)
         except RedundancyError as exc:
             messages.append(f"The {name} job could not run: {exc}")
             return [f"{name} (not possible)"]
 
-    def _job_catalog(self, problem: Problem, params: dict[str, Any], messages: list[str]) -> list[str]:
+    def _job_catalog(self, problem: Problem, request: CatalogRequest, messages: list[str]) -> list[str]:
         what = "catalog: every periodic solution on [−M_m, M_m]"
         self._status(what, progress=0.0)
         cat = catalog(problem, should_stop=self._job_stop(), progress=self._job_progress(what))
@@ -615,11 +682,11 @@ class Engine:
         )
         messages.append(text)
         messages.extend(cat.warnings)
-        self._set({"catalog", "solutions", "selection"}, catalog=cat)
+        self._set(catalog=cat)
         return [f"catalog of {len(cat.solutions)} solutions"]
 
-    def _job_lift(self, problem: Problem, params: dict[str, Any], messages: list[str]) -> list[str]:
-        sel = self.state.solution(params.get("label") or self.state.selected)
+    def _job_lift(self, problem: Problem, request: LiftRequest, messages: list[str]) -> list[str]:
+        sel = self.state.solution(request.label or self.state.selected)
         if sel is None:
             messages.append("Select a solution to follow around the start fiber.")
             return []
@@ -633,11 +700,11 @@ class Engine:
             messages.append(f"The continuation of {sel.label} stopped early: {path.failure}")
         elif path.closes is False:
             messages.append(f"The continuation of {sel.label} went once round but did not come back to its μ_f.")
-        self._set({"lifting"}, lifting=(*kept, path))
+        self._set(lifting=(*kept, path))
         return [f"followed {sel.label} around the fiber ({len(path.points)} points)"]
 
-    def _job_optimize(self, problem: Problem, params: dict[str, Any], messages: list[str]) -> list[str]:
-        klass = params.get("klass")
+    def _job_optimize(self, problem: Problem, request: OptimizeRequest, messages: list[str]) -> list[str]:
+        klass = request.klass
         if klass is None:
             sel = self.state.solution(self.state.selected)
             klass = sel.homotopy_class if sel is not None and sel.homotopy_class is not None else 0
@@ -653,12 +720,15 @@ class Engine:
             f"there (vs {opt.given.velocity_mismatch:.2e}); "
             f"closure after 5 periods {opt.closure_error_5:.2e} rad. Use the preset 'optimal start' to go there."
         )
-        self._set({"optimum"}, optimum=opt)
+        self._set(optimum=opt)
         return [f"optimal start of class {klass}"]
 
-    def _job_local(self, problem: Problem, params: dict[str, Any], messages: list[str]) -> list[str]:
-        cycles = int(params.get("cycles", 5))
-        gradient = str(params.get("gradient", "none"))
+    def _job_local(self, problem: Problem, request: LocalRequest, messages: list[str]) -> list[str]:
+        cycles, gradient = request.cycles, request.gradient
+        if isinstance(cycles, bool) or not isinstance(cycles, int) or not 1 <= cycles <= MAX_LOCAL_CYCLES:
+            raise RedundancyError(f"cycles K must be an integer in [1, {MAX_LOCAL_CYCLES}], got {cycles!r}")
+        if gradient not in LOCAL_GRADIENTS:
+            raise RedundancyError(f"criterion y must be one of {', '.join(LOCAL_GRADIENTS)}, got {gradient!r}")
         what = f"local scheme (eq. 18) for {cycles} cycles"
         self._status(what, progress=0.0)
         mu0 = self.state.solution(self.state.selected)
@@ -669,5 +739,13 @@ class Engine:
             f"Local scheme (y = {gradient}): drift after {cycles} cycles {result.local.drift[-1]:.3g} rad; "
             f"global solution re-planned each cycle: {result.global_.drift[-1]:.2e} rad."
         )
-        self._set({"local"}, local=result)
+        self._set(local=result)
         return [f"local scheme over {cycles} cycles"]
+
+    JOB_HANDLERS: ClassVar[dict[type, Callable[..., list[str]]]] = {
+        CatalogRequest: _job_catalog,
+        LiftRequest: _job_lift,
+        OptimizeRequest: _job_optimize,
+        LocalRequest: _job_local,
+    }
+    """Long job type → its handler ``(engine, problem, request, messages) -> what it did``."""

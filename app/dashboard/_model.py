@@ -3,7 +3,10 @@
 Inputs are small frozen dataclasses: a GUI callback builds a new one and submits it,
 the worker computes from it. :func:`session_to_json` / :func:`session_from_json`
 save and load a session; loading validates everything and never trusts numbers it
-could recompute (solutions are re-solved from their μ_f).
+could recompute (solutions are re-solved from their μ_f). Every size is bounded and
+the bound is said: the file's bytes, its nesting depth, the characters of each
+number, and every field's range (:data:`BOUNDS`, shared with the controls and the
+engine, so a value refused here is refused when typed, too).
 """
 
 from __future__ import annotations
@@ -11,15 +14,14 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import re
 from collections.abc import Mapping, Sequence
 from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
-from redundancy_lab.core import COSTS, METHODS, PAPER, SearchResult
-
-from .. import figures
+from redundancy_lab.core import COSTS, METHODS, PAPER, RedundancyError, SearchResult
 
 FloatArray = NDArray[np.float64]
 
@@ -30,6 +32,22 @@ SESSION_VERSION = 1
 """The ``version`` field of a session file this code writes and reads."""
 MAX_SESSION_BYTES = 1_000_000
 """Largest session file accepted for loading."""
+MAX_DEPTH = 16
+"""Deepest nesting of arrays and objects accepted in a session file (the format needs 6)."""
+MAX_NUMBER_CHARS = 32
+"""Most characters of one number in a session file (a double needs at most 24)."""
+MAX_LABEL_CHARS = 32
+"""Most characters of a solution label."""
+BOUNDS: dict[str, tuple[float, float]] = {
+    "radius": (0.05, 4.0),
+    "center": (-8.0, 8.0),
+    "lengths": (0.05, 10.0),
+    "masses": (0.01, 100.0),
+    "samples": (101, 4001),
+    "max_iter": (1, 5000),
+    "mu0": (-1e6, 1e6),
+}
+"""Closed range of each input, the same for the controls, the engine and the loader."""
 MAX_SOLUTIONS = 24
 """Most solutions a session keeps (and loads)."""
 TRAJECTORY_SAMPLES = 241
@@ -117,24 +135,6 @@ class Found:
         """Whether the cycle closes to the search's tolerance."""
         return self.result.converged
 
-    def for_figures(self) -> figures.Solution:
-        """The figure-side view of this solution."""
-        shot = self.result.shot
-        return figures.Solution(
-            label=self.label,
-            mu=self.mu,
-            E=shot.E,
-            r=shot.r,
-            homotopy_class=self.homotopy_class,
-            theta=self.theta,
-            converged=self.converged,
-        )
-
-    def describe(self) -> str:
-        """One line for the solutions list."""
-        shot = self.result.shot
-        return f"{self.label}: {figures.class_label(self.homotopy_class)}, μ_f={self.mu:.6g}, r={shot.r:.5g}"
-
 
 class SessionFileError(ValueError):
     """A session file that cannot be loaded; the message says why."""
@@ -143,7 +143,10 @@ class SessionFileError(ValueError):
 def _finite(value: Any, name: str, *, lo: float | None = None, hi: float | None = None) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise SessionFileError(f"{name} must be a number, got {type(value).__name__}")
-    v = float(value)
+    try:
+        v = float(value)
+    except OverflowError:
+        raise SessionFileError(f"{name} must be finite, got an integer of {len(str(value))} digits") from None
     if not math.isfinite(v):
         raise SessionFileError(f"{name} must be finite, got {value!r}")
     if (lo is not None and v < lo) or (hi is not None and v > hi):
@@ -151,15 +154,23 @@ def _finite(value: Any, name: str, *, lo: float | None = None, hi: float | None 
     return v
 
 
-def _triple(value: Any, name: str, *, positive: bool) -> tuple[float, float, float]:
+def _triple(value: Any, name: str, *, lo: float, hi: float) -> tuple[float, float, float]:
     if not isinstance(value, list) or len(value) != 3:
         raise SessionFileError(f"{name} must be a list of 3 numbers")
-    out = tuple(_finite(v, f"{name}[{i}]", lo=1e-6 if positive else -1e6, hi=1e6) for i, v in enumerate(value))
+    out = tuple(_finite(v, f"{name}[{i}]", lo=lo, hi=hi) for i, v in enumerate(value))
     return out  # type: ignore[return-value]
 
 
+def _integer(value: Any, name: str, key: str) -> int:
+    lo, hi = BOUNDS[key]
+    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+        shown = f"an integer of {len(str(value))} digits" if isinstance(value, int) and abs(value) > 10**12 else repr(value)
+        raise SessionFileError(f"{name} must be an integer in [{lo:,.0f}, {hi:,.0f}], got {shown}")
+    return value
+
+
 def _choice(value: Any, name: str, choices: Sequence[str]) -> str:
-    if value not in choices:
+    if not isinstance(value, str) or value not in choices:
         raise SessionFileError(f"{name} must be one of {', '.join(choices)}, got {value!r}")
     return str(value)
 
@@ -171,6 +182,50 @@ def inputs_to_dict(inputs: Inputs) -> dict[str, Any]:
     d["masses"] = list(inputs.masses)
     d["start"]["theta0"] = None if inputs.start.theta0 is None else list(inputs.start.theta0)
     return d
+
+
+def check_inputs(inputs: Inputs) -> None:
+    """Refuse inputs outside :data:`BOUNDS` (typed into a box, or built in code).
+
+    Raises:
+        RedundancyError: Naming the input, its value and its range.
+    """
+    checks = [
+        ("R", inputs.radius, "radius"),
+        ("C", inputs.center, "center"),
+        *((f"l{i + 1}", v, "lengths") for i, v in enumerate(inputs.lengths)),
+        *((f"m{i + 1}", v, "masses") for i, v in enumerate(inputs.masses)),
+        ("sweep samples", inputs.samples, "samples"),
+    ]
+    for name, value, key in checks:
+        lo, hi = BOUNDS[key]
+        if not (lo <= value <= hi and math.isfinite(value)):  # compare first: a huge int overflows isfinite
+            raise RedundancyError(f"{name} = {shown_number(value)} is outside [{lo:g}, {hi:g}] (the range of its control)")
+    if int(inputs.samples) != inputs.samples:
+        raise RedundancyError(f"sweep samples must be a whole number, got {shown_number(inputs.samples)}")
+
+
+def shown_number(value: float) -> str:
+    """A number for a message: integers with thousands separators (or their digit count), floats to 6 digits."""
+    if isinstance(value, int) and not isinstance(value, bool):
+        return f"{value:,}" if abs(value) < 10**15 else f"an integer of {len(str(abs(value)))} digits"
+    return f"{value:.6g}"
+
+
+def check_search(params: SearchParams) -> None:
+    """Refuse search settings outside :data:`BOUNDS` and (0, 1).
+
+    Raises:
+        RedundancyError: Naming the setting, its value and its range.
+    """
+    lo, hi = BOUNDS["max_iter"]
+    if not lo <= params.max_iter <= hi:
+        raise RedundancyError(f"max iterations = {shown_number(params.max_iter)} is outside [{lo:,.0f}, {hi:,.0f}]")
+    lo, hi = BOUNDS["mu0"]
+    if not (lo <= params.mu0 <= hi and math.isfinite(params.mu0)):
+        raise RedundancyError(f"μ₀ = {params.mu0:.6g} is outside [{lo:g}, {hi:g}]")
+    if not (math.isfinite(params.sigma) and 0.0 < params.sigma < 1.0):
+        raise RedundancyError(f"σ = {params.sigma:.6g} must lie in (0, 1)")
 
 
 def inputs_from_dict(d: Any) -> Inputs:
@@ -187,18 +242,18 @@ def inputs_from_dict(d: Any) -> Inputs:
         theta1=_finite(start_d.get("theta1", PAPER.theta1_ab), "inputs.start.theta1", lo=-100, hi=100),
         elbow=_choice(start_d.get("elbow", "up"), "inputs.start.elbow", ("up", "down")),
         s=_finite(start_d.get("s", -math.pi / 2), "inputs.start.s", lo=-100, hi=100),
-        theta0=None if theta0 is None else _triple(theta0, "inputs.start.theta0", positive=False),
+        theta0=None if theta0 is None else _triple(theta0, "inputs.start.theta0", lo=-100, hi=100),
     )
     if mode == "theta0" and start.theta0 is None:
         raise SessionFileError("inputs.start.theta0 is needed in mode 'theta0'")
-    samples = d.get("samples", 1001)
-    if isinstance(samples, bool) or not isinstance(samples, int) or not 2 <= samples <= 20001:
-        raise SessionFileError(f"inputs.samples must be an integer in [2, 20001], got {samples!r}")
+    samples = _integer(d.get("samples", 1001), "inputs.samples", "samples")
     return Inputs(
-        radius=_finite(d.get("radius"), "inputs.radius", lo=1e-6, hi=1e6),
-        center=_finite(d.get("center"), "inputs.center", lo=-1e6, hi=1e6),
-        lengths=_triple(d.get("lengths", list(PAPER.lengths)), "inputs.lengths", positive=True),
-        masses=_triple(d.get("masses", list(PAPER.masses)), "inputs.masses", positive=True),
+        radius=_finite(d.get("radius"), "inputs.radius", lo=BOUNDS["radius"][0], hi=BOUNDS["radius"][1]),
+        center=_finite(d.get("center"), "inputs.center", lo=BOUNDS["center"][0], hi=BOUNDS["center"][1]),
+        lengths=_triple(
+            d.get("lengths", list(PAPER.lengths)), "inputs.lengths", lo=BOUNDS["lengths"][0], hi=BOUNDS["lengths"][1]
+        ),
+        masses=_triple(d.get("masses", list(PAPER.masses)), "inputs.masses", lo=BOUNDS["masses"][0], hi=BOUNDS["masses"][1]),
         cost=_choice(d.get("cost", "velocity"), "inputs.cost", COSTS),
         start=start,
         samples=samples,
@@ -209,15 +264,13 @@ def search_from_dict(d: Any) -> SearchParams:
     """Validated :class:`SearchParams` from its JSON form."""
     if not isinstance(d, Mapping):
         raise SessionFileError("search must be an object")
-    max_iter = d.get("max_iter", 200)
-    if isinstance(max_iter, bool) or not isinstance(max_iter, int) or not 1 <= max_iter <= 10_000:
-        raise SessionFileError(f"search.max_iter must be an integer in [1, 10000], got {max_iter!r}")
+    max_iter = _integer(d.get("max_iter", 200), "search.max_iter", "max_iter")
     sigma = _finite(d.get("sigma", 0.5), "search.sigma", lo=0.0, hi=1.0)
     if not 0.0 < sigma < 1.0:
         raise SessionFileError(f"search.sigma must lie in (0, 1), got {sigma:g}")
     tol = _finite(d.get("tol", 1e-8), "search.tol", lo=1e-15, hi=10.0)
     return SearchParams(
-        mu0=_finite(d.get("mu0", 0.0), "search.mu0", lo=-1e6, hi=1e6),
+        mu0=_finite(d.get("mu0", 0.0), "search.mu0", lo=BOUNDS["mu0"][0], hi=BOUNDS["mu0"][1]),
         sigma=sigma,
         method=_choice(d.get("method", "paper"), "search.method", METHODS),
         tol=tol,
@@ -306,15 +359,25 @@ def session_from_json(data: bytes | str) -> LoadedSession:
     Raises:
         SessionFileError: With a message that says what is wrong.
     """
-    raw = data.encode() if isinstance(data, str) else data
+    try:
+        raw = data.encode() if isinstance(data, str) else bytes(data)
+    except UnicodeEncodeError:
+        raise SessionFileError("the file is not UTF-8 text") from None
     if len(raw) > MAX_SESSION_BYTES:
         raise SessionFileError(f"the file has {len(raw):,} bytes; a session file may have at most {MAX_SESSION_BYTES:,}")
     try:
-        doc = json.loads(raw.decode("utf-8"))
+        text = raw.decode("utf-8")
     except UnicodeDecodeError:
         raise SessionFileError("the file is not UTF-8 text") from None
+    depth = nesting_depth(text)
+    if depth > MAX_DEPTH:
+        raise SessionFileError(f"the file nests arrays and objects {depth:,} deep; a session file may nest at most {MAX_DEPTH}")
+    try:
+        doc = json.loads(text, parse_int=_parse_int, parse_float=_parse_float, parse_constant=_parse_constant)
     except json.JSONDecodeError as exc:
         raise SessionFileError(f"the file is not valid JSON: {exc.msg} at line {exc.lineno}, column {exc.colno}") from None
+    except RecursionError:  # not reached after the depth check; kept so no input can end in a traceback
+        raise SessionFileError(f"the file nests too deeply; a session file may nest at most {MAX_DEPTH}") from None
     if not isinstance(doc, dict) or doc.get("format") != SESSION_FORMAT:
         raise SessionFileError(f"not a redundancy-lab session file (its 'format' must be {SESSION_FORMAT!r})")
     if doc.get("version") != SESSION_VERSION:
@@ -333,37 +396,43 @@ def session_from_json(data: bytes | str) -> LoadedSession:
         if not isinstance(s, Mapping):
             raise SessionFileError(f"solutions[{i}] must be an object")
         label = s.get("label")
-        if not isinstance(label, str) or not 0 < len(label) <= 32:
-            raise SessionFileError(f"solutions[{i}].label must be a short string")
+        if not isinstance(label, str) or not 0 < len(label) <= MAX_LABEL_CHARS or not label.isprintable():
+            raise SessionFileError(f"solutions[{i}].label must be printable text of 1 to {MAX_LABEL_CHARS} characters")
         mu = s.get("mu_f")
         if not isinstance(mu, list) or len(mu) != 1:
             raise SessionFileError(f"solutions[{i}].mu_f must be a list of one number (3 links)")
         out.append((label, _finite(mu[0], f"solutions[{i}].mu_f[0]", lo=-1e6, hi=1e6)))
     selected = doc.get("selected")
-    if selected is not None and not isinstance(selected, str):
+    if selected is not None and not (isinstance(selected, str) and len(selected) <= MAX_LABEL_CHARS and selected.isprintable()):
         raise SessionFileError("selected must be a label or null")
     return LoadedSession(inputs=inputs, search=search, solutions=tuple(out), selected=selected)
 
 
-def trajectories_csv(solutions: Sequence[Found], *, theta_dot: Mapping[str, FloatArray] | None = None) -> str:
-    """t and θ(t) of every solution, one row per sample: ``label,class,mu_f,t,theta1,theta2,theta3``."""
-    lines = ["label,homotopy_class,mu_f,t,theta1,theta2,theta3"]
-    for f in solutions:
-        klass = "" if f.homotopy_class is None else str(f.homotopy_class)
-        for t, th in zip(f.t, f.theta, strict=True):
-            lines.append(f"{f.label},{klass},{f.mu:.12g},{t:.6g}," + ",".join(f"{v:.12g}" for v in th))
-    return "\n".join(lines) + "\n"
+_STRING = re.compile(r'"(?:[^"\\]|\\.)*"')
+"""A JSON string literal (so brackets inside strings are not counted)."""
 
 
-def sweep_csv(
-    mu: FloatArray, E: FloatArray, r: FloatArray, failed: Sequence[str | None], mismatch: FloatArray, sv: FloatArray
-) -> str:
-    """The sweep, one row per sample: ``mu,E,r,velocity_mismatch,min_singular_value,failure``."""
-    lines = ["mu,E,r,velocity_mismatch,min_singular_value,failure"]
-    for i in range(len(mu)):
-        vals = [mu[i], E[i], r[i], mismatch[i], sv[i]]
-        cells = ["" if not math.isfinite(float(v)) else f"{float(v):.12g}" for v in vals]
-        reason = failed[i] or ""
-        cells.append(f'"{reason}"' if "," in reason else reason)
-        lines.append(",".join(cells))
-    return "\n".join(lines) + "\n"
+def nesting_depth(text: str) -> int:
+    """Deepest nesting of ``[`` and ``{`` in JSON text (brackets inside strings do not count)."""
+    bare = _STRING.sub("", text)
+    if not bare:
+        return 0
+    codes = np.frombuffer(bare.encode("utf-8", "replace"), dtype=np.uint8)
+    steps = np.isin(codes, (ord("["), ord("{"))).astype(np.int64) - np.isin(codes, (ord("]"), ord("}")))
+    return int(np.cumsum(steps).max(initial=0))
+
+
+def _parse_int(s: str) -> int:
+    if len(s) > MAX_NUMBER_CHARS:
+        raise SessionFileError(f"a number in the file has {len(s):,} characters; at most {MAX_NUMBER_CHARS} are read")
+    return int(s)
+
+
+def _parse_float(s: str) -> float:
+    if len(s) > MAX_NUMBER_CHARS:
+        raise SessionFileError(f"a number in the file has {len(s):,} characters; at most {MAX_NUMBER_CHARS} are read")
+    return float(s)
+
+
+def _parse_constant(s: str) -> float:
+    raise SessionFileError(f"the file holds {s}, which is not a finite number (nor standard JSON)")

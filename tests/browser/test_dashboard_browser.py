@@ -72,6 +72,7 @@ def test_search_button_gives_the_clis_mu_f(page: Any) -> None:
     click_button(page, "Search from μ₀")
     m = wait_meta(page, "sweep", "m.mu0 === 5 && m.search_mu_f !== null && Math.abs(m.search_mu_f - 4.88) < 0.01")
     assert abs(m["search_mu_f"] - expected) < 1e-9
+    page.get_by_text("μ_f = 4.88272").first.wait_for(timeout=10_000)  # the result line is its own part, sent beside the figure
     assert "4.88272" in page.get_by_text("μ_f =").first.inner_text()
 
 

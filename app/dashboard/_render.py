@@ -1,0 +1,411 @@
+"""Renderers: one per part of a tab, each a function of the newest :class:`State`.
+
+A renderer reads the state (and the few per-tab facts in :class:`Context`) and
+writes to the tab's handles; it never submits work. :data:`PARTS` is the one
+table "part → the ``State`` fields it depends on → renderer": a tab re-renders
+exactly the parts whose fields are among those that changed
+(:func:`~._engine.changed_fields`). Every piece of markdown built from data goes
+through :func:`~._text.escape_markdown`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Iterable
+from typing import Any
+
+import numpy as np
+import plotly.graph_objects as go
+
+from redundancy_lab.core import cost_unit
+
+from .. import figures
+from ._controls import NONE, Ui
+from ._engine import STATE_FIELDS, State
+from ._model import Found
+from ._playback import Playback, pose_at
+from ._scene import GHOSTS, ArmScene, forward
+from ._text import escape_markdown as md
+
+
+@dataclasses.dataclass
+class Context:
+    """What a tab's renderers need besides the state and the handles."""
+
+    scene: ArmScene
+    """The tab's 3D scene."""
+    playback: Playback
+    """The tab's playback (time, playing)."""
+    show_time: Callable[[float], None]
+    """Poses the arm(s) at a task time."""
+    busy: Callable[[], bool]
+    """Whether the engine has work running or waiting."""
+    start_mode: str = "theta1"
+    """How the controls choose θ(t₀) (``theta1``, ``fiber`` or ``theta0``; the last touched)."""
+    mu_range: float | None = None
+    """The μ₀ slider's range ±M_m as last set (rounded)."""
+    figures: dict[str, go.Figure] = dataclasses.field(default_factory=dict)
+    """The last figure drawn of each figure part (for export)."""
+
+
+class Wait:
+    """What a renderer returns to keep showing the last result while the engine recomputes it."""
+
+    def __bool__(self) -> bool:
+        return False
+
+    def __repr__(self) -> str:
+        return "WAIT"
+
+
+WAIT = Wait()
+"""Nothing new to draw yet: keep what is shown and try again on the next state change."""
+Renderer = Callable[[State, Ui, Context], "bool | Wait"]
+"""Draws one part: True when it sent something, False when the state has nothing to draw, or :data:`WAIT`."""
+
+
+def _recomputing(state: State) -> bool:
+    """Whether the engine is rebuilding the problem's results (cleared, not yet found again)."""
+    return state.status.running is not None and state.error is None
+
+
+def figure_solution(found: Found) -> figures.Solution:
+    """The figure-side view of a solution."""
+    shot = found.result.shot
+    return figures.Solution(
+        label=found.label,
+        mu=found.mu,
+        E=shot.E,
+        r=shot.r,
+        homotopy_class=found.homotopy_class,
+        theta=found.theta,
+        converged=found.converged,
+    )
+
+
+def describe(found: Found) -> str:
+    """One line for the solution dropdowns (plain text: dropdowns do not render markdown)."""
+    return f"{found.label}: {figures.class_label(found.homotopy_class)}, μ_f={found.mu:.6g}, r={found.result.shot.r:.5g}"
+
+
+def label_of(entry: str) -> str | None:
+    """The solution label of a dropdown entry made by :func:`describe` (``None`` for 'none')."""
+    return None if entry == NONE else entry.split(":", 1)[0]
+
+
+def _solutions(state: State) -> list[figures.Solution]:
+    return [figure_solution(f) for f in state.solutions]
+
+
+def _put(handle: Any, attr: str, value: Any) -> None:
+    """Assign a handle's property only when it differs (every assignment is a message to the page)."""
+    if getattr(handle, attr) != value:
+        setattr(handle, attr, value)
+
+
+def _set_figure(part: str, ui: Ui, ctx: Context, fig: go.Figure) -> bool:
+    ctx.figures[part] = fig
+    ui.plots.handle(part).figure = fig
+    return True
+
+
+def render_status(state: State, ui: Ui, ctx: Context) -> bool:
+    """The status line and the progress bar."""
+    st = state.status
+    h = ui.header
+    if st.running:
+        pct = "" if st.progress is None else f" ({100 * st.progress:.0f}%)"
+        last = f"  \n<small>last: {md(st.last)}</small>" if st.last and not st.compiling else ""
+        _put(h.status, "content", f"**Status:** ▸ {md(st.running)}{pct}{last}")
+        _put(h.progress, "visible", st.progress is not None)
+        if st.progress is not None:
+            _put(h.progress, "value", 100.0 * st.progress)
+    else:
+        _put(h.status, "content", f"**Status:** ✓ idle · last: {md(st.last) if st.last else '—'}")
+        _put(h.progress, "visible", False)
+    return True
+
+
+def messages_markdown(state: State) -> str:
+    """The message area: why the inputs are invalid, notes, the last job's messages."""
+    parts: list[str] = []
+    if state.error:
+        parts.append(
+            f"**⚠ Invalid input — no result.** {md(state.error)}"
+            + ("  \n*The 3D view keeps the last valid arm (grey).*" if state.shown else "")
+        )
+    parts.extend(f"ℹ {md(n)}" for n in state.notes)
+    parts.extend(f"• {md(m)}" for m in state.messages)
+    return "\n\n".join(parts)
+
+
+def show_message(ui: Ui, text: str) -> None:
+    """Put ready-made markdown in the message area (hidden when empty)."""
+    _put(ui.header.message, "content", text)
+    _put(ui.header.message, "visible", bool(text))
+
+
+def render_messages(state: State, ui: Ui, ctx: Context) -> bool:
+    """The message area."""
+    show_message(ui, messages_markdown(state))
+    return True
+
+
+def render_problem(state: State, ui: Ui, ctx: Context) -> bool:
+    """The circle and the arm at θ(t₀) in 3D, the θ(t₀) line, the start sliders, μ₀'s range."""
+    inputs = state.inputs
+    shown = state.shown
+    ctx.scene.set_task(inputs.radius, inputs.center, valid=state.error is None)
+    if shown is not None:
+        ctx.scene.set_workspace(*shown.arm.reach)
+        sel = state.solution(state.selected)
+        color = figures.class_rgb(sel.homotopy_class if sel else 0)
+        ctx.scene.set_arm(shown.arm.lengths, color, dim=state.error is not None)
+        if not ctx.playback.playing or state.problem is None:
+            ctx.scene.pose(shown.theta0)
+    ctx.scene.set_message(None if state.error is None else "invalid input: last valid arm shown")
+    problem = state.problem
+    start = ui.start
+    if problem is None:
+        _put(start.theta0, "content", f"θ(t₀): **invalid** — {md(state.error)}")
+        return True
+    th = ", ".join(f"{v:.4f}" for v in problem.theta0)
+    s = "—" if state.fiber_s is None else f"{state.fiber_s:.4f}"
+    z = ", ".join(f"{v:.3f}" for v in problem.Z[:, 0])
+    _put(start.theta0, "content", f"θ(t₀) = ({th}) rad  \ns = {s} · M_m = {problem.manipulability:.4g} · Z = ({z})")
+    if state.fiber_s is not None:
+        _put(start.fiber_s, "value", round(state.fiber_s, 3))
+    if ctx.start_mode != "theta1":
+        _put(start.theta1, "value", round(float(problem.theta0[0]), 4))
+        _put(start.elbow, "value", "up" if problem.theta0[2] < 0 else "down")
+    mm = round(problem.manipulability, 2)
+    if mm != ctx.mu_range:
+        ctx.mu_range = mm
+        mu0 = ui.search.mu0
+        mu0.min = -mm
+        mu0.max = mm
+        if abs(mu0.value) > mm:
+            _put(mu0, "value", float(np.clip(mu0.value, -mm, mm)))
+    return True
+
+
+def render_sweep(state: State, ui: Ui, ctx: Context) -> bool:
+    """E(μ) and r(μ) (Fig. 2) with the solutions, the last search and the catalog's traps."""
+    if state.error is not None:
+        return _set_figure("sweep", ui, ctx, figures.invalid_figure("sweep", "E(μ) and r(μ)", state.error, request=state.request))
+    if state.sweep is None or state.problem is None:
+        return False
+    mu0 = state.search_params.mu0 if state.last_search is not None else None
+    mu_f = None if state.last_search is None else float(state.last_search.mu_f[0])
+    traps = () if state.catalog is None else tuple((t.mu, t.E) for t in state.catalog.traps)
+    fig = figures.sweep_figure(
+        state.sweep,
+        state.problem,
+        mu0=mu0,
+        solutions=_solutions(state),
+        selected=state.selected,
+        search_mu_f=mu_f,
+        traps=traps,
+        request=state.request,
+    )
+    return _set_figure("sweep", ui, ctx, fig)
+
+
+def render_phase(state: State, ui: Ui, ctx: Context) -> bool:
+    """The θ₃–θ₂ phase portrait (Fig. 4) with the fibers, the solutions and the playback point."""
+    if state.error is not None:
+        fig = figures.invalid_figure("phase", "θ₃–θ₂ phase portrait", state.error, request=state.request)
+        return _set_figure("phase", ui, ctx, fig)
+    if state.problem is None or state.sweep is None:
+        return False  # the fibers come with the sweep
+    at = None
+    t = None
+    sel = state.solution(state.selected)
+    if sel is not None:
+        t = ctx.playback.time
+        th = pose_at(sel.t, sel.theta, t)
+        at = (float(th[2]), float(th[1]))
+    fig = figures.phase_figure(
+        state.problem,
+        state.fibers,
+        solutions=_solutions(state),
+        selected=state.selected,
+        compare=state.compare,
+        point=at,
+        time=t,
+        note=None if state.fibers else "no fiber curves: the fibers of this task are not simple closed curves",
+        request=state.request,
+    )
+    return _set_figure("phase", ui, ctx, fig)
+
+
+def render_result(state: State, ui: Ui, ctx: Context) -> bool | Wait:
+    """The last search's result line (status, μ_f, E, r, class of what it found)."""
+    result = ui.search.result
+    res = state.last_search
+    if state.error is not None:
+        _put(result, "content", "**no result** (invalid input)")
+        return True
+    if res is None or state.problem is None:
+        if _recomputing(state):
+            return WAIT  # keep the last result until the search is run again
+        _put(result, "content", "no search yet")
+        return True
+    shot = res.shot
+    found = state.solution(state.last_search_label)
+    klass = figures.class_label(found.homotopy_class) if found else "—"
+    reason = f" ({md(found.class_reason)})" if found and found.class_reason else ""
+    unit = cost_unit(state.problem.cost)
+    arrow = f" → {md(found.label)}" if found else ""
+    text = (
+        f"**{md(res.status)}** after {res.iterations} iterations ({res.shots} shots){arrow}  \n"
+        f"μ_f = **{float(res.mu_f[0]):.6g}** · E = {shot.E:.3g} rad · r = {shot.r:.5g} {unit}  \n"
+        f"{klass}{reason} · ‖θ̇(t₁) − θ̇(t₀)‖ = {shot.velocity_mismatch:.3g} rad/s"
+        + ("" if res.converged else f"  \n*{md(res.message)}*")
+    )
+    _put(result, "content", text)
+    return True
+
+
+def render_history(state: State, ui: Ui, ctx: Context) -> bool:
+    """The last search's history figure."""
+    res = state.last_search
+    if state.error is not None:
+        fig = figures.invalid_figure("history", "Search history", state.error, request=state.request)
+        return _set_figure("history", ui, ctx, fig)
+    if res is None or state.problem is None:
+        return False
+    p = state.search_params
+    fig = figures.history_figure(res, state.problem, mu0=p.mu0, sigma=p.sigma, method=p.method, tol=p.tol, request=state.request)
+    return _set_figure("history", ui, ctx, fig)
+
+
+def solutions_markdown(state: State) -> str:
+    """The Solutions table (labels escaped: they may come from a loaded file)."""
+    if not state.solutions:
+        return "none yet" if state.error is None else "none (invalid input)"
+    unit = cost_unit(state.problem.cost) if state.problem else ""
+    rows = ["| | class | μ_f | r | E | ‖Δθ̇‖ |", "|---|---|---|---|---|---|"]
+    for f in state.solutions:
+        shot = f.result.shot
+        mark = "▶" if f.label == state.selected else ""
+        color = figures.class_color(f.homotopy_class)
+        klass = figures.class_label(f.homotopy_class).removeprefix("class ")
+        rows.append(
+            f"| {mark}<span style='color:{color}'>■</span> {md(f.label)} | {klass} | {f.mu:.5g} | {shot.r:.4g} | "
+            f"{shot.E:.1e} | {shot.velocity_mismatch:.1e} |"
+        )
+    return "\n".join(rows) + f"\n\nr in {unit}; ‖Δθ̇‖ = ‖θ̇(t₁) − θ̇(t₀)‖ [rad/s]"
+
+
+def render_solutions(state: State, ui: Ui, ctx: Context) -> bool | Wait:
+    """The show / compare dropdowns and the Solutions table."""
+    c = ui.solutions
+    if not state.solutions and _recomputing(state):
+        return WAIT  # keep the list until the solutions are followed to the new problem
+    entries = [describe(f) for f in state.solutions]
+    options = (NONE, *entries)
+    _put(c.selected, "options", options)
+    _put(c.compare, "options", options)
+    _put(c.selected, "value", next((e for f, e in zip(state.solutions, entries, strict=True) if f.label == state.selected), NONE))
+    _put(c.compare, "value", next((e for f, e in zip(state.solutions, entries, strict=True) if f.label == state.compare), NONE))
+    _put(c.table, "content", solutions_markdown(state))
+    return True
+
+
+def render_motion(state: State, ui: Ui, ctx: Context) -> bool | Wait:
+    """Trace, ghosts, the compare arm and the current pose of the selected solution."""
+    scene = ctx.scene
+    sel = state.solution(state.selected)
+    problem = state.problem
+    if sel is None or problem is None:
+        if _recomputing(state):
+            return WAIT  # keep the last motion until the solutions are followed to the new problem
+        scene.set_trace(None, (0, 0, 0))
+        scene.set_ghosts(None, (0, 0, 0))
+        scene.set_compare(None)
+        return True
+    color = figures.class_rgb(sel.homotopy_class)
+    lengths = problem.arm.lengths
+    scene.set_arm(lengths, color)
+    joints = forward(lengths, sel.theta)
+    scene.set_trace(joints if ui.playback.trace.value else None, color)
+    if ui.playback.ghosts.value:
+        idx = np.linspace(0, len(sel.t) - 1, GHOSTS + 1)[:-1].round().astype(int)
+        scene.set_ghosts(joints[idx], color)
+    else:
+        scene.set_ghosts(None, color)
+    other = state.solution(state.compare)
+    if other is not None and other.label != sel.label:
+        scene.set_compare(lengths, figures.class_rgb(other.homotopy_class))
+    else:
+        scene.set_compare(None)
+    ctx.show_time(ctx.playback.time)
+    return True
+
+
+def render_lifting(state: State, ui: Ui, ctx: Context) -> bool:
+    """The classes followed around the start fiber."""
+    if not state.lifting or state.problem is None:
+        return False
+    curves = [
+        figures.ClassCurve(homotopy_class=c.homotopy_class, s=c.s, mu=c.mu_f, r=c.r, velocity_mismatch=c.velocity_mismatch)
+        for c in state.lifting
+    ]
+    return _set_figure("lifting", ui, ctx, figures.lifting_figure(curves, state.problem, s_now=state.fiber_s))
+
+
+def render_local(state: State, ui: Ui, ctx: Context) -> bool:
+    """The local scheme's drift beside the global solution's."""
+    if state.local is None or state.problem is None:
+        return False
+    run = state.local
+    k = [c.k for c in run.local.cycles]
+    fig = figures.local_figure(k, run.local.drift, run.global_.drift, state.problem, gradient=run.local.gradient)
+    return _set_figure("local", ui, ctx, fig)
+
+
+@dataclasses.dataclass(frozen=True)
+class Part:
+    """One part of a tab: what it depends on, how it is drawn, how often at most."""
+
+    fields: frozenset[str]
+    """The :class:`State` fields it depends on."""
+    render: Renderer
+    """Draws it from the newest state."""
+    interval_s: float
+    """Smallest interval between two sends (the last result is always sent)."""
+
+
+def _part(fields: str, render: Renderer, interval_s: float) -> Part:
+    return Part(frozenset(fields.split()), render, interval_s)
+
+
+PARTS: dict[str, Part] = {
+    "status": _part("status", render_status, 0.2),
+    "messages": _part("messages error notes shown", render_messages, 0.2),
+    "problem": _part("request inputs problem error shown fiber_s", render_problem, 0.1),
+    "sweep": _part("request problem error sweep search_params last_search solutions selected catalog", render_sweep, 0.15),
+    "phase": _part("request problem error sweep fibers solutions selected compare", render_phase, 0.3),
+    "result": _part("problem error last_search last_search_label solutions", render_result, 0.25),
+    "history": _part("request problem error search_params last_search", render_history, 0.5),
+    "solutions": _part("problem error solutions selected compare", render_solutions, 0.25),
+    "motion": _part("problem solutions selected compare", render_motion, 0.5),
+    "lifting": _part("problem lifting fiber_s", render_lifting, 0.5),
+    "local": _part("problem local", render_local, 0.5),
+}
+"""Part → the ``State`` fields it depends on → renderer (drawn in this order).
+
+A part whose renderer answered :data:`WAIT` is tried again on the next state change
+(each job ends by changing ``status``), so what it keeps showing is never left stale."""
+FIGURE_PARTS = ("sweep", "phase", "history", "lifting", "local")
+"""Parts drawn as a plotly figure (exportable as HTML)."""
+
+_unknown = {f for p in PARTS.values() for f in p.fields} - set(STATE_FIELDS)
+assert not _unknown, f"PARTS names fields State does not have: {_unknown}"
+
+
+def parts_for(changed: Iterable[str]) -> list[str]:
+    """The parts to re-render when the ``State`` fields ``changed`` changed (in :data:`PARTS` order)."""
+    fields = frozenset(changed)
+    return [name for name, part in PARTS.items() if part.fields & fields]
