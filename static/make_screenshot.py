@@ -46,8 +46,8 @@ def main(argv: list[str] | None = None) -> int:
             labels = {s["class"]: s["label"] for s in meta["solutions"]}
             session.engine.select(labels[0])  # solution A (class 0)
             session.engine.set_compare(labels[-1])  # solution B (class −1)
-            session.controls.ghosts.value = True
-            session.controls.time.value = 0.3
+            session.ui.playback.ghosts.value = True
+            session.ui.playback.time.value = 0.3
             session.playback.seek(0.3)
             deadline = time.monotonic() + 10
             while not session.settled() and time.monotonic() < deadline:
