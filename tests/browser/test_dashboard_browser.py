@@ -30,7 +30,7 @@ from .helpers import (
 
 
 def test_page_shows_arm_circle_and_both_plots(page: Any, dashboard: Any) -> None:
-    sweep = meta(page, "sweep")
+    sweep = wait_meta(page, "sweep", "m.solutions.length >= 1")  # the start-up search's solution comes just after the sweep
     assert sweep["R"] == 1.0 and sweep["C"] == 6.0 and sweep["samples"] >= 1000
     first = page.evaluate("() => document.querySelector('.js-plotly-plot').layout.meta.kind")
     assert first == "sweep"
