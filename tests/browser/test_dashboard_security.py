@@ -101,3 +101,12 @@ def test_hostile_solution_labels_are_shown_as_text_in_the_solutions_table(page: 
 
 def meta_valid(page: Any) -> bool:
     return bool(page.evaluate("() => window.__meta('sweep').valid === true"))
+
+
+def test_a_file_over_the_size_limit_is_refused_before_upload(page: Any, dashboard: Any) -> None:
+    open_folder(page, "Export")
+    upload(page, "big.json", " " * 1_600_000)
+    page.get_by_text("the file has 1,600,000 bytes; a session file may have at most 1,000,000").first.wait_for(timeout=20_000)
+    assert "refused before upload" in page.locator("body").inner_text()
+    assert all(not s.client.gui._current_file_upload_states for s in dashboard.sessions.values())  # nothing buffered
+    assert meta_valid(page)
