@@ -2,20 +2,23 @@
 
 Each ``build_*`` function adds one folder (or panel) to a tab's ``client.gui`` and
 returns a small frozen dataclass of the handles it made; :class:`Ui` holds them
-all. Nothing here reacts to events or reads state: :class:`~._session.Session`
-wires the handles to its engine, the renderers of :mod:`._render` write to them.
+all. Nothing here reacts to events: :class:`~._session.Session` wires the handles to
+its engine, the renderers of :mod:`._render` write to them; :func:`read_inputs`
+and :func:`read_search` read what the controls describe, :func:`show_inputs` shows
+loaded inputs in them.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import viser
 
 from redundancy_lab.core import METHODS, PAPER
 
 from .. import figures
-from ._model import BOUNDS
+from ._model import BOUNDS, Inputs, SearchParams, Start, StartMode
 from ._requests import LOCAL_GRADIENTS, MAX_LOCAL_CYCLES
 
 CONTROL_WIDTH = 340
@@ -368,3 +371,57 @@ def build_ui(client: viser.ClientHandle) -> Ui:
             export=build_export_controls(gui),
             plots=plots,
         )
+
+
+def read_inputs(ui: Ui, *, mode: StartMode, theta1: float) -> Inputs:
+    """The inputs the controls describe (θ₁ given: the session keeps a preset's exact value)."""
+    t, s = ui.task, ui.start
+    start = Start(
+        mode=mode,
+        theta1=theta1,
+        elbow=str(s.elbow.value),
+        s=float(s.fiber_s.value),
+        theta0=tuple(float(v) for v in s.typed.value),  # type: ignore[arg-type]
+    )
+    return Inputs(
+        radius=float(t.radius.value),
+        center=float(t.center.value),
+        lengths=tuple(float(v) for v in t.lengths.value),  # type: ignore[arg-type]
+        masses=tuple(float(v) for v in t.masses.value),  # type: ignore[arg-type]
+        cost=str(t.cost.value),
+        start=start,
+        samples=int(t.samples.value),
+    )
+
+
+def read_search(ui: Ui) -> SearchParams:
+    """The search settings the controls describe."""
+    c = ui.search
+    return SearchParams(
+        mu0=float(c.mu0.value),
+        sigma=float(c.sigma.value),
+        method=str(c.method.value),
+        tol=float(c.tol.value),
+        max_iter=int(c.max_iter.value),
+    )
+
+
+def show_inputs(ui: Ui, inputs: Inputs, search: SearchParams) -> None:
+    """Put loaded inputs and search settings into the controls (Python assignments start no computation)."""
+    t, s, c = ui.task, ui.start, ui.search
+    t.radius.value = inputs.radius
+    t.center.value = inputs.center
+    t.lengths.value = inputs.lengths
+    t.masses.value = inputs.masses
+    t.cost.value = inputs.cost
+    t.samples.value = inputs.samples
+    s.theta1.value = round(inputs.start.theta1, 4)
+    s.elbow.value = inputs.start.elbow
+    s.fiber_s.value = round(inputs.start.s, 3)
+    if inputs.start.theta0 is not None:
+        s.typed.value = inputs.start.theta0
+    c.mu0.value = search.mu0
+    c.sigma.value = search.sigma
+    c.method.value = search.method
+    c.tol.value = min(TOLERANCES, key=lambda v: abs(math.log10(float(v)) - math.log10(search.tol)))
+    c.max_iter.value = search.max_iter

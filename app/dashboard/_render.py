@@ -22,7 +22,7 @@ from redundancy_lab.core import cost_unit
 from .. import figures
 from ._controls import NONE, Ui
 from ._engine import STATE_FIELDS, State
-from ._model import Found
+from ._model import Found, StartMode
 from ._playback import Playback, pose_at
 from ._scene import GHOSTS, ArmScene, forward
 from ._text import escape_markdown as md
@@ -40,7 +40,7 @@ class Context:
     """Poses the arm(s) at a task time."""
     busy: Callable[[], bool]
     """Whether the engine has work running or waiting."""
-    start_mode: str = "theta1"
+    start_mode: StartMode = "theta1"
     """How the controls choose θ(t₀) (``theta1``, ``fiber`` or ``theta0``; the last touched)."""
     mu_range: float | None = None
     """The μ₀ slider's range ±M_m as last set (rounded)."""

@@ -15,7 +15,6 @@ each other's state. :class:`Session` only wires the layers together:
 from __future__ import annotations
 
 import dataclasses
-import math
 import threading
 import time
 from collections.abc import Callable
@@ -27,7 +26,7 @@ from redundancy_lab.core import PAPER, Arm, CircleTask, start_configuration
 
 from .. import figures
 from . import _export as export
-from ._controls import TOLERANCES, Ui, build_ui
+from ._controls import Ui, build_ui, read_inputs, read_search, show_inputs
 from ._engine import Engine, State
 from ._model import MAX_SESSION_BYTES, Inputs, SearchParams, SessionFileError, Start, session_from_json
 from ._playback import Playback, pose_at
@@ -253,61 +252,22 @@ class Session:
 
     def inputs(self) -> Inputs:
         """The inputs the controls describe now."""
-        t, s = self.ui.task, self.ui.start
-        theta1 = float(s.theta1.value)
+        theta1 = float(self.ui.start.theta1.value)
         if self._preset_theta1 is not None and abs(theta1 - round(self._preset_theta1, 4)) < 1e-9:
             theta1 = self._preset_theta1  # the exact preset, not the slider's rounding
         else:
             self._preset_theta1 = None
-        start = Start(
-            mode=self.ctx.start_mode,  # type: ignore[arg-type]
-            theta1=theta1,
-            elbow=str(s.elbow.value),
-            s=float(s.fiber_s.value),
-            theta0=tuple(float(v) for v in s.typed.value),  # type: ignore[arg-type]
-        )
-        return Inputs(
-            radius=float(t.radius.value),
-            center=float(t.center.value),
-            lengths=tuple(float(v) for v in t.lengths.value),  # type: ignore[arg-type]
-            masses=tuple(float(v) for v in t.masses.value),  # type: ignore[arg-type]
-            cost=str(t.cost.value),
-            start=start,
-            samples=int(t.samples.value),
-        )
+        return read_inputs(self.ui, mode=self.ctx.start_mode, theta1=theta1)
 
     def search_params(self) -> SearchParams:
         """The search settings the controls describe now."""
-        c = self.ui.search
-        return SearchParams(
-            mu0=float(c.mu0.value),
-            sigma=float(c.sigma.value),
-            method=str(c.method.value),
-            tol=float(c.tol.value),
-            max_iter=int(c.max_iter.value),
-        )
+        return read_search(self.ui)
 
     def _sync_inputs(self, inputs: Inputs, search: SearchParams) -> None:
         """Show loaded inputs in the controls (Python assignments do not trigger recomputes)."""
-        t, s, c = self.ui.task, self.ui.start, self.ui.search
-        t.radius.value = inputs.radius
-        t.center.value = inputs.center
-        t.lengths.value = inputs.lengths
-        t.masses.value = inputs.masses
-        t.cost.value = inputs.cost
-        t.samples.value = inputs.samples
-        s.theta1.value = round(inputs.start.theta1, 4)
-        s.elbow.value = inputs.start.elbow
-        s.fiber_s.value = round(inputs.start.s, 3)
-        if inputs.start.theta0 is not None:
-            s.typed.value = inputs.start.theta0
+        show_inputs(self.ui, inputs, search)
         self.ctx.start_mode = inputs.start.mode
         self._preset_theta1 = inputs.start.theta1
-        c.mu0.value = search.mu0
-        c.sigma.value = search.sigma
-        c.method.value = search.method
-        c.tol.value = min(TOLERANCES, key=lambda v: abs(math.log10(float(v)) - math.log10(search.tol)))
-        c.max_iter.value = search.max_iter
 
     # Rendering (View protocol). -------------------------------------------------------
 
