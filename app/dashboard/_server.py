@@ -71,10 +71,13 @@ class Dashboard:
             self.sessions[client.client_id] = session
 
     def _disconnect(self, client: viser.ClientHandle) -> None:
+        # close before forgetting it: a session that is no longer listed has stopped its work
         with self._lock:
-            session = self.sessions.pop(client.client_id, None)
+            session = self.sessions.get(client.client_id)
         if session is not None:
             session.close()
+        with self._lock:
+            self.sessions.pop(client.client_id, None)
 
     def stop(self) -> None:
         """Stop every session and the server."""
