@@ -1,4 +1,4 @@
-"""Every size a user can ask for, bounded, in one table (the CLI's and, later, the dashboard's).
+"""Every size a user can ask for, bounded, in one table: the CLI's and the dashboard's.
 
 Each bound keeps one request within about a minute of one core and well under 100 MB,
 or is a hard fact (a TCP port); its docstring says which. A request outside a bound
@@ -111,3 +111,17 @@ miss is at most what an error of this size in every angle could cause, 0.01·Σ�
 Task 1's arm): twice the worst case of angles rounded to two decimals (error ≤ 0.005 rad each,
 moving the tip by ≤ 0.005 × the distance from that joint to the tip). A start farther off is a
 different start, and is refused."""
+
+
+DASHBOARD: dict[str, Limit] = {
+    "radius": Limit(0.05, 4.0, integer=False),
+    "center": Limit(-8.0, 8.0, integer=False),
+    "lengths": Limit(0.05, 10.0, integer=False),
+    "masses": Limit(0.01, 100.0, integer=False),
+    "samples": Limit(101, 4001),
+    "max_iter": Limit(1, 5000),
+    "mu0": Limit(-1e6, 1e6, integer=False),
+}
+"""The dashboard's inputs, the same for its controls, its engine and its session loader. Tighter than
+the CLI's: a slider must answer within a blink (a 4001-sample sweep takes ~0.1 s), and the sliders'
+ranges cover the paper's arm and tasks around it."""

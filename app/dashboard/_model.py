@@ -23,6 +23,8 @@ from numpy.typing import NDArray
 
 from redundancy_lab.core import COSTS, METHODS, PAPER, RedundancyError, SearchResult
 
+from .._limits import DASHBOARD
+
 FloatArray = NDArray[np.float64]
 
 StartMode = Literal["theta1", "fiber", "theta0"]
@@ -38,16 +40,8 @@ MAX_NUMBER_CHARS = 32
 """Most characters of one number in a session file (a double needs at most 24)."""
 MAX_LABEL_CHARS = 32
 """Most characters of a solution label."""
-BOUNDS: dict[str, tuple[float, float]] = {
-    "radius": (0.05, 4.0),
-    "center": (-8.0, 8.0),
-    "lengths": (0.05, 10.0),
-    "masses": (0.01, 100.0),
-    "samples": (101, 4001),
-    "max_iter": (1, 5000),
-    "mu0": (-1e6, 1e6),
-}
-"""Closed range of each input, the same for the controls, the engine and the loader."""
+BOUNDS: dict[str, tuple[float, float]] = {name: (limit.low, limit.high) for name, limit in DASHBOARD.items()}
+"""Closed range of each input (from :data:`app._limits.DASHBOARD`), the same for the controls, the engine and the loader."""
 MAX_SOLUTIONS = 24
 """Most solutions a session keeps (and loads)."""
 TRAJECTORY_SAMPLES = 241
