@@ -10,6 +10,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _kernel
+from ._common import wrap_angle
 from ._errors import RedundancyError, require
 
 FloatArray = NDArray[np.float64]
@@ -217,5 +218,5 @@ class Arm:
         )
         last = math.acos(cos_last) * (-1.0 if elbow == "up" else 1.0)
         prev = math.atan2(dy, dx) - math.atan2(b * math.sin(last), a + b * math.cos(last)) - phi
-        prev = (prev + math.pi) % (2 * math.pi) - math.pi
+        prev = float(wrap_angle(prev))
         return np.concatenate([head_arr, [prev, last]])
