@@ -20,13 +20,16 @@ from ._errors import RedundancyError
 from ._fiber import FiberCurve, fiber_coordinate, fiber_curve, fiber_points, start_on_fiber
 from ._homotopy import HomotopyClass, homotopy_class
 from ._local import GRADIENTS, LocalRun, LocalVersusGlobal, compare, local_scheme
+from ._local_cycle import LimitCycle, local_limit_cycle
 from ._optimum import SCAN_STEPS, FiberPoint, PeriodicOptimum, optimize_start
 from ._paper import PAPER, PaperExample
+from ._periodic import PeriodicSolve, solve_periodic
 from ._problem import COSTS, Cost, Problem, start_configuration
 from ._reference import reference_shoot
 from ._search import METHODS, SearchResult, SearchStep, search
 from ._shoot import Cancelled, Shot, Shots, Sweep, cost_along, cost_parts, potential_along, shoot, shoot_many, sweep, trajectory
 from ._task import CircleTask
+from ._tolerance import ErrorEstimate, ToleranceModel, error_estimate
 from ._track import AT_FOLD as TRACK_AT_FOLD
 from ._track import CORRECTOR_TOLERANCE as TRACK_TOLERANCE
 from ._track import PARAMS as TRACK_PARAMS
@@ -56,15 +59,18 @@ __all__ = [
     "ContinuationPoint",
     "Cost",
     "CostSpec",
+    "ErrorEstimate",
     "FiberCurve",
     "FiberPoint",
     "HomotopyClass",
     "Lift",
     "LiftEnd",
+    "LimitCycle",
     "LocalRun",
     "LocalVersusGlobal",
     "PaperExample",
     "PeriodicOptimum",
+    "PeriodicSolve",
     "Problem",
     "RedundancyError",
     "SearchResult",
@@ -72,6 +78,7 @@ __all__ = [
     "Shot",
     "Shots",
     "Sweep",
+    "ToleranceModel",
     "Track",
     "TrackEvent",
     "TrackPoint",
@@ -83,11 +90,13 @@ __all__ = [
     "cost_along",
     "cost_parts",
     "cost_unit",
+    "error_estimate",
     "fiber_coordinate",
     "fiber_curve",
     "fiber_points",
     "homotopy_class",
     "lift",
+    "local_limit_cycle",
     "local_scheme",
     "optimize_start",
     "potential_along",
@@ -95,6 +104,7 @@ __all__ = [
     "search",
     "shoot",
     "shoot_many",
+    "solve_periodic",
     "start_configuration",
     "start_on_fiber",
     "sweep",

@@ -10,13 +10,16 @@ sense, so the two answers can be compared.
 Continuation. The start configurations of a task form the start fiber f⁻¹(x(t₀)),
 a closed curve parameterised by the fiber coordinate s (:mod:`core._fiber`). A
 periodic solution of class K at s₀ is followed as s runs once round the fiber
-(s₀ → s₀ ± 2π): each step predicts μ by the secant through the last two points,
-then corrects it by Newton's method on the fiber offset δ(μ) = wrap(s₁ − s)
+(s₀ → s₀ ± 2π): each step predicts μ by the parabola through the last three points
+(the secant at the second step), then corrects it by Newton's method on the fiber
+offset δ(μ) = wrap(s₁ − s)
 (θ(t₁) lies on the start fiber, and δ = 0 is periodicity), with dδ/dμ from a batch
 of three shots; the class of every new point is recomputed from its trajectory
 (:func:`core._homotopy.homotopy_class`) and must stay K. A step that fails is
 halved; when the step cannot be made small enough the continuation stops and says
 where and why (e.g. a fold, where dδ/dμ → 0 and the solution meets another one).
+The corrector accepts E < max(tol, E_floor), the integrator's noise floor at that shot
+(:mod:`core._tolerance`), so no step fails because E = 1.0e-10 is "not < 1e-10".
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ import dataclasses
 import math
 import time
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -35,13 +39,20 @@ from ._fiber import fiber_coordinate, start_on_fiber, wrap_angle
 from ._homotopy import HomotopyClass, homotopy_class
 from ._problem import Problem
 from ._search import METHODS, search
-from ._shoot import Cancelled, shoot_many
+from ._shoot import Cancelled, Shots, shoot_many
+from ._tolerance import REQUESTED_E, accepted
+
+if TYPE_CHECKING:
+    from ._catalog import Catalog
 
 FloatArray = NDArray[np.float64]
 TWO_PI = 2.0 * math.pi
 
-CORRECTOR_TOLERANCE = 1e-10
-"""E = Σ|θ(t₁) − θ(t₀)| each continuation point reaches."""
+CORRECTOR_TOLERANCE = REQUESTED_E
+"""E = Σ|θ(t₁) − θ(t₀)| each continuation point is asked to reach; raised to the integrator's noise floor
+where that is higher (:mod:`core._tolerance`)."""
+CLASS_SAMPLES = 33
+"""Initial time samples of each point's class (the sampler doubles them until every angle step is < π/4)."""
 MAX_NEWTON = 12
 """Newton iterations of one corrector."""
 MAX_HALVINGS = 10
@@ -77,6 +88,8 @@ class ContinuationPoint:
     """dδ/dμ at μ_f: zero at a fold, where the solution meets another one."""
     newton_iterations: int
     """Corrector iterations used."""
+    accepted_E: float = float("nan")
+    """The E the corrector accepted here: max(tol, the integrator's noise floor) (:mod:`core._tolerance`)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -188,41 +201,50 @@ def _start_s(problem: Problem) -> float:
 
 
 class _Corrector:
-    """Newton's method on δ(μ) at one start configuration."""
+    """Newton's method on δ(μ) at one start configuration.
+
+    Accepts E < max(tol, E_floor) (:mod:`core._tolerance`: the integrator's noise floor
+    at the shot's step count and slope), so a tolerance below the floor ends at the
+    floor rather than failing "E = 1e-10 is not < 1e-10".
+    """
 
     def __init__(self, problem: Problem, s: float) -> None:
         self.problem = problem
         self.s = s
         self.shots = 0
+        self.goal = math.nan
+        self.last: Shots | None = None
 
-    def offsets(self, mus: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """(δ, E) of a batch of μ; NaN where a shot failed."""
+    def offsets(self, mus: FloatArray) -> tuple[FloatArray, FloatArray, NDArray[np.int64]]:
+        """(δ, E, DOP853 steps) of a batch of μ; NaN where a shot failed."""
         from ._fiber import fiber_coordinates
 
-        shots = shoot_many(self.problem, mus[:, None])
+        shots = self.last = shoot_many(self.problem, mus[:, None])
         self.shots += len(shots)
         s1 = fiber_coordinates(self.problem.arm, self.problem.task.start_point, shots.theta1)
-        return wrap_angle(s1 - self.s), shots.E
+        return wrap_angle(s1 - self.s), shots.E, shots.steps
 
     def solve(self, mu: float, tol: float) -> tuple[float, float, float, int, str | None]:
         """(μ, E, dδ/dμ, iterations, failure reason)."""
         slope = math.nan
+        goal = tol
         for k in range(1, MAX_NEWTON + 1):
             h = 1e-7 * (1.0 + abs(mu))
-            delta, closure = self.offsets(np.array([mu, mu - h, mu + h]))
+            delta, closure, steps = self.offsets(np.array([mu, mu - h, mu + h]))
             if not np.all(np.isfinite(delta)):
                 return mu, math.nan, slope, k, f"a shot near μ = {mu:.9g} failed"
-            if closure[0] < tol:
-                slope = float(wrap_angle(delta[2] - delta[1])) / (2 * h)
-                return mu, float(closure[0]), slope, k, None
             slope = float(wrap_angle(delta[2] - delta[1])) / (2 * h)
+            goal = self.goal = accepted(self.problem, tol, float(steps[0]), abs(slope), abs(mu))
+            if closure[0] < goal:
+                return mu, float(closure[0]), slope, k, None
             if slope == 0.0 or not math.isfinite(slope):
                 return mu, float(closure[0]), slope, k, f"dδ/dμ = 0 at μ = {mu:.9g} (a fold)"
             mu = mu - float(delta[0]) / slope
-        delta, closure = self.offsets(np.array([mu]))
-        if math.isfinite(closure[0]) and closure[0] < tol:
+        delta, closure, steps = self.offsets(np.array([mu]))
+        goal = self.goal = accepted(self.problem, tol, float(steps[0]), abs(slope), abs(mu))
+        if math.isfinite(closure[0]) and closure[0] < goal:
             return mu, float(closure[0]), slope, MAX_NEWTON, None
-        return mu, float(closure[0]), slope, MAX_NEWTON, f"Newton did not reach E < {tol:g} (E = {closure[0]:.3g})"
+        return mu, float(closure[0]), slope, MAX_NEWTON, f"Newton did not reach E < {goal:.3g} (E = {closure[0]:.3g})"
 
 
 def fiber_tangent(problem: Problem, s: float) -> FloatArray:
@@ -233,8 +255,18 @@ def fiber_tangent(problem: Problem, s: float) -> FloatArray:
     return (ahead - behind) / (2 * h)
 
 
-def _point(problem: Problem, s: float, mu: float, closure: float, slope: float, iterations: int) -> ContinuationPoint:
-    one = shoot_many(problem, np.array([[mu]]))
+def _point(
+    problem: Problem,
+    s: float,
+    mu: float,
+    closure: float,
+    slope: float,
+    iterations: int,
+    accepted_E: float = math.nan,
+    shots: Shots | None = None,
+) -> ContinuationPoint:
+    """The point at (s, μ); ``shots`` (row 0 at μ, e.g. the corrector's last batch) saves a shot."""
+    one = shots if shots is not None and shots.mu[0, 0] == mu else shoot_many(problem, np.array([[mu]]))
     mismatch = one.theta_dot1[0] - problem.theta_dot0(mu)
     tangent = fiber_tangent(problem, s)
     M = problem.metric(problem.theta0)
@@ -246,18 +278,27 @@ def _point(problem: Problem, s: float, mu: float, closure: float, slope: float, 
         r=float(one.r[0]),
         velocity_mismatch=float(one.velocity_mismatch[0]),
         min_singular_value=float(one.min_singular_value[0]),
-        homotopy_class=homotopy_class(problem, mu).value,
+        homotopy_class=homotopy_class(problem, mu, samples=CLASS_SAMPLES).value,
         mismatch_along_fiber=float(mismatch @ tangent) / float(np.linalg.norm(tangent)),
         dr_ds=float(mismatch @ M @ tangent),
         slope=slope,
         newton_iterations=iterations,
+        accepted_E=accepted_E,
     )
 
 
 def seed_solution(
-    problem: Problem, *, mu0: float | None = None, klass: int | None = None, tol: float = CORRECTOR_TOLERANCE
+    problem: Problem,
+    *,
+    mu0: float | None = None,
+    klass: int | None = None,
+    tol: float = CORRECTOR_TOLERANCE,
+    listing: Catalog | None = None,
 ) -> tuple[float, int | None]:
     """μ_f and class of the solution to follow: from ``mu0`` (Gauss–Newton) or the cheapest of class ``klass`` in the catalog.
+
+    ``listing``: a catalog of this problem's start already computed (used first, so
+    that following every class of a start needs one catalog, not one per class).
 
     Raises:
         RedundancyError: If neither or both are given, the search does not close, or
@@ -268,7 +309,7 @@ def seed_solution(
         require(math.isfinite(mu0), f"μ₀ must be finite, got {mu0}")
         result = search(problem, mu0, method="newton", tol=tol, max_iter=60)
         require(
-            result.shot.E < 1e-8,
+            result.converged or result.shot.E < 1e-8,
             f"the search from μ₀ = {mu0:g} does not close the cycle ({result.message}); try another μ₀ or --class",
         )
         mu = float(result.mu_f[0])
@@ -276,7 +317,18 @@ def seed_solution(
     from ._catalog import catalog
 
     m = problem.manipulability
+    if listing is not None:
+        require(
+            bool(np.array_equal(listing.start, problem.theta0)) if listing.start is not None else True,
+            "the catalog given is of another start configuration",
+        )
+        found = listing.by_class(int(klass))  # type: ignore[arg-type]
+        if found:
+            best = min(found, key=lambda sol: sol.r)
+            return best.mu_f, best.homotopy_class
     for width in (m, 3.0 * m):
+        if listing is not None and listing.mu_range[0] <= -width and listing.mu_range[1] >= width:
+            continue  # already searched
         listing = catalog(problem, mu_min=-width, mu_max=width, tol=tol)
         found = listing.by_class(int(klass))  # type: ignore[arg-type]
         if found:
@@ -295,6 +347,7 @@ def continue_class(
     tol: float = CORRECTOR_TOLERANCE,
     should_stop: Callable[[], bool] | None = None,
     progress: Callable[[float], None] | None = None,
+    listing: Catalog | None = None,
 ) -> Continuation:
     """Follow a periodic solution's class along the start fiber.
 
@@ -308,6 +361,7 @@ def continue_class(
         tol: E each point reaches.
         should_stop: Polled between steps; True raises :class:`Cancelled`.
         progress: Told the fraction done.
+        listing: A catalog of this start already computed, to seed ``klass`` from.
 
     Returns:
         The path (never raises once seeded): ``failure`` says where and why it
@@ -318,7 +372,7 @@ def continue_class(
     require(int(steps) == steps and steps >= 1, f"steps must be a positive integer, got {steps}")
     require(math.isfinite(turns) and turns != 0.0, f"turns must be a non-zero number, got {turns}")
     s0 = _start_s(problem)
-    mu, klass_value = seed_solution(problem, mu0=mu0, klass=klass, tol=tol)
+    mu, klass_value = seed_solution(problem, mu0=mu0, klass=klass, tol=tol, listing=listing)
     return _follow(
         problem,
         s0,
@@ -353,8 +407,7 @@ def _follow(
     shots = first.shots
     if why is not None:
         raise RedundancyError(f"the seed at s = {s_start:.6g} does not close: {why}")
-    points = [_point(problem, s_start, mu, closure, slope, iters)]
-    shots += 1
+    points = [_point(problem, s_start, mu, closure, slope, iters, first.goal, first.last)]
     nominal = (s_end - s_start) / steps
     h = nominal
     step_times: list[float] = []
@@ -372,7 +425,14 @@ def _follow(
             h = math.copysign(min(abs(h), abs(remaining)), remaining)
             s_new = here.s + h
             guess = here.mu_f
-            if prev is not None:  # secant predictor through the last two points
+            if len(points) >= 3:  # quadratic predictor through the last three points (Lagrange)
+                (s0, m0), (s1, m1), (s2, m2) = ((q.s, q.mu_f) for q in points[-3:])
+                guess = (
+                    m0 * (s_new - s1) * (s_new - s2) / ((s0 - s1) * (s0 - s2))
+                    + m1 * (s_new - s0) * (s_new - s2) / ((s1 - s0) * (s1 - s2))
+                    + m2 * (s_new - s0) * (s_new - s1) / ((s2 - s0) * (s2 - s1))
+                )
+            elif prev is not None:  # secant predictor through the last two points
                 guess += (here.mu_f - prev.mu_f) / (here.s - prev.s) * h
             try:
                 at = problem.with_start(start_on_fiber(problem.arm, problem.task, s_new))
@@ -380,8 +440,7 @@ def _follow(
                 mu_new, closure, slope, iters, why = corrector.solve(guess, tol)
                 shots += corrector.shots
                 if why is None:
-                    point = _point(at, s_new, mu_new, closure, slope, iters)
-                    shots += 1
+                    point = _point(at, s_new, mu_new, closure, slope, iters, corrector.goal, corrector.last)
                     if klass is None or point.homotopy_class == klass:
                         break
                     why = f"the corrector landed on class {point.homotopy_class} instead of {klass} (μ = {mu_new:.9g})"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Literal, get_args
 
 import numpy as np
@@ -12,6 +13,7 @@ from ._arm import Arm, as_angles, as_finite_vector, rounded
 from ._cost import CostSpec
 from ._errors import require
 from ._task import CircleTask
+from ._tolerance import INTEGRATOR_TOL, TIGHTEST_TOL
 
 FloatArray = NDArray[np.float64]
 Cost = Literal["velocity", "kinetic", "weighted"]
@@ -52,6 +54,8 @@ class Problem:
     """M_m = product of the singular values of J(θ₀); the sweep covers [−M_m, M_m]."""
     cost_spec: CostSpec
     """The whole integrand p = ½θ̇ᵀMθ̇ + ρg(θ) (eq. 6): metric, weight W, ρ, potential, obstacles."""
+    integrator_tol: float = INTEGRATOR_TOL
+    """rtol = atol of the compiled DOP853 for every shot of this problem (see :mod:`core._tolerance`)."""
 
     @classmethod
     def create(
@@ -125,6 +129,7 @@ class Problem:
             Z=arm.null_basis(theta0_arr),
             theta_dot_particular=pinv @ task.velocity(task.t0),
             manipulability=arm.manipulability(theta0_arr),
+            integrator_tol=spec.tolerance(INTEGRATOR_TOL),  # tighter with a potential term
         )
 
     @property
@@ -152,8 +157,48 @@ class Problem:
         return as_finite_vector(mu, "μ", length=self.n_mu)
 
     def with_start(self, theta0: ArrayLike) -> Problem:
-        """The same arm, task and cost from another start configuration."""
-        return Problem.create(self.arm, self.task, theta0, cost=self.cost_spec)
+        """The same arm, task, cost and integrator tolerance from another start configuration.
+
+        The checks of :meth:`create` except the workspace (same arm and task), from one
+        kernel call: the tip miss, σ_min(J) = √λ_min(JJᵀ) and M_m = √det(JJᵀ) in closed
+        form (the continuation and the periodic solve build thousands of these).
+        """
+        th = as_finite_vector(theta0, "θ(t₀)")
+        arm, task = self.arm, self.task
+        require(th.size == arm.n, f"θ(t₀) needs {arm.n} angles for a {arm.n}-link arm, got {th.size}")
+        points, J = arm.terms(th)[:2]
+        start = task.start_point
+        miss = float(math.hypot(points[-1, 0] - start[0], points[-1, 1] - start[1]))
+        require(
+            miss <= START_TOLERANCE,
+            f"θ(t₀) = {np.round(th, 6).tolist()} puts the tip {miss:.3g} away from the start point "
+            f"({start[0] + 0.0:g}, {start[1] + 0.0:g}); allowed is {START_TOLERANCE:g}",
+        )
+        G = J @ J.T
+        det = float(G[0, 0] * G[1, 1] - G[0, 1] * G[1, 0])
+        half = 0.5 * float(G[0, 0] + G[1, 1])
+        sv_min = math.sqrt(max(half - math.sqrt(max(half * half - det, 0.0)), 0.0))
+        limit = SINGULAR_START * float(arm.lengths.sum())
+        require(sv_min > limit, f"θ(t₀) is at or near a singular configuration: σ_min(J) = {sv_min:.3g} (needs > {limit:.3g})")
+        if arm.n == 3:
+            z = np.cross(J[1], J[0])
+            Z = (z / float(np.linalg.norm(z)))[:, None]
+        else:
+            Z = arm.null_basis(th)
+        G_inv = np.array([[G[1, 1], -G[0, 1]], [-G[1, 0], G[0, 0]]]) / det
+        th.setflags(write=False)
+        return dataclasses.replace(
+            self,
+            theta0=th,
+            Z=Z,
+            theta_dot_particular=J.T @ (G_inv @ task.velocity(task.t0)),
+            manipulability=math.sqrt(max(det, 0.0)),
+        )
+
+    def with_integrator_tol(self, tol: float) -> Problem:
+        """The same problem integrated at rtol = atol = ``tol`` (clipped to [TIGHTEST_TOL, 1e-6])."""
+        require(math.isfinite(tol) and tol > 0, f"the integrator tolerance must be positive, got {tol}")
+        return dataclasses.replace(self, integrator_tol=float(min(max(tol, TIGHTEST_TOL), 1e-6)))
 
     def describe(self) -> str:
         """One line naming the inputs, for titles and tables."""

@@ -70,6 +70,7 @@ from ._problem import Problem, start_configuration
 from ._search import METHODS, search
 from ._shoot import Cancelled, shoot_many
 from ._task import CircleTask
+from ._tolerance import TRACK_E
 
 FloatArray = NDArray[np.float64]
 Param = Literal["radius", "center", "link1", "link2", "link3"]
@@ -79,14 +80,8 @@ HOLDS: tuple[str, ...] = get_args(Hold)
 AtFold = Literal["stop", "turn"]
 AT_FOLD: tuple[str, ...] = get_args(AtFold)
 
-CORRECTOR_TOLERANCE = 1e-8
-"""E = Σ|θ(t₁) − θ(t₀)| every tracked point reaches (the one tolerance of this module).
-
-To be taken from the tolerance model (issue 7, item 1) once it exists. Measured on Task 1 (A/B
-start, classes −2…+2, both costs): at the catalog's roots the integrator (rtol = atol = 2e-10)
-reports E = 8e-12…1e-10, and an rtol-1e-13 integration of the same μ gives E = 1e-11…1.7e-9. So
-1e-8 is reachable by Newton with room to spare, and a point that meets it is periodic to
-≲ 1.2e-8 in truth, not only in the integrator's view."""
+CORRECTOR_TOLERANCE = TRACK_E
+"""E = Σ|θ(t₁) − θ(t₀)| every tracked point reaches (from the tolerance model: :data:`core._tolerance.TRACK_E`)."""
 FD_STEP = 1e-6
 """Relative step of the central differences of δ in p and in μ."""
 MAX_NEWTON = 8

@@ -30,7 +30,7 @@ from .helpers import (
 
 
 def test_page_shows_arm_circle_and_both_plots(page: Any, dashboard: Any) -> None:
-    sweep = meta(page, "sweep")
+    sweep = wait_meta(page, "sweep", "m.solutions.length >= 1")  # the start-up search's solution comes just after the sweep
     assert sweep["R"] == 1.0 and sweep["C"] == 6.0 and sweep["samples"] >= 1000
     first = page.evaluate("() => document.querySelector('.js-plotly-plot').layout.meta.kind")
     assert first == "sweep"
@@ -72,6 +72,7 @@ def test_search_button_gives_the_clis_mu_f(page: Any) -> None:
     click_button(page, "Search from μ₀")
     m = wait_meta(page, "sweep", "m.mu0 === 5 && m.search_mu_f !== null && Math.abs(m.search_mu_f - 4.88) < 0.01")
     assert abs(m["search_mu_f"] - expected) < 1e-9
+    page.get_by_text("μ_f = 4.88272").first.wait_for(timeout=10_000)  # the result line is its own part, sent beside the figure
     assert "4.88272" in page.get_by_text("μ_f =").first.inner_text()
 
 
