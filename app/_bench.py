@@ -37,6 +37,10 @@ _START_SNIPPET = (
 )
 
 
+BENCH_DISCS = [[2.5, 3.0, 0.6], [5.0, 2.0, 0.4]]
+"""The two obstacle discs of the timed obstacle-potential sweep (near Task 1's motions)."""
+
+
 def _row(path: str, shots: int, total: float) -> dict[str, Any]:
     return {
         "path": path,
@@ -62,14 +66,23 @@ def bench(
     theta0 = start_configuration(arm, task, np.pi / 4)
     rows = []
     fast: dict[str, float] = {}
-    for i, cost in enumerate(("velocity", "kinetic")):
-        problem = Problem.create(arm, task, theta0, cost=cost)
+    costs: dict[str, dict[str, Any]] = {
+        "velocity": {"cost": "velocity"},
+        "kinetic": {"cost": "kinetic"},
+        "weighted": {"cost": "weighted", "weight_matrix": (np.eye(3) + 1.0).ravel()},
+        "manipulability": {"cost": "velocity", "rho": -0.2, "potential": "manipulability"},
+        "obstacles": {"cost": "velocity", "rho": 0.5, "potential": "obstacles", "obstacles": BENCH_DISCS},
+    }
+    for i, (name, kwargs) in enumerate(costs.items()):
+        problem = Problem.create(arm, task, theta0, **kwargs)
         shoot(problem, 0.0)  # compile (or load the cache) outside the timing
         best = min(sweep(problem, samples=samples).elapsed_s for _ in range(repeats))
-        fast[cost] = best / samples
-        rows.append(_row(f"compiled DOP853 sweep, {cost}", samples, best))
+        fast[name] = best / samples
+        label = name if name in ("velocity", "kinetic", "weighted") else f"velocity + ρ·{name}"
+        ratio_text = "" if name == "velocity" else f" ({fast['velocity'] / fast[name]:.2f} × velocity)"
+        rows.append(_row(f"compiled DOP853 sweep, {label}{ratio_text}", samples, best))
         if progress is not None:
-            progress(0.3 * (i + 1))
+            progress(0.6 * (i + 1) / len(costs))
     problem = Problem.create(arm, task, theta0)
     mus = np.linspace(-problem.manipulability, problem.manipulability, naive_samples)
     tic = time.perf_counter()
@@ -95,6 +108,9 @@ def bench(
         "fast_s_per_shot": fast["velocity"],
         "fast_shots_per_s": 1.0 / fast["velocity"],
         "fast_kinetic_shots_per_s": 1.0 / fast["kinetic"],
+        "fast_weighted_shots_per_s": 1.0 / fast["weighted"],
+        "fast_manipulability_shots_per_s": 1.0 / fast["manipulability"],
+        "fast_obstacles_shots_per_s": 1.0 / fast["obstacles"],
         "naive_s_per_shot": naive / naive_samples,
         "naive_shots_per_s": naive_samples / naive,
         "ratio": ratio,

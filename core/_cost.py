@@ -65,8 +65,8 @@ SEGMENT_BLEND = 0.05
 """δ of the smoothed clamp σ (fraction of a link) in the obstacle potential."""
 POTENTIAL_TOLERANCE = 1e-11
 """Default rtol = atol of the compiled DOP853 (a Problem's ``integrator_tol``) when the
-cost has a potential term (core._tolerance.INTEGRATOR_TOL = 2e-10 otherwise). g_θ of the obstacle potential turns on and off as links
-enter and leave a disc's range, which DOP853's error estimate under-reads at 2e-10:
+cost has a potential term (core._tolerance.INTEGRATOR_TOL = 2e-10 otherwise). g_θ of the
+obstacle potential turns on and off as links enter and leave a disc's range, which DOP853's error estimate under-reads at 2e-10:
 θ(t₁) was 6e-8 off the solve_ivp oracle at μ = 0.6·M_m on Task 1 with two discs; at
 1e-11 it is within 1e-8 (≈1.35x the steps)."""
 WEIGHT_CONDITION = 1e8

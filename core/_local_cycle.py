@@ -255,7 +255,7 @@ def local_limit_cycle(
         home_arr = problem.theta0.copy() if home is None else as_finite_vector(home, "θ_home", length=n)
     else:
         require(home is None, f"θ_home is only used by the home criterion, not by {gradient!r}")
-    use_inertia = problem.kinetic if weighted is None else bool(weighted)
+    use_inertia = problem.cost != "velocity" if weighted is None else bool(weighted)
     tic = time.perf_counter()
     pmap = _ReturnMap(problem, gradient=gradient, gain=gain, home=home_arr, weighted=use_inertia, rtol=rtol)
     if _simple_fiber(problem):
