@@ -324,6 +324,12 @@ def power(problem: Problem, theta: FloatArray, theta_dot: FloatArray, cost: str)
     return np.array([0.5 * v @ problem.arm.inertia(q) @ v for q, v in zip(theta, theta_dot)])
 
 
+PARTS_SAMPLES = 8001
+"""Samples of the dense trajectory for Simpson's rule in :func:`cost_parts`: the obstacle
+potential's integrand has jumps in its 5th derivative, so 2001 left the parts' sum 1e-6
+(relative) off the integrated r on Task 1 with two discs; 8001 bring it to ~1e-8."""
+
+
 def potential_along(problem: Problem, theta: FloatArray) -> FloatArray:
     """g(θ) of the problem's potential at each row of θ (zeros without one), shape (T,)."""
     cp = problem.cost_spec.kernel_parameters()
@@ -331,11 +337,11 @@ def potential_along(problem: Problem, theta: FloatArray) -> FloatArray:
     return np.array([_kernel.potential_terms(np.ascontiguousarray(q), lengths, cp)[0] for q in theta])
 
 
-def cost_parts(problem: Problem, mu: ArrayLike, *, samples: int = 2001) -> tuple[float, float]:
+def cost_parts(problem: Problem, mu: ArrayLike, *, samples: int = PARTS_SAMPLES) -> tuple[float, float]:
     """(∫½θ̇ᵀMθ̇ dt, ∫ρg dt) of the problem's own cost along its solution from μ (eq. 6).
 
-    Simpson's rule on the dense trajectory; the two add up to the shot's r (which the
-    integrator accumulates) to ~1e-10 relative on Task 1.
+    Simpson's rule on the dense trajectory (:data:`PARTS_SAMPLES`); the two add up to
+    the shot's r (which the integrator accumulates) to ~1e-8 relative on Task 1.
     """
     from scipy.integrate import simpson
 

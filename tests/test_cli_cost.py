@@ -39,7 +39,7 @@ def test_potential_parts_add_up(capsys) -> None:
         "5,2,0.4",
     )
     assert out["converged"] and out["potential"] == "obstacles" and len(out["obstacles"]) == 2
-    assert out["r_motion"] + out["r_potential"] == pytest.approx(out["r"], rel=1e-9)
+    assert out["r_motion"] + out["r_potential"] == pytest.approx(out["r"], rel=1e-7)  # Simpson vs the integrated r
     assert out["r_potential"] > 0
 
 
@@ -77,7 +77,7 @@ def test_trajectory_csv(tmp_path, capsys) -> None:
         (["--rho", "1", "--potential", "obstacles"], "at least one obstacle"),
         (["--rho", "1", "--potential", "obstacles", "--obstacle", "1,1,-0.5"], "--obstacle: the radius must be between"),
         (["--rho", "1", "--potential", "obstacles", "--obstacle", "1,1"], "needs three numbers"),
-        (["--rho", "1e9", "--potential", "manipulability"], "--rho: must be between"),
+        (["--rho", "1e9", "--potential", "manipulability"], "--rho must be between"),
         (["--cost", "weighted", "--weights", "1,0,1"], "--weights must hold weights between"),
         (["--obstacle", "1,1,0.5"], "obstacles need the obstacle potential"),
     ],
