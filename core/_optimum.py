@@ -406,7 +406,7 @@ def optimize_start(
     )
     s_given = given.s
     r_best = min(m.point.r for m in minima)
-    tied = [m for m in minima if m.point.r <= r_best * (1.0 + TIE)]
+    tied = [m for m in minima if m.point.r <= r_best + TIE * abs(r_best)]  # r < 0 with ρ < 0
     best = min(tied, key=lambda m: abs(math.remainder(m.point.s - s_given, TWO_PI)))
     chosen = best
     best, closure, velocity_closure = _periodic_over_periods(problem, best)
