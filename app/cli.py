@@ -81,7 +81,7 @@ def problem_from_args(args: argparse.Namespace) -> Problem:
 
 def build_parser() -> argparse.ArgumentParser:
     """The full parser: dashboard flags plus one subparser per command."""
-    from . import _commands_core, _commands_homotopy, _commands_periodic
+    from . import _commands_atlas, _commands_core, _commands_homotopy, _commands_periodic
 
     parser = argparse.ArgumentParser(
         prog="redundancy-lab",
@@ -93,6 +93,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for module in (_commands_core, _commands_homotopy, _commands_periodic):
         module.register(sub)
+    _commands_atlas.register(sub)
     return parser
 
 

@@ -9,12 +9,14 @@ This package never imports viser or plotly.
 """
 
 from ._arm import Arm
+from ._atlas import STATUSES as ATLAS_STATUSES
+from ._atlas import AtlasOptimum, AtlasPoint, AtlasSolution, AtlasStart, atlas_point, warm_kernels, workspace_status
 from ._catalog import Catalog, Trap, catalog
 from ._catalog import Solution as CatalogSolution
 from ._common import COST_UNITS, cost_unit, wrap_angle
 from ._continuation import Continuation, ContinuationPoint, Lift, continue_class, lift
 from ._errors import RedundancyError
-from ._fiber import FiberCurve, fiber_coordinate, fiber_curve, fiber_points, start_on_fiber
+from ._fiber import FiberCurve, critical_distances, fiber_coordinate, fiber_curve, fiber_points, start_on_fiber
 from ._homotopy import HomotopyClass, homotopy_class
 from ._local import LocalRun, LocalVersusGlobal, compare, local_scheme
 from ._optimum import PeriodicOptimum, optimize_start
@@ -25,11 +27,16 @@ from ._shoot import Cancelled, Shot, Shots, Sweep, cost_along, shoot, shoot_many
 from ._task import CircleTask
 
 __all__ = [
+    "ATLAS_STATUSES",
     "COSTS",
     "COST_UNITS",
     "METHODS",
     "PAPER",
     "Arm",
+    "AtlasOptimum",
+    "AtlasPoint",
+    "AtlasSolution",
+    "AtlasStart",
     "Cancelled",
     "Catalog",
     "CatalogSolution",
@@ -52,11 +59,13 @@ __all__ = [
     "Shots",
     "Sweep",
     "Trap",
+    "atlas_point",
     "catalog",
     "compare",
     "continue_class",
     "cost_along",
     "cost_unit",
+    "critical_distances",
     "fiber_coordinate",
     "fiber_curve",
     "fiber_points",
@@ -71,5 +80,7 @@ __all__ = [
     "start_on_fiber",
     "sweep",
     "trajectory",
+    "warm_kernels",
+    "workspace_status",
     "wrap_angle",
 ]
