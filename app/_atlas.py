@@ -43,10 +43,12 @@ import contextlib
 import dataclasses
 import itertools
 import json
+import logging
 import math
 import os
 import socket
 import time
+import uuid
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
@@ -540,6 +542,68 @@ def write_chunk(path: Path, chunk: int, result: dict[str, dict[str, list[Any]]])
         _write_table(path / table, chunk, columns, schemas[table])
 
 
+def compact(path: str | Path) -> int:
+    """Rewrite the dataset's part files as one chunk per table; returns the number of files removed.
+
+    Safe to interrupt: the compacted chunk is written (points last) before the old parts
+    are deleted, and a point present in both is read from the higher (compacted) chunk.
+    """
+    require_extra()
+    import pyarrow as pa
+    import pyarrow.compute as pc
+    import pyarrow.parquet as pq
+
+    path = Path(path)
+    read_manifest(path)
+    with writer_lock(path):
+        _clean(path)
+        files = {t: _parts(path, t) for t in TABLES}
+        chunks = sorted(files["points"])
+        if len(chunks) <= 1:
+            return 0
+        schemas = _schemas()
+        pts = pa.Table.from_pydict(_read_parts(path, "points", chunks, files["points"]), schema=schemas["points"])
+        best: dict[tuple[float, float], int] = {}
+        for c, r, x in zip(pts["chunk"].to_pylist(), pts["radius"].to_pylist(), pts["center"].to_pylist(), strict=True):
+            key = point_key(r, x)
+            best[key] = max(c, best.get(key, c))
+        new = chunks[-1] + 1
+
+        def winners(table: Any) -> Any:
+            keep = [
+                best[point_key(r, x)] == c
+                for c, r, x in zip(
+                    table["chunk"].to_pylist(), table["radius"].to_pylist(), table["center"].to_pylist(), strict=True
+                )
+            ]
+            kept = table.filter(pa.array(keep, type=pa.bool_()))
+            return kept.set_column(
+                kept.schema.get_field_index("chunk"), "chunk", pc.cast(pa.array([new] * kept.num_rows), pa.int64())
+            )
+
+        for table in ("solutions", "optima", "points"):
+            data = (
+                pts
+                if table == "points"
+                else pa.Table.from_pydict(_read_parts(path, table, chunks, files[table]), schema=schemas[table])
+            )
+            out = winners(data)
+            target = path / table / f"part-{new:06d}.parquet"
+            tmp = path / table / f".part-{new:06d}.{os.getpid()}.tmp"
+            pq.write_table(out, tmp, compression="zstd")
+            with open(tmp, "rb") as fh:
+                os.fsync(fh.fileno())
+            os.replace(tmp, target)
+        removed = 0
+        for table in ("points", "solutions", "optima"):  # points first: a chunk without points is an orphan, cleaned later
+            for c in chunks:
+                f = files[table].get(c)
+                if f is not None:
+                    f.unlink()
+                    removed += 1
+        return removed
+
+
 # ----------------------------------------------------------------------------- the engine
 
 
@@ -684,6 +748,7 @@ def compute_atlas(
                     threads_per_worker=1,
                     processes=processes,
                     dashboard_address=None,
+                    silence_logs=logging.ERROR,  # e.g. a slow worker's shutdown is not the user's business
                 )
             try:
                 client = Client(cluster if cluster is not None else scheduler, timeout="30s")
@@ -700,8 +765,9 @@ def compute_atlas(
                 del responses
                 t_compute = time.perf_counter()
                 payload = spec.manifest()
+                run_token = uuid.uuid4().hex[:12]  # keys never collide with a cancelled run's tasks still on the cluster
                 futures = {
-                    client.submit(compute_chunk, payload, group, key=f"atlas-chunk-{next_chunk + i}", pure=False): (
+                    client.submit(compute_chunk, payload, group, key=f"atlas-chunk-{next_chunk + i}-{run_token}", pure=False): (
                         next_chunk + i,
                         len(group),
                     )
@@ -744,20 +810,22 @@ def _warm_seconds(dask_worker: Any = None) -> float:
 def grid_axis(text: str) -> list[float]:
     """'A:B:N' (N values from A to B) or 'X' (one value) → the values (argparse type helper)."""
     parts = text.split(":")
+    bad = f"cannot read {text!r} as a grid: give A:B:N (N values from A to B) or one number"
     try:
-        if len(parts) == 1:
-            values = [float(parts[0])]
-        elif len(parts) == 3:
-            a, b, n = float(parts[0]), float(parts[1]), int(parts[2])
-            if n < 1:
-                raise RedundancyError(f"{text!r}: N must be at least 1")
-            if n == 1 and a != b:
-                raise RedundancyError(f"{text!r}: one value from {a:g} to {b:g}? give N ≥ 2 or A:A:1")
-            values = np.linspace(a, b, n).tolist()
-        else:
-            raise ValueError
+        numbers = [float(p) for p in parts]
     except ValueError:
-        raise RedundancyError(f"cannot read {text!r} as a grid: give A:B:N (N values from A to B) or one number") from None
+        raise RedundancyError(bad) from None
+    if len(parts) == 1:
+        values = numbers
+    elif len(parts) == 3:
+        a, b, n = numbers
+        if n != int(n) or n < 1:
+            raise RedundancyError(f"{text!r}: N must be a whole number at least 1, got {parts[2]}")
+        if n == 1 and a != b:
+            raise RedundancyError(f"{text!r}: one value from {a:g} to {b:g}? give N ≥ 2, or A:A:1")
+        values = np.linspace(a, b, int(n)).tolist()
+    else:
+        raise RedundancyError(bad)
     if not all(math.isfinite(v) for v in values):
         raise RedundancyError(f"the grid {text!r} has non-finite values")
     return values

@@ -33,7 +33,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     add_problem_arguments(p)
     p.add_argument("--radius", default=None, metavar="A:B:N", help="grid of R: N values from A to B, or one value (default 1)")
-    p.add_argument("--center", default=None, metavar="A:B:M", help="grid of C: M values from A to B, or one value (default 6)")
+    p.add_argument(
+        "--center",
+        default=None,
+        metavar="A:B:M",
+        help="grid of C: M values from A to B, or one value (default 6; a negative A needs '=': --center=-2:2:5)",
+    )
     p.add_argument(
         "--start",
         default=None,
