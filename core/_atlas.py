@@ -14,6 +14,10 @@ at each (R, C), what the paper's method gives from a start configuration there:
    (:func:`core._optimum.optimize_start`): r minimised over the start fiber, where also
    θ̇(t₁) = θ̇(t₀).
 
+Where homotopy classes are not defined (the fibers do not all encircle the stretched
+configuration, :func:`core._homotopy.class_support`) the catalog is not run: it would
+list no classes, and its shots there take minutes instead of a fraction of a second.
+
 Nothing here raises for a hard grid point: every step that cannot be done is recorded
 with its reason (``start_reason``, ``catalog_reason``, an optimum's ``reason`` with
 r* = NaN), so an atlas over a large grid always completes and shows where the method
@@ -40,6 +44,7 @@ from ._arm import Arm
 from ._catalog import catalog
 from ._errors import RedundancyError, require
 from ._fiber import critical_distances
+from ._homotopy import class_support
 from ._optimum import optimize_start
 from ._paper import PAPER
 from ._problem import Problem, start_configuration
@@ -311,6 +316,9 @@ def atlas_point(
         problem = Problem.create(arm, task, theta0, cost=cost)
     except RedundancyError as exc:
         return done(start_reason=str(exc), catalog_reason=f"no start: {exc}")
+    unsupported = class_support(problem)
+    if unsupported is not None:  # the catalog would list no classes, and its shots there are slow (minutes)
+        return done(theta0=np.asarray(problem.theta0, dtype=float).copy(), catalog_reason=f"no homotopy classes: {unsupported}")
     try:
         solutions, gaps, warnings = _solutions(problem)
     except Exception as exc:  # recorded: the point's other data stand
