@@ -24,6 +24,7 @@ import pytest
 from redundancy_lab.app.cli import main
 from redundancy_lab.core import (
     PAPER,
+    AtlasStart,
     CircleTask,
     Problem,
     RedundancyError,
@@ -138,6 +139,23 @@ def test_workspace_status_names_the_critical_distance() -> None:
     assert status == "unreachable" and "7.5" in reason
     point = atlas_point(arm, 1.0, 4.0)
     assert point.status == "topology_change" and point.catalog_reason is not None and point.solutions == ()
+
+
+def test_optimal_start_takes_the_catalog_at_the_cheapest_optimum() -> None:
+    """--start optimal: the catalog is taken at θ₀* of the cheapest class optimum found from the seed start."""
+    arm = PAPER.arm()
+    task = CircleTask.create(0.5, 4.5)  # one class (0) from the paper's start
+    seed = Problem.create(arm, task, start_configuration(arm, task, PAPER.theta1_ab, elbow="up"))
+    best = optimize_start(seed, 0).optimum.point
+    point = atlas_point(arm, 0.5, 4.5, start=AtlasStart(optimal=True))
+    assert point.start_reason is None and point.catalog_reason is None
+    assert np.allclose(point.theta0, best.theta0, atol=1e-12)
+    direct = catalog(seed.with_start(best.theta0))
+    assert [s.mu_f for s in point.solutions] == pytest.approx([s.mu_f for s in direct.solutions], rel=1e-9, abs=1e-12)
+    assert point.optimum[0] == pytest.approx(best.r, rel=1e-9)
+    # at θ₀* the class-0 solution is the optimum itself
+    zero = next(s for s in point.solutions if s.homotopy_class == 0)
+    assert zero.r == pytest.approx(best.r, rel=1e-6)
 
 
 def _spec_keys(path: Path) -> list[tuple[float, float]]:
