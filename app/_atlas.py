@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import functools
 import itertools
 import json
 import logging
@@ -205,22 +206,36 @@ class AtlasData:
         out[self.optimum_point[mask]] = self.optimum_r[mask]
         return out
 
+    @functools.cached_property
+    def _rows(self) -> tuple[list[NDArray[np.int64]], list[NDArray[np.int64]]]:
+        """Per point: its solution rows (by μ_f as stored) and its optimum rows (by class), grouped once."""
+
+        def group(owner: NDArray[np.int64], order_key: NDArray[Any]) -> list[NDArray[np.int64]]:
+            order = np.lexsort((order_key, owner))
+            bounds = np.searchsorted(owner[order], np.arange(len(self) + 1))
+            return [order[bounds[i] : bounds[i + 1]] for i in range(len(self))]
+
+        return (
+            group(self.solution_point, np.arange(self.solution_point.size)),
+            group(self.optimum_point, self.optimum_class),
+        )
+
     def record(self, i: int) -> dict[str, Any]:
         """Point ``i`` as the ``--json`` summary lists it."""
-        mine = self.solution_point == i
+        sol_rows, opt_rows = self._rows
+        mine = sol_rows[i]
         classes: dict[str, int] = {}
         for k in self.solution_class[mine]:
             if math.isfinite(k):
                 classes[str(int(k))] = classes.get(str(int(k)), 0) + 1
-        rows = np.flatnonzero(self.optimum_point == i)
-        order = rows[np.argsort(self.optimum_class[rows], kind="stable")]
+        order = opt_rows[i]
         return {
             "radius": float(self.radius[i]),
             "center": float(self.center[i]),
             "status": self.status[i],
             "status_reason": self.status_reason[i],
             "classes": dict(sorted(classes.items(), key=lambda kv: int(kv[0]))),
-            "unclassified": int(np.sum(mine & ~np.isfinite(self.solution_class))),
+            "unclassified": int(np.sum(~np.isfinite(self.solution_class[mine]))),
             "optimum": {str(int(self.optimum_class[j])): float(self.optimum_r[j]) for j in order},
             "optimum_reason": {str(int(self.optimum_class[j])): self.optimum_reason[j] for j in order},
             "theta0": self.theta0[i].tolist(),
@@ -751,7 +766,7 @@ def compute_atlas(
                     silence_logs=logging.ERROR,  # e.g. a slow worker's shutdown is not the user's business
                 )
             try:
-                client = Client(cluster if cluster is not None else scheduler, timeout="30s")
+                client = Client(cluster if cluster is not None else scheduler, timeout="10s")
             except OSError as exc:
                 if cluster is not None:
                     cluster.close()

@@ -314,6 +314,19 @@ def test_bad_input_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[str], e
     assert not (tmp_path / "x").exists()
 
 
+def test_unreachable_scheduler_is_a_clear_message(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    import socket
+
+    with socket.socket() as s:  # a port nobody listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    argv = ["atlas", "--radius", "1", "--center", "7", "--dataset", str(tmp_path / "x"), "--scheduler", f"tcp://127.0.0.1:{port}"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"redundancy-lab: error: cannot reach the dask scheduler tcp://127.0.0.1:{port}")
+    assert len(err.splitlines()) == 1
+
+
 def test_cli_without_the_extra() -> None:
     """With dask and pyarrow blocked, the CLI imports and runs; `atlas` says how to install the extra."""
     code = (

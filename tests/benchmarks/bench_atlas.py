@@ -8,8 +8,10 @@ LocalCluster of worker processes, then reports, in the same run:
   worker count, and the speed-up of N workers over 1;
 - CPU seconds per grid point (thread time inside the points: what a core pays,
   whatever else loads the machine) and the throughput per core, points per core-hour;
-- the scheduling overhead (fraction of a worker's time spent between its chunks) and
-  the efficiency (worker-seconds in chunks / (workers × wall));
+- the scheduling overhead (fraction of a worker's time spent between its chunks), the
+  efficiency (worker-seconds in chunks / (workers × wall)) and the cores the run actually
+  got (CPU seconds / wall): a speed-up below N with efficiency near 1 but fewer than N
+  cores used means the machine had no N free cores, not that the engine scales badly;
 - dask's own cost of one task (200 no-op round trips), as a fraction of a chunk;
 - what a 200 × 200 atlas over the same region costs on N cores.
 
@@ -80,6 +82,7 @@ def main() -> int:
                     "wall_s_per_point": statistics.fmean(data.elapsed_s[reachable]) if reachable else 0.0,
                     "scheduling_overhead": run.scheduling_overhead,
                     "efficiency": run.efficiency,
+                    "cores_used": run.cpu_s / run.compute_s if run.compute_s > 0 else 0.0,
                     "warm_s": run.warm_s,
                     "load_average": [load_before, os.getloadavg()[0]],
                 }
@@ -112,12 +115,12 @@ def main() -> int:
     first = rows[0]
     grid = f"{len(radii)} R × {len(centers)} C = {first['points']} points ({first['reachable']} reachable)"
     print(f"atlas of {grid}, chunk {args.chunk}")
-    head = ("workers", "wall [s]", "speed-up", "CPU s/pt", "sched. overhead", "efficiency")
-    print("  ".join(f"{h:>{w}}" for h, w in zip(head, (7, 9, 8, 8, 15, 10), strict=True)) + "  load avg")
+    head = ("workers", "wall [s]", "speed-up", "CPU s/pt", "sched. overhead", "efficiency", "cores used")
+    print("  ".join(f"{h:>{w}}" for h, w in zip(head, (7, 9, 8, 8, 15, 10, 10), strict=True)) + "  load avg")
     for r in rows:
         print(
             f"{r['workers']:>7}  {r['compute_s']:>9.1f}  {base / r['compute_s']:>8.2f}  {r['cpu_s_per_point']:>8.2f}  "
-            f"{100 * r['scheduling_overhead']:>14.2f}%  {100 * r['efficiency']:>9.0f}%  "
+            f"{100 * r['scheduling_overhead']:>14.2f}%  {100 * r['efficiency']:>9.0f}%  {r['cores_used']:>10.2f}  "
             f"{r['load_average'][0]:.1f} → {r['load_average'][1]:.1f}"
         )
     print(f"throughput per core: {3600.0 / cpu_per_point:.0f} points per core-hour ({cpu_per_point:.2f} CPU s per point)")
