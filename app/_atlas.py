@@ -694,6 +694,20 @@ class AtlasRun:
         return self.busy_s / (self.workers * self.compute_s) if self.compute_s > 0 and self.workers else 0.0
 
 
+def local_cluster(workers: int, *, processes: bool = True) -> Any:
+    """A quiet LocalCluster: one thread per worker, no dashboard, its HTTP endpoint on a free port (not 8787)."""
+    from distributed import LocalCluster
+
+    return LocalCluster(
+        n_workers=workers,
+        threads_per_worker=1,
+        processes=processes,
+        dashboard_address=None,
+        scheduler_kwargs={"dashboard": False, "dashboard_address": ":0"},
+        silence_logs=logging.ERROR,  # e.g. a slow worker's shutdown is not the user's business
+    )
+
+
 def chunked(keys: Sequence[tuple[float, float]], size: int) -> list[list[tuple[float, float]]]:
     """Consecutive chunks of ``size`` points."""
     return [list(keys[i : i + size]) for i in range(0, len(keys), size)]
@@ -730,7 +744,7 @@ def compute_atlas(
         RedundancyError: The extra is missing, the dataset is damaged, locked or made with another spec.
     """
     require_extra()
-    from distributed import Client, LocalCluster, as_completed
+    from distributed import Client, as_completed
 
     from ._atlas_worker import WarmKernels, compute_chunk
 
@@ -758,13 +772,7 @@ def compute_atlas(
         if groups:
             cluster = None
             if scheduler is None:
-                cluster = LocalCluster(
-                    n_workers=workers or os.cpu_count() or 1,
-                    threads_per_worker=1,
-                    processes=processes,
-                    dashboard_address=None,
-                    silence_logs=logging.ERROR,  # e.g. a slow worker's shutdown is not the user's business
-                )
+                cluster = local_cluster(workers or os.cpu_count() or 1, processes=processes)
             try:
                 client = Client(cluster if cluster is not None else scheduler, timeout="10s")
             except OSError as exc:

@@ -2,6 +2,10 @@
 
 dask and pyarrow are the optional ``atlas`` extra; nothing here imports them at module
 level, so the rest of the CLI works without them.
+
+Folds (issue 13, item 4: where a class's count changes between neighbouring grid points,
+located to 1e-6 by the core's ``track``) are not computed yet: they will come as a
+``folds`` key of the summary once ``track`` exists; there is no such key until then.
 """
 
 from __future__ import annotations
@@ -102,8 +106,13 @@ def _summary(run: Any, data: Any, keys: list[tuple[float, float]]) -> dict[str, 
         "warm_s": run.warm_s,
         "dataset_points": len(data),
         "spec": data.spec.manifest(),
-        "points": [data.record(index[k]) for k in keys if k in index],
+        "points": [{**data.record(index[k]), "done": True} if k in index else _pending(k) for k in keys],
     }
+
+
+def _pending(key: tuple[float, float]) -> dict[str, Any]:
+    """A grid point not computed yet (the run stopped early): no status, no classes."""
+    return {"radius": key[0], "center": key[1], "status": None, "classes": {}, "optimum": {}, "done": False}
 
 
 def run_atlas(args: argparse.Namespace) -> int:
@@ -149,6 +158,7 @@ def run_atlas(args: argparse.Namespace) -> int:
         return 0
     print(f"atlas of {spec.describe()}: {len(radii)} R × {len(centers)} C = {run.grid_points} points -> {args.dataset}")
     points = summary["points"]
+    points = [p for p in points if p["done"]]
     if len(points) <= TABLE_LIMIT:
         rows = [
             (

@@ -38,7 +38,7 @@ from redundancy_lab.core import (
 pytest.importorskip("distributed", reason="the atlas extra (dask[distributed], pyarrow) is part of the test extra")
 pytest.importorskip("pyarrow")
 
-from redundancy_lab.app._atlas import AtlasSpec, compact, compute_atlas, load_atlas, point_key
+from redundancy_lab.app._atlas import AtlasSpec, compact, compute_atlas, load_atlas, local_cluster, point_key
 from redundancy_lab.app.atlas_figures import class_figures, count_figure, grid, optimum_figure
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -71,9 +71,7 @@ def small_atlas(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
 @pytest.fixture(scope="module")
 def cluster():
     """A running 2-worker LocalCluster for the --scheduler runs."""
-    from distributed import LocalCluster
-
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as c:
+    with local_cluster(2) as c:
         yield c
 
 
@@ -86,7 +84,7 @@ def test_small_atlas_json_contract(small_atlas: tuple[Path, dict]) -> None:
     assert out["elapsed_s"] > 0
     assert [(p["radius"], p["center"]) for p in out["points"]] == [(r, c) for r in RADII for c in CENTERS]
     for p in out["points"]:
-        assert p.keys() >= POINT_KEYS
+        assert p.keys() >= POINT_KEYS and p["done"] is True
     status = {(p["radius"], p["center"]): p["status"] for p in out["points"]}
     assert status == {(0.5, 5.5): "reachable", (0.5, 6.5): "reachable", (1.0, 5.5): "reachable", (1.0, 6.5): "unreachable"}
     outside = out["points"][3]
@@ -169,26 +167,29 @@ def _files(path: Path) -> dict[str, int]:
     return {str(f.relative_to(path)): f.stat().st_mtime_ns for f in path.rglob("*.parquet")}
 
 
-def test_stop_after_k_chunks_resume_and_extend(tmp_path: Path, cluster) -> None:
+def test_stop_after_k_chunks_resume_and_extend(tmp_path: Path, cluster, capsys: pytest.CaptureFixture[str]) -> None:
     """Stopped after 2 chunks, a second run computes exactly the rest; a larger grid only the new points."""
     path = tmp_path / "resume.parquet"
-    radii, centers = [1.0, 1.2], [3.0, 4.0, 7.0]  # fibers change topology or the circle leaves the workspace: cheap
+    radii, centers = [1.0, 1.2], [3.0, 4.0]  # the fibers change topology along these tasks: cheap points
     kw = {"scheduler": cluster.scheduler_address, "chunk": 1}
-    first = compute_atlas(path, AtlasSpec(), radii, centers, max_chunks=2, **kw)
-    assert (first.grid_points, first.computed, first.remaining, first.chunks) == (6, 2, 4, 2)
+    flags = ["--radius", "1.0:1.2:2", "--center", "3:4:2", "--dataset", str(path), "--chunk", "1", "--scheduler", kw["scheduler"]]
+    first = _json(capsys, "atlas", *flags, "--max-chunks", "2")
+    assert (first["grid_points"], first["computed"], first["remaining"], first["chunks"]) == (4, 2, 2, 2)
+    assert [p["done"] for p in first["points"]] == [True, True, False, False]  # chunks go in grid order
+    assert first["points"][2] == {"radius": 1.2, "center": 3.0, "status": None, "classes": {}, "optimum": {}, "done": False}
     files = _files(path)
     second = compute_atlas(path, AtlasSpec(), radii, centers, **kw)
-    assert (second.computed, second.remaining) == (4, 0)
+    assert (second.computed, second.remaining) == (2, 0)
     assert all(_files(path)[f] == t for f, t in files.items())  # finished chunks are never rewritten
     keys = _spec_keys(path)
     assert sorted(keys) == sorted(point_key(r, c) for r in radii for c in centers)  # each point once
-    third = compute_atlas(path, AtlasSpec(), radii, [*centers, 7.5], **kw)
-    assert (third.grid_points, third.computed) == (8, 2)
+    third = compute_atlas(path, AtlasSpec(), radii, [*centers, 7.0], **kw)
+    assert (third.grid_points, third.computed) == (6, 2)
     data = load_atlas(path)
-    assert len(data) == 8 and len(set(_spec_keys(path))) == 8
-    assert {data.status[i] for i in range(8)} == {"topology_change", "unreachable"}
+    assert len(data) == 6 and len(set(_spec_keys(path))) == 6
+    assert [data.status[i] for i in range(6)] == ["topology_change", "topology_change", "unreachable"] * 2
     before = [json.dumps(data.record(i)) for i in range(len(data))]
-    assert compact(path) == 3 * 8
+    assert compact(path) == 3 * 6
     after = load_atlas(path)
     assert [json.dumps(after.record(i)) for i in range(len(after))] == before
     assert len(list((path / "points").glob("*.parquet"))) == 1

@@ -33,7 +33,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from redundancy_lab.app._atlas import AtlasSpec, compute_atlas, grid_axis, load_atlas
+from redundancy_lab.app._atlas import AtlasSpec, compute_atlas, grid_axis, load_atlas, local_cluster
 
 
 def _noop(x: int) -> int:
@@ -42,9 +42,9 @@ def _noop(x: int) -> int:
 
 def task_overhead(tasks: int = 200) -> float:
     """Seconds per dask task round trip (submit → result) on a 1-worker LocalCluster, tasks in flight together."""
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
-    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, Client(cluster) as c:
+    with local_cluster(1) as cluster, Client(cluster) as c:
         c.gather(c.map(_noop, range(20), pure=False))  # warm the connection
         tic = time.perf_counter()
         c.gather(c.map(_noop, range(tasks), pure=False))
