@@ -1,5 +1,7 @@
 """The atlas over tasks: on a real dask LocalCluster, checked against direct catalog and optimize-start runs.
 
+Needs the ``atlas`` extra (dask[distributed], pyarrow), which the ``test`` extra installs.
+
 Also: interrupting and resuming (nothing lost, nothing computed twice), extending a
 dataset with a larger grid, damaged or partial datasets (clear messages), the figures,
 and the CLI without the optional extra installed.
@@ -345,7 +347,6 @@ def test_cli_without_the_extra() -> None:
     assert "Traceback" not in proc.stderr
 
 
-@pytest.mark.skipif(not BUNDLED.exists(), reason="made by static/make_atlas.py")
 def test_bundled_task1_atlas_and_figures() -> None:
     data = load_atlas(BUNDLED)
     assert data.spec == AtlasSpec()
