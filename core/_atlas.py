@@ -45,7 +45,7 @@ from ._catalog import catalog
 from ._errors import RedundancyError, require
 from ._fiber import critical_distances
 from ._homotopy import class_support
-from ._optimum import optimize_start
+from ._optimum import SCAN_STEPS, optimize_start
 from ._paper import PAPER
 from ._problem import Problem, start_configuration
 from ._task import CircleTask
@@ -258,7 +258,7 @@ def atlas_point(
     *,
     start: AtlasStart | None = None,
     cost: str = "velocity",
-    steps: int = 128,
+    steps: int = SCAN_STEPS,
 ) -> AtlasPoint:
     """The atlas's record at one (R, C): workspace status, catalog, every class's periodic optimum.
 
