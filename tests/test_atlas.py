@@ -208,7 +208,7 @@ def test_interrupted_cli_run_resumes(tmp_path: Path, cluster) -> None:
         "--radius",
         "0.5:0.7:2",
         "--center",
-        "3.0:5.0:3",
+        "3.0:5.0:5",  # C ≤ 4 cheap (the fibers change topology), then 4 reachable tasks of seconds each
         "--dataset",
         str(path),
         "--chunk",
@@ -225,13 +225,13 @@ def test_interrupted_cli_run_resumes(tmp_path: Path, cluster) -> None:
     assert proc.returncode == 130, err
     assert "interrupted" in err
     done = _spec_keys(path)
-    assert 1 <= len(done) < 6
+    assert 1 <= len(done) < 10
     rerun = subprocess.run([*argv, "--json"], capture_output=True, text=True, timeout=300)
     assert rerun.returncode == 0, rerun.stderr
     out = json.loads(rerun.stdout)
-    assert out["computed"] == 6 - len(done) and out["grid_points"] == 6
+    assert out["computed"] == 10 - len(done) and out["grid_points"] == 10
     keys = _spec_keys(path)
-    assert len(keys) == len(set(keys)) == 6
+    assert len(keys) == len(set(keys)) == 10
     assert not list(path.rglob(".*.tmp"))
 
 
