@@ -9,6 +9,8 @@ This package never imports viser or plotly.
 """
 
 from ._arm import Arm
+from ._atlas import STATUSES as ATLAS_STATUSES
+from ._atlas import AtlasOptimum, AtlasPoint, AtlasSolution, AtlasStart, atlas_point, warm_kernels, workspace_status
 from ._cache import cache_notes
 from ._catalog import DEFAULT_SAMPLES as CATALOG_SAMPLES
 from ._catalog import ROOT_TOLERANCE, Catalog, Trap, catalog
@@ -16,7 +18,7 @@ from ._catalog import Solution as CatalogSolution
 from ._common import COST_UNITS, cost_unit, wrap_angle
 from ._continuation import CORRECTOR_TOLERANCE, Continuation, ContinuationPoint, Lift, LiftEnd, continue_class, lift
 from ._errors import RedundancyError
-from ._fiber import FiberCurve, fiber_coordinate, fiber_curve, fiber_points, start_on_fiber
+from ._fiber import FiberCurve, critical_distances, fiber_coordinate, fiber_curve, fiber_points, start_on_fiber
 from ._homotopy import HomotopyClass, homotopy_class
 from ._local import GRADIENTS, LocalRun, LocalVersusGlobal, compare, local_scheme
 from ._local_cycle import LimitCycle, local_limit_cycle
@@ -35,6 +37,7 @@ from ._track import PARAMS as TRACK_PARAMS
 from ._track import Track, TrackEvent, TrackPoint, track
 
 __all__ = [
+    "ATLAS_STATUSES",
     "CATALOG_SAMPLES",
     "CORRECTOR_TOLERANCE",
     "COSTS",
@@ -48,6 +51,10 @@ __all__ = [
     "TRACK_PARAMS",
     "TRACK_TOLERANCE",
     "Arm",
+    "AtlasOptimum",
+    "AtlasPoint",
+    "AtlasSolution",
+    "AtlasStart",
     "Cancelled",
     "Catalog",
     "CatalogSolution",
@@ -79,12 +86,14 @@ __all__ = [
     "TrackEvent",
     "TrackPoint",
     "Trap",
+    "atlas_point",
     "cache_notes",
     "catalog",
     "compare",
     "continue_class",
     "cost_along",
     "cost_unit",
+    "critical_distances",
     "error_estimate",
     "fiber_coordinate",
     "fiber_curve",
@@ -104,5 +113,7 @@ __all__ = [
     "sweep",
     "track",
     "trajectory",
+    "warm_kernels",
+    "workspace_status",
     "wrap_angle",
 ]
