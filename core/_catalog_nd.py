@@ -385,7 +385,10 @@ def catalog_nd(
     require(d >= 2, f"catalog_nd is for n ≥ 4 links (μ with ≥ 2 components), got {problem.arm.n} links")
     require(math.isfinite(tol) and tol > 0, f"the tolerance must be positive, got {tol}")
     per_axis = default_samples(d) if samples is None else samples
-    require(int(per_axis) == per_axis and per_axis >= MIN_SAMPLES, f"the catalog needs at least {MIN_SAMPLES} samples per axis, got {per_axis}")
+    require(
+        int(per_axis) == per_axis and per_axis >= MIN_SAMPLES,
+        f"the catalog needs at least {MIN_SAMPLES} samples per axis, got {per_axis}",
+    )
     per_axis = int(per_axis)
     require(per_axis**d <= 2_000_000, f"{per_axis}^{d} = {per_axis**d} grid seeds is too many (at most 2,000,000)")
     lo = _bounds(problem, mu_min, -1.0, "mu_min")
@@ -501,9 +504,7 @@ def _measure(
     return out
 
 
-def _missed_statement(
-    per_axis: int, spacing: FloatArray, seeds: int, grid_failed: int, promising: int, o: SeedOutcomes
-) -> str:
+def _missed_statement(per_axis: int, spacing: FloatArray, seeds: int, grid_failed: int, promising: int, o: SeedOutcomes) -> str:
     """The sentence of :attr:`CatalogND.missed`."""
     h = ", ".join(f"{v:.4g}" for v in spacing)
     lost = o.stalled + o.left_box + o.failed + o.max_iter

@@ -1,11 +1,27 @@
 """The search for μ that closes the cycle: the paper's iteration and Gauss–Newton.
 
 ``paper`` is eqs. (21)–(22) exactly: μ_{k+1} = μ_k + σ Zᵀe_k, halving σ whenever
-H = ½‖e‖² (eq. 19) fails to decrease. It stops at E < tol (converged), at its trap
-Zᵀe → 0 with e ≠ 0 (stalled, section 3 after eq. 23), or after ``max_iter``.
+H = ½‖e‖² (eq. 19) fails to decrease. It stops at E < tol (converged), when it
+stalls, or after ``max_iter``.
 
 ``newton`` is Gauss–Newton on the periodicity residual e(μ) with a central-difference
 Jacobian de/dμ from batched shots and backtracking on H; it is verified by E too.
+
+A stalled search says why (:attr:`SearchResult.stall_kind`), from measurements at the
+point where it stopped, not from how it stopped:
+
+* ``"trap"`` (paper): ‖Zᵀe‖ ≤ :data:`TRAP_RATIO`·‖e‖ with E above tolerance, the paper's
+  eq. (23) satisfied by a μ that is not a solution (section 3 after eq. 23);
+* ``"stationary"`` (newton): ‖(de/dμ)ᵀe‖ ≤ TRAP_RATIO·‖de/dμ‖‖e‖, a stationary point of
+  H (a local minimum or saddle) that is not a solution: the Gauss–Newton analogue;
+* ``"uphill"``: the step direction increases H to first order: dH/dσ > 0, measured by
+  a central difference of e along it. For the paper's iteration this means Zᵀe is not
+  a descent direction: eq. (22) assumes de/dμ ≈ −Z, and here Zᵀ(de/dμ) is far from −I.
+  No σ can help, however large Zᵀe is;
+* ``"sigma_underflow"``: σ (or the Gauss–Newton step factor) shrank below
+  :data:`SIGMA_FLOOR`, or σZᵀe fell below the round-off of μ, although the direction is
+  not uphill: E is at the integrator's noise floor (below :data:`NOISE_FLOOR`), the
+  shots along the direction fail, or H curves up within the shortest step tried.
 """
 
 from __future__ import annotations
@@ -25,11 +41,17 @@ FloatArray = NDArray[np.float64]
 Method = Literal["paper", "newton"]
 METHODS: tuple[str, ...] = get_args(Method)
 Status = Literal["converged", "stalled", "max_iter", "failed"]
+StallKind = Literal["trap", "stationary", "uphill", "sigma_underflow"]
+STALL_KINDS: tuple[str, ...] = get_args(StallKind)
 
 STALL_RATIO = 1e-9
-"""‖Zᵀe‖ ≤ STALL_RATIO·‖e‖ with E above tolerance is the paper's trap."""
+"""‖Zᵀe‖ ≤ STALL_RATIO·‖e‖ with E above tolerance stops the paper's iteration at once (its trap)."""
+TRAP_RATIO = 1e-6
+"""A stall with ‖Zᵀe‖ ≤ TRAP_RATIO·‖e‖ (paper) or ‖(de/dμ)ᵀe‖ ≤ TRAP_RATIO·‖de/dμ‖‖e‖ (newton) is a trap / stationary point."""
 SIGMA_FLOOR = 1e-12
 """Halving σ below this without decreasing H also counts as stalled."""
+NOISE_FLOOR = 1e-9
+"""E below which changes of H are dominated by the integrator's error (rtol = atol = 2e-10 per step)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -62,6 +84,8 @@ class SearchResult:
     """How many integrations the search used."""
     message: str
     """A sentence saying why the search stopped."""
+    stall_kind: StallKind | None = None
+    """Why a ``stalled`` search stalled: ``trap``, ``stationary``, ``uphill`` or ``sigma_underflow`` (module docstring); None otherwise."""
 
     @property
     def mu_f(self) -> FloatArray:
@@ -131,8 +155,8 @@ def _paper(
     current = counter.shoot(mu)
     history = [SearchStep(0, mu, current.H, sigma, current.E)]
 
-    def done(status: Status, message: str) -> SearchResult:
-        return SearchResult(status, current, tuple(history), counter.count, message)
+    def done(status: Status, message: str, kind: StallKind | None = None) -> SearchResult:
+        return SearchResult(status, current, tuple(history), counter.count, message, kind)
 
     if not current.ok:
         return done("failed", f"the shot at μ₀ failed: {current.reason}")
@@ -141,19 +165,18 @@ def _paper(
             return done("converged", f"E = {current.E:.3g} < {tol:g} after {k - 1} iterations")
         g = problem.Z.T @ current.e  # Zᵀe_k, eq. (22)
         if np.linalg.norm(g) <= STALL_RATIO * np.linalg.norm(current.e):
-            return done("stalled", f"Zᵀe = 0 but E = {current.E:.3g}: the paper's trap (eq. 23 with e ≠ 0)")
+            return done("stalled", *_diagnose(problem, counter, current, g, "paper", f"Zᵀe = 0 at E = {current.E:.3g}"))
         while True:
             candidate = counter.shoot(current.mu + sigma * g)
             if candidate.ok and candidate.H <= current.H:
                 break
             sigma *= 0.5
             if sigma < SIGMA_FLOOR:
-                return done(
-                    "stalled",
-                    f"H cannot decrease along Zᵀe (σ < {SIGMA_FLOOR:g}) at E = {current.E:.3g}: a point where Zᵀe ≈ 0 but e ≠ 0",
-                )
+                why = f"H cannot decrease along Zᵀe (σ < {SIGMA_FLOOR:g}) at E = {current.E:.3g}"
+                return done("stalled", *_diagnose(problem, counter, current, g, "paper", why))
         if np.array_equal(candidate.mu, current.mu):
-            return done("stalled", f"μ no longer moves (σZᵀe below round-off) at E = {current.E:.3g}")
+            why = f"μ no longer moves (σZᵀe below round-off) at E = {current.E:.3g}"
+            return done("stalled", *_diagnose(problem, counter, current, g, "paper", why, moved=False))
         current = candidate
         history.append(SearchStep(k, current.mu, current.H, sigma, current.E))
     if tol > current.E:
@@ -169,8 +192,8 @@ def _newton(
     current = counter.shoot(mu)
     history = [SearchStep(0, mu, current.H, 1.0, current.E)]
 
-    def done(status: Status, message: str) -> SearchResult:
-        return SearchResult(status, current, tuple(history), counter.count, message)
+    def done(status: Status, message: str, kind: StallKind | None = None) -> SearchResult:
+        return SearchResult(status, current, tuple(history), counter.count, message, kind)
 
     if not current.ok:
         return done("failed", f"the shot at μ₀ failed: {current.reason}")
@@ -192,7 +215,8 @@ def _newton(
         D = (fd.e[0::2] - fd.e[1::2]).T / (2 * h)  # de/dμ, shape (n, n−2)
         step, *_ = np.linalg.lstsq(D, -current.e, rcond=None)
         if np.linalg.norm(D.T @ current.e) <= STALL_RATIO * np.linalg.norm(D) * np.linalg.norm(current.e):
-            return done("stalled", f"(de/dμ)ᵀe = 0 but E = {current.E:.3g}: a stationary point of H that is not a solution")
+            why = f"(de/dμ)ᵀe = 0 at E = {current.E:.3g}"
+            return done("stalled", *_diagnose(problem, counter, current, step, "newton", why, gradient=D.T @ current.e, D=D))
         factor = 1.0
         while True:
             candidate = counter.shoot(current.mu + factor * step)
@@ -200,9 +224,63 @@ def _newton(
                 break
             factor *= 0.5
             if factor < SIGMA_FLOOR:
-                return done("stalled", f"no step along the Gauss–Newton direction decreases H at E = {current.E:.3g}")
+                why = f"no step along the Gauss–Newton direction decreases H (factor < {SIGMA_FLOOR:g}) at E = {current.E:.3g}"
+                return done("stalled", *_diagnose(problem, counter, current, step, "newton", why, gradient=D.T @ current.e, D=D))
         current = candidate
         history.append(SearchStep(k, current.mu, current.H, factor, current.E))
     if tol > current.E:
         return done("converged", f"E = {current.E:.3g} < {tol:g} after {max_iter} iterations")
     return done("max_iter", f"E = {current.E:.3g} after {max_iter} iterations (tolerance {tol:g})")
+
+
+def _diagnose(
+    problem: Problem,
+    counter: _Counter,
+    current: Shot,
+    direction: FloatArray,
+    method: str,
+    why: str,
+    *,
+    moved: bool = True,
+    gradient: FloatArray | None = None,
+    D: FloatArray | None = None,
+) -> tuple[str, StallKind]:
+    """(message, stall kind) of a search that stopped at ``current`` (module docstring).
+
+    ``direction`` is the step it could not take (Zᵀe, or the Gauss–Newton step, shape
+    (n−2,)); ``gradient`` and ``D`` are (de/dμ)ᵀe and de/dμ for newton. Uses two extra
+    shots for the slope dH/dσ along the direction.
+    """
+    e_norm = float(np.linalg.norm(current.e))
+    if current.E < NOISE_FLOOR:
+        return f"{why}: E is at the integrator's noise floor (< {NOISE_FLOOR:g}); σ underflow, not a trap", "sigma_underflow"
+    if method == "paper":
+        ratio = float(np.linalg.norm(direction)) / e_norm
+        if ratio <= TRAP_RATIO:
+            return f"{why}: ‖Zᵀe‖ = {ratio:.2g}·‖e‖ ≈ 0 but e ≠ 0, the paper's trap (eq. 23 with e ≠ 0)", "trap"
+        size = f"‖Zᵀe‖ = {ratio:.2g}·‖e‖, not a trap"
+    else:
+        assert gradient is not None and D is not None
+        ratio = float(np.linalg.norm(gradient)) / (float(np.linalg.norm(D)) * e_norm)
+        if ratio <= TRAP_RATIO:
+            return f"{why}: a stationary point of H that is not a solution (‖(de/dμ)ᵀe‖ = {ratio:.2g}·‖de/dμ‖‖e‖)", "stationary"
+        size = f"‖(de/dμ)ᵀe‖ = {ratio:.2g}·‖de/dμ‖‖e‖, not a stationary point"
+    if not moved:
+        return f"{why} ({size}): σ underflow", "sigma_underflow"
+    length = float(np.linalg.norm(direction))
+    h = 1e-6 * (1.0 + float(np.abs(current.mu).max()))
+    probes = current.mu[None, :] + np.array([[h], [-h]]) * (direction / length)[None, :]
+    shots = shoot_many(problem, probes)
+    counter.count += 2
+    if not np.all(shots.ok):
+        return f"{why} ({size}): the shots along the step fail; σ underflow", "sigma_underflow"
+    slope = float(current.e @ (shots.e[0] - shots.e[1])) / (2 * h) * length  # dH/dσ at σ = 0
+    if slope > 0:
+        if method == "paper":
+            return (
+                f"{why}: Zᵀe points uphill (dH/dσ = {slope:.3g} > 0; {size}): eq. (22) assumes de/dμ ≈ −Z, "
+                "which fails here (Gauss–Newton may get past it)",
+                "uphill",
+            )
+        return f"{why}: the Gauss–Newton step points uphill (dH/dσ = {slope:.3g} > 0; {size})", "uphill"
+    return f"{why} although the step is downhill to first order (dH/dσ = {slope:.3g}; {size}): σ underflow", "sigma_underflow"
