@@ -11,6 +11,7 @@ from redundancy_lab.core import METHODS, Problem, SearchResult, cost_unit, homot
 from redundancy_lab.core._errors import require
 
 from ._output import Progress, dump_json, key_values, table
+from ._redundancy import check_cheaper
 from .cli import add_problem_arguments, number, numbers, problem_from_args
 
 
@@ -27,6 +28,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--tol", type=number, default=1e-8, help="stop when E = Σ|eᵢ| < tol (default 1e-8)")
     p.add_argument("--max-iter", type=int, default=200, help="largest number of iterations (default 200)")
     p.add_argument("--method", choices=METHODS, default="paper", help="paper (eqs. 21–22, default) or newton (Gauss–Newton)")
+    p.add_argument(
+        "--catalog",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="afterwards run the catalog and say if a cheaper periodic solution is known (default on; --no-catalog skips it)",
+    )
     p.set_defaults(handler=run_solve)
 
     p = sub.add_parser(
@@ -87,6 +94,7 @@ def solve_record(problem: Problem, result: SearchResult) -> dict[str, Any]:
         "homotopy_class": label.value,
         "homotopy_class_reason": label.reason,
         "history": [{"k": h.k, "mu": h.mu.tolist(), "H": h.H, "sigma": h.sigma, "E": h.E} for h in result.history],
+        "stall_kind": result.stall_kind,
     }
 
 
@@ -96,6 +104,8 @@ def run_solve(args: argparse.Namespace) -> int:
     mu0 = mu_start(problem, args.mu0)
     result = search(problem, mu0, sigma=args.sigma, tol=args.tol, max_iter=args.max_iter, method=args.method)
     record = solve_record(problem, result)
+    cheaper = check_cheaper(problem, result, enabled=args.catalog)
+    record.update(cheaper.record)
     if args.json:
         dump_json(record)
         return 0
@@ -122,6 +132,8 @@ def run_solve(args: argparse.Namespace) -> int:
             ]
         )
     )
+    if cheaper.note:
+        print(f"note: {cheaper.note}")
     return 0 if result.converged else 1
 
 

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from redundancy_lab.core import Problem, RedundancyError, cost_unit, start_configuration
+from redundancy_lab.core import CatalogND, Problem, RedundancyError, cost_unit, start_configuration
 from redundancy_lab.core._arm import as_finite_vector
 from redundancy_lab.core._catalog import DEFAULT_SAMPLES, ROOT_TOLERANCE, Catalog, catalog
 from redundancy_lab.core._continuation import CORRECTOR_TOLERANCE, Continuation, Lift, LiftEnd, continue_class, lift
@@ -16,6 +16,7 @@ from redundancy_lab.core._fiber import fiber_coordinate
 from redundancy_lab.core._search import METHODS
 
 from ._output import Progress, dump_json, key_values, table
+from ._redundancy import report_catalog_nd
 from .cli import add_problem_arguments, number, numbers, problem_from_args
 
 
@@ -122,6 +123,8 @@ def run_catalog(args: argparse.Namespace) -> int:
     problem = problem_from_args(args)
     with Progress("catalog", enabled=not args.json) as bar:
         result = catalog(problem, mu_min=args.mu_min, mu_max=args.mu_max, samples=args.samples, tol=args.tol, progress=bar)
+    if isinstance(result, CatalogND):  # n ≥ 4: the box search
+        return report_catalog_nd(problem, result, as_json=args.json)
     if args.json:
         dump_json(catalog_record(problem, result))
         return 0

@@ -11,6 +11,7 @@ This package never imports viser or plotly.
 from ._arm import Arm
 from ._catalog import Catalog, Trap, catalog
 from ._catalog import Solution as CatalogSolution
+from ._catalog_nd import CatalogND, SeedOutcomes, SolutionND, catalog_nd
 from ._common import COST_UNITS, cost_unit, wrap_angle
 from ._continuation import Continuation, ContinuationPoint, Lift, continue_class, lift
 from ._errors import RedundancyError
@@ -32,6 +33,7 @@ __all__ = [
     "Arm",
     "Cancelled",
     "Catalog",
+    "CatalogND",
     "CatalogSolution",
     "CircleTask",
     "Continuation",
@@ -48,11 +50,14 @@ __all__ = [
     "RedundancyError",
     "SearchResult",
     "SearchStep",
+    "SeedOutcomes",
     "Shot",
     "Shots",
+    "SolutionND",
     "Sweep",
     "Trap",
     "catalog",
+    "catalog_nd",
     "compare",
     "continue_class",
     "cost_along",

@@ -42,6 +42,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import minimize_scalar
 
+from ._catalog_nd import CatalogND, catalog_nd
 from ._errors import STATUS_OK, failure_reason, require
 from ._fiber import wrap_angle
 from ._homotopy import (
@@ -305,8 +306,12 @@ def catalog(
     tol: float = ROOT_TOLERANCE,
     should_stop: Callable[[], bool] | None = None,
     progress: Callable[[float], None] | None = None,
-) -> Catalog:
+) -> Catalog | CatalogND:
     """Every periodic solution with μ in [−M_m, M_m] (or [mu_min, mu_max]).
+
+    For n ≥ 4 links this is :func:`core._catalog_nd.catalog_nd` on the box
+    [mu_min, mu_max]ⁿ⁻² (``samples`` then counts grid points per axis; the n = 3
+    default means the n ≥ 4 default) and returns a :class:`CatalogND`.
 
     Args:
         problem: A 3-link problem whose start fiber is a simple closed curve.
@@ -322,6 +327,11 @@ def catalog(
         RedundancyError: For n ≠ 3, a bad range, or a start fiber that is not a
             simple closed curve.
     """
+    if problem.arm.n >= 4:
+        per_axis = None if samples == DEFAULT_SAMPLES else samples
+        return catalog_nd(
+            problem, mu_min=mu_min, mu_max=mu_max, samples=per_axis, tol=tol, should_stop=should_stop, progress=progress
+        )
     tic = time.perf_counter()
     require(problem.arm.n == 3, f"the catalog is implemented for 3 links (one μ), got {problem.arm.n}")
     require(int(samples) == samples and samples >= 3, f"the catalog needs at least 3 samples, got {samples}")

@@ -181,7 +181,7 @@ class CatalogND:
 
 def default_samples(n_mu: int) -> int:
     """Grid points per axis for ``n_mu`` = n − 2 components: ⌊SEED_BUDGET^(1/(n−2))⌋, at least 3."""
-    per_axis = int(math.floor(SEED_BUDGET ** (1.0 / n_mu) + 1e-9))
+    per_axis = math.floor(SEED_BUDGET ** (1.0 / n_mu) + 1e-9)
     return max(MIN_SAMPLES, per_axis)
 
 
@@ -232,10 +232,8 @@ def _jacobians(shooter: _Shooter, mu: FloatArray, e: FloatArray | None = None) -
             probes[:, 2 * j + 1, j] -= h
     shots = shooter(probes.reshape(-1, d))
     ep = shots.e.reshape(m, per, -1)
-    if e is not None:
-        D = (ep - e[:, None, :]) / h[:, None, None]  # (m, d, n)
-    else:
-        D = (ep[:, 0::2, :] - ep[:, 1::2, :]) / (2.0 * h[:, None, None])
+    forward = e is not None
+    D = (ep - e[:, None, :]) / h[:, None, None] if forward else (ep[:, 0::2, :] - ep[:, 1::2, :]) / (2.0 * h[:, None, None])
     ok = shots.ok.reshape(m, per).all(axis=1)
     return np.transpose(D, (0, 2, 1)), ok
 
@@ -317,13 +315,13 @@ def _levenberg_marquardt(
         damping[active[~better]] *= 4.0
         E = np.abs(e).sum(axis=1)
         run = state == _RUNNING
-        state[run & (E < tol)] = _CONVERGED
+        state[run & (tol > E)] = _CONVERGED
         outside = np.any(mu < lo, axis=1) | np.any(mu > hi, axis=1)
         state[(state == _RUNNING) & outside] = _LEFT
         state[(state == _RUNNING) & (damping > MAX_DAMPING)] = _STALLED
         history.append(H.copy())
         if len(history) > STALL_WINDOW:
-            slow = H > STALL_FACTOR * history[-1 - STALL_WINDOW]
+            slow = STALL_FACTOR * history[-1 - STALL_WINDOW] < H
             state[(state == _RUNNING) & slow & (E >= CLOSED_TOLERANCE)] = _STALLED
     return mu, e, state, joined
 
@@ -407,7 +405,7 @@ def catalog_nd(
     H = np.where(grid.ok, 0.5 * np.einsum("ij,ij->i", grid.e, grid.e), np.nan)
     chosen = _local_minima(H, (per_axis,) * d)
     finite = np.flatnonzero(np.isfinite(H))
-    extra = max(1, int(math.ceil(EXTRA_SEEDS * seeds.shape[0])))
+    extra = max(1, math.ceil(EXTRA_SEEDS * seeds.shape[0]))
     chosen[finite[np.argsort(H[finite], kind="stable")[:extra]]] = True
     start = np.flatnonzero(chosen)
     report(0.5)
@@ -513,5 +511,6 @@ def _missed_statement(per_axis: int, spacing: FloatArray, seeds: int, grid_faile
         f"(spacing {h}) can be missing, typically a root within about one spacing of another; "
         f"{grid_failed} of {seeds} grid shots failed (roots near them may be missing); "
         f"of {promising} promising seeds {o.converged} converged in the box, {o.outside} outside it, and {lost} did not: "
-        f"{o.stalled} stalled at E > 1e-6, {o.left_box} left the box, {o.failed} failed to integrate, {o.max_iter} ran out of iterations"
+        f"{o.stalled} stalled at E > 1e-6, {o.left_box} left the box, {o.failed} failed to integrate, "
+        f"{o.max_iter} ran out of iterations"
     )

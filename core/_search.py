@@ -85,7 +85,7 @@ class SearchResult:
     message: str
     """A sentence saying why the search stopped."""
     stall_kind: StallKind | None = None
-    """Why a ``stalled`` search stalled: ``trap``, ``stationary``, ``uphill`` or ``sigma_underflow`` (module docstring); None otherwise."""
+    """Why a ``stalled`` search stalled: ``trap``, ``stationary``, ``uphill`` or ``sigma_underflow`` (module docstring)."""
 
     @property
     def mu_f(self) -> FloatArray:
