@@ -20,14 +20,18 @@ n − 2 independent equations in the n − 2 unknowns μ. The search is
    basin wider than the spacing makes one), plus the :data:`EXTRA_SEEDS` fraction of
    the grid with the smallest H.
 4. **Newton.** Levenberg–Marquardt on e(μ) from each promising seed, all seeds in one
-   batch per iteration: the Jacobian de/dμ (n × (n − 2)) by central differences
-   (2(n − 2) batched shots per seed, step 1e-6·(1 + ‖μ‖∞)), the damped Gauss–Newton
-   step (DᵀD + λ·diag(DᵀD)) δ = −Dᵀe, capped at :data:`MAX_STEP_CELLS` grid cells, accepted
+   batch per iteration: the Jacobian de/dμ (n × (n − 2)) by forward differences
+   (n − 2 batched shots per seed, step 1e-6·(1 + ‖μ‖∞); the reported derivatives of the
+   roots use central differences), the damped Gauss–Newton step
+   (DᵀD + λ·diag(DᵀD)) δ = −Dᵀe, capped at :data:`MAX_STEP_CELLS` grid cells, accepted
    when H decreases (then λ/3, else λ·4 and the same Jacobian). A seed converges at
-   E = Σ|eᵢ| < ``tol``; it *stalls* when λ grows past :data:`MAX_DAMPING` or H stops
-   decreasing (a local minimum of H with e ≠ 0, or the integrator's noise floor), it
-   *leaves* the box when μ gets more than :data:`BOX_MARGIN` of the width outside,
-   it *fails* when its own shot fails, and it runs out at :data:`MAX_ITER`.
+   E = Σ|eᵢ| < ``tol``; it *stalls* when λ grows past :data:`MAX_DAMPING` or H has not
+   halved in :data:`STALL_WINDOW` iterations at E ≥ 1e-6 (a local minimum of H with
+   e ≠ 0); it *leaves* the box when μ gets more than :data:`BOX_MARGIN` of the width
+   outside; it *fails* when a shot at its iterate fails; it runs out at :data:`MAX_ITER`.
+   A seed that comes within :data:`MERGE` spacings of another seed's iterate joins it
+   (same path from there on; counted in that root's ``seeds``). A seed stopped at the
+   integrator's noise floor (E < 1e-6 but not < ``tol``) is listed with a warning.
 5. **De-duplication.** Converged μ within 1e-6·(1 + ‖μ‖) of each other (∞-norm) are one
    root (the one with the smallest E is kept); roots outside the box are dropped.
 6. **Ranking** by r = ∫p dt (eq. 1), cheapest first.
@@ -38,6 +42,11 @@ grid spacing (typically a root closer than about one spacing to another root, or
 root in a narrow valley of H between grid points); roots in regions where the grid
 shots failed; roots just outside the box. The counts of seeds that stalled, left the
 box, failed or ran out are reported, so a user can refine the grid when many did.
+
+Measured (l = (3, 2.5, 2, 1), Task 1, θ₁, θ₂ = π/4, −0.8, kinetic energy): the default
+51 × 51 grid lists 28 roots, a 101 × 101 grid 49; every root with r < 180 is in both,
+the cheapest (r = 32.64) included. Roots of expensive, fast motions have small basins,
+so the cheap end of the ranking is the reliable one; refine ``samples`` for the rest.
 """
 
 from __future__ import annotations
