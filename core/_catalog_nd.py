@@ -17,8 +17,10 @@ n − 2 independent equations in the n − 2 unknowns μ. The search is
    with the compiled :func:`core._shoot.shoot_many`.
 3. **Promising seeds.** Every grid point whose H = ½‖e‖² (eq. 19) is no larger than at
    any of its 3ᵈ − 1 grid neighbours (a discrete local minimum of H: each root with a
-   basin wider than the spacing makes one), plus the :data:`EXTRA_SEEDS` fraction of
-   the grid with the smallest H.
+   basin wider than the spacing makes one), the :data:`EXTRA_SEEDS` fraction of the grid
+   with the smallest H, and the predicted root of every grid cell whose corners' linear
+   model of e has a root near the cell (:func:`_cell_roots`, the d-dimensional analogue
+   of a sign change between samples; one more batch shot).
 4. **Newton.** Levenberg–Marquardt on e(μ) from each promising seed, all seeds in one
    batch per iteration: the Jacobian de/dμ (n × (n − 2)) by forward differences
    (n − 2 batched shots per seed, step 1e-6·(1 + ‖μ‖∞); the reported derivatives of the
@@ -44,8 +46,9 @@ shots failed; roots just outside the box. The counts of seeds that stalled, left
 box, failed or ran out are reported, so a user can refine the grid when many did.
 
 Measured (l = (3, 2.5, 2, 1), Task 1, θ₁, θ₂ = π/4, −0.8, kinetic energy): the default
-51 × 51 grid lists 28 roots, a 101 × 101 grid 49; every root with r < 180 is in both,
-the cheapest (r = 32.64) included. Roots of expensive, fast motions have small basins,
+51 × 51 grid lists 38 roots, a 101 × 101 grid 63 (3 of the 38 are not among them); every
+root with r < 237 is in both, the cheapest (r = 32.64) included (without the cell seeds
+of step 3: 28 and 49, and only r < 180 in both). Roots of expensive, fast motions have small basins,
 so the cheap end of the ranking is the reliable one; refine ``samples`` for the rest.
 """
 
@@ -76,6 +79,10 @@ MIN_SAMPLES = 3
 """Smallest number of grid points per axis."""
 EXTRA_SEEDS = 0.01
 """Fraction of the grid (the smallest H) seeded besides the discrete local minima of H."""
+CELL_SEEDS = True
+"""Also seed at the predicted roots of the grid cells (:func:`_cell_roots`)."""
+CELL_REACH = 1.0
+"""A cell's predicted root is seeded when it lies within this many cell widths of the cell centre."""
 MAX_ITER = 30
 """Levenberg–Marquardt iterations per seed."""
 MAX_DAMPING = 1e8
@@ -157,7 +164,9 @@ class CatalogND:
     grid_failed: int
     """Grid points whose shot failed (roots near them may be missing)."""
     promising: int
-    """Seeds Newton was run from (discrete local minima of H plus the lowest-H fraction)."""
+    """Seeds Newton was run from (discrete local minima of H, the lowest-H fraction, and cell-predicted roots)."""
+    cell_seeds: int
+    """How many of those are predicted roots of grid cells (module docstring, step 3)."""
     outcomes: SeedOutcomes
     """What became of the promising seeds."""
     missed: str
@@ -245,6 +254,40 @@ def _jacobians(shooter: _Shooter, mu: FloatArray, e: FloatArray | None = None) -
     D = (ep - e[:, None, :]) / h[:, None, None] if forward else (ep[:, 0::2, :] - ep[:, 1::2, :]) / (2.0 * h[:, None, None])
     ok = shots.ok.reshape(m, per).all(axis=1)
     return np.transpose(D, (0, 2, 1)), ok
+
+
+def _cell_roots(e: FloatArray, shape: tuple[int, ...], lo: FloatArray, spacing: FloatArray) -> FloatArray:
+    """Predicted roots of e inside grid cells, from the cell's corners (shape (K, d)).
+
+    In every cell (a hypercube of 2ᵈ grid points) e is modelled as linear: its value at
+    the centre is the corners' mean and column k of de/dμ the mean over the corners on
+    the upper k-face minus the lower, divided by the spacing. The least-squares root of
+    that model is kept when it lies within :data:`CELL_REACH` cell widths of the centre
+    and the model explains most of e there (‖e_c + Dδ‖ ≤ ½‖e_c‖): the d-dimensional
+    analogue of a sign change between samples.
+    """
+    d = len(shape)
+    grid = e.reshape(*shape, -1)
+    corners = list(itertools.product((0, 1), repeat=d))
+    cell = tuple(s - 1 for s in shape)
+    values = np.stack([grid[tuple(slice(c, c + n) for c, n in zip(corner, cell, strict=True))] for corner in corners])
+    values = values.reshape(len(corners), -1, e.shape[1])  # (2ᵈ, cells, n)
+    bits = np.array(corners, dtype=float)  # (2ᵈ, d)
+    centre = values.mean(axis=0)  # (cells, n)
+    upper = np.einsum("ck,cmn->mnk", bits, values) / (2 ** (d - 1))
+    lower = np.einsum("ck,cmn->mnk", 1.0 - bits, values) / (2 ** (d - 1))
+    D = (upper - lower) / spacing  # (cells, n, d)
+    good = np.all(np.isfinite(centre), axis=1) & np.all(np.isfinite(D), axis=(1, 2))
+    index = np.flatnonzero(good)
+    if index.size == 0:
+        return np.empty((0, d))
+    Dg, cg = D[index], centre[index]
+    A = np.einsum("kni,knj->kij", Dg, Dg) + 1e-12 * np.eye(d)[None]
+    delta = -np.linalg.solve(A, np.einsum("kni,kn->ki", Dg, cg)[:, :, None])[:, :, 0]
+    residual = np.linalg.norm(cg + np.einsum("kni,ki->kn", Dg, delta), axis=1)
+    near = np.all(np.abs(delta) <= CELL_REACH * spacing, axis=1) & (residual <= 0.5 * np.linalg.norm(cg, axis=1))
+    origin = np.stack(np.unravel_index(index[near], cell), axis=1).astype(float)
+    return lo + (origin + 0.5) * spacing + delta[near]
 
 
 def _local_minima(H: FloatArray, shape: tuple[int, ...]) -> NDArray[np.bool_]:
@@ -417,11 +460,14 @@ def catalog_nd(
     extra = max(1, math.ceil(EXTRA_SEEDS * seeds.shape[0]))
     chosen[finite[np.argsort(H[finite], kind="stable")[:extra]]] = True
     start = np.flatnonzero(chosen)
+    cell_mu = _cell_roots(grid.e, (per_axis,) * d, lo, spacing)
+    cell_shots = shooter(cell_mu) if CELL_SEEDS and cell_mu.shape[0] else None
     report(0.5)
-
-    mu, e, state, joined = _levenberg_marquardt(
-        shooter, seeds[start], grid.e[start], tol=tol, spacing=spacing, box=box, progress=report
-    )
+    mu0, e0 = seeds[start], grid.e[start]
+    if cell_shots is not None:
+        mu0 = np.vstack([mu0, cell_mu[cell_shots.ok]])
+        e0 = np.vstack([e0, cell_shots.e[cell_shots.ok]])
+    mu, e, state, joined = _levenberg_marquardt(shooter, mu0, e0, tol=tol, spacing=spacing, box=box, progress=report)
     owner = _resolve(state, joined)
     E = np.abs(e).sum(axis=1)
     listable = (state == _CONVERGED) | (((state == _STALLED) | (state == _RUNNING)) & (E < CLOSED_TOLERANCE))
@@ -448,7 +494,7 @@ def catalog_nd(
             roots.append((mu[k].copy(), float(E[k]), int(basin[k])))
     report(0.95)
     solutions = _measure(shooter, problem, roots, tol, warnings)
-    missed = _missed_statement(per_axis, spacing, seeds.shape[0], int(np.sum(~grid.ok)), start.size, outcomes)
+    missed = _missed_statement(per_axis, spacing, seeds.shape[0], int(np.sum(~grid.ok)), mu0.shape[0], outcomes)
     report(1.0)
     return CatalogND(
         solutions=tuple(solutions),
@@ -457,7 +503,8 @@ def catalog_nd(
         spacing=spacing,
         seeds=int(seeds.shape[0]),
         grid_failed=int(np.sum(~grid.ok)),
-        promising=int(start.size),
+        promising=int(mu0.shape[0]),
+        cell_seeds=int(mu0.shape[0] - start.size),
         outcomes=outcomes,
         missed=missed,
         mu=seeds,
