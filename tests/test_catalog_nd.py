@@ -87,9 +87,9 @@ def test_every_listed_solution_is_periodic_distinct_in_the_box_and_ranked_by_r(f
 def test_solutions_found_by_search_from_random_starts_are_in_the_catalog(four_link: Problem, listing) -> None:
     """The "could have been missed" check: μ_f of searches from random μ₀ in the box.
 
-    Measured on this problem (60 random μ₀ each): the paper's iteration closed 12 cycles
-    in the box, all catalogued; Gauss–Newton closed 37, one of them (r ≈ 252, a root
-    the 101-per-axis grid does find) not catalogued: a miss rate of about 1/50.
+    Measured on this problem (50 random μ₀): the paper's iteration closed 8 cycles in the
+    box, all catalogued; Gauss–Newton (25 iterations) closed 30, two of them (r ≈ 257 and
+    314) not catalogued: a miss rate of 1/15, all among the expensive solutions.
     """
     rng = np.random.default_rng(7)
     M = four_link.manipulability
