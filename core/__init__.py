@@ -21,7 +21,7 @@ from ._local import LocalRun, LocalVersusGlobal, compare, local_scheme
 from ._optimum import PeriodicOptimum, optimize_start
 from ._paper import PAPER, PaperExample
 from ._problem import COSTS, Cost, Problem, start_configuration
-from ._search import METHODS, SearchResult, SearchStep, search
+from ._search import METHODS, STALL_KINDS, SearchResult, SearchStep, search
 from ._shoot import Cancelled, Shot, Shots, Sweep, cost_along, shoot, shoot_many, sweep, trajectory
 from ._task import CircleTask
 
@@ -30,6 +30,7 @@ __all__ = [
     "COST_UNITS",
     "METHODS",
     "PAPER",
+    "STALL_KINDS",
     "Arm",
     "Cancelled",
     "Catalog",
