@@ -43,6 +43,7 @@ def catalog_nd_record(problem: Problem, result: CatalogND) -> dict[str, Any]:
         "seeds": result.seeds,
         "grid_failed": result.grid_failed,
         "promising": result.promising,
+        "cell_seeds": result.cell_seeds,
         "outcomes": dataclasses.asdict(result.outcomes),
         "missed": result.missed,
         "shots": result.shots,

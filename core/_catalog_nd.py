@@ -100,7 +100,7 @@ MERGE = 1e-3
 DEDUP = 1e-6
 """Converged μ closer than DEDUP·(1 + ‖μ‖∞) (∞-norm) are the same root."""
 FD_STEP = 1e-6
-"""Central-difference step of de/dμ, times 1 + ‖μ‖∞ (as ``search(method="newton")``)."""
+"""Finite-difference step of de/dμ (forward in the iteration, central at the roots), times 1 + ‖μ‖∞."""
 
 
 @dataclasses.dataclass(frozen=True)
