@@ -13,6 +13,7 @@ from ._arguments import add_problem_arguments, bounded, count, mus, number, prob
 from ._exit import EXIT_OK, EXIT_SEARCH_FAILED
 from ._limits import ITERATIONS, MU, NAIVE_SAMPLES, SWEEP_SAMPLES
 from ._output import Progress, dump_json, key_values, table
+from ._redundancy import check_cheaper
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -33,6 +34,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         help=f"largest number of iterations, ≤ {ITERATIONS.high:g} (default 200)",
     )
     p.add_argument("--method", choices=METHODS, default="paper", help="paper (eqs. 21–22, default) or newton (Gauss–Newton)")
+    p.add_argument(
+        "--catalog",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="afterwards run the catalog and say if a cheaper periodic solution is known (default on; --no-catalog skips it)",
+    )
     p.set_defaults(handler=run_solve)
 
     p = sub.add_parser(
@@ -108,6 +115,7 @@ def solve_record(problem: Problem, result: SearchResult) -> dict[str, Any]:
         "homotopy_class": label.value,
         "homotopy_class_reason": label.reason,
         "history": [{"k": h.k, "mu": h.mu.tolist(), "H": h.H, "sigma": h.sigma, "E": h.E} for h in result.history],
+        "stall_kind": result.stall_kind,
     }
 
 
@@ -118,6 +126,8 @@ def run_solve(args: argparse.Namespace) -> int:
     result = search(problem, mu0, sigma=args.sigma, tol=args.tol, max_iter=args.max_iter, method=args.method)
     record = solve_record(problem, result)
     status = EXIT_OK if result.converged else EXIT_SEARCH_FAILED
+    cheaper = check_cheaper(problem, result, enabled=args.catalog)
+    record.update(cheaper.record)
     if args.json:
         dump_json(record)
         return status
@@ -144,6 +154,8 @@ def run_solve(args: argparse.Namespace) -> int:
             ]
         )
     )
+    if cheaper.note:
+        print(f"note: {cheaper.note}")
     return status
 
 

@@ -15,6 +15,7 @@ from ._cache import cache_notes
 from ._catalog import DEFAULT_SAMPLES as CATALOG_SAMPLES
 from ._catalog import ROOT_TOLERANCE, Catalog, Trap, catalog
 from ._catalog import Solution as CatalogSolution
+from ._catalog_nd import CatalogND, SeedOutcomes, SolutionND, catalog_nd
 from ._common import COST_UNITS, cost_unit, wrap_angle
 from ._continuation import CORRECTOR_TOLERANCE, Continuation, ContinuationPoint, Lift, LiftEnd, continue_class, lift
 from ._errors import RedundancyError
@@ -27,7 +28,7 @@ from ._paper import PAPER, PaperExample
 from ._periodic import PeriodicSolve, solve_periodic
 from ._problem import COSTS, Cost, Problem, start_configuration
 from ._reference import reference_shoot
-from ._search import METHODS, SearchResult, SearchStep, search
+from ._search import METHODS, STALL_KINDS, SearchResult, SearchStep, search
 from ._shoot import Cancelled, Shot, Shots, Sweep, cost_along, shoot, shoot_many, sweep, trajectory
 from ._task import CircleTask
 from ._tolerance import ErrorEstimate, ToleranceModel, error_estimate
@@ -47,6 +48,7 @@ __all__ = [
     "PAPER",
     "ROOT_TOLERANCE",
     "SCAN_STEPS",
+    "STALL_KINDS",
     "TRACK_AT_FOLD",
     "TRACK_PARAMS",
     "TRACK_TOLERANCE",
@@ -57,6 +59,7 @@ __all__ = [
     "AtlasStart",
     "Cancelled",
     "Catalog",
+    "CatalogND",
     "CatalogSolution",
     "CircleTask",
     "Continuation",
@@ -78,8 +81,10 @@ __all__ = [
     "RedundancyError",
     "SearchResult",
     "SearchStep",
+    "SeedOutcomes",
     "Shot",
     "Shots",
+    "SolutionND",
     "Sweep",
     "ToleranceModel",
     "Track",
@@ -89,6 +94,7 @@ __all__ = [
     "atlas_point",
     "cache_notes",
     "catalog",
+    "catalog_nd",
     "compare",
     "continue_class",
     "cost_along",
