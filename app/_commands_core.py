@@ -26,6 +26,7 @@ from ._arguments import add_problem_arguments, bounded, count, mus, number, prob
 from ._exit import EXIT_OK, EXIT_SEARCH_FAILED
 from ._limits import ITERATIONS, MU, NAIVE_SAMPLES, SWEEP_SAMPLES
 from ._output import Progress, dump_json, key_values, table
+from ._redundancy import check_cheaper
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -51,6 +52,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=None,
         metavar="PATH",
         help="also write θᵢ(t), θ̇ᵢ(t) and p(t) with its two parts over one period of the solution found (CSV)",
+    )
+    p.add_argument(
+        "--catalog",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="afterwards run the catalog and say if a cheaper periodic solution is known (default on; --no-catalog skips it)",
     )
     p.set_defaults(handler=run_solve)
 
@@ -181,6 +188,7 @@ def solve_record(problem: Problem, result: SearchResult) -> dict[str, Any]:
         "history": [{"k": h.k, "mu": h.mu.tolist(), "H": h.H, "sigma": h.sigma, "E": h.E} for h in result.history],
         **cost_record(problem),
         **cost_parts_record(problem, shot.mu, shot.ok),
+        "stall_kind": result.stall_kind,
     }
 
 
@@ -196,6 +204,8 @@ def run_solve(args: argparse.Namespace) -> int:
             write_trajectory_csv(args.trajectory_csv, problem, result.shot.mu)
         else:
             raise RedundancyError(f"--trajectory-csv: the last shot failed ({result.shot.reason}), no trajectory to write")
+    cheaper = check_cheaper(problem, result, enabled=args.catalog)
+    record.update(cheaper.record)
     if args.json:
         dump_json(record)
         return status
@@ -227,6 +237,8 @@ def run_solve(args: argparse.Namespace) -> int:
             ]
         )
     )
+    if cheaper.note:
+        print(f"note: {cheaper.note}")
     return status
 
 

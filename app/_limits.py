@@ -76,6 +76,15 @@ LIFT_STEPS = Limit(0, 10000)
 """``lift --steps`` of the continuation from source to target (0 skips it): ~5 ms a step."""
 OPTIMUM_STEPS = Limit(8, 4096)
 """``optimize-start --steps`` round the fiber: ≥ 8 to see r(s) at all; ~8 ms a step, so ≤ ~35 s."""
+ATLAS_AXIS = Limit(1, 1000)
+"""Values per axis of an ``atlas`` grid (``--radius A:B:N``): a 1000 × 1000 atlas is ~500 core-hours, far past
+any laptop; the dataset's point index stays small in memory."""
+ATLAS_WORKERS = Limit(1, 256)
+"""``atlas --workers``: LocalCluster worker processes on this machine."""
+ATLAS_CHUNK = Limit(1, 10000)
+"""``atlas --chunk``: grid points per dask task (one point ~2 CPU s)."""
+ATLAS_MAX_CHUNKS = Limit(1, 1_000_000)
+"""``atlas --max-chunks``: stop after this many chunks (a later run resumes)."""
 LINKS = Limit(3, 100)
 """Number of links: n ≥ 3 for redundancy on a planar task. A shot of a 100-link arm takes ~20 ms
 and a Gauss–Newton iteration ~2n shots (~4 s), so beyond ~100 links a search of a few iterations
