@@ -159,7 +159,8 @@ class CostSpec:
         W = np.ascontiguousarray(self.weight)
         mats = np.ascontiguousarray(np.stack([W, np.linalg.inv(W)]))
         code = POTENTIAL_CODES[self.potential] if self.has_potential else 0
-        obs = np.ascontiguousarray(self.obstacles) if self.obstacles.size else np.zeros((0, 3))
+        # a writable copy (also with discs), so the kernel sees one argument type
+        obs = np.array(self.obstacles, dtype=float, order="C") if self.obstacles.size else np.zeros((0, 3))
         return (KIND_CODES[self.kind], mats, self.rho, code, obs, self.obstacle_range)
 
     def describe(self) -> str:
