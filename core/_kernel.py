@@ -1042,6 +1042,200 @@ def _lanes_kinetic(y, f, hs, nl, lengths, masses, w2r, aux, want_sv, s):
             aux[_ix(1, l)] = math.sqrt(max(lam, 0.0))
 
 
+@njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
+def _lanes_constant(y, f, hs, nl, lengths, w2r, cp, aux, want_sv, s):
+    """Eq. (9)/(10) for a constant metric (M = I or W) with the potential term ρg, lanes 0..nl−1.
+
+    As :func:`_lanes_velocity`, with V = −ρ g_θ: θ̈ = Aλ − w, A = M⁻¹Jᵀ, w = M⁻¹V,
+    λ = (JA)⁻¹(ẍ − J̇θ̇ + Jw); g_θ in closed form as in :func:`_potential` (the
+    manipulability's X_k sums from J's columns, since P_m = −ẑ×J_m; the obstacles'
+    suffix sums from the tip). ``s``: lane scratch of ≥ 8n rows.
+    """
+    n = len(lengths)
+    ic = n
+    isn = 2 * n
+    iw = 3 * n
+    ith = 3 * n + 2
+    ir = 4 * n + 2
+    rpx = 0
+    rpy = n
+    rjx = 2 * n
+    rjy = 3 * n
+    rg = 4 * n
+    rax = 5 * n
+    ray = 6 * n
+    rw = 7 * n
+    kind = cp[0]
+    Wm = cp[1][0]
+    Wi = cp[1][1]
+    rho = cp[2]
+    pot = cp[3]
+    discs = cp[4]
+    nd = discs.shape[0]
+    reach_s = cp[5]
+    inv_s = 1.0 / reach_s
+    for l in range(nl):
+        h = hs[l]
+        pd = 0.0
+        jdx = 0.0
+        jdy = 0.0
+        px = 0.0
+        py = 0.0
+        for k in range(n):
+            v = y[_ix(k, l)]
+            c = y[_ix(ic + k, l)]
+            sn = y[_ix(isn + k, l)]
+            pd += v
+            hpd = h * pd
+            f[_ix(ith + k, l)] = h * v
+            f[_ix(ic + k, l)] = -hpd * sn
+            f[_ix(isn + k, l)] = hpd * c
+            w2 = pd * pd * lengths[k]
+            jdx -= w2 * c
+            jdy -= w2 * sn
+            px += lengths[k] * c
+            py += lengths[k] * sn
+            s[_ix(rpx + k, l)] = px
+            s[_ix(rpy + k, l)] = py
+        jx = 0.0
+        jy = 0.0
+        g11 = 0.0
+        g12 = 0.0
+        g22 = 0.0
+        for kk in range(n):
+            k = n - 1 - kk
+            jx -= lengths[k] * y[_ix(isn + k, l)]
+            jy += lengths[k] * y[_ix(ic + k, l)]
+            s[_ix(rjx + k, l)] = jx
+            s[_ix(rjy + k, l)] = jy
+            g11 += jx * jx
+            g12 += jx * jy
+            g22 += jy * jy
+        gdet = g11 * g22 - g12 * g12
+        g = 0.0
+        if pot == 1:
+            # P_m = (J_y, −J_x)_m: Σ P_j J_jᵀ = [[g12, g22], [−g11, −g12]]
+            wv = math.sqrt(max(gdet, 0.0))
+            t00 = g12
+            t01 = g22
+            t10 = -g11
+            t11 = -g12
+            sx = 0.0
+            sy = 0.0
+            for k in range(n):
+                jxk = s[_ix(rjx + k, l)]
+                jyk = s[_ix(rjy + k, l)]
+                pxk = jyk
+                pyk = -jxk
+                x00 = pxk * sx + t00
+                x01 = pxk * sy + t01
+                x10 = pyk * sx + t10
+                x11 = pyk * sy + t11
+                ddet = -2.0 * (g22 * x00 + g11 * x11) + 2.0 * g12 * (x01 + x10)
+                s[_ix(rg + k, l)] = ddet / (2.0 * wv)
+                sx += jxk
+                sy += jyk
+                t00 -= pxk * jxk
+                t01 -= pxk * jyk
+                t10 -= pyk * jxk
+                t11 -= pyk * jyk
+            g = wv
+        elif pot == 2:
+            fsx = 0.0
+            fsy = 0.0
+            ts = 0.0
+            for ii in range(n):
+                i = n - 1 - ii
+                ax = s[_ix(rpx + i - 1, l)] if i > 0 else 0.0
+                ay = s[_ix(rpy + i - 1, l)] if i > 0 else 0.0
+                li = lengths[i]
+                rx = li * y[_ix(ic + i, l)]
+                ry = li * y[_ix(isn + i, l)]
+                l2 = li * li
+                for o in range(nd):
+                    cx = discs[o, 0]
+                    cy = discs[o, 1]
+                    u = ((cx - ax) * rx + (cy - ay) * ry) / l2
+                    sig, dsig = _smooth_clamp(u, SEGMENT_BLEND)
+                    ex = ax + sig * rx - cx
+                    ey = ay + sig * ry - cy
+                    dist = math.sqrt(ex * ex + ey * ey)
+                    d = dist - discs[o, 2]
+                    if d < reach_s:
+                        z = 1.0 - d * inv_s
+                        z4 = z * z * z * z
+                        g += z4 * z
+                        if dist > 0.0:
+                            coef = -5.0 * z4 * inv_s / dist
+                            beta = dsig * (ex * rx + ey * ry) / l2
+                            etx = coef * (ex - beta * rx)
+                            ety = coef * (ey - beta * ry)
+                            fsx += etx
+                            fsy += ety
+                            ts += cx * ety - cy * etx
+                s[_ix(rg + i, l)] = ts - (ax * fsy - ay * fsx)
+        else:
+            for k in range(n):
+                s[_ix(rg + k, l)] = 0.0
+        # A = M⁻¹Jᵀ, w = M⁻¹(−ρ g_θ), 2T = θ̇ᵀMθ̇
+        en = 0.0
+        if kind == 2:
+            for k in range(n):
+                a = 0.0
+                b = 0.0
+                c = 0.0
+                mq = 0.0
+                for j in range(n):
+                    wij = Wi[k, j]
+                    a += wij * s[_ix(rjx + j, l)]
+                    b += wij * s[_ix(rjy + j, l)]
+                    c -= wij * s[_ix(rg + j, l)]
+                    mq += Wm[k, j] * y[_ix(j, l)]
+                s[_ix(rax + k, l)] = a
+                s[_ix(ray + k, l)] = b
+                s[_ix(rw + k, l)] = rho * c
+                en += y[_ix(k, l)] * mq
+        else:
+            for k in range(n):
+                s[_ix(rax + k, l)] = s[_ix(rjx + k, l)]
+                s[_ix(ray + k, l)] = s[_ix(rjy + k, l)]
+                s[_ix(rw + k, l)] = -rho * s[_ix(rg + k, l)]
+                v = y[_ix(k, l)]
+                en += v * v
+        s11 = 0.0
+        s12 = 0.0
+        s22 = 0.0
+        jwx = 0.0
+        jwy = 0.0
+        for k in range(n):
+            jxk = s[_ix(rjx + k, l)]
+            jyk = s[_ix(rjy + k, l)]
+            xa = s[_ix(rax + k, l)]
+            ya = s[_ix(ray + k, l)]
+            wk = s[_ix(rw + k, l)]
+            s11 += jxk * xa
+            s12 += jxk * ya
+            s22 += jyk * ya
+            jwx += jxk * wk
+            jwy += jyk * wk
+        gx = w2r * y[_ix(iw, l)] - jdx + jwx
+        gy = w2r * y[_ix(iw + 1, l)] - jdy + jwy
+        det = s11 * s22 - s12 * s12
+        inv = 1.0 / det
+        lx = (s22 * gx - s12 * gy) * inv
+        ly = (s11 * gy - s12 * gx) * inv
+        for k in range(n):
+            f[_ix(k, l)] = h * (s[_ix(rax + k, l)] * lx + s[_ix(ray + k, l)] * ly - s[_ix(rw + k, l)])
+        f[_ix(iw, l)] = -(h * TWO_PI) * y[_ix(iw + 1, l)]
+        f[_ix(iw + 1, l)] = (h * TWO_PI) * y[_ix(iw, l)]
+        f[_ix(ir, l)] = h * (0.5 * en + rho * g)
+        aux[_ix(0, l)] = det if gdet > 0.0 else 0.0
+        if want_sv:
+            half = 0.5 * (g11 - g22)
+            lam = 0.5 * (g11 + g22) - math.sqrt(half * half + g12 * g12)
+            aux[_ix(1, l)] = math.sqrt(max(lam, 0.0))
+
+
 @njit(cache=True, nogil=True)
 def _general_scratch(lengths, masses):
     """Scratch of :func:`_lanes_general`: (lengths, masses as arrays, work, mats, θ̇, θ̈)."""
@@ -1105,12 +1299,15 @@ def _lanes_general(y, f, hs, nl, w2r, cp, aux, want_sv, gs):
 @njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
 def _lanes_rhs(y, f, hs, nl, lengths, masses, w2r, cp, aux, want_sv, s, gs):
     """The right-hand side in lanes 0..nl−1 for the cost ``cp`` (see :func:`rhs`): the
-    plain velocity and kinetic costs on their vectorised paths, everything else
-    (weighted metric, a potential term) on :func:`_lanes_general`."""
+    plain velocity and kinetic costs on their vectorised paths, a constant metric with
+    or without a potential on :func:`_lanes_constant`, the kinetic cost with a potential
+    on :func:`_lanes_general`."""
     if cp[3] == 0 and cp[0] == 0:
         _lanes_velocity(y, f, hs, nl, lengths, w2r, aux, want_sv)
     elif cp[3] == 0 and cp[0] == 1:
         _lanes_kinetic(y, f, hs, nl, lengths, masses, w2r, aux, want_sv, s)
+    elif cp[0] != 1:
+        _lanes_constant(y, f, hs, nl, lengths, w2r, cp, aux, want_sv, s)
     else:
         _lanes_general(y, f, hs, nl, w2r, cp, aux, want_sv, gs)
 
@@ -1359,7 +1556,7 @@ def _shoot_lanes(
     e5v = np.zeros(dim * LANES)
     e3v = np.zeros(dim * LANES)
     aux = np.zeros(2 * LANES)  # det, σ_min of the last right-hand side
-    s = np.zeros(_kinetic_rows(n) * LANES if cp[0] == 1 and cp[3] == 0 else LANES)
+    s = np.zeros(_kinetic_rows(n) * LANES)  # ≥ 8n rows for _lanes_constant too
     gs = _general_scratch(lengths, masses)
     ones = np.ones(LANES)
     t = np.zeros(LANES)
