@@ -4,14 +4,26 @@ The baseline is what one would write first: one ``solve_ivp`` (DOP853, rtol 1e-1
 call per μ with ``np.linalg.pinv`` in the right-hand side (``core.reference_shoot``). Both
 are timed here, now, on this machine, and reported as a ratio, so the number does
 not depend on how busy a shared machine happens to be.
+
+The truly periodic optimum of every class of Task 1 (A/B start, velocity cost) is timed
+too, in CPU seconds (``time.process_time``: the machine may be shared), warm (kernel
+compiled, one catalog shared by the classes, best of ``repeats``), and — when CasADi and
+the repository's test-only collocation (``tests/collocation.py``) can be imported — the
+periodic collocation's IPOPT solve of the same optimum (its N chosen by refinement and its
+NLP built beforehand, both untimed), with the ratio. The collocation is never imported on
+the product's runtime path: only here, optionally, from the source checkout.
 """
 
 from __future__ import annotations
 
+import importlib.util
+import math
 import subprocess
 import sys
 import time
 from collections.abc import Callable
+from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 import numpy as np
@@ -22,6 +34,7 @@ from redundancy_lab.core import (
     Problem,
     catalog,
     continue_class,
+    optimize_start,
     reference_shoot,
     shoot,
     start_configuration,
@@ -51,6 +64,116 @@ def second_process_start() -> float:
     """Seconds from a new interpreter's first import to its first solved shot (warm cache)."""
     out = subprocess.run([sys.executable, "-c", _START_SNIPPET], capture_output=True, text=True, check=True)
     return float(out.stdout.strip().splitlines()[-1])
+
+
+OPTIMUM_TARGET_RATIO = 5.0
+"""optimize-start must be at least this many times faster than the collocation, per class (issue 7)."""
+OPTIMUM_TABLE_TARGET_S = 0.1
+"""CPU seconds the optimum of all classes of Task 1 may take together, warm (issue 7)."""
+
+
+def _collocation_module() -> ModuleType | None:
+    """The test-only collocation (``tests/collocation.py`` of the source checkout), or None if it or CasADi is missing."""
+    if importlib.util.find_spec("casadi") is None:
+        return None
+    path = Path(__file__).resolve().parents[1] / "tests" / "collocation.py"
+    if not path.is_file():
+        return None
+    spec = importlib.util.spec_from_file_location("_redundancy_lab_bench_collocation", path)
+    if spec is None or spec.loader is None:
+        return None
+    module = importlib.util.module_from_spec(spec)
+    try:
+        spec.loader.exec_module(module)
+    except Exception:  # noqa: BLE001 - an optional, test-only dependency: report it missing
+        return None
+    return module
+
+
+def _cpu(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
+    """(best CPU seconds over ``repeats`` calls, the last result)."""
+    best, out = math.inf, None
+    for _ in range(repeats):
+        tic = time.process_time()
+        out = fn()
+        best = min(best, time.process_time() - tic)
+    return best, out
+
+
+def optimum_bench(*, repeats: int = 3, collocation: bool = True) -> dict[str, Any]:
+    """Warm CPU time of ``optimize_start`` for every class of Task 1 (A/B start, velocity cost), and of the collocation.
+
+    Returns a dict with ``classes`` (one row per class: ``class``, ``optimize_s``, ``r``, and, if the
+    collocation ran, ``collocation_nodes``, ``collocation_s``, ``collocation_from_optimum_s``,
+    ``collocation_dr``, ``ratio`` = collocation_s / optimize_s), ``table_s`` (the sum over the classes),
+    ``catalog_s`` (the shared catalog, not in ``table_s``) and ``collocation`` (None, or why it did not run).
+    """
+    arm = PAPER.arm()
+    task = CircleTask.create(1.0, 6.0)
+    problem = Problem.create(arm, task, start_configuration(arm, task, np.pi / 4))
+    catalog_s, listing = _cpu(lambda: catalog(problem), repeats)
+    classes = sorted({sol.homotopy_class for sol in listing.solutions if sol.homotopy_class is not None})
+    for k in classes:  # warm-up
+        optimize_start(problem, k, listing=listing)
+    module = _collocation_module() if collocation else None
+    why = None if module is not None else ("collocation not installed (needs casadi and tests/collocation.py)")
+    rows: list[dict[str, Any]] = []
+    for k in classes:
+        seconds, result = _cpu(lambda k=k: optimize_start(problem, k, listing=listing), repeats)
+        star, given = result.optimum.point, result.given
+        row: dict[str, Any] = {"class": k, "optimize_s": seconds, "r": star.r}
+        if module is not None:
+            at_star = problem.with_start(star.theta0)
+            at_given = problem.with_start(given.theta0)
+            try:
+                ref = module.refined(
+                    problem, lambda n, at=at_star, mu=star.mu_f: module.seed_from(at, mu, n), r_tol=1e-9, theta_tol=1e-7
+                )
+            except Exception as exc:  # noqa: BLE001 - the oracle may not resolve a class: say so in the row
+                row["collocation_error"] = str(exc)[:200]
+                rows.append(row)
+                continue
+            nlp = module.cached_collocation(problem, ref.nodes)
+            seed_given = module.seed_from(at_given, given.mu_f, ref.nodes)
+            seed_star = module.seed_from(at_star, star.mu_f, ref.nodes)
+            colloc_s, from_given = _cpu(lambda nlp=nlp, seed=seed_given: nlp.solve(seed), 1)
+            star_s, from_star = _cpu(lambda nlp=nlp, seed=seed_star: nlp.solve(seed), repeats)
+            row.update(
+                collocation_nodes=ref.nodes,
+                collocation_s=colloc_s,
+                collocation_iterations=from_given.iterations,
+                collocation_success=bool(from_given.success),
+                collocation_from_optimum_s=star_s,
+                collocation_dr=abs(from_star.r - star.r),
+                collocation_dtheta0=float(np.abs(from_star.theta0 - star.theta0).max()),
+                ratio=colloc_s / seconds,
+                ratio_from_optimum=star_s / seconds,
+            )
+        rows.append(row)
+    table_s = float(sum(row["optimize_s"] for row in rows))
+    return {"classes": rows, "table_s": table_s, "catalog_s": catalog_s, "collocation": why}
+
+
+def _optimum_lines(report: dict[str, Any]) -> list[str]:
+    lines = ["periodic optimum (optimize-start) of every class of Task 1, A/B start, velocity cost, warm CPU time:"]
+    for row in report["classes"]:
+        line = f"  class {row['class']:+d}: {row['optimize_s'] * 1e3:7.1f} ms  (r* = {row['r']:.10g})"
+        if "ratio" in row:
+            line += (
+                f"; collocation N = {row['collocation_nodes']}: {row['collocation_s'] * 1e3:.1f} ms from the given start, "
+                f"{row['collocation_from_optimum_s'] * 1e3:.1f} ms from the optimum; "
+                f"ratio {row['ratio']:.1f}× ({row['ratio_from_optimum']:.1f}× from the optimum; goal ≥ {OPTIMUM_TARGET_RATIO:g}×)"
+            )
+        elif "collocation_error" in row:
+            line += f"; collocation failed: {row['collocation_error']}"
+        lines.append(line)
+    lines.append(
+        f"  all classes: {report['table_s'] * 1e3:.1f} ms (goal ≤ {OPTIMUM_TABLE_TARGET_S * 1e3:.0f} ms); "
+        f"with the shared catalog {(report['table_s'] + report['catalog_s']) * 1e3:.1f} ms"
+    )
+    if report["collocation"] is not None:
+        lines.append(f"  {report['collocation']}")
+    return lines
 
 
 def bench(
@@ -86,6 +209,7 @@ def bench(
     followed = continue_class(problem, mu0=0.0, steps=72)
     step_s = float(np.mean(followed.step_times))
     start = second_process_start()
+    optimum = optimum_bench(repeats=repeats)
     if progress is not None:
         progress(1.0)
     ratio = (naive / naive_samples) / fast["velocity"]
@@ -102,10 +226,15 @@ def bench(
         "catalog_s": catalog_s,
         "catalog_solutions": len(found.solutions),
         "continuation_step_s": step_s,
+        "optimum_classes": optimum["classes"],
+        "optimum_table_s": optimum["table_s"],
+        "optimum_catalog_s": optimum["catalog_s"],
+        "optimum_collocation": optimum["collocation"],
         "extra": [
             f"catalog of every periodic solution in [−M_m, M_m]: {catalog_s * 1e3:.0f} ms ({len(found.solutions)} solutions)",
             f"continuation of class 0 around the start fiber: {step_s * 1e3:.1f} ms per step "
             f"(mean of {len(followed.step_times)})",
             f"a second process: import to first solved shot in {start:.2f} s (compilation cached on disk)",
+            *_optimum_lines(optimum),
         ],
     }
