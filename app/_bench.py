@@ -85,7 +85,7 @@ def _collocation_module() -> ModuleType | None:
     module = importlib.util.module_from_spec(spec)
     try:
         spec.loader.exec_module(module)
-    except Exception:  # noqa: BLE001 - an optional, test-only dependency: report it missing
+    except Exception:  # an optional, test-only dependency: report it missing
         return None
     return module
 
@@ -129,7 +129,7 @@ def optimum_bench(*, repeats: int = 3, collocation: bool = True) -> dict[str, An
                 ref = module.refined(
                     problem, lambda n, at=at_star, mu=star.mu_f: module.seed_from(at, mu, n), r_tol=1e-9, theta_tol=1e-7
                 )
-            except Exception as exc:  # noqa: BLE001 - the oracle may not resolve a class: say so in the row
+            except Exception as exc:  # the oracle may not resolve a class: say so in the row
                 row["collocation_error"] = str(exc)[:200]
                 rows.append(row)
                 continue
