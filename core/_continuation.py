@@ -264,13 +264,19 @@ def _point(
     iterations: int,
     accepted_E: float = math.nan,
     shots: Shots | None = None,
-) -> ContinuationPoint:
-    """The point at (s, μ); ``shots`` (row 0 at μ, e.g. the corrector's last batch) saves a shot."""
+    class_samples: int = CLASS_SAMPLES,
+) -> tuple[ContinuationPoint, int]:
+    """The point at (s, μ) and the time samples its class needed.
+
+    ``shots`` (row 0 at μ, e.g. the corrector's last batch) saves a shot; ``class_samples``
+    starts the class's sampler (the previous point's count: neighbours need about as many).
+    """
     one = shots if shots is not None and shots.mu[0, 0] == mu else shoot_many(problem, np.array([[mu]]))
     mismatch = one.theta_dot1[0] - problem.theta_dot0(mu)
     tangent = fiber_tangent(problem, s)
     M = problem.arm.inertia(problem.theta0) if problem.kinetic else np.eye(problem.arm.n)
-    return ContinuationPoint(
+    klass = homotopy_class(problem, mu, samples=class_samples)
+    point = ContinuationPoint(
         s=s,
         theta0=problem.theta0.copy(),
         mu_f=mu,
@@ -278,13 +284,14 @@ def _point(
         r=float(one.r[0]),
         velocity_mismatch=float(one.velocity_mismatch[0]),
         min_singular_value=float(one.min_singular_value[0]),
-        homotopy_class=homotopy_class(problem, mu, samples=CLASS_SAMPLES).value,
+        homotopy_class=klass.value,
         mismatch_along_fiber=float(mismatch @ tangent) / float(np.linalg.norm(tangent)),
         dr_ds=float(mismatch @ M @ tangent),
         slope=slope,
         newton_iterations=iterations,
         accepted_E=accepted_E,
     )
+    return point, max(klass.samples, CLASS_SAMPLES)
 
 
 def seed_solution(
@@ -407,7 +414,8 @@ def _follow(
     shots = first.shots
     if why is not None:
         raise RedundancyError(f"the seed at s = {s_start:.6g} does not close: {why}")
-    points = [_point(problem, s_start, mu, closure, slope, iters, first.goal, first.last)]
+    seed_point, samples = _point(problem, s_start, mu, closure, slope, iters, first.goal, first.last)
+    points = [seed_point]
     nominal = (s_end - s_start) / steps
     h = nominal
     step_times: list[float] = []
@@ -440,7 +448,7 @@ def _follow(
                 mu_new, closure, slope, iters, why = corrector.solve(guess, tol)
                 shots += corrector.shots
                 if why is None:
-                    point = _point(at, s_new, mu_new, closure, slope, iters, corrector.goal, corrector.last)
+                    point, used = _point(at, s_new, mu_new, closure, slope, iters, corrector.goal, corrector.last, samples)
                     if klass is None or point.homotopy_class == klass:
                         break
                     why = f"the corrector landed on class {point.homotopy_class} instead of {klass} (μ = {mu_new:.9g})"
@@ -460,6 +468,7 @@ def _follow(
         if failure is not None:
             break
         prev, here = here, point
+        samples = used
         points.append(point)
         step_times.append(time.perf_counter() - step_tic)
         if halvings == 0 and abs(h) < abs(nominal):

@@ -138,9 +138,28 @@ def _require_three(arm: Arm) -> None:
     require(arm.n == 3, f"self-motion fibers are implemented for 3 links only (one degree of redundancy), got {arm.n}")
 
 
+_GEOMETRIES: dict[tuple[float, ...], _Geometry] = {}
+"""Fibers already set up, by (l₁, l₂, l₃, x, y): the continuation and the periodic solve ask for one fiber
+thousands of times (a few hundred entries at most in a session; cleared when it grows past 256)."""
+
+
 def _geometry(arm: Arm, x: ArrayLike) -> _Geometry:
     _require_three(arm)
     xv = as_finite_vector(x, "tip position x", length=2)
+    key = (*(float(v) for v in arm.lengths), float(xv[0]), float(xv[1]))
+    known = _GEOMETRIES.get(key)
+    if known is not None:
+        return known
+    if len(_GEOMETRIES) > 256:
+        _GEOMETRIES.clear()
+    xv = xv.copy()
+    xv.setflags(write=False)  # shared by every caller from now on
+    geo = _fresh_geometry(arm, xv)
+    _GEOMETRIES[key] = geo
+    return geo
+
+
+def _fresh_geometry(arm: Arm, xv: FloatArray) -> _Geometry:
     l1, l2, l3 = (float(v) for v in arm.lengths)
     d = float(math.hypot(xv[0], xv[1]))
     margin = MARGIN * (l1 + l2 + l3)

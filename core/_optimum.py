@@ -53,7 +53,7 @@ from ._continuation import Continuation, continue_class
 from ._errors import RedundancyError, require
 from ._fiber import start_on_fiber
 from ._homotopy import homotopy_class
-from ._periodic import GOAL, PeriodicSolve, floquet_multipliers, monodromy, solve_periodic
+from ._periodic import GOAL, PeriodicSolve, multipliers_of, return_map, solve_periodic
 from ._problem import Problem
 from ._search import search
 from ._shoot import Shot, trajectory
@@ -128,6 +128,8 @@ class FiberMinimum:
     """The zero of θ̇(t₁) − θ̇(t₀) (with θ(t₁) = θ(t₀)) from the direct periodic solve: s* itself."""
     curvature: float
     """d²r/ds² at s*: central difference of the boundary term dr/ds at s* ± CURVATURE_STEP."""
+    return_map: FloatArray = dataclasses.field(default_factory=lambda: np.full((2, 2), np.nan))
+    """∂(s₁, μ₁)/∂(s, μ) of the one-period map at s* (:func:`core._periodic.return_map`), shape (2, 2)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -154,13 +156,17 @@ class PeriodicOptimum:
     """Wall time."""
     notes: tuple[str, ...] = ()
     """Seeds of the scan that gave no minimum of the class, and why (e.g. a maximum of r)."""
-    monodromy: FloatArray = dataclasses.field(default_factory=lambda: np.eye(6))
-    """One-period monodromy ∂(θ, θ̇)(t₁)/∂(θ, θ̇)(t₀) at the optimum (finite differences), shape (6, 6)."""
 
     @property
     def multipliers(self) -> NDArray[np.complex128]:
-        """Floquet multipliers of the optimum (eigenvalues of the monodromy), largest modulus first, shape (6,)."""
-        return floquet_multipliers(self.monodromy)
+        """Floquet multipliers of the optimum, largest modulus first, shape (6,).
+
+        The eigenvalues of the one-period return map on the constraint (``optimum.return_map``,
+        from the direct solve's Jacobian) and four exact ones (:func:`core._periodic.return_map`);
+        they agree with the eigenvalues of the finite-difference monodromy
+        (:func:`core._periodic.monodromy`) to its accuracy (tests/test_optimum.py).
+        """
+        return multipliers_of(self.optimum.return_map)
 
     @property
     def closure_floor(self) -> float:
@@ -314,7 +320,9 @@ def _refine(problem: Problem, klass: int, seed: tuple[float, float]) -> FiberMin
         return f"the stationary point at s = {star.s:.6g} is not a minimum (d²r/ds² = {curvature:.3g})"
     second = ahead.r - 2 * star.r + behind.r
     vertex = solved.s + h * (behind.r - ahead.r) / (2 * second) if second > 0 else solved.s
-    return FiberMinimum(point=star, s_brent=wrap_s(vertex), s_from_mismatch=star.s, curvature=float(curvature))
+    return FiberMinimum(
+        point=star, s_brent=wrap_s(vertex), s_from_mismatch=star.s, curvature=float(curvature), return_map=return_map(solved)
+    )
 
 
 def _closure(point: FiberPoint) -> tuple[FloatArray, FloatArray]:
@@ -349,7 +357,7 @@ def _periodic_over_periods(problem: Problem, best: FiberMinimum) -> tuple[FiberM
         new_closure, new_velocity = _closure(point)
         if not max(new_closure[-1], new_velocity[-1]) < worst:
             break
-        best = dataclasses.replace(best, point=point, s_from_mismatch=point.s)
+        best = dataclasses.replace(best, point=point, s_from_mismatch=point.s, return_map=return_map(solved))
         closure, velocity = new_closure, new_velocity
     return best, closure, velocity
 
@@ -426,5 +434,4 @@ def optimize_start(
         velocity_closure_errors=velocity_closure,
         elapsed_s=time.perf_counter() - tic,
         notes=tuple(notes),
-        monodromy=monodromy(star, best.point.mu_f),
     )

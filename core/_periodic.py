@@ -133,13 +133,18 @@ def _measures(problem: Problem, F: FloatArray) -> tuple[float, float]:
 
 
 def _newton(fmap: _Map, s: float, mu: float, goal: float) -> tuple[float, float, int, FloatArray, str | None]:
-    """Gauss–Newton at fmap's tolerance: (s, μ, iterations, Jacobian, failure or None)."""
+    """Gauss–Newton at fmap's tolerance: (s, μ, iterations, Jacobian, failure or None).
+
+    The full step's Jacobian batch is shot at once (its centre lane is F there): when the
+    step decreases ‖F‖, as it does near a solution, it is the next iteration's Jacobian,
+    so an iteration costs three compiled calls; only a rejected step backtracks on F alone.
+    """
     D = np.full((6, 2), np.nan)
+    try:
+        here, F, D, centre = fmap.jacobian(s, mu)
+    except RedundancyError as exc:
+        return s, mu, 1, D, f"no valid start at s = {s:.9g}: {exc}"
     for k in range(1, MAX_ITERATIONS + 1):
-        try:
-            here, F, D, centre = fmap.jacobian(s, mu)
-        except RedundancyError as exc:
-            return s, mu, k, D, f"no valid start at s = {s:.9g}: {exc}"
         if not np.all(np.isfinite(F)) or not np.all(np.isfinite(D)):
             return s, mu, k, D, f"a shot near (s, μ) = ({s:.9g}, {mu:.9g}) failed"
         E, v = _measures(here, F)
@@ -148,7 +153,17 @@ def _newton(fmap: _Map, s: float, mu: float, goal: float) -> tuple[float, float,
             return s, mu, k, D, None
         step, *_ = np.linalg.lstsq(D, -F, rcond=None)
         norm0 = float(np.linalg.norm(F))
-        factor = 1.0
+        s_try, mu_try = s + float(step[0]), mu + float(step[1])
+        try:
+            full = fmap.jacobian(s_try, mu_try)
+            ok = bool(np.all(np.isfinite(full[1]))) and float(np.linalg.norm(full[1])) < norm0
+        except RedundancyError:
+            ok = False
+        if ok:
+            s, mu = s_try, mu_try
+            here, F, D, centre = full
+            continue
+        factor = 0.5
         while True:
             s_try, mu_try = s + factor * float(step[0]), mu + factor * float(step[1])
             try:
@@ -164,6 +179,10 @@ def _newton(fmap: _Map, s: float, mu: float, goal: float) -> tuple[float, float,
                     return s, mu, k, D, None  # no further decrease: at the noise floor
                 return s, mu, k, D, f"no Gauss–Newton step decreases ‖F‖ at E = {E:.3g}, mismatch = {v:.3g}"
         s, mu = s_try, mu_try
+        try:
+            here, F, D, centre = fmap.jacobian(s, mu)
+        except RedundancyError as exc:
+            return s, mu, k, D, f"no valid start at s = {s:.9g}: {exc}"
     return s, mu, MAX_ITERATIONS, D, f"no convergence in {MAX_ITERATIONS} iterations"
 
 
@@ -187,10 +206,12 @@ def solve_periodic(problem: Problem, s: float, mu: float, *, goal: float = GOAL)
     iterations = 0
     failure: str | None = None
     D = np.full((6, 2), np.nan)
+    est = None
     for attempt in range(MAX_TIGHTENINGS + 1):
         s, mu, used, D, failure = _newton(fmap, float(s), float(mu), goal)
         iterations += used
         if failure is not None:
+            est = None
             break
         here = fmap.at(s)
         shots = shoot_many(here, np.array([[mu]]))
@@ -203,10 +224,13 @@ def solve_periodic(problem: Problem, s: float, mu: float, *, goal: float = GOAL)
         if not tau < fmap.base.integrator_tol:
             break
         fmap.base = fmap.base.with_integrator_tol(tau)
+        est = None  # the next Newton runs at the tighter τ
     here = fmap.at(s)
     shot = shoot(here, mu)
-    est = error_estimate(here, np.array([[mu]]))
-    fmap.shots += 3
+    fmap.shots += 1
+    if est is None:  # failed, or tightened after the last estimate
+        est = error_estimate(here, np.array([[mu]]))
+        fmap.shots += 2
     E_err, v_err, r_err = float(est.theta1[0]), float(est.theta_dot1[0]), float(est.r[0])
     converged = failure is None and shot.ok
     if converged:
@@ -229,6 +253,42 @@ def solve_periodic(problem: Problem, s: float, mu: float, *, goal: float = GOAL)
         jacobian=D,
         message=message,
     )
+
+
+def return_map(solved: PeriodicSolve) -> FloatArray:
+    """∂(s₁, μ₁)/∂(s, μ) of the one-period map on the task's constraint, from the solve's own Jacobian, shape (2, 2).
+
+    A state (θ, θ̇) with f(θ) = x(t₀) and J(θ)θ̇ = ẋ(t₀) is (θ₀(s), θ̇₀(s, μ)) =: X(s, μ), and the
+    flow keeps f(θ) − x(t) and J θ̇ − ẋ constant, so one period maps X(s, μ) to X(P(s, μ)). Then
+    F = X∘P − X, and at a periodic solution ∂F/∂(s, μ) = T (DP − I) with T = ∂X/∂(s, μ) (6×2,
+    here by central differences of the analytic fiber parameterisation and eq. 17):
+    DP = I + T⁺ ∂F/∂(s, μ), with no further shot. Its eigenvalues are the two non-trivial Floquet
+    multipliers; the other four are exactly 1 (perturbations off the constraint only drift:
+    f(θ) − x(t) and J θ̇ − ẋ are invariants of eq. 10/11). :func:`monodromy` is the independent
+    finite-difference check (twelve trajectories).
+    """
+    base = solved.problem
+    s, mu = solved.s, float(solved.mu_f[0])
+
+    def state(at_s: float, at_mu: float) -> FloatArray:
+        here = base.with_start(start_on_fiber(base.arm, base.task, at_s))
+        return np.concatenate([here.theta0, here.theta_dot0(at_mu)])
+
+    h_mu = H_MU * (1.0 + abs(mu))
+    T = np.stack(
+        [
+            (state(s + H_S, mu) - state(s - H_S, mu)) / (2 * H_S),
+            (state(s, mu + h_mu) - state(s, mu - h_mu)) / (2 * h_mu),
+        ],
+        axis=1,
+    )
+    return np.eye(2) + np.linalg.lstsq(T, solved.jacobian, rcond=None)[0]
+
+
+def multipliers_of(reduced: FloatArray, n: int = 3) -> NDArray[np.complex128]:
+    """All 2n Floquet multipliers from :func:`return_map`: its two eigenvalues and 2n − 2 ones, largest modulus first."""
+    values = np.concatenate([np.linalg.eigvals(reduced).astype(complex), np.ones(2 * n - 2, dtype=complex)])
+    return values[np.argsort(-np.abs(values), kind="stable")]
 
 
 def monodromy(problem: Problem, mu: ArrayLike, *, h: float = 1e-6) -> FloatArray:
