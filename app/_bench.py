@@ -83,9 +83,11 @@ def _collocation_module() -> ModuleType | None:
     if spec is None or spec.loader is None:
         return None
     module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # its dataclasses look their module up there
     try:
         spec.loader.exec_module(module)
     except Exception:  # an optional, test-only dependency: report it missing
+        sys.modules.pop(spec.name, None)
         return None
     return module
 

@@ -57,6 +57,11 @@ MAX_NEWTON = 12
 """Newton iterations of one corrector."""
 MAX_HALVINGS = 10
 """The continuation gives up when a step of (nominal step)/2^MAX_HALVINGS fails."""
+BRACKET_LANES = 24
+"""μ values of a corrector's first batch: Chebyshev points across the predictor's uncertainty (one compiled call;
+lanes are nearly free next to calls)."""
+BRACKET_WIDTH = 2.0
+"""Half-width of that batch, in units of the predictor's error estimate (the change from the next lower order)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -224,8 +229,37 @@ class _Corrector:
         s1 = fiber_coordinates(self.problem.arm, self.problem.task.start_point, shots.theta1)
         return wrap_angle(s1 - self.s), shots.E, shots.steps
 
-    def solve(self, mu: float, tol: float) -> tuple[float, float, float, int, str | None]:
-        """(μ, E, dδ/dμ, iterations, failure reason)."""
+    def bracket(self, mu: float, spread: float) -> float:
+        """The zero of δ nearest ``mu`` from one batch of :data:`BRACKET_LANES` μ over [mu − spread, mu + spread].
+
+        δ is interpolated by a Chebyshev polynomial through the batch (δ is analytic in μ, so
+        its error falls geometrically with the degree) and its real zero in the interval
+        nearest ``mu`` is returned; ``mu`` itself where the batch has no sign change or a shot failed.
+        """
+        nodes = mu + spread * np.cos(np.pi * (np.arange(BRACKET_LANES) + 0.5) / BRACKET_LANES)[::-1]
+        delta, _, _ = self.offsets(nodes)
+        if not np.all(np.isfinite(delta)):
+            return mu
+        delta = np.unwrap(delta)
+        if np.all(delta > 0.0) or np.all(delta < 0.0):
+            return mu
+        fit = np.polynomial.Chebyshev.fit(nodes, delta, BRACKET_LANES - 1, domain=[mu - spread, mu + spread])
+        roots = fit.roots()
+        real = roots[np.abs(roots.imag) < 1e-9 * (1.0 + spread)].real
+        inside = real[np.abs(real - mu) <= spread]
+        if inside.size == 0:
+            return float(nodes[int(np.argmin(np.abs(delta)))])
+        return float(inside[int(np.argmin(np.abs(inside - mu)))])
+
+    def solve(self, mu: float, tol: float, spread: float = 0.0) -> tuple[float, float, float, int, str | None]:
+        """(μ, E, dδ/dμ, iterations (batches shot), failure reason); ``spread`` > 0 starts from :meth:`bracket`."""
+        if spread > 0.0:
+            mu, closure, slope, k, why = self.newton(self.bracket(mu, spread), tol)
+            return mu, closure, slope, k + 1, why
+        return self.newton(mu, tol)
+
+    def newton(self, mu: float, tol: float) -> tuple[float, float, float, int, str | None]:
+        """Newton's method on δ from ``mu``: (μ, E, dδ/dμ, iterations, failure reason)."""
         slope = math.nan
         goal = tol
         for k in range(1, MAX_NEWTON + 1):
@@ -433,6 +467,7 @@ def _follow(
             h = math.copysign(min(abs(h), abs(remaining)), remaining)
             s_new = here.s + h
             guess = here.mu_f
+            spread = 0.0
             if len(points) >= 3:  # quadratic predictor through the last three points (Lagrange)
                 (s0, m0), (s1, m1), (s2, m2) = ((q.s, q.mu_f) for q in points[-3:])
                 guess = (
@@ -440,12 +475,14 @@ def _follow(
                     + m1 * (s_new - s0) * (s_new - s2) / ((s1 - s0) * (s1 - s2))
                     + m2 * (s_new - s0) * (s_new - s1) / ((s2 - s0) * (s2 - s1))
                 )
+                secant = m2 + (m2 - m1) / (s2 - s1) * (s_new - s2)
+                spread = BRACKET_WIDTH * abs(guess - secant) + 1e-6 * (1.0 + abs(guess))
             elif prev is not None:  # secant predictor through the last two points
                 guess += (here.mu_f - prev.mu_f) / (here.s - prev.s) * h
             try:
                 at = problem.with_start(start_on_fiber(problem.arm, problem.task, s_new))
                 corrector = _Corrector(at, float(wrap_angle(s_new)))
-                mu_new, closure, slope, iters, why = corrector.solve(guess, tol)
+                mu_new, closure, slope, iters, why = corrector.solve(guess, tol, spread)
                 shots += corrector.shots
                 if why is None:
                     point, used = _point(at, s_new, mu_new, closure, slope, iters, corrector.goal, corrector.last, samples)

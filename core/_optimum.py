@@ -49,7 +49,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._catalog import Catalog
-from ._continuation import Continuation, continue_class
+from ._continuation import CLASS_SAMPLES, Continuation, continue_class
 from ._errors import RedundancyError, require
 from ._fiber import start_on_fiber
 from ._homotopy import homotopy_class
@@ -66,7 +66,12 @@ TWO_PI = 2.0 * math.pi
 SEARCH_TOL = REQUESTED_E
 """E = Σ|eᵢ| each Newton search must reach (Newton's last step usually lands near 1e-12)."""
 SCAN_STEPS = 32
-"""Continuation steps once around the fiber (Δs = 2π/32 ≈ 0.2): only seeds the direct solve."""
+"""Continuation steps once around the fiber (Δs = 2π/32 ≈ 0.2; a failed step is halved): the scan only seeds the
+direct solve, which finds each minimum from a sign change of dr/ds or a discrete minimum of r between grid points.
+tests/test_optimum.py checks that a scan twice as dense finds no other minimum, on every class of Task 1 (both
+starts and costs) and R = 1.5/C = 5.5. Coarser scans were tried: at 16 steps the seeds of several kinetic-energy
+classes of Task 1 are too far off for the direct solve (it does not converge, or lands on another class), and at 12
+class +1 from the C/D start (kinetic energy) loses its minimum."""
 CURVATURE_STEP = 1e-3
 """Offset in s of the two fixed-start solves that give d²r/ds² and the parabola vertex."""
 DUPLICATE_S = 1e-6
@@ -128,8 +133,6 @@ class FiberMinimum:
     """The zero of θ̇(t₁) − θ̇(t₀) (with θ(t₁) = θ(t₀)) from the direct periodic solve: s* itself."""
     curvature: float
     """d²r/ds² at s*: central difference of the boundary term dr/ds at s* ± CURVATURE_STEP."""
-    return_map: FloatArray = dataclasses.field(default_factory=lambda: np.full((2, 2), np.nan))
-    """∂(s₁, μ₁)/∂(s, μ) of the one-period map at s* (:func:`core._periodic.return_map`), shape (2, 2)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -156,17 +159,20 @@ class PeriodicOptimum:
     """Wall time."""
     notes: tuple[str, ...] = ()
     """Seeds of the scan that gave no minimum of the class, and why (e.g. a maximum of r)."""
+    return_map: FloatArray = dataclasses.field(default_factory=lambda: np.eye(2))
+    """∂(s₁, μ₁)/∂(s, μ) of the one-period map at the optimum (:func:`core._periodic.return_map`, from a fresh
+    central-difference Jacobian there), shape (2, 2)."""
 
     @property
     def multipliers(self) -> NDArray[np.complex128]:
         """Floquet multipliers of the optimum, largest modulus first, shape (6,).
 
-        The eigenvalues of the one-period return map on the constraint (``optimum.return_map``,
-        from the direct solve's Jacobian) and four exact ones (:func:`core._periodic.return_map`);
+        The eigenvalues of the one-period return map on the constraint (``return_map``,
+        from the direct solve's shooting map) and four exact ones (:func:`core._periodic.return_map`);
         they agree with the eigenvalues of the finite-difference monodromy
         (:func:`core._periodic.monodromy`) to its accuracy (tests/test_optimum.py).
         """
-        return multipliers_of(self.optimum.return_map)
+        return multipliers_of(self.return_map)
 
     @property
     def closure_floor(self) -> float:
@@ -305,7 +311,7 @@ def _refine(problem: Problem, klass: int, seed: tuple[float, float]) -> FiberMin
     solved = solve_periodic(problem, seed[0], seed[1], goal=GOAL)
     if not solved.converged:
         return f"the periodic solve from s = {wrap_s(seed[0]):.6g} did not converge: {solved.message}"
-    hc = homotopy_class(solved.problem, solved.mu_f)
+    hc = homotopy_class(solved.problem, solved.mu_f, samples=CLASS_SAMPLES)
     if hc.value != klass:
         return f"the periodic solve from s = {wrap_s(seed[0]):.6g} landed on class {hc.value}, not {klass} ({hc.reason})"
     evaluator = _Evaluator(solved.problem)
@@ -320,9 +326,7 @@ def _refine(problem: Problem, klass: int, seed: tuple[float, float]) -> FiberMin
         return f"the stationary point at s = {star.s:.6g} is not a minimum (d²r/ds² = {curvature:.3g})"
     second = ahead.r - 2 * star.r + behind.r
     vertex = solved.s + h * (behind.r - ahead.r) / (2 * second) if second > 0 else solved.s
-    return FiberMinimum(
-        point=star, s_brent=wrap_s(vertex), s_from_mismatch=star.s, curvature=float(curvature), return_map=return_map(solved)
-    )
+    return FiberMinimum(point=star, s_brent=wrap_s(vertex), s_from_mismatch=star.s, curvature=float(curvature))
 
 
 def _closure(point: FiberPoint) -> tuple[FloatArray, FloatArray]:
@@ -357,7 +361,7 @@ def _periodic_over_periods(problem: Problem, best: FiberMinimum) -> tuple[FiberM
         new_closure, new_velocity = _closure(point)
         if not max(new_closure[-1], new_velocity[-1]) < worst:
             break
-        best = dataclasses.replace(best, point=point, s_from_mismatch=point.s, return_map=return_map(solved))
+        best = dataclasses.replace(best, point=point, s_from_mismatch=point.s)
         closure, velocity = new_closure, new_velocity
     return best, closure, velocity
 
@@ -420,7 +424,7 @@ def optimize_start(
     best, closure, velocity_closure = _periodic_over_periods(problem, best)
     minima = [best if m is chosen else m for m in minima]
     star = best.point.problem if best.point.problem is not None else problem.with_start(best.point.theta0)
-    klass_star = homotopy_class(star, best.point.mu_f)
+    klass_star = homotopy_class(star, best.point.mu_f, samples=CLASS_SAMPLES)
     if progress is not None:
         progress(1.0)
     return PeriodicOptimum(
@@ -434,4 +438,5 @@ def optimize_start(
         velocity_closure_errors=velocity_closure,
         elapsed_s=time.perf_counter() - tic,
         notes=tuple(notes),
+        return_map=return_map(star, best.point.s, float(best.point.mu_f[0])),
     )

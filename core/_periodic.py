@@ -133,7 +133,7 @@ def _measures(problem: Problem, F: FloatArray) -> tuple[float, float]:
 
 
 def _newton(fmap: _Map, s: float, mu: float, goal: float) -> tuple[float, float, int, FloatArray, str | None]:
-    """Gauss–Newton at fmap's tolerance: (s, μ, iterations, Jacobian, failure or None).
+    """Gauss–Newton at fmap's tolerance: (s, μ, iterations, Jacobian at the last iterate, failure or None).
 
     The full step's Jacobian batch is shot at once (its centre lane is F there): when the
     step decreases ‖F‖, as it does near a solution, it is the next iteration's Jacobian,
@@ -255,8 +255,11 @@ def solve_periodic(problem: Problem, s: float, mu: float, *, goal: float = GOAL)
     )
 
 
-def return_map(solved: PeriodicSolve) -> FloatArray:
-    """∂(s₁, μ₁)/∂(s, μ) of the one-period map on the task's constraint, from the solve's own Jacobian, shape (2, 2).
+def return_map(problem: Problem, s: float, mu: float, jacobian: FloatArray | None = None) -> FloatArray:
+    """∂(s₁, μ₁)/∂(s, μ) of the one-period map on the task's constraint at a periodic solution, shape (2, 2).
+
+    ``jacobian``: ∂F/∂(s, μ) there (e.g. :attr:`PeriodicSolve.jacobian`); None takes it by central
+    differences of batched shots at ``problem``'s integrator tolerance (three compiled calls).
 
     A state (θ, θ̇) with f(θ) = x(t₀) and J(θ)θ̇ = ẋ(t₀) is (θ₀(s), θ̇₀(s, μ)) =: X(s, μ), and the
     flow keeps f(θ) − x(t) and J θ̇ − ẋ constant, so one period maps X(s, μ) to X(P(s, μ)). Then
@@ -267,8 +270,9 @@ def return_map(solved: PeriodicSolve) -> FloatArray:
     f(θ) − x(t) and J θ̇ − ẋ are invariants of eq. 10/11). :func:`monodromy` is the independent
     finite-difference check (twelve trajectories).
     """
-    base = solved.problem
-    s, mu = solved.s, float(solved.mu_f[0])
+    base = problem
+    if jacobian is None:
+        _, _, jacobian, _ = _Map(problem).jacobian(s, mu)
 
     def state(at_s: float, at_mu: float) -> FloatArray:
         here = base.with_start(start_on_fiber(base.arm, base.task, at_s))
@@ -282,7 +286,7 @@ def return_map(solved: PeriodicSolve) -> FloatArray:
         ],
         axis=1,
     )
-    return np.eye(2) + np.linalg.lstsq(T, solved.jacobian, rcond=None)[0]
+    return np.eye(2) + np.linalg.lstsq(T, jacobian, rcond=None)[0]
 
 
 def multipliers_of(reduced: FloatArray, n: int = 3) -> NDArray[np.complex128]:

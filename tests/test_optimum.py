@@ -139,6 +139,47 @@ def test_a_missing_class_is_reported(problem_ab: Problem) -> None:
         optimize_start(problem_ab, 9)
 
 
+@pytest.mark.parametrize(
+    ("radius", "center", "theta1", "cost", "classes"),
+    [
+        (1.0, 6.0, math.pi / 4, "velocity", range(-2, 3)),
+        (1.0, 6.0, math.pi / 4, "kinetic", range(-2, 4)),
+        (1.0, 6.0, -0.15 * math.pi, "velocity", range(-1, 2)),
+        (1.0, 6.0, -0.15 * math.pi, "kinetic", range(-2, 3)),
+        (1.5, 5.5, math.pi / 4, "velocity", range(-2, 3)),
+    ],
+)
+def test_a_dense_scan_finds_no_other_minimum(radius: float, center: float, theta1: float, cost: str, classes: range) -> None:
+    # the default scan (SCAN_STEPS) only seeds the direct solves: a scan twice as dense must find the same minima
+    from redundancy_lab.core import Arm, CircleTask, catalog, start_configuration
+    from redundancy_lab.core._optimum import SCAN_STEPS
+
+    arm = Arm.create((3.0, 2.5, 2.0))
+    task = CircleTask.create(radius, center)
+    problem = Problem.create(arm, task, start_configuration(arm, task, theta1), cost=cost)
+    listing = catalog(problem)
+    for klass in classes:
+        default = optimize_start(problem, klass, listing=listing)
+        dense = optimize_start(problem, klass, steps=2 * SCAN_STEPS, listing=listing)
+        assert len(default.continuation.points) < len(dense.continuation.points)
+        found = sorted(m.point.s % (2 * math.pi) for m in default.minima)
+        expected = sorted(m.point.s % (2 * math.pi) for m in dense.minima)
+        assert len(found) == len(expected), (klass, found, expected)
+        np.testing.assert_allclose(found, expected, atol=1e-8)
+        a, b = default.optimum.point, dense.optimum.point
+        assert abs(a.r - b.r) <= a.r_error + b.r_error  # the same optimum, to its estimated integration error
+
+
+def test_multipliers_agree_with_the_finite_difference_monodromy(optimum) -> None:
+    # the return map on the constraint (from the shooting map's Jacobian) against twelve trajectories
+    from redundancy_lab.core._periodic import floquet_multipliers, monodromy
+
+    star = optimum.optimum.point
+    full = np.abs(floquet_multipliers(monodromy(star.problem, star.mu_f)))
+    np.testing.assert_allclose(np.abs(optimum.multipliers), full, rtol=1e-4, atol=1e-3)
+    assert abs(optimum.multipliers[0]) == pytest.approx(full[0], rel=1e-6)
+
+
 def test_direct_periodic_solve_from_solution_a(problem_ab: Problem, optimum) -> None:
     # Gauss–Newton on (s, μ) from solution A (the given start) lands on the optimum of class 0 directly
     from redundancy_lab.core import fiber_coordinate, solve_periodic

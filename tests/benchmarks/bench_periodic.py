@@ -1,4 +1,4 @@
-"""Speed of the truly periodic optimum of every class of Task 1 (issue 7, item 3).
+"""Speed of the truly periodic optimum of every class of Task 1 (issue 7, items 3 and 6).
 
 For each class K of the catalog at the A/B start (l = (3, 2.5, 2), R = 1, C = 6,
 θ₁ = π/4, elbow up), warm (kernel compiled, one catalog shared by all classes):
@@ -9,7 +9,10 @@ For each class K of the catalog at the A/B start (l = (3, 2.5, 2), R = 1, C = 6,
 * ``direct``: the direct periodic solve (:func:`core._periodic.solve_periodic`) alone,
   from the class's solution at the given start (catalog μ_f, given s).
 
-Both wall and CPU time (``time.process_time``) are printed: the machine may be shared.
+Both wall and CPU time (``time.process_time``) are printed: the machine may be shared, so the
+CPU time is the one to compare with issue 7's goal (all classes together ≤ 0.1 s, warm). The
+shared catalog is timed too and reported beside the table, not in it. ``redundancy-lab bench``
+reports the same table against the collocation.
 
     python tests/benchmarks/bench_periodic.py [--cost velocity|kinetic] [--repeats 3]
 """
@@ -44,7 +47,7 @@ def main() -> None:
     task = CircleTask.create(1.0, 6.0)
     problem = Problem.create(arm, task, start_configuration(arm, task, math.pi / 4), cost=args.cost)
     s0 = fiber_coordinate(arm, task, problem.theta0)
-    listing = catalog(problem)
+    _, c_catalog, listing = timed(lambda: catalog(problem), args.repeats)
     classes = sorted({sol.homotopy_class for sol in listing.solutions if sol.homotopy_class is not None})
     for k in classes:  # warm-up
         optimize_start(problem, k, listing=listing)
@@ -64,7 +67,10 @@ def main() -> None:
             f"{k:>3}  {w_all:8.3f}/{c_all:8.3f}  {w_scan:8.3f}/{c_scan:8.3f}  {w_dir:8.3f}/{c_dir:8.3f}  "
             f"{result.optimum.point.r:16.10f}"
         )
-    print(f"all classes: optimize_start {totals[0]:.3f} s wall, {totals[1]:.3f} s CPU (catalog not included)")
+    print(
+        f"all classes: optimize_start {totals[0]:.3f} s wall, {totals[1]:.3f} s CPU (goal ≤ 0.1 s CPU); "
+        f"the shared catalog {c_catalog:.3f} s CPU more"
+    )
 
 
 if __name__ == "__main__":
