@@ -13,6 +13,7 @@ from redundancy_lab.core import (
     METHODS,
     ROOT_TOLERANCE,
     Catalog,
+    CatalogND,
     Continuation,
     Lift,
     LiftEnd,
@@ -40,6 +41,7 @@ from ._exit import EXIT_OK, EXIT_SEARCH_FAILED
 from ._limits import CATALOG_SAMPLES as CATALOG_SAMPLES_LIMIT
 from ._limits import CONTINUATION_POINTS, CONTINUATION_STEPS, CONTINUATION_TURNS, HOMOTOPY_CLASS, ITERATIONS, LIFT_STEPS, MU
 from ._output import Progress, dump_json, key_values, table
+from ._redundancy import report_catalog_nd
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -182,6 +184,8 @@ def run_catalog(args: argparse.Namespace) -> int:
     problem = problem_from_args(args)
     with Progress("catalog", enabled=not args.json) as bar:
         result = catalog(problem, mu_min=args.mu_min, mu_max=args.mu_max, samples=args.samples, tol=args.tol, progress=bar)
+    if isinstance(result, CatalogND):  # n ≥ 4: the box search
+        return report_catalog_nd(problem, result, as_json=args.json)
     status = EXIT_OK if result.solutions else EXIT_SEARCH_FAILED
     if args.json:
         dump_json(catalog_record(problem, result))
