@@ -43,8 +43,8 @@ from numpy.typing import NDArray
 from scipy.optimize import minimize_scalar
 
 from ._catalog_nd import CatalogND, catalog_nd
+from ._common import TWO_PI, wrap_angle
 from ._errors import STATUS_OK, failure_reason, require
-from ._fiber import wrap_angle
 from ._homotopy import (
     CLOSED_TOLERANCE,
     StartFiber,
@@ -61,7 +61,6 @@ from ._shoot import concatenate as concatenate_shots
 from ._tolerance import ESTIMATE_FLOOR, REQUESTED_E, error_estimate, floor_of, model
 
 FloatArray = NDArray[np.float64]
-TWO_PI = 2.0 * math.pi
 
 DEFAULT_SAMPLES = 801
 """μ samples of the initial grid (before the adaptive bisection)."""

@@ -34,8 +34,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._arm import as_finite_vector
+from ._common import TWO_PI, wrap_angle
 from ._errors import RedundancyError, require
-from ._fiber import fiber_coordinate, start_on_fiber, wrap_angle
+from ._fiber import fiber_coordinate, start_on_fiber
 from ._homotopy import HomotopyClass, homotopy_class
 from ._problem import Problem
 from ._search import METHODS, search
@@ -46,7 +47,6 @@ if TYPE_CHECKING:
     from ._catalog import Catalog
 
 FloatArray = NDArray[np.float64]
-TWO_PI = 2.0 * math.pi
 
 CORRECTOR_TOLERANCE = REQUESTED_E
 """E = Σ|θ(t₁) − θ(t₀)| each continuation point is asked to reach; raised to the integrator's noise floor
@@ -57,6 +57,11 @@ MAX_NEWTON = 12
 """Newton iterations of one corrector."""
 MAX_HALVINGS = 10
 """The continuation gives up when a step of (nominal step)/2^MAX_HALVINGS fails."""
+BRACKET_LANES = 24
+"""μ values of a corrector's first batch: Chebyshev points across the predictor's uncertainty (one compiled call;
+lanes are nearly free next to calls)."""
+BRACKET_WIDTH = 2.0
+"""Half-width of that batch, in units of the predictor's error estimate (the change from the next lower order)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -224,8 +229,37 @@ class _Corrector:
         s1 = fiber_coordinates(self.problem.arm, self.problem.task.start_point, shots.theta1)
         return wrap_angle(s1 - self.s), shots.E, shots.steps
 
-    def solve(self, mu: float, tol: float) -> tuple[float, float, float, int, str | None]:
-        """(μ, E, dδ/dμ, iterations, failure reason)."""
+    def bracket(self, mu: float, spread: float) -> float:
+        """The zero of δ nearest ``mu`` from one batch of :data:`BRACKET_LANES` μ over [mu − spread, mu + spread].
+
+        δ is interpolated by a Chebyshev polynomial through the batch (δ is analytic in μ, so
+        its error falls geometrically with the degree) and its real zero in the interval
+        nearest ``mu`` is returned; ``mu`` itself where the batch has no sign change or a shot failed.
+        """
+        nodes = mu + spread * np.cos(np.pi * (np.arange(BRACKET_LANES) + 0.5) / BRACKET_LANES)[::-1]
+        delta, _, _ = self.offsets(nodes)
+        if not np.all(np.isfinite(delta)):
+            return mu
+        delta = np.unwrap(delta)
+        if np.all(delta > 0.0) or np.all(delta < 0.0):
+            return mu
+        fit = np.polynomial.Chebyshev.fit(nodes, delta, BRACKET_LANES - 1, domain=[mu - spread, mu + spread])
+        roots = fit.roots()
+        real = roots[np.abs(roots.imag) < 1e-9 * (1.0 + spread)].real
+        inside = real[np.abs(real - mu) <= spread]
+        if inside.size == 0:
+            return float(nodes[int(np.argmin(np.abs(delta)))])
+        return float(inside[int(np.argmin(np.abs(inside - mu)))])
+
+    def solve(self, mu: float, tol: float, spread: float = 0.0) -> tuple[float, float, float, int, str | None]:
+        """(μ, E, dδ/dμ, iterations (batches shot), failure reason); ``spread`` > 0 starts from :meth:`bracket`."""
+        if spread > 0.0:
+            mu, closure, slope, k, why = self.newton(self.bracket(mu, spread), tol)
+            return mu, closure, slope, k + 1, why
+        return self.newton(mu, tol)
+
+    def newton(self, mu: float, tol: float) -> tuple[float, float, float, int, str | None]:
+        """Newton's method on δ from ``mu``: (μ, E, dδ/dμ, iterations, failure reason)."""
         slope = math.nan
         goal = tol
         for k in range(1, MAX_NEWTON + 1):
@@ -264,13 +298,19 @@ def _point(
     iterations: int,
     accepted_E: float = math.nan,
     shots: Shots | None = None,
-) -> ContinuationPoint:
-    """The point at (s, μ); ``shots`` (row 0 at μ, e.g. the corrector's last batch) saves a shot."""
+    class_samples: int = CLASS_SAMPLES,
+) -> tuple[ContinuationPoint, int]:
+    """The point at (s, μ) and the time samples its class needed.
+
+    ``shots`` (row 0 at μ, e.g. the corrector's last batch) saves a shot; ``class_samples``
+    starts the class's sampler (the previous point's count: neighbours need about as many).
+    """
     one = shots if shots is not None and shots.mu[0, 0] == mu else shoot_many(problem, np.array([[mu]]))
     mismatch = one.theta_dot1[0] - problem.theta_dot0(mu)
     tangent = fiber_tangent(problem, s)
     M = problem.metric(problem.theta0)
-    return ContinuationPoint(
+    klass = homotopy_class(problem, mu, samples=class_samples)
+    point = ContinuationPoint(
         s=s,
         theta0=problem.theta0.copy(),
         mu_f=mu,
@@ -278,13 +318,14 @@ def _point(
         r=float(one.r[0]),
         velocity_mismatch=float(one.velocity_mismatch[0]),
         min_singular_value=float(one.min_singular_value[0]),
-        homotopy_class=homotopy_class(problem, mu, samples=CLASS_SAMPLES).value,
+        homotopy_class=klass.value,
         mismatch_along_fiber=float(mismatch @ tangent) / float(np.linalg.norm(tangent)),
         dr_ds=float(mismatch @ M @ tangent),
         slope=slope,
         newton_iterations=iterations,
         accepted_E=accepted_E,
     )
+    return point, max(klass.samples, CLASS_SAMPLES)
 
 
 def seed_solution(
@@ -407,7 +448,8 @@ def _follow(
     shots = first.shots
     if why is not None:
         raise RedundancyError(f"the seed at s = {s_start:.6g} does not close: {why}")
-    points = [_point(problem, s_start, mu, closure, slope, iters, first.goal, first.last)]
+    seed_point, samples = _point(problem, s_start, mu, closure, slope, iters, first.goal, first.last)
+    points = [seed_point]
     nominal = (s_end - s_start) / steps
     h = nominal
     step_times: list[float] = []
@@ -425,6 +467,7 @@ def _follow(
             h = math.copysign(min(abs(h), abs(remaining)), remaining)
             s_new = here.s + h
             guess = here.mu_f
+            spread = 0.0
             if len(points) >= 3:  # quadratic predictor through the last three points (Lagrange)
                 (s0, m0), (s1, m1), (s2, m2) = ((q.s, q.mu_f) for q in points[-3:])
                 guess = (
@@ -432,15 +475,17 @@ def _follow(
                     + m1 * (s_new - s0) * (s_new - s2) / ((s1 - s0) * (s1 - s2))
                     + m2 * (s_new - s0) * (s_new - s1) / ((s2 - s0) * (s2 - s1))
                 )
+                secant = m2 + (m2 - m1) / (s2 - s1) * (s_new - s2)
+                spread = BRACKET_WIDTH * abs(guess - secant) + 1e-6 * (1.0 + abs(guess))
             elif prev is not None:  # secant predictor through the last two points
                 guess += (here.mu_f - prev.mu_f) / (here.s - prev.s) * h
             try:
                 at = problem.with_start(start_on_fiber(problem.arm, problem.task, s_new))
                 corrector = _Corrector(at, float(wrap_angle(s_new)))
-                mu_new, closure, slope, iters, why = corrector.solve(guess, tol)
+                mu_new, closure, slope, iters, why = corrector.solve(guess, tol, spread)
                 shots += corrector.shots
                 if why is None:
-                    point = _point(at, s_new, mu_new, closure, slope, iters, corrector.goal, corrector.last)
+                    point, used = _point(at, s_new, mu_new, closure, slope, iters, corrector.goal, corrector.last, samples)
                     if klass is None or point.homotopy_class == klass:
                         break
                     why = f"the corrector landed on class {point.homotopy_class} instead of {klass} (μ = {mu_new:.9g})"
@@ -460,6 +505,7 @@ def _follow(
         if failure is not None:
             break
         prev, here = here, point
+        samples = used
         points.append(point)
         step_times.append(time.perf_counter() - step_tic)
         if halvings == 0 and abs(h) < abs(nominal):

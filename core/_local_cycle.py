@@ -60,15 +60,15 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
 from ._arm import as_finite_vector
+from ._common import TWO_PI, wrap_angle
 from ._errors import RedundancyError, require
-from ._fiber import fiber_coordinates, fiber_points, wrap_angle
+from ._fiber import fiber_coordinates, fiber_points
 from ._local import LOCAL_RTOL, _rate, criterion_gradient
 from ._problem import Problem
 from ._reference import joint_positions
 
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
-TWO_PI = 2.0 * math.pi
 
 CYCLE_TOL = 1e-10
 """Newton stops when its step (in s, or ‖δ‖ for n ≥ 4) is below this."""

@@ -49,11 +49,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._catalog import Catalog
-from ._continuation import Continuation, continue_class
+from ._common import TWO_PI, wrap_angle
+from ._continuation import CLASS_SAMPLES, Continuation, continue_class
 from ._errors import RedundancyError, require
 from ._fiber import start_on_fiber
 from ._homotopy import homotopy_class
-from ._periodic import GOAL, PeriodicSolve, floquet_multipliers, monodromy, solve_periodic
+from ._periodic import GOAL, PeriodicSolve, multipliers_of, return_map, solve_periodic
 from ._problem import Problem
 from ._search import search
 from ._shoot import Shot, trajectory
@@ -61,12 +62,16 @@ from ._tolerance import CLOSURE_GOAL as TOLERANCE_CLOSURE_GOAL
 from ._tolerance import REQUESTED_E
 
 FloatArray = NDArray[np.float64]
-TWO_PI = 2.0 * math.pi
 
 SEARCH_TOL = REQUESTED_E
 """E = Σ|eᵢ| each Newton search must reach (Newton's last step usually lands near 1e-12)."""
 SCAN_STEPS = 32
-"""Continuation steps once around the fiber (Δs = 2π/32 ≈ 0.2): only seeds the direct solve."""
+"""Continuation steps once around the fiber (Δs = 2π/32 ≈ 0.2; a failed step is halved): the scan only seeds the
+direct solve, which finds each minimum from a sign change of dr/ds or a discrete minimum of r between grid points.
+tests/test_optimum.py checks that a scan twice as dense finds no other minimum, on every class of Task 1 (both
+starts and costs) and R = 1.5/C = 5.5. Coarser scans were tried: at 16 steps the seeds of several kinetic-energy
+classes of Task 1 are too far off for the direct solve (it does not converge, or lands on another class), and at 12
+class +1 from the C/D start (kinetic energy) loses its minimum."""
 CURVATURE_STEP = 1e-3
 """Offset in s of the two fixed-start solves that give d²r/ds² and the parabola vertex."""
 DUPLICATE_S = 1e-6
@@ -154,13 +159,20 @@ class PeriodicOptimum:
     """Wall time."""
     notes: tuple[str, ...] = ()
     """Seeds of the scan that gave no minimum of the class, and why (e.g. a maximum of r)."""
-    monodromy: FloatArray = dataclasses.field(default_factory=lambda: np.eye(6))
-    """One-period monodromy ∂(θ, θ̇)(t₁)/∂(θ, θ̇)(t₀) at the optimum (finite differences), shape (6, 6)."""
+    return_map: FloatArray = dataclasses.field(default_factory=lambda: np.eye(2))
+    """∂(s₁, μ₁)/∂(s, μ) of the one-period map at the optimum (:func:`core._periodic.return_map`, from a fresh
+    central-difference Jacobian there), shape (2, 2)."""
 
     @property
     def multipliers(self) -> NDArray[np.complex128]:
-        """Floquet multipliers of the optimum (eigenvalues of the monodromy), largest modulus first, shape (6,)."""
-        return floquet_multipliers(self.monodromy)
+        """Floquet multipliers of the optimum, largest modulus first, shape (6,).
+
+        The eigenvalues of the one-period return map on the constraint (``return_map``,
+        from the direct solve's shooting map) and four exact ones (:func:`core._periodic.return_map`);
+        they agree with the eigenvalues of the finite-difference monodromy
+        (:func:`core._periodic.monodromy`) to its accuracy (tests/test_optimum.py).
+        """
+        return multipliers_of(self.return_map)
 
     @property
     def closure_floor(self) -> float:
@@ -252,9 +264,8 @@ def periodic_at(problem: Problem, s: float, mu_guess: ArrayLike) -> FiberPoint |
 
 
 def wrap_s(s: float) -> float:
-    """s into (−π, π]."""
-    w = math.remainder(float(s), TWO_PI)
-    return math.pi if w <= -math.pi else w
+    """A fiber coordinate into (−π, π] (the fiber's convention), by the one angle wrap of [−π, π)."""
+    return -float(wrap_angle(-float(s)))
 
 
 def _seeds(scan: Continuation) -> list[tuple[float, float]]:
@@ -299,7 +310,7 @@ def _refine(problem: Problem, klass: int, seed: tuple[float, float]) -> FiberMin
     solved = solve_periodic(problem, seed[0], seed[1], goal=GOAL)
     if not solved.converged:
         return f"the periodic solve from s = {wrap_s(seed[0]):.6g} did not converge: {solved.message}"
-    hc = homotopy_class(solved.problem, solved.mu_f)
+    hc = homotopy_class(solved.problem, solved.mu_f, samples=CLASS_SAMPLES)
     if hc.value != klass:
         return f"the periodic solve from s = {wrap_s(seed[0]):.6g} landed on class {hc.value}, not {klass} ({hc.reason})"
     evaluator = _Evaluator(solved.problem)
@@ -412,7 +423,7 @@ def optimize_start(
     best, closure, velocity_closure = _periodic_over_periods(problem, best)
     minima = [best if m is chosen else m for m in minima]
     star = best.point.problem if best.point.problem is not None else problem.with_start(best.point.theta0)
-    klass_star = homotopy_class(star, best.point.mu_f)
+    klass_star = homotopy_class(star, best.point.mu_f, samples=CLASS_SAMPLES)
     if progress is not None:
         progress(1.0)
     return PeriodicOptimum(
@@ -426,5 +437,5 @@ def optimize_start(
         velocity_closure_errors=velocity_closure,
         elapsed_s=time.perf_counter() - tic,
         notes=tuple(notes),
-        monodromy=monodromy(star, best.point.mu_f),
+        return_map=return_map(star, best.point.s, float(best.point.mu_f[0])),
     )

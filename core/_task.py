@@ -9,10 +9,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._arm import Arm
+from ._common import TWO_PI
 from ._errors import require
 
 FloatArray = NDArray[np.float64]
-TWO_PI = 2.0 * math.pi
 
 RADIUS_FLOOR = 1e-3
 """Smallest R relative to the arm's reach. θ̇ scales with R/reach and the periodicity

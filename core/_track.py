@@ -63,8 +63,9 @@ from numpy.typing import NDArray
 from scipy.optimize import brentq
 
 from ._arm import Arm
+from ._common import wrap_angle
 from ._errors import RedundancyError, require
-from ._fiber import fiber_coordinate, fiber_coordinates, start_on_fiber, wrap_angle
+from ._fiber import fiber_coordinate, fiber_coordinates, start_on_fiber
 from ._homotopy import HomotopyClass, homotopy_class
 from ._problem import Problem, start_configuration
 from ._search import METHODS, search
