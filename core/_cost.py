@@ -65,7 +65,8 @@ SEGMENT_BLEND = 0.05
 """δ of the smoothed clamp σ (fraction of a link) in the obstacle potential."""
 POTENTIAL_TOLERANCE = 1e-11
 """Default rtol = atol of the compiled DOP853 (a Problem's ``integrator_tol``) when the
-cost has a potential term (core._tolerance.INTEGRATOR_TOL = 2e-10 otherwise). g_θ of the
+cost has the obstacle potential (core._tolerance.INTEGRATOR_TOL = 2e-10 otherwise; the
+smooth manipulability term agrees with the oracle to < 1e-8 at 2e-10). g_θ of the
 obstacle potential turns on and off as links enter and leave a disc's range, which DOP853's error estimate under-reads at 2e-10:
 θ(t₁) was 6e-8 off the solve_ivp oracle at μ = 0.6·M_m on Task 1 with two discs; at
 1e-11 it is within 1e-8 (≈1.35x the steps)."""
@@ -151,8 +152,8 @@ class CostSpec:
         return self.rho != 0.0 and self.potential != "none"
 
     def tolerance(self, default: float) -> float:
-        """rtol = atol for the integrator: :data:`POTENTIAL_TOLERANCE` with a potential term, else ``default``."""
-        return min(default, POTENTIAL_TOLERANCE) if self.has_potential else default
+        """rtol = atol for the integrator: :data:`POTENTIAL_TOLERANCE` with the obstacle potential, else ``default``."""
+        return min(default, POTENTIAL_TOLERANCE) if self.has_potential and self.potential == "obstacles" else default
 
     def kernel_parameters(self) -> tuple[int, FloatArray, float, int, FloatArray, float]:
         """(metric code, [W, W⁻¹] (2, n, n), ρ, potential code, discs (k, 3), s) for core._kernel."""

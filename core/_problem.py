@@ -129,7 +129,7 @@ class Problem:
             Z=arm.null_basis(theta0_arr),
             theta_dot_particular=pinv @ task.velocity(task.t0),
             manipulability=arm.manipulability(theta0_arr),
-            integrator_tol=spec.tolerance(INTEGRATOR_TOL),  # tighter with a potential term
+            integrator_tol=spec.tolerance(INTEGRATOR_TOL),  # tighter with obstacle discs
         )
 
     @property

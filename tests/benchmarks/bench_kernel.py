@@ -128,7 +128,7 @@ def main(argv=None) -> int:
     for name in names:
         spec = spec_of(name)
         kinetic = spec.kind == "kinetic"
-        tol = spec.tolerance(args.tol)  # tighter with a potential term (core._cost.POTENTIAL_TOLERANCE)
+        tol = spec.tolerance(args.tol)  # tighter with obstacle discs (core._cost.POTENTIAL_TOLERANCE)
         t0 = time.perf_counter()
         shoot(p, mus[:4], spec, tol)  # compile or load from the cache
         warm = time.perf_counter() - t0
