@@ -856,3 +856,66 @@ def grid_axis(text: str) -> list[float]:
     if not all(math.isfinite(v) for v in values):
         raise RedundancyError(f"the grid {text!r} has non-finite values")
     return values
+
+
+# ----------------------------------------------------------------------------- folds
+
+FOLDS_FILE = "folds.json"
+"""The folds located so far, by neighbour pair and class (a rerun skips pairs already done)."""
+
+
+def _pair_key(a: tuple[float, float], b: tuple[float, float], klass: int) -> str:
+    return f"{a[0]!r},{a[1]!r}|{b[0]!r},{b[1]!r}|{klass}"
+
+
+def neighbour_pairs(data: AtlasData) -> list[tuple[int, int, str, int]]:
+    """(point with more class-K solutions, its neighbour, the parameter between them, K) for every pair of
+    grid neighbours (next R at the same C, next C at the same R), both reachable, whose class-K counts differ."""
+    radii, centers = sorted(set(data.radius.tolist())), sorted(set(data.center.tolist()))
+    index = data.index()
+    counts = {k: data.counts(k) for k in data.classes()}
+    out = []
+    for i, (r, c) in enumerate(zip(data.radius.tolist(), data.center.tolist(), strict=True)):
+        for param, key in (
+            ("radius", (radii[radii.index(r) + 1], c) if radii.index(r) + 1 < len(radii) else None),
+            ("center", (r, centers[centers.index(c) + 1]) if centers.index(c) + 1 < len(centers) else None),
+        ):
+            j = index.get(point_key(*key)) if key is not None else None
+            if j is None or data.status[i] != "reachable" or data.status[j] != "reachable":
+                continue
+            for k, n in counts.items():
+                if n[i] != n[j]:
+                    out.append((i, j, param, k) if n[i] > n[j] else (j, i, param, k))
+    return out
+
+
+def locate_folds(path: str | Path, data: AtlasData) -> list[dict[str, Any]]:
+    """Folds between grid neighbours whose class counts differ (:func:`core.folds_between`), cached in
+    ``folds.json`` so that a rerun tracks only pairs it has not done; one record per fold, sorted."""
+    from redundancy_lab.core import Arm, CircleTask, Problem, folds_between
+
+    path = Path(path)
+    cache_file = path / FOLDS_FILE
+    try:
+        cache: dict[str, Any] = json.loads(cache_file.read_text()) if cache_file.exists() else {}
+    except (OSError, ValueError) as exc:
+        raise _damaged(cache_file, f"unreadable ({exc})") from None
+    arm = Arm.create(data.spec.links, data.spec.masses)
+    changed = False
+    for src, dst, param, klass in neighbour_pairs(data):
+        a, b = point_key(data.radius[src], data.center[src]), point_key(data.radius[dst], data.center[dst])
+        key = _pair_key(a, b, klass)
+        if key in cache:
+            continue
+        rows = data._rows[0][src]
+        mus = data.solution_mu_f[rows][data.solution_class[rows] == klass]
+        if not np.all(np.isfinite(data.theta0[src])):
+            continue
+        problem = Problem.create(arm, CircleTask.create(*a), data.theta0[src], cost=data.spec.cost)
+        found = folds_between(problem, param, b[0] if param == "radius" else b[1], klass, mus)
+        cache[key] = {"folds": [dataclasses.asdict(f) for f in found.folds], "reached": found.reached, "notes": list(found.notes)}
+        changed = True
+    if changed:
+        _atomic_write_bytes(cache_file, json.dumps(cache, indent=1).encode())
+    folds = [f for entry in cache.values() for f in entry["folds"]]
+    return sorted(folds, key=lambda f: (f["homotopy_class"], f["radius"], f["center"]))

@@ -3,9 +3,10 @@
 dask and pyarrow are the optional ``atlas`` extra; nothing here imports them at module
 level, so the rest of the CLI works without them.
 
-Folds (issue 13, item 4: where a class's count changes between neighbouring grid points,
-located to 1e-6 by the core's ``track``) are not computed yet: they will come as a
-``folds`` key of the summary once ``track`` exists; there is no such key until then.
+Folds: once the grid is complete, every pair of grid neighbours whose class-K counts
+differ has its class-K branches followed from one point to the other by the core's
+``track``, which locates a fold to 1e-6 in the parameter (``folds`` in ``--json``: each
+``homotopy_class``, ``param``, ``value``, ``radius``, ``center``, ``mu``).
 """
 
 from __future__ import annotations
@@ -75,6 +76,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="N",
         help=f"continuation steps of each class optimum's scan (default {SCAN_STEPS})",
     )
+    p.add_argument(
+        "--folds",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="once the grid is complete, locate the folds between neighbours whose class counts differ "
+        "with `track` (default on; --no-folds skips it)",
+    )
     p.set_defaults(handler=run_atlas)
 
 
@@ -132,7 +140,7 @@ def _pending(key: tuple[float, float]) -> dict[str, Any]:
 
 def run_atlas(args: argparse.Namespace) -> int:
     """``redundancy-lab atlas``."""
-    from ._atlas import DEFAULT_CHUNK, AtlasSpec, compute_atlas, grid_axis, load_atlas, point_key, require_extra
+    from ._atlas import DEFAULT_CHUNK, AtlasSpec, compute_atlas, grid_axis, load_atlas, locate_folds, point_key, require_extra
 
     require_extra()
     arm = Arm.create(args.links, args.masses)
@@ -163,6 +171,8 @@ def run_atlas(args: argparse.Namespace) -> int:
     data = load_atlas(args.dataset)
     keys = list(dict.fromkeys(point_key(r, c) for r in radii for c in centers))
     summary = _summary(run, data, keys)
+    if args.folds and not run.remaining:
+        summary["folds"] = locate_folds(args.dataset, data)
     if args.json:
         dump_json(summary)
         return 0
@@ -196,4 +206,14 @@ def run_atlas(args: argparse.Namespace) -> int:
             f"efficiency {100 * run.efficiency:.0f} %)"
         )
     print(line + (f"; {run.remaining} points remain (run again to resume)" if run.remaining else ""))
+    if "folds" in summary:
+        folds = summary["folds"]
+        print(f"{len(folds)} folds between grid neighbours whose class counts differ (located by track):")
+        if folds:
+            print(
+                table(
+                    ["class", "along", "at", "R", "C", "μ"],
+                    [(f["homotopy_class"], f["param"], f["value"], f["radius"], f["center"], f["mu"]) for f in folds],
+                )
+            )
     return 0

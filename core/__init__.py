@@ -10,7 +10,18 @@ This package never imports viser or plotly.
 
 from ._arm import Arm
 from ._atlas import STATUSES as ATLAS_STATUSES
-from ._atlas import AtlasOptimum, AtlasPoint, AtlasSolution, AtlasStart, atlas_point, warm_kernels, workspace_status
+from ._atlas import (
+    AtlasFold,
+    AtlasOptimum,
+    AtlasPoint,
+    AtlasSolution,
+    AtlasStart,
+    FoldSearch,
+    atlas_point,
+    folds_between,
+    warm_kernels,
+    workspace_status,
+)
 from ._cache import cache_notes
 from ._catalog import DEFAULT_SAMPLES as CATALOG_SAMPLES
 from ._catalog import ROOT_TOLERANCE, Catalog, Trap, catalog
@@ -56,6 +67,7 @@ __all__ = [
     "TRACK_PARAMS",
     "TRACK_TOLERANCE",
     "Arm",
+    "AtlasFold",
     "AtlasOptimum",
     "AtlasPoint",
     "AtlasSolution",
@@ -72,6 +84,7 @@ __all__ = [
     "ErrorEstimate",
     "FiberCurve",
     "FiberPoint",
+    "FoldSearch",
     "HomotopyClass",
     "Lift",
     "LiftEnd",
@@ -109,6 +122,7 @@ __all__ = [
     "fiber_coordinate",
     "fiber_curve",
     "fiber_points",
+    "folds_between",
     "homotopy_class",
     "lift",
     "local_limit_cycle",

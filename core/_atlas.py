@@ -23,10 +23,13 @@ with its reason (``start_reason``, ``catalog_reason``, an optimum's ``reason`` w
 r* = NaN), so an atlas over a large grid always completes and shows where the method
 fails. A later fix of a step fills in those entries when the atlas is recomputed.
 
-Folds (where a class's solution count changes between grid points): located by the
-core's ``track`` (pseudo-arclength continuation in (parameter, μ)) once it exists; an
-atlas point only records counts, so folds are a post-processing step over neighbouring
-points, not part of :func:`atlas_point`.
+Folds (where a class's solution count changes between grid points): an atlas point only
+records counts, so folds are a post-processing step over neighbouring points, not part of
+:func:`atlas_point`. :func:`folds_between` follows every class-K solution of the point with
+more of them towards its neighbour with :func:`core._track.track` (pseudo-arclength
+continuation in (parameter, μ), class checked at every step), which stops at a fold and
+locates it to 1e-6 in the parameter. A branch that reaches the neighbour has not folded:
+the count changed because a solution entered or left the catalog's μ range [−M_m, M_m].
 
 This module is pure numerics: no dask, no file I/O.
 """
@@ -49,6 +52,7 @@ from ._optimum import SCAN_STEPS, optimize_start
 from ._paper import PAPER
 from ._problem import Problem, start_configuration
 from ._task import CircleTask
+from ._track import track
 
 FloatArray = NDArray[np.float64]
 
@@ -364,3 +368,69 @@ def warm_kernels() -> float:
     catalog(problem, samples=101)
     optimize_start(problem, 0, steps=16)
     return time.perf_counter() - tic
+
+
+FOLD_MATCH = 1e-6
+"""Folds of one class closer than this in the parameter are one fold (two branches meeting there)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class AtlasFold:
+    """A fold of a class's branch between two neighbouring grid points, located by ``track``."""
+
+    homotopy_class: int
+    """The class whose branch folds."""
+    param: str
+    """The parameter that moved between the two points: ``radius`` or ``center``."""
+    value: float
+    """The parameter at the fold (to 1e-6), the other one held at its grid value."""
+    radius: float
+    """R of the fold."""
+    center: float
+    """C of the fold."""
+    mu: float
+    """μ_f at the fold."""
+
+
+@dataclasses.dataclass(frozen=True)
+class FoldSearch:
+    """What following the class-K branches from one grid point to its neighbour found."""
+
+    folds: tuple[AtlasFold, ...]
+    """The folds met on the way."""
+    reached: int
+    """Branches that reached the neighbour without folding."""
+    notes: tuple[str, ...]
+    """Branches lost on the way (with the reason) or that could not be seeded."""
+
+
+def folds_between(problem: Problem, param: str, to: float, klass: int, mus: NDArray[np.float64]) -> FoldSearch:
+    """Follow each class-``klass`` solution μ of ``problem`` while ``param`` moves to ``to``.
+
+    Args:
+        problem: The grid point with more class-K solutions (its start is held by θ₁ and the elbow).
+        param: ``radius`` or ``center``.
+        to: The neighbour's value of ``param``.
+        klass: The class K.
+        mus: μ_f of the class-K solutions at ``problem``, shape (m,).
+    """
+    require(param in ("radius", "center"), f"folds are looked for along radius or center, got {param!r}")
+    folds: list[AtlasFold] = []
+    notes: list[str] = []
+    reached = 0
+    for mu in np.atleast_1d(np.asarray(mus, dtype=float)):
+        try:
+            branch = track(problem, param, float(to), mu0=float(mu), method="newton", at_fold="stop")
+        except RedundancyError as exc:
+            notes.append(f"class {klass} at μ = {mu:.6g}: not seeded: {exc}")
+            continue
+        for event in branch.events:
+            if event.kind == "fold" and any(abs(f.value - event.param) <= FOLD_MATCH for f in folds):
+                continue  # two branches of the class meet at this fold: one fold
+            if event.kind == "fold":
+                r, c = (event.param, problem.task.center) if param == "radius" else (problem.task.radius, event.param)
+                folds.append(AtlasFold(klass, param, float(event.param), float(r), float(c), float(event.mu)))
+            else:
+                notes.append(f"class {klass} at μ = {mu:.6g}: {event.reason}")
+        reached += int(branch.complete)
+    return FoldSearch(tuple(folds), reached, tuple(notes))

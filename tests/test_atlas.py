@@ -14,6 +14,7 @@ import io
 import json
 import math
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -26,6 +27,7 @@ import pytest
 from redundancy_lab.app.cli import main
 from redundancy_lab.core import (
     PAPER,
+    Arm,
     AtlasStart,
     CircleTask,
     Problem,
@@ -377,3 +379,51 @@ def test_bundled_task1_atlas_and_figures() -> None:
     assert opt.layout.meta["found"] == int(np.sum(np.isfinite(data.optimum(0))))
     figures = class_figures(data)
     assert {"status", "count", "count +0", "optimum +0"} <= set(figures)
+
+
+# ----------------------------------------------------------------------------- folds (issue 13, item 4)
+
+
+def test_a_fold_between_two_grid_points_is_located_to_1e_6() -> None:
+    """An unequal-mass kinetic arm whose class-0 count drops from 3 to 1 between C = 4.95 and 5.0: two of
+    the branches meet at a fold, located by track; the third reaches the neighbour."""
+    from redundancy_lab.core import folds_between
+
+    arm = Arm.create((2.21, 2.87, 2.14), (0.24, 1.71, 0.38))
+
+    def problem(center: float) -> Problem:
+        task = CircleTask.create(1.716, center)
+        return Problem.create(arm, task, start_configuration(arm, task, -0.735, elbow="down"), cost="kinetic")
+
+    here, there = catalog(problem(4.95)), catalog(problem(5.0))
+    mus = [s.mu_f for s in here.solutions if s.homotopy_class == 0]
+    assert len(mus) == 3 and sum(s.homotopy_class == 0 for s in there.solutions) == 1
+    found = folds_between(problem(4.95), "center", 5.0, 0, np.array(mus))
+    (fold,) = found.folds  # the two branches that meet give one fold
+    assert found.reached == 1 and not found.notes
+    assert 4.95 < fold.value < 5.0 and fold.center == fold.value and fold.radius == 1.716
+    # independently: just below the fold δ(μ) still has its two roots near the fold's μ, just above none
+    for center, roots in ((fold.value - 1e-6, 2), (fold.value + 1e-6, 0)):
+        near = catalog(problem(center), mu_min=fold.mu - 0.05, mu_max=fold.mu + 0.05, samples=401)
+        assert sum(s.homotopy_class == 0 for s in near.solutions) == roots, center
+
+
+def test_folds_of_the_bundled_atlas_are_cached_per_pair(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Task 1's neighbourhood has class counts that change between neighbours but no fold (classes enter or
+    leave the catalog's μ range); a second call tracks nothing."""
+    from redundancy_lab.app import _atlas
+
+    copy = tmp_path / "atlas.parquet"
+    shutil.copytree(BUNDLED, copy)
+    data = _atlas.load_atlas(copy)
+    pairs = _atlas.neighbour_pairs(data)
+    assert pairs, "the bundled atlas has neighbours whose class counts differ"
+    assert _atlas.locate_folds(copy, data) == []
+    cache = json.loads((copy / _atlas.FOLDS_FILE).read_text())
+    assert len(cache) == len(pairs) and sum(entry["reached"] for entry in cache.values()) > 0
+
+    def no_tracking(*args: object, **kwargs: object) -> None:
+        raise AssertionError("a cached pair was tracked again")
+
+    monkeypatch.setattr("redundancy_lab.core.folds_between", no_tracking)
+    assert _atlas.locate_folds(copy, data) == []
