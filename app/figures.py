@@ -69,6 +69,8 @@ class Solution:
     """θ(t) over one period, shape (T, n), for the phase portrait."""
     converged: bool = True
     """Whether the search closed the cycle (an unconverged one is drawn hollow)."""
+    t: FloatArray | None = None
+    """Times of ``theta``, shape (T,), for the winding count."""
 
 
 def class_color(value: int | None) -> str:
@@ -420,6 +422,105 @@ PI_TICKS = {"tickvals": [-math.pi, -math.pi / 2, 0.0, math.pi / 2, math.pi], "ti
 """Axis ticks at multiples of π/2."""
 
 
+STRETCHED_COLOR = "#111111"
+"""Colour of the stretched configuration's marker in the phase portrait."""
+ARROWS_PER_LOOP = 4
+"""Direction arrows drawn along each joint loop of the phase portrait."""
+_TIMES = {1: "once", 2: "twice"}
+
+
+def winding_words(value: int | None) -> str:
+    """How a loop of class ``value`` winds around the stretched configuration, in words.
+
+    E.g. ``"class +1: winds once counter-clockwise"``, ``"class 0: does not wind around it"``.
+    """
+    if value is None:
+        return "class ?: winding not known"
+    if value == 0:
+        return "class 0: does not wind around it"
+    times = _TIMES.get(abs(value), f"{abs(value)} times")
+    return f"{class_label(value)}: winds {times} {'counter-clockwise' if value > 0 else 'clockwise'}"
+
+
+def winding_turns(theta: FloatArray) -> FloatArray:
+    """Angle swept around the stretched configuration up to each sample, in turns, shape (T,).
+
+    The angle is atan2(θ₂ − c₂, θ₃ − c₃) around the copy c of (θ₂, θ₃) = (0, 0) nearest
+    θ(t₀) (θ₃ horizontal, θ₂ vertical as in Fig. 4, counter-clockwise positive),
+    accumulated from wrapped increments; at the end of a closed loop it is its class.
+
+    Args:
+        theta: θ(t) over one period, shape (T, 3).
+    """
+    th = np.asarray(theta, dtype=float)
+    c2 = 2 * math.pi * round(float(th[0, 1]) / (2 * math.pi))
+    c3 = 2 * math.pi * round(float(th[0, 2]) / (2 * math.pi))
+    angle = np.arctan2(th[:, 1] - c2, th[:, 2] - c3)
+    steps = wrap_angle(np.diff(angle))
+    return np.concatenate(([0.0], np.cumsum(steps))) / (2 * math.pi)
+
+
+def _loop_arrows(theta: FloatArray, color: str, opacity: float, count: int = ARROWS_PER_LOOP) -> list[dict[str, Any]]:
+    """Arrow annotations along a loop (θ₃ across, θ₂ up), pointing the way t runs."""
+    n = len(theta)
+    if n < 8:
+        return []
+    half = max(1, n // 80)
+    out = []
+    for k in range(count):
+        i = round((k + 0.5) * (n - 1) / count)
+        a, b = theta[max(0, i - half)], theta[min(n - 1, i + half)]
+        tail = wrap_angle(np.array([a[2], a[1]]))
+        head = wrap_angle(np.array([b[2], b[1]]))
+        if np.any(np.abs(head - tail) > 1.0) or float(np.hypot(*(head - tail))) < 1e-9:
+            continue  # the loop crosses ±π here (drawn in pieces) or stands still
+        out.append(
+            {
+                "x": float(head[0]),
+                "y": float(head[1]),
+                "ax": float(tail[0]),
+                "ay": float(tail[1]),
+                "xref": "x",
+                "yref": "y",
+                "axref": "x",
+                "ayref": "y",
+                "showarrow": True,
+                "arrowhead": 2,
+                "arrowsize": 1.3,
+                "arrowwidth": 1.6,
+                "arrowcolor": color,
+                "opacity": opacity,
+                "text": "",
+                "name": "direction",
+            }
+        )
+    return out
+
+
+def _loop_label(theta: FloatArray, text: str, color: str, opacity: float, where: float) -> dict[str, Any]:
+    """A label placed on a loop at the fraction ``where`` of its period, pushed away from the centre."""
+    i = round(where * (len(theta) - 1))
+    x, y = (float(v) for v in wrap_angle(np.array([theta[i, 2], theta[i, 1]])))
+    norm = math.hypot(x, y) or 1.0
+    return {
+        "x": x,
+        "y": y,
+        "xref": "x",
+        "yref": "y",
+        "text": text,
+        "showarrow": True,
+        "arrowhead": 0,
+        "arrowwidth": 0.8,
+        "arrowcolor": color,
+        "ax": 26 * x / norm,
+        "ay": -26 * y / norm,
+        "font": {"size": 9, "color": color},
+        "bgcolor": "rgba(255,255,255,0.8)",
+        "opacity": opacity,
+        "name": "winding label",
+    }
+
+
 def phase_figure(
     problem: Problem,
     fibers: Sequence[tuple[str, FloatArray]],
@@ -428,22 +529,27 @@ def phase_figure(
     selected: str | None = None,
     compare: str | None = None,
     point: tuple[float, float] | None = None,
+    compare_point: tuple[float, float] | None = None,
     time: float | None = None,
     note: str | None = None,
     request: int | None = None,
 ) -> go.Figure:
-    """θ₃–θ₂ phase portrait (the paper's Fig. 4): fibers and the joint loops of the solutions.
+    """θ₃–θ₂ phase portrait (the paper's Fig. 4): fibers and the joint loops, drawn to teach homotopy.
 
-    Angles are wrapped into (−π, π]; a loop that winds around the torus is drawn in
-    pieces.
+    The stretched configuration (θ₂, θ₃) = (0, 0), which no loop can cross, is marked;
+    each loop carries direction arrows (the way t runs) and a label saying how often
+    it winds around that point (its class). The selected loop is bold, the compared
+    one dashed, the others faded. Angles are wrapped into (−π, π]; a loop that winds
+    around the torus is drawn in pieces.
 
     Args:
         problem: The problem (for the title).
         fibers: (name, θ (K, 3)) of the fiber curves to draw, e.g. at t₀ and t₁/2.
         solutions: Solutions with ``theta``; each loop in its class colour.
-        selected: Label of the selected solution (drawn thicker, others thinner).
-        compare: Label of the solution compared with the selected one (drawn dashed).
-        point: (θ₃, θ₂) of the moving point during playback.
+        selected: Label of the selected solution (bold; the others faded).
+        compare: Label of the solution compared with the selected one (dashed).
+        point: (θ₃, θ₂) of the selected solution's moving point during playback.
+        compare_point: (θ₃, θ₂) of the compared solution's moving point.
         time: t of ``point`` (for its legend entry).
         note: A line under the title (e.g. why fibers are missing).
         request: Serial number of the request this answers.
@@ -452,20 +558,56 @@ def phase_figure(
     for (name, theta), color in zip(fibers, FIBER_COLORS * 4, strict=False):
         x, y = _broken(theta[:, 2], theta[:, 1])
         spec.trace(x=x, y=y, mode="lines", name=name, line={"color": color, "width": 2.5}, hoverinfo="name")
-    for sol in solutions:
-        if sol.theta is None:
-            continue
+    drawn = [sol for sol in solutions if sol.theta is not None]
+    arrows: dict[str, int] = {}
+    labels: dict[str, str] = {}
+    for j, sol in enumerate(drawn):
+        assert sol.theta is not None
         color = class_color(sol.homotopy_class)
         focus = sol.label == selected
+        compared = sol.label == compare and not focus
+        faded = selected is not None and not focus and not compared
+        opacity = 0.3 if faded else 1.0
+        words = winding_words(sol.homotopy_class)
         x, y = _broken(sol.theta[:, 2], sol.theta[:, 1])
         spec.trace(
             x=x,
             y=y,
             mode="lines",
-            name=f"{sol.label} ({class_label(sol.homotopy_class)})",
-            line={"color": color, "width": 3 if focus else 1.6, "dash": "dash" if sol.label == compare else "solid"},
-            opacity=1.0 if focus or sol.label == compare or selected is None else 0.55,
+            name=f"{sol.label} ({words})",
+            line={"color": color, "width": 4 if focus else 2 if compared else 1.4, "dash": "dash" if compared else "solid"},
+            opacity=opacity,
+            hovertext=f"{sol.label}: {words}",
+            hoverinfo="text",
         )
+        marks = _loop_arrows(sol.theta, color, opacity)
+        spec.annotations.extend(marks)
+        arrows[sol.label] = len(marks)
+        text = f"<b>{sol.label}</b> · {words}" if focus else f"{sol.label} · {words}"
+        labels[sol.label] = f"{sol.label} · {words}"
+        spec.annotations.append(_loop_label(sol.theta, text, color, 1.0 if not faded else 0.45, (j + 0.5) / len(drawn) * 0.5))
+    spec.trace(
+        x=[0.0],
+        y=[0.0],
+        mode="markers",
+        name="stretched configuration (θ₂ = θ₃ = 0)",
+        marker={"symbol": "star", "size": 13, "color": STRETCHED_COLOR, "line": {"color": "white", "width": 1}},
+        hovertext="the stretched arm (θ₂ = θ₃ = 0): no loop can pass it, the class counts how often a loop winds around it",
+        hoverinfo="text",
+    )
+    spec.annotations.append(
+        {
+            "x": 0.0,
+            "y": 0.0,
+            "xref": "x",
+            "yref": "y",
+            "text": "stretched",
+            "showarrow": False,
+            "yshift": -13,
+            "font": {"size": 9, "color": STRETCHED_COLOR},
+            "name": "stretched",
+        }
+    )
     th0 = wrap_angle(problem.theta0)
     spec.trace(x=[th0[2]], y=[th0[1]], mode="markers", name="θ(t₀)", marker={"symbol": "diamond", "size": 10, "color": "#111"})
     if point is not None:
@@ -478,12 +620,93 @@ def phase_figure(
             name=label,
             marker={"size": 12, "color": "#f1c40f", "line": {"color": "#111", "width": 1.5}},
         )
+    if compare_point is not None:
+        p = wrap_angle(np.asarray(compare_point))
+        spec.trace(
+            x=[p[0]],
+            y=[p[1]],
+            mode="markers",
+            name=f"{compare} at t" if compare else "compared θ(t)",
+            marker={"size": 10, "color": "white", "symbol": "circle", "line": {"color": "#111", "width": 2}},
+        )
     spec.set("x", 1, title="θ₃ [rad]", range=[-math.pi, math.pi], zeroline=True, **PI_TICKS)
     spec.set("y", 1, title="θ₂ [rad]", range=[-math.pi, math.pi], zeroline=True, scaleanchor="x", scaleratio=1, **PI_TICKS)
     sub = describe_inputs(problem) if note is None else note
-    title = f"θ₃–θ₂ phase portrait (Fig. 4): fibers and joint loops<br><span style='font-size:10px'>{sub}</span>"
-    meta = _meta("phase", problem, request=request, point=None if point is None else [float(v) for v in point], time=time)
+    title = (
+        "θ₃–θ₂ phase portrait (Fig. 4): each loop's class is how often it winds around ★"
+        f"<br><span style='font-size:10px'>{sub}</span>"
+    )
+    meta = _meta(
+        "phase",
+        problem,
+        request=request,
+        point=None if point is None else [float(v) for v in point],
+        compare_point=None if compare_point is None else [float(v) for v in compare_point],
+        time=time,
+        stretched=[0.0, 0.0],
+        arrows=arrows,
+        labels=labels,
+        selected=selected,
+    )
     return spec.figure(title, meta, legend_y=-0.14)
+
+
+def winding_figure(
+    problem: Problem,
+    solutions: Sequence[Solution],
+    *,
+    selected: str | None = None,
+    compare: str | None = None,
+    time: float | None = None,
+    request: int | None = None,
+) -> go.Figure:
+    """The angle around the stretched configuration accumulated over t, in turns: the class as a count.
+
+    Each loop's curve starts at 0 and ends at its class (an integer for a closed loop);
+    horizontal lines mark whole turns. The selected loop is bold, the others faded.
+
+    Args:
+        problem: The problem (for the title and the time axis).
+        solutions: Solutions with ``theta`` and ``t``.
+        selected: Label of the selected solution.
+        compare: Label of the compared solution (dashed).
+        time: Playback time, drawn as a vertical line.
+        request: Serial number of the request this answers.
+    """
+    spec = _Spec()
+    ends: dict[str, float] = {}
+    lo, hi = 0.0, 0.0
+    for sol in solutions:
+        if sol.theta is None or sol.t is None:
+            continue
+        turns = winding_turns(sol.theta)
+        ends[sol.label] = float(turns[-1])
+        lo, hi = min(lo, float(turns.min())), max(hi, float(turns.max()))
+        color = class_color(sol.homotopy_class)
+        focus = sol.label == selected
+        compared = sol.label == compare and not focus
+        faded = selected is not None and not focus and not compared
+        spec.trace(
+            x=sol.t,
+            y=turns,
+            mode="lines",
+            name=f"{sol.label}: ends at {turns[-1]:+.2f} turns ({class_label(sol.homotopy_class)})",
+            line={"color": color, "width": 3.5 if focus else 1.4, "dash": "dash" if compared else "solid"},
+            opacity=0.3 if faded else 1.0,
+        )
+    for k in range(math.floor(lo), math.ceil(hi) + 1):
+        spec.hline(float(k), 1, color="#bbbbbb", width=1, dash="dot")
+    if time is not None:
+        spec.vline(time, 1, color="#888", dash="dash", width=1)
+    task = problem.task
+    spec.set("x", 1, title="t [s]", range=[task.t0, task.t1])
+    spec.set("y", 1, title="angle around ★ ÷ 2π [turns]", dtick=1, range=[math.floor(lo) - 0.25, math.ceil(hi) + 0.25])
+    title = (
+        "Winding count: angle around the stretched configuration (★), accumulated over t"
+        "<br><span style='font-size:10px'>a closed loop ends on a whole number of turns: its class</span>"
+    )
+    meta = _meta("winding", problem, request=request, ends=ends, time=time)
+    return spec.figure(title, meta, legend_y=-0.22)
 
 
 def history_figure(

@@ -180,8 +180,8 @@ def test_changed_fields_is_the_diff_of_two_states() -> None:
 
 def test_parts_for_follows_the_table() -> None:
     assert parts_for({"status"}) == ["status"]
-    assert parts_for({"compare"}) == ["phase", "solutions", "motion"]
-    assert parts_for({"selected"}) == ["sweep", "phase", "solutions", "motion"]
+    assert parts_for({"compare"}) == ["phase", "winding", "solutions", "motion"]
+    assert parts_for({"selected"}) == ["sweep", "phase", "winding", "solutions", "motion"]
     assert parts_for({"local"}) == ["local"]
     assert parts_for(set()) == []
     assert parts_for(STATE_FIELDS) == list(PARTS)
@@ -202,11 +202,11 @@ def test_a_state_change_re_renders_exactly_the_parts_of_its_fields(tab: tuple[Se
     engine.set_compare(label)
     wait_for(session.settled)
     time.sleep(0.6)
-    assert spy.take() == {"phase", "solutions", "motion"}
+    assert spy.take() == {"phase", "winding", "solutions", "motion"}
     engine.select(None)
     wait_for(session.settled)
     time.sleep(0.6)
-    assert spy.take() == {"sweep", "phase", "solutions", "motion"}
+    assert spy.take() == {"sweep", "phase", "winding", "solutions", "motion"}
 
 
 def test_every_request_type_reaches_its_handler(tab: tuple[Session, Page], monkeypatch: Any) -> None:

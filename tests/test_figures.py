@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from redundancy_lab.app import figures
-from redundancy_lab.core import Problem, Sweep, search, sweep, trajectory
+from redundancy_lab.core import Problem, Sweep, homotopy_class, search, sweep, trajectory
 from redundancy_lab.core._fiber import fiber_curve
 
 
@@ -126,3 +126,92 @@ def test_lifting_and_local_figures_and_html(problem_ab: Problem) -> None:
     assert loc.layout.yaxis.type == "log"
     html = figures.to_html(loc)
     assert "<html>" in html[:200] and "plotly" in html.lower() and len(html) > 1_000_000
+
+
+@pytest.fixture(scope="module")
+def classed(problem_ab: Problem) -> list[figures.Solution]:
+    """Solutions from two starts with their class computed by the core (not typed in)."""
+    out = []
+    for label, mu0 in (("A", 0.0), ("B", 5.0), ("C", -5.0)):
+        res = search(problem_ab, mu0, method="newton")
+        assert res.converged
+        t, theta, _, _ = trajectory(problem_ab, res.mu_f, samples=241)
+        klass = homotopy_class(problem_ab, res.shot).value
+        out.append(figures.Solution(label, float(res.mu_f[0]), res.shot.E, res.shot.r, klass, theta, t=t))
+    return out
+
+
+def test_winding_words() -> None:
+    assert figures.winding_words(1) == "class +1: winds once counter-clockwise"
+    assert figures.winding_words(-2) == "class -2: winds twice clockwise"
+    assert figures.winding_words(3) == "class +3: winds 3 times counter-clockwise"
+    assert figures.winding_words(0) == "class 0: does not wind around it"
+    assert "not known" in figures.winding_words(None)
+
+
+def test_accumulated_winding_ends_at_the_class_the_core_computes(classed: list[figures.Solution]) -> None:
+    assert {s.homotopy_class for s in classed} - {None}, "the starts should give classified solutions"
+    for sol in classed:
+        assert sol.theta is not None
+        turns = figures.winding_turns(sol.theta)
+        assert turns.shape == (len(sol.theta),) and turns[0] == 0.0
+        assert sol.homotopy_class is not None
+        assert abs(turns[-1] - sol.homotopy_class) < 1e-6
+
+
+def test_phase_portrait_teaches_homotopy(problem_ab: Problem, classed: list[figures.Solution]) -> None:
+    curve = fiber_curve(problem_ab.arm, problem_ab.task.start_point, samples=91)
+    fig = figures.phase_figure(
+        problem_ab,
+        [("fiber at t₀", curve.theta)],
+        solutions=classed,
+        selected="A",
+        compare="B",
+        point=(0.1, 0.2),
+        compare_point=(0.3, -0.4),
+        time=0.5,
+    )
+    meta = fig.layout.meta
+    # The stretched configuration is marked at the origin.
+    star = next(t for t in fig.data if t.name.startswith("stretched configuration"))
+    assert star.x == (0.0,) and star.y == (0.0,) and meta["stretched"] == [0.0, 0.0]
+    # Each loop has direction arrows, pointing the way t runs along the loop.
+    for sol in classed:
+        assert meta["arrows"][sol.label] >= 3
+    arrows = [a for a in fig.layout.annotations if a.name == "direction"]
+    assert len(arrows) == sum(meta["arrows"].values())
+    sol = classed[0]
+    assert sol.theta is not None
+    loop = figures.wrap_angle(sol.theta[:, [2, 1]])
+    for a in arrows[: meta["arrows"]["A"]]:
+        head = int(np.argmin(np.hypot(loop[:, 0] - a.x, loop[:, 1] - a.y)))
+        tail = int(np.argmin(np.hypot(loop[:, 0] - a.ax, loop[:, 1] - a.ay)))
+        assert 0 < head - tail < len(loop) // 10  # the head is a little later in t than the tail
+    # A winding label on each loop, in words.
+    texts = [a.text for a in fig.layout.annotations if a.name == "winding label"]
+    assert len(texts) == len(classed)
+    for sol in classed:
+        words = figures.winding_words(sol.homotopy_class)
+        assert any(sol.label in t and words in t for t in texts)
+        assert meta["labels"][sol.label] == f"{sol.label} · {words}"
+    # Selected bold, compared dashed, the others faded.
+    lines = {t.name.split(" ", 1)[0]: t for t in fig.data if t.name[:1] in "ABC" and t.mode == "lines"}
+    assert lines["A"].line.width > lines["B"].line.width > lines["C"].line.width
+    assert lines["A"].opacity == 1.0 and lines["B"].line.dash == "dash" and lines["C"].opacity < 0.5
+    # A moving dot for the selected and for the compared solution.
+    assert any(t.name == "θ(t), t=0.50" for t in fig.data)
+    dot = next(t for t in fig.data if t.name == "B at t")
+    assert dot.x[0] == pytest.approx(0.3) and dot.y[0] == pytest.approx(-0.4)
+
+
+def test_winding_figure_reads_the_class_off_as_a_count(problem_ab: Problem, classed: list[figures.Solution]) -> None:
+    fig = figures.winding_figure(problem_ab, classed, selected="B", time=0.25)
+    ends = fig.layout.meta["ends"]
+    for sol in classed:
+        assert sol.homotopy_class is not None and round(ends[sol.label]) == sol.homotopy_class
+    widths = {t.name.split(":", 1)[0]: t.line.width for t in fig.data}
+    assert widths["B"] > widths["A"] and widths["B"] > widths["C"]
+    whole = sorted(s.y0 for s in fig.layout.shapes if s.y0 == s.y1)
+    assert whole == list(range(int(whole[0]), int(whole[-1]) + 1)) and 0 in whole  # a line at every whole turn
+    assert fig.layout.yaxis.dtick == 1 and "turns" in fig.layout.yaxis.title.text
+    assert any(s.x0 == 0.25 for s in fig.layout.shapes)

@@ -27,7 +27,7 @@ PLOT_WIDTH = 470
 """Width of the docked plot panel [px]."""
 TOLERANCES = ("1e-6", "1e-8", "1e-10")
 """Offered tolerances on E."""
-FIGURE_NAMES = ("E(μ) and r(μ)", "phase portrait", "search history", "lifting", "local vs global")
+FIGURE_NAMES = ("E(μ) and r(μ)", "phase portrait", "winding count", "search history", "lifting", "local vs global")
 """Figures offered for HTML export."""
 NONE = "none"
 """Dropdown entry for 'no solution'."""
@@ -167,6 +167,10 @@ class Plots:
     """E(μ) and r(μ) (Fig. 2)."""
     phase: viser.GuiPlotlyHandle
     """θ₃–θ₂ phase portrait (Fig. 4)."""
+    winding_show: viser.GuiCheckboxHandle
+    """Show the winding count (angle around the stretched configuration over t)."""
+    winding: viser.GuiPlotlyHandle
+    """The winding count (hidden until ``winding_show`` is ticked)."""
     history: viser.GuiPlotlyHandle
     """Search history."""
     lifting: viser.GuiPlotlyHandle
@@ -181,7 +185,7 @@ class Plots:
     """Run the local scheme beside the global solution."""
 
     def handle(self, part: str) -> viser.GuiPlotlyHandle:
-        """The figure handle of a part (``sweep``, ``phase``, ``history``, ``lifting``, ``local``)."""
+        """The figure handle of a part (``sweep``, ``phase``, ``winding``, ``history``, ``lifting``, ``local``)."""
         return getattr(self, part)
 
 
@@ -329,6 +333,13 @@ def build_plots(gui: viser.GuiApi) -> Plots:
     with panel.add_tab("Fig. 2 · Fig. 4", viser.Icon.CHART_LINE):
         sweep = gui.add_plotly(figures.placeholder_figure("sweep", "E(μ) and r(μ)", "computing…"), aspect=0.78)
         phase = gui.add_plotly(figures.placeholder_figure("phase", "θ₃–θ₂ phase portrait", "computing…"), aspect=0.92)
+        winding_show = gui.add_checkbox(
+            "count the winding",
+            False,
+            hint="draw the angle around the stretched configuration (★) accumulated over t: it ends at the class",
+        )
+        winding = gui.add_plotly(figures.placeholder_figure("winding", "Winding count", "no solution yet"), aspect=0.6)
+        winding.visible = False
     with panel.add_tab("Search history", viser.Icon.CHART_DOTS):
         history = gui.add_plotly(figures.placeholder_figure("history", "Search history", "no search yet"), aspect=0.9)
     with panel.add_tab("Lifting", viser.Icon.ROUTE):
@@ -346,6 +357,8 @@ def build_plots(gui: viser.GuiApi) -> Plots:
     return Plots(
         sweep=sweep,
         phase=phase,
+        winding_show=winding_show,
+        winding=winding,
         history=history,
         lifting=lifting,
         local=local,

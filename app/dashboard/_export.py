@@ -31,6 +31,7 @@ SWEEP_FILE = "sweep.csv"
 FIGURE_FILES = {
     "E(μ) and r(μ)": "sweep",
     "phase portrait": "phase",
+    "winding count": "winding",
     "search history": "history",
     "lifting": "lifting",
     "local vs global": "local",

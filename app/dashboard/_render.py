@@ -80,6 +80,7 @@ def figure_solution(found: Found) -> figures.Solution:
         homotopy_class=found.homotopy_class,
         theta=found.theta,
         converged=found.converged,
+        t=found.t,
     )
 
 
@@ -219,12 +220,17 @@ def render_phase(state: State, ui: Ui, ctx: Context) -> bool:
     if state.problem is None or state.sweep is None:
         return False  # the fibers come with the sweep
     at = None
+    other_at = None
     t = None
     sel = state.solution(state.selected)
     if sel is not None:
         t = ctx.playback.time
         th = pose_at(sel.t, sel.theta, t)
         at = (float(th[2]), float(th[1]))
+        other = state.solution(state.compare)
+        if other is not None and other.label != sel.label:
+            th = pose_at(other.t, other.theta, t)
+            other_at = (float(th[2]), float(th[1]))
     fig = figures.phase_figure(
         state.problem,
         state.fibers,
@@ -232,11 +238,28 @@ def render_phase(state: State, ui: Ui, ctx: Context) -> bool:
         selected=state.selected,
         compare=state.compare,
         point=at,
+        compare_point=other_at,
         time=t,
         note=None if state.fibers else "no fiber curves: the fibers of this task are not simple closed curves",
         request=state.request,
     )
     return _set_figure("phase", ui, ctx, fig)
+
+
+def render_winding(state: State, ui: Ui, ctx: Context) -> bool:
+    """The winding count (angle around the stretched configuration over t), when its checkbox is on."""
+    if not ui.plots.winding_show.value:
+        return False
+    if state.error is not None:
+        fig = figures.invalid_figure("winding", "Winding count", state.error, request=state.request)
+        return _set_figure("winding", ui, ctx, fig)
+    if state.problem is None or not state.solutions:
+        return False
+    t = ctx.playback.time if state.selected is not None else None
+    fig = figures.winding_figure(
+        state.problem, _solutions(state), selected=state.selected, compare=state.compare, time=t, request=state.request
+    )
+    return _set_figure("winding", ui, ctx, fig)
 
 
 def render_result(state: State, ui: Ui, ctx: Context) -> bool | Wait:
@@ -387,6 +410,7 @@ PARTS: dict[str, Part] = {
     "problem": _part("request inputs problem error shown fiber_s", render_problem, 0.1),
     "sweep": _part("request problem error sweep search_params last_search solutions selected catalog", render_sweep, 0.15),
     "phase": _part("request problem error sweep fibers solutions selected compare", render_phase, 0.3),
+    "winding": _part("request problem error solutions selected compare", render_winding, 0.3),
     "result": _part("problem error last_search last_search_label solutions", render_result, 0.25),
     "history": _part("request problem error search_params last_search", render_history, 0.5),
     "solutions": _part("problem error solutions selected compare", render_solutions, 0.25),
@@ -398,7 +422,7 @@ PARTS: dict[str, Part] = {
 
 A part whose renderer answered :data:`WAIT` is tried again on the next state change
 (each job ends by changing ``status``), so what it keeps showing is never left stale."""
-FIGURE_PARTS = ("sweep", "phase", "history", "lifting", "local")
+FIGURE_PARTS = ("sweep", "phase", "winding", "history", "lifting", "local")
 """Parts drawn as a plotly figure (exportable as HTML)."""
 
 _unknown = {f for p in PARTS.values() for f in p.fields} - set(STATE_FIELDS)

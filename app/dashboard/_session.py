@@ -165,6 +165,12 @@ class Session:
         c.optimize.on_click(lambda event: self.engine.run_job(OptimizeRequest()))
         c.cancel.on_click(lambda event: self.engine.cancel_job())
         p = self.ui.plots
+
+        @p.winding_show.on_update
+        def _(event: viser.GuiEvent) -> None:
+            p.winding.visible = bool(p.winding_show.value)
+            self._later("winding")
+
         p.local_run.on_click(
             lambda event: self.engine.run_job(
                 LocalRequest(cycles=int(p.local_cycles.value), gradient=str(p.local_gradient.value))
@@ -181,6 +187,7 @@ class Session:
                 c.play.label = "Play"
                 c.play.icon = viser.Icon.PLAYER_PLAY
                 self._later("phase")
+                self._later("winding")
             else:
                 self.playback.speed = float(c.speed.value)
                 self.playback.play()
@@ -192,6 +199,7 @@ class Session:
             if _user(event):
                 self.playback.seek(float(c.time.value))
                 self._later("phase")
+                self._later("winding")
 
         @c.speed.on_update
         def _(event: viser.GuiEvent) -> None:
@@ -346,6 +354,8 @@ class Session:
 
     def _render_point(self) -> None:
         self._later("phase")
+        if self.ui.plots.winding_show.value:
+            self._later("winding")
 
     # Downloads. ------------------------------------------------------------------------
 
