@@ -574,7 +574,7 @@ def phase_figure(
             x=x,
             y=y,
             mode="lines",
-            name=f"{sol.label} ({words})",
+            name=f"{sol.label} ({class_label(sol.homotopy_class)})",
             line={"color": color, "width": 4 if focus else 2 if compared else 1.4, "dash": "dash" if compared else "solid"},
             opacity=opacity,
             hovertext=f"{sol.label}: {words}",
@@ -590,7 +590,7 @@ def phase_figure(
         x=[0.0],
         y=[0.0],
         mode="markers",
-        name="stretched configuration (θ₂ = θ₃ = 0)",
+        name="★ stretched (θ₂ = θ₃ = 0)",
         marker={"symbol": "star", "size": 13, "color": STRETCHED_COLOR, "line": {"color": "white", "width": 1}},
         hovertext="the stretched arm (θ₂ = θ₃ = 0): no loop can pass it, the class counts how often a loop winds around it",
         hoverinfo="text",
@@ -690,7 +690,7 @@ def winding_figure(
             x=sol.t,
             y=turns,
             mode="lines",
-            name=f"{sol.label}: ends at {turns[-1]:+.2f} turns ({class_label(sol.homotopy_class)})",
+            name=f"{sol.label}: {turns[-1]:+.2f} turns",
             line={"color": color, "width": 3.5 if focus else 1.4, "dash": "dash" if compared else "solid"},
             opacity=0.3 if faded else 1.0,
         )
@@ -702,7 +702,7 @@ def winding_figure(
     spec.set("x", 1, title="t [s]", range=[task.t0, task.t1])
     spec.set("y", 1, title="angle around ★ ÷ 2π [turns]", dtick=1, range=[math.floor(lo) - 0.25, math.ceil(hi) + 0.25])
     title = (
-        "Winding count: angle around the stretched configuration (★), accumulated over t"
+        "Winding count: angle around ★ accumulated over t"
         "<br><span style='font-size:10px'>a closed loop ends on a whole number of turns: its class</span>"
     )
     meta = _meta("winding", problem, request=request, ends=ends, time=time)

@@ -173,7 +173,7 @@ def test_phase_portrait_teaches_homotopy(problem_ab: Problem, classed: list[figu
     )
     meta = fig.layout.meta
     # The stretched configuration is marked at the origin.
-    star = next(t for t in fig.data if t.name.startswith("stretched configuration"))
+    star = next(t for t in fig.data if t.name.startswith("★ stretched"))
     assert star.x == (0.0,) and star.y == (0.0,) and meta["stretched"] == [0.0, 0.0]
     # Each loop has direction arrows, pointing the way t runs along the loop.
     for sol in classed:
@@ -210,6 +210,7 @@ def test_winding_figure_reads_the_class_off_as_a_count(problem_ab: Problem, clas
     for sol in classed:
         assert sol.homotopy_class is not None and round(ends[sol.label]) == sol.homotopy_class
     widths = {t.name.split(":", 1)[0]: t.line.width for t in fig.data}
+    assert all(t.name.endswith(" turns") for t in fig.data)
     assert widths["B"] > widths["A"] and widths["B"] > widths["C"]
     whole = sorted(s.y0 for s in fig.layout.shapes if s.y0 == s.y1)
     assert whole == list(range(int(whole[0]), int(whole[-1]) + 1)) and 0 in whole  # a line at every whole turn

@@ -196,3 +196,23 @@ def test_optimal_start_preset_moves_to_the_truly_periodic_optimum(page: Any, das
     session = next(s for s in dashboard.sessions.values() if s.engine.state.inputs.start.mode == "fiber")
     best = session.engine.state.solution(session.engine.state.selected)
     assert best is not None and best.homotopy_class == 0 and best.result.shot.velocity_mismatch < 1e-6
+
+
+def test_phase_portrait_shows_direction_winding_and_the_count(page: Any) -> None:
+    m = wait_meta(page, "phase", "m.labels && Object.keys(m.labels).length >= 1")
+    label, text = next(iter(m["labels"].items()))
+    assert m["arrows"][label] >= 3 and "class" in text
+    drawn = page.evaluate(
+        "() => { const p = window.__plot('phase'); return {"
+        " texts: [...p.querySelectorAll('.annotation-text')].map((e) => e.textContent),"
+        " arrows: p.querySelectorAll('.annotation-arrow-g path').length }; }"
+    )
+    assert any("class" in t and label in t for t in drawn["texts"]), drawn
+    assert any(t == "stretched" for t in drawn["texts"]), drawn
+    assert drawn["arrows"] >= m["arrows"][label], drawn
+    page.get_by_text("count the winding", exact=True).first.click()
+    w = wait_meta(page, "winding", f"m.ends && m.ends[{json.dumps(label)}] !== undefined")
+    sweep = meta(page, "sweep")
+    assert sweep is not None
+    klass = next(s["class"] for s in sweep["solutions"] if s["label"] == label)
+    assert klass is not None and round(w["ends"][label]) == klass
