@@ -344,3 +344,52 @@ def test_a_cold_compile_is_announced_with_progress_and_then_the_work_is_done() -
         assert any("compiled the solver" in (s.last or "") for s in statuses)
     finally:
         eng.close()
+
+
+def _classes(state: State) -> dict[str, int | None]:
+    return {f.label: f.homotopy_class for f in state.solutions}
+
+
+def test_a_change_of_r_tracks_each_solution_in_its_class(engine: Engine) -> None:
+    engine.set_inputs(Inputs(radius=1.2))
+    engine.run_job(CatalogRequest())
+    assert engine.worker.wait_idle(120)
+    before = _classes(engine.state)
+    label = next(lbl for lbl, k in before.items() if k == 2)
+    engine.set_inputs(Inputs(radius=1.3))
+    assert engine.worker.wait_idle(60)
+    s = engine.state
+    after = _classes(s)
+    assert after[label] == 2, (before, after, s.messages)
+    assert s.solution(label) is not None and "tracked" in s.solution(label).origin  # type: ignore[union-attr]
+    assert after == {k: v for k, v in before.items() if k in after}  # every label kept its class
+    lost = set(before) - set(after)
+    for gone in lost:  # anything not kept is announced in words
+        assert any(m.startswith(f"{gone} (") for m in s.messages), (gone, s.messages)
+
+
+def test_seven_typed_r_edits_keep_every_solution(engine: Engine) -> None:
+    engine.run_job(CatalogRequest())
+    assert engine.worker.wait_idle(120)
+    before = _classes(engine.state)
+    assert len(before) >= 5
+    for radius in (1.3, 0.8, 1.4, 1.1, 0.9, 1.35, 1.2):
+        engine.set_inputs(Inputs(radius=radius))
+        assert engine.worker.wait_idle(60)
+    s = engine.state
+    after = _classes(s)
+    assert after == before, s.messages
+    assert max(int(lbl[1:]) for lbl in after) <= len(before) + 1  # labels do not climb
+
+
+def test_the_table_is_sorted_by_class_then_r(engine: Engine) -> None:
+    from redundancy_lab.app.dashboard._render import ordered, solutions_markdown
+
+    engine.run_job(CatalogRequest())
+    assert engine.worker.wait_idle(120)
+    s = engine.state
+    rows = [line for line in solutions_markdown(s).splitlines() if line.startswith("| ") and "■" in line]
+    classes = [int(line.split("|")[2].strip().replace("+", "")) for line in rows]
+    assert classes == sorted(classes) and len(set(classes)) >= 5
+    keys = [(f.homotopy_class, f.result.shot.r) for f in ordered(s.solutions)]
+    assert keys == sorted(keys)

@@ -54,6 +54,7 @@ from redundancy_lab.core import (
     start_configuration,
     start_on_fiber,
     sweep,
+    track,
     trajectory,
     wrap_angle,
 )
@@ -96,6 +97,10 @@ TRACK_MAX_ITER = 60
 """Iterations allowed when following a solution to a changed problem."""
 LIFT_STEPS = 72
 """Continuation steps once around the start fiber."""
+TRACK_STEPS = 3
+"""Nominal continuation steps when a solution is tracked to a changed task parameter (folds refine it)."""
+PARAM_SYMBOLS = {"radius": "R", "center": "C", "link1": "l₁", "link2": "l₂", "link3": "l₃"}
+"""How the tracked parameters are named in messages."""
 MU0_SLACK = 0.01
 """How far beyond ±M_m a search may start (the μ₀ slider's range is ±M_m rounded to 0.01)."""
 
@@ -280,6 +285,42 @@ def classify(problem: Problem, result: SearchResult) -> tuple[int | None, str | 
     return klass.value, klass.reason
 
 
+def parameter_path(old: Problem, new: Problem) -> list[tuple[str, float]] | None:
+    """The task or arm parameters to move, one at a time, from ``old`` to ``new`` (``None``: not by tracking).
+
+    Tracking (:func:`~redundancy_lab.core.track`) moves R, C and the link lengths;
+    a change of the masses, the cost or the number of links is not a path it follows.
+    """
+    if old.arm.n != 3 or new.arm.n != 3 or old.cost != new.cost or not np.array_equal(old.arm.masses, new.arm.masses):
+        return None
+    path: list[tuple[str, float]] = []
+    values = [("radius", old.task.radius, new.task.radius), ("center", old.task.center, new.task.center)]
+    values += [(f"link{i + 1}", a, b) for i, (a, b) in enumerate(zip(old.arm.lengths, new.arm.lengths, strict=True))]
+    for name, a, b in values:
+        if float(a) != float(b):
+            path.append((name, float(b)))
+    return path
+
+
+def moved(problem: Problem, param: str, value: float, theta0: FloatArray) -> Problem:
+    """``problem`` with one parameter set to ``value`` and the start ``theta0`` (a tracked point's)."""
+    task, arm = problem.task, problem.arm
+    radius, center = (value, task.center) if param == "radius" else (task.radius, value if param == "center" else task.center)
+    lengths = list(arm.lengths)
+    if param.startswith("link"):
+        lengths[int(param[4:]) - 1] = value
+    return Problem.create(
+        Arm.create(lengths, arm.masses), CircleTask.create(radius, center), np.asarray(theta0), cost=problem.cost
+    )
+
+
+def figures_class(value: int | None) -> str:
+    """'class 0', 'class +1', … or 'class ?' (as the figures write it)."""
+    if value is None:
+        return "class ?"
+    return f"class {value:+d}" if value else "class 0"
+
+
 def same_task(a: Inputs, b: Inputs) -> bool:
     """Whether two inputs differ at most in the start (the start fiber and its classes are the same)."""
     return dataclasses.replace(a, start=b.start, samples=b.samples) == b
@@ -302,6 +343,8 @@ class Engine:
         self._serial = 0
         self._labels = 0
         self._track: list[tuple[str, float]] = []
+        self._track_problem: Problem | None = None
+        """The problem at which the μ of ``_track`` are solutions (``None``: unknown, e.g. loaded)."""
         self._last_progress = 0.0
         self.worker = Worker(self._handle, name=f"{name}-worker", on_error=self._crashed)
 
@@ -429,11 +472,13 @@ class Engine:
             if ClearRequest.kind in batch:
                 batch.take(ClearRequest.kind)
                 self._track = []
+                self._track_problem = None
                 self._set(solutions=(), selected=None, compare=None, last_search_label=None)
                 done.append("cleared the solutions")
             if LoadRequest.kind in batch:
                 load: LoadRequest = batch.take(LoadRequest.kind)
                 self._track = list(load.loaded.solutions)
+                self._track_problem = None
                 self._set(search_params=load.loaded.search, selected=load.loaded.selected)
                 batch.drop(ProblemRequest.kind)
                 done.extend(self._problem(load.serial, load.loaded.inputs, rerun=True, messages=messages))
@@ -540,30 +585,97 @@ class Engine:
         return done
 
     def _follow(self, problem: Problem, stop: Callable[[], bool], messages: list[str]) -> int:
-        """Re-find the solutions of the previous problem, each from its old μ_f."""
+        """Follow the solutions of the previous problem to this one, keeping their labels.
+
+        When only R, C or the link lengths changed, each solution is tracked along
+        its branch (:func:`~redundancy_lab.core.track`, one parameter at a time), so
+        it keeps its homotopy class; a fold or a lost branch is announced. Otherwise
+        (or where tracking cannot start) it is searched for from its old μ_f.
+        """
         params = self.state.search_params
+        old = self._track_problem
+        path = None if old is None else parameter_path(old, problem)
+        hold = "s" if self.state.inputs.start.mode == "fiber" else "theta1"
         found: list[Found] = []
         kept: list[tuple[str, float]] = []
         for label, mu in self._track:
             if stop():
                 raise Cancelled("superseded")
+            start, origin = mu, f"followed from μ_f = {mu:.6g}"
+            klass: int | None = None
+            if old is not None and path:
+                tracked = self._track_one(old, path, label, mu, hold, stop, messages)
+                if tracked is None:
+                    continue  # folded or lost: announced
+                if tracked is not False:
+                    start, klass = tracked
+                    origin = f"tracked from μ_f = {mu:.6g} ({', '.join(PARAM_SYMBOLS[n] for n, _ in path)} moved)"
             res = search(
-                problem, mu, sigma=params.sigma, tol=params.tol, max_iter=TRACK_MAX_ITER, method="newton", should_stop=stop
+                problem, start, sigma=params.sigma, tol=params.tol, max_iter=TRACK_MAX_ITER, method="newton", should_stop=stop
             )
             if not res.converged:
                 messages.append(f"{label} was lost: from its old μ_f = {mu:.6g} the search {res.status} ({res.message}).")
                 continue
-            if any(self._same(f.mu, float(res.mu_f[0])) for f in found):
-                messages.append(f"{label} merged with another solution (both now μ_f = {float(res.mu_f[0]):.6g}).")
+            twin = next((f for f in found if self._same(f.mu, float(res.mu_f[0]))), None)
+            if twin is not None:
+                messages.append(f"{label} is now the same solution as {twin.label} (μ_f = {float(res.mu_f[0]):.6g}); dropped.")
                 continue
-            found.append(self._found(problem, label, res, f"followed from μ_f = {mu:.6g}"))
-            kept.append((label, float(res.mu_f[0])))
+            sol = self._found(problem, label, res, origin)
+            if klass is not None and sol.homotopy_class != klass:
+                messages.append(
+                    f"{label} ({figures_class(klass)}) is lost: the tracked branch ends in "
+                    f"{figures_class(sol.homotopy_class)} on the new task."
+                )
+                continue
+            found.append(sol)
+            kept.append((label, sol.mu))
         self._track = kept
+        self._track_problem = problem
         state = self.state
         selected = state.selected if any(f.label == state.selected for f in found) else (found[0].label if found else None)
         compare = state.compare if any(f.label == state.compare for f in found) else None
         self._set(solutions=tuple(found), selected=selected, compare=compare)
         return len(found)
+
+    def _track_one(
+        self,
+        old: Problem,
+        path: list[tuple[str, float]],
+        label: str,
+        mu: float,
+        hold: str,
+        stop: Callable[[], bool],
+        messages: list[str],
+    ) -> tuple[float, int] | bool | None:
+        """Track one solution along ``path``: (μ_f, class) at the end, ``None`` if it folds or is lost
+        (announced in ``messages``), ``False`` if tracking cannot start (search from the old μ_f instead)."""
+        at = old
+        klass: int | None = None
+        for param, to in path:
+            try:
+                tr = track(at, param, to, mu0=mu, hold=hold, method="newton", steps=TRACK_STEPS, should_stop=stop)
+            except RedundancyError:
+                return False
+            klass = tr.homotopy_class
+            name = f"{label} ({figures_class(klass)})"
+            sym = PARAM_SYMBOLS[param]
+            for event in tr.events:
+                if event.kind == "fold":
+                    messages.append(
+                        f"{name} ends at {sym} = {event.param:.4g}: its branch folds (it meets another solution "
+                        f"of its class and both vanish beyond)."
+                    )
+                else:
+                    messages.append(f"{name} is lost at {sym} = {event.param:.4g}: {event.reason}")
+            if not tr.complete:
+                if not tr.events:
+                    messages.append(f"{name} could not be followed beyond {sym} = {tr.points[-1].param:.4g}.")
+                return None
+            last = tr.points[-1]
+            mu = last.mu_f
+            at = moved(at, param, to, last.theta0)
+        assert klass is not None
+        return mu, klass
 
     @staticmethod
     def _same(a: float, b: float) -> bool:
@@ -633,6 +745,7 @@ class Engine:
         if len(sols) > MAX_SOLUTIONS:
             sols = sols[-MAX_SOLUTIONS:]
         self._track = [(f.label, f.mu) for f in sols]
+        self._track_problem = problem
         self._set(solutions=tuple(sols))
         return label
 
@@ -693,7 +806,12 @@ class Engine:
         what = f"following {sel.label} around the start fiber"
         self._status(what, progress=0.0)
         path = continue_class(
-            problem, mu0=sel.mu, steps=LIFT_STEPS, should_stop=self._job_stop(), progress=self._job_progress(what)
+            problem,
+            mu0=sel.mu,
+            steps=LIFT_STEPS,
+            should_stop=self._job_stop(),
+            progress=self._job_progress(what),
+            listing=self.state.catalog,
         )
         kept = tuple(c for c in self.state.lifting if c.homotopy_class != path.homotopy_class)
         if path.failure:
@@ -710,7 +828,7 @@ class Engine:
             klass = sel.homotopy_class if sel is not None and sel.homotopy_class is not None else 0
         what = f"optimising the start of class {klass} over the start fiber"
         self._status(what, progress=0.0)
-        opt = optimize_start(problem, int(klass), progress=self._job_progress(what))
+        opt = optimize_start(problem, int(klass), progress=self._job_progress(what), listing=self.state.catalog)
         p = opt.optimum.point
         gain = 100.0 * (1.0 - p.r / opt.given.r) if opt.given.r else 0.0
         th = ", ".join(f"{v:.4f}" for v in p.theta0)

@@ -94,6 +94,11 @@ def label_of(entry: str) -> str | None:
     return None if entry == NONE else entry.split(":", 1)[0]
 
 
+def ordered(solutions: Iterable[Found]) -> list[Found]:
+    """Solutions by class (unknown last), then by cost r: the order of the table and the dropdowns."""
+    return sorted(solutions, key=lambda f: (f.homotopy_class is None, f.homotopy_class or 0, f.result.shot.r, f.label))
+
+
 def _solutions(state: State) -> list[figures.Solution]:
     return [figure_solution(f) for f in state.solutions]
 
@@ -309,7 +314,7 @@ def solutions_markdown(state: State) -> str:
         return "none yet" if state.error is None else "none (invalid input)"
     unit = cost_unit(state.problem.cost) if state.problem else ""
     rows = ["| | class | μ_f | r | E | ‖Δθ̇‖ |", "|---|---|---|---|---|---|"]
-    for f in state.solutions:
+    for f in ordered(state.solutions):
         shot = f.result.shot
         mark = "▶" if f.label == state.selected else ""
         color = figures.class_color(f.homotopy_class)
@@ -326,12 +331,13 @@ def render_solutions(state: State, ui: Ui, ctx: Context) -> bool | Wait:
     c = ui.solutions
     if not state.solutions and _recomputing(state):
         return WAIT  # keep the list until the solutions are followed to the new problem
-    entries = [describe(f) for f in state.solutions]
+    sols = ordered(state.solutions)
+    entries = [describe(f) for f in sols]
     options = (NONE, *entries)
     _put(c.selected, "options", options)
     _put(c.compare, "options", options)
-    _put(c.selected, "value", next((e for f, e in zip(state.solutions, entries, strict=True) if f.label == state.selected), NONE))
-    _put(c.compare, "value", next((e for f, e in zip(state.solutions, entries, strict=True) if f.label == state.compare), NONE))
+    _put(c.selected, "value", next((e for f, e in zip(sols, entries, strict=True) if f.label == state.selected), NONE))
+    _put(c.compare, "value", next((e for f, e in zip(sols, entries, strict=True) if f.label == state.compare), NONE))
     _put(c.table, "content", solutions_markdown(state))
     return True
 
