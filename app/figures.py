@@ -785,8 +785,29 @@ class ClassCurve:
     """‖θ̇(t₁) − θ̇(t₀)‖ at each start, shape (K,), if known."""
 
 
+@dataclasses.dataclass(frozen=True)
+class Minimum:
+    """A local minimum of r(s) of one class along the start fiber, for :func:`lifting_figure`."""
+
+    homotopy_class: int | None
+    """The class."""
+    s: float
+    """Fiber coordinate s* of the minimiser."""
+    r: float
+    """r at s*."""
+    velocity_mismatch: float
+    """‖θ̇(t₁) − θ̇(t₀)‖ at s* (≈ 0: the truly periodic solution)."""
+    best: bool = False
+    """Whether it is the class's optimum (lowest r)."""
+
+
 def lifting_figure(
-    curves: Sequence[ClassCurve], problem: Problem, *, s_now: float | None = None, request: int | None = None
+    curves: Sequence[ClassCurve],
+    problem: Problem,
+    *,
+    s_now: float | None = None,
+    minima: Sequence[Minimum] = (),
+    request: int | None = None,
 ) -> go.Figure:
     """μ_f(s), r(s) and ‖θ̇(t₁) − θ̇(t₀)‖(s) of each class around the start fiber (lifting / continuation).
 
@@ -796,6 +817,7 @@ def lifting_figure(
         curves: One per class followed.
         problem: The current problem (its start is marked at ``s_now``).
         s_now: Fiber coordinate of the current start.
+        minima: Minima of r(s) to mark on the r row (a star for each class's optimum).
         request: Serial number of the request this answers.
     """
     rows = 3 if any(c.velocity_mismatch is not None for c in curves) else 2
@@ -821,6 +843,25 @@ def lifting_figure(
                 showlegend=row == 1,
                 connectgaps=False,
             )
+    for m in minima:
+        color = class_color(m.homotopy_class)
+        text = f"{class_label(m.homotopy_class)} minimum: s* = {m.s:.4f}, r* = {m.r:.5g}, ‖Δθ̇‖ = {m.velocity_mismatch:.2e}"
+        spec.trace(
+            2,
+            x=[float(wrap_angle(np.array([m.s]))[0])],
+            y=[m.r],
+            mode="markers",
+            name=f"{class_label(m.homotopy_class)}: {'optimum' if m.best else 'local minimum'} of r",
+            marker={
+                "symbol": "star" if m.best else "star-open",
+                "size": 14 if m.best else 10,
+                "color": color,
+                "line": {"color": "#111", "width": 1},
+            },
+            hovertext=[text],
+            hoverinfo="text",
+            showlegend=m.best,
+        )
     if s_now is not None:
         for row in range(1, rows + 1):
             spec.vline(s_now, row, color="#888", dash="dash", width=1)
@@ -836,7 +877,13 @@ def lifting_figure(
         f"<br><span style='font-size:10px'>R={problem.task.radius:g}, C={problem.task.center:g}, "
         f"{problem.cost} cost; dashed: the current start</span>"
     )
-    return spec.figure(title, _meta("lifting", problem, request=request), legend_y=-0.12)
+    meta = _meta(
+        "lifting",
+        problem,
+        request=request,
+        minima=[{"class": m.homotopy_class, "s": m.s, "r": m.r, "best": m.best} for m in minima],
+    )
+    return spec.figure(title, meta, legend_y=-0.12)
 
 
 def local_figure(

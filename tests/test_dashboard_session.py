@@ -163,10 +163,10 @@ class Spy:
 # The layers without a client. -------------------------------------------------------
 
 
-def test_the_parts_table_names_only_state_fields_and_covers_every_field_but_the_optimum() -> None:
+def test_the_parts_table_names_only_state_fields_and_covers_every_field() -> None:
     used = {f for part in PARTS.values() for f in part.fields}
     assert used <= set(STATE_FIELDS)
-    assert set(STATE_FIELDS) - used == {"optimum"}  # the optimum moves the start (a hook), it draws nothing
+    assert set(STATE_FIELDS) == used  # the optimum is drawn too (its panel and its minima on r(s))
 
 
 def test_changed_fields_is_the_diff_of_two_states() -> None:
@@ -310,3 +310,35 @@ def test_a_small_upload_loads_through_viser_and_a_crafted_label_is_escaped(tab: 
     table = session.ui.solutions.table.content
     assert "&lt;img src\\=x onerror\\=alert\\(1\\)&gt;" in table
     assert "<img" not in table
+
+
+def test_optimise_shows_what_it_found_and_go_there_keeps_its_class(tab: tuple[Session, Page]) -> None:
+    session, page = tab
+    engine = session.engine
+    ui = session.ui
+    engine.run_search(dataclasses.replace(session.search_params(), mu0=5.0))
+    wait_for(lambda: len(engine.state.solutions) >= 2 and session.settled(), 60)
+    engine.run_search(session.search_params())  # μ₀ = 0 again: class 0 is selected and μ₀ = 0 is the last search
+    wait_for(lambda: session.settled() and engine.state.solution(engine.state.selected).homotopy_class == 0, 60)
+    other = next(f for f in engine.state.solutions if f.homotopy_class == -1)
+    engine.select(other.label)
+    page.set_value(ui.solutions.optimize, True)
+    wait_for(lambda: engine.state.optimum is not None and session.settled(), 120)
+    opt = engine.state.optimum
+    assert opt is not None and opt.homotopy_class == -1
+    p = opt.optimum.point
+    text = ui.solutions.optimum.content
+    assert ui.solutions.optimum.visible and ui.solutions.go_optimum.visible
+    assert f"{p.theta0[0]:.4f}" in text and f"{p.r:.6g}" in text and "‖θ̇(t₁) − θ̇(t₀)‖" in text
+    assert "Go to the optimal start" in text
+    minima = session.ctx.figures["lifting"].layout.meta["minima"]
+    assert any(m["best"] and m["class"] == -1 and abs(m["s"] - p.s) < 1e-9 for m in minima)
+    page.set_value(ui.solutions.go_optimum, True)
+    wait_for(lambda: engine.state.inputs.start.mode == "fiber" and session.settled(), 120)
+    wait_for(session.settled, 60)
+    state = engine.state
+    sel = state.solution(state.selected)
+    assert sel is not None and sel.homotopy_class == -1, [(f.label, f.homotopy_class) for f in state.solutions]
+    assert abs(sel.result.shot.r - p.r) < 1e-6 * p.r
+    assert max(abs(a - b) for a, b in zip(ui.start.typed.value, p.theta0, strict=True)) < 1e-4  # typed box followed
+    assert "You are at the optimal start" in ui.solutions.optimum.content

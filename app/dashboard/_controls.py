@@ -119,6 +119,10 @@ class SolutionControls:
     """Follow the shown solution's class around the start fiber."""
     optimize: viser.GuiButtonHandle
     """Optimise the start over the fiber within the shown class."""
+    optimum: viser.GuiMarkdownHandle
+    """What the optimisation found: θ₀*, s*, r*, the velocity mismatch (hidden until it ran)."""
+    go_optimum: viser.GuiButtonHandle
+    """Move the start to the optimum, keeping its class selected (hidden until it ran)."""
     cancel: viser.GuiButtonHandle
     """Cancel the running long job."""
     clear: viser.GuiButtonHandle
@@ -288,6 +292,10 @@ def build_solution_controls(gui: viser.GuiApi) -> SolutionControls:
         find_all = gui.add_button("Find all classes (catalog)", hint="every periodic solution with μ in [−M_m, M_m]")
         lift = gui.add_button("Follow class around the start fiber", hint="continuation of the shown solution (lifting)")
         optimize = gui.add_button("Optimise the start (shown class)", hint="θ(t₀) free on the start fiber: θ and θ̇ periodic")
+        optimum = gui.add_markdown("", visible=False)
+        go_optimum = gui.add_button(
+            "Go to the optimal start", visible=False, hint="move θ(t₀) to θ₀* and show the optimised class there"
+        )
         cancel = gui.add_button("Cancel job", color="red")
         clear = gui.add_button("Clear solutions")
     return SolutionControls(
@@ -297,6 +305,8 @@ def build_solution_controls(gui: viser.GuiApi) -> SolutionControls:
         find_all=find_all,
         lift=lift,
         optimize=optimize,
+        optimum=optimum,
+        go_optimum=go_optimum,
         cancel=cancel,
         clear=clear,
     )

@@ -570,18 +570,21 @@ class Engine:
         tracked = self._follow(problem, stop, messages)
         if tracked:
             done.append(f"followed {tracked} solution{'s' if tracked > 1 else ''}")
+        chosen: str | None = None
         for mu, origin in extra:
             res = search(
                 problem, mu, method="newton", tol=self.state.search_params.tol, max_iter=TRACK_MAX_ITER, should_stop=stop
             )
             if res.converged:
-                label = self._add(problem, res, origin)
-                self._set(selected=label)
+                chosen = self._add(problem, res, origin)
+                self._set(selected=chosen)
             else:
                 messages.append(f"No solution from μ = {mu:.6g} ({origin}): {res.message}.")
         if rerun:
             params = self.state.search_params
             done.extend(self._search(params, messages=messages, origin="search", quiet=True))
+            if chosen is not None:
+                self._set(selected=chosen)  # the solution asked for stays selected (e.g. the optimum's class)
         return done
 
     def _follow(self, problem: Problem, stop: Callable[[], bool], messages: list[str]) -> int:
@@ -666,7 +669,10 @@ class Engine:
                         f"of its class and both vanish beyond)."
                     )
                 else:
-                    messages.append(f"{name} is lost at {sym} = {event.param:.4g}: {event.reason}")
+                    messages.append(
+                        f"{name} could not be followed beyond {sym} = {event.param:.4g}: its branch could not be "
+                        f"continued there (technical detail: {event.reason})"
+                    )
             if not tr.complete:
                 if not tr.events:
                     messages.append(f"{name} could not be followed beyond {sym} = {tr.points[-1].param:.4g}.")
@@ -836,9 +842,10 @@ class Engine:
             f"Optimal start of class {klass}: s* = {p.s:.5f}, θ(t₀)* = ({th}), r = {p.r:.6g} "
             f"vs {opt.given.r:.6g} at the given start ({gain:.2f}% lower); ‖θ̇(t₁) − θ̇(t₀)‖ = {p.velocity_mismatch:.2e} "
             f"there (vs {opt.given.velocity_mismatch:.2e}); "
-            f"closure after 5 periods {opt.closure_error_5:.2e} rad. Use the preset 'optimal start' to go there."
+            f"closure after 5 periods {opt.closure_error_5:.2e} rad. Press 'Go to the optimal start' to go there."
         )
-        self._set(optimum=opt)
+        lifting = tuple(c for c in self.state.lifting if c.homotopy_class != opt.continuation.homotopy_class)
+        self._set(optimum=opt, lifting=(*lifting, opt.continuation))
         return [f"optimal start of class {klass}"]
 
     def _job_local(self, problem: Problem, request: LocalRequest, messages: list[str]) -> list[str]:

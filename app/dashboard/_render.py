@@ -179,6 +179,7 @@ def render_problem(state: State, ui: Ui, ctx: Context) -> bool:
     s = "—" if state.fiber_s is None else f"{state.fiber_s:.4f}"
     z = ", ".join(f"{v:.3f}" for v in problem.Z[:, 0])
     _put(start.theta0, "content", f"θ(t₀) = ({th}) rad  \ns = {s} · M_m = {problem.manipulability:.4g} · Z = ({z})")
+    _put(start.typed, "value", tuple(round(float(v), 4) for v in problem.theta0))
     if state.fiber_s is not None:
         _put(start.fiber_s, "value", round(state.fiber_s, 3))
     if ctx.start_mode != "theta1":
@@ -381,7 +382,45 @@ def render_lifting(state: State, ui: Ui, ctx: Context) -> bool:
         figures.ClassCurve(homotopy_class=c.homotopy_class, s=c.s, mu=c.mu_f, r=c.r, velocity_mismatch=c.velocity_mismatch)
         for c in state.lifting
     ]
-    return _set_figure("lifting", ui, ctx, figures.lifting_figure(curves, state.problem, s_now=state.fiber_s))
+    minima: list[figures.Minimum] = []
+    opt = state.optimum
+    if opt is not None:
+        for m in opt.minima:
+            p = m.point
+            best = abs(p.s - opt.optimum.point.s) < 1e-9
+            minima.append(figures.Minimum(opt.homotopy_class, p.s, p.r, p.velocity_mismatch, best))
+    fig = figures.lifting_figure(curves, state.problem, s_now=state.fiber_s, minima=minima, request=state.request)
+    return _set_figure("lifting", ui, ctx, fig)
+
+
+def optimum_markdown(state: State) -> str:
+    """What the last optimisation of the start found (empty when none ran for this task)."""
+    opt = state.optimum
+    if opt is None or state.problem is None:
+        return ""
+    p = opt.optimum.point
+    given = opt.given
+    unit = cost_unit(state.problem.cost)
+    th = ", ".join(f"{v:.4f}" for v in p.theta0)
+    gain = 100.0 * (1.0 - p.r / given.r) if given.r else 0.0
+    here = state.fiber_s is not None and abs(float(np.angle(np.exp(1j * (state.fiber_s - p.s))))) < 2e-3
+    where = "**You are at the optimal start.**" if here else "Press *Go to the optimal start* to move θ(t₀) there."
+    return (
+        f"**Optimal start of {figures.class_label(opt.homotopy_class)}** (r minimised over the start fiber)  \n"
+        f"θ₀* = ({th}) rad · s* = {p.s:.4f}  \n"
+        f"r* = **{p.r:.6g}** {unit} ({gain:.2f}% below {given.r:.6g} at the given start)  \n"
+        f"‖θ̇(t₁) − θ̇(t₀)‖ = {p.velocity_mismatch:.1e} rad/s there (vs {given.velocity_mismatch:.1e}): "
+        f"θ̇ repeats too, so the motion is periodic from cycle to cycle  \n{where}"
+    )
+
+
+def render_optimum(state: State, ui: Ui, ctx: Context) -> bool:
+    """The optimisation's result and the 'go there' button."""
+    text = optimum_markdown(state)
+    _put(ui.solutions.optimum, "content", text)
+    _put(ui.solutions.optimum, "visible", bool(text))
+    _put(ui.solutions.go_optimum, "visible", bool(text))
+    return True
 
 
 def render_local(state: State, ui: Ui, ctx: Context) -> bool:
@@ -421,7 +460,8 @@ PARTS: dict[str, Part] = {
     "history": _part("request problem error search_params last_search", render_history, 0.5),
     "solutions": _part("problem error solutions selected compare", render_solutions, 0.25),
     "motion": _part("problem solutions selected compare", render_motion, 0.5),
-    "lifting": _part("problem lifting fiber_s", render_lifting, 0.5),
+    "lifting": _part("problem lifting fiber_s optimum", render_lifting, 0.5),
+    "optimum": _part("problem optimum fiber_s", render_optimum, 0.25),
     "local": _part("problem local", render_local, 0.5),
 }
 """Part → the ``State`` fields it depends on → renderer (drawn in this order).

@@ -164,6 +164,7 @@ class Session:
         c.lift.on_click(lambda event: self.engine.run_job(LiftRequest()))
         c.optimize.on_click(lambda event: self.engine.run_job(OptimizeRequest()))
         c.cancel.on_click(lambda event: self.engine.cancel_job())
+        c.go_optimum.on_click(lambda event: self._go_to_optimum(run_if_unknown=False, any_class=True))
         p = self.ui.plots
 
         @p.winding_show.on_update
@@ -239,12 +240,17 @@ class Session:
         why = f"the file has {size:,} bytes; a session file may have at most {MAX_SESSION_BYTES:,} (refused before upload)"
         self._note(f"**Could not load {md(name)}:** {md(why)}", alert=f"Could not load {name}: {why}")
 
-    def _go_to_optimum(self, *, run_if_unknown: bool) -> None:
-        """Move the start to the optimum of the shown class (computing it first if needed)."""
+    def _go_to_optimum(self, *, run_if_unknown: bool, any_class: bool = False) -> None:
+        """Move the start to the optimum of the shown class (computing it first if needed).
+
+        ``any_class``: go to the last optimum whatever class is shown (the "go there" button).
+        """
         state = self.engine.state
         opt = state.optimum
         sel = state.solution(state.selected)
         klass = 0 if sel is None or sel.homotopy_class is None else sel.homotopy_class
+        if any_class and opt is not None:
+            klass = opt.homotopy_class if opt.homotopy_class is not None else klass
         if opt is None or (opt.homotopy_class is not None and opt.homotopy_class != klass):
             if run_if_unknown:
                 self._apply_optimum = True
