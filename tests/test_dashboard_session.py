@@ -342,3 +342,19 @@ def test_optimise_shows_what_it_found_and_go_there_keeps_its_class(tab: tuple[Se
     assert abs(sel.result.shot.r - p.r) < 1e-6 * p.r
     assert max(abs(a - b) for a, b in zip(ui.start.typed.value, p.theta0, strict=True)) < 1e-4  # typed box followed
     assert "You are at the optimal start" in ui.solutions.optimum.content
+
+
+def test_mu0_and_sigma_re_run_the_search_live_and_the_newest_wins(tab: tuple[Session, Page]) -> None:
+    session, page = tab
+    engine = session.engine
+    wait_for(session.settled, 60)
+    for mu0 in (1.0, 2.0, 3.0, 4.0, 5.0):  # a drag of the μ₀ slider
+        page.set_value(session.ui.search.mu0, mu0)
+        time.sleep(0.01)
+    wait_for(lambda: engine.state.search_params.mu0 == 5.0 and session.settled(), 60)
+    state = engine.state
+    assert state.last_search is not None and state.last_search.converged
+    assert state.solution(state.last_search_label).homotopy_class == -1  # μ₀ = 5 finds solution B's class
+    page.set_value(session.ui.search.sigma, 0.3)
+    wait_for(lambda: engine.state.search_params.sigma == 0.3 and session.settled(), 60)
+    assert engine.state.search_params.mu0 == 5.0 and engine.state.last_search is not None

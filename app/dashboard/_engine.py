@@ -723,7 +723,7 @@ class Engine:
                 tol=params.tol,
                 max_iter=params.max_iter,
                 method=params.method,
-                should_stop=self.worker.stopper("problem", "load"),
+                should_stop=self.worker.stopper("problem", "load", "search"),  # newest wins
             )
         except RedundancyError as exc:
             messages.append(f"Search not run: {exc}")

@@ -144,7 +144,15 @@ class Session:
             self.engine.set_inputs(self.inputs())
 
     def _wire_search(self) -> None:
-        self.ui.search.run.on_click(lambda event: self.engine.run_search(self.search_params()))
+        c = self.ui.search
+        c.run.on_click(lambda event: self.engine.run_search(self.search_params()))
+
+        def live(event: viser.GuiEvent) -> None:
+            if _user(event):  # μ₀ and σ re-run the search as they move (a newer search replaces the running one)
+                self.engine.run_search(self.search_params())
+
+        for handle in (c.mu0, c.sigma):
+            handle.on_update(live)
 
     def _wire_solutions(self) -> None:
         c = self.ui.solutions
