@@ -38,6 +38,12 @@ UNKNOWN_CLASS_COLOR = "#6b6b6b"
 """Colour of a solution whose class could not be computed."""
 FIBER_COLORS = ("#9aa0a6", "#c2a05a")
 """Fiber curves at t₀ and at t₁/2."""
+TRAP_COLOR = "#17becf"
+"""Colour of the traps of the paper's iteration (no class uses it: classes cycle through :data:`CLASS_COLORS`)."""
+PLOT_CONFIG = {"displayModeBar": False, "displaylogo": False}
+"""Plotly config of the dashboard's figures: no mode bar over the titles (drag zooms, double-click resets)."""
+MAX_LOG_TICKS = 6
+"""Largest number of labelled decades on a log axis."""
 INVALID_COLOR = "#c0392b"
 """Text colour of the 'invalid input' notice."""
 FONT = {"size": 11}
@@ -267,7 +273,7 @@ def sweep_figure(
             y=[t[1] for t in traps],
             mode="markers",
             name="traps (Zᵀe=0)",
-            marker={"symbol": "triangle-down", "size": 8, "color": "#e67e22", "line": {"color": "#a04000", "width": 1}},
+            marker={"symbol": "triangle-down", "size": 8, "color": TRAP_COLOR, "line": {"color": "#0b5c63", "width": 1}},
         )
     for sol in solutions:
         color = class_color(sol.homotopy_class)
@@ -392,6 +398,18 @@ def placeholder_figure(kind: str, title: str, message: str) -> go.Figure:
     spec.set("x", 1, visible=False)
     spec.set("y", 1, visible=False)
     return spec.figure(title, {"kind": kind, "valid": None})
+
+
+def log_ticks(values: Sequence[float] | FloatArray) -> dict[str, Any]:
+    """Ticks of a log axis: one label per decade, or per few decades, at most :data:`MAX_LOG_TICKS`.
+
+    Plotly's automatic log ticks label 2 and 5 between decades, which crowd a small panel.
+    """
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v) & (v > 0)]
+    decades = float(np.log10(v.max()) - np.log10(v.min())) if v.size else 1.0
+    step = max(1, math.ceil(decades / MAX_LOG_TICKS))
+    return {"dtick": step, "exponentformat": "power", "minor": {"showgrid": False, "ticks": ""}}
 
 
 def _wrap_text(text: str, width: int) -> list[str]:
@@ -712,7 +730,7 @@ def winding_figure(
 def history_figure(
     result: SearchResult, problem: Problem, *, mu0: float, sigma: float, method: str, tol: float, request: int | None = None
 ) -> go.Figure:
-    """H_k (log scale) and σ_k against k: why a search converged or stalled.
+    """H_k (log scale) and σ_k against k: why a search converged or stalled (subscripts drawn as HTML).
 
     Args:
         result: The search (its ``history`` of accepted iterates).
@@ -733,7 +751,7 @@ def history_figure(
         x=k,
         y=np.maximum(H, 1e-300),
         mode="lines+markers",
-        name="H_k = ½‖e_k‖²",
+        name="H<sub>k</sub> = ½‖e<sub>k</sub>‖²",
         marker={"size": 5},
         line={"color": "#1f77b4"},
         hovertext=[f"μ={m:.8g}" for m in mus],
@@ -753,10 +771,10 @@ def history_figure(
             "font": {"size": 9, "color": "#2ca02c"},
         }
     )
-    label = "σ_k (step factor)" if method == "paper" else "backtracking factor"
+    label = "σ<sub>k</sub> (step factor)" if method == "paper" else "backtracking factor"
     spec.trace(2, x=k, y=s, mode="lines+markers", name=label, marker={"size": 5}, line={"color": "#ff7f0e", "shape": "hv"})
-    spec.set("y", 1, title="H_k [rad²]", type="log", exponentformat="power")
-    spec.set("y", 2, title="σ_k [1]", rangemode="tozero")
+    spec.set("y", 1, title="H<sub>k</sub> [rad²]", type="log", **log_ticks(np.append(np.maximum(H, 1e-300), h_tol)))
+    spec.set("y", 2, title="σ<sub>k</sub> [1]", rangemode="tozero")
     spec.set("x", 2, title="iteration k")
     status = {"converged": "converged", "stalled": "stalled", "max_iter": "hit max_iter", "failed": "failed"}[result.status]
     title = (
@@ -868,7 +886,8 @@ def lifting_figure(
     spec.set("y", 1, title="μ_f [rad/s]")
     spec.set("y", 2, title=f"r [{cost_unit(problem.cost)}]")
     if rows == 3:
-        spec.set("y", 3, title="‖θ̇(t₁)−θ̇(t₀)‖ [rad/s]", type="log", exponentformat="power")
+        mismatch = np.concatenate([c.velocity_mismatch for c in curves if c.velocity_mismatch is not None])
+        spec.set("y", 3, title="‖θ̇(t₁)−θ̇(t₀)‖ [rad/s]", type="log", **log_ticks(mismatch))
     for row in range(1, rows + 1):
         spec.set("x", row, range=[-math.pi, math.pi])
     spec.set("x", rows, title="fiber coordinate s of θ(t₀) [rad]")
@@ -905,7 +924,8 @@ def local_figure(
         name="global (periodic), re-planned each cycle",
         line={"color": "#1f77b4"},
     )
-    spec.set("y", 1, title="drift ‖θ(k t₁) − θ(t₀)‖ [rad]", type="log", exponentformat="power")
+    drifts = np.concatenate([np.asarray(local_drift, dtype=float), np.maximum(np.asarray(global_drift, dtype=float), 1e-16)])
+    spec.set("y", 1, title="drift ‖θ(k t₁) − θ(t₀)‖ [rad]", type="log", **log_ticks(drifts))
     spec.set("x", 1, title="cycle k", dtick=1)
     title = f"Local vs global over {len(cycles)} cycles<br><span style='font-size:10px'>{describe_inputs(problem)}</span>"
     return spec.figure(title, _meta("local", problem), legend_y=-0.2)

@@ -97,8 +97,13 @@ def test_phase_portrait_wraps_angles_without_false_lines(problem_ab: Problem, so
 def test_history_figure_uses_a_log_axis_for_h(problem_ab: Problem) -> None:
     res = search(problem_ab, 0.0)
     fig = figures.history_figure(res, problem_ab, mu0=0.0, sigma=0.5, method="paper", tol=1e-8)
-    assert fig.layout.yaxis.type == "log" and "H_k" in fig.layout.yaxis.title.text
-    assert "σ_k" in fig.layout.yaxis2.title.text and fig.layout.xaxis2.title.text == "iteration k"
+    assert fig.layout.yaxis.type == "log" and "H<sub>k</sub>" in fig.layout.yaxis.title.text
+    assert "σ<sub>k</sub>" in fig.layout.yaxis2.title.text and fig.layout.xaxis2.title.text == "iteration k"
+    assert "_" not in fig.layout.yaxis.title.text + fig.data[0].name + fig.data[1].name  # subscripts rendered, no "H_k"
+    H = np.array([h.H for h in res.history])
+    decades = math.log10(H.max()) - math.log10(max(H.min(), 1e-300))
+    assert decades / fig.layout.yaxis.dtick <= figures.MAX_LOG_TICKS + 1  # readable: at most a few labelled decades
+    assert fig.layout.yaxis.minor.showgrid is False
     assert len(fig.data[0].x) == res.iterations + 1 and "converged" in fig.layout.title.text
 
 
@@ -216,3 +221,17 @@ def test_winding_figure_reads_the_class_off_as_a_count(problem_ab: Problem, clas
     assert whole == list(range(int(whole[0]), int(whole[-1]) + 1)) and 0 in whole  # a line at every whole turn
     assert fig.layout.yaxis.dtick == 1 and "turns" in fig.layout.yaxis.title.text
     assert any(s.x0 == 0.25 for s in fig.layout.shapes)
+
+
+def test_log_ticks_label_whole_decades_and_at_most_a_few() -> None:
+    assert figures.log_ticks([1e-3, 1.0])["dtick"] == 1
+    assert figures.log_ticks([1e-16, 1.0])["dtick"] == 3  # 16 decades in labels every 3
+    assert figures.log_ticks([])["dtick"] == 1
+
+
+def test_traps_use_a_colour_no_class_uses(problem_ab: Problem, small_sweep: Sweep) -> None:
+    fig = figures.sweep_figure(small_sweep, problem_ab, traps=[(0.5, 1.0)])
+    trap = next(t for t in fig.data if t.name.startswith("traps"))
+    assert trap.marker.color == figures.TRAP_COLOR
+    assert figures.TRAP_COLOR not in {figures.class_color(k) for k in range(-50, 51)} | {figures.UNKNOWN_CLASS_COLOR}
+    assert figures.PLOT_CONFIG["displayModeBar"] is False  # the dashboard hides the mode bar that covered the titles

@@ -341,27 +341,39 @@ def build_plots(gui: viser.GuiApi) -> Plots:
     """The docked plot panel: Fig. 2 and Fig. 4, the search history, lifting, local vs global."""
     panel = gui.add_panel()
     with panel.add_tab("Fig. 2 · Fig. 4", viser.Icon.CHART_LINE):
-        sweep = gui.add_plotly(figures.placeholder_figure("sweep", "E(μ) and r(μ)", "computing…"), aspect=0.78)
-        phase = gui.add_plotly(figures.placeholder_figure("phase", "θ₃–θ₂ phase portrait", "computing…"), aspect=0.92)
+        sweep = gui.add_plotly(
+            figures.placeholder_figure("sweep", "E(μ) and r(μ)", "computing…"), config=figures.PLOT_CONFIG, aspect=0.78
+        )
+        phase = gui.add_plotly(
+            figures.placeholder_figure("phase", "θ₃–θ₂ phase portrait", "computing…"), config=figures.PLOT_CONFIG, aspect=0.92
+        )
         winding_show = gui.add_checkbox(
             "count the winding",
             False,
             hint="draw the angle around the stretched configuration (★) accumulated over t: it ends at the class",
         )
-        winding = gui.add_plotly(figures.placeholder_figure("winding", "Winding count", "no solution yet"), aspect=0.6)
+        winding = gui.add_plotly(
+            figures.placeholder_figure("winding", "Winding count", "no solution yet"), config=figures.PLOT_CONFIG, aspect=0.6
+        )
         winding.visible = False
     with panel.add_tab("Search history", viser.Icon.CHART_DOTS):
-        history = gui.add_plotly(figures.placeholder_figure("history", "Search history", "no search yet"), aspect=0.9)
+        history = gui.add_plotly(
+            figures.placeholder_figure("history", "Search history", "no search yet"), config=figures.PLOT_CONFIG, aspect=0.9
+        )
     with panel.add_tab("Lifting", viser.Icon.ROUTE):
         gui.add_markdown(
             "Follow the shown solution's class once around the start fiber: *Solutions → Follow class around the start fiber*."
         )
-        lifting = gui.add_plotly(figures.placeholder_figure("lifting", "Lifting", "no class followed yet"), aspect=1.0)
+        lifting = gui.add_plotly(
+            figures.placeholder_figure("lifting", "Lifting", "no class followed yet"), config=figures.PLOT_CONFIG, aspect=1.0
+        )
     with panel.add_tab("Local vs global", viser.Icon.REPEAT):
         local_cycles = gui.add_number("cycles K", 5, min=1, max=MAX_LOCAL_CYCLES, step=1)
         local_gradient = gui.add_dropdown("criterion y", LOCAL_GRADIENTS, initial_value="none")
         local_run = gui.add_button("Run local scheme (eq. 18)")
-        local = gui.add_plotly(figures.placeholder_figure("local", "Local vs global", "not run yet"), aspect=0.8)
+        local = gui.add_plotly(
+            figures.placeholder_figure("local", "Local vs global", "not run yet"), config=figures.PLOT_CONFIG, aspect=0.8
+        )
     panel.dock_right()
     panel.set_width(PLOT_WIDTH)
     return Plots(
