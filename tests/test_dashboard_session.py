@@ -275,7 +275,9 @@ def test_sweep_samples_beyond_the_bound_give_a_message_with_the_bound(tab: tuple
     wait_for(lambda: session.engine.state.error is not None and session.settled(), 30)
     error = session.engine.state.error
     assert "sweep samples = 99,999,999 is outside [101, 4001]" in error
-    assert escape_markdown(error) in session.ui.header.message.content
+    content = session.ui.header.message.content
+    assert "A value is out of its allowed range" in content  # plain words first
+    assert "<details><summary>technical detail</summary>" in content and "outside [101, 4001]" in content
 
 
 def test_an_upload_announced_too_large_is_refused_before_its_parts_are_buffered(tab: tuple[Session, Page]) -> None:
@@ -358,3 +360,37 @@ def test_mu0_and_sigma_re_run_the_search_live_and_the_newest_wins(tab: tuple[Ses
     page.set_value(session.ui.search.sigma, 0.3)
     wait_for(lambda: engine.state.search_params.sigma == 0.3 and session.settled(), 60)
     assert engine.state.search_params.mu0 == 5.0 and engine.state.last_search is not None
+
+
+def test_failures_are_said_in_plain_words_with_the_detail_folded_away() -> None:
+    from redundancy_lab.app.dashboard._render import messages_markdown
+    from redundancy_lab.app.dashboard._text import DEFAULT_WORDS, folded, plain_words, with_detail
+
+    assert "smaller radius R" in plain_words("the circle (R=3, C=6) leaves the workspace of reach 9: …")
+    assert "straight or folded" in plain_words("θ(t₀) is at or near a singular configuration: σ_min(J) = 1e-9")
+    assert plain_words("something nobody foresaw") == DEFAULT_WORDS
+    text = folded("**plain**", "<img src=x onerror=alert(1)> a\n\nb")
+    assert "<img" not in text and "&lt;img src=x onerror=alert(1)&gt; a b</details>" in text
+    assert text.startswith("**plain**\n\n<details><summary>technical detail</summary>")
+    state = State(
+        error="the circle (R=3, C=6) leaves the workspace of reach 9",
+        messages=(with_detail("S3 was lost: it could not be found again on the new task.", "stalled: no step down to 1e-7"),),
+    )
+    shown = messages_markdown(state)
+    assert "Invalid input" in shown and "smaller radius R" in shown
+    assert shown.index("smaller radius R") < shown.index("<details>")  # plain words first, detail folded below
+    assert "S3 was lost" in shown and "<summary>technical detail</summary>stalled: no step down to 1e-7</details>" in shown
+
+
+def test_jargon_has_hover_hints(tab: tuple[Session, Page]) -> None:
+    from redundancy_lab.app.dashboard._text import HINTS, hint
+
+    session, _ = tab
+    wait_for(lambda: session.settled() and bool(session.engine.state.solutions), 60)
+    ui = session.ui
+    for term in ("s", "M_m", "Z"):
+        assert hint(term) in ui.start.theta0.content
+    assert hint("‖Δθ̇‖") in ui.solutions.table.content
+    assert hint("‖θ̇(t₁) − θ̇(t₀)‖") in ui.search.result.content
+    assert all(h.hint for h in (ui.start.fiber_s, ui.search.mu0, ui.search.sigma))
+    assert "M_m" in ui.search.mu0.hint and "<" not in "".join(HINTS.values())  # plain text titles

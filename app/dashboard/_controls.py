@@ -254,7 +254,12 @@ def build_start_controls(gui: viser.GuiApi) -> StartControls:
     """Folder "Start θ(t₀)": fiber coordinate, θ₁ and elbow, presets, a typed θ(t₀)."""
     with gui.add_folder("Start θ(t₀)"):
         fiber_s = gui.add_slider(
-            "fiber s", -3.1416, 3.1416, 0.001, -1.5708, hint="position along the self-motion manifold of the start point"
+            "fiber s",
+            -3.1416,
+            3.1416,
+            0.001,
+            -1.5708,
+            hint="fiber coordinate s: where θ(t₀) sits on the self-motion loop of the start point (the tip stays put)",
         )
         theta1 = gui.add_slider("θ₁", -3.1416, 3.1416, 0.001, round(PAPER.theta1_ab, 4), hint="θ₁; θ₂, θ₃ by inverse kinematics")
         elbow = gui.add_dropdown("elbow", ("up", "down"), initial_value="up", hint="up: θ₃ < 0 (the paper's)")
@@ -272,8 +277,18 @@ def build_start_controls(gui: viser.GuiApi) -> StartControls:
 def build_search_controls(gui: viser.GuiApi) -> SearchControls:
     """Folder "Search": μ₀, σ, method, tolerance, iterations, the button and the result."""
     with gui.add_folder("Search"):
-        mu0 = gui.add_slider("μ₀", -15.24, 15.24, 0.01, 0.0, hint="initial μ₀ over [−M_m, M_m]")
-        sigma = gui.add_slider("σ", 0.01, 0.99, 0.01, 0.5, hint="initial step factor of eq. (22)")
+        mu0 = gui.add_slider(
+            "μ₀",
+            -15.24,
+            15.24,
+            0.01,
+            0.0,
+            hint="initial μ₀ over [−M_m, M_m]; μ is how fast the arm starts moving along its self-motion, "
+            "M_m the manipulability at θ(t₀)",
+        )
+        sigma = gui.add_slider(
+            "σ", 0.01, 0.99, 0.01, 0.5, hint="initial step factor of eq. (22): smaller steps are slower but safer"
+        )
         method = gui.add_dropdown("method", tuple(METHODS), initial_value="paper")
         tol = gui.add_dropdown("tol (E)", TOLERANCES, initial_value="1e-8")
         lo, hi = BOUNDS["max_iter"]

@@ -84,6 +84,7 @@ from ._requests import (
     Request,
     SearchRequest,
 )
+from ._text import plain_words, with_detail
 from ._warmup import WARMUP, Warmup
 from ._worker import Batch, Worker
 
@@ -579,7 +580,7 @@ class Engine:
                 chosen = self._add(problem, res, origin)
                 self._set(selected=chosen)
             else:
-                messages.append(f"No solution from μ = {mu:.6g} ({origin}): {res.message}.")
+                messages.append(with_detail(f"No solution found from μ = {mu:.6g} ({origin}).", res.message))
         if rerun:
             params = self.state.search_params
             done.extend(self._search(params, messages=messages, origin="search", quiet=True))
@@ -617,7 +618,12 @@ class Engine:
                 problem, start, sigma=params.sigma, tol=params.tol, max_iter=TRACK_MAX_ITER, method="newton", should_stop=stop
             )
             if not res.converged:
-                messages.append(f"{label} was lost: from its old μ_f = {mu:.6g} the search {res.status} ({res.message}).")
+                messages.append(
+                    with_detail(
+                        f"{label} was lost: it could not be found again on the new task.",
+                        f"from its old μ_f = {mu:.6g} the search {res.status}: {res.message}",
+                    )
+                )
                 continue
             twin = next((f for f in found if self._same(f.mu, float(res.mu_f[0]))), None)
             if twin is not None:
@@ -669,10 +675,7 @@ class Engine:
                         f"of its class and both vanish beyond)."
                     )
                 else:
-                    messages.append(
-                        f"{name} could not be followed beyond {sym} = {event.param:.4g}: its branch could not be "
-                        f"continued there (technical detail: {event.reason})"
-                    )
+                    messages.append(with_detail(f"{name} could not be followed beyond {sym} = {event.param:.4g}.", event.reason))
             if not tr.complete:
                 if not tr.events:
                     messages.append(f"{name} could not be followed beyond {sym} = {tr.points[-1].param:.4g}.")
@@ -726,11 +729,17 @@ class Engine:
                 should_stop=self.worker.stopper("problem", "load", "search"),  # newest wins
             )
         except RedundancyError as exc:
-            messages.append(f"Search not run: {exc}")
+            messages.append(with_detail(f"Search not run: {plain_words(str(exc))}", exc))
             self._set(search_params=params, last_search=None, last_search_label=None)
             return ["search (bad settings)"]
         if not res.converged:
-            messages.append(f"The search {res.status}: {res.message}.")
+            messages.append(
+                with_detail(
+                    f"The search from μ₀ = {params.mu0:.4g} did not close the loop. Try another μ₀ (E(μ) shows where "
+                    "E dips to 0) or the method newton.",
+                    f"{res.status}: {res.message}",
+                )
+            )
             self._set(search_params=params, last_search=res, last_search_label=None)
             return [f"search {res.status}"]
         label = self._add(problem, res, f"{origin} from μ₀ = {params.mu0:.4g} ({params.method})")
@@ -781,7 +790,7 @@ class Engine:
         try:
             return self.JOB_HANDLERS[type(request)](self, problem, request, messages)
         except RedundancyError as exc:
-            messages.append(f"The {name} job could not run: {exc}")
+            messages.append(with_detail(f"The {name} could not run: {plain_words(str(exc))}", exc))
             return [f"{name} (not possible)"]
 
     def _job_catalog(self, problem: Problem, request: CatalogRequest, messages: list[str]) -> list[str]:
@@ -821,7 +830,13 @@ class Engine:
         )
         kept = tuple(c for c in self.state.lifting if c.homotopy_class != path.homotopy_class)
         if path.failure:
-            messages.append(f"The continuation of {sel.label} stopped early: {path.failure}")
+            messages.append(
+                with_detail(
+                    f"Following {sel.label} around the start fiber stopped part of the way round (there it may meet "
+                    "another solution of its class).",
+                    path.failure,
+                )
+            )
         elif path.closes is False:
             messages.append(f"The continuation of {sel.label} went once round but did not come back to its μ_f.")
         self._set(lifting=(*kept, path))

@@ -25,6 +25,7 @@ from ._engine import STATE_FIELDS, State
 from ._model import Found, StartMode
 from ._playback import Playback, pose_at
 from ._scene import GHOSTS, ArmScene, forward
+from ._text import DETAIL, folded, hint, plain_words
 from ._text import escape_markdown as md
 
 
@@ -136,12 +137,12 @@ def messages_markdown(state: State) -> str:
     """The message area: why the inputs are invalid, notes, the last job's messages."""
     parts: list[str] = []
     if state.error:
-        parts.append(
-            f"**⚠ Invalid input — no result.** {md(state.error)}"
-            + ("  \n*The 3D view keeps the last valid arm (grey).*" if state.shown else "")
-        )
+        keep = "  \n*The 3D view keeps the last valid arm (grey).*" if state.shown else ""
+        parts.append(folded(f"**⚠ Invalid input — no result.** {md(plain_words(state.error))}{keep}", state.error))
     parts.extend(f"ℹ {md(n)}" for n in state.notes)
-    parts.extend(f"• {md(m)}" for m in state.messages)
+    for m in state.messages:
+        plain, sep, detail = m.partition(DETAIL)
+        parts.append(folded(f"• {md(plain)}", detail) if sep else f"• {md(m)}")
     return "\n\n".join(parts)
 
 
@@ -178,7 +179,11 @@ def render_problem(state: State, ui: Ui, ctx: Context) -> bool:
     th = ", ".join(f"{v:.4f}" for v in problem.theta0)
     s = "—" if state.fiber_s is None else f"{state.fiber_s:.4f}"
     z = ", ".join(f"{v:.3f}" for v in problem.Z[:, 0])
-    _put(start.theta0, "content", f"θ(t₀) = ({th}) rad  \ns = {s} · M_m = {problem.manipulability:.4g} · Z = ({z})")
+    _put(
+        start.theta0,
+        "content",
+        f"θ(t₀) = ({th}) rad  \n{hint('s')} = {s} · {hint('M_m')} = {problem.manipulability:.4g} · {hint('Z')} = ({z})",
+    )
     _put(start.typed, "value", tuple(round(float(v), 4) for v in problem.theta0))
     if state.fiber_s is not None:
         _put(start.fiber_s, "value", round(state.fiber_s, 3))
@@ -289,9 +294,14 @@ def render_result(state: State, ui: Ui, ctx: Context) -> bool | Wait:
     text = (
         f"**{md(res.status)}** after {res.iterations} iterations ({res.shots} shots){arrow}  \n"
         f"μ_f = **{float(res.mu_f[0]):.6g}** · E = {shot.E:.3g} rad · r = {shot.r:.5g} {unit}  \n"
-        f"{klass}{reason} · ‖θ̇(t₁) − θ̇(t₀)‖ = {shot.velocity_mismatch:.3g} rad/s"
-        + ("" if res.converged else f"  \n*{md(res.message)}*")
+        f"{klass}{reason} · {hint('‖θ̇(t₁) − θ̇(t₀)‖')} = {shot.velocity_mismatch:.3g} rad/s"
     )
+    if not res.converged:
+        text = folded(
+            f"{text}  \n*The search did not close the loop from this μ₀. Try another μ₀ (E(μ) shows where E dips "
+            "to 0) or the method newton.*",
+            res.message,
+        )
     _put(result, "content", text)
     return True
 
@@ -314,7 +324,7 @@ def solutions_markdown(state: State) -> str:
     if not state.solutions:
         return "none yet" if state.error is None else "none (invalid input)"
     unit = cost_unit(state.problem.cost) if state.problem else ""
-    rows = ["| | class | μ_f | r | E | ‖Δθ̇‖ |", "|---|---|---|---|---|---|"]
+    rows = [f"| | class | μ_f | r | E | {hint('‖Δθ̇‖')} |", "|---|---|---|---|---|---|"]
     for f in ordered(state.solutions):
         shot = f.result.shot
         mark = "▶" if f.label == state.selected else ""
@@ -409,7 +419,7 @@ def optimum_markdown(state: State) -> str:
         f"**Optimal start of {figures.class_label(opt.homotopy_class)}** (r minimised over the start fiber)  \n"
         f"θ₀* = ({th}) rad · s* = {p.s:.4f}  \n"
         f"r* = **{p.r:.6g}** {unit} ({gain:.2f}% below {given.r:.6g} at the given start)  \n"
-        f"‖θ̇(t₁) − θ̇(t₀)‖ = {p.velocity_mismatch:.1e} rad/s there (vs {given.velocity_mismatch:.1e}): "
+        f"{hint('‖θ̇(t₁) − θ̇(t₀)‖')} = {p.velocity_mismatch:.1e} rad/s there (vs {given.velocity_mismatch:.1e}): "
         f"θ̇ repeats too, so the motion is periodic from cycle to cycle  \n{where}"
     )
 
