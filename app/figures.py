@@ -283,7 +283,7 @@ def sweep_figure(
             "line": {"color": color, "width": 2},
             "symbol": "circle",
         }
-        name = f"{sol.label}: μ_f={sol.mu:.5g} ({class_label(sol.homotopy_class)})"
+        name = f"{sol.label}: μ<sub>f</sub>={sol.mu:.5g} ({class_label(sol.homotopy_class)})"
         spec.trace(
             1,
             x=[sol.mu],
@@ -334,7 +334,7 @@ def sweep_figure(
     spec.set("y", 1, title="E [rad]", rangemode="tozero")
     spec.set("y", 2, title=f"r [{cost_unit(problem.cost)}]", rangemode="tozero")
     title = (
-        f"E(μ) and r(μ) on [−M_m, M_m], M_m={problem.manipulability:.3g}, {len(mu)} samples"
+        f"E(μ) and r(μ) on [−M<sub>m</sub>, M<sub>m</sub>], M<sub>m</sub>={problem.manipulability:.3g}, {len(mu)} samples"
         f"{f', {n_failed} failed' if n_failed else ''}<br><span style='font-size:10px'>{describe_inputs(problem)}</span>"
     )
     meta = _meta(
@@ -350,17 +350,18 @@ def sweep_figure(
     return spec.figure(title, meta, legend_y=-0.2, bottom=72, per_row=4)
 
 
-def invalid_figure(kind: str, title: str, message: str, *, request: int | None = None) -> go.Figure:
+def invalid_figure(kind: str, title: str, message: str, *, plain: str | None = None, request: int | None = None) -> go.Figure:
     """Empty axes that say why there is no result (instead of a stale one).
 
     Args:
         kind: The figure this stands in for (``"sweep"``, ``"phase"``, ``"history"``, …).
         title: What the figure would show.
-        message: Why it cannot: the solver's message.
+        message: Why it cannot: the solver's message (shown on hover when ``plain`` is given).
+        plain: The same in plain words, with what to try (shown instead of ``message``).
         request: Serial number of the request this answers.
     """
     spec = _Spec()
-    wrapped = "<br>".join(_wrap_text(message, 60))
+    wrapped = "<br>".join(_wrap_text(message if plain is None else plain, 60))
     spec.annotations.append(
         {
             "x": 0.5,
@@ -374,6 +375,7 @@ def invalid_figure(kind: str, title: str, message: str, *, request: int | None =
             "borderwidth": 1,
             "borderpad": 6,
             "bgcolor": "#fff5f4",
+            **({} if plain is None else {"hovertext": message, "captureevents": True}),
         }
     )
     spec.set("x", 1, visible=False)
@@ -779,7 +781,7 @@ def history_figure(
     status = {"converged": "converged", "stalled": "stalled", "max_iter": "hit max_iter", "failed": "failed"}[result.status]
     title = (
         f"Search ({method}) from μ₀={mu0:.4g}, σ={sigma:g}, tol={tol:g}: {status} after {result.iterations} iterations, "
-        f"μ_f={float(result.mu_f[0]):.6g}<br><span style='font-size:10px'>{describe_inputs(problem)}</span>"
+        f"μ<sub>f</sub>={float(result.mu_f[0]):.6g}<br><span style='font-size:10px'>{describe_inputs(problem)}</span>"
     )
     meta = _meta(
         "history", problem, request=request, status=result.status, mu_f=float(result.mu_f[0]), iterations=result.iterations
@@ -883,7 +885,7 @@ def lifting_figure(
     if s_now is not None:
         for row in range(1, rows + 1):
             spec.vline(s_now, row, color="#888", dash="dash", width=1)
-    spec.set("y", 1, title="μ_f [rad/s]")
+    spec.set("y", 1, title="μ<sub>f</sub> [rad/s]")
     spec.set("y", 2, title=f"r [{cost_unit(problem.cost)}]")
     if rows == 3:
         mismatch = np.concatenate([c.velocity_mismatch for c in curves if c.velocity_mismatch is not None])

@@ -235,3 +235,10 @@ def test_traps_use_a_colour_no_class_uses(problem_ab: Problem, small_sweep: Swee
     assert trap.marker.color == figures.TRAP_COLOR
     assert figures.TRAP_COLOR not in {figures.class_color(k) for k in range(-50, 51)} | {figures.UNKNOWN_CLASS_COLOR}
     assert figures.PLOT_CONFIG["displayModeBar"] is False  # the dashboard hides the mode bar that covered the titles
+
+
+def test_invalid_figure_in_plain_words_keeps_the_detail_on_hover() -> None:
+    fig = figures.invalid_figure("sweep", "E(μ)", "the circle leaves the workspace", plain="Try a smaller radius R.")
+    note = fig.layout.annotations[0]
+    assert "Try a smaller radius R." in note.text and "leaves" not in note.text
+    assert note.hovertext == "the circle leaves the workspace" and fig.layout.meta["message"] == note.hovertext

@@ -204,7 +204,12 @@ def render_problem(state: State, ui: Ui, ctx: Context) -> bool:
 def render_sweep(state: State, ui: Ui, ctx: Context) -> bool:
     """E(μ) and r(μ) (Fig. 2) with the solutions, the last search and the catalog's traps."""
     if state.error is not None:
-        return _set_figure("sweep", ui, ctx, figures.invalid_figure("sweep", "E(μ) and r(μ)", state.error, request=state.request))
+        return _set_figure(
+            "sweep",
+            ui,
+            ctx,
+            figures.invalid_figure("sweep", "E(μ) and r(μ)", state.error, plain=plain_words(state.error), request=state.request),
+        )
     if state.sweep is None or state.problem is None:
         return False
     mu0 = state.search_params.mu0 if state.last_search is not None else None
@@ -226,7 +231,9 @@ def render_sweep(state: State, ui: Ui, ctx: Context) -> bool:
 def render_phase(state: State, ui: Ui, ctx: Context) -> bool:
     """The θ₃–θ₂ phase portrait (Fig. 4) with the fibers, the solutions and the playback point."""
     if state.error is not None:
-        fig = figures.invalid_figure("phase", "θ₃–θ₂ phase portrait", state.error, request=state.request)
+        fig = figures.invalid_figure(
+            "phase", "θ₃–θ₂ phase portrait", state.error, plain=plain_words(state.error), request=state.request
+        )
         return _set_figure("phase", ui, ctx, fig)
     if state.problem is None or state.sweep is None:
         return False  # the fibers come with the sweep
@@ -262,7 +269,9 @@ def render_winding(state: State, ui: Ui, ctx: Context) -> bool:
     if not ui.plots.winding_show.value:
         return False
     if state.error is not None:
-        fig = figures.invalid_figure("winding", "Winding count", state.error, request=state.request)
+        fig = figures.invalid_figure(
+            "winding", "Winding count", state.error, plain=plain_words(state.error), request=state.request
+        )
         return _set_figure("winding", ui, ctx, fig)
     if state.problem is None or not state.solutions:
         return False
@@ -310,7 +319,9 @@ def render_history(state: State, ui: Ui, ctx: Context) -> bool:
     """The last search's history figure."""
     res = state.last_search
     if state.error is not None:
-        fig = figures.invalid_figure("history", "Search history", state.error, request=state.request)
+        fig = figures.invalid_figure(
+            "history", "Search history", state.error, plain=plain_words(state.error), request=state.request
+        )
         return _set_figure("history", ui, ctx, fig)
     if res is None or state.problem is None:
         return False

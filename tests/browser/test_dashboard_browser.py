@@ -216,3 +216,33 @@ def test_phase_portrait_shows_direction_winding_and_the_count(page: Any) -> None
     assert sweep is not None
     klass = next(s["class"] for s in sweep["solutions"] if s["label"] == label)
     assert klass is not None and round(w["ends"][label]) == klass
+
+
+def test_no_mode_bar_over_titles_subscripts_rendered_and_failure_detail_folded(page: Any) -> None:
+    wait_meta(page, "sweep", "m.solutions.length >= 1")
+    boxes = page.evaluate(
+        "() => [...document.querySelectorAll('.js-plotly-plot')].filter((e) => e.offsetParent !== null).map((e) => {"
+        " const bar = e.querySelector('.modebar'), title = e.querySelector('.gtitle');"
+        " const b = bar && bar.getBoundingClientRect(), t = title && title.getBoundingClientRect();"
+        " const visible = !!(b && b.width > 0 && b.height > 0 && getComputedStyle(bar).display !== 'none');"
+        " return { kind: e.layout.meta.kind, visible, overlap: !!(visible && t && b.left < t.right && t.left < b.right"
+        "   && b.top < t.bottom && t.top < b.bottom) }; })"
+    )
+    assert len(boxes) >= 2 and not any(b["overlap"] for b in boxes), boxes
+    page.get_by_text("Search history", exact=True).first.click()
+    wait_meta(page, "history", "m.valid === true")
+    texts = page.evaluate("() => [...window.__plot('history').querySelectorAll('text')].map((t) => t.textContent).join(' ')")
+    assert "_" not in texts and "H\u200bk\u200b" in texts, texts  # no literal underscore; k drawn as a subscript
+    shifted = page.evaluate(
+        "() => [...window.__plot('history').querySelectorAll('.ytitle tspan')].filter((t) => t.getAttribute('dy')).length"
+    )
+    assert shifted >= 1  # the subscript is a shifted tspan
+    set_number(page, "R", 3)
+    wait_meta(page, "sweep", "m.valid === false")
+    page.get_by_text("smaller radius R").first.wait_for(timeout=10_000)
+    detail = page.locator("details").filter(has_text="leaves the workspace").first
+    assert detail.count() == 1 and not detail.evaluate("(d) => d.open")
+    m = meta(page, "sweep")
+    assert m is not None and "leaves the workspace" in m["message"]  # the figure says it in plain words, detail on hover
+    note = page.evaluate("() => window.__plot('sweep').layout.annotations[0]")
+    assert "smaller radius" in note["text"] and "leaves the workspace" in note["hovertext"]
