@@ -335,6 +335,13 @@ def test_optimise_shows_what_it_found_and_go_there_keeps_its_class(tab: tuple[Se
     assert "Go to the optimal start" in text
     minima = session.ctx.figures["lifting"].layout.meta["minima"]
     assert any(m["best"] and m["class"] == -1 and abs(m["s"] - p.s) < 1e-9 for m in minima)
+    engine.run_job(OptimizeRequest(klass=0))  # a second class: both classes' minima are marked
+    wait_for(lambda: len(engine.state.optima) == 2 and session.settled(), 120)
+    wait_for(lambda: len(session.ctx.figures["lifting"].layout.meta["minima"]) > len(minima), 30)
+    minima = session.ctx.figures["lifting"].layout.meta["minima"]
+    assert {m["class"] for m in minima if m["best"]} == {-1, 0}
+    engine.run_job(OptimizeRequest(klass=-1))  # go there below uses the last optimum: class −1 again
+    wait_for(lambda: engine.state.optimum.homotopy_class == -1 and session.settled(), 120)
     page.set_value(ui.solutions.go_optimum, True)
     wait_for(lambda: engine.state.inputs.start.mode == "fiber" and session.settled(), 120)
     wait_for(session.settled, 60)

@@ -160,6 +160,8 @@ class State:
     """Classes followed once around the start fiber (same arm, task and cost)."""
     optimum: PeriodicOptimum | None = None
     """The truly periodic optimum of a class (θ(t₀) free on the start fiber)."""
+    optima: tuple[PeriodicOptimum, ...] = ()
+    """The optimum of every class optimised on this task (the last one is ``optimum``)."""
     local: LocalVersusGlobal | None = None
     """The local scheme (eq. 18) over K cycles beside the global solution."""
     status: Status = dataclasses.field(default_factory=Status)
@@ -510,7 +512,7 @@ class Engine:
     ) -> list[str]:
         self._status("building the problem")
         if not same_task(self.state.inputs, inputs):
-            self._set(lifting=(), optimum=None)
+            self._set(lifting=(), optimum=None, optima=())
         try:
             problem, notes, s = build_problem(inputs)
         except RedundancyError as exc:
@@ -860,7 +862,8 @@ class Engine:
             f"closure after 5 periods {opt.closure_error_5:.2e} rad. Press 'Go to the optimal start' to go there."
         )
         lifting = tuple(c for c in self.state.lifting if c.homotopy_class != opt.continuation.homotopy_class)
-        self._set(optimum=opt, lifting=(*lifting, opt.continuation))
+        optima = tuple(o for o in self.state.optima if o.homotopy_class != opt.homotopy_class)
+        self._set(optimum=opt, optima=(*optima, opt), lifting=(*lifting, opt.continuation))
         return [f"optimal start of class {klass}"]
 
     def _job_local(self, problem: Problem, request: LocalRequest, messages: list[str]) -> list[str]:

@@ -396,7 +396,7 @@ def render_motion(state: State, ui: Ui, ctx: Context) -> bool | Wait:
 
 
 def render_lifting(state: State, ui: Ui, ctx: Context) -> bool:
-    """The classes followed around the start fiber."""
+    """The classes followed around the start fiber, with the minima of r(s) of every optimised class."""
     if not state.lifting or state.problem is None:
         return False
     curves = [
@@ -404,8 +404,7 @@ def render_lifting(state: State, ui: Ui, ctx: Context) -> bool:
         for c in state.lifting
     ]
     minima: list[figures.Minimum] = []
-    opt = state.optimum
-    if opt is not None:
+    for opt in state.optima:
         for m in opt.minima:
             p = m.point
             best = abs(p.s - opt.optimum.point.s) < 1e-9
@@ -481,7 +480,7 @@ PARTS: dict[str, Part] = {
     "history": _part("request problem error search_params last_search", render_history, 0.5),
     "solutions": _part("problem error solutions selected compare", render_solutions, 0.25),
     "motion": _part("problem solutions selected compare", render_motion, 0.5),
-    "lifting": _part("problem lifting fiber_s optimum", render_lifting, 0.5),
+    "lifting": _part("problem lifting fiber_s optima", render_lifting, 0.5),
     "optimum": _part("problem optimum fiber_s", render_optimum, 0.25),
     "local": _part("problem local", render_local, 0.5),
 }
