@@ -930,7 +930,7 @@ def local_figure(
     spec.set("y", 1, title="drift ‖θ(k t₁) − θ(t₀)‖ [rad]", type="log", **log_ticks(drifts))
     spec.set("x", 1, title="cycle k", dtick=1)
     title = f"Local vs global over {len(cycles)} cycles<br><span style='font-size:10px'>{describe_inputs(problem)}</span>"
-    return spec.figure(title, _meta("local", problem), legend_y=-0.2)
+    return spec.figure(title, _meta("local", problem), legend_y=-0.2, per_row=1)
 
 
 def to_html(fig: go.Figure) -> str:

@@ -246,3 +246,22 @@ def test_no_mode_bar_over_titles_subscripts_rendered_and_failure_detail_folded(p
     assert m is not None and "leaves the workspace" in m["message"]  # the figure says it in plain words, detail on hover
     note = page.evaluate("() => window.__plot('sweep').layout.annotations[0]")
     assert "smaller radius" in note["text"] and "leaves the workspace" in note["hovertext"]
+
+
+def test_every_legend_entry_lies_inside_its_figure(page: Any) -> None:
+    click_button(page, "Find all classes (catalog)")
+    wait_meta(page, "sweep", "m.solutions.length >= 5", timeout_ms=60_000)
+    page.get_by_text("count the winding", exact=True).first.click()
+    wait_meta(page, "winding", "Object.keys(m.ends).length >= 5")
+    time.sleep(0.5)
+    out = page.evaluate(
+        "() => [...document.querySelectorAll('.js-plotly-plot')].filter((e) => e.offsetParent !== null).map((e) => {"
+        " const f = e.getBoundingClientRect();"
+        " const bad = [...e.querySelectorAll('.legendtext')].map((t) => [t.textContent, t.getBoundingClientRect()])"
+        "   .filter(([, b]) => b.left < f.left - 1 || b.right > f.right + 1 || b.top < f.top - 1 || b.bottom > f.bottom + 1)"
+        "   .map(([t]) => t);"
+        " return { kind: e.layout.meta.kind, entries: e.querySelectorAll('.legendtext').length, bad }; })"
+    )
+    kinds = {o["kind"] for o in out}
+    assert {"sweep", "phase", "winding"} <= kinds, out
+    assert all(o["entries"] >= 1 and not o["bad"] for o in out), out
