@@ -1,4 +1,4 @@
-"""Every size a user can ask for, bounded, in one table (the CLI's and, later, the dashboard's).
+"""Every size a user can ask for, bounded, in one table: the CLI's and the dashboard's.
 
 Each bound keeps one request within about a minute of one core and well under 100 MB,
 or is a hard fact (a TCP port); its docstring says which. A request outside a bound
@@ -76,6 +76,15 @@ LIFT_STEPS = Limit(0, 10000)
 """``lift --steps`` of the continuation from source to target (0 skips it): ~5 ms a step."""
 OPTIMUM_STEPS = Limit(8, 4096)
 """``optimize-start --steps`` round the fiber: ≥ 8 to see r(s) at all; ~8 ms a step, so ≤ ~35 s."""
+ATLAS_AXIS = Limit(1, 1000)
+"""Values per axis of an ``atlas`` grid (``--radius A:B:N``): a 1000 × 1000 atlas is ~500 core-hours, far past
+any laptop; the dataset's point index stays small in memory."""
+ATLAS_WORKERS = Limit(1, 256)
+"""``atlas --workers``: LocalCluster worker processes on this machine."""
+ATLAS_CHUNK = Limit(1, 10000)
+"""``atlas --chunk``: grid points per dask task (one point ~2 CPU s)."""
+ATLAS_MAX_CHUNKS = Limit(1, 1_000_000)
+"""``atlas --max-chunks``: stop after this many chunks (a later run resumes)."""
 LINKS = Limit(3, 100)
 """Number of links: n ≥ 3 for redundancy on a planar task. A shot of a 100-link arm takes ~20 ms
 and a Gauss–Newton iteration ~2n shots (~4 s), so beyond ~100 links a search of a few iterations
@@ -111,3 +120,17 @@ miss is at most what an error of this size in every angle could cause, 0.01·Σ�
 Task 1's arm): twice the worst case of angles rounded to two decimals (error ≤ 0.005 rad each,
 moving the tip by ≤ 0.005 × the distance from that joint to the tip). A start farther off is a
 different start, and is refused."""
+
+
+DASHBOARD: dict[str, Limit] = {
+    "radius": Limit(0.05, 4.0, integer=False),
+    "center": Limit(-8.0, 8.0, integer=False),
+    "lengths": Limit(0.05, 10.0, integer=False),
+    "masses": Limit(0.01, 100.0, integer=False),
+    "samples": Limit(101, 4001),
+    "max_iter": Limit(1, 5000),
+    "mu0": Limit(-1e6, 1e6, integer=False),
+}
+"""The dashboard's inputs, the same for its controls, its engine and its session loader. Tighter than
+the CLI's: a slider must answer within a blink (a 4001-sample sweep takes ~0.1 s), and the sliders'
+ranges cover the paper's arm and tasks around it."""

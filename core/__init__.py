@@ -9,14 +9,17 @@ This package never imports viser or plotly.
 """
 
 from ._arm import Arm
+from ._atlas import STATUSES as ATLAS_STATUSES
+from ._atlas import AtlasOptimum, AtlasPoint, AtlasSolution, AtlasStart, atlas_point, warm_kernels, workspace_status
 from ._cache import cache_notes
 from ._catalog import DEFAULT_SAMPLES as CATALOG_SAMPLES
 from ._catalog import ROOT_TOLERANCE, Catalog, Trap, catalog
 from ._catalog import Solution as CatalogSolution
+from ._catalog_nd import CatalogND, SeedOutcomes, SolutionND, catalog_nd
 from ._common import COST_UNITS, cost_unit, wrap_angle
 from ._continuation import CORRECTOR_TOLERANCE, Continuation, ContinuationPoint, Lift, LiftEnd, continue_class, lift
 from ._errors import RedundancyError
-from ._fiber import FiberCurve, fiber_coordinate, fiber_curve, fiber_points, start_on_fiber
+from ._fiber import FiberCurve, critical_distances, fiber_coordinate, fiber_curve, fiber_points, start_on_fiber
 from ._homotopy import HomotopyClass, homotopy_class
 from ._local import GRADIENTS, LocalRun, LocalVersusGlobal, compare, local_scheme
 from ._local_cycle import LimitCycle, local_limit_cycle
@@ -25,7 +28,7 @@ from ._paper import PAPER, PaperExample
 from ._periodic import PeriodicSolve, solve_periodic
 from ._problem import COSTS, Cost, Problem, start_configuration
 from ._reference import reference_shoot
-from ._search import METHODS, SearchResult, SearchStep, search
+from ._search import METHODS, STALL_KINDS, SearchResult, SearchStep, search
 from ._shoot import Cancelled, Shot, Shots, Sweep, cost_along, shoot, shoot_many, sweep, trajectory
 from ._task import CircleTask
 from ._tolerance import ErrorEstimate, ToleranceModel, error_estimate
@@ -35,6 +38,7 @@ from ._track import PARAMS as TRACK_PARAMS
 from ._track import Track, TrackEvent, TrackPoint, track
 
 __all__ = [
+    "ATLAS_STATUSES",
     "CATALOG_SAMPLES",
     "CORRECTOR_TOLERANCE",
     "COSTS",
@@ -44,12 +48,18 @@ __all__ = [
     "PAPER",
     "ROOT_TOLERANCE",
     "SCAN_STEPS",
+    "STALL_KINDS",
     "TRACK_AT_FOLD",
     "TRACK_PARAMS",
     "TRACK_TOLERANCE",
     "Arm",
+    "AtlasOptimum",
+    "AtlasPoint",
+    "AtlasSolution",
+    "AtlasStart",
     "Cancelled",
     "Catalog",
+    "CatalogND",
     "CatalogSolution",
     "CircleTask",
     "Continuation",
@@ -71,20 +81,25 @@ __all__ = [
     "RedundancyError",
     "SearchResult",
     "SearchStep",
+    "SeedOutcomes",
     "Shot",
     "Shots",
+    "SolutionND",
     "Sweep",
     "ToleranceModel",
     "Track",
     "TrackEvent",
     "TrackPoint",
     "Trap",
+    "atlas_point",
     "cache_notes",
     "catalog",
+    "catalog_nd",
     "compare",
     "continue_class",
     "cost_along",
     "cost_unit",
+    "critical_distances",
     "error_estimate",
     "fiber_coordinate",
     "fiber_curve",
@@ -104,5 +119,7 @@ __all__ = [
     "sweep",
     "track",
     "trajectory",
+    "warm_kernels",
+    "workspace_status",
     "wrap_angle",
 ]
