@@ -517,10 +517,24 @@ def _loop_arrows(theta: FloatArray, color: str, opacity: float, count: int = ARR
     return out
 
 
+def _turns(sol: Solution) -> str:
+    """A short winding label: ``"S2 · +2 ↺↺"`` (one arrow per turn, ↺ counter-clockwise, ↻ clockwise)."""
+    k = sol.homotopy_class
+    if k is None:
+        return f"{sol.label} · ?"
+    if k == 0:
+        return f"{sol.label} · 0 (no turn)"
+    return f"{sol.label} · {k:+d} {('↺' if k > 0 else '↻') * min(abs(k), 4)}"
+
+
 def _loop_label(theta: FloatArray, text: str, color: str, opacity: float, where: float) -> dict[str, Any]:
-    """A label placed on a loop at the fraction ``where`` of its period, pushed away from the centre."""
-    i = round(where * (len(theta) - 1))
-    x, y = (float(v) for v in wrap_angle(np.array([theta[i, 2], theta[i, 1]])))
+    """A label on a loop, at the point seen from ★ in the direction ``where`` (a fraction of a turn from up),
+    pushed away from ★ (so the labels of several loops spread around it)."""
+    pts = wrap_angle(np.stack([theta[:, 2], theta[:, 1]], axis=1))
+    target = math.pi / 2 + 2 * math.pi * where
+    angles = np.arctan2(pts[:, 1], pts[:, 0])
+    i = int(np.argmin(np.abs(wrap_angle(angles - target))))
+    x, y = float(pts[i, 0]), float(pts[i, 1])
     norm = math.hypot(x, y) or 1.0
     return {
         "x": x,
@@ -532,8 +546,8 @@ def _loop_label(theta: FloatArray, text: str, color: str, opacity: float, where:
         "arrowhead": 0,
         "arrowwidth": 0.8,
         "arrowcolor": color,
-        "ax": 26 * x / norm,
-        "ay": -26 * y / norm,
+        "ax": 34 * x / norm,
+        "ay": -34 * y / norm,
         "font": {"size": 9, "color": color},
         "bgcolor": "rgba(255,255,255,0.8)",
         "opacity": opacity,
@@ -603,9 +617,10 @@ def phase_figure(
         marks = _loop_arrows(sol.theta, color, opacity)
         spec.annotations.extend(marks)
         arrows[sol.label] = len(marks)
-        text = f"<b>{sol.label}</b> · {words}" if focus else f"{sol.label} · {words}"
+        text = f"<b>{sol.label}</b> · {words}" if focus else f"{sol.label} · {words}" if compared else _turns(sol)
         labels[sol.label] = f"{sol.label} · {words}"
-        spec.annotations.append(_loop_label(sol.theta, text, color, 1.0 if not faded else 0.45, (j + 0.5) / len(drawn) * 0.5))
+        label = _loop_label(sol.theta, text, color, 1.0 if not faded else 0.55, j / len(drawn))
+        spec.annotations.append({**label, "hovertext": labels[sol.label]})
     spec.trace(
         x=[0.0],
         y=[0.0],
@@ -652,10 +667,7 @@ def phase_figure(
     spec.set("x", 1, title="θ₃ [rad]", range=[-math.pi, math.pi], zeroline=True, **PI_TICKS)
     spec.set("y", 1, title="θ₂ [rad]", range=[-math.pi, math.pi], zeroline=True, scaleanchor="x", scaleratio=1, **PI_TICKS)
     sub = describe_inputs(problem) if note is None else note
-    title = (
-        "θ₃–θ₂ phase portrait (Fig. 4): each loop's class is how often it winds around ★"
-        f"<br><span style='font-size:10px'>{sub}</span>"
-    )
+    title = f"θ₃–θ₂ phase portrait (Fig. 4): class = turns around ★<br><span style='font-size:10px'>{sub}</span>"
     meta = _meta(
         "phase",
         problem,

@@ -193,12 +193,18 @@ def test_phase_portrait_teaches_homotopy(problem_ab: Problem, classed: list[figu
         tail = int(np.argmin(np.hypot(loop[:, 0] - a.ax, loop[:, 1] - a.ay)))
         assert 0 < head - tail < len(loop) // 10  # the head is a little later in t than the tail
     # A winding label on each loop, in words.
-    texts = [a.text for a in fig.layout.annotations if a.name == "winding label"]
-    assert len(texts) == len(classed)
+    notes = [a for a in fig.layout.annotations if a.name == "winding label"]
+    assert len(notes) == len(classed)
     for sol in classed:
         words = figures.winding_words(sol.homotopy_class)
-        assert any(sol.label in t and words in t for t in texts)
-        assert meta["labels"][sol.label] == f"{sol.label} · {words}"
+        note = next(a for a in notes if a.hovertext.startswith(f"{sol.label} ·"))
+        assert note.hovertext == meta["labels"][sol.label] == f"{sol.label} · {words}"
+        if sol.label in ("A", "B"):  # selected and compared: the whole sentence on the plot
+            assert words in note.text
+        else:  # the others: the class and one arrow per turn, the sentence on hover
+            assert sol.homotopy_class is not None
+            k = sol.homotopy_class
+            assert note.text.count("↺" if k > 0 else "↻") == abs(k) if k else "no turn" in note.text
     # Selected bold, compared dashed, the others faded.
     lines = {t.name.split(" ", 1)[0]: t for t in fig.data if t.name[:1] in "ABC" and t.mode == "lines"}
     assert lines["A"].line.width > lines["B"].line.width > lines["C"].line.width
