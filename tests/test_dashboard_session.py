@@ -401,3 +401,57 @@ def test_jargon_has_hover_hints(tab: tuple[Session, Page]) -> None:
     assert hint("‖θ̇(t₁) − θ̇(t₀)‖") in ui.search.result.content
     assert all(h.hint for h in (ui.start.fiber_s, ui.search.mu0, ui.search.sigma))
     assert "M_m" in ui.search.mu0.hint and "<" not in "".join(HINTS.values())  # plain text titles
+
+
+@pytest.mark.parametrize(
+    "inputs",
+    [
+        {},
+        {"radius": 1.4},
+        {"center": -5.0, "radius": 2.0},
+        {"radius": 0.5, "center": 2.5, "lengths": (3.0, 1.0, 1.0)},  # an arm with an unreachable disc (inner 1)
+        {"radius": 0.4, "center": -3.0, "lengths": (3.0, 1.0, 1.0)},  # the same on the other side of the base
+    ],
+)
+def test_the_r_and_c_bands_are_exactly_the_circles_in_the_workspace(inputs: dict[str, Any]) -> None:
+    from redundancy_lab.app.dashboard import Inputs
+    from redundancy_lab.app.dashboard._controls import task_band
+    from redundancy_lab.core import Arm, CircleTask, RedundancyError
+
+    base = Inputs(**inputs)
+    arm = Arm.create(base.lengths)
+
+    def check(radius: float, center: float) -> None:
+        CircleTask.create(radius, center).check_workspace(arm)
+
+    check(base.radius, base.center)  # the current circle is in the workspace
+    band = task_band(base)
+    assert band is not None
+    (r_lo, r_hi), (c_lo, c_hi) = band
+    assert r_lo <= base.radius <= r_hi and c_lo <= base.center <= c_hi
+    for r in (r_lo, r_hi, 0.5 * (r_lo + r_hi)):
+        check(r, base.center)  # every R of the band is valid at this C
+    for c in (c_lo, c_hi, 0.5 * (c_lo + c_hi)):
+        check(base.radius, c)  # every C of the band is valid at this R
+    beyond = [(r, base.center) for r in (r_lo - 0.02, r_hi + 0.02) if r >= 0.05]
+    beyond += [(base.radius, c) for c in (c_lo - 0.02, c_hi + 0.02)]
+    for r, c in beyond:  # just beyond the band: outside the workspace
+        with pytest.raises(RedundancyError):
+            check(r, c)
+
+
+def test_no_band_for_a_circle_outside_the_workspace() -> None:
+    from redundancy_lab.app.dashboard import Inputs
+    from redundancy_lab.app.dashboard._controls import task_band
+
+    assert task_band(Inputs(radius=3.0)) is None
+    assert task_band(Inputs(radius=3.0, center=0.5, lengths=(3.0, 1.0, 1.0))) is None  # round the unreachable disc
+
+
+def test_the_r_slider_follows_c(tab: tuple[Session, Page]) -> None:
+    session, page = tab
+    wait_for(session.settled, 60)
+    assert session.ui.task.radius.max == 1.49 and session.ui.task.center.max == 6.49
+    page.set_value(session.ui.task.center, 6.4)
+    wait_for(lambda: session.engine.state.inputs.center == 6.4 and session.settled(), 60)
+    assert session.ui.task.radius.max == 1.09  # with C = 6.4 a circle of R > 1.1 leaves the reach 7.5

@@ -215,6 +215,46 @@ class Ui:
     """The plot panel."""
 
 
+BAND_MARGIN = 0.01
+"""How far inside the workspace's edges the R and C sliders stop (one slider step)."""
+
+
+def task_band(inputs: Inputs) -> tuple[tuple[float, float], tuple[float, float]] | None:
+    """The R range (at the current C) and the C range (at the current R) that keep the circle in the workspace.
+
+    The circle about (C, 0) of radius R passes the core's workspace check when
+    |C| + R < outer and, if inner > 0, |C| − R > inner (``CircleTask.check_workspace``);
+    C keeps its side of the base. The ranges are rounded inwards to the sliders' step
+    and clipped to :data:`BOUNDS`; ``None`` when the current inputs have no band.
+    """
+    lengths = [float(v) for v in inputs.lengths]
+    if not all(math.isfinite(v) and v > 0 for v in lengths):
+        return None
+    outer = sum(lengths)
+    inner = max(0.0, 2.0 * max(lengths) - outer)
+    m = BAND_MARGIN
+    r, c = float(inputs.radius), float(inputs.center)
+    ac = abs(c)
+    r_lo, r_hi = BOUNDS["radius"][0], min(BOUNDS["radius"][1], outer - ac - m)
+    c_hi = outer - r - m
+    c_lo = -c_hi
+    if inner > 0:  # the nearest distance max(0, |C| − R) must stay above inner (as the core checks it)
+        r_hi = min(r_hi, ac - inner - m)
+        c_lo = r + inner + m
+        c_lo, c_hi = (c_lo, c_hi) if c >= 0 else (-c_hi, -c_lo)
+    c_lo, c_hi = max(c_lo, BOUNDS["center"][0]), min(c_hi, BOUNDS["center"][1])
+    step = 100.0
+    band = (
+        (math.ceil(r_lo * step - 1e-9) / step, math.floor(r_hi * step + 1e-9) / step),
+        (math.ceil(c_lo * step - 1e-9) / step, math.floor(c_hi * step + 1e-9) / step),
+    )
+    if band[0][0] > band[0][1] or band[1][0] > band[1][1] or not band[0][0] <= r <= band[0][1]:
+        return None
+    if not band[1][0] <= c <= band[1][1]:
+        return None
+    return band
+
+
 def build_header(gui: viser.GuiApi) -> Header:
     """Theme, the docked control panel, a title, the status line and the message area."""
     gui.configure_theme(titlebar_content=None, dark_mode=False, show_logo=False)

@@ -20,7 +20,7 @@ import plotly.graph_objects as go
 from redundancy_lab.core import cost_unit
 
 from .. import figures
-from ._controls import NONE, Ui
+from ._controls import NONE, Ui, task_band
 from ._engine import STATE_FIELDS, State
 from ._model import Found, StartMode
 from ._playback import Playback, pose_at
@@ -171,6 +171,11 @@ def render_problem(state: State, ui: Ui, ctx: Context) -> bool:
         if not ctx.playback.playing or state.problem is None:
             ctx.scene.pose(shown.theta0)
     ctx.scene.set_message(None if state.error is None else "invalid input: last valid arm shown")
+    band = task_band(inputs) if state.error is None else None
+    if band is not None:  # a drag of R or C cannot leave the workspace
+        for handle, (lo, hi) in ((ui.task.radius, band[0]), (ui.task.center, band[1])):
+            _put(handle, "min", lo)
+            _put(handle, "max", hi)
     problem = state.problem
     start = ui.start
     if problem is None:
