@@ -18,6 +18,7 @@ from ._catalog import Solution as CatalogSolution
 from ._catalog_nd import CatalogND, SeedOutcomes, SolutionND, catalog_nd
 from ._common import COST_UNITS, cost_unit, wrap_angle
 from ._continuation import CORRECTOR_TOLERANCE, Continuation, ContinuationPoint, Lift, LiftEnd, continue_class, lift
+from ._cost import COST_KINDS, POTENTIALS, CostSpec, weight_from
 from ._errors import RedundancyError
 from ._fiber import FiberCurve, critical_distances, fiber_coordinate, fiber_curve, fiber_points, start_on_fiber
 from ._homotopy import HomotopyClass, homotopy_class
@@ -29,7 +30,7 @@ from ._periodic import PeriodicSolve, solve_periodic
 from ._problem import COSTS, Cost, Problem, start_configuration
 from ._reference import reference_shoot
 from ._search import METHODS, STALL_KINDS, SearchResult, SearchStep, search
-from ._shoot import Cancelled, Shot, Shots, Sweep, cost_along, shoot, shoot_many, sweep, trajectory
+from ._shoot import Cancelled, Shot, Shots, Sweep, cost_along, cost_parts, potential_along, shoot, shoot_many, sweep, trajectory
 from ._task import CircleTask
 from ._tolerance import ErrorEstimate, ToleranceModel, error_estimate
 from ._track import AT_FOLD as TRACK_AT_FOLD
@@ -42,10 +43,12 @@ __all__ = [
     "CATALOG_SAMPLES",
     "CORRECTOR_TOLERANCE",
     "COSTS",
+    "COST_KINDS",
     "COST_UNITS",
     "GRADIENTS",
     "METHODS",
     "PAPER",
+    "POTENTIALS",
     "ROOT_TOLERANCE",
     "SCAN_STEPS",
     "STALL_KINDS",
@@ -65,6 +68,7 @@ __all__ = [
     "Continuation",
     "ContinuationPoint",
     "Cost",
+    "CostSpec",
     "ErrorEstimate",
     "FiberCurve",
     "FiberPoint",
@@ -98,6 +102,7 @@ __all__ = [
     "compare",
     "continue_class",
     "cost_along",
+    "cost_parts",
     "cost_unit",
     "critical_distances",
     "error_estimate",
@@ -109,6 +114,7 @@ __all__ = [
     "local_limit_cycle",
     "local_scheme",
     "optimize_start",
+    "potential_along",
     "reference_shoot",
     "search",
     "shoot",
@@ -120,6 +126,7 @@ __all__ = [
     "track",
     "trajectory",
     "warm_kernels",
+    "weight_from",
     "workspace_status",
     "wrap_angle",
 ]

@@ -269,7 +269,7 @@ def _point(
     one = shots if shots is not None and shots.mu[0, 0] == mu else shoot_many(problem, np.array([[mu]]))
     mismatch = one.theta_dot1[0] - problem.theta_dot0(mu)
     tangent = fiber_tangent(problem, s)
-    M = problem.arm.inertia(problem.theta0) if problem.kinetic else np.eye(problem.arm.n)
+    M = problem.metric(problem.theta0)
     return ContinuationPoint(
         s=s,
         theta0=problem.theta0.copy(),

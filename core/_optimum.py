@@ -224,7 +224,7 @@ class _Evaluator:
 
     def point(self, problem: Problem, s: float, shot: Shot, solved: PeriodicSolve | None = None) -> FiberPoint:
         mismatch = shot.theta_dot1 - shot.theta_dot0
-        M = self.arm.inertia(problem.theta0) if problem.kinetic else np.eye(self.arm.n)
+        M = problem.metric(problem.theta0)
         return FiberPoint(
             s=wrap_s(s),
             theta0=problem.theta0.copy(),
@@ -406,7 +406,7 @@ def optimize_start(
     )
     s_given = given.s
     r_best = min(m.point.r for m in minima)
-    tied = [m for m in minima if m.point.r <= r_best * (1.0 + TIE)]
+    tied = [m for m in minima if m.point.r <= r_best + TIE * abs(r_best)]  # r < 0 with ρ < 0
     best = min(tied, key=lambda m: abs(math.remainder(m.point.s - s_given, TWO_PI)))
     chosen = best
     best, closure, velocity_closure = _periodic_over_periods(problem, best)

@@ -132,7 +132,7 @@ def _kernel_options(problem: Problem, max_steps: int) -> tuple[object, ...]:
         problem.arm.masses,
         problem.task.radius,
         problem.task.center,
-        problem.kinetic,
+        problem.cost_spec.kernel_parameters(),
         problem.integrator_tol,
         problem.integrator_tol,
         max_steps,
@@ -322,6 +322,35 @@ def power(problem: Problem, theta: FloatArray, theta_dot: FloatArray, cost: str)
         return 0.5 * np.einsum("ij,ij->i", theta_dot, theta_dot)
     require(cost == "kinetic", f"unknown cost {cost!r}")
     return np.array([0.5 * v @ problem.arm.inertia(q) @ v for q, v in zip(theta, theta_dot)])
+
+
+PARTS_SAMPLES = 8001
+"""Samples of the dense trajectory for Simpson's rule in :func:`cost_parts`: the obstacle
+potential's integrand has jumps in its 5th derivative, so 2001 left the parts' sum 1e-6
+(relative) off the integrated r on Task 1 with two discs; 8001 bring it to ~1e-8."""
+
+
+def potential_along(problem: Problem, theta: FloatArray) -> FloatArray:
+    """g(θ) of the problem's potential at each row of θ (zeros without one), shape (T,)."""
+    cp = problem.cost_spec.kernel_parameters()
+    lengths = problem.arm.lengths
+    return np.array([_kernel.potential_terms(np.ascontiguousarray(q), lengths, cp)[0] for q in theta])
+
+
+def cost_parts(problem: Problem, mu: ArrayLike, *, samples: int = PARTS_SAMPLES) -> tuple[float, float]:
+    """(∫½θ̇ᵀMθ̇ dt, ∫ρg dt) of the problem's own cost along its solution from μ (eq. 6).
+
+    Simpson's rule on the dense trajectory (:data:`PARTS_SAMPLES`); the two add up to
+    the shot's r (which the integrator accumulates) to ~1e-8 relative on Task 1.
+    """
+    from scipy.integrate import simpson
+
+    t, theta, theta_dot, _ = trajectory(problem, mu, samples=samples)
+    require(bool(np.all(np.isfinite(theta))), "the trajectory failed; its cost is undefined")
+    motion = np.array([0.5 * v @ problem.metric(q) @ v for q, v in zip(theta, theta_dot, strict=True)])
+    spec = problem.cost_spec
+    potential = spec.rho * potential_along(problem, theta) if spec.has_potential else np.zeros(len(t))
+    return float(simpson(motion, x=t)), float(simpson(potential, x=t))
 
 
 def cost_along(problem: Problem, mu: ArrayLike, cost: str, *, samples: int = 2001) -> float:
