@@ -67,8 +67,8 @@ def test_search_button_gives_the_clis_mu_f(page: Any) -> None:
     with contextlib.redirect_stdout(out):  # `redundancy-lab solve --json --mu0 5`, in-process (the kernel is compiled)
         assert cli.main(["solve", "--json", "--mu0", "5"]) == 0
     expected = json.loads(out.getvalue())["mu_f"][0]
-    set_number(page, "μ₀", 5)
     wait_meta(page, "sweep", "m.mu0 === 0")  # the start-up search
+    set_number(page, "μ₀", 5)  # runs the search at once (live); the button runs it again
     click_button(page, "Search from μ₀")
     m = wait_meta(page, "sweep", "m.mu0 === 5 && m.search_mu_f !== null && Math.abs(m.search_mu_f - 4.88) < 0.01")
     assert abs(m["search_mu_f"] - expected) < 1e-9

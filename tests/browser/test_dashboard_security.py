@@ -65,7 +65,7 @@ def test_hostile_fields_and_file_names_are_shown_as_text(page: Any) -> None:
         page.get_by_text(f"Could not load {name}").first.wait_for(timeout=10_000)
         for shown in page.get_by_text(f"Could not load {name}").all():  # the message area and the notification
             message = shown.locator("xpath=..").inner_text()  # the bold lead-in and the rest
-            assert "inputs.cost must be one of velocity, kinetic, got" in message and payload in message, (i, message)
+            assert "inputs.cost must be one of velocity, kinetic" in message and payload in message, (i, message)
         assert page.evaluate(INJECTED) == CLEAN, payload
     doc = {**head, "inputs": {"radius": 1, "center": 6, "start": {"elbow": PAYLOADS[0]}}}
     upload(page, "elbow.json", json.dumps(doc))
