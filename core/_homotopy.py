@@ -39,12 +39,12 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._fiber import MARGIN, fiber_coordinates, fiber_curve, fiber_points, hole_band, wrap_angle
+from ._common import TWO_PI, wrap_angle
+from ._fiber import MARGIN, fiber_coordinates, fiber_curve, fiber_points, hole_band
 from ._problem import Problem
 from ._shoot import Shot, trajectory
 
 FloatArray = NDArray[np.float64]
-TWO_PI = 2.0 * math.pi
 
 CLOSED_TOLERANCE = 1e-6
 """Largest E = Σ|θ(t₁) − θ(t₀)| for which a solution counts as closed and gets a class."""
