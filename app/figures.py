@@ -38,6 +38,12 @@ UNKNOWN_CLASS_COLOR = "#6b6b6b"
 """Colour of a solution whose class could not be computed."""
 FIBER_COLORS = ("#9aa0a6", "#c2a05a")
 """Fiber curves at t₀ and at t₁/2."""
+TRAP_COLOR = "#17becf"
+"""Colour of the traps of the paper's iteration (no class uses it: classes cycle through :data:`CLASS_COLORS`)."""
+PLOT_CONFIG = {"displayModeBar": False, "displaylogo": False}
+"""Plotly config of the dashboard's figures: no mode bar over the titles (drag zooms, double-click resets)."""
+MAX_LOG_TICKS = 6
+"""Largest number of labelled decades on a log axis."""
 INVALID_COLOR = "#c0392b"
 """Text colour of the 'invalid input' notice."""
 FONT = {"size": 11}
@@ -69,6 +75,8 @@ class Solution:
     """θ(t) over one period, shape (T, n), for the phase portrait."""
     converged: bool = True
     """Whether the search closed the cycle (an unconverged one is drawn hollow)."""
+    t: FloatArray | None = None
+    """Times of ``theta``, shape (T,), for the winding count."""
 
 
 def class_color(value: int | None) -> str:
@@ -265,7 +273,7 @@ def sweep_figure(
             y=[t[1] for t in traps],
             mode="markers",
             name="traps (Zᵀe=0)",
-            marker={"symbol": "triangle-down", "size": 8, "color": "#e67e22", "line": {"color": "#a04000", "width": 1}},
+            marker={"symbol": "triangle-down", "size": 8, "color": TRAP_COLOR, "line": {"color": "#0b5c63", "width": 1}},
         )
     for sol in solutions:
         color = class_color(sol.homotopy_class)
@@ -275,7 +283,7 @@ def sweep_figure(
             "line": {"color": color, "width": 2},
             "symbol": "circle",
         }
-        name = f"{sol.label}: μ_f={sol.mu:.5g} ({class_label(sol.homotopy_class)})"
+        name = f"{sol.label}: μ<sub>f</sub>={sol.mu:.5g} ({class_label(sol.homotopy_class)})"
         spec.trace(
             1,
             x=[sol.mu],
@@ -326,7 +334,7 @@ def sweep_figure(
     spec.set("y", 1, title="E [rad]", rangemode="tozero")
     spec.set("y", 2, title=f"r [{cost_unit(problem.cost)}]", rangemode="tozero")
     title = (
-        f"E(μ) and r(μ) on [−M_m, M_m], M_m={problem.manipulability:.3g}, {len(mu)} samples"
+        f"E(μ) and r(μ) on [−M<sub>m</sub>, M<sub>m</sub>], M<sub>m</sub>={problem.manipulability:.3g}, {len(mu)} samples"
         f"{f', {n_failed} failed' if n_failed else ''}<br><span style='font-size:10px'>{describe_inputs(problem)}</span>"
     )
     meta = _meta(
@@ -342,17 +350,18 @@ def sweep_figure(
     return spec.figure(title, meta, legend_y=-0.2, bottom=72, per_row=4)
 
 
-def invalid_figure(kind: str, title: str, message: str, *, request: int | None = None) -> go.Figure:
+def invalid_figure(kind: str, title: str, message: str, *, plain: str | None = None, request: int | None = None) -> go.Figure:
     """Empty axes that say why there is no result (instead of a stale one).
 
     Args:
         kind: The figure this stands in for (``"sweep"``, ``"phase"``, ``"history"``, …).
         title: What the figure would show.
-        message: Why it cannot: the solver's message.
+        message: Why it cannot: the solver's message (shown on hover when ``plain`` is given).
+        plain: The same in plain words, with what to try (shown instead of ``message``).
         request: Serial number of the request this answers.
     """
     spec = _Spec()
-    wrapped = "<br>".join(_wrap_text(message, 60))
+    wrapped = "<br>".join(_wrap_text(message if plain is None else plain, 60))
     spec.annotations.append(
         {
             "x": 0.5,
@@ -366,6 +375,7 @@ def invalid_figure(kind: str, title: str, message: str, *, request: int | None =
             "borderwidth": 1,
             "borderpad": 6,
             "bgcolor": "#fff5f4",
+            **({} if plain is None else {"hovertext": message, "captureevents": True}),
         }
     )
     spec.set("x", 1, visible=False)
@@ -390,6 +400,18 @@ def placeholder_figure(kind: str, title: str, message: str) -> go.Figure:
     spec.set("x", 1, visible=False)
     spec.set("y", 1, visible=False)
     return spec.figure(title, {"kind": kind, "valid": None})
+
+
+def log_ticks(values: Sequence[float] | FloatArray) -> dict[str, Any]:
+    """Ticks of a log axis: one label per decade, or per few decades, at most :data:`MAX_LOG_TICKS`.
+
+    Plotly's automatic log ticks label 2 and 5 between decades, which crowd a small panel.
+    """
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v) & (v > 0)]
+    decades = float(np.log10(v.max()) - np.log10(v.min())) if v.size else 1.0
+    step = max(1, math.ceil(decades / MAX_LOG_TICKS))
+    return {"dtick": step, "exponentformat": "power", "minor": {"showgrid": False, "ticks": ""}}
 
 
 def _wrap_text(text: str, width: int) -> list[str]:
@@ -420,6 +442,119 @@ PI_TICKS = {"tickvals": [-math.pi, -math.pi / 2, 0.0, math.pi / 2, math.pi], "ti
 """Axis ticks at multiples of π/2."""
 
 
+STRETCHED_COLOR = "#111111"
+"""Colour of the stretched configuration's marker in the phase portrait."""
+ARROWS_PER_LOOP = 4
+"""Direction arrows drawn along each joint loop of the phase portrait."""
+_TIMES = {1: "once", 2: "twice"}
+
+
+def winding_words(value: int | None) -> str:
+    """How a loop of class ``value`` winds around the stretched configuration, in words.
+
+    E.g. ``"class +1: winds once counter-clockwise"``, ``"class 0: does not wind around it"``.
+    """
+    if value is None:
+        return "class ?: winding not known"
+    if value == 0:
+        return "class 0: does not wind around it"
+    times = _TIMES.get(abs(value), f"{abs(value)} times")
+    return f"{class_label(value)}: winds {times} {'counter-clockwise' if value > 0 else 'clockwise'}"
+
+
+def winding_turns(theta: FloatArray) -> FloatArray:
+    """Angle swept around the stretched configuration up to each sample, in turns, shape (T,).
+
+    The angle is atan2(θ₂ − c₂, θ₃ − c₃) around the copy c of (θ₂, θ₃) = (0, 0) nearest
+    θ(t₀) (θ₃ horizontal, θ₂ vertical as in Fig. 4, counter-clockwise positive),
+    accumulated from wrapped increments; at the end of a closed loop it is its class.
+
+    Args:
+        theta: θ(t) over one period, shape (T, 3).
+    """
+    th = np.asarray(theta, dtype=float)
+    c2 = 2 * math.pi * round(float(th[0, 1]) / (2 * math.pi))
+    c3 = 2 * math.pi * round(float(th[0, 2]) / (2 * math.pi))
+    angle = np.arctan2(th[:, 1] - c2, th[:, 2] - c3)
+    steps = wrap_angle(np.diff(angle))
+    return np.concatenate(([0.0], np.cumsum(steps))) / (2 * math.pi)
+
+
+def _loop_arrows(theta: FloatArray, color: str, opacity: float, count: int = ARROWS_PER_LOOP) -> list[dict[str, Any]]:
+    """Arrow annotations along a loop (θ₃ across, θ₂ up), pointing the way t runs."""
+    n = len(theta)
+    if n < 8:
+        return []
+    half = max(1, n // 80)
+    out = []
+    for k in range(count):
+        i = round((k + 0.5) * (n - 1) / count)
+        a, b = theta[max(0, i - half)], theta[min(n - 1, i + half)]
+        tail = wrap_angle(np.array([a[2], a[1]]))
+        head = wrap_angle(np.array([b[2], b[1]]))
+        if np.any(np.abs(head - tail) > 1.0) or float(np.hypot(*(head - tail))) < 1e-9:
+            continue  # the loop crosses ±π here (drawn in pieces) or stands still
+        out.append(
+            {
+                "x": float(head[0]),
+                "y": float(head[1]),
+                "ax": float(tail[0]),
+                "ay": float(tail[1]),
+                "xref": "x",
+                "yref": "y",
+                "axref": "x",
+                "ayref": "y",
+                "showarrow": True,
+                "arrowhead": 2,
+                "arrowsize": 1.3,
+                "arrowwidth": 1.6,
+                "arrowcolor": color,
+                "opacity": opacity,
+                "text": "",
+                "name": "direction",
+            }
+        )
+    return out
+
+
+def _turns(sol: Solution) -> str:
+    """A short winding label: ``"S2 · +2 ↺↺"`` (one arrow per turn, ↺ counter-clockwise, ↻ clockwise)."""
+    k = sol.homotopy_class
+    if k is None:
+        return f"{sol.label} · ?"
+    if k == 0:
+        return f"{sol.label} · 0 (no turn)"
+    return f"{sol.label} · {k:+d} {('↺' if k > 0 else '↻') * min(abs(k), 4)}"
+
+
+def _loop_label(theta: FloatArray, text: str, color: str, opacity: float, where: float) -> dict[str, Any]:
+    """A label on a loop, at the point seen from ★ in the direction ``where`` (a fraction of a turn from up),
+    pushed away from ★ (so the labels of several loops spread around it)."""
+    pts = wrap_angle(np.stack([theta[:, 2], theta[:, 1]], axis=1))
+    target = math.pi / 2 + 2 * math.pi * where
+    angles = np.arctan2(pts[:, 1], pts[:, 0])
+    i = int(np.argmin(np.abs(wrap_angle(angles - target))))
+    x, y = float(pts[i, 0]), float(pts[i, 1])
+    norm = math.hypot(x, y) or 1.0
+    return {
+        "x": x,
+        "y": y,
+        "xref": "x",
+        "yref": "y",
+        "text": text,
+        "showarrow": True,
+        "arrowhead": 0,
+        "arrowwidth": 0.8,
+        "arrowcolor": color,
+        "ax": 34 * x / norm,
+        "ay": -34 * y / norm,
+        "font": {"size": 9, "color": color},
+        "bgcolor": "rgba(255,255,255,0.8)",
+        "opacity": opacity,
+        "name": "winding label",
+    }
+
+
 def phase_figure(
     problem: Problem,
     fibers: Sequence[tuple[str, FloatArray]],
@@ -428,22 +563,27 @@ def phase_figure(
     selected: str | None = None,
     compare: str | None = None,
     point: tuple[float, float] | None = None,
+    compare_point: tuple[float, float] | None = None,
     time: float | None = None,
     note: str | None = None,
     request: int | None = None,
 ) -> go.Figure:
-    """θ₃–θ₂ phase portrait (the paper's Fig. 4): fibers and the joint loops of the solutions.
+    """θ₃–θ₂ phase portrait (the paper's Fig. 4): fibers and the joint loops, drawn to teach homotopy.
 
-    Angles are wrapped into (−π, π]; a loop that winds around the torus is drawn in
-    pieces.
+    The stretched configuration (θ₂, θ₃) = (0, 0), which no loop can cross, is marked;
+    each loop carries direction arrows (the way t runs) and a label saying how often
+    it winds around that point (its class). The selected loop is bold, the compared
+    one dashed, the others faded. Angles are wrapped into (−π, π]; a loop that winds
+    around the torus is drawn in pieces.
 
     Args:
         problem: The problem (for the title).
         fibers: (name, θ (K, 3)) of the fiber curves to draw, e.g. at t₀ and t₁/2.
         solutions: Solutions with ``theta``; each loop in its class colour.
-        selected: Label of the selected solution (drawn thicker, others thinner).
-        compare: Label of the solution compared with the selected one (drawn dashed).
-        point: (θ₃, θ₂) of the moving point during playback.
+        selected: Label of the selected solution (bold; the others faded).
+        compare: Label of the solution compared with the selected one (dashed).
+        point: (θ₃, θ₂) of the selected solution's moving point during playback.
+        compare_point: (θ₃, θ₂) of the compared solution's moving point.
         time: t of ``point`` (for its legend entry).
         note: A line under the title (e.g. why fibers are missing).
         request: Serial number of the request this answers.
@@ -452,20 +592,57 @@ def phase_figure(
     for (name, theta), color in zip(fibers, FIBER_COLORS * 4, strict=False):
         x, y = _broken(theta[:, 2], theta[:, 1])
         spec.trace(x=x, y=y, mode="lines", name=name, line={"color": color, "width": 2.5}, hoverinfo="name")
-    for sol in solutions:
-        if sol.theta is None:
-            continue
+    drawn = [sol for sol in solutions if sol.theta is not None]
+    arrows: dict[str, int] = {}
+    labels: dict[str, str] = {}
+    for j, sol in enumerate(drawn):
+        assert sol.theta is not None
         color = class_color(sol.homotopy_class)
         focus = sol.label == selected
+        compared = sol.label == compare and not focus
+        faded = selected is not None and not focus and not compared
+        opacity = 0.3 if faded else 1.0
+        words = winding_words(sol.homotopy_class)
         x, y = _broken(sol.theta[:, 2], sol.theta[:, 1])
         spec.trace(
             x=x,
             y=y,
             mode="lines",
             name=f"{sol.label} ({class_label(sol.homotopy_class)})",
-            line={"color": color, "width": 3 if focus else 1.6, "dash": "dash" if sol.label == compare else "solid"},
-            opacity=1.0 if focus or sol.label == compare or selected is None else 0.55,
+            line={"color": color, "width": 4 if focus else 2 if compared else 1.4, "dash": "dash" if compared else "solid"},
+            opacity=opacity,
+            hovertext=f"{sol.label}: {words}",
+            hoverinfo="text",
         )
+        marks = _loop_arrows(sol.theta, color, opacity)
+        spec.annotations.extend(marks)
+        arrows[sol.label] = len(marks)
+        text = f"<b>{sol.label}</b> · {words}" if focus else f"{sol.label} · {words}" if compared else _turns(sol)
+        labels[sol.label] = f"{sol.label} · {words}"
+        label = _loop_label(sol.theta, text, color, 1.0 if not faded else 0.55, j / len(drawn))
+        spec.annotations.append({**label, "hovertext": labels[sol.label]})
+    spec.trace(
+        x=[0.0],
+        y=[0.0],
+        mode="markers",
+        name="★ stretched (θ₂ = θ₃ = 0)",
+        marker={"symbol": "star", "size": 13, "color": STRETCHED_COLOR, "line": {"color": "white", "width": 1}},
+        hovertext="the stretched arm (θ₂ = θ₃ = 0): no loop can pass it, the class counts how often a loop winds around it",
+        hoverinfo="text",
+    )
+    spec.annotations.append(
+        {
+            "x": 0.0,
+            "y": 0.0,
+            "xref": "x",
+            "yref": "y",
+            "text": "stretched",
+            "showarrow": False,
+            "yshift": -13,
+            "font": {"size": 9, "color": STRETCHED_COLOR},
+            "name": "stretched",
+        }
+    )
     th0 = wrap_angle(problem.theta0)
     spec.trace(x=[th0[2]], y=[th0[1]], mode="markers", name="θ(t₀)", marker={"symbol": "diamond", "size": 10, "color": "#111"})
     if point is not None:
@@ -478,18 +655,96 @@ def phase_figure(
             name=label,
             marker={"size": 12, "color": "#f1c40f", "line": {"color": "#111", "width": 1.5}},
         )
+    if compare_point is not None:
+        p = wrap_angle(np.asarray(compare_point))
+        spec.trace(
+            x=[p[0]],
+            y=[p[1]],
+            mode="markers",
+            name=f"{compare} at t" if compare else "compared θ(t)",
+            marker={"size": 10, "color": "white", "symbol": "circle", "line": {"color": "#111", "width": 2}},
+        )
     spec.set("x", 1, title="θ₃ [rad]", range=[-math.pi, math.pi], zeroline=True, **PI_TICKS)
     spec.set("y", 1, title="θ₂ [rad]", range=[-math.pi, math.pi], zeroline=True, scaleanchor="x", scaleratio=1, **PI_TICKS)
     sub = describe_inputs(problem) if note is None else note
-    title = f"θ₃–θ₂ phase portrait (Fig. 4): fibers and joint loops<br><span style='font-size:10px'>{sub}</span>"
-    meta = _meta("phase", problem, request=request, point=None if point is None else [float(v) for v in point], time=time)
+    title = f"θ₃–θ₂ phase portrait (Fig. 4): class = turns around ★<br><span style='font-size:10px'>{sub}</span>"
+    meta = _meta(
+        "phase",
+        problem,
+        request=request,
+        point=None if point is None else [float(v) for v in point],
+        compare_point=None if compare_point is None else [float(v) for v in compare_point],
+        time=time,
+        stretched=[0.0, 0.0],
+        arrows=arrows,
+        labels=labels,
+        selected=selected,
+    )
     return spec.figure(title, meta, legend_y=-0.14)
+
+
+def winding_figure(
+    problem: Problem,
+    solutions: Sequence[Solution],
+    *,
+    selected: str | None = None,
+    compare: str | None = None,
+    time: float | None = None,
+    request: int | None = None,
+) -> go.Figure:
+    """The angle around the stretched configuration accumulated over t, in turns: the class as a count.
+
+    Each loop's curve starts at 0 and ends at its class (an integer for a closed loop);
+    horizontal lines mark whole turns. The selected loop is bold, the others faded.
+
+    Args:
+        problem: The problem (for the title and the time axis).
+        solutions: Solutions with ``theta`` and ``t``.
+        selected: Label of the selected solution.
+        compare: Label of the compared solution (dashed).
+        time: Playback time, drawn as a vertical line.
+        request: Serial number of the request this answers.
+    """
+    spec = _Spec()
+    ends: dict[str, float] = {}
+    lo, hi = 0.0, 0.0
+    for sol in solutions:
+        if sol.theta is None or sol.t is None:
+            continue
+        turns = winding_turns(sol.theta)
+        ends[sol.label] = float(turns[-1])
+        lo, hi = min(lo, float(turns.min())), max(hi, float(turns.max()))
+        color = class_color(sol.homotopy_class)
+        focus = sol.label == selected
+        compared = sol.label == compare and not focus
+        faded = selected is not None and not focus and not compared
+        spec.trace(
+            x=sol.t,
+            y=turns,
+            mode="lines",
+            name=f"{sol.label}: {turns[-1]:+.2f} turns",
+            line={"color": color, "width": 3.5 if focus else 1.4, "dash": "dash" if compared else "solid"},
+            opacity=0.3 if faded else 1.0,
+        )
+    for k in range(math.floor(lo), math.ceil(hi) + 1):
+        spec.hline(float(k), 1, color="#bbbbbb", width=1, dash="dot")
+    if time is not None:
+        spec.vline(time, 1, color="#888", dash="dash", width=1)
+    task = problem.task
+    spec.set("x", 1, title="t [s]", range=[task.t0, task.t1])
+    spec.set("y", 1, title="angle around ★ ÷ 2π [turns]", dtick=1, range=[math.floor(lo) - 0.25, math.ceil(hi) + 0.25])
+    title = (
+        "Winding count: angle around ★ accumulated over t"
+        "<br><span style='font-size:10px'>a closed loop ends on a whole number of turns: its class</span>"
+    )
+    meta = _meta("winding", problem, request=request, ends=ends, time=time)
+    return spec.figure(title, meta, legend_y=-0.22)
 
 
 def history_figure(
     result: SearchResult, problem: Problem, *, mu0: float, sigma: float, method: str, tol: float, request: int | None = None
 ) -> go.Figure:
-    """H_k (log scale) and σ_k against k: why a search converged or stalled.
+    """H_k (log scale) and σ_k against k: why a search converged or stalled (subscripts drawn as HTML).
 
     Args:
         result: The search (its ``history`` of accepted iterates).
@@ -510,7 +765,7 @@ def history_figure(
         x=k,
         y=np.maximum(H, 1e-300),
         mode="lines+markers",
-        name="H_k = ½‖e_k‖²",
+        name="H<sub>k</sub> = ½‖e<sub>k</sub>‖²",
         marker={"size": 5},
         line={"color": "#1f77b4"},
         hovertext=[f"μ={m:.8g}" for m in mus],
@@ -530,15 +785,15 @@ def history_figure(
             "font": {"size": 9, "color": "#2ca02c"},
         }
     )
-    label = "σ_k (step factor)" if method == "paper" else "backtracking factor"
+    label = "σ<sub>k</sub> (step factor)" if method == "paper" else "backtracking factor"
     spec.trace(2, x=k, y=s, mode="lines+markers", name=label, marker={"size": 5}, line={"color": "#ff7f0e", "shape": "hv"})
-    spec.set("y", 1, title="H_k [rad²]", type="log", exponentformat="power")
-    spec.set("y", 2, title="σ_k [1]", rangemode="tozero")
+    spec.set("y", 1, title="H<sub>k</sub> [rad²]", type="log", **log_ticks(np.append(np.maximum(H, 1e-300), h_tol)))
+    spec.set("y", 2, title="σ<sub>k</sub> [1]", rangemode="tozero")
     spec.set("x", 2, title="iteration k")
     status = {"converged": "converged", "stalled": "stalled", "max_iter": "hit max_iter", "failed": "failed"}[result.status]
     title = (
         f"Search ({method}) from μ₀={mu0:.4g}, σ={sigma:g}, tol={tol:g}: {status} after {result.iterations} iterations, "
-        f"μ_f={float(result.mu_f[0]):.6g}<br><span style='font-size:10px'>{describe_inputs(problem)}</span>"
+        f"μ<sub>f</sub>={float(result.mu_f[0]):.6g}<br><span style='font-size:10px'>{describe_inputs(problem)}</span>"
     )
     meta = _meta(
         "history", problem, request=request, status=result.status, mu_f=float(result.mu_f[0]), iterations=result.iterations
@@ -562,8 +817,29 @@ class ClassCurve:
     """‖θ̇(t₁) − θ̇(t₀)‖ at each start, shape (K,), if known."""
 
 
+@dataclasses.dataclass(frozen=True)
+class Minimum:
+    """A local minimum of r(s) of one class along the start fiber, for :func:`lifting_figure`."""
+
+    homotopy_class: int | None
+    """The class."""
+    s: float
+    """Fiber coordinate s* of the minimiser."""
+    r: float
+    """r at s*."""
+    velocity_mismatch: float
+    """‖θ̇(t₁) − θ̇(t₀)‖ at s* (≈ 0: the truly periodic solution)."""
+    best: bool = False
+    """Whether it is the class's optimum (lowest r)."""
+
+
 def lifting_figure(
-    curves: Sequence[ClassCurve], problem: Problem, *, s_now: float | None = None, request: int | None = None
+    curves: Sequence[ClassCurve],
+    problem: Problem,
+    *,
+    s_now: float | None = None,
+    minima: Sequence[Minimum] = (),
+    request: int | None = None,
 ) -> go.Figure:
     """μ_f(s), r(s) and ‖θ̇(t₁) − θ̇(t₀)‖(s) of each class around the start fiber (lifting / continuation).
 
@@ -573,6 +849,7 @@ def lifting_figure(
         curves: One per class followed.
         problem: The current problem (its start is marked at ``s_now``).
         s_now: Fiber coordinate of the current start.
+        minima: Minima of r(s) to mark on the r row (a star for each class's optimum).
         request: Serial number of the request this answers.
     """
     rows = 3 if any(c.velocity_mismatch is not None for c in curves) else 2
@@ -598,13 +875,33 @@ def lifting_figure(
                 showlegend=row == 1,
                 connectgaps=False,
             )
+    for m in minima:
+        color = class_color(m.homotopy_class)
+        text = f"{class_label(m.homotopy_class)} minimum: s* = {m.s:.4f}, r* = {m.r:.5g}, ‖Δθ̇‖ = {m.velocity_mismatch:.2e}"
+        spec.trace(
+            2,
+            x=[float(wrap_angle(np.array([m.s]))[0])],
+            y=[m.r],
+            mode="markers",
+            name=f"{class_label(m.homotopy_class)}: {'optimum' if m.best else 'local minimum'} of r",
+            marker={
+                "symbol": "star" if m.best else "star-open",
+                "size": 14 if m.best else 10,
+                "color": color,
+                "line": {"color": "#111", "width": 1},
+            },
+            hovertext=[text],
+            hoverinfo="text",
+            showlegend=m.best,
+        )
     if s_now is not None:
         for row in range(1, rows + 1):
             spec.vline(s_now, row, color="#888", dash="dash", width=1)
-    spec.set("y", 1, title="μ_f [rad/s]")
+    spec.set("y", 1, title="μ<sub>f</sub> [rad/s]")
     spec.set("y", 2, title=f"r [{cost_unit(problem.cost)}]")
     if rows == 3:
-        spec.set("y", 3, title="‖θ̇(t₁)−θ̇(t₀)‖ [rad/s]", type="log", exponentformat="power")
+        mismatch = np.concatenate([c.velocity_mismatch for c in curves if c.velocity_mismatch is not None])
+        spec.set("y", 3, title="‖θ̇(t₁)−θ̇(t₀)‖ [rad/s]", type="log", **log_ticks(mismatch))
     for row in range(1, rows + 1):
         spec.set("x", row, range=[-math.pi, math.pi])
     spec.set("x", rows, title="fiber coordinate s of θ(t₀) [rad]")
@@ -613,7 +910,13 @@ def lifting_figure(
         f"<br><span style='font-size:10px'>R={problem.task.radius:g}, C={problem.task.center:g}, "
         f"{problem.cost} cost; dashed: the current start</span>"
     )
-    return spec.figure(title, _meta("lifting", problem, request=request), legend_y=-0.12)
+    meta = _meta(
+        "lifting",
+        problem,
+        request=request,
+        minima=[{"class": m.homotopy_class, "s": m.s, "r": m.r, "best": m.best} for m in minima],
+    )
+    return spec.figure(title, meta, legend_y=-0.12)
 
 
 def local_figure(
@@ -635,10 +938,11 @@ def local_figure(
         name="global (periodic), re-planned each cycle",
         line={"color": "#1f77b4"},
     )
-    spec.set("y", 1, title="drift ‖θ(k t₁) − θ(t₀)‖ [rad]", type="log", exponentformat="power")
+    drifts = np.concatenate([np.asarray(local_drift, dtype=float), np.maximum(np.asarray(global_drift, dtype=float), 1e-16)])
+    spec.set("y", 1, title="drift ‖θ(k t₁) − θ(t₀)‖ [rad]", type="log", **log_ticks(drifts))
     spec.set("x", 1, title="cycle k", dtick=1)
     title = f"Local vs global over {len(cycles)} cycles<br><span style='font-size:10px'>{describe_inputs(problem)}</span>"
-    return spec.figure(title, _meta("local", problem), legend_y=-0.2)
+    return spec.figure(title, _meta("local", problem), legend_y=-0.2, per_row=1)
 
 
 def to_html(fig: go.Figure) -> str:

@@ -163,10 +163,10 @@ class Spy:
 # The layers without a client. -------------------------------------------------------
 
 
-def test_the_parts_table_names_only_state_fields_and_covers_every_field_but_the_optimum() -> None:
+def test_the_parts_table_names_only_state_fields_and_covers_every_field() -> None:
     used = {f for part in PARTS.values() for f in part.fields}
     assert used <= set(STATE_FIELDS)
-    assert set(STATE_FIELDS) - used == {"optimum"}  # the optimum moves the start (a hook), it draws nothing
+    assert set(STATE_FIELDS) == used  # the optimum is drawn too (its panel and its minima on r(s))
 
 
 def test_changed_fields_is_the_diff_of_two_states() -> None:
@@ -180,8 +180,8 @@ def test_changed_fields_is_the_diff_of_two_states() -> None:
 
 def test_parts_for_follows_the_table() -> None:
     assert parts_for({"status"}) == ["status"]
-    assert parts_for({"compare"}) == ["phase", "solutions", "motion"]
-    assert parts_for({"selected"}) == ["sweep", "phase", "solutions", "motion"]
+    assert parts_for({"compare"}) == ["phase", "winding", "solutions", "motion"]
+    assert parts_for({"selected"}) == ["sweep", "phase", "winding", "solutions", "motion"]
     assert parts_for({"local"}) == ["local"]
     assert parts_for(set()) == []
     assert parts_for(STATE_FIELDS) == list(PARTS)
@@ -202,11 +202,11 @@ def test_a_state_change_re_renders_exactly_the_parts_of_its_fields(tab: tuple[Se
     engine.set_compare(label)
     wait_for(session.settled)
     time.sleep(0.6)
-    assert spy.take() == {"phase", "solutions", "motion"}
+    assert spy.take() == {"phase", "winding", "solutions", "motion"}
     engine.select(None)
     wait_for(session.settled)
     time.sleep(0.6)
-    assert spy.take() == {"sweep", "phase", "solutions", "motion"}
+    assert spy.take() == {"sweep", "phase", "winding", "solutions", "motion"}
 
 
 def test_every_request_type_reaches_its_handler(tab: tuple[Session, Page], monkeypatch: Any) -> None:
@@ -275,7 +275,9 @@ def test_sweep_samples_beyond_the_bound_give_a_message_with_the_bound(tab: tuple
     wait_for(lambda: session.engine.state.error is not None and session.settled(), 30)
     error = session.engine.state.error
     assert "sweep samples = 99,999,999 is outside [101, 4001]" in error
-    assert escape_markdown(error) in session.ui.header.message.content
+    content = session.ui.header.message.content
+    assert "A value is out of its allowed range" in content  # plain words first
+    assert "<details><summary>technical detail</summary>" in content and "outside [101, 4001]" in content
 
 
 def test_an_upload_announced_too_large_is_refused_before_its_parts_are_buffered(tab: tuple[Session, Page]) -> None:
@@ -310,3 +312,146 @@ def test_a_small_upload_loads_through_viser_and_a_crafted_label_is_escaped(tab: 
     table = session.ui.solutions.table.content
     assert "&lt;img src\\=x onerror\\=alert\\(1\\)&gt;" in table
     assert "<img" not in table
+
+
+def test_optimise_shows_what_it_found_and_go_there_keeps_its_class(tab: tuple[Session, Page]) -> None:
+    session, page = tab
+    engine = session.engine
+    ui = session.ui
+    engine.run_search(dataclasses.replace(session.search_params(), mu0=5.0))
+    wait_for(lambda: len(engine.state.solutions) >= 2 and session.settled(), 60)
+    engine.run_search(session.search_params())  # μ₀ = 0 again: class 0 is selected and μ₀ = 0 is the last search
+    wait_for(lambda: session.settled() and engine.state.solution(engine.state.selected).homotopy_class == 0, 60)
+    other = next(f for f in engine.state.solutions if f.homotopy_class == -1)
+    engine.select(other.label)
+    page.set_value(ui.solutions.optimize, True)
+    wait_for(lambda: engine.state.optimum is not None and session.settled(), 120)
+    opt = engine.state.optimum
+    assert opt is not None and opt.homotopy_class == -1
+    p = opt.optimum.point
+    text = ui.solutions.optimum.content
+    assert ui.solutions.optimum.visible and ui.solutions.go_optimum.visible
+    assert f"{p.theta0[0]:.4f}" in text and f"{p.r:.6g}" in text and "‖θ̇(t₁) − θ̇(t₀)‖" in text
+    assert "Go to the optimal start" in text
+    minima = session.ctx.figures["lifting"].layout.meta["minima"]
+    assert any(m["best"] and m["class"] == -1 and abs(m["s"] - p.s) < 1e-9 for m in minima)
+    engine.run_job(OptimizeRequest(klass=0))  # a second class: both classes' minima are marked
+    wait_for(lambda: len(engine.state.optima) == 2 and session.settled(), 120)
+    wait_for(lambda: len(session.ctx.figures["lifting"].layout.meta["minima"]) > len(minima), 30)
+    minima = session.ctx.figures["lifting"].layout.meta["minima"]
+    assert {m["class"] for m in minima if m["best"]} == {-1, 0}
+    engine.run_job(OptimizeRequest(klass=-1))  # go there below uses the last optimum: class −1 again
+    wait_for(lambda: engine.state.optimum.homotopy_class == -1 and session.settled(), 120)
+    page.set_value(ui.solutions.go_optimum, True)
+    wait_for(lambda: engine.state.inputs.start.mode == "fiber" and session.settled(), 120)
+    wait_for(session.settled, 60)
+    state = engine.state
+    sel = state.solution(state.selected)
+    assert sel is not None and sel.homotopy_class == -1, [(f.label, f.homotopy_class) for f in state.solutions]
+    assert abs(sel.result.shot.r - p.r) < 1e-6 * p.r
+    assert max(abs(a - b) for a, b in zip(ui.start.typed.value, p.theta0, strict=True)) < 1e-4  # typed box followed
+    assert "You are at the optimal start" in ui.solutions.optimum.content
+
+
+def test_mu0_and_sigma_re_run_the_search_live_and_the_newest_wins(tab: tuple[Session, Page]) -> None:
+    session, page = tab
+    engine = session.engine
+    wait_for(session.settled, 60)
+    for mu0 in (1.0, 2.0, 3.0, 4.0, 5.0):  # a drag of the μ₀ slider
+        page.set_value(session.ui.search.mu0, mu0)
+        time.sleep(0.01)
+    wait_for(lambda: engine.state.search_params.mu0 == 5.0 and session.settled(), 60)
+    state = engine.state
+    assert state.last_search is not None and state.last_search.converged
+    assert state.solution(state.last_search_label).homotopy_class == -1  # μ₀ = 5 finds solution B's class
+    page.set_value(session.ui.search.sigma, 0.3)
+    wait_for(lambda: engine.state.search_params.sigma == 0.3 and session.settled(), 60)
+    assert engine.state.search_params.mu0 == 5.0 and engine.state.last_search is not None
+
+
+def test_failures_are_said_in_plain_words_with_the_detail_folded_away() -> None:
+    from redundancy_lab.app.dashboard._render import messages_markdown
+    from redundancy_lab.app.dashboard._text import DEFAULT_WORDS, folded, plain_words, with_detail
+
+    assert "smaller radius R" in plain_words("the circle (R=3, C=6) leaves the workspace of reach 9: …")
+    assert "straight or folded" in plain_words("θ(t₀) is at or near a singular configuration: σ_min(J) = 1e-9")
+    assert plain_words("something nobody foresaw") == DEFAULT_WORDS
+    text = folded("**plain**", "<img src=x onerror=alert(1)> a\n\nb")
+    assert "<img" not in text and "&lt;img src=x onerror=alert(1)&gt; a b</details>" in text
+    assert text.startswith("**plain**\n\n<details><summary>technical detail</summary>")
+    state = State(
+        error="the circle (R=3, C=6) leaves the workspace of reach 9",
+        messages=(with_detail("S3 was lost: it could not be found again on the new task.", "stalled: no step down to 1e-7"),),
+    )
+    shown = messages_markdown(state)
+    assert "Invalid input" in shown and "smaller radius R" in shown
+    assert shown.index("smaller radius R") < shown.index("<details>")  # plain words first, detail folded below
+    assert "S3 was lost" in shown and "<summary>technical detail</summary>stalled: no step down to 1e-7</details>" in shown
+
+
+def test_jargon_has_hover_hints(tab: tuple[Session, Page]) -> None:
+    from redundancy_lab.app.dashboard._text import HINTS, hint
+
+    session, _ = tab
+    wait_for(lambda: session.settled() and bool(session.engine.state.solutions), 60)
+    ui = session.ui
+    for term in ("s", "M_m", "Z"):
+        assert hint(term) in ui.start.theta0.content
+    assert hint("‖Δθ̇‖") in ui.solutions.table.content
+    assert hint("‖θ̇(t₁) − θ̇(t₀)‖") in ui.search.result.content
+    assert all(h.hint for h in (ui.start.fiber_s, ui.search.mu0, ui.search.sigma))
+    assert "M_m" in ui.search.mu0.hint and "<" not in "".join(HINTS.values())  # plain text titles
+
+
+@pytest.mark.parametrize(
+    "inputs",
+    [
+        {},
+        {"radius": 1.4},
+        {"center": -5.0, "radius": 2.0},
+        {"radius": 0.5, "center": 2.5, "lengths": (3.0, 1.0, 1.0)},  # an arm with an unreachable disc (inner 1)
+        {"radius": 0.4, "center": -3.0, "lengths": (3.0, 1.0, 1.0)},  # the same on the other side of the base
+    ],
+)
+def test_the_r_and_c_bands_are_exactly_the_circles_in_the_workspace(inputs: dict[str, Any]) -> None:
+    from redundancy_lab.app.dashboard import Inputs
+    from redundancy_lab.app.dashboard._controls import task_band
+    from redundancy_lab.core import Arm, CircleTask, RedundancyError
+
+    base = Inputs(**inputs)
+    arm = Arm.create(base.lengths)
+
+    def check(radius: float, center: float) -> None:
+        CircleTask.create(radius, center).check_workspace(arm)
+
+    check(base.radius, base.center)  # the current circle is in the workspace
+    band = task_band(base)
+    assert band is not None
+    (r_lo, r_hi), (c_lo, c_hi) = band
+    assert r_lo <= base.radius <= r_hi and c_lo <= base.center <= c_hi
+    for r in (r_lo, r_hi, 0.5 * (r_lo + r_hi)):
+        check(r, base.center)  # every R of the band is valid at this C
+    for c in (c_lo, c_hi, 0.5 * (c_lo + c_hi)):
+        check(base.radius, c)  # every C of the band is valid at this R
+    beyond = [(r, base.center) for r in (r_lo - 0.02, r_hi + 0.02) if r >= 0.05]
+    beyond += [(base.radius, c) for c in (c_lo - 0.02, c_hi + 0.02)]
+    for r, c in beyond:  # just beyond the band: outside the workspace
+        with pytest.raises(RedundancyError):
+            check(r, c)
+
+
+def test_no_band_for_a_circle_outside_the_workspace() -> None:
+    from redundancy_lab.app.dashboard import Inputs
+    from redundancy_lab.app.dashboard._controls import task_band
+
+    assert task_band(Inputs(radius=3.0)) is None
+    assert task_band(Inputs(radius=3.0, center=0.5, lengths=(3.0, 1.0, 1.0))) is None  # round the unreachable disc
+
+
+def test_the_r_slider_follows_c(tab: tuple[Session, Page]) -> None:
+    session, page = tab
+    wait_for(session.settled, 60)
+    assert session.ui.task.radius.max == 1.49 and session.ui.task.center.max == 6.49
+    page.set_value(session.ui.task.center, 6.4)
+    wait_for(lambda: session.engine.state.inputs.center == 6.4 and session.settled(), 60)
+    assert session.ui.task.radius.max == 1.09  # with C = 6.4 a circle of R > 1.1 leaves the reach 7.5

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from redundancy_lab.app import figures
-from redundancy_lab.core import Problem, Sweep, search, sweep, trajectory
+from redundancy_lab.core import Problem, Sweep, homotopy_class, search, sweep, trajectory
 from redundancy_lab.core._fiber import fiber_curve
 
 
@@ -97,8 +97,13 @@ def test_phase_portrait_wraps_angles_without_false_lines(problem_ab: Problem, so
 def test_history_figure_uses_a_log_axis_for_h(problem_ab: Problem) -> None:
     res = search(problem_ab, 0.0)
     fig = figures.history_figure(res, problem_ab, mu0=0.0, sigma=0.5, method="paper", tol=1e-8)
-    assert fig.layout.yaxis.type == "log" and "H_k" in fig.layout.yaxis.title.text
-    assert "σ_k" in fig.layout.yaxis2.title.text and fig.layout.xaxis2.title.text == "iteration k"
+    assert fig.layout.yaxis.type == "log" and "H<sub>k</sub>" in fig.layout.yaxis.title.text
+    assert "σ<sub>k</sub>" in fig.layout.yaxis2.title.text and fig.layout.xaxis2.title.text == "iteration k"
+    assert "_" not in fig.layout.yaxis.title.text + fig.data[0].name + fig.data[1].name  # subscripts rendered, no "H_k"
+    H = np.array([h.H for h in res.history])
+    decades = math.log10(H.max()) - math.log10(max(H.min(), 1e-300))
+    assert decades / fig.layout.yaxis.dtick <= figures.MAX_LOG_TICKS + 1  # readable: at most a few labelled decades
+    assert fig.layout.yaxis.minor.showgrid is False
     assert len(fig.data[0].x) == res.iterations + 1 and "converged" in fig.layout.title.text
 
 
@@ -126,3 +131,120 @@ def test_lifting_and_local_figures_and_html(problem_ab: Problem) -> None:
     assert loc.layout.yaxis.type == "log"
     html = figures.to_html(loc)
     assert "<html>" in html[:200] and "plotly" in html.lower() and len(html) > 1_000_000
+
+
+@pytest.fixture(scope="module")
+def classed(problem_ab: Problem) -> list[figures.Solution]:
+    """Solutions from two starts with their class computed by the core (not typed in)."""
+    out = []
+    for label, mu0 in (("A", 0.0), ("B", 5.0), ("C", -5.0)):
+        res = search(problem_ab, mu0, method="newton")
+        assert res.converged
+        t, theta, _, _ = trajectory(problem_ab, res.mu_f, samples=241)
+        klass = homotopy_class(problem_ab, res.shot).value
+        out.append(figures.Solution(label, float(res.mu_f[0]), res.shot.E, res.shot.r, klass, theta, t=t))
+    return out
+
+
+def test_winding_words() -> None:
+    assert figures.winding_words(1) == "class +1: winds once counter-clockwise"
+    assert figures.winding_words(-2) == "class -2: winds twice clockwise"
+    assert figures.winding_words(3) == "class +3: winds 3 times counter-clockwise"
+    assert figures.winding_words(0) == "class 0: does not wind around it"
+    assert "not known" in figures.winding_words(None)
+
+
+def test_accumulated_winding_ends_at_the_class_the_core_computes(classed: list[figures.Solution]) -> None:
+    assert {s.homotopy_class for s in classed} - {None}, "the starts should give classified solutions"
+    for sol in classed:
+        assert sol.theta is not None
+        turns = figures.winding_turns(sol.theta)
+        assert turns.shape == (len(sol.theta),) and turns[0] == 0.0
+        assert sol.homotopy_class is not None
+        assert abs(turns[-1] - sol.homotopy_class) < 1e-6
+
+
+def test_phase_portrait_teaches_homotopy(problem_ab: Problem, classed: list[figures.Solution]) -> None:
+    curve = fiber_curve(problem_ab.arm, problem_ab.task.start_point, samples=91)
+    fig = figures.phase_figure(
+        problem_ab,
+        [("fiber at t₀", curve.theta)],
+        solutions=classed,
+        selected="A",
+        compare="B",
+        point=(0.1, 0.2),
+        compare_point=(0.3, -0.4),
+        time=0.5,
+    )
+    meta = fig.layout.meta
+    # The stretched configuration is marked at the origin.
+    star = next(t for t in fig.data if t.name.startswith("★ stretched"))
+    assert star.x == (0.0,) and star.y == (0.0,) and meta["stretched"] == [0.0, 0.0]
+    # Each loop has direction arrows, pointing the way t runs along the loop.
+    for sol in classed:
+        assert meta["arrows"][sol.label] >= 3
+    arrows = [a for a in fig.layout.annotations if a.name == "direction"]
+    assert len(arrows) == sum(meta["arrows"].values())
+    sol = classed[0]
+    assert sol.theta is not None
+    loop = figures.wrap_angle(sol.theta[:, [2, 1]])
+    for a in arrows[: meta["arrows"]["A"]]:
+        head = int(np.argmin(np.hypot(loop[:, 0] - a.x, loop[:, 1] - a.y)))
+        tail = int(np.argmin(np.hypot(loop[:, 0] - a.ax, loop[:, 1] - a.ay)))
+        assert 0 < head - tail < len(loop) // 10  # the head is a little later in t than the tail
+    # A winding label on each loop, in words.
+    notes = [a for a in fig.layout.annotations if a.name == "winding label"]
+    assert len(notes) == len(classed)
+    for sol in classed:
+        words = figures.winding_words(sol.homotopy_class)
+        note = next(a for a in notes if a.hovertext.startswith(f"{sol.label} ·"))
+        assert note.hovertext == meta["labels"][sol.label] == f"{sol.label} · {words}"
+        if sol.label in ("A", "B"):  # selected and compared: the whole sentence on the plot
+            assert words in note.text
+        else:  # the others: the class and one arrow per turn, the sentence on hover
+            assert sol.homotopy_class is not None
+            k = sol.homotopy_class
+            assert note.text.count("↺" if k > 0 else "↻") == abs(k) if k else "no turn" in note.text
+    # Selected bold, compared dashed, the others faded.
+    lines = {t.name.split(" ", 1)[0]: t for t in fig.data if t.name[:1] in "ABC" and t.mode == "lines"}
+    assert lines["A"].line.width > lines["B"].line.width > lines["C"].line.width
+    assert lines["A"].opacity == 1.0 and lines["B"].line.dash == "dash" and lines["C"].opacity < 0.5
+    # A moving dot for the selected and for the compared solution.
+    assert any(t.name == "θ(t), t=0.50" for t in fig.data)
+    dot = next(t for t in fig.data if t.name == "B at t")
+    assert dot.x[0] == pytest.approx(0.3) and dot.y[0] == pytest.approx(-0.4)
+
+
+def test_winding_figure_reads_the_class_off_as_a_count(problem_ab: Problem, classed: list[figures.Solution]) -> None:
+    fig = figures.winding_figure(problem_ab, classed, selected="B", time=0.25)
+    ends = fig.layout.meta["ends"]
+    for sol in classed:
+        assert sol.homotopy_class is not None and round(ends[sol.label]) == sol.homotopy_class
+    widths = {t.name.split(":", 1)[0]: t.line.width for t in fig.data}
+    assert all(t.name.endswith(" turns") for t in fig.data)
+    assert widths["B"] > widths["A"] and widths["B"] > widths["C"]
+    whole = sorted(s.y0 for s in fig.layout.shapes if s.y0 == s.y1)
+    assert whole == list(range(int(whole[0]), int(whole[-1]) + 1)) and 0 in whole  # a line at every whole turn
+    assert fig.layout.yaxis.dtick == 1 and "turns" in fig.layout.yaxis.title.text
+    assert any(s.x0 == 0.25 for s in fig.layout.shapes)
+
+
+def test_log_ticks_label_whole_decades_and_at_most_a_few() -> None:
+    assert figures.log_ticks([1e-3, 1.0])["dtick"] == 1
+    assert figures.log_ticks([1e-16, 1.0])["dtick"] == 3  # 16 decades in labels every 3
+    assert figures.log_ticks([])["dtick"] == 1
+
+
+def test_traps_use_a_colour_no_class_uses(problem_ab: Problem, small_sweep: Sweep) -> None:
+    fig = figures.sweep_figure(small_sweep, problem_ab, traps=[(0.5, 1.0)])
+    trap = next(t for t in fig.data if t.name.startswith("traps"))
+    assert trap.marker.color == figures.TRAP_COLOR
+    assert figures.TRAP_COLOR not in {figures.class_color(k) for k in range(-50, 51)} | {figures.UNKNOWN_CLASS_COLOR}
+    assert figures.PLOT_CONFIG["displayModeBar"] is False  # the dashboard hides the mode bar that covered the titles
+
+
+def test_invalid_figure_in_plain_words_keeps_the_detail_on_hover() -> None:
+    fig = figures.invalid_figure("sweep", "E(μ)", "the circle leaves the workspace", plain="Try a smaller radius R.")
+    note = fig.layout.annotations[0]
+    assert "Try a smaller radius R." in note.text and "leaves" not in note.text
+    assert note.hovertext == "the circle leaves the workspace" and fig.layout.meta["message"] == note.hovertext

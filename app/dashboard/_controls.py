@@ -27,7 +27,7 @@ PLOT_WIDTH = 470
 """Width of the docked plot panel [px]."""
 TOLERANCES = ("1e-6", "1e-8", "1e-10")
 """Offered tolerances on E."""
-FIGURE_NAMES = ("E(μ) and r(μ)", "phase portrait", "search history", "lifting", "local vs global")
+FIGURE_NAMES = ("E(μ) and r(μ)", "phase portrait", "winding count", "search history", "lifting", "local vs global")
 """Figures offered for HTML export."""
 NONE = "none"
 """Dropdown entry for 'no solution'."""
@@ -119,6 +119,10 @@ class SolutionControls:
     """Follow the shown solution's class around the start fiber."""
     optimize: viser.GuiButtonHandle
     """Optimise the start over the fiber within the shown class."""
+    optimum: viser.GuiMarkdownHandle
+    """What the optimisation found: θ₀*, s*, r*, the velocity mismatch (hidden until it ran)."""
+    go_optimum: viser.GuiButtonHandle
+    """Move the start to the optimum, keeping its class selected (hidden until it ran)."""
     cancel: viser.GuiButtonHandle
     """Cancel the running long job."""
     clear: viser.GuiButtonHandle
@@ -167,6 +171,10 @@ class Plots:
     """E(μ) and r(μ) (Fig. 2)."""
     phase: viser.GuiPlotlyHandle
     """θ₃–θ₂ phase portrait (Fig. 4)."""
+    winding_show: viser.GuiCheckboxHandle
+    """Show the winding count (angle around the stretched configuration over t)."""
+    winding: viser.GuiPlotlyHandle
+    """The winding count (hidden until ``winding_show`` is ticked)."""
     history: viser.GuiPlotlyHandle
     """Search history."""
     lifting: viser.GuiPlotlyHandle
@@ -181,7 +189,7 @@ class Plots:
     """Run the local scheme beside the global solution."""
 
     def handle(self, part: str) -> viser.GuiPlotlyHandle:
-        """The figure handle of a part (``sweep``, ``phase``, ``history``, ``lifting``, ``local``)."""
+        """The figure handle of a part (``sweep``, ``phase``, ``winding``, ``history``, ``lifting``, ``local``)."""
         return getattr(self, part)
 
 
@@ -205,6 +213,46 @@ class Ui:
     """Folder "Export"."""
     plots: Plots
     """The plot panel."""
+
+
+BAND_MARGIN = 0.01
+"""How far inside the workspace's edges the R and C sliders stop (one slider step)."""
+
+
+def task_band(inputs: Inputs) -> tuple[tuple[float, float], tuple[float, float]] | None:
+    """The R range (at the current C) and the C range (at the current R) that keep the circle in the workspace.
+
+    The circle about (C, 0) of radius R passes the core's workspace check when
+    |C| + R < outer and, if inner > 0, |C| − R > inner (``CircleTask.check_workspace``);
+    C keeps its side of the base. The ranges are rounded inwards to the sliders' step
+    and clipped to :data:`BOUNDS`; ``None`` when the current inputs have no band.
+    """
+    lengths = [float(v) for v in inputs.lengths]
+    if not all(math.isfinite(v) and v > 0 for v in lengths):
+        return None
+    outer = sum(lengths)
+    inner = max(0.0, 2.0 * max(lengths) - outer)
+    m = BAND_MARGIN
+    r, c = float(inputs.radius), float(inputs.center)
+    ac = abs(c)
+    r_lo, r_hi = BOUNDS["radius"][0], min(BOUNDS["radius"][1], outer - ac - m)
+    c_hi = outer - r - m
+    c_lo = -c_hi
+    if inner > 0:  # the nearest distance max(0, |C| − R) must stay above inner (as the core checks it)
+        r_hi = min(r_hi, ac - inner - m)
+        c_lo = r + inner + m
+        c_lo, c_hi = (c_lo, c_hi) if c >= 0 else (-c_hi, -c_lo)
+    c_lo, c_hi = max(c_lo, BOUNDS["center"][0]), min(c_hi, BOUNDS["center"][1])
+    step = 100.0
+    band = (
+        (math.ceil(r_lo * step - 1e-9) / step, math.floor(r_hi * step + 1e-9) / step),
+        (math.ceil(c_lo * step - 1e-9) / step, math.floor(c_hi * step + 1e-9) / step),
+    )
+    if band[0][0] > band[0][1] or band[1][0] > band[1][1] or not band[0][0] <= r <= band[0][1]:
+        return None
+    if not band[1][0] <= c <= band[1][1]:
+        return None
+    return band
 
 
 def build_header(gui: viser.GuiApi) -> Header:
@@ -246,7 +294,12 @@ def build_start_controls(gui: viser.GuiApi) -> StartControls:
     """Folder "Start θ(t₀)": fiber coordinate, θ₁ and elbow, presets, a typed θ(t₀)."""
     with gui.add_folder("Start θ(t₀)"):
         fiber_s = gui.add_slider(
-            "fiber s", -3.1416, 3.1416, 0.001, -1.5708, hint="position along the self-motion manifold of the start point"
+            "fiber s",
+            -3.1416,
+            3.1416,
+            0.001,
+            -1.5708,
+            hint="fiber coordinate s: where θ(t₀) sits on the self-motion loop of the start point (the tip stays put)",
         )
         theta1 = gui.add_slider("θ₁", -3.1416, 3.1416, 0.001, round(PAPER.theta1_ab, 4), hint="θ₁; θ₂, θ₃ by inverse kinematics")
         elbow = gui.add_dropdown("elbow", ("up", "down"), initial_value="up", hint="up: θ₃ < 0 (the paper's)")
@@ -264,8 +317,18 @@ def build_start_controls(gui: viser.GuiApi) -> StartControls:
 def build_search_controls(gui: viser.GuiApi) -> SearchControls:
     """Folder "Search": μ₀, σ, method, tolerance, iterations, the button and the result."""
     with gui.add_folder("Search"):
-        mu0 = gui.add_slider("μ₀", -15.24, 15.24, 0.01, 0.0, hint="initial μ₀ over [−M_m, M_m]")
-        sigma = gui.add_slider("σ", 0.01, 0.99, 0.01, 0.5, hint="initial step factor of eq. (22)")
+        mu0 = gui.add_slider(
+            "μ₀",
+            -15.24,
+            15.24,
+            0.01,
+            0.0,
+            hint="initial μ₀ over [−M_m, M_m]; μ is how fast the arm starts moving along its self-motion, "
+            "M_m the manipulability at θ(t₀)",
+        )
+        sigma = gui.add_slider(
+            "σ", 0.01, 0.99, 0.01, 0.5, hint="initial step factor of eq. (22): smaller steps are slower but safer"
+        )
         method = gui.add_dropdown("method", tuple(METHODS), initial_value="paper")
         tol = gui.add_dropdown("tol (E)", TOLERANCES, initial_value="1e-8")
         lo, hi = BOUNDS["max_iter"]
@@ -284,6 +347,10 @@ def build_solution_controls(gui: viser.GuiApi) -> SolutionControls:
         find_all = gui.add_button("Find all classes (catalog)", hint="every periodic solution with μ in [−M_m, M_m]")
         lift = gui.add_button("Follow class around the start fiber", hint="continuation of the shown solution (lifting)")
         optimize = gui.add_button("Optimise the start (shown class)", hint="θ(t₀) free on the start fiber: θ and θ̇ periodic")
+        optimum = gui.add_markdown("", visible=False)
+        go_optimum = gui.add_button(
+            "Go to the optimal start", visible=False, hint="move θ(t₀) to θ₀* and show the optimised class there"
+        )
         cancel = gui.add_button("Cancel job", color="red")
         clear = gui.add_button("Clear solutions")
     return SolutionControls(
@@ -293,6 +360,8 @@ def build_solution_controls(gui: viser.GuiApi) -> SolutionControls:
         find_all=find_all,
         lift=lift,
         optimize=optimize,
+        optimum=optimum,
+        go_optimum=go_optimum,
         cancel=cancel,
         clear=clear,
     )
@@ -327,25 +396,46 @@ def build_plots(gui: viser.GuiApi) -> Plots:
     """The docked plot panel: Fig. 2 and Fig. 4, the search history, lifting, local vs global."""
     panel = gui.add_panel()
     with panel.add_tab("Fig. 2 · Fig. 4", viser.Icon.CHART_LINE):
-        sweep = gui.add_plotly(figures.placeholder_figure("sweep", "E(μ) and r(μ)", "computing…"), aspect=0.78)
-        phase = gui.add_plotly(figures.placeholder_figure("phase", "θ₃–θ₂ phase portrait", "computing…"), aspect=0.92)
+        sweep = gui.add_plotly(
+            figures.placeholder_figure("sweep", "E(μ) and r(μ)", "computing…"), config=figures.PLOT_CONFIG, aspect=0.78
+        )
+        phase = gui.add_plotly(
+            figures.placeholder_figure("phase", "θ₃–θ₂ phase portrait", "computing…"), config=figures.PLOT_CONFIG, aspect=0.92
+        )
+        winding_show = gui.add_checkbox(
+            "count the winding",
+            False,
+            hint="draw the angle around the stretched configuration (★) accumulated over t: it ends at the class",
+        )
+        winding = gui.add_plotly(
+            figures.placeholder_figure("winding", "Winding count", "no solution yet"), config=figures.PLOT_CONFIG, aspect=0.6
+        )
+        winding.visible = False
     with panel.add_tab("Search history", viser.Icon.CHART_DOTS):
-        history = gui.add_plotly(figures.placeholder_figure("history", "Search history", "no search yet"), aspect=0.9)
+        history = gui.add_plotly(
+            figures.placeholder_figure("history", "Search history", "no search yet"), config=figures.PLOT_CONFIG, aspect=0.9
+        )
     with panel.add_tab("Lifting", viser.Icon.ROUTE):
         gui.add_markdown(
             "Follow the shown solution's class once around the start fiber: *Solutions → Follow class around the start fiber*."
         )
-        lifting = gui.add_plotly(figures.placeholder_figure("lifting", "Lifting", "no class followed yet"), aspect=1.0)
+        lifting = gui.add_plotly(
+            figures.placeholder_figure("lifting", "Lifting", "no class followed yet"), config=figures.PLOT_CONFIG, aspect=1.0
+        )
     with panel.add_tab("Local vs global", viser.Icon.REPEAT):
         local_cycles = gui.add_number("cycles K", 5, min=1, max=MAX_LOCAL_CYCLES, step=1)
         local_gradient = gui.add_dropdown("criterion y", LOCAL_GRADIENTS, initial_value="none")
         local_run = gui.add_button("Run local scheme (eq. 18)")
-        local = gui.add_plotly(figures.placeholder_figure("local", "Local vs global", "not run yet"), aspect=0.8)
+        local = gui.add_plotly(
+            figures.placeholder_figure("local", "Local vs global", "not run yet"), config=figures.PLOT_CONFIG, aspect=0.8
+        )
     panel.dock_right()
     panel.set_width(PLOT_WIDTH)
     return Plots(
         sweep=sweep,
         phase=phase,
+        winding_show=winding_show,
+        winding=winding,
         history=history,
         lifting=lifting,
         local=local,

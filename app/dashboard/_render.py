@@ -20,11 +20,12 @@ import plotly.graph_objects as go
 from redundancy_lab.core import cost_unit
 
 from .. import figures
-from ._controls import NONE, Ui
+from ._controls import NONE, Ui, task_band
 from ._engine import STATE_FIELDS, State
 from ._model import Found, StartMode
 from ._playback import Playback, pose_at
 from ._scene import GHOSTS, ArmScene, forward
+from ._text import DETAIL, folded, hint, plain_words
 from ._text import escape_markdown as md
 
 
@@ -80,6 +81,7 @@ def figure_solution(found: Found) -> figures.Solution:
         homotopy_class=found.homotopy_class,
         theta=found.theta,
         converged=found.converged,
+        t=found.t,
     )
 
 
@@ -91,6 +93,11 @@ def describe(found: Found) -> str:
 def label_of(entry: str) -> str | None:
     """The solution label of a dropdown entry made by :func:`describe` (``None`` for 'none')."""
     return None if entry == NONE else entry.split(":", 1)[0]
+
+
+def ordered(solutions: Iterable[Found]) -> list[Found]:
+    """Solutions by class (unknown last), then by cost r: the order of the table and the dropdowns."""
+    return sorted(solutions, key=lambda f: (f.homotopy_class is None, f.homotopy_class or 0, f.result.shot.r, f.label))
 
 
 def _solutions(state: State) -> list[figures.Solution]:
@@ -130,12 +137,12 @@ def messages_markdown(state: State) -> str:
     """The message area: why the inputs are invalid, notes, the last job's messages."""
     parts: list[str] = []
     if state.error:
-        parts.append(
-            f"**⚠ Invalid input — no result.** {md(state.error)}"
-            + ("  \n*The 3D view keeps the last valid arm (grey).*" if state.shown else "")
-        )
+        keep = "  \n*The 3D view keeps the last valid arm (grey).*" if state.shown else ""
+        parts.append(folded(f"**⚠ Invalid input — no result.** {md(plain_words(state.error))}{keep}", state.error))
     parts.extend(f"ℹ {md(n)}" for n in state.notes)
-    parts.extend(f"• {md(m)}" for m in state.messages)
+    for m in state.messages:
+        plain, sep, detail = m.partition(DETAIL)
+        parts.append(folded(f"• {md(plain)}", detail) if sep else f"• {md(m)}")
     return "\n\n".join(parts)
 
 
@@ -164,6 +171,11 @@ def render_problem(state: State, ui: Ui, ctx: Context) -> bool:
         if not ctx.playback.playing or state.problem is None:
             ctx.scene.pose(shown.theta0)
     ctx.scene.set_message(None if state.error is None else "invalid input: last valid arm shown")
+    band = task_band(inputs) if state.error is None else None
+    if band is not None:  # a drag of R or C cannot leave the workspace
+        for handle, (lo, hi) in ((ui.task.radius, band[0]), (ui.task.center, band[1])):
+            _put(handle, "min", lo)
+            _put(handle, "max", hi)
     problem = state.problem
     start = ui.start
     if problem is None:
@@ -172,7 +184,12 @@ def render_problem(state: State, ui: Ui, ctx: Context) -> bool:
     th = ", ".join(f"{v:.4f}" for v in problem.theta0)
     s = "—" if state.fiber_s is None else f"{state.fiber_s:.4f}"
     z = ", ".join(f"{v:.3f}" for v in problem.Z[:, 0])
-    _put(start.theta0, "content", f"θ(t₀) = ({th}) rad  \ns = {s} · M_m = {problem.manipulability:.4g} · Z = ({z})")
+    _put(
+        start.theta0,
+        "content",
+        f"θ(t₀) = ({th}) rad  \n{hint('s')} = {s} · {hint('M_m')} = {problem.manipulability:.4g} · {hint('Z')} = ({z})",
+    )
+    _put(start.typed, "value", tuple(round(float(v), 4) for v in problem.theta0))
     if state.fiber_s is not None:
         _put(start.fiber_s, "value", round(state.fiber_s, 3))
     if ctx.start_mode != "theta1":
@@ -192,7 +209,12 @@ def render_problem(state: State, ui: Ui, ctx: Context) -> bool:
 def render_sweep(state: State, ui: Ui, ctx: Context) -> bool:
     """E(μ) and r(μ) (Fig. 2) with the solutions, the last search and the catalog's traps."""
     if state.error is not None:
-        return _set_figure("sweep", ui, ctx, figures.invalid_figure("sweep", "E(μ) and r(μ)", state.error, request=state.request))
+        return _set_figure(
+            "sweep",
+            ui,
+            ctx,
+            figures.invalid_figure("sweep", "E(μ) and r(μ)", state.error, plain=plain_words(state.error), request=state.request),
+        )
     if state.sweep is None or state.problem is None:
         return False
     mu0 = state.search_params.mu0 if state.last_search is not None else None
@@ -214,17 +236,24 @@ def render_sweep(state: State, ui: Ui, ctx: Context) -> bool:
 def render_phase(state: State, ui: Ui, ctx: Context) -> bool:
     """The θ₃–θ₂ phase portrait (Fig. 4) with the fibers, the solutions and the playback point."""
     if state.error is not None:
-        fig = figures.invalid_figure("phase", "θ₃–θ₂ phase portrait", state.error, request=state.request)
+        fig = figures.invalid_figure(
+            "phase", "θ₃–θ₂ phase portrait", state.error, plain=plain_words(state.error), request=state.request
+        )
         return _set_figure("phase", ui, ctx, fig)
     if state.problem is None or state.sweep is None:
         return False  # the fibers come with the sweep
     at = None
+    other_at = None
     t = None
     sel = state.solution(state.selected)
     if sel is not None:
         t = ctx.playback.time
         th = pose_at(sel.t, sel.theta, t)
         at = (float(th[2]), float(th[1]))
+        other = state.solution(state.compare)
+        if other is not None and other.label != sel.label:
+            th = pose_at(other.t, other.theta, t)
+            other_at = (float(th[2]), float(th[1]))
     fig = figures.phase_figure(
         state.problem,
         state.fibers,
@@ -232,11 +261,30 @@ def render_phase(state: State, ui: Ui, ctx: Context) -> bool:
         selected=state.selected,
         compare=state.compare,
         point=at,
+        compare_point=other_at,
         time=t,
         note=None if state.fibers else "no fiber curves: the fibers of this task are not simple closed curves",
         request=state.request,
     )
     return _set_figure("phase", ui, ctx, fig)
+
+
+def render_winding(state: State, ui: Ui, ctx: Context) -> bool:
+    """The winding count (angle around the stretched configuration over t), when its checkbox is on."""
+    if not ui.plots.winding_show.value:
+        return False
+    if state.error is not None:
+        fig = figures.invalid_figure(
+            "winding", "Winding count", state.error, plain=plain_words(state.error), request=state.request
+        )
+        return _set_figure("winding", ui, ctx, fig)
+    if state.problem is None or not state.solutions:
+        return False
+    t = ctx.playback.time if state.selected is not None else None
+    fig = figures.winding_figure(
+        state.problem, _solutions(state), selected=state.selected, compare=state.compare, time=t, request=state.request
+    )
+    return _set_figure("winding", ui, ctx, fig)
 
 
 def render_result(state: State, ui: Ui, ctx: Context) -> bool | Wait:
@@ -260,9 +308,14 @@ def render_result(state: State, ui: Ui, ctx: Context) -> bool | Wait:
     text = (
         f"**{md(res.status)}** after {res.iterations} iterations ({res.shots} shots){arrow}  \n"
         f"μ_f = **{float(res.mu_f[0]):.6g}** · E = {shot.E:.3g} rad · r = {shot.r:.5g} {unit}  \n"
-        f"{klass}{reason} · ‖θ̇(t₁) − θ̇(t₀)‖ = {shot.velocity_mismatch:.3g} rad/s"
-        + ("" if res.converged else f"  \n*{md(res.message)}*")
+        f"{klass}{reason} · {hint('‖θ̇(t₁) − θ̇(t₀)‖')} = {shot.velocity_mismatch:.3g} rad/s"
     )
+    if not res.converged:
+        text = folded(
+            f"{text}  \n*The search did not close the loop from this μ₀. Try another μ₀ (E(μ) shows where E dips "
+            "to 0) or the method newton.*",
+            res.message,
+        )
     _put(result, "content", text)
     return True
 
@@ -271,7 +324,9 @@ def render_history(state: State, ui: Ui, ctx: Context) -> bool:
     """The last search's history figure."""
     res = state.last_search
     if state.error is not None:
-        fig = figures.invalid_figure("history", "Search history", state.error, request=state.request)
+        fig = figures.invalid_figure(
+            "history", "Search history", state.error, plain=plain_words(state.error), request=state.request
+        )
         return _set_figure("history", ui, ctx, fig)
     if res is None or state.problem is None:
         return False
@@ -285,8 +340,8 @@ def solutions_markdown(state: State) -> str:
     if not state.solutions:
         return "none yet" if state.error is None else "none (invalid input)"
     unit = cost_unit(state.problem.cost) if state.problem else ""
-    rows = ["| | class | μ_f | r | E | ‖Δθ̇‖ |", "|---|---|---|---|---|---|"]
-    for f in state.solutions:
+    rows = [f"| | class | μ_f | r | E | {hint('‖Δθ̇‖')} |", "|---|---|---|---|---|---|"]
+    for f in ordered(state.solutions):
         shot = f.result.shot
         mark = "▶" if f.label == state.selected else ""
         color = figures.class_color(f.homotopy_class)
@@ -303,12 +358,13 @@ def render_solutions(state: State, ui: Ui, ctx: Context) -> bool | Wait:
     c = ui.solutions
     if not state.solutions and _recomputing(state):
         return WAIT  # keep the list until the solutions are followed to the new problem
-    entries = [describe(f) for f in state.solutions]
+    sols = ordered(state.solutions)
+    entries = [describe(f) for f in sols]
     options = (NONE, *entries)
     _put(c.selected, "options", options)
     _put(c.compare, "options", options)
-    _put(c.selected, "value", next((e for f, e in zip(state.solutions, entries, strict=True) if f.label == state.selected), NONE))
-    _put(c.compare, "value", next((e for f, e in zip(state.solutions, entries, strict=True) if f.label == state.compare), NONE))
+    _put(c.selected, "value", next((e for f, e in zip(sols, entries, strict=True) if f.label == state.selected), NONE))
+    _put(c.compare, "value", next((e for f, e in zip(sols, entries, strict=True) if f.label == state.compare), NONE))
     _put(c.table, "content", solutions_markdown(state))
     return True
 
@@ -345,14 +401,51 @@ def render_motion(state: State, ui: Ui, ctx: Context) -> bool | Wait:
 
 
 def render_lifting(state: State, ui: Ui, ctx: Context) -> bool:
-    """The classes followed around the start fiber."""
+    """The classes followed around the start fiber, with the minima of r(s) of every optimised class."""
     if not state.lifting or state.problem is None:
         return False
     curves = [
         figures.ClassCurve(homotopy_class=c.homotopy_class, s=c.s, mu=c.mu_f, r=c.r, velocity_mismatch=c.velocity_mismatch)
         for c in state.lifting
     ]
-    return _set_figure("lifting", ui, ctx, figures.lifting_figure(curves, state.problem, s_now=state.fiber_s))
+    minima: list[figures.Minimum] = []
+    for opt in state.optima:
+        for m in opt.minima:
+            p = m.point
+            best = abs(p.s - opt.optimum.point.s) < 1e-9
+            minima.append(figures.Minimum(opt.homotopy_class, p.s, p.r, p.velocity_mismatch, best))
+    fig = figures.lifting_figure(curves, state.problem, s_now=state.fiber_s, minima=minima, request=state.request)
+    return _set_figure("lifting", ui, ctx, fig)
+
+
+def optimum_markdown(state: State) -> str:
+    """What the last optimisation of the start found (empty when none ran for this task)."""
+    opt = state.optimum
+    if opt is None or state.problem is None:
+        return ""
+    p = opt.optimum.point
+    given = opt.given
+    unit = cost_unit(state.problem.cost)
+    th = ", ".join(f"{v:.4f}" for v in p.theta0)
+    gain = 100.0 * (1.0 - p.r / given.r) if given.r else 0.0
+    here = state.fiber_s is not None and abs(float(np.angle(np.exp(1j * (state.fiber_s - p.s))))) < 2e-3
+    where = "**You are at the optimal start.**" if here else "Press *Go to the optimal start* to move θ(t₀) there."
+    return (
+        f"**Optimal start of {figures.class_label(opt.homotopy_class)}** (r minimised over the start fiber)  \n"
+        f"θ₀* = ({th}) rad · s* = {p.s:.4f}  \n"
+        f"r* = **{p.r:.6g}** {unit} ({gain:.2f}% below {given.r:.6g} at the given start)  \n"
+        f"{hint('‖θ̇(t₁) − θ̇(t₀)‖')} = {p.velocity_mismatch:.1e} rad/s there (vs {given.velocity_mismatch:.1e}): "
+        f"θ̇ repeats too, so the motion is periodic from cycle to cycle  \n{where}"
+    )
+
+
+def render_optimum(state: State, ui: Ui, ctx: Context) -> bool:
+    """The optimisation's result and the 'go there' button."""
+    text = optimum_markdown(state)
+    _put(ui.solutions.optimum, "content", text)
+    _put(ui.solutions.optimum, "visible", bool(text))
+    _put(ui.solutions.go_optimum, "visible", bool(text))
+    return True
 
 
 def render_local(state: State, ui: Ui, ctx: Context) -> bool:
@@ -387,18 +480,20 @@ PARTS: dict[str, Part] = {
     "problem": _part("request inputs problem error shown fiber_s", render_problem, 0.1),
     "sweep": _part("request problem error sweep search_params last_search solutions selected catalog", render_sweep, 0.15),
     "phase": _part("request problem error sweep fibers solutions selected compare", render_phase, 0.3),
+    "winding": _part("request problem error solutions selected compare", render_winding, 0.3),
     "result": _part("problem error last_search last_search_label solutions", render_result, 0.25),
     "history": _part("request problem error search_params last_search", render_history, 0.5),
     "solutions": _part("problem error solutions selected compare", render_solutions, 0.25),
     "motion": _part("problem solutions selected compare", render_motion, 0.5),
-    "lifting": _part("problem lifting fiber_s", render_lifting, 0.5),
+    "lifting": _part("problem lifting fiber_s optima", render_lifting, 0.5),
+    "optimum": _part("problem optimum fiber_s", render_optimum, 0.25),
     "local": _part("problem local", render_local, 0.5),
 }
 """Part → the ``State`` fields it depends on → renderer (drawn in this order).
 
 A part whose renderer answered :data:`WAIT` is tried again on the next state change
 (each job ends by changing ``status``), so what it keeps showing is never left stale."""
-FIGURE_PARTS = ("sweep", "phase", "history", "lifting", "local")
+FIGURE_PARTS = ("sweep", "phase", "winding", "history", "lifting", "local")
 """Parts drawn as a plotly figure (exportable as HTML)."""
 
 _unknown = {f for p in PARTS.values() for f in p.fields} - set(STATE_FIELDS)

@@ -144,7 +144,15 @@ class Session:
             self.engine.set_inputs(self.inputs())
 
     def _wire_search(self) -> None:
-        self.ui.search.run.on_click(lambda event: self.engine.run_search(self.search_params()))
+        c = self.ui.search
+        c.run.on_click(lambda event: self.engine.run_search(self.search_params()))
+
+        def live(event: viser.GuiEvent) -> None:
+            if _user(event):  # μ₀ and σ re-run the search as they move (a newer search replaces the running one)
+                self.engine.run_search(self.search_params())
+
+        for handle in (c.mu0, c.sigma):
+            handle.on_update(live)
 
     def _wire_solutions(self) -> None:
         c = self.ui.solutions
@@ -164,7 +172,14 @@ class Session:
         c.lift.on_click(lambda event: self.engine.run_job(LiftRequest()))
         c.optimize.on_click(lambda event: self.engine.run_job(OptimizeRequest()))
         c.cancel.on_click(lambda event: self.engine.cancel_job())
+        c.go_optimum.on_click(lambda event: self._go_to_optimum(run_if_unknown=False, any_class=True))
         p = self.ui.plots
+
+        @p.winding_show.on_update
+        def _(event: viser.GuiEvent) -> None:
+            p.winding.visible = bool(p.winding_show.value)
+            self._later("winding")
+
         p.local_run.on_click(
             lambda event: self.engine.run_job(
                 LocalRequest(cycles=int(p.local_cycles.value), gradient=str(p.local_gradient.value))
@@ -181,6 +196,7 @@ class Session:
                 c.play.label = "Play"
                 c.play.icon = viser.Icon.PLAYER_PLAY
                 self._later("phase")
+                self._later("winding")
             else:
                 self.playback.speed = float(c.speed.value)
                 self.playback.play()
@@ -192,6 +208,7 @@ class Session:
             if _user(event):
                 self.playback.seek(float(c.time.value))
                 self._later("phase")
+                self._later("winding")
 
         @c.speed.on_update
         def _(event: viser.GuiEvent) -> None:
@@ -231,12 +248,17 @@ class Session:
         why = f"the file has {size:,} bytes; a session file may have at most {MAX_SESSION_BYTES:,} (refused before upload)"
         self._note(f"**Could not load {md(name)}:** {md(why)}", alert=f"Could not load {name}: {why}")
 
-    def _go_to_optimum(self, *, run_if_unknown: bool) -> None:
-        """Move the start to the optimum of the shown class (computing it first if needed)."""
+    def _go_to_optimum(self, *, run_if_unknown: bool, any_class: bool = False) -> None:
+        """Move the start to the optimum of the shown class (computing it first if needed).
+
+        ``any_class``: go to the last optimum whatever class is shown (the "go there" button).
+        """
         state = self.engine.state
         opt = state.optimum
         sel = state.solution(state.selected)
         klass = 0 if sel is None or sel.homotopy_class is None else sel.homotopy_class
+        if any_class and opt is not None:
+            klass = opt.homotopy_class if opt.homotopy_class is not None else klass
         if opt is None or (opt.homotopy_class is not None and opt.homotopy_class != klass):
             if run_if_unknown:
                 self._apply_optimum = True
@@ -346,6 +368,8 @@ class Session:
 
     def _render_point(self) -> None:
         self._later("phase")
+        if self.ui.plots.winding_show.value:
+            self._later("winding")
 
     # Downloads. ------------------------------------------------------------------------
 

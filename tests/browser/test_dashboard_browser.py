@@ -67,8 +67,8 @@ def test_search_button_gives_the_clis_mu_f(page: Any) -> None:
     with contextlib.redirect_stdout(out):  # `redundancy-lab solve --json --mu0 5`, in-process (the kernel is compiled)
         assert cli.main(["solve", "--json", "--mu0", "5"]) == 0
     expected = json.loads(out.getvalue())["mu_f"][0]
-    set_number(page, "μ₀", 5)
     wait_meta(page, "sweep", "m.mu0 === 0")  # the start-up search
+    set_number(page, "μ₀", 5)  # runs the search at once (live); the button runs it again
     click_button(page, "Search from μ₀")
     m = wait_meta(page, "sweep", "m.mu0 === 5 && m.search_mu_f !== null && Math.abs(m.search_mu_f - 4.88) < 0.01")
     assert abs(m["search_mu_f"] - expected) < 1e-9
@@ -196,3 +196,72 @@ def test_optimal_start_preset_moves_to_the_truly_periodic_optimum(page: Any, das
     session = next(s for s in dashboard.sessions.values() if s.engine.state.inputs.start.mode == "fiber")
     best = session.engine.state.solution(session.engine.state.selected)
     assert best is not None and best.homotopy_class == 0 and best.result.shot.velocity_mismatch < 1e-6
+
+
+def test_phase_portrait_shows_direction_winding_and_the_count(page: Any) -> None:
+    m = wait_meta(page, "phase", "m.labels && Object.keys(m.labels).length >= 1")
+    label, text = next(iter(m["labels"].items()))
+    assert m["arrows"][label] >= 3 and "class" in text
+    drawn = page.evaluate(
+        "() => { const p = window.__plot('phase'); return {"
+        " texts: [...p.querySelectorAll('.annotation-text')].map((e) => e.textContent),"
+        " arrows: p.querySelectorAll('.annotation-arrow-g path').length }; }"
+    )
+    assert any("class" in t and label in t for t in drawn["texts"]), drawn
+    assert any(t == "stretched" for t in drawn["texts"]), drawn
+    assert drawn["arrows"] >= m["arrows"][label], drawn
+    page.get_by_text("count the winding", exact=True).first.click()
+    w = wait_meta(page, "winding", f"m.ends && m.ends[{json.dumps(label)}] !== undefined")
+    sweep = meta(page, "sweep")
+    assert sweep is not None
+    klass = next(s["class"] for s in sweep["solutions"] if s["label"] == label)
+    assert klass is not None and round(w["ends"][label]) == klass
+
+
+def test_no_mode_bar_over_titles_subscripts_rendered_and_failure_detail_folded(page: Any) -> None:
+    wait_meta(page, "sweep", "m.solutions.length >= 1")
+    boxes = page.evaluate(
+        "() => [...document.querySelectorAll('.js-plotly-plot')].filter((e) => e.offsetParent !== null).map((e) => {"
+        " const bar = e.querySelector('.modebar'), title = e.querySelector('.gtitle');"
+        " const b = bar && bar.getBoundingClientRect(), t = title && title.getBoundingClientRect();"
+        " const visible = !!(b && b.width > 0 && b.height > 0 && getComputedStyle(bar).display !== 'none');"
+        " return { kind: e.layout.meta.kind, visible, overlap: !!(visible && t && b.left < t.right && t.left < b.right"
+        "   && b.top < t.bottom && t.top < b.bottom) }; })"
+    )
+    assert len(boxes) >= 2 and not any(b["overlap"] for b in boxes), boxes
+    page.get_by_text("Search history", exact=True).first.click()
+    wait_meta(page, "history", "m.valid === true")
+    texts = page.evaluate("() => [...window.__plot('history').querySelectorAll('text')].map((t) => t.textContent).join(' ')")
+    assert "_" not in texts and "H\u200bk\u200b" in texts, texts  # no literal underscore; k drawn as a subscript
+    shifted = page.evaluate(
+        "() => [...window.__plot('history').querySelectorAll('.ytitle tspan')].filter((t) => t.getAttribute('dy')).length"
+    )
+    assert shifted >= 1  # the subscript is a shifted tspan
+    set_number(page, "R", 3)
+    wait_meta(page, "sweep", "m.valid === false")
+    page.get_by_text("smaller radius R").first.wait_for(timeout=10_000)
+    detail = page.locator("details").filter(has_text="leaves the workspace").first
+    assert detail.count() == 1 and not detail.evaluate("(d) => d.open")
+    m = meta(page, "sweep")
+    assert m is not None and "leaves the workspace" in m["message"]  # the figure says it in plain words, detail on hover
+    note = page.evaluate("() => window.__plot('sweep').layout.annotations[0]")
+    assert "smaller radius" in note["text"] and "leaves the workspace" in note["hovertext"]
+
+
+def test_every_legend_entry_lies_inside_its_figure(page: Any) -> None:
+    click_button(page, "Find all classes (catalog)")
+    wait_meta(page, "sweep", "m.solutions.length >= 5", timeout_ms=60_000)
+    page.get_by_text("count the winding", exact=True).first.click()
+    wait_meta(page, "winding", "Object.keys(m.ends).length >= 5")
+    time.sleep(0.5)
+    out = page.evaluate(
+        "() => [...document.querySelectorAll('.js-plotly-plot')].filter((e) => e.offsetParent !== null).map((e) => {"
+        " const f = e.getBoundingClientRect();"
+        " const bad = [...e.querySelectorAll('.legendtext')].map((t) => [t.textContent, t.getBoundingClientRect()])"
+        "   .filter(([, b]) => b.left < f.left - 1 || b.right > f.right + 1 || b.top < f.top - 1 || b.bottom > f.bottom + 1)"
+        "   .map(([t]) => t);"
+        " return { kind: e.layout.meta.kind, entries: e.querySelectorAll('.legendtext').length, bad }; })"
+    )
+    kinds = {o["kind"] for o in out}
+    assert {"sweep", "phase", "winding"} <= kinds, out
+    assert all(o["entries"] >= 1 and not o["bad"] for o in out), out
