@@ -202,6 +202,12 @@ def test_phase_portrait_shows_direction_winding_and_the_count(page: Any) -> None
     m = wait_meta(page, "phase", "m.labels && Object.keys(m.labels).length >= 1")
     label, text = next(iter(m["labels"].items()))
     assert m["arrows"][label] >= 3 and "class" in text
+    # plotly draws the annotations after the figure's data: wait until they are all in the page
+    page.wait_for_function(
+        "(n) => window.__plot('phase').querySelectorAll('.annotation-arrow-g path').length >= n",
+        arg=m["arrows"][label],
+        timeout=15_000,
+    )
     drawn = page.evaluate(
         "() => { const p = window.__plot('phase'); return {"
         " texts: [...p.querySelectorAll('.annotation-text')].map((e) => e.textContent),"
