@@ -12,6 +12,7 @@ names the figure and its inputs (tests and the benchmark read it in the page).
 from __future__ import annotations
 
 import dataclasses
+import html
 import math
 from collections.abc import Sequence
 from typing import Any
@@ -948,3 +949,303 @@ def local_figure(
 def to_html(fig: go.Figure) -> str:
     """A standalone HTML page of ``fig`` (plotly.js inlined: opens offline)."""
     return fig.to_html(include_plotlyjs=True, full_html=True)
+
+
+# Joint trajectories (the paper's Figs. 3, 5, 6) and the motions of the arm (Fig. 7). ------------
+
+
+@dataclasses.dataclass(frozen=True)
+class JointTrajectory:
+    """One solution over one period as the joint-trajectory figures draw it (all arrays share T)."""
+
+    label: str
+    """Short name shown in legends, e.g. ``"S1"``."""
+    homotopy_class: int | None
+    """Winding number of the joint loop (its colour), ``None`` where unknown."""
+    t: FloatArray
+    """Sample times over one period, shape (T,)."""
+    theta: FloatArray
+    """θ(t), shape (T, n)."""
+    theta_dot: FloatArray
+    """θ̇(t), shape (T, n)."""
+    p_motion: FloatArray
+    """½θ̇ᵀM(θ)θ̇ at each sample (the metric part of p, eq. 6), shape (T,)."""
+    p_potential: FloatArray
+    """ρ g(θ) at each sample (the potential part of p; zeros without a potential), shape (T,)."""
+    mu: float = math.nan
+    """μ_f (first component), for the title."""
+    r: float = math.nan
+    """r = ∫p dt as the integrator accumulated it, for the title."""
+
+    @property
+    def p(self) -> FloatArray:
+        """The cost rate p = ½θ̇ᵀMθ̇ + ρg (eq. 6), shape (T,)."""
+        return self.p_motion + self.p_potential
+
+
+SUBSCRIPTS = str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉")
+"""Digits → subscript digits (for θ₁, θ₂, … in legends)."""
+STROBE_POSES = 12
+"""Arm poses of the stroboscopic plot (the paper's Fig. 7; the 3D ghosts use the same count)."""
+
+
+def _text(value: object) -> str:
+    """Text from data (a label) for a plotly string: its HTML specials as entities, so no tag forms."""
+    return html.escape(str(value), quote=True)
+
+
+def _shade(color: str, amount: float) -> str:
+    """``color`` mixed towards black (amount < 0) or white (amount > 0), as hex."""
+    h = color.lstrip("#")
+    rgb = [int(h[i : i + 2], 16) for i in (0, 2, 4)]
+    target = 0 if amount < 0 else 255
+    a = abs(amount)
+    return "#" + "".join(f"{round(c + (target - c) * a):02x}" for c in rgb)
+
+
+def joint_shades(color: str, n: int) -> list[str]:
+    """One shade of a class colour per joint: joint 1 darkest, joint n lightest."""
+    return [_shade(color, float(a)) for a in np.linspace(-0.45, 0.5, n)] if n > 1 else [color]
+
+
+def rate_unit(cost: str) -> str:
+    """Unit of the cost rate p for a cost name: the unit of r = ∫p dt per second."""
+    unit = cost_unit(cost)
+    return unit[: -len("/s")] + "/s²" if unit.endswith("/s") else f"{unit}/s"
+
+
+def joint_trajectories_figure(
+    selected: JointTrajectory,
+    compare: JointTrajectory | None = None,
+    *,
+    problem: Problem | None = None,
+    potential: str = "none",
+    request: int | None = None,
+) -> go.Figure:
+    """θᵢ(t), θ̇ᵢ(t) and the cost rate p(t) with its two parts over one period (the paper's Figs. 3, 5, 6).
+
+    Three rows share the time axis: the joint angles, the joint velocities and
+    p = ½θ̇ᵀMθ̇ + ρg (eq. 6) with the metric part and the potential part. Every trace of
+    a solution is in its class colour (joint 1 darkest); the compared solution is
+    dashed. Each trace's ``meta`` says what it is (``solution``, ``quantity`` =
+    ``theta``/``theta_dot``/``p``/``p_motion``/``p_potential``, ``joint``); ``layout.meta``
+    lists the solutions with ∫p dt by the trapezoidal rule on the drawn samples.
+
+    Args:
+        selected: The selected solution's trajectory.
+        compare: A second solution drawn dashed beside it (``None``: none).
+        problem: The problem (for the title, the units and ``layout.meta``).
+        potential: The potential's name for the legend (``"none"``: ρg is drawn as 0).
+        request: Serial number of the request this answers.
+    """
+    spec = _Spec((0.36, 0.36, 0.28), spacing=0.05)
+    listed: list[dict[str, Any]] = []
+    cost = "velocity" if problem is None else problem.cost
+    drawn = [(selected, False)] + ([(compare, True)] if compare is not None and compare.label != selected.label else [])
+    for traj, dashed in drawn:
+        n = traj.theta.shape[1]
+        color = class_color(traj.homotopy_class)
+        dash = "dash" if dashed else "solid"
+        width = 1.5 if dashed else 2.0
+        label = _text(traj.label)
+        for j, shade in enumerate(joint_shades(color, n)):
+            sub = str(j + 1).translate(SUBSCRIPTS)
+            group = f"{traj.label}/joint{j + 1}"
+            line = {"color": shade, "width": width, "dash": dash}
+            spec.trace(
+                1,
+                x=traj.t,
+                y=traj.theta[:, j],
+                mode="lines",
+                name=f"{label} θ{sub}",
+                legendgroup=group,
+                line=line,
+                meta={"solution": traj.label, "quantity": "theta", "joint": j + 1},
+            )
+            spec.trace(
+                2,
+                x=traj.t,
+                y=traj.theta_dot[:, j],
+                mode="lines",
+                name=f"{label} θ̇{sub}",
+                legendgroup=group,
+                showlegend=False,
+                line=line,
+                meta={"solution": traj.label, "quantity": "theta_dot", "joint": j + 1},
+            )
+        parts = (
+            ("p", traj.p, f"{label} p", color, width + 0.5),
+            ("p_motion", traj.p_motion, f"{label} ½θ̇ᵀMθ̇", _shade(color, 0.45), width),
+            (
+                "p_potential",
+                traj.p_potential,
+                f"{label} ρg" + ("" if potential != "none" else " (no potential: 0)"),
+                _shade(color, -0.5),
+                width,
+            ),
+        )
+        for quantity, y, name, shade, w in parts:
+            spec.trace(
+                3,
+                x=traj.t,
+                y=y,
+                mode="lines",
+                name=name,
+                line={"color": shade, "width": w, "dash": dash if quantity == "p" else ("dot" if dashed else "dashdot")},
+                meta={"solution": traj.label, "quantity": quantity},
+            )
+        p = traj.p
+        listed.append(
+            {
+                "label": traj.label,
+                "class": traj.homotopy_class,
+                "role": "compare" if dashed else "selected",
+                "joints": n,
+                "samples": len(traj.t),
+                "r_trapezoid": float(np.sum(0.5 * (p[1:] + p[:-1]) * np.diff(traj.t))),
+            }
+        )
+    t0, t1 = float(selected.t[0]), float(selected.t[-1])
+    spec.set("x", 1, range=[t0, t1])
+    spec.set("x", 2, range=[t0, t1])
+    spec.set("x", 3, range=[t0, t1], title="t [s]")
+    spec.set("y", 1, title="θᵢ [rad]")
+    spec.set("y", 2, title="θ̇ᵢ [rad/s]")
+    spec.set("y", 3, title=f"p [{rate_unit(cost)}]")
+
+    def said(traj: JointTrajectory) -> str:
+        return f"{_text(traj.label)} ({class_label(traj.homotopy_class)}, μ<sub>f</sub>={traj.mu:.5g}, r={traj.r:.5g})"
+
+    versus = f" vs {said(compare)} dashed" if len(drawn) > 1 and compare is not None else ""
+    inputs = "" if problem is None else f"<br><span style='font-size:10px'>{describe_inputs(problem)}</span>"
+    title = f"Joint trajectories and cost rate p(t): {said(selected)}{versus}{inputs}"
+    meta = _meta("trajectories", problem, request=request, solutions=listed, potential=potential)
+    return spec.figure(title, meta, legend_y=-0.12, bottom=120, per_row=3)
+
+
+def arm_points(lengths: Sequence[float] | FloatArray, theta: FloatArray) -> FloatArray:
+    """Base, joints and tip of the poses θ (T, n) in the plane, shape (T, n+1, 2) (absolute angles = cumsum θ)."""
+    th = np.atleast_2d(np.asarray(theta, dtype=float))
+    phi = np.cumsum(th, axis=1)
+    ell = np.asarray(lengths, dtype=float)[None, :]
+    steps = np.stack([ell * np.cos(phi), ell * np.sin(phi)], axis=2)
+    return np.concatenate([np.zeros((th.shape[0], 1, 2)), np.cumsum(steps, axis=1)], axis=1)
+
+
+def strobe_indices(samples: int, poses: int = STROBE_POSES) -> NDArray[np.int64]:
+    """Indices of ``poses`` instants evenly spaced over one period of ``samples`` samples (t₁ = t₀ left out)."""
+    return np.linspace(0, samples - 1, poses + 1)[:-1].round().astype(np.int64)
+
+
+def stroboscope_figure(
+    lengths: Sequence[float] | FloatArray,
+    selected: JointTrajectory,
+    compare: JointTrajectory | None = None,
+    *,
+    poses: int = STROBE_POSES,
+    problem: Problem | None = None,
+    request: int | None = None,
+) -> go.Figure:
+    """The arm drawn at evenly spaced instants over one period, the tip path and the base (the paper's Fig. 7).
+
+    Each pose is a polyline base → joints → tip in the solution's class colour, paler
+    early and darker late (the first, at t₀, is labelled); the tip path and the paths
+    of the inner joints are drawn over the whole period. The compared solution, if
+    given, is drawn the same way, dashed. Axes are to scale. Each pose trace's
+    ``meta`` is ``{"solution", "quantity": "pose", "t"}``.
+
+    Args:
+        lengths: Link lengths, shape (n,).
+        selected: The selected solution's trajectory.
+        compare: A second solution drawn dashed (``None``: none).
+        poses: Number of poses per solution.
+        problem: The problem (for the task circle, the title and ``layout.meta``).
+        request: Serial number of the request this answers.
+    """
+    spec = _Spec()
+    if problem is not None:
+        task = problem.task
+        a = np.linspace(0.0, 2.0 * math.pi, 181)
+        spec.trace(
+            x=task.center + task.radius * np.cos(a),
+            y=task.radius * np.sin(a),
+            mode="lines",
+            name="task circle",
+            line={"color": "#bbbbbb", "width": 1, "dash": "dot"},
+            hoverinfo="name",
+        )
+    spec.trace(
+        x=[0.0],
+        y=[0.0],
+        mode="markers",
+        name="base",
+        marker={"symbol": "square", "size": 10, "color": "#222"},
+        meta={"quantity": "base"},
+    )
+    counts: dict[str, int] = {}
+    times: dict[str, list[float]] = {}
+    drawn = [(selected, False)] + ([(compare, True)] if compare is not None and compare.label != selected.label else [])
+    for traj, dashed in drawn:
+        pts = arm_points(lengths, traj.theta)
+        color = class_color(traj.homotopy_class)
+        dash = "dash" if dashed else "solid"
+        label = _text(traj.label)
+        idx = strobe_indices(len(traj.t), poses)
+        for k, i in enumerate(idx):
+            alpha = 0.3 + 0.7 * k / max(1, len(idx) - 1)
+            spec.trace(
+                x=pts[i, :, 0],
+                y=pts[i, :, 1],
+                mode="lines+markers",
+                name=f"{label}: arm at {len(idx)} instants",
+                legendgroup=f"{traj.label}/poses",
+                showlegend=k == 0,
+                opacity=alpha,
+                line={"color": color, "width": 1.6 if dashed else 2.2, "dash": dash},
+                marker={"size": 4, "color": color},
+                hovertext=f"{label} at t = {traj.t[i]:.3f} s",
+                hoverinfo="text",
+                meta={"solution": traj.label, "quantity": "pose", "t": float(traj.t[i])},
+            )
+        for j in range(1, pts.shape[1] - 1):
+            spec.trace(
+                x=pts[:, j, 0],
+                y=pts[:, j, 1],
+                mode="lines",
+                name=f"{label}: joint paths",
+                legendgroup=f"{traj.label}/joints",
+                showlegend=j == 1,
+                line={"color": _shade(color, 0.55), "width": 1, "dash": dash},
+                hoverinfo="name",
+                meta={"solution": traj.label, "quantity": "joint_path", "joint": j + 1},
+            )
+        spec.trace(
+            x=pts[:, -1, 0],
+            y=pts[:, -1, 1],
+            mode="lines",
+            name=f"{label}: tip path",
+            line={"color": _shade(color, -0.3), "width": 2.5, "dash": dash},
+            hoverinfo="name",
+            meta={"solution": traj.label, "quantity": "tip_path"},
+        )
+        first = pts[idx[0], -1]
+        spec.annotations.append(
+            {
+                "x": float(first[0]),
+                "y": float(first[1]),
+                "text": "t₀",
+                "showarrow": False,
+                "xanchor": "right",
+                "yanchor": "bottom",
+                "font": {"size": 10, "color": color},
+            }
+        )
+        counts[traj.label] = len(idx)
+        times[traj.label] = [float(traj.t[i]) for i in idx]
+    spec.set("x", 1, title="x")
+    spec.set("y", 1, title="y", scaleanchor="x", scaleratio=1)
+    versus = f" and {_text(compare.label)} (dashed)" if len(drawn) > 1 and compare is not None else ""
+    inputs = "" if problem is None else f"<br><span style='font-size:10px'>{describe_inputs(problem)}</span>"
+    title = f"Motion of the arm (Fig. 7): {_text(selected.label)}{versus} at {poses} instants over one period{inputs}"
+    meta = _meta("stroboscope", problem, request=request, poses=counts, times=times)
+    return spec.figure(title, meta, legend_y=-0.14, per_row=2)

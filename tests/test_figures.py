@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from redundancy_lab.app import figures
-from redundancy_lab.core import Problem, Sweep, homotopy_class, search, sweep, trajectory
+from redundancy_lab.app.dashboard._trajectories import cost_rate, joint_trajectories_csv, stroboscope_csv
+from redundancy_lab.core import Arm, CircleTask, Problem, Sweep, homotopy_class, search, shoot, sweep, trajectory
 from redundancy_lab.core._fiber import fiber_curve
 
 
@@ -248,3 +249,162 @@ def test_invalid_figure_in_plain_words_keeps_the_detail_on_hover() -> None:
     note = fig.layout.annotations[0]
     assert "Try a smaller radius R." in note.text and "leaves" not in note.text
     assert note.hovertext == "the circle leaves the workspace" and fig.layout.meta["message"] == note.hovertext
+
+
+# Joint trajectories (Figs. 3, 5, 6) and the stroboscope (Fig. 7). ---------------------------
+
+SAMPLES = 241  # the dashboard's TRAJECTORY_SAMPLES
+
+
+def _joint(problem: Problem, mu: float, label: str, klass: int | None) -> figures.JointTrajectory:
+    t, theta, theta_dot, _ = trajectory(problem, mu, samples=SAMPLES)
+    motion, potential = cost_rate(problem, theta, theta_dot)
+    return figures.JointTrajectory(label, klass, t, theta, theta_dot, motion, potential, mu=mu, r=shoot(problem, mu).r)
+
+
+@pytest.fixture(scope="module")
+def a_and_b(problem_ab: Problem) -> list[figures.JointTrajectory]:
+    out = []
+    for label, mu0 in (("A", 0.0), ("B", 5.0)):
+        res = search(problem_ab, mu0)
+        assert res.converged
+        klass = homotopy_class(problem_ab, res.mu_f).value
+        out.append(_joint(problem_ab, float(res.mu_f[0]), label, klass))
+    return out
+
+
+def _traces(fig: object, solution: str, quantity: str) -> list:
+    return [t for t in fig.data if t.meta and t.meta.get("solution") == solution and t.meta.get("quantity") == quantity]  # type: ignore[attr-defined]
+
+
+def test_joint_trajectories_draw_theta_its_derivative_and_p_of_both_solutions(
+    problem_ab: Problem, a_and_b: list[figures.JointTrajectory]
+) -> None:
+    a, b = a_and_b
+    fig = figures.joint_trajectories_figure(a, b, problem=problem_ab)
+    n = problem_ab.arm.n
+    for traj, dash in ((a, "solid"), (b, "dash")):
+        thetas = sorted(_traces(fig, traj.label, "theta"), key=lambda tr: tr.meta["joint"])
+        rates = sorted(_traces(fig, traj.label, "theta_dot"), key=lambda tr: tr.meta["joint"])
+        assert len(thetas) == n and len(rates) == n
+        t = np.asarray(thetas[0].x, dtype=float)
+        assert t[0] == problem_ab.task.t0 and t[-1] == problem_ab.task.t1 and len(t) == SAMPLES
+        theta = np.column_stack([np.asarray(tr.y, dtype=float) for tr in thetas])
+        theta_dot = np.column_stack([np.asarray(tr.y, dtype=float) for tr in rates])
+        # θ̇ drawn is the derivative of θ drawn (central differences, O(h²) with h = 1/240)
+        fd = np.gradient(theta, t, axis=0, edge_order=2)
+        assert np.max(np.abs(fd - theta_dot)) < 2e-3 * np.max(np.abs(theta_dot)), np.max(np.abs(fd - theta_dot))
+        # the period closes: θ(t₁) = θ(t₀) (E < 1e-8 at μ_f)
+        assert np.sum(np.abs(theta[-1] - theta[0])) < 1e-7
+        # colours: the class colour's shades, the compared one dashed
+        shades = figures.joint_shades(figures.class_color(traj.homotopy_class), n)
+        assert [tr.line.color for tr in thetas] == shades and {tr.line.dash for tr in thetas} == {dash}
+        p, motion, potential = (
+            np.asarray(_traces(fig, traj.label, q)[0].y, dtype=float) for q in ("p", "p_motion", "p_potential")
+        )
+        assert np.allclose(motion + potential, p, rtol=0, atol=1e-12)
+        assert np.allclose(motion, 0.5 * np.sum(theta_dot**2, axis=1), rtol=1e-12)  # velocity cost: ½‖θ̇‖²
+        assert np.all(potential == 0.0)
+        # ∫p dt of the drawn samples is the integrator's r
+        listed = next(s for s in fig.layout.meta["solutions"] if s["label"] == traj.label)
+        assert abs(listed["r_trapezoid"] - traj.r) < 1e-4 * traj.r, (listed["r_trapezoid"], traj.r)
+    assert fig.layout.meta["kind"] == "trajectories"
+    assert [s["role"] for s in fig.layout.meta["solutions"]] == ["selected", "compare"]
+    assert "t [s]" in fig.layout.xaxis3.title.text and "rad²/s²" in fig.layout.yaxis3.title.text
+    alone = figures.joint_trajectories_figure(a, a, problem=problem_ab)  # comparing with itself draws it once
+    assert len(alone.data) == 2 * n + 3
+
+
+def test_joint_trajectories_of_the_kinetic_energy_solution(problem_ab_kinetic: Problem) -> None:
+    res = search(problem_ab_kinetic, 0.0)
+    assert res.converged
+    traj = _joint(problem_ab_kinetic, float(res.mu_f[0]), "K", 0)
+    fig = figures.joint_trajectories_figure(traj, problem=problem_ab_kinetic)
+    motion = np.asarray(_traces(fig, "K", "p_motion")[0].y, dtype=float)
+    arm = problem_ab_kinetic.arm
+    expected = [0.5 * v @ arm.inertia(q) @ v for q, v in zip(traj.theta, traj.theta_dot, strict=True)]
+    assert np.allclose(motion, expected, rtol=1e-12)
+    assert abs(fig.layout.meta["solutions"][0]["r_trapezoid"] - res.shot.r) < 1e-4 * res.shot.r
+    assert "mass·length²/s²" in fig.layout.yaxis3.title.text
+
+
+def test_the_potential_part_is_rho_g_and_the_parts_integrate_to_r(arm: Arm, task1: CircleTask, theta0_ab: np.ndarray) -> None:
+    rho = -0.5
+    problem = Problem.create(arm, task1, theta0_ab, rho=rho, potential="manipulability")
+    traj = _joint(problem, 0.3, "P", None)  # any μ: the parts do not need a periodic motion
+    fig = figures.joint_trajectories_figure(traj, problem=problem, potential="manipulability")
+    potential = np.asarray(_traces(fig, "P", "p_potential")[0].y, dtype=float)
+    w = [math.sqrt(np.linalg.det(arm.jacobian(q) @ arm.jacobian(q).T)) for q in traj.theta]  # w = √det(JJᵀ)
+    assert np.allclose(potential, rho * np.asarray(w), rtol=1e-10)
+    p = np.asarray(_traces(fig, "P", "p")[0].y, dtype=float)
+    motion = np.asarray(_traces(fig, "P", "p_motion")[0].y, dtype=float)
+    assert np.allclose(p, motion + potential, rtol=0, atol=1e-12) and np.any(potential != 0)
+    assert abs(fig.layout.meta["solutions"][0]["r_trapezoid"] - traj.r) < 1e-4 * abs(traj.r)
+    assert fig.layout.meta["potential"] == "manipulability"
+    assert any("ρg" in t.name and "no potential" not in t.name for t in _traces(fig, "P", "p_potential"))
+
+
+def test_stroboscope_draws_the_arm_at_evenly_spaced_instants_on_the_task(
+    problem_ab: Problem, a_and_b: list[figures.JointTrajectory]
+) -> None:
+    a, b = a_and_b
+    lengths = problem_ab.arm.lengths
+    fig = figures.stroboscope_figure(lengths, a, b, poses=12, problem=problem_ab)
+    task = problem_ab.task
+    for traj in (a, b):
+        poses = _traces(fig, traj.label, "pose")
+        assert len(poses) == 12 and fig.layout.meta["poses"][traj.label] == 12
+        times = np.array([tr.meta["t"] for tr in poses])
+        assert np.allclose(np.diff(times), (task.t1 - task.t0) / 12, atol=1e-12) and times[0] == task.t0
+        for tr in poses:
+            xy = np.column_stack([np.asarray(tr.x, dtype=float), np.asarray(tr.y, dtype=float)])
+            assert xy.shape == (problem_ab.arm.n + 1, 2) and np.all(xy[0] == 0.0)  # from the base
+            assert np.allclose(np.linalg.norm(np.diff(xy, axis=0), axis=1), lengths, atol=1e-12)  # rigid links
+            assert abs(np.hypot(xy[-1, 0] - task.center, xy[-1, 1]) - task.radius) < 1e-6  # tip on the circle
+            i = int(np.argmin(np.abs(traj.t - tr.meta["t"])))
+            assert np.allclose(xy[1:], np.vstack(problem_ab.arm.joint_positions(traj.theta[i])[1:]), atol=1e-12)
+        (tip,) = _traces(fig, traj.label, "tip_path")
+        tx, ty = np.asarray(tip.x, dtype=float), np.asarray(tip.y, dtype=float)
+        assert len(tx) == SAMPLES and abs(tx[-1] - tx[0]) + abs(ty[-1] - ty[0]) < 1e-6  # the path closes
+        assert {tr.line.dash for tr in poses} == {"dash" if traj is b else "solid"}
+        assert {tr.line.color for tr in poses} == {figures.class_color(traj.homotopy_class)}
+    assert fig.layout.yaxis.scaleanchor == "x"  # to scale
+    assert any(t.meta and t.meta.get("quantity") == "base" for t in fig.data)
+    alone = figures.stroboscope_figure(lengths, a, problem=problem_ab)
+    assert len([t for t in alone.data if t.meta and t.meta.get("quantity") == "pose"]) == figures.STROBE_POSES
+
+
+def test_trajectory_csvs_hold_the_drawn_numbers_and_quote_labels(
+    problem_ab: Problem, a_and_b: list[figures.JointTrajectory]
+) -> None:
+    import csv
+    import io
+
+    a, b = a_and_b
+    hostile = dataclasses.replace(b, label='=HYPERLINK("x")<b>')
+    rows = list(csv.reader(io.StringIO(joint_trajectories_csv([a, hostile]))))
+    n = problem_ab.arm.n
+    assert rows[0] == ["label", "homotopy_class", "mu_f", "t", "theta1", "theta2", "theta3",
+                       "theta_dot1", "theta_dot2", "theta_dot3", "p", "p_motion", "p_potential"]  # fmt: skip
+    body = rows[1:]
+    assert len(body) == 2 * SAMPLES
+    numbers = np.array([[float(c) for c in r[3:]] for r in body])
+    for k, traj in enumerate((a, hostile)):
+        part = numbers[k * SAMPLES : (k + 1) * SAMPLES]
+        assert np.allclose(part[:, 0], traj.t, rtol=1e-11)
+        assert np.allclose(part[:, 1 : 1 + n], traj.theta, rtol=1e-11, atol=1e-13)
+        assert np.allclose(part[:, 1 + n : 1 + 2 * n], traj.theta_dot, rtol=1e-11, atol=1e-13)
+        assert np.allclose(part[:, -3], traj.p, rtol=1e-11) and np.allclose(part[:, -2] + part[:, -1], part[:, -3], rtol=1e-11)
+    assert body[SAMPLES][0] == '\'=HYPERLINK("x")<b>'  # quoted, the formula neutralised
+    strobe = list(csv.reader(io.StringIO(stroboscope_csv(problem_ab.arm.lengths, [a], 12))))
+    assert strobe[0][:6] == ["label", "homotopy_class", "pose", "t", "joint1_x", "joint1_y"] and strobe[0][-2:] == [
+        "tip_x",
+        "tip_y",
+    ]
+    fig = figures.stroboscope_figure(problem_ab.arm.lengths, a, problem=problem_ab)
+    for row, tr in zip(strobe[1:], _traces(fig, "A", "pose"), strict=True):
+        xy = np.array([float(c) for c in row[4:]]).reshape(-1, 2)
+        assert float(row[3]) == pytest.approx(tr.meta["t"], abs=1e-12)
+        assert np.allclose(xy[:, 0], tr.x, atol=1e-11) and np.allclose(xy[:, 1], tr.y, atol=1e-11)
+    named = figures.joint_trajectories_figure(hostile, problem=problem_ab)
+    assert all("<b>" not in t.name for t in named.data) and "&lt;b&gt;" in named.data[0].name

@@ -20,6 +20,8 @@ from redundancy_lab.core import METHODS, PAPER
 from .. import figures
 from ._model import BOUNDS, Inputs, SearchParams, Start, StartMode
 from ._requests import LOCAL_GRADIENTS, MAX_LOCAL_CYCLES
+from ._trajectories import FIGURE_NAMES as TRAJECTORY_FIGURES
+from ._trajectories import TrajectoryExports, TrajectoryTab, build_trajectory_exports, build_trajectory_tab
 
 CONTROL_WIDTH = 340
 """Width of the docked control panel [px]."""
@@ -29,6 +31,7 @@ TOLERANCES = ("1e-6", "1e-8", "1e-10")
 """Offered tolerances on E."""
 FIGURE_NAMES = ("E(μ) and r(μ)", "phase portrait", "winding count", "search history", "lifting", "local vs global")
 """Figures offered for HTML export."""
+FIGURE_NAMES += tuple(TRAJECTORY_FIGURES)  # the tab "Joint trajectories"
 NONE = "none"
 """Dropdown entry for 'no solution'."""
 
@@ -161,6 +164,8 @@ class ExportControls:
     """Download that figure as HTML."""
     load: viser.GuiUploadButtonHandle
     """Load a session JSON."""
+    motion: TrajectoryExports
+    """The joint-trajectories and stroboscope CSV buttons."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -187,6 +192,8 @@ class Plots:
     """Criterion y of eq. (18)."""
     local_run: viser.GuiButtonHandle
     """Run the local scheme beside the global solution."""
+    motion: TrajectoryTab
+    """The tab "Joint trajectories" (Figs. 3, 5, 6 and the stroboscope, Fig. 7)."""
 
     def handle(self, part: str) -> viser.GuiPlotlyHandle:
         """The figure handle of a part (``sweep``, ``phase``, ``winding``, ``history``, ``lifting``, ``local``)."""
@@ -387,8 +394,15 @@ def build_export_controls(gui: viser.GuiApi) -> ExportControls:
         figure = gui.add_dropdown("figure", FIGURE_NAMES, initial_value=FIGURE_NAMES[0])
         figure_html = gui.add_button("Figure HTML", icon=viser.Icon.DOWNLOAD)
         load = gui.add_upload_button("Load session JSON", icon=viser.Icon.UPLOAD, mime_type="application/json")
+        motion = build_trajectory_exports(gui)
     return ExportControls(
-        session=session, trajectories=trajectories, sweep=sweep, figure=figure, figure_html=figure_html, load=load
+        session=session,
+        trajectories=trajectories,
+        sweep=sweep,
+        figure=figure,
+        figure_html=figure_html,
+        load=load,
+        motion=motion,
     )
 
 
@@ -411,6 +425,7 @@ def build_plots(gui: viser.GuiApi) -> Plots:
             figures.placeholder_figure("winding", "Winding count", "no solution yet"), config=figures.PLOT_CONFIG, aspect=0.6
         )
         winding.visible = False
+    motion = build_trajectory_tab(gui, panel)
     with panel.add_tab("Search history", viser.Icon.CHART_DOTS):
         history = gui.add_plotly(
             figures.placeholder_figure("history", "Search history", "no search yet"), config=figures.PLOT_CONFIG, aspect=0.9
@@ -442,6 +457,7 @@ def build_plots(gui: viser.GuiApi) -> Plots:
         local_cycles=local_cycles,
         local_gradient=local_gradient,
         local_run=local_run,
+        motion=motion,
     )
 
 

@@ -695,9 +695,18 @@ class Engine:
     def _found(
         self, problem: Problem, label: str, result: SearchResult, origin: str, klass: tuple[int | None, str | None] | None = None
     ) -> Found:
-        t, theta, _, _ = trajectory(problem, result.mu_f, samples=TRAJECTORY_SAMPLES)
+        t, theta, theta_dot, _ = trajectory(problem, result.mu_f, samples=TRAJECTORY_SAMPLES)
         klass, reason = classify(problem, result) if klass is None else klass
-        return Found(label=label, result=result, homotopy_class=klass, class_reason=reason, t=t, theta=theta, origin=origin)
+        return Found(
+            label=label,
+            result=result,
+            homotopy_class=klass,
+            class_reason=reason,
+            t=t,
+            theta=theta,
+            origin=origin,
+            theta_dot=theta_dot,
+        )
 
     def _new_label(self) -> str:
         used = {f.label for f in self.state.solutions} | {lbl for lbl, _ in self._track}

@@ -35,6 +35,8 @@ FIGURE_FILES = {
     "search history": "history",
     "lifting": "lifting",
     "local vs global": "local",
+    "joint trajectories": "joint_trajectories",
+    "motion (Fig. 7)": "stroboscope",
 }
 """Figure name (as offered in the Export folder) → its part, also the HTML file's stem."""
 FORMULA_STARTS = ("=", "+", "-", "@", "\t", "\r")

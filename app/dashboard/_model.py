@@ -118,6 +118,8 @@ class Found:
     """θ(t), shape (T, n)."""
     origin: str
     """How it was found, e.g. ``search from μ₀ = 0``."""
+    theta_dot: FloatArray | None = None
+    """θ̇(t), shape (T, n), from the same integration as ``theta`` (``None``: not kept)."""
 
     @property
     def mu(self) -> float:

@@ -27,6 +27,7 @@ from ._playback import Playback, pose_at
 from ._scene import GHOSTS, ArmScene, forward
 from ._text import DETAIL, folded, hint, plain_words
 from ._text import escape_markdown as md
+from ._trajectories import render_joint_trajectories, render_stroboscope
 
 
 @dataclasses.dataclass
@@ -488,12 +489,14 @@ PARTS: dict[str, Part] = {
     "lifting": _part("problem lifting fiber_s optima", render_lifting, 0.5),
     "optimum": _part("problem optimum fiber_s", render_optimum, 0.25),
     "local": _part("problem local", render_local, 0.5),
+    "joint_trajectories": _part("request problem error solutions selected compare", render_joint_trajectories, 0.3),
+    "stroboscope": _part("request problem error solutions selected compare", render_stroboscope, 0.3),
 }
 """Part → the ``State`` fields it depends on → renderer (drawn in this order).
 
 A part whose renderer answered :data:`WAIT` is tried again on the next state change
 (each job ends by changing ``status``), so what it keeps showing is never left stale."""
-FIGURE_PARTS = ("sweep", "phase", "winding", "history", "lifting", "local")
+FIGURE_PARTS = ("sweep", "phase", "winding", "history", "lifting", "local", "joint_trajectories", "stroboscope")
 """Parts drawn as a plotly figure (exportable as HTML)."""
 
 _unknown = {f for p in PARTS.values() for f in p.fields} - set(STATE_FIELDS)

@@ -35,6 +35,7 @@ from ._requests import CatalogRequest, LiftRequest, LocalRequest, OptimizeReques
 from ._scene import ArmScene
 from ._text import escape_markdown as md
 from ._throttle import Throttle
+from ._trajectories import wire_trajectories
 from ._upload import refuse_large_uploads
 
 PHASE_POINT_INTERVAL_S = 0.25
@@ -90,6 +91,7 @@ class Session:
         self._wire_solutions()
         self._wire_playback()
         self._wire_export()
+        wire_trajectories(self)
         self.engine.set_inputs(self.inputs())
         self.engine.run_search(self.search_params())
 

@@ -1,0 +1,342 @@
+"""The tab "Joint trajectories": θᵢ(t), θ̇ᵢ(t), p(t) (the paper's Figs. 3, 5, 6) and the motion of the arm (Fig. 7).
+
+Both figures are drawn from the trajectories the engine already computed for
+playback (:data:`~._model.TRAJECTORY_SAMPLES` samples per period, θ and θ̇ straight
+from the integrator); only the cost rate p = ½θ̇ᵀM(θ)θ̇ + ρg(θ) (eq. 6) is evaluated
+here, for whatever cost the session's :class:`~redundancy_lab.core.Problem` has. The
+two renderers are parts of :data:`~._render.PARTS`, so they follow the selection and
+the compared solution like every other plot. The Export folder gets a CSV of each
+(:func:`joint_trajectories_csv`, :func:`stroboscope_csv`); the HTML pages go through
+the folder's figure dropdown.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+import threading
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+import viser
+from numpy.typing import NDArray
+
+from redundancy_lab.core import Problem, potential_along, trajectory
+
+from .. import figures
+from ._export import NothingToExport, _number, csv_text
+from ._model import Found
+from ._scene import GHOSTS
+from ._text import plain_words
+
+if TYPE_CHECKING:
+    from ._controls import Ui
+    from ._engine import State
+    from ._render import Context, Wait
+    from ._session import Session
+
+FloatArray = NDArray[np.float64]
+
+TRAJECTORIES_PART = "joint_trajectories"
+"""Part (and HTML file stem) of θᵢ(t), θ̇ᵢ(t), p(t)."""
+STROBOSCOPE_PART = "stroboscope"
+"""Part (and HTML file stem) of the stroboscopic plot."""
+FIGURE_NAMES = {"joint trajectories": TRAJECTORIES_PART, "motion (Fig. 7)": STROBOSCOPE_PART}
+"""Figure name in the Export folder's dropdown → its part."""
+CACHE_SIZE = 16
+"""Trajectories (with their cost rate) kept per process, newest last."""
+_SAFE = re.compile(r"[^A-Za-z0-9_-]+")
+
+
+@dataclasses.dataclass(frozen=True)
+class TrajectoryTab:
+    """The tab's handles."""
+
+    trajectories: viser.GuiPlotlyHandle
+    """θᵢ(t), θ̇ᵢ(t) and p(t) of the selected and the compared solution."""
+    stroboscope: viser.GuiPlotlyHandle
+    """The arm at evenly spaced instants (Fig. 7)."""
+    strobe_compare: viser.GuiCheckboxHandle
+    """Whether the stroboscope also draws the compared solution."""
+
+
+@dataclasses.dataclass(frozen=True)
+class TrajectoryExports:
+    """The tab's buttons in the Export folder."""
+
+    trajectories_csv: viser.GuiButtonHandle
+    """Download t, θ, θ̇, p and its parts of the selected (and compared) solution."""
+    stroboscope_csv: viser.GuiButtonHandle
+    """Download the link joints' coordinates at each drawn instant."""
+
+
+def build_trajectory_tab(gui: viser.GuiApi, panel: viser.GuiTabGroupHandle) -> TrajectoryTab:
+    """The tab "Joint trajectories" of the plot panel."""
+    with panel.add_tab("Joint trajectories", viser.Icon.WAVE_SINE):
+        trajectories = gui.add_plotly(
+            figures.placeholder_figure(TRAJECTORIES_PART, "Joint trajectories", "no solution yet"),
+            config=figures.PLOT_CONFIG,
+            aspect=1.45,
+        )
+        strobe_compare = gui.add_checkbox(
+            "stroboscope: also the compared solution", True, hint="draw the compared solution's arm too (dashed)"
+        )
+        stroboscope = gui.add_plotly(
+            figures.placeholder_figure(STROBOSCOPE_PART, "Motion of the arm (Fig. 7)", "no solution yet"),
+            config=figures.PLOT_CONFIG,
+            aspect=1.0,
+        )
+    return TrajectoryTab(trajectories=trajectories, stroboscope=stroboscope, strobe_compare=strobe_compare)
+
+
+def build_trajectory_exports(gui: viser.GuiApi) -> TrajectoryExports:
+    """The tab's two CSV buttons (call inside the Export folder)."""
+    return TrajectoryExports(
+        trajectories_csv=gui.add_button(
+            "Joint trajectories CSV", icon=viser.Icon.DOWNLOAD, hint="t, θᵢ, θ̇ᵢ, p and its two parts (shown solutions)"
+        ),
+        stroboscope_csv=gui.add_button(
+            "Stroboscope CSV", icon=viser.Icon.DOWNLOAD, hint="the joints' (x, y) at each instant of the Fig. 7 plot"
+        ),
+    )
+
+
+# The data: the engine's trajectories with their cost rate. -----------------------------------
+
+
+def cost_rate(problem: Problem, theta: FloatArray, theta_dot: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """(½θ̇ᵀM(θ)θ̇, ρg(θ)) at each row of (θ, θ̇) for the problem's own cost (eq. 6), each shape (T,)."""
+    if problem.cost == "kinetic":
+        motion = np.array([0.5 * v @ problem.metric(q) @ v for q, v in zip(theta, theta_dot, strict=True)])
+    else:
+        W = problem.metric(theta[0])
+        motion = 0.5 * np.einsum("ti,ij,tj->t", theta_dot, W, theta_dot)
+    spec = problem.cost_spec
+    potential = spec.rho * potential_along(problem, theta) if spec.has_potential else np.zeros(len(theta))
+    return motion, potential
+
+
+_cache: list[tuple[Found, Problem, figures.JointTrajectory]] = []
+_cache_lock = threading.Lock()
+
+
+def joint_trajectory(problem: Problem, found: Found) -> figures.JointTrajectory:
+    """A solution's trajectory with θ̇ and the cost rate, as the figures draw it.
+
+    θ̇ is the one the engine kept from the integration (``found.theta_dot``), or, for a
+    solution without it, integrated again on the same samples. Cached per (solution,
+    problem) object, so a redraw on a selection change costs no integration.
+    """
+    with _cache_lock:
+        for f, p, traj in _cache:
+            if f is found and p is problem:
+                return traj
+    theta_dot = getattr(found, "theta_dot", None)
+    if theta_dot is None:
+        _, _, theta_dot, _ = trajectory(problem, found.result.mu_f, samples=len(found.t))
+    motion, potential = cost_rate(problem, found.theta, theta_dot)
+    traj = figures.JointTrajectory(
+        label=found.label,
+        homotopy_class=found.homotopy_class,
+        t=found.t,
+        theta=found.theta,
+        theta_dot=theta_dot,
+        p_motion=motion,
+        p_potential=potential,
+        mu=found.mu,
+        r=float(found.result.shot.r),
+    )
+    with _cache_lock:
+        _cache.append((found, problem, traj))
+        del _cache[:-CACHE_SIZE]
+    return traj
+
+
+def shown(state: State, *, with_compare: bool = True) -> list[figures.JointTrajectory]:
+    """The selected solution's trajectory, then the compared one's (if any, and different); [] if none is selected."""
+    problem = state.problem
+    sel = state.solution(state.selected)
+    if problem is None or sel is None or sel.theta.shape[1] != problem.arm.n:
+        return []
+    out = [joint_trajectory(problem, sel)]
+    other = state.solution(state.compare)
+    if with_compare and other is not None and other.label != sel.label and other.theta.shape[1] == problem.arm.n:
+        out.append(joint_trajectory(problem, other))
+    return out
+
+
+# The renderers (parts of _render.PARTS). ----------------------------------------------------
+
+
+def _show(part: str, handle: viser.GuiPlotlyHandle, ctx: Context, fig: object) -> bool:
+    ctx.figures[part] = fig  # type: ignore[assignment]
+    handle.figure = fig  # type: ignore[assignment]
+    return True
+
+
+def _recomputing(state: State) -> bool:
+    return state.status.running is not None and state.error is None
+
+
+def render_joint_trajectories(state: State, ui: Ui, ctx: Context) -> bool | Wait:
+    """θᵢ(t), θ̇ᵢ(t) and p(t) with its parts of the selected and the compared solution (Figs. 3, 5, 6)."""
+    from ._render import WAIT
+
+    handle = ui.plots.motion.trajectories
+    if state.error is not None:
+        fig = figures.invalid_figure(
+            TRAJECTORIES_PART, "Joint trajectories", state.error, plain=plain_words(state.error), request=state.request
+        )
+        return _show(TRAJECTORIES_PART, handle, ctx, fig)
+    trajs = shown(state)
+    if not trajs:
+        if _recomputing(state):
+            return WAIT
+        fig = figures.placeholder_figure(TRAJECTORIES_PART, "Joint trajectories", "no solution selected")
+        return _show(TRAJECTORIES_PART, handle, ctx, fig)
+    assert state.problem is not None
+    fig = figures.joint_trajectories_figure(
+        trajs[0],
+        trajs[1] if len(trajs) > 1 else None,
+        problem=state.problem,
+        potential=state.problem.cost_spec.potential if state.problem.cost_spec.has_potential else "none",
+        request=state.request,
+    )
+    return _show(TRAJECTORIES_PART, handle, ctx, fig)
+
+
+def render_stroboscope(state: State, ui: Ui, ctx: Context) -> bool | Wait:
+    """The arm at :data:`~._scene.GHOSTS` instants over one period, the tip path, the base (Fig. 7)."""
+    from ._render import WAIT
+
+    tab = ui.plots.motion
+    if state.error is not None:
+        fig = figures.invalid_figure(
+            STROBOSCOPE_PART, "Motion of the arm (Fig. 7)", state.error, plain=plain_words(state.error), request=state.request
+        )
+        return _show(STROBOSCOPE_PART, tab.stroboscope, ctx, fig)
+    trajs = shown(state, with_compare=bool(tab.strobe_compare.value))
+    if not trajs:
+        if _recomputing(state):
+            return WAIT
+        fig = figures.placeholder_figure(STROBOSCOPE_PART, "Motion of the arm (Fig. 7)", "no solution selected")
+        return _show(STROBOSCOPE_PART, tab.stroboscope, ctx, fig)
+    assert state.problem is not None
+    fig = figures.stroboscope_figure(
+        state.problem.arm.lengths,
+        trajs[0],
+        trajs[1] if len(trajs) > 1 else None,
+        poses=GHOSTS,
+        problem=state.problem,
+        request=state.request,
+    )
+    return _show(STROBOSCOPE_PART, tab.stroboscope, ctx, fig)
+
+
+# The exports. ---------------------------------------------------------------------------
+
+
+def joint_trajectories_csv(trajs: Sequence[figures.JointTrajectory]) -> str:
+    """One row per sample: ``label,homotopy_class,mu_f,t,theta1..n,theta_dot1..n,p,p_motion,p_potential``.
+
+    The same columns after ``mu_f`` as ``redundancy-lab solve --trajectory-csv``; the
+    label is a quoted text cell (a formula-like start neutralised).
+    """
+    n = trajs[0].theta.shape[1] if trajs else 3
+    header = (
+        "label",
+        "homotopy_class",
+        "mu_f",
+        "t",
+        *(f"theta{i + 1}" for i in range(n)),
+        *(f"theta_dot{i + 1}" for i in range(n)),
+        "p",
+        "p_motion",
+        "p_potential",
+    )
+    lines = [",".join(csv_text(h) for h in header)]
+    for tr in trajs:
+        head = (csv_text(tr.label), "" if tr.homotopy_class is None else str(int(tr.homotopy_class)), _number(tr.mu))
+        p = tr.p
+        for i in range(len(tr.t)):
+            cells = (
+                _number(tr.t[i]),
+                *(_number(v) for v in tr.theta[i]),
+                *(_number(v) for v in tr.theta_dot[i]),
+                _number(p[i]),
+                _number(tr.p_motion[i]),
+                _number(tr.p_potential[i]),
+            )
+            lines.append(",".join((*head, *cells)))
+    return "\n".join(lines) + "\n"
+
+
+def stroboscope_csv(lengths: Sequence[float] | FloatArray, trajs: Sequence[figures.JointTrajectory], poses: int) -> str:
+    """One row per drawn pose: ``label,homotopy_class,pose,t,joint1_x,joint1_y,…,jointn_x,jointn_y,tip_x,tip_y``.
+
+    joint1 is the base (0, 0), joint i+1 the end of link i, the tip the end of link n:
+    the polyline the stroboscopic plot draws at each instant.
+    """
+    n = len(lengths)
+    coords = [*(f"joint{i + 1}" for i in range(n)), "tip"]
+    header = ("label", "homotopy_class", "pose", "t", *(f"{c}_{xy}" for c in coords for xy in "xy"))
+    lines = [",".join(csv_text(h) for h in header)]
+    for tr in trajs:
+        pts = figures.arm_points(lengths, tr.theta)
+        klass = "" if tr.homotopy_class is None else str(int(tr.homotopy_class))
+        for k, i in enumerate(figures.strobe_indices(len(tr.t), poses)):
+            cells = (csv_text(tr.label), klass, str(k), _number(tr.t[i]), *(_number(v) for v in pts[i].ravel()))
+            lines.append(",".join(cells))
+    return "\n".join(lines) + "\n"
+
+
+def _stem(trajs: Sequence[figures.JointTrajectory]) -> str:
+    """The solutions' labels for a file name (anything but letters, digits, ``_`` and ``-`` becomes ``_``)."""
+    return "_vs_".join(_SAFE.sub("_", t.label).strip("_")[:32] or "solution" for t in trajs)
+
+
+def trajectories_filename(state: State) -> str:
+    """``joint_trajectories_S1.csv``, ``joint_trajectories_S1_vs_S2.csv`` (``joint_trajectories.csv`` with nothing shown)."""
+    trajs = shown(state)
+    return f"joint_trajectories_{_stem(trajs)}.csv" if trajs else "joint_trajectories.csv"
+
+
+def trajectories_bytes(state: State) -> bytes:
+    """The joint-trajectories CSV of the solutions shown (:class:`NothingToExport` without a selection)."""
+    trajs = shown(state)
+    if not trajs:
+        raise NothingToExport("no solution is selected (Solutions → show)")
+    return joint_trajectories_csv(trajs).encode()
+
+
+def stroboscope_filename(state: State, *, with_compare: bool) -> str:
+    """``stroboscope_S1.csv``, ``stroboscope_S1_vs_S2.csv`` (``stroboscope.csv`` with nothing shown)."""
+    trajs = shown(state, with_compare=with_compare)
+    return f"stroboscope_{_stem(trajs)}.csv" if trajs else "stroboscope.csv"
+
+
+def stroboscope_bytes(state: State, *, with_compare: bool) -> bytes:
+    """The stroboscope's poses as drawn, as CSV (:class:`NothingToExport` without a selection)."""
+    trajs = shown(state, with_compare=with_compare)
+    if not trajs or state.problem is None:
+        raise NothingToExport("no solution is selected (Solutions → show)")
+    return stroboscope_csv(state.problem.arm.lengths, trajs, GHOSTS).encode()
+
+
+def wire_trajectories(session: Session) -> None:
+    """Connect the tab's checkbox and its Export buttons to a session."""
+    tab = session.ui.plots.motion
+    buttons = session.ui.export.motion
+    tab.strobe_compare.on_update(lambda event: session._later(STROBOSCOPE_PART))
+
+    @buttons.trajectories_csv.on_click
+    def _(event: viser.GuiEvent) -> None:
+        state = session.engine.state
+        session._download(trajectories_filename(state), lambda: trajectories_bytes(state))
+
+    @buttons.stroboscope_csv.on_click
+    def _(event: viser.GuiEvent) -> None:
+        state = session.engine.state
+        both = bool(tab.strobe_compare.value)
+        session._download(stroboscope_filename(state, with_compare=both), lambda: stroboscope_bytes(state, with_compare=both))
