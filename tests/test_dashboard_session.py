@@ -180,8 +180,8 @@ def test_changed_fields_is_the_diff_of_two_states() -> None:
 
 def test_parts_for_follows_the_table() -> None:
     assert parts_for({"status"}) == ["status"]
-    assert parts_for({"compare"}) == ["phase", "winding", "solutions", "motion"]
-    assert parts_for({"selected"}) == ["sweep", "phase", "winding", "solutions", "motion"]
+    assert parts_for({"compare"}) == ["phase", "winding", "solutions", "motion", "joint_trajectories", "stroboscope"]
+    assert parts_for({"selected"}) == ["sweep", "phase", "winding", "solutions", "motion", "joint_trajectories", "stroboscope"]
     assert parts_for({"local"}) == ["local"]
     assert parts_for(set()) == []
     assert parts_for(STATE_FIELDS) == list(PARTS)
@@ -202,11 +202,11 @@ def test_a_state_change_re_renders_exactly_the_parts_of_its_fields(tab: tuple[Se
     engine.set_compare(label)
     wait_for(session.settled)
     time.sleep(0.6)
-    assert spy.take() == {"phase", "winding", "solutions", "motion"}
+    assert spy.take() == {"phase", "winding", "solutions", "motion", "joint_trajectories", "stroboscope"}
     engine.select(None)
     wait_for(session.settled)
     time.sleep(0.6)
-    assert spy.take() == {"sweep", "phase", "winding", "solutions", "motion"}
+    assert spy.take() == {"sweep", "phase", "winding", "solutions", "motion", "joint_trajectories", "stroboscope"}
 
 
 def test_every_request_type_reaches_its_handler(tab: tuple[Session, Page], monkeypatch: Any) -> None:
@@ -455,3 +455,84 @@ def test_the_r_slider_follows_c(tab: tuple[Session, Page]) -> None:
     page.set_value(session.ui.task.center, 6.4)
     wait_for(lambda: session.engine.state.inputs.center == 6.4 and session.settled(), 60)
     assert session.ui.task.radius.max == 1.09  # with C = 6.4 a circle of R > 1.1 leaves the reach 7.5
+
+
+# The tab "Joint trajectories" (Figs. 3, 5, 6 and the stroboscope, Fig. 7). -----------------------
+
+
+def _trace_y(fig: Any, solution: str, quantity: str) -> list[list[float]]:
+    return [list(t.y) for t in fig.data if t.meta and t.meta.get("solution") == solution and t.meta.get("quantity") == quantity]
+
+
+def test_the_joint_trajectories_follow_the_selection_and_the_compared_solution(tab: tuple[Session, Page]) -> None:
+    session, page = tab
+    engine = session.engine
+    engine.run_search(dataclasses.replace(session.search_params(), mu0=5.0))  # solution B beside A
+    wait_for(lambda: len(engine.state.solutions) >= 2 and session.settled(), 60)
+    a = next(f for f in engine.state.solutions if f.homotopy_class == 0)
+    b = next(f for f in engine.state.solutions if f.homotopy_class == -1)
+    ui = session.ui
+    for chosen in (a, b):
+        page.set_value(ui.solutions.selected, next(e for e in ui.solutions.selected.options if e.startswith(chosen.label + ":")))
+        wait_for(lambda chosen=chosen: engine.state.selected == chosen.label and session.settled(), 30)
+        wait_for(
+            lambda chosen=chosen: session.ctx.figures["joint_trajectories"].layout.meta["solutions"][0]["label"] == chosen.label,
+            10,
+        )
+        fig = session.ctx.figures["joint_trajectories"]
+        assert ui.plots.motion.trajectories.figure is fig  # what the page was sent
+        thetas = _trace_y(fig, chosen.label, "theta")
+        assert len(thetas) == 3 and all(len(y) == len(chosen.t) for y in thetas)
+        assert max(abs(y - v) for j, ys in enumerate(thetas) for y, v in zip(ys, chosen.theta[:, j], strict=True)) == 0.0
+        assert chosen.theta_dot is not None  # kept from the same integration
+        assert _trace_y(fig, chosen.label, "theta_dot")[2] == list(chosen.theta_dot[:, 2])
+        wait_for(lambda chosen=chosen: session.ctx.figures["stroboscope"].layout.meta["poses"] == {chosen.label: 12}, 10)
+    engine.set_compare(a.label)  # B selected, A compared: both drawn, A dashed
+    wait_for(lambda: len(session.ctx.figures["joint_trajectories"].layout.meta["solutions"]) == 2, 30)
+    fig = session.ctx.figures["joint_trajectories"]
+    assert [s["label"] for s in fig.layout.meta["solutions"]] == [b.label, a.label]
+    assert {t.line.dash for t in fig.data if t.meta and t.meta.get("solution") == a.label and t.meta["quantity"] == "theta"} == {
+        "dash"
+    }
+    wait_for(lambda: set(session.ctx.figures["stroboscope"].layout.meta["poses"]) == {a.label, b.label}, 30)
+    page.set_value(ui.plots.motion.strobe_compare, False)  # the stroboscope without the compared solution
+    wait_for(lambda: set(session.ctx.figures["stroboscope"].layout.meta["poses"]) == {b.label}, 30)
+
+
+def test_the_joint_trajectories_csv_holds_the_solutions_numbers(tab: tuple[Session, Page], monkeypatch: Any) -> None:
+    import csv
+    import io
+
+    session, page = tab
+    engine = session.engine
+    sent: list[tuple[str, bytes]] = []
+    monkeypatch.setattr(session.client, "send_file_download", lambda name, content, **kw: sent.append((name, content)))
+    sel = engine.state.solution(engine.state.selected)
+    assert sel is not None and sel.theta_dot is not None
+    page.set_value(session.ui.export.motion.trajectories_csv, True)
+    wait_for(lambda: len(sent) == 1, 10)
+    name, content = sent[0]
+    assert name == f"joint_trajectories_{sel.label}.csv"
+    rows = list(csv.reader(io.StringIO(content.decode())))
+    assert rows[0][:4] == ["label", "homotopy_class", "mu_f", "t"] and rows[0][-3:] == ["p", "p_motion", "p_potential"]
+    body = rows[1:]
+    assert len(body) == len(sel.t) and {r[0] for r in body} == {sel.label}
+    for r, t, th, thd in zip(body, sel.t, sel.theta, sel.theta_dot, strict=True):
+        values = [float(c) for c in r[3:]]
+        assert abs(values[0] - t) < 1e-12
+        assert max(abs(x - y) for x, y in zip(values[1:7], [*th, *thd], strict=True)) < 1e-10
+        assert abs(values[-3] - 0.5 * float(thd @ thd)) < 1e-9 and values[-1] == 0.0  # velocity cost: p = ½‖θ̇‖²
+    page.set_value(session.ui.export.motion.stroboscope_csv, True)
+    wait_for(lambda: len(sent) == 2, 10)
+    name, content = sent[1]
+    assert name == f"stroboscope_{sel.label}.csv"
+    rows = list(csv.reader(io.StringIO(content.decode())))
+    assert len(rows) == 1 + 12 and rows[0][-2:] == ["tip_x", "tip_y"]
+    for r in rows[1:]:
+        tip = (float(r[-2]), float(r[-1]))
+        assert abs(((tip[0] - 6.0) ** 2 + tip[1] ** 2) ** 0.5 - 1.0) < 1e-6  # the tip on Task 1's circle
+    engine.select(None)
+    wait_for(session.settled)
+    page.set_value(session.ui.export.motion.trajectories_csv, True)
+    wait_for(lambda: "Nothing to export" in session.ui.header.message.content, 10)
+    assert len(sent) == 2
