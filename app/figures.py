@@ -987,6 +987,8 @@ SUBSCRIPTS = str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉")
 """Digits → subscript digits (for θ₁, θ₂, … in legends)."""
 STROBE_POSES = 12
 """Arm poses of the stroboscopic plot (the paper's Fig. 7; the 3D ghosts use the same count)."""
+TITLE3_TOP = 82
+"""Top margin [px] of a figure with a three-line title."""
 
 
 def _text(value: object) -> str:
@@ -1079,7 +1081,7 @@ def joint_trajectories_figure(
             (
                 "p_potential",
                 traj.p_potential,
-                f"{label} ρg" + ("" if potential != "none" else " (no potential: 0)"),
+                f"{label} ρg" + ("" if potential != "none" else " = 0"),
                 _shade(color, -0.5),
                 width,
             ),
@@ -1116,11 +1118,16 @@ def joint_trajectories_figure(
     def said(traj: JointTrajectory) -> str:
         return f"{_text(traj.label)} ({class_label(traj.homotopy_class)}, μ<sub>f</sub>={traj.mu:.5g}, r={traj.r:.5g})"
 
-    versus = f" vs {said(compare)} dashed" if len(drawn) > 1 and compare is not None else ""
+    versus = f" · dashed: {said(compare)}" if len(drawn) > 1 and compare is not None else ""
     inputs = "" if problem is None else f"<br><span style='font-size:10px'>{describe_inputs(problem)}</span>"
-    title = f"Joint trajectories and cost rate p(t): {said(selected)}{versus}{inputs}"
+    title = (
+        "Joint trajectories θᵢ(t), θ̇ᵢ(t) and the cost rate p(t) (Figs. 3, 5, 6)"
+        f"<br><span style='font-size:10px'>{said(selected)}{versus}</span>{inputs}"
+    )
     meta = _meta("trajectories", problem, request=request, solutions=listed, potential=potential)
-    return spec.figure(title, meta, legend_y=-0.12, bottom=120, per_row=3)
+    fig = spec.figure(title, meta, legend_y=-0.12, bottom=120, per_row=3)
+    fig.layout.margin.t = TITLE3_TOP
+    return fig
 
 
 def arm_points(lengths: Sequence[float] | FloatArray, theta: FloatArray) -> FloatArray:
@@ -1244,8 +1251,17 @@ def stroboscope_figure(
         times[traj.label] = [float(traj.t[i]) for i in idx]
     spec.set("x", 1, title="x")
     spec.set("y", 1, title="y", scaleanchor="x", scaleratio=1)
-    versus = f" and {_text(compare.label)} (dashed)" if len(drawn) > 1 and compare is not None else ""
+
+    def said(traj: JointTrajectory) -> str:
+        return f"{_text(traj.label)} ({class_label(traj.homotopy_class)})"
+
+    versus = f" · dashed: {said(compare)}" if len(drawn) > 1 and compare is not None else ""
     inputs = "" if problem is None else f"<br><span style='font-size:10px'>{describe_inputs(problem)}</span>"
-    title = f"Motion of the arm (Fig. 7): {_text(selected.label)}{versus} at {poses} instants over one period{inputs}"
+    title = (
+        f"Motion of the arm (Fig. 7): {poses} instants over one period"
+        f"<br><span style='font-size:10px'>{said(selected)}{versus}; pale early, dark late</span>{inputs}"
+    )
     meta = _meta("stroboscope", problem, request=request, poses=counts, times=times)
-    return spec.figure(title, meta, legend_y=-0.14, per_row=2)
+    fig = spec.figure(title, meta, legend_y=-0.14, per_row=2)
+    fig.layout.margin.t = TITLE3_TOP
+    return fig
