@@ -531,8 +531,23 @@ def test_the_joint_trajectories_csv_holds_the_solutions_numbers(tab: tuple[Sessi
     for r in rows[1:]:
         tip = (float(r[-2]), float(r[-1]))
         assert abs(((tip[0] - 6.0) ** 2 + tip[1] ** 2) ** 0.5 - 1.0) < 1e-6  # the tip on Task 1's circle
+    figures_offered = (
+        ("joint trajectories", "joint_trajectories", "trajectories"),
+        ("motion (Fig. 7)", "stroboscope", "stroboscope"),
+    )
+    for name, part, kind in figures_offered:
+        page.set_value(session.ui.export.figure, name)
+        wait_for(lambda name=name: session.ui.export.figure.value == name, 10)
+        before = len(sent)
+        page.set_value(session.ui.export.figure_html, True)
+        wait_for(lambda before=before: len(sent) == before + 1, 10)
+        filename, content = sent[-1]
+        assert filename == f"{part}.html"
+        html = content.decode()
+        assert html.lstrip().lower().startswith(("<!doctype html>", "<html>")) and f'"kind":"{kind}"' in html
+        assert f'"solution":"{sel.label}"' in html  # the traces of the selected solution
     engine.select(None)
     wait_for(session.settled)
     page.set_value(session.ui.export.motion.trajectories_csv, True)
     wait_for(lambda: "Nothing to export" in session.ui.header.message.content, 10)
-    assert len(sent) == 2
+    assert len(sent) == 4

@@ -408,3 +408,5 @@ def test_trajectory_csvs_hold_the_drawn_numbers_and_quote_labels(
         assert np.allclose(xy[:, 0], tr.x, atol=1e-11) and np.allclose(xy[:, 1], tr.y, atol=1e-11)
     named = figures.joint_trajectories_figure(hostile, problem=problem_ab)
     assert all("<b>" not in t.name for t in named.data) and "&lt;b&gt;" in named.data[0].name
+    page = figures.to_html(named)
+    assert "&lt;b&gt;" in page and 'HYPERLINK(\\"x\\")<b>' not in page  # the label reaches the HTML page as text only
