@@ -948,3 +948,333 @@ def local_figure(
 def to_html(fig: go.Figure) -> str:
     """A standalone HTML page of ``fig`` (plotly.js inlined: opens offline)."""
     return fig.to_html(include_plotlyjs=True, full_html=True)
+
+
+ROOT_EDGE = "#111111"
+"""Outline of a root marker on the μ-plane heat map."""
+SELECTED_ROOT_COLOR = "#f1c40f"
+"""Fill of the selected root's marker (the playback point's yellow)."""
+PLANE_FLOOR = 1e-12
+"""Smallest E drawn on the heat map's log scale (a root's E is ~1e-10 or below)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Root:
+    """A periodic solution marked on the μ-plane (n = 4)."""
+
+    mu: tuple[float, float]
+    """(μ₁, μ₂) of the root."""
+    r: float
+    """Its cost r = ∫p dt."""
+    rank: int
+    """Its place when all roots are ranked by r (1 = cheapest)."""
+    label: str | None = None
+    """The dashboard's label when it is a listed solution (``S3``), else ``None``."""
+    homotopy_class: int | None = None
+    """Its class where one is defined (never for 4 links: then roots are marked by rank)."""
+
+
+def mu_plane_figure(
+    mu1: Sequence[float] | FloatArray,
+    mu2: Sequence[float] | FloatArray,
+    E: FloatArray,
+    problem: Problem,
+    *,
+    roots: Sequence[Root] = (),
+    selected: str | None = None,
+    mu0: Sequence[float] | None = None,
+    coarse: bool = False,
+    note: str | None = None,
+    request: int | None = None,
+) -> go.Figure:
+    """E(μ₁, μ₂) over the μ box of a 4-link arm as a heat map (log colour scale), with the roots.
+
+    The n = 4 analogue of Fig. 2: θ̇(t₀) = J⁺ẋ(t₀) − Zμ (eq. 17) with μ ∈ R², and
+    E = Σ|θᵢ(t₁) − θᵢ(t₀)| (eq. 20) at each grid point; the periodic solutions are the
+    points where E = 0 (dark). The colour is log₁₀ E (E below :data:`PLANE_FLOOR` drawn at
+    it; failed shots are gaps). Homotopy classes are not defined for 4 links, so each root
+    is marked by its rank in r (1 = cheapest), in its class colour only where a class is given.
+
+    Args:
+        mu1: Grid values of μ₁, shape (S₁,).
+        mu2: Grid values of μ₂, shape (S₂,).
+        E: E at the grid, shape (S₁, S₂), ``E[i, j]`` at (μ₁[i], μ₂[j]); NaN where a shot failed.
+        problem: The problem (for the title).
+        roots: The roots to mark (e.g. the catalog's).
+        selected: Label of the selected solution, highlighted.
+        mu0: The search's μ₀ = (μ₀,₁, μ₀,₂), marked with a cross.
+        coarse: Whether this is the quick coarse grid (the finer catalog grid follows).
+        note: A line under the title.
+        request: Serial number of the request this answers (stored in ``layout.meta``).
+    """
+    x = np.asarray(mu1, dtype=float)
+    y = np.asarray(mu2, dtype=float)
+    values = np.asarray(E, dtype=float)
+    if values.shape != (x.size, y.size):
+        raise ValueError(f"E must have shape ({x.size}, {y.size}), got {values.shape}")
+    logE = np.log10(np.maximum(values, PLANE_FLOOR))  # NaN stays NaN: a gap
+    finite = logE[np.isfinite(logE)]
+    lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (-1.0, 1.0)
+    ticks = np.arange(math.floor(lo), math.ceil(hi) + 1)
+    step = max(1, math.ceil(len(ticks) / MAX_LOG_TICKS))
+    ticks = ticks[::step]
+    data: list[dict[str, Any]] = [
+        {
+            "type": "heatmap",
+            "x": x,
+            "y": y,
+            "z": logE.T,
+            "colorscale": "Viridis",
+            "zmin": lo,
+            "zmax": hi,
+            "name": "log₁₀ E",
+            "hovertemplate": "μ₁=%{x:.4g}<br>μ₂=%{y:.4g}<br>log₁₀ E=%{z:.2f}<extra></extra>",
+            "colorbar": {
+                "title": {"text": "E [rad]", "side": "right"},
+                "tickvals": ticks.tolist(),
+                "ticktext": [f"10<sup>{int(k)}</sup>" for k in ticks],
+                "thickness": 12,
+                "len": 0.9,
+            },
+        }
+    ]
+    ranked = sorted(roots, key=lambda q: q.rank)
+    for q in ranked:
+        chosen = q.label is not None and q.label == selected
+        color = ROOT_EDGE if q.homotopy_class is None else class_color(q.homotopy_class)
+        name = f"#{q.rank}{f' {q.label}' if q.label else ''}: μ=({q.mu[0]:.4g}, {q.mu[1]:.4g}), r={q.r:.4g}"
+        data.append(
+            {
+                "type": "scatter",
+                "x": [q.mu[0]],
+                "y": [q.mu[1]],
+                "mode": "markers+text",
+                "name": name,
+                "text": [str(q.rank)],
+                "textposition": "top center",
+                "textfont": {"size": 9, "color": "white"},
+                "marker": {
+                    "symbol": "circle",
+                    "size": 14 if chosen else 8,
+                    "color": SELECTED_ROOT_COLOR if chosen else "white",
+                    "line": {"color": color, "width": 2.5 if chosen else 1.5},
+                },
+                "hovertext": [name],
+                "hoverinfo": "text",
+                "showlegend": False,
+            }
+        )
+    data.append(
+        {
+            "type": "scatter",
+            "x": [None],
+            "y": [None],
+            "mode": "markers",
+            "name": "periodic solution (E = 0), number = rank in r",
+            "marker": {"color": "white", "size": 8, "line": {"color": ROOT_EDGE, "width": 1.5}},
+        }
+    )
+    if selected is not None and any(q.label == selected for q in ranked):
+        data.append(
+            {
+                "type": "scatter",
+                "x": [None],
+                "y": [None],
+                "mode": "markers",
+                "name": f"selected ({selected})",
+                "marker": {"color": SELECTED_ROOT_COLOR, "size": 12, "line": {"color": ROOT_EDGE, "width": 2}},
+            }
+        )
+    if mu0 is not None:
+        data.append(
+            {
+                "type": "scatter",
+                "x": [float(mu0[0])],
+                "y": [float(mu0[1])],
+                "mode": "markers",
+                "name": "μ₀ of the search",
+                "marker": {"symbol": "x-thin", "size": 11, "color": "#ff4136", "line": {"width": 2, "color": "#ff4136"}},
+            }
+        )
+    grid = f"{x.size}×{y.size} grid{' (coarse; the catalog refines it)' if coarse else ''}"
+    sub = describe_inputs(problem) if note is None else note
+    title = (
+        f"E(μ₁, μ₂) on the box [−M<sub>m</sub>, M<sub>m</sub>]², M<sub>m</sub>={problem.manipulability:.3g}, {grid}; "
+        f"{len(ranked)} roots ranked by r<br><span style='font-size:10px'>{sub}</span>"
+    )
+    meta = _meta(
+        "plane",
+        problem,
+        request=request,
+        samples=[int(x.size), int(y.size)],
+        coarse=coarse,
+        selected=selected,
+        log_range=[lo, hi],
+        roots=[{"mu": [float(q.mu[0]), float(q.mu[1])], "r": q.r, "rank": q.rank, "label": q.label} for q in ranked],
+        classes="homotopy classes are not defined for 4 links: roots are marked by their rank in r",
+    )
+    layout = {
+        "title": {"text": title, "font": {"size": 12}, "x": 0.01, "xanchor": "left", "y": 0.975, "yanchor": "top"},
+        "font": FONT,
+        "margin": {**MARGIN, "b": 64, "r": 10},
+        "paper_bgcolor": "white",
+        "plot_bgcolor": "white",
+        "xaxis": {"title": {"text": "μ₁ [rad/s]"}, "range": [float(x[0]), float(x[-1])], "constrain": "domain"},
+        "yaxis": {"title": {"text": "μ₂ [rad/s]"}, "range": [float(y[0]), float(y[-1])], "scaleanchor": "x", "scaleratio": 1},
+        "legend": {"orientation": "h", "x": 0.0, "y": -0.14, "yanchor": "top", "font": {"size": 10}},
+        "meta": meta,
+        "hovermode": "closest",
+    }
+    return go.Figure(data=data, layout=layout, _validate=VALIDATE)
+
+
+LOOP_PAIRS = ((2, 1), (3, 2))
+"""The two projections of the 4-link joint loops, as (across, up) indices of θ: θ₃–θ₂ and θ₄–θ₃."""
+
+
+def joint_loops_figure(
+    problem: Problem,
+    solutions: Sequence[Solution],
+    *,
+    selected: str | None = None,
+    compare: str | None = None,
+    point: Sequence[float] | None = None,
+    compare_point: Sequence[float] | None = None,
+    time: float | None = None,
+    request: int | None = None,
+) -> go.Figure:
+    """The joint loops of a 4-link arm's solutions: θ₃ vs θ₂ and θ₄ vs θ₃ side by side.
+
+    The n = 4 analogue of the θ₃–θ₂ phase portrait (Fig. 4). The tip distance of the
+    arm depends only on the relative angles θ₂, θ₃, θ₄ (θ₁ turns the whole arm), so a
+    periodic solution is a closed loop in the (θ₂, θ₃, θ₄) torus; the left panel is its
+    projection onto the plane of Fig. 4 (θ₃ across, θ₂ up), the right one onto
+    (θ₄ across, θ₃ up), which shows what the fourth joint does. The two share θ₃, so
+    together they fix the loop. Angles are wrapped to (−π, π]; a loop is broken where
+    it crosses ±π.
+
+    Args:
+        problem: The problem (4 links).
+        solutions: The solutions (with ``theta`` of shape (T, 4)).
+        selected: Label of the solution drawn bold (the others faded).
+        compare: Label of a compared solution (dashed).
+        point: θ(t) of the selected solution at the playback time, shape (4,).
+        compare_point: θ(t) of the compared solution at that time.
+        time: The playback time t (for the legend).
+        request: Serial number of the request this answers (stored in ``layout.meta``).
+    """
+    data: list[dict[str, Any]] = []
+    drawn = [s for s in solutions if s.theta is not None and s.theta.shape[1] >= 4]
+    order = {s.label: k for k, s in enumerate(sorted(drawn, key=lambda s: s.r), start=1)}
+    for panel, (a, b) in enumerate(LOOP_PAIRS, start=1):
+        axes = {"xaxis": "x" if panel == 1 else "x2", "yaxis": "y" if panel == 1 else "y2"}
+        for sol in drawn:
+            assert sol.theta is not None
+            focus = sol.label == selected
+            compared = sol.label == compare and not focus
+            faded = selected is not None and not focus and not compared
+            x, y = _broken(sol.theta[:, a], sol.theta[:, b])
+            data.append(
+                {
+                    "type": "scatter",
+                    **axes,
+                    "x": x,
+                    "y": y,
+                    "mode": "lines",
+                    "name": f"#{order[sol.label]} {sol.label} (r={sol.r:.4g})",
+                    "legendgroup": sol.label,
+                    "showlegend": panel == 1,
+                    "line": {
+                        "color": class_color(sol.homotopy_class) if sol.homotopy_class is not None else "#1f77b4",
+                        "width": 4 if focus else 2 if compared else 1.2,
+                        "dash": "dash" if compared else "solid",
+                    },
+                    "opacity": 0.25 if faded else 1.0,
+                    "hovertext": f"{sol.label}: rank {order[sol.label]} in r",
+                    "hoverinfo": "text",
+                }
+            )
+        th0 = wrap_angle(problem.theta0)
+        data.append(
+            {
+                "type": "scatter",
+                **axes,
+                "x": [th0[a]],
+                "y": [th0[b]],
+                "mode": "markers",
+                "name": "θ(t₀)",
+                "showlegend": panel == 1,
+                "legendgroup": "theta0",
+                "marker": {"symbol": "diamond", "size": 9, "color": "#111"},
+            }
+        )
+        for p, name, marker in (
+            (point, "θ(t)" if time is None else f"θ(t), t={time:.2f}", {"size": 11, "color": "#f1c40f"}),
+            (compare_point, f"{compare} at t" if compare else "compared θ(t)", {"size": 9, "color": "white"}),
+        ):
+            if p is None:
+                continue
+            w = wrap_angle(np.asarray(p, dtype=float))
+            data.append(
+                {
+                    "type": "scatter",
+                    **axes,
+                    "x": [float(w[a])],
+                    "y": [float(w[b])],
+                    "mode": "markers",
+                    "name": name,
+                    "legendgroup": name,
+                    "showlegend": panel == 1,
+                    "marker": {**marker, "line": {"color": "#111", "width": 1.5}},
+                }
+            )
+    sym = "₁₂₃₄"
+    layout: dict[str, Any] = {
+        "title": {
+            "text": "Joint loops (4 links): θ₃–θ₂ (as Fig. 4) and θ₄–θ₃, relative angles"
+            f"<br><span style='font-size:10px'>{describe_inputs(problem)}</span>",
+            "font": {"size": 12},
+            "x": 0.01,
+            "xanchor": "left",
+            "y": 0.975,
+            "yanchor": "top",
+        },
+        "font": FONT,
+        "margin": {**MARGIN, "b": 64},
+        "paper_bgcolor": "white",
+        "plot_bgcolor": "white",
+        "legend": {"orientation": "h", "x": 0.0, "y": -0.16, "yanchor": "top", "font": {"size": 10}},
+        "hovermode": "closest",
+    }
+    for panel, (a, b) in enumerate(LOOP_PAIRS, start=1):
+        suffix = "" if panel == 1 else "2"
+        domain = [0.0, 0.46] if panel == 1 else [0.54, 1.0]
+        layout[f"xaxis{suffix}"] = {
+            "domain": domain,
+            "title": {"text": f"θ{sym[a]} [rad]"},
+            "range": [-math.pi, math.pi],
+            "gridcolor": GRID,
+            "anchor": f"y{suffix}",
+            **PI_TICKS,
+        }
+        layout[f"yaxis{suffix}"] = {
+            "title": {"text": f"θ{sym[b]} [rad]"},
+            "range": [-math.pi, math.pi],
+            "gridcolor": GRID,
+            "anchor": f"x{suffix}",
+            "scaleanchor": f"x{suffix}",
+            "scaleratio": 1,
+            **PI_TICKS,
+        }
+    layout["meta"] = _meta(
+        "loops",
+        problem,
+        request=request,
+        pairs=[[f"theta{a + 1}", f"theta{b + 1}"] for a, b in LOOP_PAIRS],
+        selected=selected,
+        compare=compare,
+        point=None if point is None else [float(v) for v in point],
+        time=time,
+        ranks=order,
+    )
+    return go.Figure(data=data, layout=layout, _validate=VALIDATE)

@@ -26,7 +26,7 @@ from ._cache import cache_notes
 from ._catalog import DEFAULT_SAMPLES as CATALOG_SAMPLES
 from ._catalog import ROOT_TOLERANCE, Catalog, Trap, catalog
 from ._catalog import Solution as CatalogSolution
-from ._catalog_nd import CatalogND, SeedOutcomes, SolutionND, catalog_nd
+from ._catalog_nd import CatalogND, SeedOutcomes, SolutionND, catalog_grid, catalog_nd
 from ._common import COST_UNITS, cost_unit, wrap_angle
 from ._continuation import CORRECTOR_TOLERANCE, Continuation, ContinuationPoint, Lift, LiftEnd, continue_class, lift
 from ._cost import COST_KINDS, POTENTIALS, CostSpec, weight_from
@@ -111,6 +111,7 @@ __all__ = [
     "atlas_point",
     "cache_notes",
     "catalog",
+    "catalog_grid",
     "catalog_nd",
     "compare",
     "continue_class",

@@ -213,6 +213,45 @@ def _bounds(problem: Problem, value: float | ArrayLike | None, sign: float, name
     return np.broadcast_to(arr, (d,)).astype(float)
 
 
+def catalog_grid(
+    problem: Problem,
+    *,
+    mu_min: float | ArrayLike | None = None,
+    mu_max: float | ArrayLike | None = None,
+    samples: int | None = None,
+) -> tuple[FloatArray, tuple[FloatArray, ...], FloatArray]:
+    """The catalog's box and grid of seeds (module docstring, steps 1 and 2), without shooting.
+
+    Args:
+        problem: A problem with n ≥ 4 links.
+        mu_min: Lower bound of every μᵢ (a number) or of each (n − 2 numbers); default −M_m.
+        mu_max: Upper bound likewise; default +M_m.
+        samples: Grid points per axis (≥ 3); default :func:`default_samples`.
+
+    Returns:
+        The box (row i is [lo, hi] of μᵢ, shape (n−2, 2)), the grid values of each axis
+        (n − 2 arrays of shape (samples,)) and the seeds, shape (samples^(n−2), n−2), the
+        first axis varying slowest (``meshgrid(..., indexing="ij")``).
+
+    Raises:
+        RedundancyError: For n < 4, a bad box or a bad ``samples``.
+    """
+    d = problem.n_mu
+    require(d >= 2, f"the catalog grid is for n ≥ 4 links (μ with ≥ 2 components), got {problem.arm.n} links")
+    per_axis = default_samples(d) if samples is None else samples
+    require(
+        int(per_axis) == per_axis and per_axis >= MIN_SAMPLES,
+        f"the catalog needs at least {MIN_SAMPLES} samples per axis, got {per_axis}",
+    )
+    per_axis = int(per_axis)
+    lo = _bounds(problem, mu_min, -1.0, "mu_min")
+    hi = _bounds(problem, mu_max, 1.0, "mu_max")
+    require(bool(np.all(lo < hi)), f"the μ box needs mu_min < mu_max on every axis, got {lo.tolist()} and {hi.tolist()}")
+    axes = tuple(np.linspace(lo[i], hi[i], per_axis) for i in range(d))
+    seeds = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, d)
+    return np.stack([lo, hi], axis=1), axes, seeds
+
+
 class _Shooter:
     """Batched shots in chunks, counting them and polling for cancellation."""
 
@@ -441,17 +480,13 @@ def catalog_nd(
     )
     per_axis = int(per_axis)
     require(per_axis**d <= 2_000_000, f"{per_axis}^{d} = {per_axis**d} grid seeds is too many (at most 2,000,000)")
-    lo = _bounds(problem, mu_min, -1.0, "mu_min")
-    hi = _bounds(problem, mu_max, 1.0, "mu_max")
-    require(bool(np.all(lo < hi)), f"the μ box needs mu_min < mu_max on every axis, got {lo.tolist()} and {hi.tolist()}")
-    box = np.stack([lo, hi], axis=1)
+    box, _, seeds = catalog_grid(problem, mu_min=mu_min, mu_max=mu_max, samples=per_axis)
+    lo, hi = box[:, 0], box[:, 1]
     report = progress or (lambda _f: None)
     shooter = _Shooter(problem, should_stop)
     warnings: list[str] = []
 
-    axes = [np.linspace(lo[i], hi[i], per_axis) for i in range(d)]
     spacing = (hi - lo) / (per_axis - 1)
-    seeds = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, d)
     grid = shooter(seeds)
     report(0.4)
     H = np.where(grid.ok, 0.5 * np.einsum("ij,ij->i", grid.e, grid.e), np.nan)

@@ -28,6 +28,10 @@ from .._limits import DASHBOARD
 FloatArray = NDArray[np.float64]
 
 StartMode = Literal["theta1", "fiber", "theta0"]
+LINK_COUNTS = (3, 4)
+"""Numbers of links the dashboard offers (the length of ``Inputs.lengths``)."""
+FOUR_LINK_THETA2 = -0.8
+"""Default θ₂ of a 4-link start (with θ₁ = π/4: the README's 4-link catalog example)."""
 SESSION_FORMAT = "redundancy-lab-session"
 """The ``format`` field of a session file."""
 SESSION_VERSION = 1
@@ -62,6 +66,8 @@ class Start:
     """Fiber coordinate s ∈ (−π, π] in mode ``fiber``."""
     theta0: tuple[float, float, float] | None = None
     """The typed θ(t₀) [rad] in mode ``theta0`` (projected onto the start fiber)."""
+    theta2: float = FOUR_LINK_THETA2
+    """θ₂ [rad] of a 4-link arm's start (with θ₁; θ₃, θ₄ by inverse kinematics); unused for 3 links."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -72,10 +78,10 @@ class Inputs:
     """Circle radius R."""
     center: float = 6.0
     """Circle centre (C, 0)."""
-    lengths: tuple[float, float, float] = PAPER.lengths
-    """Link lengths l₁, l₂, l₃."""
-    masses: tuple[float, float, float] = PAPER.masses
-    """Point masses at the distal link ends."""
+    lengths: tuple[float, ...] = PAPER.lengths
+    """Link lengths l₁, l₂, l₃ (and l₄ for a 4-link arm: the number of links is their count)."""
+    masses: tuple[float, ...] = PAPER.masses
+    """Point masses at the distal link ends (one per link)."""
     cost: str = "velocity"
     """``velocity`` (½‖θ̇‖²) or ``kinetic`` (½θ̇ᵀMθ̇)."""
     start: Start = Start()
@@ -89,7 +95,9 @@ class SearchParams:
     """The inputs of one search for μ_f."""
 
     mu0: float = 0.0
-    """Initial μ₀."""
+    """Initial μ₀ (its first component for n ≥ 4 links)."""
+    mu0_rest: tuple[float, ...] = ()
+    """The further components of μ₀ (μ₀,₂ for 4 links; empty for 3 links)."""
     sigma: float = 0.5
     """Initial step factor σ ∈ (0, 1) of eq. (22)."""
     method: str = "paper"
@@ -125,6 +133,11 @@ class Found:
         return float(self.result.mu_f[0])
 
     @property
+    def mu_vector(self) -> tuple[float, ...]:
+        """μ_f, all n − 2 components."""
+        return tuple(float(v) for v in self.result.mu_f)
+
+    @property
     def converged(self) -> bool:
         """Whether the cycle closes to the search's tolerance."""
         return self.result.converged
@@ -148,9 +161,9 @@ def _finite(value: Any, name: str, *, lo: float | None = None, hi: float | None 
     return v
 
 
-def _triple(value: Any, name: str, *, lo: float, hi: float) -> tuple[float, float, float]:
-    if not isinstance(value, list) or len(value) != 3:
-        raise SessionFileError(f"{name} must be a list of 3 numbers")
+def _triple(value: Any, name: str, *, lo: float, hi: float, sizes: tuple[int, ...] = (3,)) -> tuple[float, float, float]:
+    if not isinstance(value, list) or len(value) not in sizes:
+        raise SessionFileError(f"{name} must be a list of {' or '.join(map(str, sizes))} numbers")
     out = tuple(_finite(v, f"{name}[{i}]", lo=lo, hi=hi) for i, v in enumerate(value))
     return out  # type: ignore[return-value]
 
@@ -197,6 +210,11 @@ def check_inputs(inputs: Inputs) -> None:
             raise RedundancyError(f"{name} = {shown_number(value)} is outside [{lo:g}, {hi:g}] (the range of its control)")
     if int(inputs.samples) != inputs.samples:
         raise RedundancyError(f"sweep samples must be a whole number, got {shown_number(inputs.samples)}")
+    if len(inputs.lengths) not in LINK_COUNTS or len(inputs.masses) != len(inputs.lengths):
+        raise RedundancyError(
+            f"the dashboard's arm has 3 or 4 links with one mass each, got {len(inputs.lengths)} lengths "
+            f"and {len(inputs.masses)} masses"
+        )
 
 
 def shown_number(value: float) -> str:
@@ -218,6 +236,9 @@ def check_search(params: SearchParams) -> None:
     lo, hi = BOUNDS["mu0"]
     if not (lo <= params.mu0 <= hi and math.isfinite(params.mu0)):
         raise RedundancyError(f"μ₀ = {params.mu0:.6g} is outside [{lo:g}, {hi:g}]")
+    for i, v in enumerate(params.mu0_rest, start=2):
+        if not (lo <= v <= hi and math.isfinite(v)):
+            raise RedundancyError(f"μ₀,{i} = {v:.6g} is outside [{lo:g}, {hi:g}]")
     if not (math.isfinite(params.sigma) and 0.0 < params.sigma < 1.0):
         raise RedundancyError(f"σ = {params.sigma:.6g} must lie in (0, 1)")
 
@@ -237,17 +258,20 @@ def inputs_from_dict(d: Any) -> Inputs:
         elbow=_choice(start_d.get("elbow", "up"), "inputs.start.elbow", ("up", "down")),
         s=_finite(start_d.get("s", -math.pi / 2), "inputs.start.s", lo=-100, hi=100),
         theta0=None if theta0 is None else _triple(theta0, "inputs.start.theta0", lo=-100, hi=100),
+        theta2=_finite(start_d.get("theta2", FOUR_LINK_THETA2), "inputs.start.theta2", lo=-100, hi=100),
     )
     if mode == "theta0" and start.theta0 is None:
         raise SessionFileError("inputs.start.theta0 is needed in mode 'theta0'")
     samples = _integer(d.get("samples", 1001), "inputs.samples", "samples")
+    lo, hi = BOUNDS["lengths"]
+    lengths = _triple(d.get("lengths", list(PAPER.lengths)), "inputs.lengths", lo=lo, hi=hi, sizes=LINK_COUNTS)
+    lo, hi = BOUNDS["masses"]
+    masses = _triple(d.get("masses", [1.0] * len(lengths)), "inputs.masses", lo=lo, hi=hi, sizes=(len(lengths),))
     return Inputs(
         radius=_finite(d.get("radius"), "inputs.radius", lo=BOUNDS["radius"][0], hi=BOUNDS["radius"][1]),
         center=_finite(d.get("center"), "inputs.center", lo=BOUNDS["center"][0], hi=BOUNDS["center"][1]),
-        lengths=_triple(
-            d.get("lengths", list(PAPER.lengths)), "inputs.lengths", lo=BOUNDS["lengths"][0], hi=BOUNDS["lengths"][1]
-        ),
-        masses=_triple(d.get("masses", list(PAPER.masses)), "inputs.masses", lo=BOUNDS["masses"][0], hi=BOUNDS["masses"][1]),
+        lengths=lengths,
+        masses=masses,
         cost=_choice(d.get("cost", "velocity"), "inputs.cost", COSTS),
         start=start,
         samples=samples,
@@ -263,13 +287,30 @@ def search_from_dict(d: Any) -> SearchParams:
     if not 0.0 < sigma < 1.0:
         raise SessionFileError(f"search.sigma must lie in (0, 1), got {sigma:g}")
     tol = _finite(d.get("tol", 1e-8), "search.tol", lo=1e-15, hi=10.0)
+    mu0 = d.get("mu0", 0.0)
+    if isinstance(mu0, list):  # μ₀ as an array of shape (n − 2,); a number (old files, 3 links) is its first component
+        if not 1 <= len(mu0) <= max(LINK_COUNTS) - 2:
+            raise SessionFileError(f"search.mu0 must be a number or a list of 1 to {max(LINK_COUNTS) - 2} numbers")
+        parts = [_finite(v, f"search.mu0[{i}]", lo=BOUNDS["mu0"][0], hi=BOUNDS["mu0"][1]) for i, v in enumerate(mu0)]
+    else:
+        parts = [_finite(mu0, "search.mu0", lo=BOUNDS["mu0"][0], hi=BOUNDS["mu0"][1])]
     return SearchParams(
-        mu0=_finite(d.get("mu0", 0.0), "search.mu0", lo=BOUNDS["mu0"][0], hi=BOUNDS["mu0"][1]),
+        mu0=parts[0],
+        mu0_rest=tuple(parts[1:]),
         sigma=sigma,
         method=_choice(d.get("method", "paper"), "search.method", METHODS),
         tol=tol,
         max_iter=max_iter,
     )
+
+
+def search_to_dict(search: SearchParams) -> dict[str, Any]:
+    """Plain-JSON form of :class:`SearchParams`: μ₀ a number for 3 links (as before), an array of shape (n − 2,) else."""
+    d = dataclasses.asdict(search)
+    rest = d.pop("mu0_rest")
+    if rest:
+        d["mu0"] = [search.mu0, *rest]
+    return d
 
 
 def result_record(result: SearchResult) -> dict[str, Any]:
@@ -312,7 +353,7 @@ def session_to_json(
         "format": SESSION_FORMAT,
         "version": SESSION_VERSION,
         "inputs": inputs_to_dict(inputs),
-        "search": dataclasses.asdict(search),
+        "search": search_to_dict(search),
         "theta0": None if theta0 is None else [float(v) for v in theta0],
         "manipulability": manipulability,
         "selected": selected,
@@ -341,8 +382,8 @@ class LoadedSession:
     """The problem's inputs."""
     search: SearchParams
     """The search settings."""
-    solutions: tuple[tuple[str, float], ...]
-    """(label, μ_f) of each saved solution, to be re-solved from μ_f."""
+    solutions: tuple[tuple[str, float | tuple[float, ...]], ...]
+    """(label, μ_f) of each saved solution, to be re-solved from μ_f (a number for 3 links, n − 2 numbers else)."""
     selected: str | None
     """Label of the selected solution."""
 
@@ -385,7 +426,8 @@ def session_from_json(data: bytes | str) -> LoadedSession:
         raise SessionFileError("solutions must be a list")
     if len(sols) > MAX_SOLUTIONS:
         raise SessionFileError(f"the file has {len(sols)} solutions; at most {MAX_SOLUTIONS} are kept")
-    out: list[tuple[str, float]] = []
+    out: list[tuple[str, float | tuple[float, ...]]] = []
+    n_mu = len(inputs.lengths) - 2
     for i, s in enumerate(sols):
         if not isinstance(s, Mapping):
             raise SessionFileError(f"solutions[{i}] must be an object")
@@ -393,6 +435,11 @@ def session_from_json(data: bytes | str) -> LoadedSession:
         if not isinstance(label, str) or not 0 < len(label) <= MAX_LABEL_CHARS or not label.isprintable():
             raise SessionFileError(f"solutions[{i}].label must be printable text of 1 to {MAX_LABEL_CHARS} characters")
         mu = s.get("mu_f")
+        if n_mu > 1:
+            if not isinstance(mu, list) or len(mu) != n_mu:
+                raise SessionFileError(f"solutions[{i}].mu_f must be a list of {n_mu} numbers ({n_mu + 2} links)")
+            out.append((label, tuple(_finite(v, f"solutions[{i}].mu_f[{j}]", lo=-1e6, hi=1e6) for j, v in enumerate(mu))))
+            continue
         if not isinstance(mu, list) or len(mu) != 1:
             raise SessionFileError(f"solutions[{i}].mu_f must be a list of one number (3 links)")
         out.append((label, _finite(mu[0], f"solutions[{i}].mu_f[0]", lo=-1e6, hi=1e6)))
