@@ -18,6 +18,7 @@ import viser
 from redundancy_lab.core import METHODS, PAPER
 
 from .. import figures
+from . import _four_link as four_link
 from ._model import BOUNDS, Inputs, SearchParams, Start, StartMode
 from ._requests import LOCAL_GRADIENTS, MAX_LOCAL_CYCLES
 
@@ -213,6 +214,8 @@ class Ui:
     """Folder "Export"."""
     plots: Plots
     """The plot panel."""
+    links: four_link.LinkControls
+    """Folder "Links": 3 or 4 links (l₄, m₄, θ₂ of the start, μ₀,₂)."""
 
 
 BAND_MARGIN = 0.01
@@ -454,6 +457,7 @@ def build_ui(client: viser.ClientHandle) -> Ui:
         return Ui(
             header=header,
             task=build_task_controls(gui),
+            links=four_link.build_link_controls(gui),
             start=build_start_controls(gui),
             search=build_search_controls(gui),
             solutions=build_solution_controls(gui),
@@ -473,7 +477,7 @@ def read_inputs(ui: Ui, *, mode: StartMode, theta1: float) -> Inputs:
         s=float(s.fiber_s.value),
         theta0=tuple(float(v) for v in s.typed.value),  # type: ignore[arg-type]
     )
-    return Inputs(
+    inputs = Inputs(
         radius=float(t.radius.value),
         center=float(t.center.value),
         lengths=tuple(float(v) for v in t.lengths.value),  # type: ignore[arg-type]
@@ -482,18 +486,20 @@ def read_inputs(ui: Ui, *, mode: StartMode, theta1: float) -> Inputs:
         start=start,
         samples=int(t.samples.value),
     )
+    return four_link.extend_inputs(ui.links, inputs)
 
 
 def read_search(ui: Ui) -> SearchParams:
     """The search settings the controls describe."""
     c = ui.search
-    return SearchParams(
+    params = SearchParams(
         mu0=float(c.mu0.value),
         sigma=float(c.sigma.value),
         method=str(c.method.value),
         tol=float(c.tol.value),
         max_iter=int(c.max_iter.value),
     )
+    return four_link.extend_search(ui.links, params)
 
 
 def show_inputs(ui: Ui, inputs: Inputs, search: SearchParams) -> None:
@@ -501,8 +507,9 @@ def show_inputs(ui: Ui, inputs: Inputs, search: SearchParams) -> None:
     t, s, c = ui.task, ui.start, ui.search
     t.radius.value = inputs.radius
     t.center.value = inputs.center
-    t.lengths.value = inputs.lengths
-    t.masses.value = inputs.masses
+    t.lengths.value = inputs.lengths[:3]
+    t.masses.value = inputs.masses[:3]
+    four_link.show_links(ui, inputs, search)
     t.cost.value = inputs.cost
     t.samples.value = inputs.samples
     s.theta1.value = round(inputs.start.theta1, 4)

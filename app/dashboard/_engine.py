@@ -34,6 +34,7 @@ from redundancy_lab.core import (
     Arm,
     Cancelled,
     Catalog,
+    CatalogND,
     CircleTask,
     Continuation,
     LocalVersusGlobal,
@@ -59,6 +60,7 @@ from redundancy_lab.core import (
     wrap_angle,
 )
 
+from . import _four_link as four_link
 from ._model import (
     MAX_SOLUTIONS,
     TRAJECTORY_SAMPLES,
@@ -164,6 +166,10 @@ class State:
     """The optimum of every class optimised on this task (the last one is ``optimum``)."""
     local: LocalVersusGlobal | None = None
     """The local scheme (eq. 18) over K cycles beside the global solution."""
+    plane: four_link.MuPlane | None = None
+    """E over the μ-plane of a 4-link arm (the heat map; ``None`` for 3 links or until computed)."""
+    catalog_nd: CatalogND | None = None
+    """The n ≥ 4 catalog of the current 4-link problem (its roots ranked by r)."""
     status: Status = dataclasses.field(default_factory=Status)
     """The status line."""
     messages: tuple[str, ...] = ()
@@ -510,6 +516,9 @@ class Engine:
     def _problem(
         self, serial: int, inputs: Inputs, *, rerun: bool, messages: list[str], extra: tuple[tuple[float, str], ...] = ()
     ) -> list[str]:
+        if four_link.links_of(inputs) == 4:  # the μ-plane, the n ≥ 4 catalog (see _four_link)
+            return four_link.problem(self, serial, inputs, rerun=rerun, messages=messages, extra=extra)
+        self._track = [(lbl, mu) for lbl, mu in self._track if isinstance(mu, float)]  # drop 4-link μ
         self._status("building the problem")
         if not same_task(self.state.inputs, inputs):
             self._set(lifting=(), optimum=None, optima=())
@@ -530,6 +539,8 @@ class Engine:
                 solutions=(),
                 catalog=None,
                 local=None,
+                plane=None,
+                catalog_nd=None,
             )
             return ["invalid input"]
         # Nothing of the previous problem may be drawn with this one's inputs: its sweep,
@@ -550,6 +561,8 @@ class Engine:
             last_search_label=None,
             catalog=None,
             local=None,
+            plane=None,
+            catalog_nd=None,
         )
         stop = self.worker.stopper("problem", "load")
         self._status(f"sweep of {inputs.samples} samples", progress=0.0)
@@ -710,6 +723,8 @@ class Engine:
     def _search(self, params: SearchParams, *, messages: list[str], origin: str, quiet: bool = False) -> list[str]:
         state = self.state
         problem = state.problem
+        if problem is not None and problem.arm.n >= 4:
+            return four_link.run_search(self, params, messages=messages, origin=origin, quiet=quiet)
         if problem is None:
             messages.append("No search: the inputs are invalid." if state.error else "No search: no problem yet.")
             return []
@@ -796,6 +811,8 @@ class Engine:
             return [f"{name} (not possible)"]
 
     def _job_catalog(self, problem: Problem, request: CatalogRequest, messages: list[str]) -> list[str]:
+        if problem.arm.n >= 4:
+            return four_link.job_catalog(self, problem, messages)
         what = "catalog: every periodic solution on [−M_m, M_m]"
         self._status(what, progress=0.0)
         cat = catalog(problem, should_stop=self._job_stop(), progress=self._job_progress(what))
@@ -876,7 +893,11 @@ class Engine:
         self._status(what, progress=0.0)
         mu0 = self.state.solution(self.state.selected)
         result = compare(
-            problem, cycles, gradient=gradient, mu0=0.0 if mu0 is None else mu0.mu, progress=self._job_progress(what)
+            problem,
+            cycles,
+            gradient=gradient,
+            mu0=np.zeros(problem.n_mu) if mu0 is None else mu0.result.mu_f,
+            progress=self._job_progress(what),
         )
         messages.append(
             f"Local scheme (y = {gradient}): drift after {cycles} cycles {result.local.drift[-1]:.3g} rad; "

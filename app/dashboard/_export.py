@@ -17,6 +17,7 @@ import plotly.graph_objects as go
 from numpy.typing import NDArray
 
 from .. import figures
+from . import _four_link as four_link
 from ._engine import State
 from ._model import Found, session_to_json
 
@@ -63,14 +64,16 @@ def _number(v: float, fmt: str = ".12g") -> str:
 
 def trajectories_csv(solutions: Sequence[Found]) -> str:
     """t and θ(t) of every solution, one row per sample: ``label,homotopy_class,mu_f,t,theta1,theta2,theta3``."""
-    header = ("label", "homotopy_class", "mu_f", "t", "theta1", "theta2", "theta3")
+    n = max((f.theta.shape[1] for f in solutions), default=3)  # 4 links: mu_f2 and theta4 too
+    mus = ("mu_f", *(f"mu_f{k}" for k in range(2, n - 1)))
+    header = ("label", "homotopy_class", *mus, "t", *(f"theta{k}" for k in range(1, n + 1)))
     lines = [_csv_row(csv_text(h) for h in header)]
     for f in solutions:
         label = csv_text(f.label)
         klass = "" if f.homotopy_class is None else str(int(f.homotopy_class))
-        mu = _number(f.mu)
+        mu = [_number(v) for v in f.mu_vector] if n > 3 else [_number(f.mu)]
         for t, th in zip(f.t, f.theta, strict=True):
-            lines.append(_csv_row((label, klass, mu, _number(t, ".6g"), *(_number(v) for v in th))))
+            lines.append(_csv_row((label, klass, *mu, _number(t, ".6g"), *(_number(v) for v in th))))
     return "\n".join(lines) + "\n"
 
 
@@ -108,6 +111,8 @@ def trajectories_bytes(state: State) -> bytes:
 
 def sweep_bytes(state: State) -> bytes:
     """The sweep CSV of a state (:class:`NothingToExport` without a sweep)."""
+    if state.plane is not None:  # 4 links: the μ-plane grid
+        return four_link.plane_csv(state.plane).encode()
     sw = state.sweep
     if sw is None:
         raise NothingToExport("there is no sweep to export (invalid input or still computing)")

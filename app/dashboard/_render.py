@@ -20,6 +20,7 @@ import plotly.graph_objects as go
 from redundancy_lab.core import cost_unit
 
 from .. import figures
+from . import _four_link as four_link
 from ._controls import NONE, Ui, task_band
 from ._engine import STATE_FIELDS, State
 from ._model import Found, StartMode
@@ -87,6 +88,8 @@ def figure_solution(found: Found) -> figures.Solution:
 
 def describe(found: Found) -> str:
     """One line for the solution dropdowns (plain text: dropdowns do not render markdown)."""
+    if len(found.mu_vector) > 1:  # 4 links: no class, μ_f has two components
+        return f"{found.label}: μ_f={four_link.mu_text(found)}, r={found.result.shot.r:.5g}"
     return f"{found.label}: {figures.class_label(found.homotopy_class)}, μ_f={found.mu:.6g}, r={found.result.shot.r:.5g}"
 
 
@@ -97,7 +100,10 @@ def label_of(entry: str) -> str | None:
 
 def ordered(solutions: Iterable[Found]) -> list[Found]:
     """Solutions by class (unknown last), then by cost r: the order of the table and the dropdowns."""
-    return sorted(solutions, key=lambda f: (f.homotopy_class is None, f.homotopy_class or 0, f.result.shot.r, f.label))
+    sols = tuple(solutions)
+    if any(len(f.mu_vector) > 1 for f in sols):  # 4 links: no classes, ranked by r
+        return four_link.ranked(sols)
+    return sorted(sols, key=lambda f: (f.homotopy_class is None, f.homotopy_class or 0, f.result.shot.r, f.label))
 
 
 def _solutions(state: State) -> list[figures.Solution]:
@@ -189,12 +195,13 @@ def render_problem(state: State, ui: Ui, ctx: Context) -> bool:
         "content",
         f"θ(t₀) = ({th}) rad  \n{hint('s')} = {s} · {hint('M_m')} = {problem.manipulability:.4g} · {hint('Z')} = ({z})",
     )
-    _put(start.typed, "value", tuple(round(float(v), 4) for v in problem.theta0))
+    if problem.arm.n == 3:  # the typed θ(t₀) box holds 3 angles (4 links: θ₁, θ₂ set the start)
+        _put(start.typed, "value", tuple(round(float(v), 4) for v in problem.theta0))
     if state.fiber_s is not None:
         _put(start.fiber_s, "value", round(state.fiber_s, 3))
     if ctx.start_mode != "theta1":
         _put(start.theta1, "value", round(float(problem.theta0[0]), 4))
-        _put(start.elbow, "value", "up" if problem.theta0[2] < 0 else "down")
+        _put(start.elbow, "value", "up" if problem.theta0[-1] < 0 else "down")
     mm = round(problem.manipulability, 2)
     if mm != ctx.mu_range:
         ctx.mu_range = mm
@@ -203,6 +210,10 @@ def render_problem(state: State, ui: Ui, ctx: Context) -> bool:
         mu0.max = mm
         if abs(mu0.value) > mm:
             _put(mu0, "value", float(np.clip(mu0.value, -mm, mm)))
+        mu0_2 = ui.links.mu0_2  # μ₀'s second component (4 links) spans the same box
+        mu0_2.min, mu0_2.max = -mm, mm
+        if abs(mu0_2.value) > mm:
+            _put(mu0_2, "value", float(np.clip(mu0_2.value, -mm, mm)))
     return True
 
 
@@ -215,6 +226,9 @@ def render_sweep(state: State, ui: Ui, ctx: Context) -> bool:
             ctx,
             figures.invalid_figure("sweep", "E(μ) and r(μ)", state.error, plain=plain_words(state.error), request=state.request),
         )
+    if state.problem is not None and state.problem.arm.n >= 4:  # E over the μ-plane (heat map)
+        fig = four_link.plane_figure(state)
+        return False if fig is None else _set_figure("sweep", ui, ctx, fig)
     if state.sweep is None or state.problem is None:
         return False
     mu0 = state.search_params.mu0 if state.last_search is not None else None
@@ -240,6 +254,8 @@ def render_phase(state: State, ui: Ui, ctx: Context) -> bool:
             "phase", "θ₃–θ₂ phase portrait", state.error, plain=plain_words(state.error), request=state.request
         )
         return _set_figure("phase", ui, ctx, fig)
+    if state.problem is not None and state.problem.arm.n >= 4:
+        return _render_loops(state, ui, ctx)
     if state.problem is None or state.sweep is None:
         return False  # the fibers come with the sweep
     at = None
@@ -269,6 +285,30 @@ def render_phase(state: State, ui: Ui, ctx: Context) -> bool:
     return _set_figure("phase", ui, ctx, fig)
 
 
+def _render_loops(state: State, ui: Ui, ctx: Context) -> bool:
+    """The joint loops of a 4-link arm (θ₃–θ₂ and θ₄–θ₃) with the playback point."""
+    assert state.problem is not None
+    at = other_at = t = None
+    sel = state.solution(state.selected)
+    if sel is not None:
+        t = ctx.playback.time
+        at = [float(v) for v in pose_at(sel.t, sel.theta, t)]
+        other = state.solution(state.compare)
+        if other is not None and other.label != sel.label:
+            other_at = [float(v) for v in pose_at(other.t, other.theta, t)]
+    fig = figures.joint_loops_figure(
+        state.problem,
+        _solutions(state),
+        selected=state.selected,
+        compare=state.compare,
+        point=at,
+        compare_point=other_at,
+        time=t,
+        request=state.request,
+    )
+    return _set_figure("phase", ui, ctx, fig)
+
+
 def render_winding(state: State, ui: Ui, ctx: Context) -> bool:
     """The winding count (angle around the stretched configuration over t), when its checkbox is on."""
     if not ui.plots.winding_show.value:
@@ -278,7 +318,7 @@ def render_winding(state: State, ui: Ui, ctx: Context) -> bool:
             "winding", "Winding count", state.error, plain=plain_words(state.error), request=state.request
         )
         return _set_figure("winding", ui, ctx, fig)
-    if state.problem is None or not state.solutions:
+    if state.problem is None or not state.solutions or state.problem.arm.n >= 4:  # no classes for 4 links
         return False
     t = ctx.playback.time if state.selected is not None else None
     fig = figures.winding_figure(
@@ -307,7 +347,7 @@ def render_result(state: State, ui: Ui, ctx: Context) -> bool | Wait:
     arrow = f" → {md(found.label)}" if found else ""
     text = (
         f"**{md(res.status)}** after {res.iterations} iterations ({res.shots} shots){arrow}  \n"
-        f"μ_f = **{float(res.mu_f[0]):.6g}** · E = {shot.E:.3g} rad · r = {shot.r:.5g} {unit}  \n"
+        f"μ_f = **{', '.join(f'{float(v):.6g}' for v in res.mu_f)}** · E = {shot.E:.3g} rad · r = {shot.r:.5g} {unit}  \n"
         f"{klass}{reason} · {hint('‖θ̇(t₁) − θ̇(t₀)‖')} = {shot.velocity_mismatch:.3g} rad/s"
     )
     if not res.converged:
@@ -340,6 +380,8 @@ def solutions_markdown(state: State) -> str:
     if not state.solutions:
         return "none yet" if state.error is None else "none (invalid input)"
     unit = cost_unit(state.problem.cost) if state.problem else ""
+    if any(len(f.mu_vector) > 1 for f in state.solutions):  # 4 links: ranked by r
+        return four_link.solutions_markdown(state, unit, hint)
     rows = [f"| | class | μ_f | r | E | {hint('‖Δθ̇‖')} |", "|---|---|---|---|---|---|"]
     for f in ordered(state.solutions):
         shot = f.result.shot
@@ -478,7 +520,9 @@ PARTS: dict[str, Part] = {
     "status": _part("status", render_status, 0.2),
     "messages": _part("messages error notes shown", render_messages, 0.2),
     "problem": _part("request inputs problem error shown fiber_s", render_problem, 0.1),
-    "sweep": _part("request problem error sweep search_params last_search solutions selected catalog", render_sweep, 0.15),
+    "sweep": _part(
+        "request problem error sweep search_params last_search solutions selected catalog plane catalog_nd", render_sweep, 0.15
+    ),
     "phase": _part("request problem error sweep fibers solutions selected compare", render_phase, 0.3),
     "winding": _part("request problem error solutions selected compare", render_winding, 0.3),
     "result": _part("problem error last_search last_search_label solutions", render_result, 0.25),

@@ -26,6 +26,7 @@ from redundancy_lab.core import PAPER, Arm, CircleTask, start_configuration
 
 from .. import figures
 from . import _export as export
+from . import _four_link as four_link
 from ._controls import Ui, build_ui, read_inputs, read_search, show_inputs
 from ._engine import Engine, State
 from ._model import MAX_SESSION_BYTES, Inputs, SearchParams, SessionFileError, Start, session_from_json
@@ -90,6 +91,7 @@ class Session:
         self._wire_solutions()
         self._wire_playback()
         self._wire_export()
+        four_link.wire(self)
         self.engine.set_inputs(self.inputs())
         self.engine.run_search(self.search_params())
 
