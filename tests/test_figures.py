@@ -248,3 +248,91 @@ def test_invalid_figure_in_plain_words_keeps_the_detail_on_hover() -> None:
     note = fig.layout.annotations[0]
     assert "Try a smaller radius R." in note.text and "leaves" not in note.text
     assert note.hovertext == "the circle leaves the workspace" and fig.layout.meta["message"] == note.hovertext
+
+
+# 4 links: the μ-plane heat map and the joint loops. -------------------------------
+
+
+@pytest.fixture(scope="module")
+def problem4() -> Problem:
+    from redundancy_lab.core import Arm, CircleTask, start_configuration
+
+    arm = Arm.create((3.0, 2.5, 2.0, 1.0), (1.0, 1.0, 1.0, 1.0))
+    task = CircleTask.create(1.0, 6.0)
+    return Problem.create(arm, task, start_configuration(arm, task, (math.pi / 4, -0.8)))
+
+
+@pytest.fixture(scope="module")
+def catalog4(problem4: Problem):  # type: ignore[no-untyped-def]
+    from redundancy_lab.core import catalog_nd
+
+    return catalog_nd(problem4)
+
+
+def test_mu_plane_heat_map_is_log_e_on_the_catalog_grid_with_the_roots_by_rank(problem4: Problem, catalog4) -> None:  # type: ignore[no-untyped-def]
+    s = catalog4.samples
+    grid = catalog4.mu.reshape(s, s, 2)
+    mu1, mu2 = grid[:, 0, 0], grid[0, :, 1]
+    E = catalog4.E.reshape(s, s).copy()
+    E[3, 5] = np.nan  # a failed shot
+    roots = [figures.Root(mu=(float(q.mu_f[0]), float(q.mu_f[1])), r=q.r, rank=k) for k, q in enumerate(catalog4.solutions, 1)]
+    roots[0] = dataclasses.replace(roots[0], label="S1")
+    fig = figures.mu_plane_figure(mu1, mu2, E, problem4, roots=roots[::-1], selected="S1", mu0=(0.0, 0.0))
+    heat = fig.data[0]
+    assert heat.type == "heatmap"
+    z = np.array(heat.z, dtype=float)
+    assert z.shape == (s, s)  # rows are μ₂, columns μ₁
+    expected = np.log10(np.maximum(E, figures.PLANE_FLOOR)).T
+    assert np.allclose(z[np.isfinite(expected)], expected[np.isfinite(expected)])
+    assert math.isnan(z[5, 3])  # the failed shot is a gap, not a colour
+    assert np.allclose(heat.x, mu1) and np.allclose(heat.y, mu2)
+    assert heat.zmin == pytest.approx(np.nanmin(expected)) and heat.zmax == pytest.approx(np.nanmax(expected))
+    assert all(t.startswith("10<sup>") for t in heat.colorbar.ticktext)
+    markers = [t for t in fig.data[1:] if t.text is not None]
+    assert [int(t.text[0]) for t in markers] == list(range(1, len(roots) + 1))  # drawn in rank order
+    rs = [float(t.name.rsplit("r=", 1)[1]) for t in markers]
+    assert rs == sorted(rs)  # rank 1 is the cheapest
+    for t, q in zip(markers, catalog4.solutions, strict=True):
+        assert t.x[0] == pytest.approx(q.mu_f[0]) and t.y[0] == pytest.approx(q.mu_f[1])
+        i, j = int(np.argmin(np.abs(mu1 - q.mu_f[0]))), int(np.argmin(np.abs(mu2 - q.mu_f[1])))
+        if t.text[0] in ("1", "2", "3"):  # the cheap roots (wide basins) sit in dark valleys of E
+            assert expected[j, i] < np.nanpercentile(expected, 25)
+    chosen = markers[0]
+    assert chosen.marker.color == figures.SELECTED_ROOT_COLOR and chosen.marker.size > markers[1].marker.size
+    meta = fig.layout.meta
+    assert meta["kind"] == "plane" and meta["samples"] == [s, s] and len(meta["roots"]) == len(roots)
+    assert "not defined for 4 links" in meta["classes"] and "ranked by r" in fig.layout.title.text
+    with pytest.raises(ValueError, match="shape"):
+        figures.mu_plane_figure(mu1, mu2, E[:, :-1], problem4)
+
+
+def test_joint_loops_are_the_two_projections_of_each_periodic_loop(problem4: Problem, catalog4) -> None:  # type: ignore[no-untyped-def]
+    sols = []
+    for k, q in enumerate(catalog4.solutions[:3]):
+        t, theta, _, _ = trajectory(problem4, q.mu_f, samples=121)
+        assert np.allclose(theta[0], theta[-1], atol=1e-6)  # a periodic solution: a closed loop
+        sols.append(figures.Solution(f"S{k + 1}", float(q.mu_f[0]), q.E, q.r, None, theta, t=t))
+    at = sols[1].theta[40]
+    fig = figures.joint_loops_figure(problem4, sols, selected="S2", compare="S3", point=at, time=0.33)
+    loops = [t for t in fig.data if t.mode == "lines"]
+    assert len(loops) == 2 * len(sols)
+    for panel, (a, b) in enumerate(figures.LOOP_PAIRS):
+        axis = "x" if panel == 0 else "x2"
+        mine = [t for t in loops if t.xaxis == axis]
+        for trace, sol in zip(mine, sols, strict=True):
+            x = np.array(trace.x, dtype=float)
+            y = np.array(trace.y, dtype=float)
+            keep = np.isfinite(x)
+            assert np.allclose(np.sort(x[keep]), np.sort(np.angle(np.exp(1j * sol.theta[:, a]))), atol=1e-9)
+            assert np.allclose(np.sort(y[keep]), np.sort(np.angle(np.exp(1j * sol.theta[:, b]))), atol=1e-9)
+        widths = {t.name.split()[1]: t.line.width for t in mine}
+        assert widths["S2"] > widths["S3"] > widths["S1"]  # selected bold, compared dashed, the rest faded
+        dots = [t for t in fig.data if t.xaxis == axis and t.name.startswith("θ(t),")]
+        assert len(dots) == 1
+        assert dots[0].x[0] == pytest.approx(np.angle(np.exp(1j * at[a]))) and dots[0].y[0] == pytest.approx(
+            np.angle(np.exp(1j * at[b]))
+        )
+    assert fig.layout.xaxis.title.text.startswith("θ₃") and fig.layout.yaxis.title.text.startswith("θ₂")
+    assert fig.layout.xaxis2.title.text.startswith("θ₄") and fig.layout.yaxis2.title.text.startswith("θ₃")
+    ranks = fig.layout.meta["ranks"]
+    assert ranks == {"S1": 1, "S2": 2, "S3": 3}  # ranked by r

@@ -251,6 +251,8 @@ class ArmScene:
         """(Re)build the arm for ``lengths``; ``dim`` greys it (kept from the last valid input)."""
         color = _lighten((150, 150, 150), 0.2) if dim else color
         if self._arm is None or self._arm.lengths != tuple(float(v) for v in lengths):
+            if self._arm is not None and len(self._arm.lengths) != len(lengths):
+                self._arm.frames[0].remove()  # 3 ↔ 4 links: no link of the old arm may stay behind
             self._arm = _ArmNodes(self._scene, "/arm", lengths, color)
         elif color != self._arm_color:
             self._arm.color(color)
@@ -271,6 +273,8 @@ class ArmScene:
                 self._compare.visible(False)
             return
         if self._compare is None or self._compare.lengths != tuple(float(v) for v in lengths):
+            if self._compare is not None and len(self._compare.lengths) != len(lengths):
+                self._compare.frames[0].remove()
             self._compare = _ArmNodes(self._scene, "/compare", lengths, color, scale=0.7, opacity=0.55)
         else:
             self._compare.color(color)
