@@ -257,3 +257,121 @@ def test_trajectories_csv_quotes_labels_and_neutralises_formulas() -> None:
     assert len(rows) == 1 + 2 * 3 and all(len(r) == 7 for r in rows)
     assert rows[1][:3] == ['\'=HYPERLINK("http://x")', "0", "0.5"]
     assert rows[4][:2] == ["a,b", ""]
+
+
+# 4 links: inputs, μ as an array of n − 2 in the session, the μ-plane. ----------------
+
+
+FOUR = Inputs(lengths=(3.0, 2.5, 2.0, 1.0), masses=(1.0, 1.0, 1.0, 1.0))
+
+
+def test_a_four_link_session_stores_mu_as_arrays_and_loads_back() -> None:
+    from redundancy_lab.app.dashboard._model import search_to_dict
+
+    params = SearchParams(mu0=1.5, mu0_rest=(-2.25,))
+    assert search_to_dict(params)["mu0"] == [1.5, -2.25]  # shape (n − 2,)
+    assert search_to_dict(SearchParams(mu0=1.5))["mu0"] == 1.5  # 3 links: as before
+    doc = {
+        "format": "redundancy-lab-session",
+        "version": 1,
+        "inputs": inputs_to_dict(FOUR),
+        "search": search_to_dict(params),
+        "solutions": [{"label": "S4", "mu_f": [-0.4427, 0.0141]}],
+        "selected": "S4",
+    }
+    loaded = session_from_json(json.dumps(doc))
+    assert loaded.inputs == FOUR and loaded.inputs.start.theta2 == -0.8
+    assert loaded.search.mu0 == 1.5 and loaded.search.mu0_rest == (-2.25,)
+    assert loaded.solutions == (("S4", (-0.4427, 0.0141)),)
+    doc["solutions"] = [{"label": "S4", "mu_f": [-0.4427]}]
+    with pytest.raises(SessionFileError, match="list of 2 numbers"):
+        session_from_json(json.dumps(doc))
+
+
+def test_old_three_link_files_still_load() -> None:
+    doc = valid_doc()
+    del doc["inputs"]["start"]["theta2"]  # written before 4 links existed
+    loaded = session_from_json(json.dumps(doc))
+    assert loaded.search.mu0 == 0.0 and loaded.search.mu0_rest == () and loaded.solutions == (("S1", -0.0345),)
+    doc["search"]["mu0"] = [0.25]  # an array of shape (1,) for 3 links
+    assert session_from_json(json.dumps(doc)).search.mu0 == 0.25
+
+
+@pytest.mark.parametrize(
+    ("inputs", "message"),
+    [
+        ({"lengths": [3, 2.5, 2, 1, 1]}, "list of 3 or 4 numbers"),
+        ({"lengths": [3, 2.5, 2, 1], "masses": [1, 1, 1]}, "list of 4 numbers"),
+        ({"lengths": [3, 2.5, 2, 1], "masses": [1, 1, 1, 1e9]}, "outside"),
+    ],
+)
+def test_four_link_inputs_are_validated(inputs: dict[str, Any], message: str) -> None:
+    with pytest.raises(SessionFileError, match=message):
+        session_from_json(json.dumps(valid_doc(**inputs)))
+
+
+def test_four_link_inputs_outside_the_bounds_are_refused() -> None:
+    import dataclasses
+
+    check_inputs(FOUR)
+    with pytest.raises(RedundancyError, match=r"l4 = 20 is outside \[0.05, 10\]"):
+        check_inputs(dataclasses.replace(FOUR, lengths=(3.0, 2.5, 2.0, 20.0)))
+    with pytest.raises(RedundancyError, match="3 or 4 links with one mass each"):
+        check_inputs(dataclasses.replace(FOUR, masses=(1.0, 1.0, 1.0)))
+    with pytest.raises(RedundancyError, match="μ₀,2"):
+        check_search(SearchParams(mu0_rest=(1e7,)))
+
+
+def test_the_coarse_plane_is_the_catalog_grid_shot() -> None:
+    from redundancy_lab.app.dashboard import _four_link as four_link
+    from redundancy_lab.core import catalog_grid, shoot_many
+
+    problem, notes = four_link.build_problem(FOUR)
+    assert notes == () and problem.arm.n == 4 and problem.n_mu == 2
+    assert problem.theta0[0] == pytest.approx(math.pi / 4) and problem.theta0[1] == pytest.approx(-0.8)
+    plane = four_link.coarse_plane(problem, samples=7)
+    box, axes, seeds = catalog_grid(problem, samples=7)
+    mm = problem.manipulability
+    assert np.allclose(box, [[-mm, mm], [-mm, mm]]) and np.allclose(plane.mu1, axes[0]) and np.allclose(plane.mu2, axes[1])
+    shots = shoot_many(problem, seeds)
+    assert plane.E.shape == (7, 7) and np.allclose(plane.E.reshape(-1), shots.E) and np.allclose(plane.r.reshape(-1), shots.r)
+    assert seeds[8].tolist() == [axes[0][1], axes[1][1]]  # E[i, j] is at (μ₁[i], μ₂[j])
+    rows = list(csv.reader(io.StringIO(four_link.plane_csv(plane))))
+    assert rows[0] == ["mu1", "mu2", "E", "r"] and len(rows) == 1 + 49
+    assert float(rows[9][0]) == pytest.approx(axes[0][1]) and float(rows[9][2]) == pytest.approx(shots.E[8])
+    with pytest.raises(RedundancyError, match="n ≥ 4 links"):
+        catalog_grid(_three_link_problem())
+    assert four_link.mu0_of(SearchParams(mu0=1.0, mu0_rest=(2.0,)), 2) == (1.0, 2.0)
+    assert four_link.mu0_of(SearchParams(mu0=1.0), 2) == (1.0, 0.0)
+
+
+def _three_link_problem() -> Any:
+    from redundancy_lab.app.dashboard import build_problem
+
+    return build_problem(Inputs())[0]
+
+
+def test_a_non_theta1_start_becomes_theta1_theta2_for_four_links_with_a_note() -> None:
+    import dataclasses
+
+    from redundancy_lab.app.dashboard import Start
+    from redundancy_lab.app.dashboard import _four_link as four_link
+
+    problem, notes = four_link.build_problem(dataclasses.replace(FOUR, start=Start(mode="fiber", s=0.3)))
+    assert problem.theta0[:2] == pytest.approx((math.pi / 4, -0.8)) and "θ₁, θ₂ and the elbow" in notes[0]
+
+
+def test_trajectories_csv_of_four_links_has_both_mu_components_and_four_angles() -> None:
+    t = np.linspace(0.0, 1.0, 3)
+    sol = Found(
+        label="S1",
+        result=SimpleNamespace(mu_f=np.array([0.5, -1.5])),  # type: ignore[arg-type]
+        homotopy_class=None,
+        class_reason="not for 4 links",
+        t=t,
+        theta=np.arange(12.0).reshape(3, 4),
+        origin="test",
+    )
+    rows = list(csv.reader(io.StringIO(trajectories_csv([sol]))))
+    assert rows[0] == ["label", "homotopy_class", "mu_f", "mu_f2", "t", "theta1", "theta2", "theta3", "theta4"]
+    assert rows[2] == ["S1", "", "0.5", "-1.5", "0.5", "4", "5", "6", "7"]
