@@ -43,6 +43,7 @@ from redundancy_lab.app.dashboard import (
     changed_fields,
     escape_markdown,
     parts_for,
+    session_from_json,
     session_to_json,
 )
 from redundancy_lab.app.dashboard._engine import STATE_FIELDS
@@ -455,3 +456,115 @@ def test_the_r_slider_follows_c(tab: tuple[Session, Page]) -> None:
     page.set_value(session.ui.task.center, 6.4)
     wait_for(lambda: session.engine.state.inputs.center == 6.4 and session.settled(), 60)
     assert session.ui.task.radius.max == 1.09  # with C = 6.4 a circle of R > 1.1 leaves the reach 7.5
+
+
+# 4 links: the μ-plane, the catalog's roots ranked by r, the joint loops. -------------
+
+
+def _table_rows(markdown: str) -> list[list[str]]:
+    rows = [line.strip("|").split("|") for line in markdown.splitlines() if line.startswith("| ")]
+    return [[c.strip() for c in row] for row in rows[1:]]  # without the header
+
+
+def test_four_links_give_the_heat_map_a_table_ranked_by_r_and_the_joint_loops(tab: tuple[Session, Page]) -> None:
+    import json
+
+    from redundancy_lab.app.dashboard import _export as export
+    from redundancy_lab.app.dashboard import _four_link as four_link
+
+    session, page = tab
+    engine, ui = session.engine, session.ui
+    drawn: list[dict[str, Any]] = []
+    original = four_link.plane_figure
+
+    def record(state: State) -> Any:
+        fig = original(state)
+        if fig is not None:
+            drawn.append(dict(fig.layout.meta))
+        return fig
+
+    four_link_plane = four_link.plane_figure
+    try:
+        four_link.plane_figure = record  # type: ignore[assignment]
+        page.set_value(ui.links.links, "4")
+        wait_for(lambda: engine.state.catalog_nd is not None and session.settled(), 120)
+    finally:
+        four_link.plane_figure = four_link_plane  # type: ignore[assignment]
+    state = engine.state
+    assert state.problem is not None and state.problem.arm.n == 4 and state.error is None
+    assert state.inputs.lengths == (3.0, 2.5, 2.0, 1.0) and state.inputs.start.theta2 == -0.8
+    assert drawn[0]["coarse"] and drawn[0]["samples"] == [31, 31]  # the coarse grid first …
+    assert not drawn[-1]["coarse"] and drawn[-1]["samples"] == [51, 51]  # … then the catalog's
+    meta = session.ctx.figures["sweep"].layout.meta
+    cat = state.catalog_nd
+    assert meta["kind"] == "plane" and len(meta["roots"]) >= len(cat.solutions) > 3
+    assert [q["rank"] for q in meta["roots"][: len(cat.solutions)]] == list(range(1, len(cat.solutions) + 1))
+    assert session.ctx.figures["phase"].layout.meta["kind"] == "loops"
+    rows = _table_rows(ui.solutions.table.content)
+    assert [int(r[0]) for r in rows] == list(range(1, len(rows) + 1)) and len(rows) == len(state.solutions)
+    rs = [float(r[3]) for r in rows]
+    assert rs == sorted(rs) and rs[0] == pytest.approx(cat.solutions[0].r, rel=1e-3)
+    assert "ranked by r" in ui.solutions.table.content and "not defined for 4 links" in ui.solutions.table.content
+    assert ui.links.length4.visible and ui.links.mu0_2.visible and ui.links.theta2.visible
+    for handle in four_link.three_only(ui):
+        assert handle.disabled and "for 3 links only" in handle.hint
+    cheapest = rows[0][1].lstrip("▶")
+    # select the second root in the dropdown, as the page does
+    second = rows[1][1].lstrip("▶")
+    entry = next(e for e in ui.solutions.selected.options if e.startswith(f"{second}:"))
+    page.set_value(ui.solutions.selected, entry)
+    wait_for(lambda: engine.state.selected == second and session.settled(), 30)
+    wait_for(lambda: session.ctx.figures["sweep"].layout.meta["selected"] == second, 30)
+    wait_for(lambda: session.ctx.figures["phase"].layout.meta["selected"] == second, 30)
+    # μ₀,₂ re-runs the search live from (μ₀, μ₀,₂)
+    page.set_value(ui.links.mu0_2, 0.5)
+    wait_for(lambda: engine.state.search_params.mu0_rest == (0.5,) and session.settled(), 60)
+    res = engine.state.last_search
+    assert res is not None and res.mu_f.shape == (2,) and res.converged
+    assert engine.state.solution(engine.state.last_search_label) is not None
+    # a slider change keeps the labels of the roots that move only a little
+    page.set_value(ui.links.length4, 1.02)
+    wait_for(lambda: engine.state.inputs.lengths[3] == 1.02 and engine.state.catalog_nd is not None and session.settled(), 120)
+    assert cheapest in {f.label for f in engine.state.solutions}
+    # export: the session stores μ as arrays of shape (2,), the CSVs have the fourth angle and the plane
+    doc = json.loads(export.session_bytes(engine.state))
+    assert doc["inputs"]["lengths"] == [3.0, 2.5, 2.0, 1.02] and isinstance(doc["search"]["mu0"], list)
+    assert len(doc["search"]["mu0"]) == 2 and all(len(s["mu_f"]) == 2 for s in doc["solutions"])
+    loaded = session_from_json(json.dumps(doc))
+    assert all(len(mu) == 2 for _, mu in loaded.solutions)  # type: ignore[arg-type]
+    assert export.trajectories_bytes(engine.state).decode().splitlines()[0].replace('"', "").endswith("theta3,theta4")
+    assert export.sweep_bytes(engine.state).decode().splitlines()[0] == "mu1,mu2,E,r"
+    # back to 3 links: classes, the E(μ) sweep and the 3-link controls return
+    page.set_value(ui.links.links, "3")
+    wait_for(lambda: engine.state.problem.arm.n == 3 and engine.state.solutions != () and session.settled(), 120)
+    assert engine.state.plane is None and engine.state.sweep is not None
+    assert session.ctx.figures["sweep"].layout.meta["kind"] == "sweep"
+    assert all(f.homotopy_class is not None for f in engine.state.solutions)
+    assert not any(h.disabled for h in four_link.three_only(ui)) and not ui.links.length4.visible
+
+
+def test_a_four_link_session_file_loads_and_is_re_solved(tab: tuple[Session, Page]) -> None:
+    from redundancy_lab.app.dashboard._model import Inputs as In
+    from redundancy_lab.app.dashboard._model import SearchParams as Sp
+
+    session, page = tab
+    engine = session.engine
+    doc = {
+        "format": "redundancy-lab-session",
+        "version": 1,
+        "inputs": {**dataclasses.asdict(In(lengths=(3.0, 2.5, 2.0, 1.0), masses=(1.0,) * 4))},
+        "search": {"mu0": [0.0, 0.0], "sigma": 0.5, "method": "newton", "tol": 1e-8, "max_iter": 100},
+        "solutions": [{"label": "mine", "mu_f": [6.3224, -1.0867]}],
+        "selected": "mine",
+    }
+    doc["inputs"]["lengths"] = list(doc["inputs"]["lengths"])
+    doc["inputs"]["masses"] = list(doc["inputs"]["masses"])
+    import json
+
+    page.upload(session.ui.export.load, "four.json", json.dumps(doc).encode())
+    wait_for(lambda: engine.state.catalog_nd is not None and session.settled(), 120)
+    state = engine.state
+    assert session.ui.links.links.value == "4" and session.ui.links.length4.value == 1.0
+    mine = state.solution("mine")
+    assert mine is not None and mine.mu_vector == pytest.approx((6.3224, -1.0867), abs=1e-3)  # the label is kept
+    assert Sp().mu0_rest == ()
