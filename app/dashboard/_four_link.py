@@ -316,6 +316,7 @@ def run_search(engine: Engine, params: SearchParams, *, messages: list[str], ori
         messages.append("No search: the inputs are invalid." if state.error else "No search: no problem yet.")
         return []
     mu0 = mu0_of(params, prob.n_mu)
+    params = dataclasses.replace(params, mu0=mu0[0], mu0_rest=mu0[1:])  # stored with all n − 2 components
     shown = ", ".join(f"{v:.4g}" for v in mu0)
     engine._status(f"search from μ₀ = ({shown}) ({params.method})")
     try:
