@@ -568,3 +568,13 @@ def test_a_four_link_session_file_loads_and_is_re_solved(tab: tuple[Session, Pag
     mine = state.solution("mine")
     assert mine is not None and mine.mu_vector == pytest.approx((6.3224, -1.0867), abs=1e-3)  # the label is kept
     assert Sp().mu0_rest == ()
+    engine.run_job(CatalogRequest())  # "find all" for 4 links: the catalog on the finer grid
+    wait_for(lambda: engine.state.catalog_nd is not None and engine.state.catalog_nd.samples == 101 and session.settled(), 180)
+    assert session.ctx.figures["sweep"].layout.meta["samples"] == [101, 101]
+    assert len(engine.state.catalog_nd.solutions) >= len(state.catalog_nd.solutions) - 3
+    engine.run_job(LocalRequest(cycles=2, gradient="none"))  # the local scheme works for any n
+    wait_for(lambda: engine.state.local is not None and session.settled(), 120)
+    assert len(engine.state.local.local.drift) == 2
+    engine.run_job(LiftRequest())  # not for 4 links: said in plain words, nothing breaks
+    wait_for(lambda: any("could not run" in m for m in engine.state.messages) and session.settled(), 60)
+    assert any("3 links" in m for m in engine.state.messages) and engine.state.lifting == ()
