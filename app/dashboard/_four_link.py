@@ -376,6 +376,8 @@ class LinkControls:
     """μ₀,₂, the second component of the search's μ₀ (shown for 4 links)."""
     note: viser.GuiMarkdownHandle
     """What changes with 4 links."""
+    hints: dict[int, str | None] = dataclasses.field(default_factory=dict)
+    """The 3-link hint of each :func:`three_only` control (by ``id``), restored when going back to 3 links."""
 
     def four(self) -> bool:
         """Whether 4 links are chosen."""
@@ -454,10 +456,6 @@ def three_only(ui: Ui) -> tuple[Any, ...]:
     return (s.fiber_s, s.typed, s.use_typed, sol.lift, sol.optimize, sol.go_optimum, ui.plots.winding_show)
 
 
-_HINTS: dict[int, str | None] = {}
-"""The 3-link hint of each :func:`three_only` control (by ``id``), restored when going back to 3 links."""
-
-
 def set_mode(ui: Ui, four: bool) -> None:
     """Show the 4-link controls, and disable the 3-link-only ones with a plain-words hint, when ``four``."""
     c = ui.links
@@ -468,10 +466,10 @@ def set_mode(ui: Ui, four: bool) -> None:
         if handle.disabled == four:
             continue
         if four:
-            _HINTS[id(handle)] = handle.hint
+            c.hints[id(handle)] = handle.hint
             handle.hint = f"{NOT_FOR_FOUR}" + (f" ({handle.hint})" if handle.hint else "")
         else:
-            handle.hint = _HINTS.pop(id(handle), handle.hint)
+            handle.hint = c.hints.pop(id(handle), handle.hint)
         handle.disabled = four
     if four and ui.plots.winding_show.value:
         ui.plots.winding_show.value = False

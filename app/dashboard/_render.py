@@ -190,6 +190,8 @@ def render_problem(state: State, ui: Ui, ctx: Context) -> bool:
     th = ", ".join(f"{v:.4f}" for v in problem.theta0)
     s = "—" if state.fiber_s is None else f"{state.fiber_s:.4f}"
     z = ", ".join(f"{v:.3f}" for v in problem.Z[:, 0])
+    if problem.Z.shape[1] > 1:  # 4 links: two null-space directions, shown column by column
+        z = "; ".join(", ".join(f"{v:.3f}" for v in col) for col in problem.Z.T)
     _put(
         start.theta0,
         "content",
