@@ -1070,7 +1070,7 @@ def mu_plane_figure(
             "x": [None],
             "y": [None],
             "mode": "markers",
-            "name": "periodic solution (E = 0), number = rank in r",
+            "name": "root (E = 0): its rank in r",
             "marker": {"color": "white", "size": 8, "line": {"color": ROOT_EDGE, "width": 1.5}},
         }
     )
@@ -1081,7 +1081,7 @@ def mu_plane_figure(
                 "x": [None],
                 "y": [None],
                 "mode": "markers",
-                "name": f"selected ({selected})",
+                "name": f"selected {selected}",
                 "marker": {"color": SELECTED_ROOT_COLOR, "size": 12, "line": {"color": ROOT_EDGE, "width": 2}},
             }
         )
@@ -1092,15 +1092,15 @@ def mu_plane_figure(
                 "x": [float(mu0[0])],
                 "y": [float(mu0[1])],
                 "mode": "markers",
-                "name": "μ₀ of the search",
+                "name": "μ₀",
                 "marker": {"symbol": "x-thin", "size": 11, "color": "#ff4136", "line": {"width": 2, "color": "#ff4136"}},
             }
         )
-    grid = f"{x.size}×{y.size} grid{' (coarse; the catalog refines it)' if coarse else ''}"
+    grid = f"{x.size}×{y.size}{' (coarse)' if coarse else ''}"
     sub = describe_inputs(problem) if note is None else note
     title = (
-        f"E(μ₁, μ₂) on the box [−M<sub>m</sub>, M<sub>m</sub>]², M<sub>m</sub>={problem.manipulability:.3g}, {grid}; "
-        f"{len(ranked)} roots ranked by r<br><span style='font-size:10px'>{sub}</span>"
+        f"E(μ₁, μ₂) on [−M<sub>m</sub>, M<sub>m</sub>]², {grid}: {len(ranked)} roots ranked by r"
+        f"<br><span style='font-size:10px'>M<sub>m</sub>={problem.manipulability:.3g}, {sub}</span>"
     )
     meta = _meta(
         "plane",
@@ -1116,12 +1116,12 @@ def mu_plane_figure(
     layout = {
         "title": {"text": title, "font": {"size": 12}, "x": 0.01, "xanchor": "left", "y": 0.975, "yanchor": "top"},
         "font": FONT,
-        "margin": {**MARGIN, "b": 64, "r": 10},
+        "margin": {**MARGIN, "b": 70, "r": 10},
         "paper_bgcolor": "white",
         "plot_bgcolor": "white",
         "xaxis": {"title": {"text": "μ₁ [rad/s]"}, "range": [float(x[0]), float(x[-1])], "constrain": "domain"},
         "yaxis": {"title": {"text": "μ₂ [rad/s]"}, "range": [float(y[0]), float(y[-1])], "scaleanchor": "x", "scaleratio": 1},
-        "legend": {"orientation": "h", "x": 0.0, "y": -0.14, "yanchor": "top", "font": {"size": 10}},
+        "legend": {"orientation": "h", "x": 0.0, "y": -0.3, "yanchor": "top", "font": {"size": 10}},
         "meta": meta,
         "hovermode": "closest",
     }
@@ -1183,7 +1183,7 @@ def joint_loops_figure(
                     "mode": "lines",
                     "name": f"#{order[sol.label]} {sol.label} (r={sol.r:.4g})",
                     "legendgroup": sol.label,
-                    "showlegend": panel == 1,
+                    "showlegend": panel == 1 and (focus or compared or (selected is None and order[sol.label] <= 4)),
                     "line": {
                         "color": class_color(sol.homotopy_class) if sol.homotopy_class is not None else "#1f77b4",
                         "width": 4 if focus else 2 if compared else 1.2,
@@ -1229,9 +1229,11 @@ def joint_loops_figure(
                 }
             )
     sym = "₁₂₃₄"
+    faint = sum(1 for s in drawn if s.label not in (selected, compare)) if selected is not None else 0
+    others = f"; {faint} more faint" if faint else ""
     layout: dict[str, Any] = {
         "title": {
-            "text": "Joint loops (4 links): θ₃–θ₂ (as Fig. 4) and θ₄–θ₃, relative angles"
+            "text": f"Joint loops (4 links): θ₃–θ₂ (as Fig. 4) and θ₄–θ₃{others}"
             f"<br><span style='font-size:10px'>{describe_inputs(problem)}</span>",
             "font": {"size": 12},
             "x": 0.01,
@@ -1240,10 +1242,10 @@ def joint_loops_figure(
             "yanchor": "top",
         },
         "font": FONT,
-        "margin": {**MARGIN, "b": 64},
+        "margin": {**MARGIN, "b": 70},
         "paper_bgcolor": "white",
         "plot_bgcolor": "white",
-        "legend": {"orientation": "h", "x": 0.0, "y": -0.16, "yanchor": "top", "font": {"size": 10}},
+        "legend": {"orientation": "h", "x": 0.0, "y": -0.3, "yanchor": "top", "font": {"size": 10}},
         "hovermode": "closest",
     }
     for panel, (a, b) in enumerate(LOOP_PAIRS, start=1):
