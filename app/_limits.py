@@ -144,7 +144,9 @@ DASHBOARD: dict[str, Limit] = {
     "samples": Limit(101, 4001),
     "max_iter": Limit(1, 5000),
     "mu0": Limit(-1e6, 1e6, integer=False),
+    "links": Limit(3, 4),
 }
 """The dashboard's inputs, the same for its controls, its engine and its session loader. Tighter than
 the CLI's: a slider must answer within a blink (a 4001-sample sweep takes ~0.1 s), and the sliders'
-ranges cover the paper's arm and tasks around it."""
+ranges cover the paper's arm and tasks around it. ``links``: 3 (the paper's arm) or 4, whose μ-plane heat map
+(a 31² grid, then the 51² catalog) still answers a slider within a second; 5 links would need a 3-D μ box."""

@@ -54,7 +54,7 @@ from redundancy_lab.core import (
 )
 
 from .. import figures
-from ._model import BOUNDS, FOUR_LINK_THETA2, MAX_SOLUTIONS, Found, Inputs, SearchParams, check_inputs, check_search
+from ._model import BOUNDS, FOUR_LINK_THETA2, LINK_COUNTS, MAX_SOLUTIONS, Found, Inputs, SearchParams, check_inputs, check_search
 from ._text import escape_markdown as md
 from ._text import plain_words, with_detail
 
@@ -393,7 +393,9 @@ FOUR_LINK_NOTE = (
 def build_link_controls(gui: viser.GuiApi) -> LinkControls:
     """Folder "Links": 3 or 4 links, and l₄, m₄, θ₂ of the start and μ₀,₂ for 4 links (hidden for 3)."""
     with gui.add_folder("Links"):
-        links = gui.add_dropdown("links", ("3", "4"), initial_value="3", hint="number of links: 3 (the paper's) or 4")
+        links = gui.add_dropdown(
+            "links", tuple(str(n) for n in LINK_COUNTS), initial_value="3", hint="number of links: 3 (the paper's) or 4"
+        )
         lo, hi = BOUNDS["lengths"]
         length4 = gui.add_slider("l₄", lo, hi, 0.01, 1.0, hint="length of the fourth link", visible=False)
         lo, hi = BOUNDS["masses"]

@@ -28,7 +28,7 @@ from .._limits import DASHBOARD
 FloatArray = NDArray[np.float64]
 
 StartMode = Literal["theta1", "fiber", "theta0"]
-LINK_COUNTS = (3, 4)
+LINK_COUNTS = tuple(range(int(DASHBOARD["links"].low), int(DASHBOARD["links"].high) + 1))
 """Numbers of links the dashboard offers (the length of ``Inputs.lengths``)."""
 FOUR_LINK_THETA2 = -0.8
 """Default θ₂ of a 4-link start (with θ₁ = π/4: the README's 4-link catalog example)."""
