@@ -578,3 +578,19 @@ def test_a_four_link_session_file_loads_and_is_re_solved(tab: tuple[Session, Pag
     engine.run_job(LiftRequest())  # not for 4 links: said in plain words, nothing breaks
     wait_for(lambda: any("could not run" in m for m in engine.state.messages) and session.settled(), 60)
     assert any("3 links" in m for m in engine.state.messages) and engine.state.lifting == ()
+
+
+def test_four_link_sliders_newest_wins(tab: tuple[Session, Page]) -> None:
+    session, page = tab
+    engine, ui = session.engine, session.ui
+    page.set_value(ui.links.links, "4")
+    wait_for(lambda: engine.state.catalog_nd is not None and session.settled(), 120)
+    values = (1.01, 1.02, 1.03, 1.04, 1.05)
+    for v in values:  # a drag of l₄
+        page.set_value(ui.links.length4, v)
+        time.sleep(0.01)
+    wait_for(lambda: engine.state.inputs.lengths[3] == 1.05 and engine.state.catalog_nd is not None and session.settled(), 120)
+    meta = session.ctx.figures["sweep"].layout.meta
+    assert meta["lengths"] == [3.0, 2.5, 2.0, 1.05] and not meta["coarse"]
+    assert session.ctx.figures["phase"].layout.meta["lengths"] == [3.0, 2.5, 2.0, 1.05]
+    assert engine.state.problem is not None and engine.state.problem.arm.lengths[3] == 1.05
