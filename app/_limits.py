@@ -144,7 +144,13 @@ DASHBOARD: dict[str, Limit] = {
     "samples": Limit(101, 4001),
     "max_iter": Limit(1, 5000),
     "mu0": Limit(-1e6, 1e6, integer=False),
+    "rho": Limit(-100.0, 100.0, integer=False),
+    "obstacles": Limit(0, OBSTACLES.high),
+    "obstacle_xy": Limit(-12.0, 12.0, integer=False),
+    "obstacle_radius": Limit(0.05, 4.0, integer=False),
 }
 """The dashboard's inputs, the same for its controls, its engine and its session loader. Tighter than
 the CLI's: a slider must answer within a blink (a 4001-sample sweep takes ~0.1 s), and the sliders'
-ranges cover the paper's arm and tasks around it."""
+ranges cover the paper's arm and tasks around it. ρ to ±100 (the potential already dominates the
+velocity part by two decades there, and each shot stays within the step budget on Task 1); the discs
+as the CLI's (at most 32), their centres within the grid of the 3D view, radii as R's."""

@@ -37,6 +37,10 @@ CLASS_COLORS: dict[int, str] = {
 UNKNOWN_CLASS_COLOR = "#6b6b6b"
 """Colour of a solution whose class could not be computed."""
 FIBER_COLORS = ("#9aa0a6", "#c2a05a")
+OBSTACLE_SHADE = "rgba(214, 39, 40, 0.28)"
+"""Fill of the phase portrait's configurations that hit an obstacle."""
+OBSTACLE_TEXT = "rgb(214, 39, 40)"
+"""Colour of the obstacle shading's caption mark."""
 """Fiber curves at t₀ and at t₁/2."""
 TRAP_COLOR = "#17becf"
 """Colour of the traps of the paper's iteration (no class uses it: classes cycle through :data:`CLASS_COLORS`)."""
@@ -106,7 +110,8 @@ def describe_inputs(problem: Problem) -> str:
     """Short statement of the inputs for titles."""
     lengths = ",".join(f"{v:g}" for v in problem.arm.lengths)
     th = ", ".join(f"{v:.3f}" for v in problem.theta0)
-    return f"R={problem.task.radius:g}, C={problem.task.center:g}, l=({lengths}), {problem.cost} cost, θ(t₀)=({th})"
+    cost = problem.cost_spec.describe()
+    return f"R={problem.task.radius:g}, C={problem.task.center:g}, l=({lengths}), {cost} cost, θ(t₀)=({th})"
 
 
 def _meta(kind: str, problem: Problem | None, **extra: Any) -> dict[str, Any]:
@@ -118,6 +123,9 @@ def _meta(kind: str, problem: Problem | None, **extra: Any) -> dict[str, Any]:
             cost=problem.cost,
             theta0=[float(v) for v in problem.theta0],
             lengths=[float(v) for v in problem.arm.lengths],
+            rho=problem.cost_spec.rho,
+            potential=problem.cost_spec.potential,
+            obstacles=problem.cost_spec.obstacles.tolist(),
         )
     meta.update(extra)
     return meta
@@ -567,6 +575,7 @@ def phase_figure(
     time: float | None = None,
     note: str | None = None,
     request: int | None = None,
+    shading: tuple[FloatArray, FloatArray, str] | None = None,
 ) -> go.Figure:
     """θ₃–θ₂ phase portrait (the paper's Fig. 4): fibers and the joint loops, drawn to teach homotopy.
 
@@ -587,8 +596,31 @@ def phase_figure(
         time: t of ``point`` (for its legend entry).
         note: A line under the title (e.g. why fibers are missing).
         request: Serial number of the request this answers.
+        shading: (axis (G,), hit (G, G) indexed [θ₂, θ₃], what it means) of configurations to shade
+            (those that hit an obstacle), drawn under everything else.
     """
     spec = _Spec()
+    shaded = 0
+    if shading is not None:
+        axis, hit, words = shading
+        shaded = int(np.count_nonzero(hit))
+        z = np.where(hit, 1.0, np.nan)
+        spec.data.append(
+            {
+                "type": "heatmap",
+                "x": axis.tolist(),
+                "y": axis.tolist(),
+                "z": [[None if math.isnan(v) else 1 for v in row] for row in z.tolist()],
+                "colorscale": [[0.0, OBSTACLE_SHADE], [1.0, OBSTACLE_SHADE]],
+                "showscale": False,
+                "zmin": 0,
+                "zmax": 1,
+                "name": "hits an obstacle",
+                "hovertemplate": f"θ₃ = %{{x:.2f}}, θ₂ = %{{y:.2f}}<br>{words}<extra></extra>",
+                "xaxis": "x",
+                "yaxis": "y",
+            }
+        )
     for (name, theta), color in zip(fibers, FIBER_COLORS * 4, strict=False):
         x, y = _broken(theta[:, 2], theta[:, 1])
         spec.trace(x=x, y=y, mode="lines", name=name, line={"color": color, "width": 2.5}, hoverinfo="name")
@@ -679,7 +711,27 @@ def phase_figure(
         arrows=arrows,
         labels=labels,
         selected=selected,
+        obstacle_shaded=None if shading is None else shaded,
+        obstacle_grid=None if shading is None else len(shading[0]),
     )
+    if shading is not None:
+        spec.annotations.append(
+            {
+                "x": 0.01,
+                "y": 0.99,
+                "xref": "x domain",
+                "yref": "y domain",
+                "xanchor": "left",
+                "yanchor": "top",
+                "showarrow": False,
+                "text": f"<span style='color:{OBSTACLE_TEXT}'>■</span> hits an obstacle "
+                f"({100.0 * shaded / max(np.size(shading[1]), 1):.0f}% of the square; hover)",
+                "hovertext": shading[2],
+                "font": {"size": 9, "color": "#333"},
+                "bgcolor": "rgba(255,255,255,0.7)",
+                "name": "obstacle shading",
+            }
+        )
     return spec.figure(title, meta, legend_y=-0.14)
 
 

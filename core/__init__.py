@@ -27,6 +27,7 @@ from ._catalog import DEFAULT_SAMPLES as CATALOG_SAMPLES
 from ._catalog import ROOT_TOLERANCE, Catalog, Trap, catalog
 from ._catalog import Solution as CatalogSolution
 from ._catalog_nd import CatalogND, SeedOutcomes, SolutionND, catalog_nd
+from ._clearance import link_clearance, link_ends, link_inside, obstacle_hits, segment_inside
 from ._common import COST_UNITS, cost_unit, wrap_angle
 from ._continuation import CORRECTOR_TOLERANCE, Continuation, ContinuationPoint, Lift, LiftEnd, continue_class, lift
 from ._cost import COST_KINDS, POTENTIALS, CostSpec, weight_from
@@ -125,12 +126,17 @@ __all__ = [
     "folds_between",
     "homotopy_class",
     "lift",
+    "link_clearance",
+    "link_ends",
+    "link_inside",
     "local_limit_cycle",
     "local_scheme",
+    "obstacle_hits",
     "optimize_start",
     "potential_along",
     "reference_shoot",
     "search",
+    "segment_inside",
     "shoot",
     "shoot_many",
     "solve_periodic",

@@ -19,6 +19,7 @@ from redundancy_lab.core import METHODS, PAPER
 
 from .. import figures
 from ._model import BOUNDS, Inputs, SearchParams, Start, StartMode
+from ._obstacles import ObstacleControls, build_obstacle_controls
 from ._requests import LOCAL_GRADIENTS, MAX_LOCAL_CYCLES
 
 CONTROL_WIDTH = 340
@@ -61,6 +62,8 @@ class TaskControls:
     """velocity / kinetic."""
     samples: viser.GuiSliderHandle[int]
     """Samples of the sweep."""
+    obstacles: ObstacleControls
+    """The potential, ρ and the obstacle discs (see :mod:`._obstacles`)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -287,7 +290,10 @@ def build_task_controls(gui: viser.GuiApi) -> TaskControls:
             samples = gui.add_slider(
                 "sweep samples", int(lo), int(hi), 100, 1001, hint=f"samples of E(μ), r(μ), at most {hi:,.0f}"
             )
-    return TaskControls(radius=radius, center=center, lengths=lengths, masses=masses, cost=cost, samples=samples)
+        obstacles = build_obstacle_controls(gui)
+    return TaskControls(
+        radius=radius, center=center, lengths=lengths, masses=masses, cost=cost, samples=samples, obstacles=obstacles
+    )
 
 
 def build_start_controls(gui: viser.GuiApi) -> StartControls:

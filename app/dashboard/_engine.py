@@ -59,6 +59,7 @@ from redundancy_lab.core import (
     wrap_angle,
 )
 
+from ._discs import cost_arguments, obstacle_notes, same_cost
 from ._model import (
     MAX_SOLUTIONS,
     TRAJECTORY_SAMPLES,
@@ -260,7 +261,8 @@ def build_problem(inputs: Inputs) -> tuple[Problem, tuple[str, ...], float | Non
         theta0, note = project_onto_fiber(arm, task, start.theta0)
         if note:
             notes.append(note)
-    problem = Problem.create(arm, task, theta0, cost=inputs.cost)
+    problem = Problem.create(arm, task, theta0, cost=inputs.cost, **cost_arguments(inputs))
+    notes.extend(obstacle_notes(arm, task, problem.theta0, inputs))
     try:
         s: float | None = fiber_coordinate(arm, task, problem.theta0)
     except RedundancyError as exc:
@@ -296,6 +298,8 @@ def parameter_path(old: Problem, new: Problem) -> list[tuple[str, float]] | None
     """
     if old.arm.n != 3 or new.arm.n != 3 or old.cost != new.cost or not np.array_equal(old.arm.masses, new.arm.masses):
         return None
+    if not same_cost(old, new):  # ρ, the potential or a disc moved: search from the old μ_f
+        return None
     path: list[tuple[str, float]] = []
     values = [("radius", old.task.radius, new.task.radius), ("center", old.task.center, new.task.center)]
     values += [(f"link{i + 1}", a, b) for i, (a, b) in enumerate(zip(old.arm.lengths, new.arm.lengths, strict=True))]
@@ -313,7 +317,7 @@ def moved(problem: Problem, param: str, value: float, theta0: FloatArray) -> Pro
     if param.startswith("link"):
         lengths[int(param[4:]) - 1] = value
     return Problem.create(
-        Arm.create(lengths, arm.masses), CircleTask.create(radius, center), np.asarray(theta0), cost=problem.cost
+        Arm.create(lengths, arm.masses), CircleTask.create(radius, center), np.asarray(theta0), cost=problem.cost_spec
     )
 
 

@@ -21,7 +21,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from redundancy_lab.core import COSTS, METHODS, PAPER, RedundancyError, SearchResult
+from redundancy_lab.core import COSTS, METHODS, PAPER, POTENTIALS, RedundancyError, SearchResult
 
 from .._limits import DASHBOARD
 
@@ -82,6 +82,12 @@ class Inputs:
     """How θ(t₀) is chosen."""
     samples: int = 1001
     """Samples of the E(μ), r(μ) sweep."""
+    potential: str = "none"
+    """The potential g of the cost's ρ g term: ``none``, ``manipulability`` or ``obstacles`` (eq. 6)."""
+    rho: float = 0.0
+    """ρ, the weight of the potential term (ignored with potential ``none``)."""
+    obstacles: tuple[tuple[float, float, float], ...] = ()
+    """Discs (x, y, radius) in the scene; they enter the cost only with potential ``obstacles``."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -155,6 +161,15 @@ def _triple(value: Any, name: str, *, lo: float, hi: float) -> tuple[float, floa
     return out  # type: ignore[return-value]
 
 
+def _disc(value: Any, name: str) -> tuple[float, float, float]:
+    if not isinstance(value, list) or len(value) != 3:
+        raise SessionFileError(f"{name} must be a disc [x, y, radius]")
+    (xlo, xhi), (rlo, rhi) = BOUNDS["obstacle_xy"], BOUNDS["obstacle_radius"]
+    x = _finite(value[0], f"{name}[0] (x)", lo=xlo, hi=xhi)
+    y = _finite(value[1], f"{name}[1] (y)", lo=xlo, hi=xhi)
+    return x, y, _finite(value[2], f"{name}[2] (radius)", lo=rlo, hi=rhi)
+
+
 def _integer(value: Any, name: str, key: str) -> int:
     lo, hi = BOUNDS[key]
     if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
@@ -175,6 +190,7 @@ def inputs_to_dict(inputs: Inputs) -> dict[str, Any]:
     d["lengths"] = list(inputs.lengths)
     d["masses"] = list(inputs.masses)
     d["start"]["theta0"] = None if inputs.start.theta0 is None else list(inputs.start.theta0)
+    d["obstacles"] = [list(disc) for disc in inputs.obstacles]
     return d
 
 
@@ -197,6 +213,31 @@ def check_inputs(inputs: Inputs) -> None:
             raise RedundancyError(f"{name} = {shown_number(value)} is outside [{lo:g}, {hi:g}] (the range of its control)")
     if int(inputs.samples) != inputs.samples:
         raise RedundancyError(f"sweep samples must be a whole number, got {shown_number(inputs.samples)}")
+    check_potential(inputs)
+
+
+def check_potential(inputs: Inputs) -> None:
+    """Refuse a potential, ρ or discs outside :data:`BOUNDS` (at most 32 discs, each finite and in range).
+
+    Raises:
+        RedundancyError: Naming the disc, the value and its range.
+    """
+    if inputs.potential not in POTENTIALS:
+        raise RedundancyError(f"potential must be one of {', '.join(POTENTIALS)}, got {inputs.potential!r}")
+    lo, hi = BOUNDS["rho"]
+    if not (lo <= inputs.rho <= hi and math.isfinite(inputs.rho)):
+        raise RedundancyError(f"ρ = {shown_number(inputs.rho)} is outside [{lo:g}, {hi:g}] (the range of its slider)")
+    most = int(BOUNDS["obstacles"][1])
+    if len(inputs.obstacles) > most:
+        raise RedundancyError(f"{len(inputs.obstacles)} discs: at most {most} obstacles are allowed")
+    for i, disc in enumerate(inputs.obstacles, start=1):
+        if len(disc) != 3:
+            raise RedundancyError(f"disc {i} must be (x, y, radius), got {len(disc)} numbers")
+        named = (("x", disc[0], "obstacle_xy"), ("y", disc[1], "obstacle_xy"), ("radius", disc[2], "obstacle_radius"))
+        for name, value, key in named:
+            lo, hi = BOUNDS[key]
+            if not (lo <= value <= hi and math.isfinite(value)):
+                raise RedundancyError(f"disc {i}: {name} = {shown_number(value)} is outside [{lo:g}, {hi:g}]")
 
 
 def shown_number(value: float) -> str:
@@ -241,6 +282,13 @@ def inputs_from_dict(d: Any) -> Inputs:
     if mode == "theta0" and start.theta0 is None:
         raise SessionFileError("inputs.start.theta0 is needed in mode 'theta0'")
     samples = _integer(d.get("samples", 1001), "inputs.samples", "samples")
+    discs = d.get("obstacles", [])
+    if not isinstance(discs, list):
+        raise SessionFileError("inputs.obstacles must be a list of discs [x, y, radius]")
+    most = int(BOUNDS["obstacles"][1])
+    if len(discs) > most:
+        raise SessionFileError(f"inputs.obstacles has {len(discs)} discs; at most {most} are allowed")
+    obstacles = tuple(_disc(disc, f"inputs.obstacles[{i}]") for i, disc in enumerate(discs))
     return Inputs(
         radius=_finite(d.get("radius"), "inputs.radius", lo=BOUNDS["radius"][0], hi=BOUNDS["radius"][1]),
         center=_finite(d.get("center"), "inputs.center", lo=BOUNDS["center"][0], hi=BOUNDS["center"][1]),
@@ -251,6 +299,9 @@ def inputs_from_dict(d: Any) -> Inputs:
         cost=_choice(d.get("cost", "velocity"), "inputs.cost", COSTS),
         start=start,
         samples=samples,
+        potential=_choice(d.get("potential", "none"), "inputs.potential", POTENTIALS),
+        rho=_finite(d.get("rho", 0.0), "inputs.rho", lo=BOUNDS["rho"][0], hi=BOUNDS["rho"][1]),
+        obstacles=obstacles,  # type: ignore[arg-type]
     )
 
 

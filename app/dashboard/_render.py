@@ -21,6 +21,7 @@ from redundancy_lab.core import cost_unit
 
 from .. import figures
 from ._controls import NONE, Ui, task_band
+from ._discs import shading_of
 from ._engine import STATE_FIELDS, State
 from ._model import Found, StartMode
 from ._playback import Playback, pose_at
@@ -265,6 +266,7 @@ def render_phase(state: State, ui: Ui, ctx: Context) -> bool:
         time=t,
         note=None if state.fibers else "no fiber curves: the fibers of this task are not simple closed curves",
         request=state.request,
+        shading=shading_of(state.problem, state.inputs),
     )
     return _set_figure("phase", ui, ctx, fig)
 

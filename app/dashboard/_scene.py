@@ -16,7 +16,7 @@ made once and then updated in place.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import viser
@@ -197,6 +197,10 @@ class ArmScene:
         self._label: viser.LabelHandle | None = None
         self._task_key: tuple[float, ...] | None = None
         self._reach_key: tuple[float, ...] | None = None
+        self.on_pose: Callable[[FloatArray], None] | None = None
+        """Called with the joints (n+1, 2) of every pose shown (the obstacles part colours links inside discs)."""
+        self.on_ghosts: Callable[[FloatArray | None], None] | None = None
+        """Called with the ghosts' joints (K, n+1, 2), or ``None`` when they are hidden."""
 
     def _mesh(
         self, name: str, paths: Sequence[FloatArray], color: RGB, *, width: float = RIBBON, z: float = 0.0
@@ -261,8 +265,11 @@ class ArmScene:
         if self._arm is None:
             return
         self._arm.pose(theta)
-        tip = forward(self._arm.lengths, np.asarray(theta, dtype=float)[None, :])[0, -1]
+        joints = forward(self._arm.lengths, np.asarray(theta, dtype=float)[None, :])[0]
+        tip = joints[-1]
         self.tip.position = (float(tip[0]), float(tip[1]), 0.08)
+        if self.on_pose is not None:
+            self.on_pose(joints)
 
     def set_compare(self, lengths: Sequence[float] | None, color: RGB = (0, 0, 0)) -> None:
         """Show (or with ``None`` hide) the second arm."""
@@ -297,6 +304,8 @@ class ArmScene:
 
     def set_ghosts(self, joints: FloatArray | None, color: RGB) -> None:
         """Stroboscopic poses (joints: (K, n+1, 2), in time order), or hide; later thirds are darker."""
+        if self.on_ghosts is not None:
+            self.on_ghosts(joints)
         groups = [] if joints is None else np.array_split(np.arange(joints.shape[0]), 3)
         for g in range(3):
             name = f"/ghosts/part{g}"

@@ -29,6 +29,7 @@ from . import _export as export
 from ._controls import Ui, build_ui, read_inputs, read_search, show_inputs
 from ._engine import Engine, State
 from ._model import MAX_SESSION_BYTES, Inputs, SearchParams, SessionFileError, Start, session_from_json
+from ._obstacles import Obstacles, preview_inputs
 from ._playback import Playback, pose_at
 from ._render import PARTS, WAIT, Context, label_of, messages_markdown, parts_for, show_message
 from ._requests import CatalogRequest, LiftRequest, LocalRequest, OptimizeRequest
@@ -77,6 +78,13 @@ class Session:
         self.scene = ArmScene(client.scene)
         self._draw_start(Inputs())
         self.ui: Ui = build_ui(client)
+        self.obstacles = Obstacles(
+            client.scene,
+            self.scene,
+            self.ui.task.obstacles,
+            changed=lambda preview: self.engine.set_inputs(preview_inputs(self.inputs()) if preview else self.inputs()),
+            refused=lambda text: self._note(f"**{md(text)}**", alert=text),
+        )
         self.playback = Playback(self._show_time, name=f"client{client.client_id}-playback")
         self.engine = Engine(self, name=f"client{client.client_id}")
         self.ctx = Context(
@@ -279,7 +287,7 @@ class Session:
             theta1 = self._preset_theta1  # the exact preset, not the slider's rounding
         else:
             self._preset_theta1 = None
-        return read_inputs(self.ui, mode=self.ctx.start_mode, theta1=theta1)
+        return dataclasses.replace(read_inputs(self.ui, mode=self.ctx.start_mode, theta1=theta1), **self.obstacles.fields())
 
     def search_params(self) -> SearchParams:
         """The search settings the controls describe now."""
@@ -288,6 +296,7 @@ class Session:
     def _sync_inputs(self, inputs: Inputs, search: SearchParams) -> None:
         """Show loaded inputs in the controls (Python assignments do not trigger recomputes)."""
         show_inputs(self.ui, inputs, search)
+        self.obstacles.show(inputs)
         self.ctx.start_mode = inputs.start.mode
         self._preset_theta1 = inputs.start.theta1
 
@@ -387,6 +396,7 @@ class Session:
         """Stop this tab's work (the tab was closed)."""
         self._closed = True
         self._throttle.close()
+        self.obstacles.close()
         self.playback.close()
         self.engine.close()
 
