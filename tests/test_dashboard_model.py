@@ -31,6 +31,7 @@ from redundancy_lab.app.dashboard import (
     sweep_csv,
     trajectories_csv,
 )
+from redundancy_lab.app.dashboard._discs import cost_arguments, inside_pieces
 from redundancy_lab.app.dashboard._export import csv_text
 from redundancy_lab.app.dashboard._model import MAX_DEPTH, MAX_NUMBER_CHARS, check_inputs, check_search, inputs_to_dict
 from redundancy_lab.core import RedundancyError
@@ -257,3 +258,86 @@ def test_trajectories_csv_quotes_labels_and_neutralises_formulas() -> None:
     assert len(rows) == 1 + 2 * 3 and all(len(r) == 7 for r in rows)
     assert rows[1][:3] == ['\'=HYPERLINK("http://x")', "0", "0.5"]
     assert rows[4][:2] == ["a,b", ""]
+
+
+# Obstacles: the potential, ρ and the discs are session inputs. -------------------------
+
+
+def test_the_potential_rho_and_discs_round_trip_through_the_session_file() -> None:
+    inputs = Inputs(potential="obstacles", rho=2.5, obstacles=((3.0, -2.0, 0.5), (-1.25, 4.0, 1.0)))
+    loaded = session_from_json(json.dumps(valid_doc(**inputs_to_dict(inputs))))
+    assert loaded.inputs == inputs
+    old = valid_doc()  # a file written before the discs existed loads with none
+    for key in ("potential", "rho", "obstacles"):
+        old["inputs"].pop(key)
+    assert session_from_json(json.dumps(old)).inputs == Inputs()
+
+
+@pytest.mark.parametrize(
+    ("inputs", "message"),
+    [
+        ({"potential": "gravity"}, "inputs.potential must be one of none, manipulability, obstacles"),
+        ({"rho": 1e9}, "inputs.rho = 1e+09 is outside [-100, 100]"),
+        ({"rho": "1"}, "inputs.rho must be a number"),
+        ({"obstacles": [[3, 2, 0]]}, "inputs.obstacles[0][2] (radius) = 0 is outside [0.05, 4]"),
+        ({"obstacles": [[3, 2, 1e6]]}, "inputs.obstacles[0][2] (radius) = 1e+06 is outside [0.05, 4]"),
+        ({"obstacles": [[3, 2, 0.5], [30, 2, 0.5]]}, "inputs.obstacles[1][0] (x) = 30 is outside [-12, 12]"),
+        ({"obstacles": [[3, "NaN", 0.5]]}, "inputs.obstacles[0][1] (y) must be a number"),
+        ({"obstacles": [[3, 2]]}, "inputs.obstacles[0] must be a disc [x, y, radius]"),
+        ({"obstacles": {"x": 3}}, "inputs.obstacles must be a list"),
+        ({"obstacles": [[1, 1, 0.5]] * 33}, "inputs.obstacles has 33 discs; at most 32 are allowed"),
+    ],
+    ids=["potential", "rho-huge", "rho-text", "radius-0", "radius-huge", "x-far", "y-text", "pair", "object", "33-discs"],
+)
+def test_bad_discs_and_rho_in_a_file_are_refused_with_their_bound(inputs: dict[str, Any], message: str) -> None:
+    with pytest.raises(SessionFileError) as info:
+        session_from_json(json.dumps(valid_doc(**inputs)))
+    assert message in str(info.value)
+
+
+def test_a_nan_disc_in_a_file_is_refused() -> None:
+    text = json.dumps(valid_doc()).replace('"obstacles": []', '"obstacles": [[3, NaN, 0.5]]')
+    with pytest.raises(SessionFileError, match="NaN, which is not a finite number"):
+        session_from_json(text)
+
+
+@pytest.mark.parametrize(
+    ("inputs", "message"),
+    [
+        (Inputs(obstacles=((3.0, 2.0, 0.0),)), r"disc 1: radius = 0 is outside \[0.05, 4\]"),
+        (Inputs(obstacles=((3.0, 2.0, 0.5), (3.0, 2.0, 1e3))), r"disc 2: radius = 1000 is outside \[0.05, 4\]"),
+        (Inputs(obstacles=((math.nan, 2.0, 0.5),)), r"disc 1: x = nan is outside \[-12, 12\]"),
+        (Inputs(obstacles=((1.0, 1.0, 0.5),) * 33), "33 discs: at most 32 obstacles are allowed"),
+        (Inputs(potential="obstacles", rho=1e6), r"ρ = 1e\+06 is outside \[-100, 100\]"),
+        (Inputs(potential="obstacles", rho=math.inf), r"ρ = inf is outside"),
+        (Inputs(potential="magnetic"), "potential must be one of"),
+    ],
+    ids=["radius-0", "radius-huge", "nan", "33-discs", "rho-huge", "rho-inf", "potential"],
+)
+def test_typed_discs_and_rho_beyond_their_bounds_are_refused(inputs: Inputs, message: str) -> None:
+    with pytest.raises(RedundancyError, match=message):
+        check_inputs(inputs)
+
+
+def test_the_cost_takes_rho_only_with_a_potential_and_the_discs_only_with_the_obstacle_potential() -> None:
+    discs = ((3.0, 2.0, 0.5),)
+    assert cost_arguments(Inputs(rho=5.0, obstacles=discs)) == {}
+    assert cost_arguments(Inputs(potential="manipulability", rho=-1.0, obstacles=discs)) == {
+        "rho": -1.0,
+        "potential": "manipulability",
+    }
+    assert cost_arguments(Inputs(potential="obstacles", rho=2.0, obstacles=discs)) == {
+        "rho": 2.0,
+        "potential": "obstacles",
+        "obstacles": [[3.0, 2.0, 0.5]],
+    }
+
+
+def test_the_parts_of_links_inside_a_disc_end_on_its_rim_or_at_a_joint() -> None:
+    joints = np.array([[[0.0, 0.0], [3.0, 0.0], [3.0, 2.0]], [[0.0, 0.0], [0.0, 3.0], [2.0, 3.0]]])
+    discs = [(1.5, 0.0, 0.5), (3.0, 2.0, 0.4), (-5.0, -5.0, 1.0)]
+    pieces = inside_pieces(joints, discs)
+    assert len(pieces) == 2  # pose 0: link 1 through disc 1, link 2 ends inside disc 2; pose 1 misses all
+    got = sorted(tuple(np.round(p.ravel(), 12)) for p in pieces)
+    assert got == [(1.0, 0.0, 2.0, 0.0), (3.0, 1.6, 3.0, 2.0)]
+    assert inside_pieces(joints, []) == []
