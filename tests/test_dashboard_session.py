@@ -12,6 +12,7 @@ are refused by their announced size, and markdown built from data is escaped.
 from __future__ import annotations
 
 import dataclasses
+import json
 import queue
 import threading
 import time
@@ -20,6 +21,7 @@ from collections.abc import Callable, Iterator
 from typing import Any
 
 import msgspec
+import numpy as np
 import pytest
 import viser
 from websockets.exceptions import ConnectionClosed
@@ -45,6 +47,7 @@ from redundancy_lab.app.dashboard import (
     parts_for,
     session_to_json,
 )
+from redundancy_lab.app.dashboard import _export as export
 from redundancy_lab.app.dashboard._engine import STATE_FIELDS
 from redundancy_lab.app.dashboard._model import MAX_SESSION_BYTES
 
@@ -455,3 +458,140 @@ def test_the_r_slider_follows_c(tab: tuple[Session, Page]) -> None:
     page.set_value(session.ui.task.center, 6.4)
     wait_for(lambda: session.engine.state.inputs.center == 6.4 and session.settled(), 60)
     assert session.ui.task.radius.max == 1.09  # with C = 6.4 a circle of R > 1.1 leaves the reach 7.5
+
+
+# Obstacle discs: the Task folder's potential, ρ and discs, and the disc gizmos. -----------
+
+
+def drag(page: Page, session: Session, index: int, path: list[tuple[float, float]]) -> None:
+    """What the page's transform gizmo sends while disc ``index`` is dragged along ``path``."""
+    name = session.obstacles.gizmo(index).name
+    owner = str(session.client.client_id)
+    page.send("TransformControlsDragStartMessage", name=name, owner=owner)
+    for x, y in path:
+        page.send("TransformControlsUpdateMessage", name=name, wxyz=(1.0, 0.0, 0.0, 0.0), position=(x, y, 0.0), owner=owner)
+        time.sleep(0.03)
+    page.send("TransformControlsDragEndMessage", name=name, owner=owner)
+
+
+def test_a_disc_over_the_start_is_said_its_links_drawn_red_and_its_configurations_shaded(tab: tuple[Session, Page]) -> None:
+    session, page = tab
+    c = session.ui.task.obstacles
+    phase0 = session.ctx.figures["phase"].layout.meta
+    assert phase0["obstacle_shaded"] is None  # no discs: no map
+    page.set_value(c.add, True)
+    wait_for(lambda: session.engine.state.inputs.obstacles == ((4.5, -1.5, 0.5),) and session.settled(), 60)
+    assert session.obstacles.discs == [(4.5, -1.5, 0.5)]
+    assert "disc 1 | 4.500 | -1.500 | 0.500" in c.table.content
+    state = session.engine.state
+    assert state.problem is not None and not state.problem.cost_spec.has_potential  # potential none: drawn only
+    assert any("not in the cost (potential none)" in n for n in state.notes)
+    page.set_value(c.x, 1.0)  # the boxes edit the disc: over link 1 at θ(t₀) = (π/4, …)
+    page.set_value(c.y, 1.0)
+    wait_for(lambda: session.engine.state.inputs.obstacles == ((1.0, 1.0, 0.5),) and session.settled(), 60)
+    notes = session.engine.state.notes
+    assert any("Disc 1 covers the start configuration (link 1 inside it)" in n for n in notes), notes
+    assert "Disc 1 covers the start configuration" in session.ui.header.message.content
+    wait_for(lambda: session.obstacles.red_pieces["arm"] >= 1, 10)
+    assert session.obstacles.gizmo(0).position[:2].tolist() == [1.0, 1.0]
+    meta = session.ctx.figures["phase"].layout.meta
+    assert meta["obstacle_shaded"] > 0 and meta["obstacle_grid"] == 121
+    page.set_value(c.delete, True)
+    wait_for(lambda: session.engine.state.inputs.obstacles == () and session.settled(), 60)
+    wait_for(lambda: session.obstacles.red_pieces["arm"] == 0, 10)
+    assert session.ctx.figures["phase"].layout.meta["obstacle_shaded"] is None
+    assert c.table.content == "no discs"
+
+
+def test_dragging_a_disc_previews_the_sweep_then_sweeps_in_full_and_follows_the_solutions(tab: tuple[Session, Page]) -> None:
+    session, page = tab
+    c = session.ui.task.obstacles
+    before = session.engine.state.sweep
+    assert before is not None
+    labels = {f.label for f in session.engine.state.solutions}
+    page.set_value(c.potential, "obstacles")
+    page.set_value(c.rho, 2.0)
+    page.set_value(c.add, True)
+    wait_for(lambda: session.engine.state.inputs.obstacles != () and session.settled(), 120)
+    first = session.engine.state
+    assert first.problem is not None and first.problem.cost_spec.has_potential
+    assert first.problem.cost_spec.obstacles.tolist() == [[4.5, -1.5, 0.5]]
+    seen: list[int] = []
+    real = session.engine.set_inputs
+
+    def spy(inputs: Any, **kw: Any) -> int:
+        seen.append(inputs.samples)
+        return real(inputs, **kw)
+
+    session.engine.set_inputs = spy  # type: ignore[method-assign]
+    try:
+        drag(page, session, 0, [(4.5 - 0.1 * k, -1.5 - 0.05 * k) for k in range(1, 8)])
+        wait_for(lambda: session.engine.state.inputs.samples == 1001 and session.settled(), 120)
+    finally:
+        session.engine.set_inputs = real  # type: ignore[method-assign]
+    assert 251 in seen and seen[-1] == 1001  # previews while dragging, the full sweep at release
+    state = session.engine.state
+    x, y, r = state.inputs.obstacles[0]
+    assert (round(x, 9), round(y, 9), r) == (3.8, -1.85, 0.5)
+    assert session.obstacles.discs[0][:2] == (x, y)
+    assert c.x.value == x and c.y.value == y  # the boxes show the dragged disc
+    assert not np.array_equal(state.sweep.shots.E, first.sweep.shots.E)  # the cost moved with the disc
+    assert {f.label for f in state.solutions} & labels  # the solutions are followed, keeping their labels
+    assert session.ctx.figures["sweep"].layout.meta["obstacles"] == [[x, y, 0.5]]
+
+
+@pytest.mark.parametrize(
+    ("control", "value", "message"),
+    [
+        ("radius", 0.0, "disc 1: radius = 0 is outside [0.05, 4]"),
+        ("radius", 1e6, "disc 1: radius = 1e+06 is outside [0.05, 4]"),
+        ("x", float("nan"), "disc 1: x = nan is outside [-12, 12]"),
+        ("rho", 1e6, "ρ = 1e+06 is outside [-100, 100]"),
+    ],
+    ids=["radius-0", "radius-huge", "nan", "rho-extreme"],
+)
+def test_a_bad_disc_or_rho_gives_its_message_and_the_tab_keeps_working(
+    tab: tuple[Session, Page], control: str, value: float, message: str
+) -> None:
+    session, page = tab
+    c = session.ui.task.obstacles
+    page.set_value(c.add, True)
+    wait_for(lambda: session.engine.state.inputs.obstacles != () and session.settled(), 60)
+    page.set_value(getattr(c, control), value)
+    wait_for(lambda: session.engine.state.error is not None and session.settled(), 60)
+    assert message in session.engine.state.error
+    assert "outside" in session.ui.header.message.content
+    good = {"radius": 0.5, "x": 4.5, "rho": 0.0}[control]
+    page.set_value(getattr(c, control), good)
+    wait_for(lambda: session.engine.state.error is None and session.engine.state.sweep is not None and session.settled(), 60)
+
+
+def test_at_most_32_discs_and_a_33rd_is_refused_with_a_message(tab: tuple[Session, Page]) -> None:
+    session, page = tab
+    c = session.ui.task.obstacles
+    for _ in range(32):
+        page.set_value(c.add, True)
+    wait_for(lambda: len(session.engine.state.inputs.obstacles) == 32 and session.settled(), 120)
+    assert c.add.disabled  # the page cannot click it any more
+    assert session.obstacles.add() is False  # and a 33rd from code is refused
+    assert "At most 32 discs" in session.ui.header.message.content
+    assert len(session.obstacles.discs) == 32
+
+
+def test_the_discs_and_the_potential_are_saved_and_loaded_with_the_session(tab: tuple[Session, Page]) -> None:
+    session, page = tab
+    c = session.ui.task.obstacles
+    page.set_value(c.potential, "obstacles")
+    page.set_value(c.rho, 1.5)
+    page.set_value(c.add, True)
+    page.set_value(c.add, True)
+    wait_for(lambda: len(session.engine.state.inputs.obstacles) == 2 and session.settled(), 120)
+    doc = json.loads(export.session_bytes(session.engine.state))
+    assert doc["inputs"]["obstacles"] == [[4.5, -1.5, 0.5], [5.1, -1.5, 0.5]]
+    assert doc["inputs"]["potential"] == "obstacles" and doc["inputs"]["rho"] == 1.5
+    doc["inputs"]["obstacles"] = [[2.0, -3.0, 0.75]]
+    page.upload(session.ui.export.load, "discs.json", json.dumps(doc).encode())
+    wait_for(lambda: session.engine.state.inputs.obstacles == ((2.0, -3.0, 0.75),) and session.settled(), 120)
+    assert session.obstacles.discs == [(2.0, -3.0, 0.75)]
+    assert session.obstacles.gizmo(0).position[:2].tolist() == [2.0, -3.0]
+    assert c.potential.value == "obstacles" and c.rho.value == 1.5 and c.radius.value == 0.75

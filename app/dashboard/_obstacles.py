@@ -36,7 +36,7 @@ RGB = tuple[int, int, int]
 
 MAX_DISCS = int(BOUNDS["obstacles"][1])
 """Most discs a tab holds (the core's and the CLI's limit)."""
-NEW_DISC: Disc = (3.0, 2.0, 0.5)
+NEW_DISC: Disc = (4.5, -1.5, 0.5)
 """Where *Add disc* puts the first disc (each next one 0.6 further along x, wrapping at the grid's edge)."""
 DISC_COLOR: RGB = (230, 126, 34)
 """A disc in the cost (potential ``obstacles``)."""
@@ -255,6 +255,11 @@ class Obstacles:
             self._place(index)
         self._redraw()
         self._changed(preview)
+
+    def gizmo(self, index: int) -> viser.TransformControlsHandle:
+        """The transform gizmo of disc ``index``."""
+        with self._lock:
+            return self._gizmos[self._ids[index]]
 
     def _pick(self) -> None:
         value = str(self.controls.disc.value)
