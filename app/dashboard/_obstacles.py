@@ -42,8 +42,12 @@ DISC_COLOR: RGB = (230, 126, 34)
 """A disc in the cost (potential ``obstacles``)."""
 IDLE_COLOR: RGB = (150, 150, 150)
 """A disc drawn but not in the cost (another potential)."""
-INSIDE_COLOR: RGB = (214, 39, 40)
-"""The parts of links inside a disc."""
+INSIDE_COLOR: RGB = (255, 0, 0)
+"""The parts of links inside a disc (pure red, on a white rim, so it shows on class +1's red arm too)."""
+RIM_COLOR: RGB = (255, 255, 255)
+"""The rim around the red parts."""
+RIM = 0.06
+"""How much wider the rim is than the red part [length units]."""
 DISC_HEIGHT = 0.04
 """Thickness of a disc in the scene (it lies just under the arm)."""
 RED_INTERVAL_S = 0.04
@@ -395,36 +399,39 @@ class Obstacles:
         self._throttle("ghosts", RED_INTERVAL_S, lambda: self._draw_red("ghosts"))
 
     def _draw_red(self, which: str) -> bool:
-        """Draw the parts of the arm (or the ghosts) inside a disc red; hide them when there are none."""
+        """Draw the parts of the arm (or the ghosts) inside a disc red on a white rim; hide them when there are none."""
         with self._lock:
             discs = [self._drawable(d) for d in self.discs]
             joints = self._joints if which == "arm" else self._ghosts
             pieces = [] if joints is None else inside_pieces(joints, discs)
             self.red_pieces[which] = len(pieces)
-            name = f"/obstacles/inside_{which}"
-            handle = self._red.get(name)
-            if not pieces:
-                if handle is not None and handle.visible:
-                    handle.visible = False
-                return True
-            width, z = (LINK_WIDTH * 1.2, LINK_HEIGHT / 2 + 0.01) if which == "arm" else (0.07, 0.0)
-            vertices, faces = ribbons(pieces, width, z=z)
-            if handle is None or handle.faces.shape != faces.shape:
-                if handle is not None:
-                    handle.remove()
-                self._red[name] = self._scene.add_mesh_simple(
-                    name,
-                    vertices,
-                    faces,
-                    color=INSIDE_COLOR,
-                    side="double",
-                    flat_shading=True,
-                    cast_shadow=False,
-                    receive_shadow=False,
-                )
-            else:
-                handle.vertices = vertices
-                handle.visible = True
+            width, z = (LINK_WIDTH * 1.15, LINK_HEIGHT / 2 + 0.02) if which == "arm" else (0.07, 0.005)
+            for name, color, w, dz in (
+                (f"/obstacles/{which}_rim", RIM_COLOR, width + RIM, 0.0),
+                (f"/obstacles/{which}_inside", INSIDE_COLOR, width, 0.005),
+            ):
+                handle = self._red.get(name)
+                if not pieces:
+                    if handle is not None and handle.visible:
+                        handle.visible = False
+                    continue
+                vertices, faces = ribbons(pieces, w, z=z + dz)
+                if handle is None or handle.faces.shape != faces.shape:
+                    if handle is not None:
+                        handle.remove()
+                    self._red[name] = self._scene.add_mesh_simple(
+                        name,
+                        vertices,
+                        faces,
+                        color=color,
+                        side="double",
+                        flat_shading=True,
+                        cast_shadow=False,
+                        receive_shadow=False,
+                    )
+                else:
+                    handle.vertices = vertices
+                    handle.visible = True
         return True
 
     def close(self) -> None:
