@@ -326,6 +326,7 @@ def test_the_cost_takes_rho_only_with_a_potential_and_the_discs_only_with_the_ob
         "rho": -1.0,
         "potential": "manipulability",
     }
+    assert cost_arguments(Inputs(potential="obstacles", rho=2.0)) == {}  # no disc yet: g = 0 (the panel says so)
     assert cost_arguments(Inputs(potential="obstacles", rho=2.0, obstacles=discs)) == {
         "rho": 2.0,
         "potential": "obstacles",

@@ -40,9 +40,10 @@ def cost_arguments(inputs: Inputs) -> dict[str, Any]:
     """``rho``, ``potential`` and ``obstacles`` for ``Problem.create`` (ρ and discs only where they count).
 
     ρ is passed only with a potential, the discs only with the obstacle potential:
-    with ``none`` the ρ slider's value is kept but not used.
+    with ``none`` the ρ slider's value is kept but not used, and so it is with the
+    obstacle potential before the first disc is added (g = 0 then; the panel says so).
     """
-    if inputs.potential == "none":
+    if inputs.potential == "none" or (inputs.potential == "obstacles" and not inputs.obstacles):
         return {}
     out: dict[str, Any] = {"rho": float(inputs.rho), "potential": inputs.potential}
     if inputs.potential == "obstacles":
@@ -54,6 +55,8 @@ def obstacle_notes(arm: Arm, task: CircleTask, theta0: FloatArray, inputs: Input
     """Notes for the panel: discs the start configuration passes through, discs the tip cannot avoid."""
     discs = np.asarray(inputs.obstacles, dtype=float).reshape(-1, 3)
     if discs.shape[0] == 0:
+        if inputs.potential == "obstacles":
+            return ("Potential obstacles but no disc yet: add one (Task → Obstacles (discs)); until then g = 0.",)
         return ()
     notes: list[str] = []
     clear = link_clearance(arm, theta0, discs)  # (n, k)

@@ -9,7 +9,7 @@ from __future__ import annotations
 import time
 from typing import Any
 
-from .helpers import click_button, meta, open_folder, pixel_counts, set_number, wait_meta
+from .helpers import click_button, meta, number_box, open_folder, pixel_counts, set_number, wait_meta
 from .obstacles_js import DRAG_JS, choose, node_exists, node_visible
 
 RED = (255, 0, 0, 40)
@@ -45,6 +45,7 @@ def test_a_disc_turns_links_red_shades_the_portrait_moves_e_of_mu_and_is_deleted
     m = wait_meta(
         page, "sweep", "m.valid === true && m.obstacles.length === 1 && m.obstacles[0][0] === 1 && m.obstacles[0][1] === 1"
     )
+    assert m["obstacles"][0][2] == 0.5 and m["samples"] >= 1000
     page.get_by_text("Disc 1 covers the start configuration").first.wait_for(timeout=20_000)
     page.wait_for_function(
         "() => { const n = window.__viserMutable.nodeRefFromName['/obstacles/arm_inside']; return !!(n && n.visible); }",
@@ -64,7 +65,7 @@ def test_a_disc_turns_links_red_shades_the_portrait_moves_e_of_mu_and_is_deleted
         page.evaluate(f"() => window.__dragDisc('/obstacles/disc0', 'update', {1 + 0.5 * k}, {1 - 0.6 * k})")
         time.sleep(0.05)
     page.evaluate("() => window.__dragDisc('/obstacles/disc0', 'end', 0, 0)")
-    m = wait_meta(
+    wait_meta(
         page,
         "sweep",
         "m.valid === true && m.obstacles[0][0] === 3.5 && Math.abs(m.obstacles[0][1] + 2) < 1e-9 && m.samples >= 1000",
@@ -72,11 +73,14 @@ def test_a_disc_turns_links_red_shades_the_portrait_moves_e_of_mu_and_is_deleted
     )
     after = page.evaluate("() => JSON.stringify(window.__plot('sweep').data[0].y)")
     assert before != after
-    assert m["solutions"], "the solutions are followed to the moved disc"
+    assert float(number_box(page, "disc x").input_value()) == 3.5  # the boxes follow the dragged disc
+    # the solutions are followed to the moved disc (after its sweep)
+    wait_meta(page, "sweep", "m.obstacles[0][0] === 3.5 && m.solutions.length >= 1", 60_000)
     wait_meta(page, "phase", "m.obstacles[0][0] === 3.5")
     # delete it: no red, no shading, no disc
     click_button(page, "Delete disc")
-    wait_meta(page, "sweep", "m.obstacles.length === 0 || m.valid === false")
+    wait_meta(page, "sweep", "m.valid === true && m.obstacles.length === 0")
+    page.get_by_text("Potential obstacles but no disc yet").first.wait_for(timeout=20_000)
     wait_meta(page, "phase", "m.obstacle_shaded === null")
     page.wait_for_function("() => !window.__viserMutable.nodeRefFromName['/obstacles/disc0']", timeout=20_000)
     assert not node_visible(page, "/obstacles/arm_inside")
