@@ -73,10 +73,10 @@ def obstacle_notes(arm: Arm, task: CircleTask, theta0: FloatArray, inputs: Input
     if inputs.potential != "obstacles":
         notes.append(
             f"The discs are drawn but not in the cost (potential {inputs.potential}): choose potential obstacles "
-            "and a ρ > 0 to make the motion avoid them."
+            "and a ρ ≠ 0 to add their potential ρ·g to the cost."
         )
     elif inputs.rho == 0.0:
-        notes.append("ρ = 0: the obstacle potential has no weight; raise ρ to make the motion avoid the discs.")
+        notes.append("ρ = 0: the obstacle potential has no weight in the cost; move ρ to add it.")
     return tuple(notes)
 
 
