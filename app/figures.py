@@ -608,9 +608,9 @@ def phase_figure(
         spec.data.append(
             {
                 "type": "heatmap",
-                "x": axis.tolist(),
-                "y": axis.tolist(),
-                "z": [[None if math.isnan(v) else 1 for v in row] for row in z.tolist()],
+                "x": np.round(axis, 4),
+                "y": np.round(axis, 4),
+                "z": z.astype(np.float32),  # NaN: not shaded (a typed array: small and fast to build)
                 "colorscale": [[0.0, OBSTACLE_SHADE], [1.0, OBSTACLE_SHADE]],
                 "showscale": False,
                 "zmin": 0,

@@ -342,3 +342,26 @@ def test_the_parts_of_links_inside_a_disc_end_on_its_rim_or_at_a_joint() -> None
     got = sorted(tuple(np.round(p.ravel(), 12)) for p in pieces)
     assert got == [(1.0, 0.0, 2.0, 0.0), (3.0, 1.6, 3.0, 2.0)]
     assert inside_pieces(joints, []) == []
+
+
+def test_the_phase_portrait_shades_the_obstacle_map_and_says_what_it_means() -> None:
+    from redundancy_lab.app import figures
+    from redundancy_lab.app.dashboard._discs import SHADING_DEFINITION, shading_of
+    from redundancy_lab.app.dashboard._engine import build_problem
+
+    inputs = Inputs(potential="obstacles", rho=1.0, obstacles=((4.0, -2.5, 0.8),))
+    problem, _, _ = build_problem(inputs)
+    shading = shading_of(problem, inputs)
+    assert shading is not None
+    axis, hit, words = shading
+    assert hit.shape == (axis.size, axis.size) and 0 < np.count_nonzero(hit) < hit.size
+    fig = figures.phase_figure(problem, (), shading=shading)
+    heat = [t for t in fig.data if t.type == "heatmap"]
+    assert len(heat) == 1 and fig.data[0] is heat[0]  # drawn under everything else
+    z = np.array(heat[0].z, dtype=float)
+    assert np.array_equal(~np.isnan(z), hit)  # exactly the hits, indexed [θ₂, θ₃] (y, x)
+    assert SHADING_DEFINITION in heat[0].hovertemplate
+    note = next(a for a in fig.layout.annotations if a.name == "obstacle shading")
+    assert note.hovertext == words and "hits an obstacle" in note.text
+    assert fig.layout.meta["obstacle_shaded"] == int(np.count_nonzero(hit))
+    assert shading_of(problem, Inputs()) is None  # no discs: no map

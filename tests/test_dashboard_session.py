@@ -556,6 +556,8 @@ def test_a_bad_disc_or_rho_gives_its_message_and_the_tab_keeps_working(
     session, page = tab
     c = session.ui.task.obstacles
     page.set_value(c.add, True)
+    if control == "rho":
+        page.set_value(c.potential, "manipulability")  # with no potential ρ is not used (nothing is recomputed)
     wait_for(lambda: session.engine.state.inputs.obstacles != () and session.settled(), 60)
     page.set_value(getattr(c, control), value)
     wait_for(lambda: session.engine.state.error is not None and session.settled(), 60)

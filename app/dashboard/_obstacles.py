@@ -203,12 +203,16 @@ class Obstacles:
             return cb
 
         c.potential.on_update(user(self._potential_changed))
-        c.rho.on_update(user(lambda: self._changed(False)))
+        c.rho.on_update(user(self._rho_changed))
         c.add.on_click(user(self.add))
         c.delete.on_click(user(self.delete))
         c.disc.on_update(user(self._pick))
         for box in (c.x, c.y, c.radius):
             box.on_update(user(self._typed))
+
+    def _rho_changed(self) -> None:
+        if str(self.controls.potential.value) != "none":  # with no potential ρ is not used: nothing to recompute
+            self._changed(False)
 
     def _potential_changed(self) -> None:
         self._recolor()
@@ -388,11 +392,13 @@ class Obstacles:
 
     def _on_pose(self, joints: FloatArray) -> None:
         self._joints = joints
-        self._throttle("arm", RED_INTERVAL_S, lambda: self._draw_red("arm"))
+        if self.discs or self.red_pieces["arm"]:  # no discs, nothing drawn: nothing to do (playback stays cheap)
+            self._throttle("arm", RED_INTERVAL_S, lambda: self._draw_red("arm"))
 
     def _on_ghosts(self, joints: FloatArray | None) -> None:
         self._ghosts = joints
-        self._throttle("ghosts", RED_INTERVAL_S, lambda: self._draw_red("ghosts"))
+        if self.discs or self.red_pieces["ghosts"]:
+            self._throttle("ghosts", RED_INTERVAL_S, lambda: self._draw_red("ghosts"))
 
     def _redraw(self) -> None:
         self._throttle("arm", RED_INTERVAL_S, lambda: self._draw_red("arm"))
