@@ -4,8 +4,8 @@ A disc's transform gizmo is driven through the client's own message path: the pa
 sends what viser's gizmo sends while it is dragged (``TransformControlsDragStartMessage``,
 ``TransformControlsUpdateMessage`` with the new pose, ``TransformControlsDragEndMessage``)
 through ``window.__viserMutable.sendMessage``, the function the gizmo's ``onDrag`` uses.
-A pointer drag on the gizmo itself is not scripted: its handles are WebGL geometry
-without DOM elements, at screen positions that depend on the camera.
+:func:`pointer_drag_x` drags the gizmo itself with the mouse: it projects a point of
+the gizmo's x arrow to the screen with the page's camera and drags from there.
 """
 
 from __future__ import annotations
@@ -68,3 +68,30 @@ def choose(pg: Any, label: str, option: str) -> None:
         f"xpath=//label[normalize-space()={text}]/ancestor::div[contains(@class,'mantine-Flex-root')][1]//input"
     ).first.click()
     pg.get_by_role("option", name=option, exact=True).first.click()
+
+
+SCREEN_OF_JS = """([name, lx, ly, lz]) => {
+    const n = window.__viserMutable.nodeRefFromName[name];
+    const cam = window.__viserMutable.camera;
+    n.updateMatrixWorld();
+    cam.updateMatrixWorld();
+    const mul = (m, a) => [0, 1, 2, 3].map((r) => m[r] * a[0] + m[4 + r] * a[1] + m[8 + r] * a[2] + m[12 + r] * a[3]);
+    const world = mul(n.matrixWorld.elements, [lx, ly, lz, 1]);
+    const c = mul(cam.projectionMatrix.elements, mul(cam.matrixWorldInverse.elements, world));
+    const r = document.querySelector('canvas').getBoundingClientRect();
+    return [r.x + (c[0] / c[3] + 1) / 2 * r.width, r.y + (1 - c[1] / c[3]) / 2 * r.height];
+}"""
+"""Screen position of the point (lx, ly, lz) in the frame of scene node ``name``."""
+GIZMO_SCALE = 0.9
+"""The gizmos' scale (as ``_obstacles`` makes them): their arrows are about this long."""
+
+
+def pointer_drag_x(pg: Any, name: str, pixels: float, *, steps: int = 10) -> None:
+    """Drag gizmo ``name`` by its x arrow (grabbed at 60 % of its length) ``pixels`` to the right, with the mouse."""
+    x, y = pg.evaluate(SCREEN_OF_JS, [name, 0.6 * GIZMO_SCALE, 0.0, 0.0])
+    pg.mouse.move(x, y)
+    pg.mouse.down()
+    for k in range(1, steps + 1):
+        pg.mouse.move(x + pixels * k / steps, y)
+        pg.wait_for_timeout(30)
+    pg.mouse.up()

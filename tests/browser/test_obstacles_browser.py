@@ -1,7 +1,7 @@
 """Obstacle discs in a real headless Chromium: add a disc, see the red links and the shading, move it, delete it.
 
-The disc is moved by the client's own gizmo message path (see
-:mod:`tests.browser.obstacles_js`) and by its x/y boxes, as a user types them.
+The disc is moved by its x/y boxes (as a user types them), by the client's own gizmo
+message path and by the mouse on the gizmo's x arrow (see :mod:`tests.browser.obstacles_js`).
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import time
 from typing import Any
 
 from .helpers import click_button, meta, number_box, open_folder, pixel_counts, set_number, wait_meta
-from .obstacles_js import DRAG_JS, choose, node_exists, node_visible
+from .obstacles_js import DRAG_JS, choose, node_exists, node_visible, pointer_drag_x
 
 RED = (255, 0, 0, 40)
 """The red of the link parts inside a disc (on screen)."""
@@ -85,6 +85,23 @@ def test_a_disc_turns_links_red_shades_the_portrait_moves_e_of_mu_and_is_deleted
     page.wait_for_function("() => !window.__viserMutable.nodeRefFromName['/obstacles/disc0']", timeout=20_000)
     assert not node_visible(page, "/obstacles/arm_inside")
     assert _canvas_counts(page, {"red": RED})["red"] < 20
+
+
+def test_dragging_the_gizmo_with_the_mouse_moves_the_disc_along_x_and_e_of_mu_follows(page: Any, dashboard: Any) -> None:
+    choose(page, "potential", "obstacles")
+    set_number(page, "ρ", 1)
+    open_folder(page, "Obstacles (discs)")
+    click_button(page, "Add disc")
+    wait_meta(page, "sweep", "m.valid === true && m.obstacles.length === 1 && m.obstacles[0][0] === 4.5 && m.samples >= 1000")
+    page.wait_for_function("() => !!window.__viserMutable.nodeRefFromName['/obstacles/disc0']", timeout=20_000)
+    time.sleep(1.0)  # the gizmo is drawn
+    before = page.evaluate("() => JSON.stringify(window.__plot('sweep').data[0].y)")
+    pointer_drag_x(page, "/obstacles/disc0", 60)
+    m = wait_meta(page, "sweep", "m.valid === true && m.obstacles[0][0] > 4.6 && m.samples >= 1000", 60_000)
+    x, y, r = m["obstacles"][0]
+    assert abs(y + 1.5) < 1e-9 and r == 0.5  # only x moved: the gizmo is held to its arrow and the plane
+    assert page.evaluate("() => JSON.stringify(window.__plot('sweep').data[0].y)") != before
+    assert abs(float(number_box(page, "disc x").input_value()) - x) <= 0.005 + 1e-9  # shown to its step, 0.01
 
 
 def test_a_bad_disc_radius_gives_its_message_and_the_page_recovers(page: Any) -> None:
