@@ -494,6 +494,11 @@ def test_a_disc_over_the_start_is_said_its_links_drawn_red_and_its_configuration
     assert "Disc 1 covers the start configuration" in session.ui.header.message.content
     wait_for(lambda: session.obstacles.red_pieces["arm"] >= 1, 10)
     assert session.obstacles.gizmo(0).position[:2].tolist() == [1.0, 1.0]
+    assert session.obstacles.red_pieces["ghosts"] == 0  # ghosts hidden
+    page.set_value(session.ui.playback.ghosts, True)
+    wait_for(lambda: session.obstacles.red_pieces["ghosts"] >= 1, 10)  # the ghost at t₀ is θ(t₀): link 1 in the disc
+    page.set_value(session.ui.playback.ghosts, False)
+    wait_for(lambda: session.obstacles.red_pieces["ghosts"] == 0, 10)
     meta = session.ctx.figures["phase"].layout.meta
     assert meta["obstacle_shaded"] > 0 and meta["obstacle_grid"] == 121
     page.set_value(c.delete, True)

@@ -2,9 +2,8 @@
 
 The disc is moved from inside the page through the client's own gizmo message path
 (``window.__viserMutable.sendMessage`` with the messages viser's transform gizmo
-sends while dragged; see ``tests/browser/obstacles_js.py``): a pointer drag on the
-WebGL gizmo is not scripted. Measures at 1280×800, potential ``obstacles``, ρ = 1,
-one disc:
+sends while dragged; see ``tests/browser/obstacles_js.py``), and with the mouse on the
+gizmo's x arrow. Measures at 1280×800, potential ``obstacles``, ρ = 1, one disc:
 
 * baseline in the same run: R typed into its number box → E(μ) in the page (the
   velocity cost, as ``bench_dashboard.py`` measures it);
@@ -13,6 +12,8 @@ one disc:
   ``DRAG_SAMPLES`` samples while dragging); median and p90 (goal: median ≤ 300 ms);
   then until the phase portrait shows it, and until E(μ) lists the followed solutions;
 * release → full sweep: the drag's end until E(μ) shows the chosen 1001 samples;
+* the mouse: the gizmo's x arrow held, moved 4 px a step; each step until E(μ) shows
+  the disc's new x (through the gizmo's own 50 ms message throttle);
 * continuous drag: updates at the gizmo's own rate (20/s, its message throttle) for
   a few seconds; the time from the last update to E(μ) showing it;
 * the kernel alone: a 1001-sample sweep with and without the disc potential (the
@@ -39,7 +40,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
 from tests.benchmarks.bench_dashboard import LATENCY
 from tests.browser.helpers import SET_R, click_button, open_dashboard, open_folder, set_number, wait_meta
-from tests.browser.obstacles_js import DRAG_JS, DRAG_LATENCY_JS, choose
+from tests.browser.obstacles_js import DRAG_JS, DRAG_LATENCY_JS, GIZMO_SCALE, SCREEN_OF_JS, choose
 
 CHROMIUM = "/usr/bin/chromium"
 VIEWPORT = {"width": 1280, "height": 800}
@@ -164,6 +165,33 @@ def main(argv: list[str] | None = None) -> int:
                 time.sleep(0.5)
             out["release_to_full_sweep_ms"] = _stats(release)
 
+            # the mouse on the gizmo's x arrow: held down, moved in steps; each step until E(μ) shows a new x
+            pointer = []
+            start_x = page.evaluate("() => window.__meta('sweep').obstacles[0][0]")
+            sx, sy = page.evaluate(SCREEN_OF_JS, [DISC, 0.6 * GIZMO_SCALE, 0.0, 0.0])
+            page.mouse.move(sx, sy)
+            page.mouse.down()
+            shown = start_x
+            for i in range(args.changes):
+                tic = time.monotonic()
+                page.mouse.move(sx + 4.0 * (i + 1), sy)
+                try:
+                    page.wait_for_function(
+                        "(x) => { const m = window.__meta('sweep'); return m && m.valid === true && m.obstacles[0][0] !== x; }",
+                        arg=shown,
+                        timeout=30_000,
+                    )
+                except Exception:  # the step did not move the disc (e.g. below the gizmo's resolution)
+                    continue
+                pointer.append(1000.0 * (time.monotonic() - tic))
+                shown = page.evaluate("() => window.__meta('sweep').obstacles[0][0]")
+                time.sleep(0.4)
+            page.mouse.up()
+            out["pointer_drag_step_to_e_ms"] = _stats(pointer) if pointer else None
+            out["pointer_drag_moved_x"] = [start_x, shown]
+            wait_meta(page, "sweep", "m.samples >= 1000 && m.valid === true", 60_000)
+            time.sleep(0.5)
+
             n = int(20 * args.drag_seconds)
             page.evaluate(f"() => window.__dragDisc('{DISC}', 'start', 0, 0)")
             tic = time.monotonic()
@@ -207,6 +235,12 @@ def main(argv: list[str] | None = None) -> int:
         f"range {d['min']:.0f}–{d['max']:.0f} ms (n={d['n']}; goal median ≤ 300 ms); "
         f"{d['median'] / b['median']:.2f}x the R baseline"
     )
+    pd = out["pointer_drag_step_to_e_ms"]
+    if pd:
+        print(
+            f"  mouse on the gizmo, 4 px step → E(μ)     median {pd['median']:.0f} ms, p90 {pd['p90']:.0f} ms "
+            f"(n={pd['n']}; x {out['pointer_drag_moved_x'][0]:.3f} → {out['pointer_drag_moved_x'][1]:.3f})"
+        )
     print(f"  drag update → phase portrait            median {ph['median']:.0f} ms, p90 {ph['p90']:.0f} ms")
     print(f"  drag update → followed solutions        median {fo['median']:.0f} ms, p90 {fo['p90']:.0f} ms")
     print(f"  release → full 1001-sample E(μ)         median {rel['median']:.0f} ms, p90 {rel['p90']:.0f} ms (n={rel['n']})")
