@@ -151,6 +151,8 @@ DASHBOARD: dict[str, Limit] = {
 }
 """The dashboard's inputs, the same for its controls, its engine and its session loader. Tighter than
 the CLI's: a slider must answer within a blink (a 4001-sample sweep takes ~0.1 s), and the sliders'
-ranges cover the paper's arm and tasks around it. ρ to ±100 (the potential already dominates the
-velocity part by two decades there, and each shot stays within the step budget on Task 1); the discs
-as the CLI's (at most 32), their centres within the grid of the 3D view, radii as R's."""
+ranges cover the paper's arm and tasks around it. ρ to ±100: the potential then dominates the
+velocity part by two decades; measured on Task 1 (251 samples), every shot succeeds at ρ = ±100 with
+either potential and a disc off the arm (0.03–0.5 s), while a disc over the start arm at ρ = 100 took
+1.7 s and 3 % of the shots ended at the step budget (shown as gaps). The discs as the CLI's (at most
+32), their centres within the grid of the 3D view, radii as R's."""
