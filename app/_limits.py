@@ -145,8 +145,17 @@ DASHBOARD: dict[str, Limit] = {
     "max_iter": Limit(1, 5000),
     "mu0": Limit(-1e6, 1e6, integer=False),
     "links": Limit(3, 4),
+    "rho": Limit(-100.0, 100.0, integer=False),
+    "obstacles": Limit(0, OBSTACLES.high),
+    "obstacle_xy": Limit(-12.0, 12.0, integer=False),
+    "obstacle_radius": Limit(0.05, 4.0, integer=False),
 }
 """The dashboard's inputs, the same for its controls, its engine and its session loader. Tighter than
 the CLI's: a slider must answer within a blink (a 4001-sample sweep takes ~0.1 s), and the sliders'
 ranges cover the paper's arm and tasks around it. ``links``: 3 (the paper's arm) or 4, whose μ-plane heat map
-(a 31² grid, then the 51² catalog) still answers a slider within a second; 5 links would need a 3-D μ box."""
+(a 31² grid, then the 51² catalog) still answers a slider within a second; 5 links would need a 3-D μ box.
+ρ to ±100: the potential then dominates the
+velocity part by two decades; measured on Task 1 (251 samples), every shot succeeds at ρ = ±100 with
+either potential and a disc off the arm (0.03–0.5 s), while a disc over the start arm at ρ = 100 took
+1.7 s and 3 % of the shots ended at the step budget (shown as gaps). The discs as the CLI's (at most
+32), their centres within the grid of the 3D view, radii as R's."""

@@ -22,6 +22,7 @@ from redundancy_lab.core import cost_unit
 from .. import figures
 from . import _four_link as four_link
 from ._controls import NONE, Ui, task_band
+from ._discs import shading_of
 from ._engine import STATE_FIELDS, State
 from ._model import Found, StartMode
 from ._playback import Playback, pose_at
@@ -284,6 +285,7 @@ def render_phase(state: State, ui: Ui, ctx: Context) -> bool:
         time=t,
         note=None if state.fibers else "no fiber curves: the fibers of this task are not simple closed curves",
         request=state.request,
+        shading=shading_of(state.problem, state.inputs),
     )
     return _set_figure("phase", ui, ctx, fig)
 
