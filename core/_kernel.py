@@ -312,22 +312,62 @@ def _rhs_plain(t, y, dy, lengths, masses, radius, kinetic, work, mats):
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _smooth_clamp(u, delta):
-    """σ(u) and σ'(u): the C⁴ smoothing of clamp(u, 0, 1) of core._cost (blend width δ)."""
-    if u <= -delta:
-        return 0.0, 0.0
-    if u < delta:
-        x = (u + delta) / (2.0 * delta)
-        x4 = x * x * x * x
-        sig = 2.0 * delta * x4 * x * (7.0 + x * (-14.0 + x * (10.0 - 2.5 * x)))
-        return sig, x4 * (35.0 + x * (-84.0 + x * (70.0 - 20.0 * x)))
-    if u <= 1.0 - delta:
-        return u, 1.0
-    if u < 1.0 + delta:
-        x = (1.0 - u + delta) / (2.0 * delta)
-        x4 = x * x * x * x
-        sig = 1.0 - 2.0 * delta * x4 * x * (7.0 + x * (-14.0 + x * (10.0 - 2.5 * x)))
-        return sig, x4 * (35.0 + x * (-84.0 + x * (70.0 - 20.0 * x)))
-    return 1.0, 0.0
+    """σ(u) and σ'(u): the C⁴ smoothing of clamp(u, 0, 1) of core._cost (blend width δ).
+
+    Without branches (selects only), so the lane loops that call it vectorize: with
+    w = min(u, 1 − u) the distance to the nearer end, x = clamp((w + δ)/(2δ), 0, 1),
+    σ = u where w ≥ δ, else the blend 2δx⁵(7 − 14x + 10x² − 2.5x³) (mirrored, 1 − it,
+    at the far end).
+    """
+    w = min(u, 1.0 - u)
+    x = min(max((w + delta) * (0.5 / delta), 0.0), 1.0)
+    x4 = x * x * x * x
+    b = 2.0 * delta * x4 * x * (7.0 + x * (-14.0 + x * (10.0 - 2.5 * x)))
+    db = x4 * (35.0 + x * (-84.0 + x * (70.0 - 20.0 * x)))
+    blend = b if u < 0.5 else 1.0 - b
+    mid = w >= delta
+    return (u if mid else blend), (1.0 if mid else db)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _disc_link(ax, ay, rx, ry, inv_l2, cx, cy, radius, inv_s):
+    """One link (a, a + r, 1/|r|² = inv_l2) and one disc (c, R) of the obstacle potential.
+
+    Returns (φ(d), ẽₓ, ẽ_y, c×ẽ) with d the smoothed clearance of core._cost and
+    ẽ = φ'(d)/|e| · (e − σ'(u)(e·r)/l² · r), e = q − c, the link's force term: the
+    link contributes (c − p_{k−1})×ẽ to ∂g/∂θ_k for every k up to its own joint
+    (see :func:`_potential`). Without branches (0 beyond the range s = 1/inv_s).
+    """
+    u = ((cx - ax) * rx + (cy - ay) * ry) * inv_l2
+    sig, dsig = _smooth_clamp(u, SEGMENT_BLEND)
+    ex = ax + sig * rx - cx
+    ey = ay + sig * ry - cy
+    dist = math.sqrt(ex * ex + ey * ey)
+    z = max(1.0 - (dist - radius) * inv_s, 0.0)
+    z4 = z * z * z * z
+    inv_d = 1.0 / dist
+    coef = (-5.0 * inv_s) * z4 * inv_d if dist > 0.0 else 0.0  # on the centre itself: no direction, no force
+    beta = dsig * (ex * rx + ey * ry) * inv_l2
+    etx = coef * (ex - beta * rx)
+    ety = coef * (ey - beta * ry)
+    return z4 * z, etx, ety, cx * ety - cy * etx
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _manipulability_term(px, py, sx, sy, t00, t01, t10, t11, g11, g12, g22):
+    """Step k of ∂det(JJᵀ)/∂θ_k (see :func:`_potential`), P_k = (px, py) = f − p_{k−1}.
+
+    (sx, sy) = Σ_{j<k} J_j and t = Σ_{j≥k} P_j J_jᵀ on entry; returns
+    (∂det/∂θ_k, the sums for k + 1) (J_k = ẑ×P_k = (−py, px)).
+    """
+    x00 = px * sx + t00
+    x01 = px * sy + t01
+    x10 = py * sx + t10
+    x11 = py * sy + t11
+    ddet = -2.0 * (g22 * x00 + g11 * x11) + 2.0 * g12 * (x01 + x10)
+    jx = -py
+    jy = px
+    return ddet, sx + jx, sy + jy, t00 - px * jx, t01 - px * jy, t10 - py * jx, t11 - py * jy
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -350,47 +390,22 @@ def _potential(lengths, potential, discs, reach_s, work, grad):
         g11 = 0.0
         g12 = 0.0
         g22 = 0.0
-        t00 = 0.0
-        t01 = 0.0
-        t10 = 0.0
-        t11 = 0.0
         for m in range(n):
-            bx = work[_PX, m - 1] if m > 0 else 0.0
-            by = work[_PY, m - 1] if m > 0 else 0.0
-            px = fx - bx
-            py = fy - by
-            jx = -py
-            jy = px
-            g11 += jx * jx
-            g12 += jx * jy
-            g22 += jy * jy
-            t00 += px * jx
-            t01 += px * jy
-            t10 += py * jx
-            t11 += py * jy
-        det = g11 * g22 - g12 * g12
-        w = math.sqrt(max(det, 0.0))
-        sx = 0.0  # Σ_{j<k} J_j
-        sy = 0.0
+            px = fx - (work[_PX, m - 1] if m > 0 else 0.0)
+            py = fy - (work[_PY, m - 1] if m > 0 else 0.0)
+            g11 += py * py  # J_m = (−py, px)
+            g12 -= py * px
+            g22 += px * px
+        w = math.sqrt(max(g11 * g22 - g12 * g12, 0.0))
+        # Σ_j P_j J_jᵀ = [[g12, g22], [−g11, −g12]]; Σ_{j<0} J_j = 0
+        sx, sy, t00, t01, t10, t11 = 0.0, 0.0, g12, g22, -g11, -g12
         for k in range(n):
-            bx = work[_PX, k - 1] if k > 0 else 0.0
-            by = work[_PY, k - 1] if k > 0 else 0.0
-            px = fx - bx
-            py = fy - by
-            x00 = px * sx + t00
-            x01 = px * sy + t01
-            x10 = py * sx + t10
-            x11 = py * sy + t11
-            ddet = -2.0 * (g22 * x00 + g11 * x11) + 2.0 * g12 * (x01 + x10)
+            px = fx - (work[_PX, k - 1] if k > 0 else 0.0)
+            py = fy - (work[_PY, k - 1] if k > 0 else 0.0)
+            ddet, sx, sy, t00, t01, t10, t11 = _manipulability_term(
+                px, py, sx, sy, t00, t01, t10, t11, g11, g12, g22
+            )
             grad[k] = ddet / (2.0 * w)
-            jx = -py
-            jy = px
-            sx += jx
-            sy += jy
-            t00 -= px * jx  # Σ_{j≥k+1} P_j J_jᵀ
-            t01 -= px * jy
-            t10 -= py * jx
-            t11 -= py * jy
         return w
     # obstacles
     g = 0.0
@@ -405,28 +420,12 @@ def _potential(lengths, potential, discs, reach_s, work, grad):
         li = lengths[i]
         rx = li * work[_CO, i]
         ry = li * work[_S, i]
-        l2 = li * li
         for o in range(discs.shape[0]):
-            cx = discs[o, 0]
-            cy = discs[o, 1]
-            u = ((cx - ax) * rx + (cy - ay) * ry) / l2
-            sig, dsig = _smooth_clamp(u, SEGMENT_BLEND)
-            ex = ax + sig * rx - cx
-            ey = ay + sig * ry - cy
-            dist = math.sqrt(ex * ex + ey * ey)
-            d = dist - discs[o, 2]
-            if d < reach_s:
-                z = 1.0 - d * inv_s
-                z4 = z * z * z * z
-                g += z4 * z
-                if dist > 0.0:
-                    coef = -5.0 * z4 * inv_s / dist
-                    beta = dsig * (ex * rx + ey * ry) / l2
-                    etx = coef * (ex - beta * rx)
-                    ety = coef * (ey - beta * ry)
-                    fsx += etx
-                    fsy += ety
-                    ts += cx * ety - cy * etx
+            phi, etx, ety, tq = _disc_link(ax, ay, rx, ry, 1.0 / (li * li), discs[o, 0], discs[o, 1], discs[o, 2], inv_s)
+            g += phi
+            fsx += etx
+            fsy += ety
+            ts += tq
         grad[i] = ts - (ax * fsy - ay * fsx)
     return g
 
@@ -843,8 +842,117 @@ def _lanes_velocity(y, f, hs, nl, lengths, w2r, aux, want_sv):
 
 @njit(cache=True, nogil=True)
 def _kinetic_rows(n):
-    """Rows of lane scratch that :func:`_lanes_kinetic` needs."""
-    return 9 * n + 2 * n * n + 6
+    """Rows of lane scratch that :func:`_lanes_kinetic` needs, plus the
+    :func:`_potential_rows` of :func:`_lanes_kinetic_potential` after them."""
+    return 9 * n + 2 * n * n + 6 + _potential_rows(n)
+
+
+@njit(cache=True, nogil=True)
+def _potential_rows(n):
+    """Rows of lane scratch that :func:`_lanes_potential` needs from its base row."""
+    return 3 * n + 6
+
+
+@njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
+def _lanes_potential(y, nl, lengths, cp, s, rb):
+    """g(θ) (row rb + n) and g_θ (rows rb .. rb + n − 1) of the potential of ``cp`` in lanes 0..nl−1.
+
+    From the (cos φ_k, sin φ_k) rows of the state (no trigonometry); zeros without a
+    potential. The same terms as the scalar :func:`_potential`
+    (:func:`_manipulability_term`, :func:`_disc_link`), with the lanes the innermost
+    loop everywhere (the disc count is known only at run time), so every loop
+    vectorizes. Scratch: :func:`_potential_rows` rows from rb.
+    """
+    n = len(lengths)
+    ic = n
+    isn = 2 * n
+    rgv = rb + n  # g
+    rfx = rb + n + 1  # Σ_{i≥k} ẽ_i (x, y) and Σ_{i≥k} c×ẽ_i
+    rfy = rb + n + 2
+    rts = rb + n + 3
+    rpx = rb + n + 4  # joint positions p_{k−1}, k = 0..n (p_{−1} = 0); J columns for w
+    rpy = rpx + n + 1
+    pot = cp[3]
+    if pot == 0:
+        for k in range(n + 1):
+            for l in range(nl):
+                s[_ix(rb + k, l)] = 0.0
+        return
+    if pot == 1:
+        for l in range(nl):
+            # J_k = Σ_{i≥k} l_i ẑ×u_i from the tip; P_k = f − p_{k−1} = (J_y, −J_x)_k
+            jx = 0.0
+            jy = 0.0
+            g11 = 0.0
+            g12 = 0.0
+            g22 = 0.0
+            for kk in range(n):
+                k = n - 1 - kk
+                jx -= lengths[k] * y[_ix(isn + k, l)]
+                jy += lengths[k] * y[_ix(ic + k, l)]
+                s[_ix(rpx + k, l)] = jx
+                s[_ix(rpy + k, l)] = jy
+                g11 += jx * jx
+                g12 += jx * jy
+                g22 += jy * jy
+            w = math.sqrt(max(g11 * g22 - g12 * g12, 0.0))
+            half_inv_w = 0.5 / w
+            sx, sy, t00, t01, t10, t11 = 0.0, 0.0, g12, g22, -g11, -g12
+            for k in range(n):
+                ddet, sx, sy, t00, t01, t10, t11 = _manipulability_term(
+                    s[_ix(rpy + k, l)], -s[_ix(rpx + k, l)], sx, sy, t00, t01, t10, t11, g11, g12, g22
+                )
+                s[_ix(rb + k, l)] = ddet * half_inv_w
+            s[_ix(rgv, l)] = w
+        return
+    discs = cp[4]
+    reach_s = cp[5]
+    inv_s = 1.0 / reach_s
+    for l in range(nl):
+        px = 0.0
+        py = 0.0
+        s[_ix(rpx, l)] = 0.0
+        s[_ix(rpy, l)] = 0.0
+        for k in range(n):
+            px += lengths[k] * y[_ix(ic + k, l)]
+            py += lengths[k] * y[_ix(isn + k, l)]
+            s[_ix(rpx + k + 1, l)] = px
+            s[_ix(rpy + k + 1, l)] = py
+        s[_ix(rgv, l)] = 0.0
+        s[_ix(rfx, l)] = 0.0
+        s[_ix(rfy, l)] = 0.0
+        s[_ix(rts, l)] = 0.0
+    for ii in range(n):
+        i = n - 1 - ii  # from the tip: suffix sums
+        li = lengths[i]
+        inv_l2 = 1.0 / (li * li)
+        for o in range(discs.shape[0]):
+            cx = discs[o, 0]
+            cy = discs[o, 1]
+            radius = discs[o, 2]
+            # the link's points are within l of its joint a, so it is out of range (φ = 0,
+            # no force) where |c − a| ≥ l + R + s: skip the pair when that holds in every lane
+            far = (li + radius + reach_s) ** 2
+            near = 0
+            for l in range(nl):
+                dx = cx - s[_ix(rpx + i, l)]
+                dy = cy - s[_ix(rpy + i, l)]
+                near += 1 if dx * dx + dy * dy < far else 0
+            if near == 0:
+                continue
+            for l in range(nl):
+                phi, etx, ety, tq = _disc_link(
+                    s[_ix(rpx + i, l)], s[_ix(rpy + i, l)], li * y[_ix(ic + i, l)], li * y[_ix(isn + i, l)],
+                    inv_l2, cx, cy, radius, inv_s,
+                )
+                s[_ix(rgv, l)] += phi
+                s[_ix(rfx, l)] += etx
+                s[_ix(rfy, l)] += ety
+                s[_ix(rts, l)] += tq
+        for l in range(nl):
+            s[_ix(rb + i, l)] = s[_ix(rts, l)] - (
+                s[_ix(rpx + i, l)] * s[_ix(rfy, l)] - s[_ix(rpy + i, l)] * s[_ix(rfx, l)]
+            )
 
 
 @njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
@@ -1043,13 +1151,71 @@ def _lanes_kinetic(y, f, hs, nl, lengths, masses, w2r, aux, want_sv, s):
 
 
 @njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
+def _lanes_kinetic_potential(y, f, hs, nl, lengths, cp, s):
+    """Adds the potential term to what :func:`_lanes_kinetic` just wrote (eq. 10, ρ ≠ 0).
+
+    With V = V_cc − ρ g_θ the solution of :func:`_lanes_kinetic` is linear in V, so
+    θ̈ = θ̈_cc + ρ(u − A S⁻¹Ju), u = M⁻¹g_θ, S = JA, and p gains ρg. Reads J, A = M⁻¹Jᵀ
+    and M = LDLᵀ from its scratch ``s`` (rows as there); u goes to the rows of the mass
+    accelerations, no longer needed; g, g_θ from :func:`_lanes_potential` after the
+    kinetic rows.
+    """
+    n = len(lengths)
+    ir = 4 * n + 2
+    ru = 0  # u (the a_k rows of _lanes_kinetic)
+    rjx = 2 * n
+    rjy = 3 * n
+    rxa = 4 * n
+    rya = 5 * n
+    rdi = 8 * n
+    rl = 9 * n + n * n
+    rg = 9 * n + 2 * n * n + 6
+    rho = cp[2]
+    _lanes_potential(y, nl, lengths, cp, s, rg)
+    for l in range(nl):
+        h = hs[l]
+        for i in range(n):  # L, D, Lᵀ substitution
+            u = s[_ix(rg + i, l)]
+            for k in range(i):
+                u -= s[_ix(rl + i * n + k, l)] * s[_ix(ru + k, l)]
+            s[_ix(ru + i, l)] = u
+        for ii in range(n):
+            i = n - 1 - ii
+            u = s[_ix(ru + i, l)] * s[_ix(rdi + i, l)]
+            for k in range(i + 1, n):
+                u -= s[_ix(rl + k * n + i, l)] * s[_ix(ru + k, l)]
+            s[_ix(ru + i, l)] = u
+        s11 = 0.0
+        s12 = 0.0
+        s22 = 0.0
+        jux = 0.0
+        juy = 0.0
+        for k in range(n):
+            jx = s[_ix(rjx + k, l)]
+            jy = s[_ix(rjy + k, l)]
+            ya = s[_ix(rya + k, l)]
+            s11 += jx * s[_ix(rxa + k, l)]
+            s12 += jx * ya
+            s22 += jy * ya
+            u = s[_ix(ru + k, l)]
+            jux += jx * u
+            juy += jy * u
+        inv = 1.0 / (s11 * s22 - s12 * s12)
+        mx = (s22 * jux - s12 * juy) * inv
+        my = (s11 * juy - s12 * jux) * inv
+        hr = h * rho
+        for k in range(n):
+            f[_ix(k, l)] += hr * (s[_ix(ru + k, l)] - s[_ix(rxa + k, l)] * mx - s[_ix(rya + k, l)] * my)
+        f[_ix(ir, l)] += hr * s[_ix(rg + n, l)]
+
+
+@njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
 def _lanes_constant(y, f, hs, nl, lengths, w2r, cp, aux, want_sv, s):
     """Eq. (9)/(10) for a constant metric (M = I or W) with the potential term ρg, lanes 0..nl−1.
 
     As :func:`_lanes_velocity`, with V = −ρ g_θ: θ̈ = Aλ − w, A = M⁻¹Jᵀ, w = M⁻¹V,
-    λ = (JA)⁻¹(ẍ − J̇θ̇ + Jw); g_θ in closed form as in :func:`_potential` (the
-    manipulability's X_k sums from J's columns, since P_m = −ẑ×J_m; the obstacles'
-    suffix sums from the tip). ``s``: lane scratch of ≥ 8n rows.
+    λ = (JA)⁻¹(ẍ − J̇θ̇ + Jw); g and g_θ from :func:`_lanes_potential` first.
+    ``s``: lane scratch of ≥ 8n + :func:`_potential_rows` rows.
     """
     n = len(lengths)
     ic = n
@@ -1057,30 +1223,21 @@ def _lanes_constant(y, f, hs, nl, lengths, w2r, cp, aux, want_sv, s):
     iw = 3 * n
     ith = 3 * n + 2
     ir = 4 * n + 2
-    rpx = 0
-    rpy = n
     rjx = 2 * n
     rjy = 3 * n
-    rg = 4 * n
     rax = 5 * n
     ray = 6 * n
     rw = 7 * n
-    kind = cp[0]
-    Wm = cp[1][0]
+    rg = 8 * n  # g_θ, then g (:func:`_lanes_potential`)
+    Wm = cp[1][0]  # the identity for M = I: the same products, exactly
     Wi = cp[1][1]
     rho = cp[2]
-    pot = cp[3]
-    discs = cp[4]
-    nd = discs.shape[0]
-    reach_s = cp[5]
-    inv_s = 1.0 / reach_s
+    _lanes_potential(y, nl, lengths, cp, s, rg)
     for l in range(nl):
         h = hs[l]
         pd = 0.0
         jdx = 0.0
         jdy = 0.0
-        px = 0.0
-        py = 0.0
         for k in range(n):
             v = y[_ix(k, l)]
             c = y[_ix(ic + k, l)]
@@ -1093,10 +1250,6 @@ def _lanes_constant(y, f, hs, nl, lengths, w2r, cp, aux, want_sv, s):
             w2 = pd * pd * lengths[k]
             jdx -= w2 * c
             jdy -= w2 * sn
-            px += lengths[k] * c
-            py += lengths[k] * sn
-            s[_ix(rpx + k, l)] = px
-            s[_ix(rpy + k, l)] = py
         jx = 0.0
         jy = 0.0
         g11 = 0.0
@@ -1112,96 +1265,24 @@ def _lanes_constant(y, f, hs, nl, lengths, w2r, cp, aux, want_sv, s):
             g12 += jx * jy
             g22 += jy * jy
         gdet = g11 * g22 - g12 * g12
-        g = 0.0
-        if pot == 1:
-            # P_m = (J_y, −J_x)_m: Σ P_j J_jᵀ = [[g12, g22], [−g11, −g12]]
-            wv = math.sqrt(max(gdet, 0.0))
-            t00 = g12
-            t01 = g22
-            t10 = -g11
-            t11 = -g12
-            sx = 0.0
-            sy = 0.0
-            for k in range(n):
-                jxk = s[_ix(rjx + k, l)]
-                jyk = s[_ix(rjy + k, l)]
-                pxk = jyk
-                pyk = -jxk
-                x00 = pxk * sx + t00
-                x01 = pxk * sy + t01
-                x10 = pyk * sx + t10
-                x11 = pyk * sy + t11
-                ddet = -2.0 * (g22 * x00 + g11 * x11) + 2.0 * g12 * (x01 + x10)
-                s[_ix(rg + k, l)] = ddet / (2.0 * wv)
-                sx += jxk
-                sy += jyk
-                t00 -= pxk * jxk
-                t01 -= pxk * jyk
-                t10 -= pyk * jxk
-                t11 -= pyk * jyk
-            g = wv
-        elif pot == 2:
-            fsx = 0.0
-            fsy = 0.0
-            ts = 0.0
-            for ii in range(n):
-                i = n - 1 - ii
-                ax = s[_ix(rpx + i - 1, l)] if i > 0 else 0.0
-                ay = s[_ix(rpy + i - 1, l)] if i > 0 else 0.0
-                li = lengths[i]
-                rx = li * y[_ix(ic + i, l)]
-                ry = li * y[_ix(isn + i, l)]
-                l2 = li * li
-                for o in range(nd):
-                    cx = discs[o, 0]
-                    cy = discs[o, 1]
-                    u = ((cx - ax) * rx + (cy - ay) * ry) / l2
-                    sig, dsig = _smooth_clamp(u, SEGMENT_BLEND)
-                    ex = ax + sig * rx - cx
-                    ey = ay + sig * ry - cy
-                    dist = math.sqrt(ex * ex + ey * ey)
-                    d = dist - discs[o, 2]
-                    if d < reach_s:
-                        z = 1.0 - d * inv_s
-                        z4 = z * z * z * z
-                        g += z4 * z
-                        if dist > 0.0:
-                            coef = -5.0 * z4 * inv_s / dist
-                            beta = dsig * (ex * rx + ey * ry) / l2
-                            etx = coef * (ex - beta * rx)
-                            ety = coef * (ey - beta * ry)
-                            fsx += etx
-                            fsy += ety
-                            ts += cx * ety - cy * etx
-                s[_ix(rg + i, l)] = ts - (ax * fsy - ay * fsx)
-        else:
-            for k in range(n):
-                s[_ix(rg + k, l)] = 0.0
+        g = s[_ix(rg + n, l)]
         # A = M⁻¹Jᵀ, w = M⁻¹(−ρ g_θ), 2T = θ̇ᵀMθ̇
         en = 0.0
-        if kind == 2:
-            for k in range(n):
-                a = 0.0
-                b = 0.0
-                c = 0.0
-                mq = 0.0
-                for j in range(n):
-                    wij = Wi[k, j]
-                    a += wij * s[_ix(rjx + j, l)]
-                    b += wij * s[_ix(rjy + j, l)]
-                    c -= wij * s[_ix(rg + j, l)]
-                    mq += Wm[k, j] * y[_ix(j, l)]
-                s[_ix(rax + k, l)] = a
-                s[_ix(ray + k, l)] = b
-                s[_ix(rw + k, l)] = rho * c
-                en += y[_ix(k, l)] * mq
-        else:
-            for k in range(n):
-                s[_ix(rax + k, l)] = s[_ix(rjx + k, l)]
-                s[_ix(ray + k, l)] = s[_ix(rjy + k, l)]
-                s[_ix(rw + k, l)] = -rho * s[_ix(rg + k, l)]
-                v = y[_ix(k, l)]
-                en += v * v
+        for k in range(n):
+            a = 0.0
+            b = 0.0
+            c = 0.0
+            mq = 0.0
+            for j in range(n):
+                wij = Wi[k, j]
+                a += wij * s[_ix(rjx + j, l)]
+                b += wij * s[_ix(rjy + j, l)]
+                c -= wij * s[_ix(rg + j, l)]
+                mq += Wm[k, j] * y[_ix(j, l)]
+            s[_ix(rax + k, l)] = a
+            s[_ix(ray + k, l)] = b
+            s[_ix(rw + k, l)] = rho * c
+            en += y[_ix(k, l)] * mq
         s11 = 0.0
         s12 = 0.0
         s22 = 0.0
@@ -1298,18 +1379,19 @@ def _lanes_general(y, f, hs, nl, w2r, cp, aux, want_sv, gs):
 
 @njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
 def _lanes_rhs(y, f, hs, nl, lengths, masses, w2r, cp, aux, want_sv, s, gs):
-    """The right-hand side in lanes 0..nl−1 for the cost ``cp`` (see :func:`rhs`): the
-    plain velocity and kinetic costs on their vectorised paths, a constant metric with
-    or without a potential on :func:`_lanes_constant`, the kinetic cost with a potential
-    on :func:`_lanes_general`."""
+    """The right-hand side in lanes 0..nl−1 for the cost ``cp`` (see :func:`rhs`), all
+    on vectorised paths: the plain velocity cost, a constant metric with or without a
+    potential (:func:`_lanes_constant`), the kinetic cost with or without one
+    (:func:`_lanes_kinetic`, then :func:`_lanes_kinetic_potential`). (``gs`` and
+    :func:`_lanes_general`, the lane-by-lane scalar path, are no longer used.)"""
     if cp[3] == 0 and cp[0] == 0:
         _lanes_velocity(y, f, hs, nl, lengths, w2r, aux, want_sv)
-    elif cp[3] == 0 and cp[0] == 1:
+    elif cp[0] == 1:
         _lanes_kinetic(y, f, hs, nl, lengths, masses, w2r, aux, want_sv, s)
-    elif cp[0] != 1:
-        _lanes_constant(y, f, hs, nl, lengths, w2r, cp, aux, want_sv, s)
+        if cp[3] != 0:
+            _lanes_kinetic_potential(y, f, hs, nl, lengths, cp, s)
     else:
-        _lanes_general(y, f, hs, nl, w2r, cp, aux, want_sv, gs)
+        _lanes_constant(y, f, hs, nl, lengths, w2r, cp, aux, want_sv, s)
 
 
 @njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
