@@ -226,39 +226,70 @@ def test_r_is_stationary_under_null_space_perturbations_with_fixed_ends(name: st
     assert 3.5 < ratio < 4.5, f"r changes as ε^{np.log2(abs(ratio)):.2f}, not ε²"
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason=(
-        "eq. (9)/(10) are stationarity conditions: in them ρg acts as a potential energy −ρg, so a disc "
-        "attracts the links, which sweep through it fast; measured on Task 1 (disc (3, 1, 0.3), clear of "
-        "the start): every periodic solution of the catalog at ρ = 5 and 50 passes within 0.02 of its centre"
-    ),
-)
+def _clearance(problem: Problem, mu: np.ndarray, disc: tuple[float, float, float]) -> float:
+    """Smallest distance from any link point to the disc's centre, minus its radius, over one period."""
+    _, theta, _, _ = trajectory(problem, mu, samples=1001)
+    s = np.linspace(0.0, 1.0, 101)
+    worst = np.inf
+    for q in theta:
+        pts = problem.arm.joint_positions(q)
+        for a_, b_ in itertools.pairwise(pts):
+            seg = a_[None, :] + s[:, None] * (b_ - a_)[None, :]
+            worst = min(worst, float(np.min(np.hypot(seg[:, 0] - disc[0], seg[:, 1] - disc[1]))) - disc[2])
+    return worst
+
+
+AVOIDABLE_DISC = (2.845, 0.95, 0.12)
+"""A small disc that solution A's elbow (joint one) sweeps through near t = 0.45 on Task 1, clear of
+the start; an arm that keeps θ₁ a few degrees higher there misses it."""
+
+
 def test_large_rho_keeps_the_links_outside_the_obstacle() -> None:
-    """A disc solution A sweeps through, clear of the start: the cheapest periodic solution at a large ρ avoids it."""
-    disc = (3.0, 1.0, 0.3)
+    """Large ρ with an obstacle: the cheapest periodic solution of the catalog (μ in [−M_m, M_m],
+    the fixed start of Task 1) keeps every link point outside a disc that solution A passes through."""
+    disc = AVOIDABLE_DISC
     plain = _problem(ARM3, TASK3)
     a = search(plain, 0.0, tol=1e-10, max_iter=100)
     assert a.shot.ok
-
-    def clearance(problem: Problem, mu: np.ndarray) -> float:
-        _, theta, _, _ = trajectory(problem, mu, samples=1001)
-        s = np.linspace(0.0, 1.0, 101)
-        worst = np.inf
-        for q in theta:
-            pts = ARM3.joint_positions(q)
-            for a_, b_ in itertools.pairwise(pts):
-                seg = a_[None, :] + s[:, None] * (b_ - a_)[None, :]
-                worst = min(worst, float(np.min(np.hypot(seg[:, 0] - disc[0], seg[:, 1] - disc[1]))) - disc[2])
-        return worst
-
-    assert clearance(plain, a.mu_f) < 0.0  # the plain solution hits the disc
+    assert _clearance(plain, a.mu_f, disc) < 0.0  # the plain solution hits the disc
     assert np.min(np.hypot(*(ARM3.joint_positions(plain.theta0)[:, None, :] - np.array(disc[:2])).T)) > disc[2]
     guarded = _problem(ARM3, TASK3, rho=50.0, potential="obstacles", obstacles=[disc])
     found = catalog(guarded)
     assert found.solutions
     cheapest = min(found.solutions, key=lambda sol: sol.r)
-    assert clearance(guarded, np.atleast_1d(cheapest.mu_f)) > 0.0
+    assert _clearance(guarded, np.atleast_1d(cheapest.mu_f), disc) > 0.0
+
+
+def test_a_disc_on_the_path_joint_one_must_take_cannot_be_avoided() -> None:
+    """Why no ρ keeps the arm of Task 1's start (θ₁ = π/4) off the disc (3, 1, 0.3): joint one lies
+    inside it for θ₁ in about [13.7°, 23.1°] whatever the other joints do, and at t = 1/2 (tip at
+    (7, 0)) every configuration with θ₁ above that band meets it too, so θ₁(t), continuous from 45°
+    (and confined to |θ₁| < 76° by the reach), must cross the band: every path of the task from
+    that start enters the disc."""
+    c, radius = np.array([3.0, 1.0]), 0.3
+    l1, l2, l3 = ARM3.lengths
+    s = np.linspace(0.0, 1.0, 401)[:, None]
+
+    def clearance(points: np.ndarray) -> float:
+        return min(float(np.min(np.hypot(*(a + s * (b - a) - c).T))) for a, b in itertools.pairwise(points)) - radius
+
+    band = np.radians(np.linspace(13.8, 23.0, 93))
+    assert all(np.hypot(l1 * np.cos(t) - c[0], l1 * np.sin(t) - c[1]) < radius for t in band)
+    tip = TASK3.position(0.5)
+    assert np.allclose(tip, [7.0, 0.0])
+    reachable = []
+    for t1 in np.radians(np.linspace(13.8, 40.0, 525)):
+        j1 = l1 * np.array([np.cos(t1), np.sin(t1)])
+        d = float(np.linalg.norm(tip - j1))
+        if d > l2 + l3:
+            continue
+        reachable.append(t1)
+        base = np.arctan2(tip[1] - j1[1], tip[0] - j1[0])
+        off = np.arccos((l2**2 + d**2 - l3**2) / (2 * l2 * d))
+        for j2 in (j1 + l2 * np.array([np.cos(base + sg * off), np.sin(base + sg * off)]) for sg in (1.0, -1.0)):
+            assert clearance(np.array([[0.0, 0.0], j1, j2, tip])) < 0.0
+    assert np.degrees(max(reachable)) < 26.0  # beyond, the tip at (7, 0) is out of reach
+    assert ARM3.joint_positions(start_configuration(ARM3, TASK3, np.pi / 4))[1, 1] > c[1] + radius
 
 
 def test_shot_cost_parts_add_up() -> None:

@@ -4,7 +4,7 @@ Times the paper's Task 1 sweep (2001 μ from −M_m to M_m, start A/B: l = (3, 2
 m = 1, R = 1, C = 6, θ₁ = π/4, θ₃ < 0) on one core for every cost of eq. (6) — the
 velocity and kinetic costs, a weighted metric W = I + 𝟙𝟙ᵀ, and the potential terms
 (manipulability, two obstacle discs) — each as a ratio to the velocity cost in the same
-run, and compares θ(t₁) on a subset of μ with the solve_ivp reference
+run (and to the same metric without the potential), and compares θ(t₁) on a subset of μ with the solve_ivp reference
 (``core._reference``, DOP853 at rtol = atol = 1e-12; g_θ there by complex step). Exits
 non-zero if θ(t₁) is off by more than --max-error anywhere, if a potential cost runs at
 less than --min-potential-ratio of the velocity cost's shots/s, or (with --min-rate)
@@ -34,6 +34,7 @@ COSTS = {
     "velocity+manip": dict(kind="velocity", rho=-0.2, potential="manipulability"),
     "velocity+obst": dict(kind="velocity", rho=0.5, potential="obstacles", obstacles=DISCS),
     "kinetic+manip": dict(kind="kinetic", rho=0.3, potential="manipulability"),
+    "kinetic+obst": dict(kind="kinetic", rho=0.5, potential="obstacles", obstacles=DISCS),
 }
 """The timed costs (name: CostSpec.create arguments)."""
 
@@ -124,6 +125,7 @@ def main(argv=None) -> int:
     )
     ok = True
     velocity_rate = 0.0
+    rates: dict[str, float] = {}
     names = ["velocity", *[c for c in args.costs.split(",") if c != "velocity"]]
     for name in names:
         spec = spec_of(name)
@@ -137,11 +139,14 @@ def main(argv=None) -> int:
         r_256 = rate(p, mus, spec, tol, max(1, args.repeats // 2), 256)
         if name == "velocity":
             velocity_rate = r_all
+        rates[name] = r_all
         ratio = r_all / velocity_rate
+        base = name.split("+")[0]  # the same metric without the potential
+        vs_base = f" = {r_all / rates[base]:.2f} × {base}" if "+" in name and base in rates else ""
         failed = int(np.sum(status != STATUS_OK))
         slow = spec.has_potential and ratio < args.min_potential_ratio
         print(
-            f"{name:15s}: {r_all:8.0f} shots/s = {ratio:.2f} × velocity ({r_256:.0f} in chunks of 256), "
+            f"{name:15s}: {r_all:8.0f} shots/s = {ratio:.2f} × velocity{vs_base} ({r_256:.0f} in chunks of 256), "
             f"steps/shot {steps.mean():.1f} (max {steps.max()}), failed {failed}, max drift {np.nanmax(drift):.1e}, "
             f"tol {tol:g}, first call {warm:.2f} s{'  TOO SLOW' if slow else ''}"
         )
