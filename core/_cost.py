@@ -35,6 +35,16 @@ and three potentials g (the ``potential``; the term is ρ g, ρ any real number)
 The Euler–Lagrange equation of r = ∫p dt is Mθ̈ + V_cc − ρ g_θ = Jᵀλ with
 Jθ̈ = ẍ − J̇θ̇, i.e. eq. (9)/(10): θ̈ = J_M⁺(ẍ − J̇θ̇) − (I − J_M⁺J)M⁻¹(V_cc − ρ g_θ),
 V_cc = 0 for a constant M.
+
+Large ρ and obstacles (measured on Task 1, start θ₁ = π/4; ``tests/test_cost.py``): in
+these equations ρg acts like a potential energy −ρg, but they are the stationarity
+conditions of r, and the cheapest periodic solution avoids a disc where the geometry
+lets it. A small disc (2.845, 0.95, 0.12) that solution A's elbow sweeps through: at
+ρ = 50 the cheapest solution of the catalog (μ in [−M_m, M_m]) keeps every link point
+0.117 outside it. A disc on the path joint one must take cannot be avoided at any ρ:
+for (3, 1, 0.3), joint one is inside it for θ₁ in [13.7°, 23.1°] whatever the other
+joints do, and at t = 1/2 (tip at (7, 0)) every configuration with θ₁ above that band
+meets it, so θ₁(t), continuous from 45°, crosses it on every path from that start.
 """
 
 from __future__ import annotations

@@ -30,6 +30,7 @@ velocities vᵢ = Σ_{k≤i} lₖ φ̇ₖ (−sin φₖ, cos φₖ), so ½θ̇�
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 import time
 
@@ -97,7 +98,13 @@ class PeriodicCollocation:
         cost: str,
         nodes: int,
         tol: float = IPOPT_TOL,
+        rho: float = 0.0,
+        obstacles: FloatArray | None = None,
+        obstacle_range: float = 1.0,
+        start: FloatArray | None = None,
     ) -> None:
+        """``rho``, ``obstacles`` (k, 3) and ``obstacle_range`` add ρ·g of the obstacle
+        potential (:func:`obstacle_potential`); ``start`` fixes θ(0) (else it is free)."""
         assert cost in ("velocity", "kinetic")
         self.n = n = len(lengths)
         self.nodes = N = int(nodes)
@@ -122,6 +129,13 @@ class PeriodicCollocation:
                 vx = vx - float(lengths[i]) * phi_dot[i] * ca.sin(phi[i])
                 vy = vy + float(lengths[i]) * phi_dot[i] * ca.cos(phi[i])
                 power = power + 0.5 * float(masses[i]) * (vx**2 + vy**2)
+        if rho != 0.0:
+            joints = [(0.0, 0.0)]
+            for k in range(n):
+                joints.append(
+                    (joints[-1][0] + float(lengths[k]) * ca.cos(phi[k]), joints[-1][1] + float(lengths[k]) * ca.sin(phi[k]))
+                )
+            power = power + float(rho) * obstacle_potential(joints, np.asarray(obstacles, dtype=float), obstacle_range)
         node = ca.Function("node", [q, v], [tip, power]).map(N)
         # the unknowns: θ_j and θ̇_j at every node, tied by θ̇ = θD (linear), so the Hessian stays block-diagonal
         theta = ca.MX.sym("theta", n, N)
@@ -130,6 +144,8 @@ class PeriodicCollocation:
         a = 2.0 * math.pi * self.t
         target = ca.DM(np.vstack([-radius * np.cos(a) + center, -radius * np.sin(a)]))
         g = ca.vertcat(ca.vec(tips - target), ca.vec(theta_dot - ca.mtimes(theta, ca.DM(self.D))))
+        if start is not None:  # θ(0) fixed: the problem a fixed-start shooting answers
+            g = ca.vertcat(g, theta[:, 0] - ca.DM(np.asarray(start, dtype=float)))
         r = ca.sum2(powers) / N
         scale = ca.MX.sym("scale")  # IPOPT minimises r/scale, scale = the seed's r, so its tolerance is relative
         self._g = ca.Function("g", [theta, theta_dot], [tips - target])
@@ -173,6 +189,41 @@ class PeriodicCollocation:
             derivative_mismatch=float(np.abs(theta_dot - self.D.T @ theta).max()),
             solve_s=elapsed,
         )
+
+
+SEGMENT_BLEND = 0.05
+"""δ of the smoothed clamp (the README's definition of the obstacle potential)."""
+
+
+def _smoothed_clamp(u):
+    """σ(u): clamp(u, 0, 1) smoothed over |u| < δ and |u − 1| < δ by 2δ(7x⁵ − 14x⁶ + 10x⁷ − 2.5x⁸)."""
+    d = SEGMENT_BLEND
+
+    def blend(x):
+        return 2.0 * d * x**5 * (7.0 - 14.0 * x + 10.0 * x**2 - 2.5 * x**3)
+
+    return ca.if_else(
+        u <= -d,
+        0.0,
+        ca.if_else(
+            u < d,
+            blend((u + d) / (2 * d)),
+            ca.if_else(u <= 1 - d, u, ca.if_else(u < 1 + d, 1.0 - blend((1 - u + d) / (2 * d)), 1.0)),
+        ),
+    )
+
+
+def obstacle_potential(joints, discs: FloatArray, reach_s: float):
+    """g = Σ_discs Σ_links (1 − d/s)⁵₊, d = |q − c| − R, q = a + σ(u)(b − a) the smoothed nearest point of link ab."""
+    g = 0
+    for (ax, ay), (bx, by) in itertools.pairwise(joints):
+        rx, ry = bx - ax, by - ay
+        for cx, cy, radius in discs:
+            u = ((cx - ax) * rx + (cy - ay) * ry) / (rx**2 + ry**2)
+            sig = _smoothed_clamp(u)
+            dist = ca.sqrt((ax + sig * rx - cx) ** 2 + (ay + sig * ry - cy) ** 2)
+            g = g + ca.fmax(1.0 - (dist - radius) / reach_s, 0.0) ** 5
+    return g
 
 
 def collocation_for(problem, nodes: int, **kwargs) -> PeriodicCollocation:

@@ -114,3 +114,44 @@ def test_fourier_collocation_is_periodic_and_exact_on_trigonometric_data() -> No
         df = 2 * np.pi * np.cos(2 * np.pi * t) - 0.3 * 6 * np.pi * np.sin(6 * np.pi * t)
         np.testing.assert_allclose(f @ D, df, atol=1e-12)
         np.testing.assert_allclose(np.ones(nodes) @ D, 0.0, atol=1e-12)
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(600)
+def test_the_obstacle_minimiser_at_large_rho_avoids_the_disc() -> None:
+    """The fixed-start collocation (θ(0) = Task 1's start, ρ = 50, the disc of
+    ``tests/test_cost.py::AVOIDABLE_DISC``), seeded with solution A itself, which passes through the
+    disc, converges to a path that keeps every link point outside it: the catalog's cheapest solution.
+
+    Its r is at least the catalog's (the smooth periodic paths are a subset of the paths shooting
+    minimises over, which close θ but not θ̇) and within 5e-3 of it: measured 2.2e-3 at N = 128,
+    1.7e-3 at N = 256, the kink of θ̇ at t₀ that a Fourier interpolant resolves only slowly."""
+    import itertools
+
+    from redundancy_lab.core import Arm, CircleTask, _cost, search, start_configuration
+    from tests.collocation import PeriodicCollocation
+    from tests.test_cost import AVOIDABLE_DISC
+
+    arm, task = Arm.create([3.0, 2.5, 2.0]), CircleTask.create(1.0, 6.0)
+    theta0 = start_configuration(arm, task, np.pi / 4)
+    plain = Problem.create(arm, task, theta0)
+    a = search(plain, 0.0, tol=1e-10, max_iter=100)
+    guarded = Problem.create(arm, task, theta0, rho=50.0, potential="obstacles", obstacles=[AVOIDABLE_DISC])
+    cheapest = min(catalog(guarded).solutions, key=lambda sol: sol.r)
+    nodes = 128
+    nlp = PeriodicCollocation(
+        arm.lengths, arm.masses, task.radius, task.center, cost="velocity", nodes=nodes, rho=50.0,
+        obstacles=np.array([AVOIDABLE_DISC]), obstacle_range=_cost.OBSTACLE_RANGE * float(arm.lengths.sum()), start=theta0,
+    )  # fmt: skip
+    result = nlp.solve(seed_from(plain, a.mu_f, nodes))
+    assert result.success, result.status
+    assert np.abs(result.theta0 - theta0).max() < 1e-9
+    s = np.linspace(0.0, 1.0, 101)[:, None]
+    cx, cy, radius = AVOIDABLE_DISC
+    clearance = min(
+        float(np.min(np.hypot(*(p + s * (q - p) - np.array([cx, cy])).T))) - radius
+        for theta in result.theta
+        for p, q in itertools.pairwise(arm.joint_positions(theta))
+    )
+    assert clearance > 0.1
+    assert cheapest.r - 1e-9 <= result.r < cheapest.r + 5e-3
