@@ -79,7 +79,12 @@ cost has the obstacle potential (core._tolerance.INTEGRATOR_TOL = 2e-10 otherwis
 smooth manipulability term agrees with the oracle to < 1e-8 at 2e-10). g_θ of the
 obstacle potential turns on and off as links enter and leave a disc's range, which DOP853's error estimate under-reads at 2e-10:
 θ(t₁) was 6e-8 off the solve_ivp oracle at μ = 0.6·M_m on Task 1 with two discs; at
-1e-11 it is within 1e-8 (≈1.35x the steps)."""
+1e-11 it is within 1e-8 (≈1.35x the steps). Re-measured with the C⁴ blend (Task 1, the two
+discs of benchmarks/bench_kernel.py, 9 μ over ±M_m / 5 over ±0.6·M_m): worst |Δθ(t₁)| 3.5e-8 /
+6.1e-8 at 2e-10, 4.6e-8 / 3.1e-8 at 1e-10, 2.7e-8 / 2.4e-8 at 5e-11, 9.8e-9 / 1.8e-9 at 1e-11
+(steps per shot 172, 183, 195, 222 over ±M_m): only 1e-11 agrees to 1e-8. The limit is
+the potential's smoothness (φ and σ are C⁴, so θ is only C⁵ where a link crosses the
+range s or a blend end, below DOP853's order 8)."""
 WEIGHT_CONDITION = 1e8
 """Largest condition number of a weight matrix W (beyond it J_W⁺ loses the digits
 the closure tolerance needs)."""

@@ -33,6 +33,7 @@ COSTS = {
     "weighted": dict(kind="weighted", weight_matrix=(np.eye(3) + 1.0).ravel()),
     "velocity+manip": dict(kind="velocity", rho=-0.2, potential="manipulability"),
     "velocity+obst": dict(kind="velocity", rho=0.5, potential="obstacles", obstacles=DISCS),
+    "weighted+manip": dict(kind="weighted", weight_matrix=(np.eye(3) + 1.0).ravel(), rho=-0.2, potential="manipulability"),
     "kinetic+manip": dict(kind="kinetic", rho=0.3, potential="manipulability"),
     "kinetic+obst": dict(kind="kinetic", rho=0.5, potential="obstacles", obstacles=DISCS),
 }
@@ -142,7 +143,7 @@ def main(argv=None) -> int:
         rates[name] = r_all
         ratio = r_all / velocity_rate
         base = name.split("+")[0]  # the same metric without the potential
-        vs_base = f" = {r_all / rates[base]:.2f} × {base}" if "+" in name and base in rates else ""
+        vs_base = f" = {r_all / rates[base]:.2f} × {base}" if base != "velocity" and base in rates else ""
         failed = int(np.sum(status != STATUS_OK))
         slow = spec.has_potential and ratio < args.min_potential_ratio
         print(
