@@ -128,6 +128,18 @@ def main(argv=None) -> int:
     velocity_rate = 0.0
     rates: dict[str, float] = {}
     names = ["velocity", *[c for c in args.costs.split(",") if c != "velocity"]]
+    # the whole sweep of every cost in turn, repeated, best time per cost: machine load that
+    # comes and goes then hits every cost alike
+    specs = {name: spec_of(name) for name in names}
+    for name in names:
+        shoot(p, mus[:4], specs[name], specs[name].tolerance(args.tol))  # compile or load from the cache
+    best = dict.fromkeys(names, math.inf)
+    for _ in range(args.repeats):
+        for name in names:
+            spec = specs[name]
+            start = time.process_time()
+            shoot(p, mus, spec, spec.tolerance(args.tol))
+            best[name] = min(best[name], time.process_time() - start)
     for name in names:
         spec = spec_of(name)
         kinetic = spec.kind == "kinetic"
@@ -136,14 +148,14 @@ def main(argv=None) -> int:
         shoot(p, mus[:4], spec, tol)  # compile or load from the cache
         warm = time.perf_counter() - t0
         _, status, steps, _, drift = shoot(p, mus, spec, tol)
-        r_all = rate(p, mus, spec, tol, args.repeats, len(mus))
+        r_all = len(mus) / best[name]
         r_256 = rate(p, mus, spec, tol, max(1, args.repeats // 2), 256)
         if name == "velocity":
             velocity_rate = r_all
         rates[name] = r_all
         ratio = r_all / velocity_rate
         base = name.split("+")[0]  # the same metric without the potential
-        vs_base = f" = {r_all / rates[base]:.2f} × {base}" if base != "velocity" and base in rates else ""
+        vs_base = f" = {r_all / rates[base]:.2f} × {base}" if "+" in name and base != "velocity" and base in rates else ""
         failed = int(np.sum(status != STATUS_OK))
         slow = spec.has_potential and ratio < args.min_potential_ratio
         print(
