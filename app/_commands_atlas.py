@@ -6,7 +6,8 @@ level, so the rest of the CLI works without them.
 Folds: once the grid is complete, every pair of grid neighbours whose class-K counts
 differ has its class-K branches followed from one point to the other by the core's
 ``track``, which locates a fold to 1e-6 in the parameter (``folds`` in ``--json``: each
-``homotopy_class``, ``param``, ``value``, ``radius``, ``center``, ``mu``).
+``homotopy_class``, ``param``, ``value``, ``radius``, ``center``, ``mu``). ``--html FILE``
+writes the heat maps with the fold curves drawn over them (``app.atlas_figures``).
 """
 
 from __future__ import annotations
@@ -82,6 +83,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=True,
         help="once the grid is complete, locate the folds between neighbours whose class counts differ "
         "with `track` (default on; --no-folds skips it)",
+    )
+    p.add_argument(
+        "--html",
+        default=None,
+        metavar="FILE",
+        help="also write the heat maps (status, counts and r* per class, with the fold curves) to one HTML page",
     )
     p.set_defaults(handler=run_atlas)
 
@@ -173,6 +180,15 @@ def run_atlas(args: argparse.Namespace) -> int:
     summary = _summary(run, data, keys)
     if args.folds and not run.remaining:
         summary["folds"] = locate_folds(args.dataset, data)
+    if args.html is not None:
+        from .atlas_figures import atlas_html
+
+        try:
+            with open(args.html, "w", encoding="utf-8") as fh:
+                fh.write(atlas_html(data, folds=summary.get("folds", [])))
+        except OSError as exc:
+            raise RedundancyError(f"cannot write --html {args.html}: {exc.strerror or exc}") from None
+        summary["html"] = args.html
     if args.json:
         dump_json(summary)
         return 0
@@ -206,6 +222,8 @@ def run_atlas(args: argparse.Namespace) -> int:
             f"efficiency {100 * run.efficiency:.0f} %)"
         )
     print(line + (f"; {run.remaining} points remain (run again to resume)" if run.remaining else ""))
+    if args.html is not None:
+        print(f"heat maps with the fold curves -> {args.html}")
     if "folds" in summary:
         folds = summary["folds"]
         print(f"{len(folds)} folds between grid neighbours whose class counts differ (located by track):")
