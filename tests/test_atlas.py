@@ -415,6 +415,7 @@ def test_folds_of_the_bundled_atlas_are_cached_per_pair(tmp_path: Path, monkeypa
 
     copy = tmp_path / "atlas.parquet"
     shutil.copytree(BUNDLED, copy)
+    (copy / _atlas.FOLDS_FILE).unlink(missing_ok=True)  # the bundled cache (static/make_atlas.py): track afresh
     data = _atlas.load_atlas(copy)
     pairs = _atlas.neighbour_pairs(data)
     assert pairs, "the bundled atlas has neighbours whose class counts differ"
