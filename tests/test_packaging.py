@@ -42,6 +42,18 @@ def test_wheel_has_one_top_level_package(wheel: Path) -> None:
     assert zipfile.ZipFile(wheel).read(top_level).decode().split() == ["redundancy_lab"]
 
 
+def test_wheel_holds_the_bundled_atlas_as_valid_json(wheel: Path) -> None:
+    """The dashboard's Atlas tab reads the bundled atlas from package data, without pyarrow."""
+    import json
+
+    from redundancy_lab.app._atlas_json import atlas_from_json
+
+    name = "redundancy_lab/app/data/atlas_task1.json"
+    assert name in zipfile.ZipFile(wheel).namelist()
+    data, _ = atlas_from_json(json.loads(zipfile.ZipFile(wheel).read(name)), where=name)
+    assert len(data) == 30 and data.status.count("reachable") > 0
+
+
 def test_wheel_declares_the_console_script(wheel: Path) -> None:
     names = zipfile.ZipFile(wheel).namelist()
     entry = next(n for n in names if n.endswith(".dist-info/entry_points.txt"))
