@@ -187,6 +187,8 @@ class Plots:
     """Criterion y of eq. (18)."""
     local_run: viser.GuiButtonHandle
     """Run the local scheme beside the global solution."""
+    panel: viser.GuiPanelHandle | None = None
+    """The panel itself (more tabs are added to it, e.g. the Atlas tab)."""
 
     def handle(self, part: str) -> viser.GuiPlotlyHandle:
         """The figure handle of a part (``sweep``, ``phase``, ``winding``, ``history``, ``lifting``, ``local``)."""
@@ -442,6 +444,7 @@ def build_plots(gui: viser.GuiApi) -> Plots:
         local_cycles=local_cycles,
         local_gradient=local_gradient,
         local_run=local_run,
+        panel=panel,
     )
 
 

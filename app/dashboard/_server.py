@@ -9,9 +9,12 @@ import socket
 import sys
 import threading
 import time
+from collections.abc import Sequence
+from pathlib import Path
 
 import viser
 
+from ._atlas_tab import AtlasSource, bundled_source, open_source
 from ._session import Session
 from ._warmup import WARMUP
 
@@ -46,9 +49,11 @@ class Dashboard:
         sessions: Live sessions by client id.
     """
 
-    def __init__(self, server: viser.ViserServer, host: str) -> None:
+    def __init__(self, server: viser.ViserServer, host: str, *, atlas: Sequence[AtlasSource] = ()) -> None:
         self.server = server
         self.host = host
+        self.atlas = tuple(atlas)
+        """The datasets of every tab's Atlas tab besides the bundled one (read once, shared)."""
         self.sessions: dict[int, Session] = {}
         self._lock = threading.Lock()
         server.on_client_connect(self._connect)
@@ -66,7 +71,7 @@ class Dashboard:
         return f"http://[{host}]:{self.port}/" if ":" in host else f"http://{host}:{self.port}/"  # IPv6 in brackets
 
     def _connect(self, client: viser.ClientHandle) -> None:
-        session = Session(client)
+        session = Session(client, atlas=[bundled_source(), *self.atlas])
         with self._lock:
             self.sessions[client.client_id] = session
 
@@ -90,16 +95,19 @@ class Dashboard:
             self.server.stop()
 
 
-def start(*, host: str = "127.0.0.1", port: int = 8080) -> Dashboard:
+def start(*, host: str = "127.0.0.1", port: int = 8080, atlas: str | Path | None = None) -> Dashboard:
     """Start the dashboard in this process and return at once (the server runs in threads).
 
     Args:
         host: Interface to bind (``0.0.0.0`` shares it on the network).
         port: TCP port; ``0`` picks a free one (read it from :attr:`Dashboard.port`).
+        atlas: An atlas dataset directory for the Atlas tab (read and checked before the server starts).
 
     Raises:
         PortBusyError: If ``port`` is taken.
+        RedundancyError: If ``atlas`` cannot be read (missing, damaged, or no ``atlas`` extra).
     """
+    sources = () if atlas is None else (open_source(atlas),)
     _check_port(host, port)
     WARMUP.start()
     with contextlib.redirect_stdout(io.StringIO()):  # viser's banner would show the wrong URL on a busy port
@@ -109,10 +117,10 @@ def start(*, host: str = "127.0.0.1", port: int = 8080) -> Dashboard:
         with contextlib.redirect_stdout(io.StringIO()):
             server.stop()
         raise PortBusyError(errno.EADDRINUSE, f"port {port} on {host} is already in use (viser would have moved to {real})")
-    return attach(server, host=host)
+    return attach(server, host=host, atlas=sources)
 
 
-def attach(server: viser.ViserServer, *, host: str | None = None) -> Dashboard:
+def attach(server: viser.ViserServer, *, host: str | None = None, atlas: Sequence[AtlasSource] = ()) -> Dashboard:
     """Serve the dashboard on a viser server you made: every tab that connects gets a session.
 
     The dashboard builds each tab's GUI and scene on ``client.gui`` and ``client.scene``
@@ -123,6 +131,7 @@ def attach(server: viser.ViserServer, *, host: str | None = None) -> Dashboard:
     Args:
         server: A running ``viser.ViserServer``.
         host: The host it was bound to, for :attr:`Dashboard.url` (default: ``localhost``).
+        atlas: Datasets for the Atlas tab besides the bundled one (:func:`._atlas_tab.open_source`).
 
     Returns:
         The dashboard; call :meth:`Dashboard.stop` to end its sessions and the server.
@@ -130,16 +139,17 @@ def attach(server: viser.ViserServer, *, host: str | None = None) -> Dashboard:
     WARMUP.start()
     server.scene.configure_environment_map(None)
     server.scene.configure_default_lights(cast_shadow=False)
-    return Dashboard(server, host or "localhost")
+    return Dashboard(server, host or "localhost", atlas=atlas)
 
 
-def serve(*, host: str = "127.0.0.1", port: int = 8080) -> int:
+def serve(*, host: str = "127.0.0.1", port: int = 8080, atlas: str | Path | None = None) -> int:
     """Serve the dashboard until interrupted; the exit status for the CLI.
 
-    Prints the URL (the real one for ``port=0``). A busy port is an error (exit 2).
+    Prints the URL (the real one for ``port=0``). A busy port is an error (exit 2); so is
+    an ``atlas`` dataset that cannot be read (a ``RedundancyError``, raised before serving).
     """
     try:
-        dash = start(host=host, port=port)
+        dash = start(host=host, port=port, atlas=atlas)
     except PortBusyError as exc:
         print(f"redundancy-lab: error: {exc.strerror}; choose another with --port (0 picks a free one)", file=sys.stderr)
         return EXIT_PORT_BUSY

@@ -17,7 +17,7 @@ from __future__ import annotations
 import dataclasses
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import viser
@@ -26,6 +26,7 @@ from redundancy_lab.core import PAPER, Arm, CircleTask, start_configuration
 
 from .. import figures
 from . import _export as export
+from ._atlas_tab import AtlasSource, AtlasTab, bundled_source
 from ._controls import Ui, build_ui, read_inputs, read_search, show_inputs
 from ._engine import Engine, State
 from ._model import MAX_SESSION_BYTES, Inputs, SearchParams, SessionFileError, Start, session_from_json
@@ -55,9 +56,10 @@ class Session:
 
     Args:
         client: The tab's viser client.
+        atlas: The datasets of the Atlas tab (default: the bundled atlas of Task 1's neighbourhood).
     """
 
-    def __init__(self, client: viser.ClientHandle) -> None:
+    def __init__(self, client: viser.ClientHandle, *, atlas: Sequence[AtlasSource] | None = None) -> None:
         self.client = client
         self._render_lock = threading.RLock()
         self._closed = False
@@ -90,6 +92,8 @@ class Session:
         self._wire_solutions()
         self._wire_playback()
         self._wire_export()
+        self.atlas = AtlasTab(self, self.ui.plots.panel, [bundled_source()] if atlas is None else atlas)
+        """The plot panel's Atlas tab."""
         self.engine.set_inputs(self.inputs())
         self.engine.run_search(self.search_params())
 
@@ -308,6 +312,8 @@ class Session:
         due = parts_for(changed)
         for part in [*due, *(p for p in PARTS if p in waiting and p not in due)]:
             self._later(part)
+        if "inputs" in changed:
+            self.atlas.task_moved()
 
     def _later(self, part: str) -> None:
         """Render ``part`` from the newest state, at most once per its interval."""
