@@ -43,10 +43,17 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run_dashboard(args: argparse.Namespace) -> int:
     """``redundancy-lab dashboard``."""
+    from ._atlas_source import open_source
     from .cli import host_problem
-    from .dashboard import serve
 
     problem = host_problem(args.host)
     if problem is not None:
         raise RedundancyError(problem)
-    return serve(host=args.host, port=args.port, atlas=args.atlas)
+    if args.atlas is None:
+        from .dashboard import serve
+
+        return serve(host=args.host, port=args.port)
+    source = open_source(args.atlas)  # a missing, partial or damaged dataset: one line, before anything starts
+    from .dashboard import serve
+
+    return serve(host=args.host, port=args.port, atlas=[source])

@@ -19,9 +19,10 @@ from pathlib import Path
 import pytest
 import viser
 
+from redundancy_lab.app._atlas_source import BUNDLED_NAME, bundled_source, open_source
 from redundancy_lab.app.cli import main
 from redundancy_lab.app.dashboard import Inputs, Session, Start
-from redundancy_lab.app.dashboard._atlas_tab import BUNDLED_NAME, MAPS, bundled_source, differences, open_source
+from redundancy_lab.app.dashboard._atlas_tab import MAPS, differences
 from redundancy_lab.core import RedundancyError
 
 from .test_dashboard_session import Page, wait_for

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import viser
 
-from ._atlas_tab import AtlasSource, bundled_source, open_source
+from .._atlas_source import AtlasSource, bundled_source, open_source
 from ._session import Session
 from ._warmup import WARMUP
 
@@ -95,19 +95,20 @@ class Dashboard:
             self.server.stop()
 
 
-def start(*, host: str = "127.0.0.1", port: int = 8080, atlas: str | Path | None = None) -> Dashboard:
+def start(*, host: str = "127.0.0.1", port: int = 8080, atlas: str | Path | Sequence[AtlasSource] | None = None) -> Dashboard:
     """Start the dashboard in this process and return at once (the server runs in threads).
 
     Args:
         host: Interface to bind (``0.0.0.0`` shares it on the network).
         port: TCP port; ``0`` picks a free one (read it from :attr:`Dashboard.port`).
-        atlas: An atlas dataset directory for the Atlas tab (read and checked before the server starts).
+        atlas: An atlas dataset directory for the Atlas tab (read and checked before the server starts),
+            or datasets already read.
 
     Raises:
         PortBusyError: If ``port`` is taken.
         RedundancyError: If ``atlas`` cannot be read (missing, damaged, or no ``atlas`` extra).
     """
-    sources = () if atlas is None else (open_source(atlas),)
+    sources = () if atlas is None else (open_source(atlas),) if isinstance(atlas, str | Path) else tuple(atlas)
     _check_port(host, port)
     WARMUP.start()
     with contextlib.redirect_stdout(io.StringIO()):  # viser's banner would show the wrong URL on a busy port
@@ -131,7 +132,7 @@ def attach(server: viser.ViserServer, *, host: str | None = None, atlas: Sequenc
     Args:
         server: A running ``viser.ViserServer``.
         host: The host it was bound to, for :attr:`Dashboard.url` (default: ``localhost``).
-        atlas: Datasets for the Atlas tab besides the bundled one (:func:`._atlas_tab.open_source`).
+        atlas: Datasets for the Atlas tab besides the bundled one (``app._atlas_source.open_source``).
 
     Returns:
         The dashboard; call :meth:`Dashboard.stop` to end its sessions and the server.
@@ -142,7 +143,7 @@ def attach(server: viser.ViserServer, *, host: str | None = None, atlas: Sequenc
     return Dashboard(server, host or "localhost", atlas=atlas)
 
 
-def serve(*, host: str = "127.0.0.1", port: int = 8080, atlas: str | Path | None = None) -> int:
+def serve(*, host: str = "127.0.0.1", port: int = 8080, atlas: str | Path | Sequence[AtlasSource] | None = None) -> int:
     """Serve the dashboard until interrupted; the exit status for the CLI.
 
     Prints the URL (the real one for ``port=0``). A busy port is an error (exit 2); so is

@@ -25,8 +25,9 @@ import viser
 from redundancy_lab.core import PAPER, Arm, CircleTask, start_configuration
 
 from .. import figures
+from .._atlas_source import AtlasSource, bundled_source
 from . import _export as export
-from ._atlas_tab import AtlasSource, AtlasTab, bundled_source
+from ._atlas_tab import AtlasTab
 from ._controls import Ui, build_ui, read_inputs, read_search, show_inputs
 from ._engine import Engine, State
 from ._model import MAX_SESSION_BYTES, Inputs, SearchParams, SessionFileError, Start, session_from_json
@@ -312,7 +313,7 @@ class Session:
         due = parts_for(changed)
         for part in [*due, *(p for p in PARTS if p in waiting and p not in due)]:
             self._later(part)
-        if "inputs" in changed:
+        if "inputs" in changed and hasattr(self, "atlas"):  # the star marks the task on the Atlas tab
             self.atlas.task_moved()
 
     def _later(self, part: str) -> None:
