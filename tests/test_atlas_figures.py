@@ -99,6 +99,8 @@ KINETIC = [
     "1.716",
     "--center",
     "4.95:5.0:2",
+    "--steps",
+    "8",  # the class optima's scan, the costly part, at its coarsest: the fold does not depend on it
 ]
 
 
@@ -123,6 +125,7 @@ def _fold_traces(fig, klass: int) -> list:
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(1500)  # the fixture's atlas: ~50 CPU s, many minutes on a loaded 2-core machine
 def test_the_located_fold_is_drawn_through_its_point(kinetic_atlas: tuple[Path, dict, Path]) -> None:
     from redundancy_lab.app._atlas import load_atlas
 
@@ -148,6 +151,7 @@ def test_the_located_fold_is_drawn_through_its_point(kinetic_atlas: tuple[Path, 
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(1500)
 def test_the_atlas_commands_html_page_draws_the_fold(kinetic_atlas: tuple[Path, dict, Path]) -> None:
     _, out, page = kinetic_atlas
     assert out["html"] == str(page)
