@@ -205,3 +205,40 @@ def test_dashboard_atlas_without_the_extra_says_how_to_install() -> None:
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=180)
     assert proc.returncode == 2, proc.stderr
     assert "pip install 'redundancy-lab[atlas]'" in proc.stderr and "Traceback" not in proc.stderr
+
+
+FOLD_DATA = ROOT / "tests" / "data" / "atlas_fold.parquet"
+"""The kinetic arm's 1 × 2 atlas with one fold (see tests/browser/test_atlas_browser.py)."""
+
+
+@pytest.mark.slow
+def test_switching_to_a_user_atlas_arm_cost_and_start_then_going_there(server) -> None:
+    pytest.importorskip("pyarrow")
+    user = open_source(FOLD_DATA)
+    assert len(user.folds) == 1
+    session, page = _open(server, atlas=[bundled_source(), user])
+    try:
+        atlas = session.atlas
+        page.set_value(atlas.ui.dataset, str(FOLD_DATA))
+        wait_for(lambda: atlas.ui.figure.figure.layout.meta["dataset"] == str(FOLD_DATA), 20)
+        diff = atlas.ui.figure.figure.layout.meta["differences"]
+        assert len(diff) == 4 and "link lengths (3, 2.5, 2) here, (2.21, 2.87, 2.14) in the atlas" in diff
+        assert any("masses" in d for d in diff) and any("elbow up here" in d and "elbow down in the atlas" in d for d in diff)
+        (fold,) = [t for t in atlas.ui.figure.figure.data if isinstance(t.meta, dict) and t.meta.get("kind") == "folds"]
+        assert fold.y[0] == 1.716 and fold.x[0] == pytest.approx(4.9817033, abs=2e-6)
+        page.set_value(atlas.ui.switch, True)
+        wait_for(lambda: session.engine.state.inputs.cost == "kinetic" and not atlas.ui.switch.visible, 60)
+        inputs = session.engine.state.inputs
+        assert inputs.lengths == (2.21, 2.87, 2.14) and inputs.masses == (0.24, 1.71, 0.38)
+        assert inputs.start.mode == "theta1" and inputs.start.theta1 == -0.735 and inputs.start.elbow == "down"
+        assert (inputs.radius, inputs.center) == (1.0, 6.0)  # the switch leaves the task
+        page.set_value(atlas.ui.center, 5.0)
+        wait_for(lambda: atlas.ui.center.value == 5.0 and atlas.ui.radius.value == 1.716, 20)
+        page.set_value(atlas.ui.go, True)
+        wait_for(lambda: (session.engine.state.inputs.radius, session.engine.state.inputs.center) == (1.716, 5.0), 30)
+        wait_for(lambda: session.settled() and session.engine.state.problem is not None, 240)
+        assert session.engine.state.error is None
+        assert session.engine.state.problem.theta0[0] == pytest.approx(-0.735)  # the atlas's start θ₁ at the new task
+    finally:
+        session.close()
+        page.close()
