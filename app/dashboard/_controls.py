@@ -198,6 +198,8 @@ class Plots:
     """Run the local scheme beside the global solution."""
     motion: TrajectoryTab
     """The tab "Joint trajectories" (Figs. 3, 5, 6 and the stroboscope, Fig. 7)."""
+    panel: viser.GuiPanelHandle | None = None
+    """The panel itself (more tabs are added to it, e.g. the Atlas tab)."""
 
     def handle(self, part: str) -> viser.GuiPlotlyHandle:
         """The figure handle of a part (``sweep``, ``phase``, ``winding``, ``history``, ``lifting``, ``local``)."""
@@ -467,6 +469,7 @@ def build_plots(gui: viser.GuiApi) -> Plots:
         local_gradient=local_gradient,
         local_run=local_run,
         motion=motion,
+        panel=panel,
     )
 
 

@@ -17,7 +17,7 @@ from __future__ import annotations
 import dataclasses
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import viser
@@ -25,8 +25,10 @@ import viser
 from redundancy_lab.core import PAPER, Arm, CircleTask, start_configuration
 
 from .. import figures
+from .._atlas_source import AtlasSource, bundled_source
 from . import _export as export
 from . import _four_link as four_link
+from ._atlas_tab import AtlasTab
 from ._controls import Ui, build_ui, read_inputs, read_search, show_inputs
 from ._engine import Engine, State
 from ._model import MAX_SESSION_BYTES, Inputs, SearchParams, SessionFileError, Start, session_from_json
@@ -58,9 +60,10 @@ class Session:
 
     Args:
         client: The tab's viser client.
+        atlas: The datasets of the Atlas tab (default: the bundled atlas of Task 1's neighbourhood).
     """
 
-    def __init__(self, client: viser.ClientHandle) -> None:
+    def __init__(self, client: viser.ClientHandle, *, atlas: Sequence[AtlasSource] | None = None) -> None:
         self.client = client
         self._render_lock = threading.RLock()
         self._closed = False
@@ -102,6 +105,8 @@ class Session:
         self._wire_export()
         wire_trajectories(self)
         four_link.wire(self)
+        self.atlas = AtlasTab(self, self.ui.plots.panel, [bundled_source()] if atlas is None else atlas)
+        """The plot panel's Atlas tab."""
         self.engine.set_inputs(self.inputs())
         self.engine.run_search(self.search_params())
 
@@ -321,6 +326,8 @@ class Session:
         due = parts_for(changed)
         for part in [*due, *(p for p in PARTS if p in waiting and p not in due)]:
             self._later(part)
+        if "inputs" in changed and hasattr(self, "atlas"):  # the star marks the task on the Atlas tab
+            self.atlas.task_moved()
 
     def _later(self, part: str) -> None:
         """Render ``part`` from the newest state, at most once per its interval."""
