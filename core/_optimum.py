@@ -396,6 +396,22 @@ def optimize_start(
 
     # the coarse scan r(s): the class followed once round the fiber, its class checked at every point
     scan = continue_class(problem, klass=int(klass), steps=steps, tol=SEARCH_TOL, progress=scan_progress, listing=listing)
+    return optimum_of_scan(problem, int(klass), scan, progress=progress, tic=tic)
+
+
+def optimum_of_scan(
+    problem: Problem,
+    klass: int,
+    scan: Continuation,
+    *,
+    progress: Callable[[float], None] | None = None,
+    tic: float | None = None,
+) -> PeriodicOptimum:
+    """Steps (2)–(4) of :func:`optimize_start` from its coarse scan (the class followed once round the fiber).
+
+    ``tic``: the ``perf_counter`` the reported ``elapsed_s`` counts from (default: now).
+    """
+    tic = time.perf_counter() if tic is None else tic
     evaluator = _Evaluator(problem)
     given = evaluator.solve(scan.s[0], scan.mu_f[:1])
     require(given is not None, "the class's solution does not close at the given start")
