@@ -36,6 +36,7 @@ from ._homotopy import HomotopyClass, homotopy_class
 from ._local import GRADIENTS, LocalRun, LocalVersusGlobal, compare, local_scheme
 from ._local_cycle import LimitCycle, local_limit_cycle
 from ._optimum import SCAN_STEPS, FiberPoint, PeriodicOptimum, optimize_start
+from ._optimum_classes import optimize_classes, scan_classes
 from ._paper import PAPER, PaperExample
 from ._periodic import PeriodicSolve, solve_periodic
 from ._problem import COSTS, Cost, Problem, start_configuration
@@ -127,9 +128,11 @@ __all__ = [
     "lift",
     "local_limit_cycle",
     "local_scheme",
+    "optimize_classes",
     "optimize_start",
     "potential_along",
     "reference_shoot",
+    "scan_classes",
     "search",
     "shoot",
     "shoot_many",
