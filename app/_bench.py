@@ -34,6 +34,7 @@ from redundancy_lab.core import (
     Problem,
     catalog,
     continue_class,
+    optimize_classes,
     optimize_start,
     reference_shoot,
     shoot,
@@ -106,6 +107,16 @@ def _cpu(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
     return best, out
 
 
+def _cpu_wall(fn: Callable[[], Any], repeats: int) -> tuple[float, float, Any]:
+    """(best CPU seconds, best wall seconds over ``repeats`` calls, the last result)."""
+    cpu, wall, out = math.inf, math.inf, None
+    for _ in range(repeats):
+        tic, wtic = time.process_time(), time.perf_counter()
+        out = fn()
+        cpu, wall = min(cpu, time.process_time() - tic), min(wall, time.perf_counter() - wtic)
+    return cpu, wall, out
+
+
 def optimum_bench(*, repeats: int = 3, collocation: bool = True) -> dict[str, Any]:
     """Warm CPU time of ``optimize_start`` for every class of Task 1 (A/B start, velocity cost), and of the collocation.
 
@@ -121,13 +132,35 @@ def optimum_bench(*, repeats: int = 3, collocation: bool = True) -> dict[str, An
     classes = sorted({sol.homotopy_class for sol in listing.solutions if sol.homotopy_class is not None})
     for k in classes:  # warm-up
         optimize_start(problem, k, listing=listing)
+    optimize_classes(problem, classes, listing=listing)
     module = _collocation_module() if collocation else None
     why = None if module is not None else ("collocation not installed (needs casadi and tests/collocation.py)")
     rows: list[dict[str, Any]] = []
+    # the new path (one joint scan for every class) and the old one (class by class), in this run, alternating
+    joint_s, joint_wall_s, joint = math.inf, math.inf, None
+    old_wall: dict[int, float] = {k: math.inf for k in classes}
+    old_cpu: dict[int, float] = {k: math.inf for k in classes}
+    singles: dict[int, Any] = {}
+    for _ in range(repeats):
+        c, w, joint = _cpu_wall(lambda: optimize_classes(problem, classes, listing=listing), 1)
+        joint_s, joint_wall_s = min(joint_s, c), min(joint_wall_s, w)
+        for k in classes:
+            c, w, singles[k] = _cpu_wall(lambda k=k: optimize_start(problem, k, listing=listing), 1)
+            old_cpu[k], old_wall[k] = min(old_cpu[k], c), min(old_wall[k], w)
+    assert joint is not None
+    per_class_joint = joint_s / max(1, len(classes))
     for k in classes:
-        seconds, result = _cpu(lambda k=k: optimize_start(problem, k, listing=listing), repeats)
+        seconds, result = old_cpu[k], singles[k]
         star, given = result.optimum.point, result.given
-        row: dict[str, Any] = {"class": k, "optimize_s": seconds, "r": star.r}
+        same = joint[k].optimum.point.r == star.r and joint[k].optimum.point.s == star.s
+        row: dict[str, Any] = {
+            "class": k,
+            "optimize_s": seconds,
+            "optimize_wall_s": old_wall[k],
+            "joint_share_s": per_class_joint,
+            "joint_same": bool(same),
+            "r": star.r,
+        }
         if module is not None:
             at_star = problem.with_start(star.theta0)
             at_given = problem.with_start(given.theta0)
@@ -154,10 +187,21 @@ def optimum_bench(*, repeats: int = 3, collocation: bool = True) -> dict[str, An
                 collocation_dtheta0=float(np.abs(from_star.theta0 - star.theta0).max()),
                 ratio=colloc_s / seconds,
                 ratio_from_optimum=star_s / seconds,
+                joint_ratio=colloc_s / per_class_joint,
+                joint_ratio_from_optimum=star_s / per_class_joint,
             )
         rows.append(row)
     table_s = float(sum(row["optimize_s"] for row in rows))
-    return {"classes": rows, "table_s": table_s, "catalog_s": catalog_s, "collocation": why}
+    return {
+        "classes": rows,
+        "table_s": table_s,
+        "table_wall_s": float(sum(old_wall.values())),
+        "joint_table_s": joint_s,
+        "joint_table_wall_s": joint_wall_s,
+        "joint_speedup": table_s / joint_s,
+        "catalog_s": catalog_s,
+        "collocation": why,
+    }
 
 
 def _optimum_lines(report: dict[str, Any]) -> list[str]:
@@ -177,6 +221,17 @@ def _optimum_lines(report: dict[str, Any]) -> list[str]:
         f"  all classes: {report['table_s'] * 1e3:.1f} ms (goal ≤ {OPTIMUM_TABLE_TARGET_S * 1e3:.0f} ms); "
         f"with the shared catalog {(report['table_s'] + report['catalog_s']) * 1e3:.1f} ms"
     )
+    same = all(row["joint_same"] for row in report["classes"])
+    line = (
+        f"  all classes at once (optimize_classes: one scan of the fiber for every class): "
+        f"{report['joint_table_s'] * 1e3:.1f} ms CPU, {report['joint_table_wall_s'] * 1e3:.1f} ms wall, against "
+        f"{report['table_s'] * 1e3:.1f} ms CPU, {report['table_wall_s'] * 1e3:.1f} ms wall class by class: "
+        f"{report['joint_speedup']:.2f}× (same run; r*, s* {'identical' if same else 'DIFFER'})"
+    )
+    ratios = [row["joint_ratio"] for row in report["classes"] if "joint_ratio" in row]
+    if ratios:
+        line += f"; vs collocation per class (its share of the table): {min(ratios):.1f}×–{max(ratios):.1f}×"
+    lines.append(line)
     if report["collocation"] is not None:
         lines.append(f"  {report['collocation']}")
     return lines
@@ -246,6 +301,9 @@ def bench(
         "continuation_step_s": step_s,
         "optimum_classes": optimum["classes"],
         "optimum_table_s": optimum["table_s"],
+        "optimum_joint_table_s": optimum["joint_table_s"],
+        "optimum_joint_table_wall_s": optimum["joint_table_wall_s"],
+        "optimum_joint_speedup": optimum["joint_speedup"],
         "optimum_catalog_s": optimum["catalog_s"],
         "optimum_collocation": optimum["collocation"],
         "extra": [

@@ -12,7 +12,8 @@ For each class K of the catalog at the A/B start (l = (3, 2.5, 2), R = 1, C = 6,
 Both wall and CPU time (``time.process_time``) are printed: the machine may be shared, so the
 CPU time is the one to compare with issue 7's goal (all classes together ≤ 0.1 s, warm). The
 shared catalog is timed too and reported beside the table, not in it. ``redundancy-lab bench``
-reports the same table against the collocation.
+reports the same table against the collocation. The last line compares the old path (class by
+class) with ``optimize_classes`` (one joint scan of the fiber for all classes) in the same run.
 
     python tests/benchmarks/bench_periodic.py [--cost velocity|kinetic] [--repeats 3]
 """
@@ -23,7 +24,17 @@ import argparse
 import math
 import time
 
-from redundancy_lab.core import Arm, CircleTask, Problem, catalog, continue_class, fiber_coordinate, start_configuration
+from redundancy_lab.core import (
+    Arm,
+    CircleTask,
+    Problem,
+    catalog,
+    continue_class,
+    fiber_coordinate,
+    optimize_classes,
+    scan_classes,
+    start_configuration,
+)
 from redundancy_lab.core._optimum import SCAN_STEPS, SEARCH_TOL, optimize_start
 from redundancy_lab.core._periodic import solve_periodic
 
@@ -70,6 +81,32 @@ def main() -> None:
     print(
         f"all classes: optimize_start {totals[0]:.3f} s wall, {totals[1]:.3f} s CPU (goal ≤ 0.1 s CPU); "
         f"the shared catalog {c_catalog:.3f} s CPU more"
+    )
+    # the new path: one joint scan for every class (optimize_classes), against the old one, alternating in this run
+    optimize_classes(problem, classes, listing=listing)  # warm-up
+    old, new, old_scan, new_scan = [math.inf] * 2, [math.inf] * 2, [math.inf] * 2, [math.inf] * 2
+    joint = {}
+    for _ in range(args.repeats):
+        w, c, joint = timed(lambda: optimize_classes(problem, classes, listing=listing), 1)
+        new = [min(new[0], w), min(new[1], c)]
+        w = c = 0.0
+        for k in classes:
+            w1, c1, _ = timed(lambda k=k: optimize_start(problem, k, listing=listing), 1)
+            w, c = w + w1, c + c1
+        old = [min(old[0], w), min(old[1], c)]
+        w, c, _ = timed(lambda: scan_classes(problem, classes, steps=SCAN_STEPS, tol=SEARCH_TOL, listing=listing), 1)
+        new_scan = [min(new_scan[0], w), min(new_scan[1], c)]
+        w = c = 0.0
+        for k in classes:
+            w1, c1, _ = timed(lambda k=k: continue_class(problem, klass=k, steps=SCAN_STEPS, tol=SEARCH_TOL, listing=listing), 1)
+            w, c = w + w1, c + c1
+        old_scan = [min(old_scan[0], w), min(old_scan[1], c)]
+    print(
+        f"all classes, old path (optimize_start class by class) vs new (optimize_classes, one joint scan), same run: "
+        f"{old[0]:.3f}/{old[1]:.3f} → {new[0]:.3f}/{new[1]:.3f} s wall/CPU ({old[1] / new[1]:.2f}× CPU); "
+        f"scans alone {old_scan[0]:.3f}/{old_scan[1]:.3f} → {new_scan[0]:.3f}/{new_scan[1]:.3f} "
+        f"({old_scan[1] / new_scan[1]:.2f}× CPU); "
+        f"per class {new[1] / len(classes):.3f} s CPU; r* {[round(joint[k].optimum.point.r, 10) for k in classes]}"
     )
 
 
