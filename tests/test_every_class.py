@@ -7,6 +7,8 @@ workspace edge: thirteen classes), the class is followed once round the start fi
 periodic optimum: θ and θ̇ periodic to 1e-8, every local minimum of r(s) listed with
 the lowest first, and periodic over 5 periods to 1e-8 — or, for an unstable solution,
 to what its Floquet multiplier allows (see ``test_optimum_is_periodic_over_5_periods``).
+The optima come from ``optimize_classes`` (every class of a task from one joint scan), which
+tests/test_optimum_classes.py shows equal to ``optimize_start`` class by class.
 
 Every task here is a circle centred on the x-axis, so the problem is symmetric under
 θ → −θ with time reversed: classes ±K have equal r* and mirror-image optima.
@@ -19,7 +21,7 @@ import math
 import numpy as np
 import pytest
 
-from redundancy_lab.core import Arm, CircleTask, Problem, catalog, shoot_many, start_configuration
+from redundancy_lab.core import Arm, CircleTask, Problem, catalog, optimize_classes, shoot_many, start_configuration
 from redundancy_lab.core._optimum import PeriodicOptimum, optimize_start
 
 TASKS = {
@@ -60,8 +62,14 @@ def _classes(name: str) -> list[int]:
 
 
 def _optimum(name: str, klass: int) -> PeriodicOptimum:
+    # every class of the task at once, from one joint scan (equal to optimize_start class by class:
+    # tests/test_optimum_classes.py); optimize_start itself for a class outside the listing
     if (name, klass) not in _optima:
-        _optima[name, klass] = optimize_start(_problem(name), klass, listing=_catalog(name))
+        if klass in _classes(name):
+            every = optimize_classes(_problem(name), _classes(name), listing=_catalog(name))
+            _optima.update({(name, k): result for k, result in every.items()})
+        else:
+            _optima[name, klass] = optimize_start(_problem(name), klass, listing=_catalog(name))
     return _optima[name, klass]
 
 
