@@ -84,6 +84,10 @@ PERIODS = 5
 """Periods integrated from the optimum to check its periodicity."""
 TIE = 1e-9
 """Minima whose r agree to this relative tolerance count as equal (mirror images)."""
+SECANT = True
+"""The direct solves update ∂F/∂s by secants (:func:`core._periodic.solve_periodic`, ``secant``): one compiled call
+per Gauss–Newton iteration instead of three. On Task 1 (A/B start, every class) it takes 287 instead of 353 calls
+for all the refinements, and every minimum's r and s agree with the central-difference solves to 4e-10 and 3e-11."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -307,7 +311,7 @@ def _refine(problem: Problem, klass: int, seed: tuple[float, float]) -> FiberMin
     values of r alone, the vertex of their parabola (``s_brent``), an estimate of s*
     independent of the mismatch.
     """
-    solved = solve_periodic(problem, seed[0], seed[1], goal=GOAL)
+    solved = solve_periodic(problem, seed[0], seed[1], goal=GOAL, secant=SECANT)
     if not solved.converged:
         return f"the periodic solve from s = {wrap_s(seed[0]):.6g} did not converge: {solved.message}"
     hc = homotopy_class(solved.problem, solved.mu_f, samples=CLASS_SAMPLES)
@@ -353,7 +357,7 @@ def _periodic_over_periods(problem: Problem, best: FiberMinimum) -> tuple[FiberM
             break
         growth = worst / max(float(closure[0]), float(velocity[0]), 1e-300)
         goal = max(1e-14, min(0.1 * goal, 0.2 * CLOSURE_GOAL / max(growth, 1.0)))
-        solved = solve_periodic(best.point.problem or problem, best.point.s, float(best.point.mu_f[0]), goal=goal)
+        solved = solve_periodic(best.point.problem or problem, best.point.s, float(best.point.mu_f[0]), goal=goal, secant=SECANT)
         if not solved.converged:
             break
         point = _Evaluator(solved.problem).point(solved.problem, solved.s, solved.shot, solved)

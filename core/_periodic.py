@@ -126,6 +126,75 @@ class _Map:
         return here, F, np.stack([d_s, d_mu], axis=1), centre
 
 
+def _centre(fmap: _Map, s: float, mu: float) -> tuple[Problem, FloatArray, FloatArray, object]:
+    """(problem at s, F, ∂F/∂μ shape (6,), the centre's shots) from one compiled call (three lanes at θ₀(s))."""
+    here = fmap.at(s)
+    h_mu = H_MU * (1.0 + abs(mu))
+    centre = shoot_many(here, np.array([[mu], [mu - h_mu], [mu + h_mu]]))
+    fmap.shots += 3
+    d_mu = (_residual(here, centre, 2) - _residual(here, centre, 1)) / (2 * h_mu)
+    return here, _residual(here, centre, 0), d_mu, centre
+
+
+def _newton_secant(fmap: _Map, s: float, mu: float, goal: float) -> tuple[float, float, int, FloatArray, str | None]:
+    """:func:`_newton` with the s column of the Jacobian updated by the secant of each accepted step.
+
+    ∂F/∂μ is taken fresh at every iterate (its lanes ride in the centre's call), ∂F/∂s by central
+    differences only at the start and after a rejected step; after an accepted step (Δs, Δμ) it is
+    (ΔF − ∂F/∂μ·Δμ)/Δs, so an iteration costs one compiled call instead of three. The stopping test
+    is :func:`_newton`'s.
+    """
+    D = np.full((6, 2), np.nan)
+    try:
+        here, F, D, centre = fmap.jacobian(s, mu)
+    except RedundancyError as exc:
+        return s, mu, 1, D, f"no valid start at s = {s:.9g}: {exc}"
+    for k in range(1, MAX_ITERATIONS + 1):
+        if not np.all(np.isfinite(F)) or not np.all(np.isfinite(D)):
+            return s, mu, k, D, f"a shot near (s, μ) = ({s:.9g}, {mu:.9g}) failed"
+        E, v = _measures(here, F)
+        floor = floor_of(here, float(centre.steps[0]), float(np.linalg.norm(D, 2)), abs(mu))  # type: ignore[attr-defined]
+        if max(E, v) < max(goal, floor):
+            return s, mu, k, D, None
+        step, *_ = np.linalg.lstsq(D, -F, rcond=None)
+        norm0 = float(np.linalg.norm(F))
+        s_try, mu_try = s + float(step[0]), mu + float(step[1])
+        try:
+            trial = _centre(fmap, s_try, mu_try)
+            ok = bool(np.all(np.isfinite(trial[1]))) and float(np.linalg.norm(trial[1])) < norm0
+        except RedundancyError:
+            ok = False
+        if ok:
+            here, F_new, d_mu, centre = trial
+            d_s = D[:, 0]
+            if abs(s_try - s) > 1e-3 * H_S:  # a step long enough for its secant to beat the noise
+                d_s = (F_new - F - d_mu * (mu_try - mu)) / (s_try - s)
+            s, mu, F = s_try, mu_try, F_new
+            D = np.stack([d_s, d_mu], axis=1)
+            continue
+        factor = 0.5
+        while True:
+            s_try, mu_try = s + factor * float(step[0]), mu + factor * float(step[1])
+            try:
+                _, F_try, _ = fmap.value(s_try, mu_try)
+                ok = bool(np.all(np.isfinite(F_try))) and float(np.linalg.norm(F_try)) < norm0
+            except RedundancyError:
+                ok = False
+            if ok:
+                break
+            factor *= 0.5
+            if factor < 1e-6:
+                if max(E, v) < 10.0 * max(goal, floor):
+                    return s, mu, k, D, None  # no further decrease: at the noise floor
+                return s, mu, k, D, f"no Gauss–Newton step decreases ‖F‖ at E = {E:.3g}, mismatch = {v:.3g}"
+        s, mu = s_try, mu_try
+        try:
+            here, F, D, centre = fmap.jacobian(s, mu)
+        except RedundancyError as exc:
+            return s, mu, k, D, f"no valid start at s = {s:.9g}: {exc}"
+    return s, mu, MAX_ITERATIONS, D, f"no convergence in {MAX_ITERATIONS} iterations"
+
+
 def _measures(problem: Problem, F: FloatArray) -> tuple[float, float]:
     """(E, velocity mismatch) of a residual."""
     n = problem.arm.n
@@ -186,7 +255,7 @@ def _newton(fmap: _Map, s: float, mu: float, goal: float) -> tuple[float, float,
     return s, mu, MAX_ITERATIONS, D, f"no convergence in {MAX_ITERATIONS} iterations"
 
 
-def solve_periodic(problem: Problem, s: float, mu: float, *, goal: float = GOAL) -> PeriodicSolve:
+def solve_periodic(problem: Problem, s: float, mu: float, *, goal: float = GOAL, secant: bool = False) -> PeriodicSolve:
     """Solve θ(t₁) = θ(t₀), θ̇(t₁) = θ̇(t₀) for (s, μ) by Gauss–Newton from the seed (s, μ).
 
     Args:
@@ -195,6 +264,9 @@ def solve_periodic(problem: Problem, s: float, mu: float, *, goal: float = GOAL)
         mu: Seed μ (e.g. the class's μ_f there).
         goal: E, the velocity mismatch and their estimated integration errors should
             all fall below this; the integrator is tightened for this solve if needed.
+        secant: Update ∂F/∂s by the secant of each accepted step (one compiled call per iteration,
+            :func:`_newton_secant`) instead of central differences (three). ``jacobian`` is then the
+            last iterate's (its s column a secant).
 
     Returns:
         The solve (never raises on non-convergence: ``converged`` and ``message`` say).
@@ -208,7 +280,7 @@ def solve_periodic(problem: Problem, s: float, mu: float, *, goal: float = GOAL)
     D = np.full((6, 2), np.nan)
     est = None
     for attempt in range(MAX_TIGHTENINGS + 1):
-        s, mu, used, D, failure = _newton(fmap, float(s), float(mu), goal)
+        s, mu, used, D, failure = (_newton_secant if secant else _newton)(fmap, float(s), float(mu), goal)
         iterations += used
         if failure is not None:
             est = None
