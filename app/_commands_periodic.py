@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import time
 from typing import Any
 
 import numpy as np
@@ -14,9 +15,11 @@ from redundancy_lab.core import (
     LimitCycle,
     LocalVersusGlobal,
     PeriodicOptimum,
+    Problem,
     RedundancyError,
     compare,
     local_limit_cycle,
+    optimize_classes,
     optimize_start,
     wrap_angle,
 )
@@ -69,13 +72,20 @@ def register(sub: argparse._SubParsersAction) -> None:
         "and that the solution repeats over 5 periods. The given θ(t₀) is where the continuation starts.",
     )
     add_problem_arguments(p)
-    p.add_argument(
+    which = p.add_mutually_exclusive_group()
+    which.add_argument(
         "--class",
         dest="klass",
         type=count(HOMOTOPY_CLASS),
         default=0,
         metavar="K",
         help="homotopy class K (winding number, default 0)",
+    )
+    which.add_argument(
+        "--all-classes",
+        action="store_true",
+        help="every class the catalog lists at the given start, from one joint scan of the fiber "
+        '(--json: {"classes": [one optimize-start object per class], "elapsed_s": …})',
     )
     p.add_argument(
         "--steps",
@@ -293,6 +303,8 @@ def optimum_record(result: PeriodicOptimum, cost: str) -> dict[str, Any]:
 def run_optimize_start(args: argparse.Namespace) -> int:
     """``redundancy-lab optimize-start``."""
     problem = problem_from_args(args)
+    if getattr(args, "all_classes", False):
+        return _run_all_classes(args, problem)
     with Progress("optimize-start", enabled=not args.json) as bar:
         result = optimize_start(problem, args.klass, steps=args.steps, progress=bar)
     if args.json:
@@ -341,4 +353,40 @@ def run_optimize_start(args: argparse.Namespace) -> int:
     if result.continuation.failure is not None:
         print(f"note: {result.continuation.failure}")
     print(f"\n{result.continuation.shots} shots in the continuation; {result.elapsed_s:.2f} s")
+    return 0
+
+
+def _run_all_classes(args: argparse.Namespace, problem: Problem) -> int:
+    """``optimize-start --all-classes``: every class's optimum from one joint scan (:func:`optimize_classes`)."""
+    tic = time.perf_counter()
+    with Progress("optimize-start", enabled=not args.json) as bar:
+        every = optimize_classes(problem, steps=args.steps, progress=bar)
+    elapsed = time.perf_counter() - tic
+    if args.json:
+        dump_json({"classes": [optimum_record(result, problem.cost) for result in every.values()], "elapsed_s": elapsed})
+        return 0
+    print(problem.describe())
+    print("every homotopy class at the given start, followed together around the start fiber\n")
+    print(
+        table(
+            ["K", "s*", "r*", "r at the given θ(t₀)", "‖θ̇(t₁) − θ̇(t₀)‖ at θ₀*", "‖θ(5t₁) − θ₀*‖", "minima"],
+            [
+                (
+                    k,
+                    result.optimum.point.s,
+                    result.optimum.point.r,
+                    result.given.r,
+                    result.optimum.point.velocity_mismatch,
+                    result.closure_error_5,
+                    len(result.minima),
+                )
+                for k, result in every.items()
+            ],
+            digits=10,
+        )
+    )
+    for k, result in every.items():
+        if result.continuation.failure is not None:
+            print(f"note (class {k}): {result.continuation.failure}")
+    print(f"\n{len(every)} classes in {elapsed:.2f} s")
     return 0

@@ -101,6 +101,18 @@ def test_optimize_start_json_contract(capsys) -> None:
     assert -3.15 < out["s"] < 3.15
 
 
+def test_optimize_start_all_classes(capsys) -> None:
+    out = run_json(capsys, "optimize-start", "--all-classes")
+    assert [c["homotopy_class"] for c in out["classes"]] == [-2, -1, 0, 1, 2]
+    assert all(c.keys() >= OPTIMUM_KEYS for c in out["classes"])
+    zero = out["classes"][2]
+    assert zero == run_json(capsys, "optimize-start") | {"elapsed_s": zero["elapsed_s"]}  # the same optimum
+    assert out["classes"][1]["r"] == pytest.approx(out["classes"][3]["r"], rel=1e-9)  # mirror classes
+    assert main(["optimize-start", "--all-classes"]) == 0
+    text = capsys.readouterr().out
+    assert "5 classes in" in text and "161.3115212" in text
+
+
 def test_optimize_start_kinetic_human_output(capsys) -> None:
     assert main(["optimize-start", "--cost", "kinetic"]) == 0
     text = capsys.readouterr().out
@@ -117,6 +129,7 @@ def test_optimize_start_kinetic_human_output(capsys) -> None:
         (["optimize-start", "--steps", "3"], "--steps must be between 8 and 4096, got 3"),
         (["optimize-start", "--class", "9"], "no periodic solution of class 9"),
         (["optimize-start", "--radius", "5"], "leaves the workspace"),
+        (["optimize-start", "--all-classes", "--class", "1"], "not allowed with argument --all-classes"),
     ],
 )
 def test_bad_input_exits_2(capsys, argv: list[str], message: str) -> None:
