@@ -36,7 +36,7 @@ from numpy.typing import ArrayLike, NDArray
 from ._errors import RedundancyError, require
 from ._fiber import start_on_fiber
 from ._problem import Problem
-from ._shoot import Shot, shoot, shoot_many
+from ._shoot import Shot, Shots, shoot, shoot_many
 from ._tolerance import ESTIMATE_FLOOR, PERIODIC_GOAL, error_estimate, floor_of, model
 
 FloatArray = NDArray[np.float64]
@@ -101,6 +101,18 @@ class _Map:
     def __init__(self, problem: Problem) -> None:
         self.base = problem
         self.shots = 0
+        self.last: tuple[float, float, float, object] | None = None
+        """(s, μ, integrator tol, shots whose row 0 is μ from θ₀(s)) of the last centre shot."""
+
+    def remember(self, s: float, mu: float, here: Problem, shots: object) -> None:
+        self.last = (s, mu, here.integrator_tol, shots)
+
+    def reuse(self, s: float, mu: float) -> object | None:
+        """The last centre's shots if they were shot at (s, μ) at the current tolerance (lanes are independent,
+        so its row 0 is what a new shot of μ from θ₀(s) would give), else None."""
+        if self.last is not None and self.last[:3] == (s, mu, self.base.integrator_tol):
+            return self.last[3]
+        return None
 
     def at(self, s: float) -> Problem:
         return self.base.with_start(start_on_fiber(self.base.arm, self.base.task, s))
@@ -109,6 +121,7 @@ class _Map:
         here = self.at(s)
         shots = shoot_many(here, np.array([[mu]]))
         self.shots += 1
+        self.remember(s, mu, here, shots)
         return here, _residual(here, shots, 0), shots
 
     def jacobian(self, s: float, mu: float) -> tuple[Problem, FloatArray, FloatArray, object]:
@@ -116,6 +129,7 @@ class _Map:
         here = self.at(s)
         h_mu = H_MU * (1.0 + abs(mu))
         centre = shoot_many(here, np.array([[mu], [mu - h_mu], [mu + h_mu]]))
+        self.remember(s, mu, here, centre)
         plus_p, minus_p = self.at(s + H_S), self.at(s - H_S)
         plus = shoot_many(plus_p, np.array([[mu]]))
         minus = shoot_many(minus_p, np.array([[mu]]))
@@ -132,6 +146,7 @@ def _centre(fmap: _Map, s: float, mu: float) -> tuple[Problem, FloatArray, Float
     h_mu = H_MU * (1.0 + abs(mu))
     centre = shoot_many(here, np.array([[mu], [mu - h_mu], [mu + h_mu]]))
     fmap.shots += 3
+    fmap.remember(s, mu, here, centre)
     d_mu = (_residual(here, centre, 2) - _residual(here, centre, 1)) / (2 * h_mu)
     return here, _residual(here, centre, 0), d_mu, centre
 
@@ -255,6 +270,32 @@ def _newton(fmap: _Map, s: float, mu: float, goal: float) -> tuple[float, float,
     return s, mu, MAX_ITERATIONS, D, f"no convergence in {MAX_ITERATIONS} iterations"
 
 
+def _first_row(shots: object | None) -> Shots | None:
+    """Row 0 of a batch of shots (None stays None)."""
+    if shots is None:
+        return None
+    assert isinstance(shots, Shots)
+    return Shots(**{f.name: getattr(shots, f.name)[:1] for f in dataclasses.fields(Shots)})
+
+
+def _as_shot(problem: Problem, one: Shots) -> Shot:
+    """The :class:`Shot` that :func:`core._shoot.shoot` returns for row 0 of ``one`` (shot from ``problem``)."""
+    mu = problem.mu_vector(one.mu[0])
+    return Shot(
+        mu=mu,
+        theta_dot0=problem.theta_dot0(mu),
+        theta1=one.theta1[0],
+        theta_dot1=one.theta_dot1[0],
+        e=one.e[0],
+        E=float(one.E[0]),
+        r=float(one.r[0]),
+        velocity_mismatch=float(one.velocity_mismatch[0]),
+        min_singular_value=float(one.min_singular_value[0]),
+        status=int(one.status[0]),
+        steps=int(one.steps[0]),
+    )
+
+
 def solve_periodic(problem: Problem, s: float, mu: float, *, goal: float = GOAL, secant: bool = False) -> PeriodicSolve:
     """Solve θ(t₁) = θ(t₀), θ̇(t₁) = θ̇(t₀) for (s, μ) by Gauss–Newton from the seed (s, μ).
 
@@ -286,9 +327,12 @@ def solve_periodic(problem: Problem, s: float, mu: float, *, goal: float = GOAL,
             est = None
             break
         here = fmap.at(s)
-        shots = shoot_many(here, np.array([[mu]]))
+        shots = _first_row(fmap.reuse(s, mu))
+        if shots is None:
+            shots = shoot_many(here, np.array([[mu]]))
+            fmap.shots += 1
         est = error_estimate(here, np.array([[mu]]), base=shots)
-        fmap.shots += 2
+        fmap.shots += 1
         error = max(float(est.theta1[0]), float(est.theta_dot1[0]))
         if error - ESTIMATE_FLOOR < goal or attempt == MAX_TIGHTENINGS:
             break
@@ -298,8 +342,12 @@ def solve_periodic(problem: Problem, s: float, mu: float, *, goal: float = GOAL,
         fmap.base = fmap.base.with_integrator_tol(tau)
         est = None  # the next Newton runs at the tighter τ
     here = fmap.at(s)
-    shot = shoot(here, mu)
-    fmap.shots += 1
+    again = _first_row(fmap.reuse(s, mu))
+    if again is None:
+        shot = shoot(here, mu)
+        fmap.shots += 1
+    else:
+        shot = _as_shot(here, again)
     if est is None:  # failed, or tightened after the last estimate
         est = error_estimate(here, np.array([[mu]]))
         fmap.shots += 2
