@@ -301,6 +301,13 @@ def _seeds(scan: Continuation) -> list[tuple[float, float]]:
     return seeds
 
 
+def _mu_slope(jacobian: FloatArray) -> float:
+    """dμ/ds along the fixed-start solutions θ(t₁) = θ₀(s) from ∂F/∂(s, μ) (its θ rows, least squares); 0 if not finite."""
+    d_s, d_mu = jacobian[:3, 0], jacobian[:3, 1]
+    slope = -float(d_mu @ d_s) / float(d_mu @ d_mu) if float(d_mu @ d_mu) > 0 else 0.0
+    return slope if math.isfinite(slope) else 0.0
+
+
 def _refine(problem: Problem, klass: int, seed: tuple[float, float]) -> FiberMinimum | str:
     """The minimum of r(s) near ``seed`` by the direct periodic solve, or why there is none.
 
@@ -320,8 +327,9 @@ def _refine(problem: Problem, klass: int, seed: tuple[float, float]) -> FiberMin
     evaluator = _Evaluator(solved.problem)
     star = evaluator.point(solved.problem, solved.s, solved.shot, solved)
     h = CURVATURE_STEP
-    ahead = evaluator.solve(solved.s + h, solved.mu_f)
-    behind = evaluator.solve(solved.s - h, solved.mu_f)
+    slope = _mu_slope(solved.jacobian)  # dμ/ds of the fixed-start solution: the searches start h·slope away
+    ahead = evaluator.solve(solved.s + h, solved.mu_f + h * slope)
+    behind = evaluator.solve(solved.s - h, solved.mu_f - h * slope)
     if ahead is None or behind is None:
         return f"r(s) could not be evaluated beside s = {star.s:.6g}"
     curvature = (ahead.dr_ds - behind.dr_ds) / (2 * h)
