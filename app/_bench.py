@@ -11,7 +11,9 @@ compiled, one catalog shared by the classes, best of ``repeats``), and — when 
 the repository's test-only collocation (``tests/collocation.py``) can be imported — the
 periodic collocation's IPOPT solve of the same optimum (its N chosen by refinement and its
 NLP built beforehand, both untimed), with the ratio. The collocation is never imported on
-the product's runtime path: only here, optionally, from the source checkout.
+the product's runtime path: only here, optionally, from the source checkout. In the same run,
+alternating with the class-by-class path, ``optimize_classes`` (every class from one joint scan of
+the start fiber) is timed, in CPU and wall seconds, with the ratio and whether r*, s* agree.
 """
 
 from __future__ import annotations
