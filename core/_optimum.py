@@ -84,6 +84,10 @@ PERIODS = 5
 """Periods integrated from the optimum to check its periodicity."""
 TIE = 1e-9
 """Minima whose r agree to this relative tolerance count as equal (mirror images)."""
+SECANT = True
+"""The direct solves update ∂F/∂s by secants (:func:`core._periodic.solve_periodic`, ``secant``): one compiled call
+per Gauss–Newton iteration instead of three. On Task 1 (A/B start, every class) it takes 287 instead of 353 calls
+for all the refinements, and every minimum's r and s agree with the central-difference solves to 4e-10 and 3e-11."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -297,6 +301,13 @@ def _seeds(scan: Continuation) -> list[tuple[float, float]]:
     return seeds
 
 
+def _mu_slope(jacobian: FloatArray) -> float:
+    """dμ/ds along the fixed-start solutions θ(t₁) = θ₀(s) from ∂F/∂(s, μ) (its θ rows, least squares); 0 if not finite."""
+    d_s, d_mu = jacobian[:3, 0], jacobian[:3, 1]
+    slope = -float(d_mu @ d_s) / float(d_mu @ d_mu) if float(d_mu @ d_mu) > 0 else 0.0
+    return slope if math.isfinite(slope) else 0.0
+
+
 def _refine(problem: Problem, klass: int, seed: tuple[float, float]) -> FiberMinimum | str:
     """The minimum of r(s) near ``seed`` by the direct periodic solve, or why there is none.
 
@@ -307,7 +318,7 @@ def _refine(problem: Problem, klass: int, seed: tuple[float, float]) -> FiberMin
     values of r alone, the vertex of their parabola (``s_brent``), an estimate of s*
     independent of the mismatch.
     """
-    solved = solve_periodic(problem, seed[0], seed[1], goal=GOAL)
+    solved = solve_periodic(problem, seed[0], seed[1], goal=GOAL, secant=SECANT)
     if not solved.converged:
         return f"the periodic solve from s = {wrap_s(seed[0]):.6g} did not converge: {solved.message}"
     hc = homotopy_class(solved.problem, solved.mu_f, samples=CLASS_SAMPLES)
@@ -316,8 +327,9 @@ def _refine(problem: Problem, klass: int, seed: tuple[float, float]) -> FiberMin
     evaluator = _Evaluator(solved.problem)
     star = evaluator.point(solved.problem, solved.s, solved.shot, solved)
     h = CURVATURE_STEP
-    ahead = evaluator.solve(solved.s + h, solved.mu_f)
-    behind = evaluator.solve(solved.s - h, solved.mu_f)
+    slope = _mu_slope(solved.jacobian)  # dμ/ds of the fixed-start solution: the searches start h·slope away
+    ahead = evaluator.solve(solved.s + h, solved.mu_f + h * slope)
+    behind = evaluator.solve(solved.s - h, solved.mu_f - h * slope)
     if ahead is None or behind is None:
         return f"r(s) could not be evaluated beside s = {star.s:.6g}"
     curvature = (ahead.dr_ds - behind.dr_ds) / (2 * h)
@@ -353,7 +365,7 @@ def _periodic_over_periods(problem: Problem, best: FiberMinimum) -> tuple[FiberM
             break
         growth = worst / max(float(closure[0]), float(velocity[0]), 1e-300)
         goal = max(1e-14, min(0.1 * goal, 0.2 * CLOSURE_GOAL / max(growth, 1.0)))
-        solved = solve_periodic(best.point.problem or problem, best.point.s, float(best.point.mu_f[0]), goal=goal)
+        solved = solve_periodic(best.point.problem or problem, best.point.s, float(best.point.mu_f[0]), goal=goal, secant=SECANT)
         if not solved.converged:
             break
         point = _Evaluator(solved.problem).point(solved.problem, solved.s, solved.shot, solved)
@@ -396,6 +408,22 @@ def optimize_start(
 
     # the coarse scan r(s): the class followed once round the fiber, its class checked at every point
     scan = continue_class(problem, klass=int(klass), steps=steps, tol=SEARCH_TOL, progress=scan_progress, listing=listing)
+    return optimum_of_scan(problem, int(klass), scan, progress=progress, tic=tic)
+
+
+def optimum_of_scan(
+    problem: Problem,
+    klass: int,
+    scan: Continuation,
+    *,
+    progress: Callable[[float], None] | None = None,
+    tic: float | None = None,
+) -> PeriodicOptimum:
+    """Steps (2)–(4) of :func:`optimize_start` from its coarse scan (the class followed once round the fiber).
+
+    ``tic``: the ``perf_counter`` the reported ``elapsed_s`` counts from (default: now).
+    """
+    tic = time.perf_counter() if tic is None else tic
     evaluator = _Evaluator(problem)
     given = evaluator.solve(scan.s[0], scan.mu_f[:1])
     require(given is not None, "the class's solution does not close at the given start")
