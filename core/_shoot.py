@@ -149,6 +149,25 @@ def _as_mu_rows(problem: Problem, mus: ArrayLike) -> FloatArray:
     return np.ascontiguousarray(arr)
 
 
+def _shoot_batch(
+    theta0: FloatArray, theta_dot_particular: FloatArray, Z: FloatArray, mus: FloatArray, lengths: FloatArray,
+    masses: FloatArray, *rest: object,
+) -> None:
+    """:func:`core._kernel.shoot_batch`, its dispatch on n made here in Python.
+
+    The compiled ``shoot_batch`` holds three specialisations of the shooter (3 links,
+    4 links, any n) and compiling it compiles all three (most of a cold start); called
+    from here, only the one for this arm's n is compiled (or loaded from the cache).
+    The arguments are those of ``shoot_batch``; the machine code run is the same.
+    """
+    n = lengths.shape[0]
+    if n in (3, 4):  # lengths/masses as tuples make n a compile-time constant (as in shoot_batch)
+        lengths_t, masses_t = tuple(float(v) for v in lengths), tuple(float(v) for v in masses)
+        _kernel._shoot_lanes(theta0, theta_dot_particular, Z, mus, lengths_t, masses_t, *rest)
+    else:
+        _kernel._shoot_lanes(theta0, theta_dot_particular, Z, mus, lengths, masses, *rest)
+
+
 def shoot_many(problem: Problem, mus: ArrayLike) -> Shots:
     """Shoot every μ (shape (N, n−2), or (N,) for n = 3) through one period.
 
@@ -162,7 +181,7 @@ def shoot_many(problem: Problem, mus: ArrayLike) -> Shots:
     steps = np.empty(N, dtype=np.int64)
     sv = np.empty(N)
     drift = np.empty(N)
-    _kernel.shoot_batch(
+    _shoot_batch(
         problem.theta0,
         problem.theta_dot_particular,
         np.ascontiguousarray(problem.Z),
