@@ -228,6 +228,7 @@ def sweep_figure(
     search_mu_f: float | None = None,
     traps: Sequence[tuple[float, float]] = (),
     request: int | None = None,
+    preview: bool = False,
 ) -> go.Figure:
     """E(μ) and r(μ) over [−M_m, M_m] (the paper's Fig. 2), E above and r below.
 
@@ -244,6 +245,7 @@ def sweep_figure(
         search_mu_f: μ_f of the last search (stored in ``layout.meta`` only).
         traps: (μ, E) where the paper's iteration gets stuck (Zᵀe = 0, e ≠ 0), from the catalog.
         request: Serial number of the request this answers (stored in ``layout.meta``).
+        preview: The sweep is the numpy preview shown while the solver compiles (said in the title).
     """
     mu = sweep.mu
     shots = sweep.shots
@@ -337,6 +339,9 @@ def sweep_figure(
         f"E(μ) and r(μ) on [−M<sub>m</sub>, M<sub>m</sub>], M<sub>m</sub>={problem.manipulability:.3g}, {len(mu)} samples"
         f"{f', {n_failed} failed' if n_failed else ''}<br><span style='font-size:10px'>{describe_inputs(problem)}</span>"
     )
+    if preview:
+        note = "preview (numpy) while the solver compiles; solutions follow"
+        title += f"<br><span style='font-size:10px;color:#a15c00'>{note}</span>"
     meta = _meta(
         "sweep",
         problem,
@@ -346,6 +351,7 @@ def sweep_figure(
         mu0=mu0,
         search_mu_f=search_mu_f,
         solutions=[{"label": s.label, "mu": s.mu, "class": s.homotopy_class} for s in solutions],
+        preview=preview,
     )
     return spec.figure(title, meta, legend_y=-0.2, bottom=72, per_row=4)
 

@@ -38,6 +38,7 @@ from ._local_cycle import LimitCycle, local_limit_cycle
 from ._optimum import SCAN_STEPS, FiberPoint, PeriodicOptimum, optimize_start
 from ._paper import PAPER, PaperExample
 from ._periodic import PeriodicSolve, solve_periodic
+from ._preview import PreviewSweep, preview_sweep, previewable
 from ._problem import COSTS, Cost, Problem, start_configuration
 from ._reference import reference_shoot
 from ._search import METHODS, STALL_KINDS, SearchResult, SearchStep, search
@@ -48,10 +49,12 @@ from ._track import AT_FOLD as TRACK_AT_FOLD
 from ._track import CORRECTOR_TOLERANCE as TRACK_TOLERANCE
 from ._track import PARAMS as TRACK_PARAMS
 from ._track import Track, TrackEvent, TrackPoint, track
+from ._warm import STAGES as COMPILE_STAGES
 
 __all__ = [
     "ATLAS_STATUSES",
     "CATALOG_SAMPLES",
+    "COMPILE_STAGES",
     "CORRECTOR_TOLERANCE",
     "COSTS",
     "COST_KINDS",
@@ -94,6 +97,7 @@ __all__ = [
     "PaperExample",
     "PeriodicOptimum",
     "PeriodicSolve",
+    "PreviewSweep",
     "Problem",
     "RedundancyError",
     "SearchResult",
@@ -129,6 +133,8 @@ __all__ = [
     "local_scheme",
     "optimize_start",
     "potential_along",
+    "preview_sweep",
+    "previewable",
     "reference_shoot",
     "search",
     "shoot",

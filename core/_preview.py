@@ -12,6 +12,7 @@ marked singular, as the kernel marks it.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
 
@@ -28,6 +29,11 @@ FloatArray = NDArray[np.float64]
 
 PREVIEW_TOL = 1e-9
 """rtol = atol of the preview's DOP853 (θ(t₁) to ~1e-7 rad: far below a plot's pixel)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class PreviewSweep(Sweep):
+    """A :class:`Sweep` computed by :func:`preview_sweep` (numpy), not by the compiled kernel."""
 
 
 def previewable(problem: Problem) -> bool:
@@ -123,7 +129,9 @@ def preview_shots(problem: Problem, mus: FloatArray, *, tol: float = PREVIEW_TOL
     )
 
 
-def preview_sweep(problem: Problem, *, samples: int = 401, mu_min: float | None = None, mu_max: float | None = None) -> Sweep:
+def preview_sweep(
+    problem: Problem, *, samples: int = 401, mu_min: float | None = None, mu_max: float | None = None
+) -> PreviewSweep:
     """:func:`sweep` by :func:`preview_shots`: E(μ), r(μ) on [−M_m, M_m] before the kernel is compiled.
 
     Raises:
@@ -135,4 +143,4 @@ def preview_sweep(problem: Problem, *, samples: int = 401, mu_min: float | None 
     mus[:, 0] = np.linspace(lo, hi, int(samples))
     tic = time.perf_counter()
     shots = preview_shots(problem, mus)
-    return Sweep(shots=shots, mu_range=(lo, hi), elapsed_s=time.perf_counter() - tic)
+    return PreviewSweep(shots=shots, mu_range=(lo, hi), elapsed_s=time.perf_counter() - tic)

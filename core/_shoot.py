@@ -150,8 +150,13 @@ def _as_mu_rows(problem: Problem, mus: ArrayLike) -> FloatArray:
 
 
 def _shoot_batch(
-    theta0: FloatArray, theta_dot_particular: FloatArray, Z: FloatArray, mus: FloatArray, lengths: FloatArray,
-    masses: FloatArray, *rest: object,
+    theta0: FloatArray,
+    theta_dot_particular: FloatArray,
+    Z: FloatArray,
+    mus: FloatArray,
+    lengths: FloatArray,
+    masses: FloatArray,
+    *rest: object,
 ) -> None:
     """:func:`core._kernel.shoot_batch`, its dispatch on n made here in Python.
 

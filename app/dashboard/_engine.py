@@ -38,6 +38,7 @@ from redundancy_lab.core import (
     Continuation,
     LocalVersusGlobal,
     PeriodicOptimum,
+    PreviewSweep,
     Problem,
     RedundancyError,
     SearchResult,
@@ -69,6 +70,7 @@ from ._model import (
     check_inputs,
     check_search,
 )
+from ._preview import PREVIEW_NOTE, preview_fields
 from ._requests import (
     LOCAL_GRADIENTS,
     MAX_LOCAL_CYCLES,
@@ -453,20 +455,35 @@ class Engine:
             messages=(f"Internal error (the server keeps serving): {type(exc).__name__}: {exc}",),
         )
 
-    def _await_warmup(self) -> bool:
+    def _preview(self, batch: Batch) -> bool:
+        """Show the numpy preview of a waiting problem request while the solver compiles (see :mod:`._preview`)."""
+        if ProblemRequest.kind not in batch or LoadRequest.kind in batch or self._warmup.wait(0):
+            return False
+        req: ProblemRequest = batch.requests[ProblemRequest.kind]
+        fields = preview_fields(req.inputs)
+        if fields is None:
+            return False
+        self._set(request=req.serial, **fields)
+        return True
+
+    def _await_warmup(self, batch: Batch | None = None) -> bool:
+        previewed = batch is not None and self._preview(batch)
         while not self._warmup.wait(0.25):
             if self.worker.closed:
                 return False
+            if previewed and self.worker.superseded(ProblemRequest.kind, LoadRequest.kind):
+                return False  # newer inputs: this batch is handed back (newest wins) and previewed again
             st = self._warmup.status()
             if st.visible:
-                self._set(status=Status(running=st.describe(), progress=st.fraction, compiling=True))
+                note = f" · {PREVIEW_NOTE}" if isinstance(self.state.sweep, PreviewSweep) else ""
+                self._set(status=Status(running=st.describe() + note, progress=st.fraction, compiling=True))
         if self.state.status.compiling:
             st = self._warmup.status()
             self._set(status=Status(last=f"compiled the solver in {st.elapsed_s:.1f} s (first run only)"))
         return True
 
     def _handle(self, batch: Batch) -> None:
-        if not self._await_warmup():
+        if not self._await_warmup(batch):
             return
         tic = time.perf_counter()
         done: list[str] = []

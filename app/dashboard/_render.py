@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import plotly.graph_objects as go
 
-from redundancy_lab.core import cost_unit
+from redundancy_lab.core import PreviewSweep, cost_unit
 
 from .. import figures
 from ._controls import NONE, Ui, task_band
@@ -229,6 +229,7 @@ def render_sweep(state: State, ui: Ui, ctx: Context) -> bool:
         search_mu_f=mu_f,
         traps=traps,
         request=state.request,
+        preview=isinstance(state.sweep, PreviewSweep),
     )
     return _set_figure("sweep", ui, ctx, fig)
 

@@ -1,25 +1,95 @@
 """Compile the solver once per process, in the background, and say how far it got.
 
-The compiled kernel (numba) may need 10–30 s on its first call when its cache is
-cold. :class:`Warmup` makes that first call on a tiny problem in its own thread as
-soon as the server starts, one stage at a time, so sessions can show "compiling
-(first run only)" with progress instead of looking frozen. With a warm cache it
-finishes in well under a second and nobody sees it.
+On a cold numba cache the kernel needs about 40 s of CPU before a 3-link problem can be
+solved, and another minute for 4 and more links (core's compile stages, in order:
+kinematics, the batch shooter for 3 links, the trajectory integrator, then the shooters
+for 4 and n links). :class:`Warmup` runs the kinematics here (seconds) and, when they
+had to be compiled, the rest in a helper process (``python -m redundancy_lab.core._warm``)
+that writes the compiled code to the disk cache, so compiling holds neither this
+server's interpreter lock nor its CPU; then this process loads what it needs from the
+cache and is ready (:meth:`Warmup.wait`), while the helper goes on with the 4- and
+n-link shooters at a lower priority. Meanwhile sessions show E(μ) from the numpy
+preview (:func:`~redundancy_lab.core.preview_sweep`).
+
+Progress is estimated from measured times: each stage's cold compile time measured on
+this machine (stored after every cold compile in ``compile-times.json`` under the user
+cache directory; the first time, the times measured on the project's 2-core machine),
+scaled by how much slower than its estimate the finished stages ran (the load of the
+moment). Within a stage the bar moves with time, so it never stands still.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import json
+import math
+import os
+import subprocess
+import sys
 import threading
 import time
-from collections.abc import Callable
+from pathlib import Path
 
-EXPECTED_S = (4.0, 12.0, 8.0)
-"""Rough cold-cache compile time of each stage [s] (for the progress estimate only)."""
-STAGES = ("kinematics", "batch shooter", "trajectory integrator")
-"""What each stage compiles."""
+from redundancy_lab.core import COMPILE_STAGES, cache_notes
+
+STAGES = tuple(s.name for s in COMPILE_STAGES)
+"""What each stage compiles (core's compile stages, in the order they run)."""
+NEEDED = sum(s.needed for s in COMPILE_STAGES)
+"""How many leading stages are compiled before the solver is ready (the rest follows in the background)."""
+DEFAULT_S = tuple(s.expected_s for s in COMPILE_STAGES)
+"""Cold compile time of each stage measured on the project's 2-core machine [s] (used until this machine has its own)."""
 SHOW_AFTER_S = 0.4
 """Warm-ups shorter than this are not announced (the cache was warm)."""
+WARM_STAGE_S = 1.5
+"""A kinematics stage faster than this loaded from the cache: the rest is loaded here, no helper process."""
+TIMINGS_FILE = "compile-times.json"
+"""Measured cold compile times [s] per stage name, in :func:`timings_dir`."""
+HELPER = (sys.executable, "-m", "redundancy_lab.core._warm")
+"""The helper process that compiles stages into the disk cache."""
+
+
+def timings_dir() -> Path:
+    """Where this machine's compile times are kept (``$XDG_CACHE_HOME/redundancy-lab``, else ``~/.cache/...``)."""
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "redundancy-lab"
+
+
+def load_timings() -> dict[str, float]:
+    """Stored cold compile times per stage name (empty if none or unreadable)."""
+    try:
+        data = json.loads((timings_dir() / TIMINGS_FILE).read_text())
+    except (OSError, ValueError):
+        return {}
+    if not isinstance(data, dict):
+        return {}
+    return {k: float(v) for k, v in data.items() if isinstance(v, int | float) and math.isfinite(v) and 0 < v < 3600}
+
+
+def save_timings(measured: dict[str, float]) -> None:
+    """Merge ``measured`` into the stored times (failures to write are ignored: estimates only)."""
+    if not measured:
+        return
+    with contextlib.suppress(OSError):
+        folder = timings_dir()
+        folder.mkdir(parents=True, exist_ok=True)
+        tmp = folder / f".{TIMINGS_FILE}.{os.getpid()}"
+        tmp.write_text(json.dumps({**load_timings(), **measured}, indent=1, sort_keys=True))
+        tmp.replace(folder / TIMINGS_FILE)
+
+
+def stage_fraction(elapsed: float, expected: float) -> float:
+    """How far into a stage of ``expected`` seconds ``elapsed`` seconds are, in [0, 1).
+
+    Linear up to 90 % at the expected time, then approaching 1 ever more slowly (a stage
+    that overruns still moves, by a tenth of what is left per expected duration).
+    """
+    if expected <= 0:
+        return 0.0
+    x = elapsed / expected
+    if x <= 1.0:
+        return 0.9 * x
+    return 1.0 - 0.1 * math.exp(-(x - 1.0))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -27,23 +97,39 @@ class WarmupStatus:
     """A snapshot of the warm-up."""
 
     done: bool
-    """Whether every stage has finished."""
+    """Whether the solver is ready (every stage it needs has finished)."""
     stage: int
-    """Index of the running stage (``len(STAGES)`` when done)."""
+    """Index of the running stage (``NEEDED`` or more when ready)."""
     elapsed_s: float
-    """Time since the warm-up started."""
+    """Time since the warm-up started (until ready)."""
     stage_elapsed_s: float
     """Time since the running stage started."""
     error: str | None
     """Why the warm-up failed, if it did (the solver will report it again on use)."""
+    expected_s: tuple[float, ...] = DEFAULT_S
+    """Estimated duration of each stage [s], already scaled to the load of the moment."""
+    measured: bool = False
+    """Whether the estimates are this machine's own measured times (else the project machine's)."""
+    background: str | None = None
+    """What still compiles in the background once ready (``None``: nothing)."""
 
     @property
     def fraction(self) -> float:
-        """Estimated progress in [0, 1]."""
+        """Estimated progress towards ready, in [0, 1]."""
         if self.done:
             return 1.0
-        before = sum(EXPECTED_S[: self.stage])
-        return (before + min(self.stage_elapsed_s, 0.9 * EXPECTED_S[self.stage])) / sum(EXPECTED_S)
+        expected = self.expected_s[:NEEDED]
+        stage = min(self.stage, NEEDED - 1)
+        before = sum(expected[:stage])
+        return (before + expected[stage] * stage_fraction(self.stage_elapsed_s, expected[stage])) / sum(expected)
+
+    @property
+    def remaining_s(self) -> float:
+        """Estimated seconds until ready."""
+        if self.done:
+            return 0.0
+        stage = min(self.stage, NEEDED - 1)
+        return max(0.0, self.expected_s[stage] - self.stage_elapsed_s) + sum(self.expected_s[stage + 1 : NEEDED])
 
     @property
     def visible(self) -> bool:
@@ -51,33 +137,52 @@ class WarmupStatus:
         return not self.done and self.elapsed_s >= SHOW_AFTER_S
 
     def describe(self) -> str:
-        """E.g. 'compiling the solver (first run only): batch shooter, stage 2/3, 7 s'."""
+        """E.g. 'compiling the solver (first run only): batch shooter for 3 links, stage 2/3, 7 s, ≈ 25 s left'."""
         if self.done:
             return "solver ready" if self.error is None else f"solver warm-up failed: {self.error}"
+        stage = min(self.stage, NEEDED - 1)
+        left = self.remaining_s
+        source = "this machine's last compile" if self.measured else "times measured on a 2-core machine"
+        when = f"≈ {left:.0f} s left" if left >= 1.0 else "nearly done"
         return (
-            f"compiling the solver (first run only): {STAGES[self.stage]}, stage {self.stage + 1}/{len(STAGES)}, "
-            f"{self.elapsed_s:.0f} s"
+            f"compiling the solver (first run only): {STAGES[stage]}, stage {stage + 1}/{NEEDED}, "
+            f"{self.elapsed_s:.0f} s, {when} (from {source}, scaled to the load now)"
         )
 
 
 class Warmup:
-    """Runs the three compile stages once in a daemon thread (start with :meth:`start`)."""
+    """Runs the compile stages once per process in a daemon thread (start with :meth:`start`).
 
-    def __init__(self) -> None:
+    Args:
+        helper: Whether a cold cache is compiled in a helper process (else here, stage by stage).
+    """
+
+    def __init__(self, *, helper: bool = True) -> None:
         self._lock = threading.Lock()
         self._done = threading.Event()
+        self._helper = helper
         self._stage = 0
         self._t0: float | None = None
         self._stage_t0 = 0.0
         self._t_end: float | None = None
         self._error: str | None = None
         self._thread: threading.Thread | None = None
+        stored = load_timings()
+        self._measured = all(name in stored for name in STAGES[:NEEDED])
+        self._base = tuple(stored.get(name, default) for name, default in zip(STAGES, DEFAULT_S, strict=True))
+        self._scale = 1.0
+        self._background: str | None = None
+        self.timings: dict[str, float] = {}
+        """Wall seconds of each finished stage (this run; for the benchmark)."""
+        self.cpu: dict[str, float] = {}
+        """CPU seconds of each stage compiled by the helper process (this run; for the benchmark)."""
 
     def start(self) -> Warmup:
         """Start the warm-up thread (idempotent)."""
         with self._lock:
             if self._thread is None:
                 self._t0 = time.monotonic()
+                self._stage_t0 = self._t0
                 self._thread = threading.Thread(target=self._run, name="dashboard-warmup", daemon=True)
                 self._thread.start()
         return self
@@ -85,47 +190,132 @@ class Warmup:
     def status(self) -> WarmupStatus:
         """Where the warm-up is."""
         with self._lock:
-            t0 = self._t0 if self._t0 is not None else time.monotonic()
-            end = self._t_end if self._t_end is not None else time.monotonic()
+            now = time.monotonic()
+            t0 = self._t0 if self._t0 is not None else now
+            end = self._t_end if self._t_end is not None else now
             return WarmupStatus(
                 done=self._done.is_set(),
                 stage=self._stage,
                 elapsed_s=end - t0,
                 stage_elapsed_s=end - (self._stage_t0 or t0),
                 error=self._error,
+                expected_s=tuple(self._scale * b for b in self._base),
+                measured=self._measured,
+                background=self._background,
             )
 
+    @property
+    def ready(self) -> bool:
+        """Whether the solver is ready (without waiting)."""
+        return self._done.is_set()
+
     def wait(self, timeout: float | None = None) -> bool:
-        """Block until done (or ``timeout``); True when done."""
+        """Block until ready (or ``timeout``); True when ready."""
         self.start()
         return self._done.wait(timeout)
 
+    # The thread. ---------------------------------------------------------------------
+
+    def _begin(self, i: int) -> None:
+        with self._lock:
+            self._stage = i
+            self._stage_t0 = time.monotonic()
+
+    def _finish(self, i: int, wall_s: float) -> None:
+        """Record a finished stage and rescale the estimates of the rest by how the finished ones ran."""
+        with self._lock:
+            self.timings[STAGES[i]] = wall_s
+            done = [j for j in range(NEEDED) if STAGES[j] in self.timings]
+            expected = sum(self._base[j] for j in done)
+            if expected > 0:
+                self._scale = min(5.0, max(0.5, sum(self.timings[STAGES[j]] for j in done) / expected))
+
     def _run(self) -> None:
-        steps: list[Callable[[], object]] = []
+        from redundancy_lab.core import COMPILE_STAGES as stages
+
+        cold = False
         try:
-            from redundancy_lab.core import PAPER, CircleTask, Problem, shoot, shoot_many, start_configuration
-
-            arm = PAPER.arm()
-            task = CircleTask.create(1.0, 6.0)
-            holder: dict[str, Problem] = {}
-
-            def kinematics() -> None:
-                holder["p"] = Problem.create(arm, task, start_configuration(arm, task, 0.785, elbow="up"))
-
-            steps = [kinematics, lambda: shoot_many(holder["p"], [0.0, 1.0]), lambda: shoot(holder["p"], 0.0, samples=3)]
-            for i, step in enumerate(steps):
-                with self._lock:
-                    self._stage = i
-                    self._stage_t0 = time.monotonic()
-                step()
+            self._begin(0)
+            tic = time.monotonic()
+            stages[0].run()
+            took = time.monotonic() - tic
+            self._finish(0, took)
+            cold = took >= WARM_STAGE_S
+            use_helper = cold and self._helper and not any("no writable cache" in n for n in cache_notes())
+            if use_helper:
+                self._run_helper()
+            for i in range(1, NEEDED):  # loads from the cache the helper filled (or compiles here)
+                if STAGES[i] in self.timings:  # compiled by the helper: the bar stays where it is
+                    with self._lock:
+                        self._stage = NEEDED - 1
+                        self._stage_t0 = time.monotonic() - self._scale * self._base[NEEDED - 1]
+                else:
+                    self._begin(i)
+                tic = time.monotonic()
+                stages[i].run()
+                if STAGES[i] not in self.timings:
+                    self._finish(i, time.monotonic() - tic)
         except Exception as exc:  # reported, and again by the first real use
             with self._lock:
                 self._error = f"{type(exc).__name__}: {exc}"
         finally:
             with self._lock:
-                self._stage = len(STAGES)
+                self._stage = max(self._stage, NEEDED)
                 self._t_end = time.monotonic()
             self._done.set()
+            if cold:
+                save_timings({name: self.timings[name] for name in STAGES[:NEEDED] if name in self.timings})
+
+    def _run_helper(self) -> None:
+        """Compile stages 1.. in the helper; returns once the needed ones are in the cache.
+
+        The helper goes on with the other stages; a thread reads their lines and stores
+        their times. If the helper fails, the remaining needed stages compile here.
+        """
+        try:
+            proc = subprocess.Popen(
+                [*HELPER, "1"], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=os.environ.copy()
+            )
+        except OSError:
+            return
+        assert proc.stdout is not None
+        lines = iter(proc.stdout)
+        self._begin(1)
+        while True:
+            line = next(lines, None)
+            if line is None:
+                return  # the helper ended early: what is missing compiles here
+            try:
+                rec = json.loads(line)
+                i = int(rec["stage"])
+            except (ValueError, KeyError, TypeError):
+                continue
+            if "error" in rec:
+                return
+            self._finish(i, time.monotonic() - self._stage_t0)  # as the bar saw it (the helper's start-up in stage 1)
+            self.cpu[STAGES[i]] = float(rec.get("cpu_s", math.nan))
+            if i + 1 >= NEEDED:
+                break
+            self._begin(i + 1)
+        with self._lock:
+            self._background = ", ".join(STAGES[NEEDED:]) or None
+        threading.Thread(target=self._read_background, args=(proc, lines), name="dashboard-warmup-bg", daemon=True).start()
+
+    def _read_background(self, proc: subprocess.Popen[str], lines: object) -> None:
+        measured: dict[str, float] = {}
+        for line in lines:  # type: ignore[attr-defined]
+            try:
+                rec = json.loads(line)
+                name = STAGES[int(rec["stage"])]
+                measured[name] = float(rec["wall_s"])
+                self.cpu[name] = float(rec.get("cpu_s", math.nan))
+            except (ValueError, KeyError, TypeError, IndexError):
+                continue
+        proc.wait()
+        with self._lock:
+            self._background = None
+            self.timings.update(measured)
+        save_timings(measured)
 
 
 WARMUP = Warmup()
