@@ -257,3 +257,36 @@ def test_trajectories_csv_quotes_labels_and_neutralises_formulas() -> None:
     assert len(rows) == 1 + 2 * 3 and all(len(r) == 7 for r in rows)
     assert rows[1][:3] == ['\'=HYPERLINK("http://x")', "0", "0.5"]
     assert rows[4][:2] == ["a,b", ""]
+
+
+# Session versions: each solution's own task (version 2), version 1 still read. -----------------
+
+
+def test_a_version_1_file_is_read_and_its_solutions_have_no_task() -> None:
+    loaded = session_from_json(json.dumps(valid_doc()))
+    assert [lbl for lbl, _ in loaded.solutions] == ["S1"] and loaded.tasks == (None,)
+
+
+def test_a_version_2_file_gives_each_solution_its_task() -> None:
+    doc = valid_doc(radius=1.1)
+    doc["version"] = 2
+    own = inputs_to_dict(Inputs(radius=1.0, center=6.0))
+    doc["solutions"] = [{"label": "S1", "mu_f": [-0.0345], "task": own}, {"label": "S2", "mu_f": [4.88]}]
+    loaded = session_from_json(json.dumps(doc))
+    assert loaded.inputs.radius == 1.1
+    assert loaded.tasks == (Inputs(radius=1.0, center=6.0), None)
+
+
+def test_a_solutions_task_is_checked_like_the_inputs() -> None:
+    doc = valid_doc()
+    doc["version"] = 2
+    doc["solutions"] = [{"label": "S1", "mu_f": [0.0], "task": {**inputs_to_dict(Inputs()), "radius": "big"}}]
+    with pytest.raises(SessionFileError, match=r"solutions\[0\]\.task: inputs\.radius must be a number"):
+        session_from_json(json.dumps(doc))
+
+
+def test_an_unknown_version_names_the_versions_read() -> None:
+    doc = valid_doc()
+    doc["version"] = 3
+    with pytest.raises(SessionFileError, match="reads versions 1, 2"):
+        session_from_json(json.dumps(doc))

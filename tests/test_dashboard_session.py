@@ -455,3 +455,52 @@ def test_the_r_slider_follows_c(tab: tuple[Session, Page]) -> None:
     page.set_value(session.ui.task.center, 6.4)
     wait_for(lambda: session.engine.state.inputs.center == 6.4 and session.settled(), 60)
     assert session.ui.task.radius.max == 1.09  # with C = 6.4 a circle of R > 1.1 leaves the reach 7.5
+
+
+# A loaded session: solutions re-solved at their own task, then tracked. -----------------
+
+
+class _Quiet:
+    """A view that only keeps the newest state."""
+
+    def update(self, state: State, changed: frozenset[str]) -> None:
+        self.state = state
+
+
+def test_a_loaded_solution_is_re_solved_at_its_own_task_and_tracked_in_its_class() -> None:
+    from redundancy_lab.app.dashboard import Inputs, SearchParams, session_from_json
+
+    first = Engine(_Quiet(), name="saved")
+    try:
+        first.set_inputs(Inputs(radius=1.0))
+        first.run_search(SearchParams(mu0=5.0))
+        assert first.worker.wait_idle(120)
+        saved = first.state
+        assert saved.solutions and saved.solutions[0].homotopy_class is not None
+        label, klass = saved.solutions[0].label, saved.solutions[0].homotopy_class
+        # the session's task is R = 1.05; the solution was solved at R = 1.0 (its own task)
+        text = session_to_json(
+            dataclasses.replace(saved.inputs, radius=1.05),
+            saved.search_params,
+            saved.solutions,
+            theta0=saved.problem.theta0,
+            manipulability=None,
+            last_search=None,
+            selected=label,
+            task=saved.inputs,
+        )
+    finally:
+        first.close()
+    loaded = session_from_json(text)
+    assert loaded.tasks == (saved.inputs,)
+    other = Engine(_Quiet(), name="loaded")
+    try:
+        other.load(loaded)
+        assert other.worker.wait_idle(120)
+        s = other.state
+        sol = s.solution(label)
+        assert s.inputs.radius == 1.05 and sol is not None
+        assert sol.homotopy_class == klass
+        assert "tracked from" in sol.origin and "R moved" in sol.origin
+    finally:
+        other.close()

@@ -60,6 +60,7 @@ from redundancy_lab.core import (
     wrap_angle,
 )
 
+from ._loaded import loaded_track
 from ._model import (
     MAX_SOLUTIONS,
     TRAJECTORY_SAMPLES,
@@ -460,6 +461,8 @@ class Engine:
         if ProblemRequest.kind not in batch or LoadRequest.kind in batch or self._warmup.wait(0):
             return False
         req: ProblemRequest = batch.requests[ProblemRequest.kind]
+        st = self._warmup.status()
+        self._set(status=Status(running=st.describe(), progress=st.fraction, compiling=True))
         fields = preview_fields(req.inputs)
         if fields is None:
             return False
@@ -497,8 +500,13 @@ class Engine:
                 done.append("cleared the solutions")
             if LoadRequest.kind in batch:
                 load: LoadRequest = batch.take(LoadRequest.kind)
-                self._track = list(load.loaded.solutions)
-                self._track_problem = None
+                self._track, self._track_problem = loaded_track(
+                    load.loaded,
+                    tol=load.loaded.search.tol,
+                    max_iter=TRACK_MAX_ITER,
+                    stop=self.worker.stopper("problem", "load"),
+                    messages=messages,
+                )
                 self._set(search_params=load.loaded.search, selected=load.loaded.selected)
                 batch.drop(ProblemRequest.kind)
                 done.extend(self._problem(load.serial, load.loaded.inputs, rerun=True, messages=messages))

@@ -30,8 +30,10 @@ FloatArray = NDArray[np.float64]
 StartMode = Literal["theta1", "fiber", "theta0"]
 SESSION_FORMAT = "redundancy-lab-session"
 """The ``format`` field of a session file."""
-SESSION_VERSION = 1
-"""The ``version`` field of a session file this code writes and reads."""
+SESSION_VERSION = 2
+"""The ``version`` field of a session file this code writes (version 2: each solution carries its task)."""
+READ_VERSIONS = (1, 2)
+"""Session versions this code reads (version 1 files have no task per solution: those are searched for)."""
 MAX_SESSION_BYTES = 1_000_000
 """Largest session file accepted for loading."""
 MAX_DEPTH = 16
@@ -306,8 +308,16 @@ def session_to_json(
     last_search: SearchResult | None,
     selected: str | None,
     extra: Mapping[str, Any] | None = None,
+    task: Inputs | None = None,
 ) -> str:
-    """The session file: inputs, search settings, solutions with classes and histories."""
+    """The session file: inputs, search settings, solutions with classes and histories.
+
+    Each solution carries the task it was solved at (``task``: arm, cost, circle and
+    start; by default ``inputs``, where the dashboard's solutions always are) and that
+    task's θ(t₀), so loading re-solves it there and tracks it to the session's task.
+    """
+    own = inputs_to_dict(inputs if task is None else task)
+    own_theta0 = None if theta0 is None else [float(v) for v in theta0]
     doc: dict[str, Any] = {
         "format": SESSION_FORMAT,
         "version": SESSION_VERSION,
@@ -323,6 +333,8 @@ def session_to_json(
                 "origin": f.origin,
                 "homotopy_class": f.homotopy_class,
                 "class_reason": f.class_reason,
+                "task": own,
+                "task_theta0": own_theta0,
                 **result_record(f.result),
             }
             for f in solutions
@@ -345,6 +357,8 @@ class LoadedSession:
     """(label, μ_f) of each saved solution, to be re-solved from μ_f."""
     selected: str | None
     """Label of the selected solution."""
+    tasks: tuple[Inputs | None, ...] = ()
+    """The task each solution was solved at (``None``: unknown, a version 1 file), parallel to ``solutions``."""
 
 
 def session_from_json(data: bytes | str) -> LoadedSession:
@@ -374,9 +388,10 @@ def session_from_json(data: bytes | str) -> LoadedSession:
         raise SessionFileError(f"the file nests too deeply; a session file may nest at most {MAX_DEPTH}") from None
     if not isinstance(doc, dict) or doc.get("format") != SESSION_FORMAT:
         raise SessionFileError(f"not a redundancy-lab session file (its 'format' must be {SESSION_FORMAT!r})")
-    if doc.get("version") != SESSION_VERSION:
+    version = doc.get("version")
+    if isinstance(version, bool) or version not in READ_VERSIONS:
         raise SessionFileError(
-            f"unsupported session version {doc.get('version')!r} (this dashboard reads version {SESSION_VERSION})"
+            f"unsupported session version {version!r} (this dashboard reads versions {', '.join(map(str, READ_VERSIONS))})"
         )
     inputs = inputs_from_dict(doc.get("inputs"))
     search = search_from_dict(doc.get("search", {}))
@@ -386,6 +401,7 @@ def session_from_json(data: bytes | str) -> LoadedSession:
     if len(sols) > MAX_SOLUTIONS:
         raise SessionFileError(f"the file has {len(sols)} solutions; at most {MAX_SOLUTIONS} are kept")
     out: list[tuple[str, float]] = []
+    tasks: list[Inputs | None] = []
     for i, s in enumerate(sols):
         if not isinstance(s, Mapping):
             raise SessionFileError(f"solutions[{i}] must be an object")
@@ -396,10 +412,15 @@ def session_from_json(data: bytes | str) -> LoadedSession:
         if not isinstance(mu, list) or len(mu) != 1:
             raise SessionFileError(f"solutions[{i}].mu_f must be a list of one number (3 links)")
         out.append((label, _finite(mu[0], f"solutions[{i}].mu_f[0]", lo=-1e6, hi=1e6)))
+        own = s.get("task") if version >= 2 else None
+        try:
+            tasks.append(None if own is None else inputs_from_dict(own))
+        except SessionFileError as exc:
+            raise SessionFileError(f"solutions[{i}].task: {exc}") from None
     selected = doc.get("selected")
     if selected is not None and not (isinstance(selected, str) and len(selected) <= MAX_LABEL_CHARS and selected.isprintable()):
         raise SessionFileError("selected must be a label or null")
-    return LoadedSession(inputs=inputs, search=search, solutions=tuple(out), selected=selected)
+    return LoadedSession(inputs=inputs, search=search, solutions=tuple(out), selected=selected, tasks=tuple(tasks))
 
 
 _STRING = re.compile(r'"(?:[^"\\]|\\.)*"')

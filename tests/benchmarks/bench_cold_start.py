@@ -171,7 +171,8 @@ def main(argv: list[str] | None = None) -> int:
     for name, st in out["stages"].items():
         print(f"  stage {name:28s} wall {st['wall_s']:6.1f} s, cpu {st['cpu_s']:6.1f} s")
     if "helper_process_cpu_s" in out:
-        print(f"  helper process CPU (all stages) {out['helper_process_cpu_s']:.1f} s; background done at {out['background_done_s']:.0f} s")
+        cpu, done = out["helper_process_cpu_s"], out["background_done_s"]
+        print(f"  helper process CPU (all stages) {cpu:.1f} s; background done at {done:.0f} s")
     return 0
 
 

@@ -72,6 +72,77 @@ FPS = """(ms) => new Promise((done) => {
 """(frames per second, arm poses per second) over ``ms``."""
 
 
+FOLLOWED = """([value, count]) => new Promise((done) => {
+    const t0 = performance.now();
+    let sweep = null, last = null;
+    const poll = () => {
+        const s = window.__meta('sweep'), ph = window.__meta('phase');
+        const now = performance.now() - t0;
+        if (sweep === null && s && s.R === value && s.valid === true) sweep = now;
+        const sDone = s && s.R === value && (s.solutions || []).length >= count;
+        const pDone = ph && ph.R === value && Object.keys(ph.labels || {}).length >= count;
+        if (sweep !== null && sDone && pDone) last = now;
+        if (last !== null || now > 20000) done([sweep, last, s ? (s.solutions || []).length : 0]);
+        else requestAnimationFrame(poll);
+    };
+    window.__setR(value);
+    requestAnimationFrame(poll);
+})"""
+"""Milliseconds from setting R to E(μ) in the DOM showing it, and to E(μ) and the phase portrait showing
+all ``count`` followed solutions at it (``null`` if not within 20 s)."""
+
+
+def follow_solutions(page: Any, dash: Any, count: int) -> list[str]:
+    """Make ``count`` solutions of different μ_f followed in the tab (searches from the catalog's roots)."""
+    from redundancy_lab.app.dashboard._model import SearchParams
+    from redundancy_lab.core import catalog
+
+    session = next(iter(dash.sessions.values()))
+    engine = session.engine
+    assert engine.worker.wait_idle(120)
+    roots = sorted(catalog(engine.state.problem).solutions, key=lambda s: abs(s.mu_f))
+    engine.clear_solutions()
+    for sol in roots[:count]:
+        engine.run_search(SearchParams(mu0=float(sol.mu_f), method="newton"))
+        assert engine.worker.wait_idle(120)
+    labels = [f.label for f in engine.state.solutions]
+    wait_meta(page, "sweep", f"(m.solutions || []).length >= {count}", timeout_ms=60_000)
+    return labels
+
+
+def measure_followed(page: Any, dash: Any, count: int, changes: int) -> dict[str, Any]:
+    """R typed ``changes`` times with ``count`` solutions followed: ms to E(μ) and to the last solution."""
+    labels = follow_solutions(page, dash, count)
+    page.evaluate(SET_R)
+    to_sweep, to_last, seen = [], [], []
+    for i in range(changes):
+        value = 1.01 if i % 2 == 0 else 1.0
+        a, b, k = page.evaluate(FOLLOWED, [value, count])
+        seen.append(k)
+        if a is not None:
+            to_sweep.append(a)
+        if b is not None:
+            to_last.append(b)
+        time.sleep(0.6)  # let the re-run search of this change finish
+    session = next(iter(dash.sessions.values()))
+
+    def stats(v: list[float]) -> dict[str, float]:
+        v = sorted(v)
+        if not v:
+            return {"n": 0}
+        return {"median": round(statistics.median(v), 1), "max": round(v[-1], 1), "min": round(v[0], 1), "n": len(v)}
+
+    return {
+        "followed": count,
+        "labels": labels,
+        "changes": changes,
+        "to_sweep_ms": stats(to_sweep),
+        "to_last_solution_ms": stats(to_last),
+        "lost": changes - len(to_last),
+        "solutions_at_end": [f.label for f in session.engine.state.solutions],
+    }
+
+
 def rss_mb() -> float:
     """Resident memory of this process (the server runs in it) [MB]."""
     for line in Path("/proc/self/status").read_text().splitlines():
@@ -115,6 +186,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--spam-seconds", type=float, default=20.0, help="duration of the 50/s slider spam (default 20)")
     parser.add_argument("--loads", type=int, default=3, help="page loads timed (default 3)")
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
+    parser.add_argument(
+        "--followed", type=int, default=0, help="only measure R changes with this many followed solutions (e.g. 5)"
+    )
     args = parser.parse_args(argv)
 
     from playwright.sync_api import sync_playwright
@@ -129,6 +203,15 @@ def main(argv: list[str] | None = None) -> int:
     try:
         with sync_playwright() as p:
             browser = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox", "--disable-dev-shm-usage"])
+            if args.followed:
+                ctx = browser.new_context(viewport=VIEWPORT)
+                page = ctx.new_page()
+                open_dashboard(page, dash.url)
+                out["followed"] = measure_followed(page, dash, args.followed, args.changes)
+                ctx.close()
+                browser.close()
+                print(json.dumps(out, indent=1))
+                return 0
             loads = []
             for _ in range(args.loads):
                 ctx = browser.new_context(viewport=VIEWPORT)
