@@ -67,18 +67,18 @@ class Stage:
     """What it compiles, in words."""
     run: Callable[[], None]
     """Compiles (or loads) it."""
-    expected_s: float
-    """Its cold-cache compile time [s of CPU] measured on the project's 2-core machine (the default estimate)."""
+    expected_cpu_s: float
+    """Its cold-cache compile time [CPU s] measured on the project's 2-core machine (the default estimate)."""
     needed: bool
     """Whether the dashboard needs it before it can solve for three links (the rest compiles afterwards)."""
 
 
 STAGES: tuple[Stage, ...] = (
     Stage("kinematics", _kinematics, 2.2, True),
-    Stage("batch shooter for 3 links", _shooter(3), 30.0, True),
-    Stage("trajectory integrator", _trajectory, 9.0, True),
-    Stage("batch shooter for 4 links", _shooter(4), 30.0, False),
-    Stage("batch shooter for n links", _shooter(5), 25.0, False),
+    Stage("batch shooter for 3 links", _shooter(3), 40.0, True),
+    Stage("trajectory integrator", _trajectory, 10.0, True),
+    Stage("batch shooter for 4 links", _shooter(4), 40.0, False),
+    Stage("batch shooter for n links", _shooter(5), 30.0, False),
 )
 """The stages in the order they run; the ``needed`` ones come first."""
 NEEDED = sum(s.needed for s in STAGES)

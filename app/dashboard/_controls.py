@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import Any
 
 import viser
 
@@ -187,6 +188,8 @@ class Plots:
     """Criterion y of eq. (18)."""
     local_run: viser.GuiButtonHandle
     """Run the local scheme beside the global solution."""
+    panel: Any = None
+    """The docked panel holding the figures (its width follows the page's, see :mod:`._layout`)."""
 
     def handle(self, part: str) -> viser.GuiPlotlyHandle:
         """The figure handle of a part (``sweep``, ``phase``, ``winding``, ``history``, ``lifting``, ``local``)."""
@@ -442,6 +445,7 @@ def build_plots(gui: viser.GuiApi) -> Plots:
         local_cycles=local_cycles,
         local_gradient=local_gradient,
         local_run=local_run,
+        panel=panel,
     )
 
 

@@ -26,8 +26,9 @@ from redundancy_lab.core import PAPER, Arm, CircleTask, start_configuration
 
 from .. import figures
 from . import _export as export
-from ._controls import Ui, build_ui, read_inputs, read_search, show_inputs
+from ._controls import CONTROL_WIDTH, PLOT_WIDTH, Ui, build_ui, read_inputs, read_search, show_inputs
 from ._engine import Engine, State
+from ._layout import PanelFit
 from ._model import MAX_SESSION_BYTES, Inputs, SearchParams, SessionFileError, Start, session_from_json
 from ._playback import Playback, pose_at
 from ._render import PARTS, WAIT, Context, label_of, messages_markdown, parts_for, show_message
@@ -77,6 +78,8 @@ class Session:
         self.scene = ArmScene(client.scene)
         self._draw_start(Inputs())
         self.ui: Ui = build_ui(client)
+        self.panel_fit = PanelFit(client, self.ui.plots.panel, control_width=CONTROL_WIDTH, default=PLOT_WIDTH)
+        """Keeps the plot panel's width in step with the page's (see :mod:`._layout`)."""
         self.playback = Playback(self._show_time, name=f"client{client.client_id}-playback")
         self.engine = Engine(self, name=f"client{client.client_id}")
         self.ctx = Context(

@@ -1,0 +1,103 @@
+"""The plot panel's width follows the page's: wider on a wide screen (e.g. a projector).
+
+viser sets a docked panel's width in pixels and never tells the server how wide the page
+is. What a tab does send is its 3D canvas's size in device pixels with every camera
+update (also when the canvas is resized); the ratio width/height is independent of the
+device pixel ratio. The canvas fills the page's height between the two docked panels, so
+with the plot panel at width P its ratio is a = (V − L − P)/H for a page V × H and a
+control panel of width L. :class:`PanelFit` sets P once more (a probe of
+:data:`PROBE_PX`), which gives H = ΔP/Δa and V − L = a·H + P, and then sets
+P = :data:`PLOT_SHARE`·V on pages at least :data:`WIDE_FROM_PX` wide (else it keeps
+the default width). When the ratio later changes on its own, the page was resized and
+the probe is made again.
+"""
+
+from __future__ import annotations
+
+import threading
+from typing import Any
+
+PLOT_SHARE = 0.47
+"""Share of the page's width the plot panel takes on a wide page."""
+WIDE_FROM_PX = 1600
+"""Pages narrower than this [CSS px] keep the default plot panel width (the 3D view needs the room)."""
+PROBE_PX = 40
+"""Width change [px] of the probe that measures the page."""
+SAME_RATIO = 0.004
+"""Relative change of the canvas's ratio below which it counts as unchanged."""
+MAX_PROBES = 20
+"""Probes per tab at most (a page resized more often keeps its last width)."""
+
+
+def plot_width(page_width: float, *, default: float) -> float:
+    """The plot panel's width on a page ``page_width`` CSS px wide."""
+    if page_width < WIDE_FROM_PX:
+        return float(default)
+    return float(max(default, round(PLOT_SHARE * page_width)))
+
+
+class PanelFit:
+    """Keeps ``panel``'s width at :func:`plot_width` of the page of ``client`` (see the module docstring).
+
+    Args:
+        client: The tab's viser client (its camera updates carry the canvas size).
+        panel: The docked plot panel (``set_width`` in px).
+        control_width: Width of the docked control panel [px].
+        default: The plot panel's width on narrow pages, and before the page is measured [px].
+    """
+
+    def __init__(self, client: Any, panel: Any, *, control_width: float, default: float) -> None:
+        self._panel = panel
+        self._control = float(control_width)
+        self._default = float(default)
+        self._lock = threading.Lock()
+        self._width = float(default)
+        self._probe: tuple[float, float] | None = None
+        """(ratio, width) before the probe, while it is being measured."""
+        self._probes = 0
+        self._expect: float | None = None
+        """The canvas ratio expected at the width set last (``None``: not measured yet)."""
+        self.page_width: float | None = None
+        """The page's measured width [CSS px] (for tests)."""
+        client.camera.on_update(self._camera)
+
+    @property
+    def width(self) -> float:
+        """The width last set [px]."""
+        return self._width
+
+    def _set(self, width: float) -> None:
+        self._width = width
+        self._panel.set_width(width)
+
+    def _camera(self, camera: Any) -> None:
+        try:
+            w, h = float(camera.image_width), float(camera.image_height)
+        except (AssertionError, AttributeError):
+            return
+        if w <= 0 or h <= 0:
+            return
+        ratio = w / h
+        with self._lock:
+            if self._probe is None:
+                if self._expect is not None and abs(ratio - self._expect) <= SAME_RATIO * self._expect:
+                    return  # as expected: nothing changed
+                if self._probes >= MAX_PROBES:
+                    return
+                self._probes += 1
+                self._probe = (ratio, self._width)
+                self._set(self._width + PROBE_PX)
+                return
+            ratio0, width0 = self._probe
+            if abs(ratio - ratio0) <= SAME_RATIO * ratio0:
+                return  # the probe's width has not reached the canvas yet
+            height = (self._width - width0) / (ratio0 - ratio)
+            if not height > 0:
+                self._probe = None
+                return
+            page = ratio0 * height + width0 + self._control
+            self.page_width = page
+            target = plot_width(page, default=self._default)
+            self._probe = None
+            self._expect = (page - self._control - target) / height
+            self._set(target)
