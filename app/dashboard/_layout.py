@@ -66,10 +66,6 @@ class PanelFit:
         """The width last set [px]."""
         return self._width
 
-    def _set(self, width: float) -> None:
-        self._width = width
-        self._panel.set_width(width)
-
     def _camera(self, camera: Any) -> None:
         try:
             w, h = float(camera.image_width), float(camera.image_height)
@@ -77,27 +73,32 @@ class PanelFit:
             return
         if w <= 0 or h <= 0:
             return
-        ratio = w / h
         with self._lock:
-            if self._probe is None:
-                if self._expect is not None and abs(ratio - self._expect) <= SAME_RATIO * self._expect:
-                    return  # as expected: nothing changed
-                if self._probes >= MAX_PROBES:
-                    return
-                self._probes += 1
-                self._probe = (ratio, self._width)
-                self._set(self._width + PROBE_PX)
-                return
-            ratio0, width0 = self._probe
-            if abs(ratio - ratio0) <= SAME_RATIO * ratio0:
-                return  # the probe's width has not reached the canvas yet
-            height = (self._width - width0) / (ratio0 - ratio)
-            if not height > 0:
-                self._probe = None
-                return
-            page = ratio0 * height + width0 + self._control
-            self.page_width = page
-            target = plot_width(page, default=self._default)
-            self._probe = None
-            self._expect = (page - self._control - target) / height
-            self._set(target)
+            width = self._next_width(w / h)
+            if width is not None:
+                self._width = width
+        if width is not None:  # outside the lock: the tab may answer at once with its new canvas size
+            self._panel.set_width(width)
+
+    def _next_width(self, ratio: float) -> float | None:
+        """The width to set after a canvas of ``ratio`` was reported (``None``: keep it)."""
+        if self._probe is None:
+            if self._expect is not None and abs(ratio - self._expect) <= SAME_RATIO * self._expect:
+                return None  # as expected: nothing changed
+            if self._probes >= MAX_PROBES:
+                return None
+            self._probes += 1
+            self._probe = (ratio, self._width)
+            return self._width + PROBE_PX
+        ratio0, width0 = self._probe
+        if abs(ratio - ratio0) <= SAME_RATIO * ratio0:
+            return None  # the probe's width has not reached the canvas yet
+        self._probe = None
+        height = (self._width - width0) / (ratio0 - ratio)
+        if not height > 0:
+            return None
+        page = ratio0 * height + width0 + self._control
+        self.page_width = page
+        target = plot_width(page, default=self._default)
+        self._expect = (page - self._control - target) / height
+        return target
