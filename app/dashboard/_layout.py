@@ -9,7 +9,8 @@ control panel of width L. :class:`PanelFit` sets P once more (a probe of
 :data:`PROBE_PX`), which gives H = ΔP/Δa and V − L = a·H + P, and then sets
 P = :data:`PLOT_SHARE`·V on pages at least :data:`WIDE_FROM_PX` wide (else it keeps
 the default width). When the ratio later changes on its own, the page was resized and
-the probe is made again.
+the probe is made again. A canvas narrower than :data:`PROBE_FROM_RATIO` times its height
+(a page of usual aspect under 1600 px) is not probed at all, so such pages never see a resize.
 """
 
 from __future__ import annotations
@@ -25,6 +26,9 @@ PROBE_PX = 40
 """Width change [px] of the probe that measures the page."""
 SAME_RATIO = 0.004
 """Relative change of the canvas's ratio below which it counts as unchanged."""
+PROBE_FROM_RATIO = 0.8
+"""Only a canvas wider than this times its height is probed: at the default widths a page narrower
+than 1600 px at a usual aspect (e.g. 1280 × 800: 0.59) gives less, so it is left alone (no resize)."""
 MAX_PROBES = 20
 """Probes per tab at most (a page resized more often keeps its last width)."""
 
@@ -85,7 +89,7 @@ class PanelFit:
         if self._probe is None:
             if self._expect is not None and abs(ratio - self._expect) <= SAME_RATIO * self._expect:
                 return None  # as expected: nothing changed
-            if self._probes >= MAX_PROBES:
+            if self._probes >= MAX_PROBES or (self._width == self._default and ratio < PROBE_FROM_RATIO):
                 return None
             self._probes += 1
             self._probe = (ratio, self._width)

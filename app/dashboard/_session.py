@@ -327,6 +327,8 @@ class Session:
                 self._waiting.discard(part)
                 if sent:
                     self.renders[part] = self.renders.get(part, 0) + 1
+                    if part == "sweep":
+                        self.client.flush()  # E(μ) goes out now, before the followed solutions are computed
                 return sent
 
         self._throttle(part, PARTS[part].interval_s, run)

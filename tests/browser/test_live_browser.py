@@ -62,6 +62,19 @@ def test_at_1280_the_plot_panel_keeps_its_width(page: Any) -> None:
     assert boxes["canvas"][1] >= 300, boxes
 
 
+class _Sent(dict):  # type: ignore[type-arg]
+    """The session's drawn figures, also logged in the order they were sent: (kind, R, solutions)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.log: list[tuple[str, float | None, int]] = []
+
+    def __setitem__(self, key: str, fig: Any) -> None:
+        m = fig.layout.meta or {}
+        self.log.append((key, m.get("R"), len(m.get("solutions") or m.get("labels") or ())))
+        super().__setitem__(key, fig)
+
+
 def test_a_typed_r_updates_e_of_mu_first_and_then_the_followed_solutions(page: Any, dashboard: Any) -> None:
     from redundancy_lab.app.dashboard import SearchParams
     from redundancy_lab.core import catalog
@@ -76,14 +89,23 @@ def test_a_typed_r_updates_e_of_mu_first_and_then_the_followed_solutions(page: A
         engine.run_search(SearchParams(mu0=float(sol.mu_f), method="newton"))
         assert engine.worker.wait_idle(120)
     labels = sorted(f.label for f in engine.state.solutions)
-    assert len(labels) >= 3
-    wait_meta(page, "sweep", f"(m.solutions || []).length >= {len(labels)}", timeout_ms=30_000)
+    count = len(labels)
+    assert count >= 3
+    wait_meta(page, "sweep", f"(m.solutions || []).length >= {count}", timeout_ms=30_000)
+    sent = _Sent()
+    session.ctx.figures = sent
     page.evaluate(SET_R)
-    alone, with_solutions, phase = page.evaluate(ORDER, [1.01, len(labels)])
-    assert alone is not None, "E(μ) at the new R never showed without the solutions: it did not go out first"
+    alone, with_solutions, phase = page.evaluate(ORDER, [1.01, count])
+    # message order: E(μ) at the new R went out without the solutions, before any figure with them
+    at_r = [(kind, n) for kind, r, n in sent.log if r == 1.01]
+    first_sweep = next(i for i, (kind, _) in enumerate(at_r) if kind == "sweep")
+    assert at_r[first_sweep][1] == 0, at_r
+    first_full = next(i for i, (kind, n) in enumerate(at_r) if n >= count)
+    assert first_sweep < first_full, at_r
+    # in the page: E(μ) showed the new R no later than the solutions did (alone, if the page drew it by itself)
     assert with_solutions is not None and phase is not None, "the followed solutions never reached the page"
-    assert alone < with_solutions and alone < phase
+    assert alone is None or (alone < with_solutions and alone < phase)
     state = engine.state
-    assert state.inputs.radius == 1.01 and sorted(f.label for f in state.solutions)[: len(labels)] == labels
+    assert state.inputs.radius == 1.01 and sorted(f.label for f in state.solutions)[:count] == labels
     table = session.ui.solutions.table.content
     assert all(f" {lbl} |" in table for lbl in labels), table
