@@ -469,20 +469,29 @@ class Engine:
         self._set(request=req.serial, **fields)
         return True
 
+    def _compile_status(self) -> None:
+        """Keep the compile status moving (its own thread: the worker may be busy with the preview)."""
+        while not self._warmup.wait(0.25) and not self.worker.closed:
+            st = self._warmup.status()
+            with self._lock:  # never after the worker's "compiled" status (set under the same lock)
+                if st.visible and not self._warmup.wait(0):
+                    note = f" · {PREVIEW_NOTE}" if isinstance(self._state.sweep, PreviewSweep) else ""
+                    self._set(status=Status(running=st.describe() + note, progress=st.fraction, compiling=True))
+
     def _await_warmup(self, batch: Batch | None = None) -> bool:
+        if not self._warmup.wait(0) and getattr(self, "_ticker", None) is None:
+            self._ticker = threading.Thread(target=self._compile_status, name="dashboard-compile-status", daemon=True)
+            self._ticker.start()
         previewed = batch is not None and self._preview(batch)
         while not self._warmup.wait(0.25):
             if self.worker.closed:
                 return False
             if previewed and self.worker.superseded(ProblemRequest.kind, LoadRequest.kind):
                 return False  # newer inputs: this batch is handed back (newest wins) and previewed again
-            st = self._warmup.status()
-            if st.visible:
-                note = f" · {PREVIEW_NOTE}" if isinstance(self.state.sweep, PreviewSweep) else ""
-                self._set(status=Status(running=st.describe() + note, progress=st.fraction, compiling=True))
-        if self.state.status.compiling:
-            st = self._warmup.status()
-            self._set(status=Status(last=f"compiled the solver in {st.elapsed_s:.1f} s (first run only)"))
+        with self._lock:
+            if self.state.status.compiling:
+                st = self._warmup.status()
+                self._set(status=Status(last=f"compiled the solver in {st.elapsed_s:.1f} s (first run only)"))
         return True
 
     def _handle(self, batch: Batch) -> None:
