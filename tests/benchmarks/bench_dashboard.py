@@ -9,6 +9,10 @@ Measures, at 1280×800:
   median ≤ 300 ms);
 * playback: rendered frames per second and arm poses per second while playing
   (goal: ≥ 20);
+* with ``--followed N`` (only this): N solutions followed (searched from the catalog's
+  roots), R typed ``--changes`` times; per change the time to E(μ) in the DOM and to
+  E(μ) and the phase portrait showing all N solutions at the new R (goals: median
+  ≤ 300 ms and ≤ 600 ms for N = 5);
 * slider spam: R changed 50 times per second for 20 s from inside the page; the time
   from the last change until E(μ) shows it (goal: ≤ 1 s), the rate the page actually
   managed, and the server's memory before and after (bounded).
@@ -18,6 +22,7 @@ Usage::
     python tests/benchmarks/bench_dashboard.py            # starts its own server on a free port
     python tests/benchmarks/bench_dashboard.py --json     # machine-readable
     python tests/benchmarks/bench_dashboard.py --spam-seconds 5 --changes 11   # quicker
+    python tests/benchmarks/bench_dashboard.py --followed 5 --changes 15      # R with five followed solutions
 """
 
 from __future__ import annotations
