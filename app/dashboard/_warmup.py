@@ -240,6 +240,8 @@ class Warmup:
                     (ta, ca) = self._samples[0]
                     if now - ta >= 1.0:
                         rate = (cpu - ca) / (now - ta)
+                    elif now - self._stage_t0 >= 1.0:  # no history yet: the share since the stage began
+                        rate = work / (now - self._stage_t0)
             return WarmupStatus(
                 done=self._done.is_set(),
                 stage=self._stage,

@@ -125,6 +125,14 @@ def main(argv: list[str] | None = None) -> int:
                     "stall_began_s": None if at is None else round(at + (log[0][0] / 1000.0 - t_launch), 2),
                     "values": [[round(r[0] / 1000.0 - t_launch, 2), r[1]] for r in shown[:: max(1, len(shown) // 40)]],
                 }
+                estimates, next_t = [], 0.0
+                for t, _, text, _ in log:
+                    m = re.search(r"≈ (\d+) s left", text or "")
+                    if m and t / 1000.0 >= next_t:
+                        at = t / 1000.0 - t_launch
+                        estimates.append([round(at, 1), int(m.group(1)), round(out["solver_ready_s"] - at, 1)])
+                        next_t = t / 1000.0 + 20.0
+                out["estimates_said_vs_real_s"] = estimates  # [time since launch, said left, really left]
                 texts = [r[2] for r in log if r[2] and "s left" in r[2]]
                 if texts:
                     m = re.search(r"≈ (\d+) s left", texts[0])
@@ -168,6 +176,8 @@ def main(argv: list[str] | None = None) -> int:
     if "first_estimate" in out:
         fe = out["first_estimate"]
         print(f"  first estimate at {fe['said_at_s']:.1f} s: ≈ {fe['said_left_s']} s left, really {fe['really_left_s']:.1f} s")
+    for at, said, real in out["estimates_said_vs_real_s"]:
+        print(f"  at {at:6.1f} s the status said ≈ {said} s left; it was {real:.1f} s")
     for name, st in out["stages"].items():
         print(f"  stage {name:28s} wall {st['wall_s']:6.1f} s, cpu {st['cpu_s']:6.1f} s")
     if "helper_process_cpu_s" in out:
