@@ -45,7 +45,7 @@ HELPER_START_CPU_S = 2.5
 """CPU the helper process spends importing before its first stage [s] (counted in stage 2)."""
 COMPILED_CPU_S = 1.0
 """A stage that took at least this much CPU was compiled (its time is stored); less: loaded from the cache."""
-RATE_WINDOW_S = 5.0
+RATE_WINDOW_S = 15.0
 """The helper's CPU share is measured over this many seconds (for the time left)."""
 SHOW_AFTER_S = 0.4
 """Warm-ups shorter than this are not announced (the cache was warm)."""
