@@ -199,7 +199,7 @@ class Plots:
     motion: TrajectoryTab
     """The tab "Joint trajectories" (Figs. 3, 5, 6 and the stroboscope, Fig. 7)."""
     panel: viser.GuiPanelHandle | None = None
-    """The panel itself (more tabs are added to it, e.g. the Atlas tab)."""
+    """The panel itself (more tabs are added to it, e.g. the Atlas tab; its width follows the page's, see :mod:`._layout`)."""
 
     def handle(self, part: str) -> viser.GuiPlotlyHandle:
         """The figure handle of a part (``sweep``, ``phase``, ``winding``, ``history``, ``lifting``, ``local``)."""

@@ -39,6 +39,7 @@ from redundancy_lab.core import (
     Continuation,
     LocalVersusGlobal,
     PeriodicOptimum,
+    PreviewSweep,
     Problem,
     RedundancyError,
     SearchResult,
@@ -62,6 +63,7 @@ from redundancy_lab.core import (
 
 from . import _four_link as four_link
 from ._discs import cost_arguments, obstacle_notes, same_cost
+from ._loaded import loaded_track
 from ._model import (
     MAX_SOLUTIONS,
     TRAJECTORY_SAMPLES,
@@ -72,6 +74,7 @@ from ._model import (
     check_inputs,
     check_search,
 )
+from ._preview import PREVIEW_NOTE, preview_fields
 from ._requests import (
     LOCAL_GRADIENTS,
     MAX_LOCAL_CYCLES,
@@ -463,20 +466,46 @@ class Engine:
             messages=(f"Internal error (the server keeps serving): {type(exc).__name__}: {exc}",),
         )
 
-    def _await_warmup(self) -> bool:
+    def _preview(self, batch: Batch) -> bool:
+        """Show the numpy preview of a waiting problem request while the solver compiles (see :mod:`._preview`)."""
+        if ProblemRequest.kind not in batch or LoadRequest.kind in batch or self._warmup.wait(0):
+            return False
+        req: ProblemRequest = batch.requests[ProblemRequest.kind]
+        st = self._warmup.status()
+        self._set(status=Status(running=st.describe(), progress=st.fraction, compiling=True))
+        fields = preview_fields(req.inputs)
+        if fields is None:
+            return False
+        self._set(request=req.serial, **fields)
+        return True
+
+    def _compile_status(self) -> None:
+        """Keep the compile status moving (its own thread: the worker may be busy with the preview)."""
+        while not self._warmup.wait(0.25) and not self.worker.closed:
+            st = self._warmup.status()
+            with self._lock:  # never after the worker's "compiled" status (set under the same lock)
+                if st.visible and not self._warmup.wait(0):
+                    note = f" · {PREVIEW_NOTE}" if isinstance(self._state.sweep, PreviewSweep) else ""
+                    self._set(status=Status(running=st.describe() + note, progress=st.fraction, compiling=True))
+
+    def _await_warmup(self, batch: Batch | None = None) -> bool:
+        if not self._warmup.wait(0) and getattr(self, "_ticker", None) is None:
+            self._ticker = threading.Thread(target=self._compile_status, name="dashboard-compile-status", daemon=True)
+            self._ticker.start()
+        previewed = batch is not None and self._preview(batch)
         while not self._warmup.wait(0.25):
             if self.worker.closed:
                 return False
-            st = self._warmup.status()
-            if st.visible:
-                self._set(status=Status(running=st.describe(), progress=st.fraction, compiling=True))
-        if self.state.status.compiling:
-            st = self._warmup.status()
-            self._set(status=Status(last=f"compiled the solver in {st.elapsed_s:.1f} s (first run only)"))
+            if previewed and self.worker.superseded(ProblemRequest.kind, LoadRequest.kind):
+                return False  # newer inputs: this batch is handed back (newest wins) and previewed again
+        with self._lock:
+            if self.state.status.compiling:
+                st = self._warmup.status()
+                self._set(status=Status(last=f"compiled the solver in {st.elapsed_s:.1f} s (first run only)"))
         return True
 
     def _handle(self, batch: Batch) -> None:
-        if not self._await_warmup():
+        if not self._await_warmup(batch):
             return
         tic = time.perf_counter()
         done: list[str] = []
@@ -490,8 +519,13 @@ class Engine:
                 done.append("cleared the solutions")
             if LoadRequest.kind in batch:
                 load: LoadRequest = batch.take(LoadRequest.kind)
-                self._track = list(load.loaded.solutions)
-                self._track_problem = None
+                self._track, self._track_problem = loaded_track(
+                    load.loaded,
+                    tol=load.loaded.search.tol,
+                    max_iter=TRACK_MAX_ITER,
+                    stop=self.worker.stopper("problem", "load"),
+                    messages=messages,
+                )
                 self._set(search_params=load.loaded.search, selected=load.loaded.selected)
                 batch.drop(ProblemRequest.kind)
                 done.extend(self._problem(load.serial, load.loaded.inputs, rerun=True, messages=messages))

@@ -29,8 +29,9 @@ from .._atlas_source import AtlasSource, bundled_source
 from . import _export as export
 from . import _four_link as four_link
 from ._atlas_tab import AtlasTab
-from ._controls import Ui, build_ui, read_inputs, read_search, show_inputs
+from ._controls import CONTROL_WIDTH, PLOT_WIDTH, Ui, build_ui, read_inputs, read_search, show_inputs
 from ._engine import Engine, State
+from ._layout import PanelFit
 from ._model import MAX_SESSION_BYTES, Inputs, SearchParams, SessionFileError, Start, session_from_json
 from ._obstacles import Obstacles, preview_inputs
 from ._playback import Playback, pose_at
@@ -90,6 +91,8 @@ class Session:
             changed=lambda preview: self.engine.set_inputs(preview_inputs(self.inputs()) if preview else self.inputs()),
             refused=lambda text: self._note(f"**{md(text)}**", alert=text),
         )
+        self.panel_fit = PanelFit(client, self.ui.plots.panel, control_width=CONTROL_WIDTH, default=PLOT_WIDTH)
+        """Keeps the plot panel's width in step with the page's (see :mod:`._layout`)."""
         self.playback = Playback(self._show_time, name=f"client{client.client_id}-playback")
         self.engine = Engine(self, name=f"client{client.client_id}")
         self.ctx = Context(
@@ -344,6 +347,8 @@ class Session:
                 self._waiting.discard(part)
                 if sent:
                     self.renders[part] = self.renders.get(part, 0) + 1
+                    if part == "sweep":
+                        self.client.flush()  # E(μ) goes out now, before the followed solutions are computed
                 return sent
 
         self._throttle(part, PARTS[part].interval_s, run)
