@@ -42,7 +42,7 @@ from ._problem import COSTS, Cost, Problem, start_configuration
 from ._reference import reference_shoot
 from ._search import METHODS, STALL_KINDS, SearchResult, SearchStep, search
 from ._shoot import Cancelled, Shot, Shots, Sweep, cost_along, cost_parts, potential_along, shoot, shoot_many, sweep, trajectory
-from ._task import CircleTask
+from ._task import FAMILIES, TIME_LAWS, CircleTask, Task, as_circle
 from ._tolerance import ErrorEstimate, ToleranceModel, error_estimate
 from ._track import AT_FOLD as TRACK_AT_FOLD
 from ._track import CORRECTOR_TOLERANCE as TRACK_TOLERANCE
@@ -77,6 +77,10 @@ __all__ = [
     "CatalogND",
     "CatalogSolution",
     "CircleTask",
+    "FAMILIES",
+    "TIME_LAWS",
+    "Task",
+    "as_circle",
     "Continuation",
     "ContinuationPoint",
     "Cost",

@@ -200,7 +200,58 @@ def smallest_singular_value(work, n):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _rhs_plain(t, y, dy, lengths, masses, radius, kinetic, work, mats):
+def task_point(tp, t, order):
+    """x(t) (``order`` 0), ẋ(t) (1) or ẍ(t) (2) of the task ``tp`` (``core.Task.kernel_parameters``).
+
+    x(u) = c + Σ_k (a_k cos 2πku + b_k sin 2πku) with u = s(t): s = t (tp[1] = 0) or the
+    rest-to-rest law s = t − sin(2πt)/2π (tp[1] = 1); ẋ = x'(u)ṡ, ẍ = x''(u)ṡ² + x'(u)s̈.
+    cos/sin 2πku come from cos/sin 2πu by the angle-addition recurrence.
+    """
+    K = int(tp[0])
+    arg = TWO_PI * t
+    c1 = math.cos(arg)
+    s1 = math.sin(arg)
+    sd = 1.0
+    sdd = 0.0
+    if tp[1] != 0.0:
+        sd = 1.0 - c1
+        sdd = TWO_PI * s1
+        cs = math.cos(s1)
+        ss = math.sin(s1)
+        c1, s1 = c1 * cs + s1 * ss, s1 * cs - c1 * ss  # 2πu = 2πt − sin 2πt
+    ck = c1
+    sk = s1
+    px = 0.0
+    py = 0.0
+    vx = 0.0
+    vy = 0.0
+    for k in range(K):
+        if k > 0:
+            ck, sk = ck * c1 - sk * s1, sk * c1 + ck * s1
+        if order == 0:
+            q = 4 + 4 * k
+        elif order == 1:
+            q = 4 + 4 * K + 4 * k
+        else:
+            q = 4 + 8 * K + 4 * k
+        px += tp[q] * ck + tp[q + 2] * sk
+        py += tp[q + 1] * ck + tp[q + 3] * sk
+        if order == 2 and tp[1] != 0.0:
+            q = 4 + 4 * K + 4 * k
+            vx += tp[q] * ck + tp[q + 2] * sk
+            vy += tp[q + 1] * ck + tp[q + 3] * sk
+    if order == 0:
+        return px + tp[2], py + tp[3]
+    if order == 1:
+        return px * sd, py * sd
+    if tp[1] == 0.0:
+        return px, py
+    return px * sd * sd + vx * sdd, py * sd * sd + vy * sdd
+
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _rhs_plain(t, y, dy, lengths, masses, tp, kinetic, work, mats):
     """Right-hand side of the Euler–Lagrange ODE for the circle task (eq. 24).
 
     velocity cost, p = ½‖θ̇‖²:   θ̈ = J⁺(ẍ − J̇θ̇)                               (eq. 11)
@@ -229,11 +280,10 @@ def _rhs_plain(t, y, dy, lengths, masses, radius, kinetic, work, mats):
             w2 = phid * phid
             jdx -= w2 * lengths[k] * work[_CO, k]
             jdy -= w2 * lengths[k] * work[_S, k]
-    # ẍ(t) of eq. (24): x = (−R cos 2πt + C, −R sin 2πt)
-    omega2r = TWO_PI * TWO_PI * radius
-    arg = TWO_PI * t
-    bx = omega2r * math.cos(arg) - jdx
-    by = omega2r * math.sin(arg) - jdy
+    # ẍ(t) of the task (eq. 24 for the circle)
+    xddx, xddy = task_point(tp, t, 2)
+    bx = xddx - jdx
+    by = xddy - jdy
     for k in range(n):
         dy[k] = theta_dot[k]
     if kinetic:
@@ -534,7 +584,7 @@ def _accel(theta_dot, xddx, xddy, lengths, masses, cp, work, mats, acc):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def rhs(t, y, dy, lengths, masses, radius, cp, work, mats):
+def rhs(t, y, dy, lengths, masses, tp, cp, work, mats):
     """Right-hand side of eq. (9)/(10) for the circle task (eq. 24) and the cost ``cp``.
 
     velocity cost, p = ½‖θ̇‖²:   θ̈ = J⁺(ẍ − J̇θ̇)                               (eq. 11)
@@ -543,15 +593,12 @@ def rhs(t, y, dy, lengths, masses, radius, cp, work, mats):
     through :func:`_accel`. Writes dy = (θ̇, θ̈, p) and returns det(JM⁻¹Jᵀ) (≤ 0: singular).
     """
     if cp[3] == 0 and cp[0] != 2:
-        return _rhs_plain(t, y, dy, lengths, masses, radius, cp[0] == 1, work, mats)
+        return _rhs_plain(t, y, dy, lengths, masses, tp, cp[0] == 1, work, mats)
     n = lengths.shape[0]
     forward(y[:n], lengths, work)
-    omega2r = TWO_PI * TWO_PI * radius
-    arg = TWO_PI * t
     for k in range(n):
         dy[k] = y[n + k]
-    xddx = omega2r * math.cos(arg)
-    xddy = omega2r * math.sin(arg)
+    xddx, xddy = task_point(tp, t, 2)
     det, p = _accel(y[n : 2 * n], xddx, xddy, lengths, masses, cp, work, mats, dy[n : 2 * n])
     dy[2 * n] = p
     if not det > 0.0 or not math.isfinite(p):
@@ -575,7 +622,7 @@ def potential_terms(theta, lengths, cp):
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def integrate(
-    y0, t0, t1, lengths, masses, radius, center, cp, rtol, atol, max_steps,
+    y0, t0, t1, lengths, masses, tp, cp, rtol, atol, max_steps,
     sv_floor, t_out, y_out, work, mats, K, y_new, y_tmp, err5, err3,
 ):
     """Adaptive DOP853 from t0 to t1 (scipy's step control, written for numba).
@@ -591,8 +638,9 @@ def integrate(
     y = y0
     t = t0
     fx0, fy0 = _tip(y[:n], lengths)
-    ex0 = fx0 - (-radius * math.cos(TWO_PI * t0) + center)
-    ey0 = fy0 - (-radius * math.sin(TWO_PI * t0))
+    x0x, x0y = task_point(tp, t0, 0)
+    ex0 = fx0 - x0x
+    ey0 = fy0 - x0y
     sv_min = math.inf
     n_out = t_out.shape[0]
     i_out = 0
@@ -600,7 +648,7 @@ def integrate(
         for k in range(dim):
             y_out[i_out, k] = y[k]
         i_out += 1
-    rhs(t, y, K[0], lengths, masses, radius, cp, work, mats)
+    rhs(t, y, K[0], lengths, masses, tp, cp, work, mats)
     sv = smallest_singular_value(work, n)
     sv_min = min(sv_min, sv)
     # initial step (Hairer's heuristic, as scipy's select_initial_step)
@@ -642,7 +690,7 @@ def integrate(
                     Kj = K[j]
                     for k in range(dim):
                         y_tmp[k] += a * Kj[k]
-            rhs(t + _C[s] * h_step, y_tmp, K[s], lengths, masses, radius, cp, work, mats)
+            rhs(t + _C[s] * h_step, y_tmp, K[s], lengths, masses, tp, cp, work, mats)
         for k in range(dim):
             y_new[k] = y[k]
         for j in range(_NS):
@@ -654,7 +702,7 @@ def integrate(
         t_new = t + h_step
         if landing:
             t_new = target
-        det = rhs(t_new, y_new, K[_NS], lengths, masses, radius, cp, work, mats)
+        det = rhs(t_new, y_new, K[_NS], lengths, masses, tp, cp, work, mats)
         # error estimate (scipy's _estimate_error_norm for DOP853)
         for k in range(dim):
             err5[k] = 0.0
@@ -710,9 +758,9 @@ def integrate(
     if status == STATUS_OK:
         # change of the task error f(θ) − x(t) over [t0, t1] (constant under eq. 10/11)
         fx, fy = _tip(y[:n], lengths)
-        arg = TWO_PI * t1
-        dx = fx - (-radius * math.cos(arg) + center) - ex0
-        dyy = fy - (-radius * math.sin(arg)) - ey0
+        x1x, x1y = task_point(tp, t1, 0)
+        dx = fx - x1x - ex0
+        dyy = fy - x1y - ey0
         drift = math.sqrt(dx * dx + dyy * dyy)
         if drift > 1e-6:
             status = STATUS_DRIFT
@@ -735,7 +783,7 @@ def integrate(
 # A lane's state is augmented so that the right-hand side is pure arithmetic. Rows:
 #     θ̇ (n) | cos φ_k (n) | sin φ_k (n) | cos 2πt, sin 2πt | θ (n) | r
 # with φ_k = θ_1 + … + θ_k the absolute link angles, (cos φ_k, sin φ_k)' = φ̇_k (−sin, cos)
-# and (cos 2πt, sin 2πt)' = 2π (−sin, cos). This is the same ODE as eqs. (10)/(11) (the
+# and (cos 2πt, sin 2πt)' = 2π (−sin, cos) (the task's harmonics follow from it, :func:`_lanes_task`). This is the same ODE as eqs. (10)/(11) (the
 # extra rows are functions of θ and t). θ itself is still integrated, so θ(t₁) is the
 # unwrapped joint angle. The right-hand side reads only the first 3n + 2 rows, so the
 # stage states are formed for those only.
@@ -772,8 +820,85 @@ def _ix(row, lane):
     return np.uint64(row * LANES + lane)
 
 
+_AUX_ROWS = 10
+"""Rows of the lane scratch ``aux``: det, σ_min, ẍ (2), cos/sin 2πku (2), cos/sin 2πu (2), ṡ², s̈."""
+
+
 @njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
-def _lanes_velocity(y, f, hs, nl, lengths, w2r, aux, want_sv):
+def _lanes_task(y, nl, n, tp, aux):
+    """ẍ of the task ``tp`` at every lane's time into aux rows 2, 3 (see :func:`task_point`).
+
+    The lane state carries (cos 2πt, sin 2πt) in rows 3n, 3n + 1; the harmonics follow by
+    the angle-addition recurrence, one pass over the lanes per harmonic (so the lane loops vectorize).
+    """
+    K = int(tp[0])
+    iw = 3 * n
+    A0 = 4 + 8 * K
+    V0 = 4 + 4 * K
+    law = tp[1] != 0.0
+    for l in range(nl):
+        c1 = y[_ix(iw, l)]
+        s1 = y[_ix(iw + 1, l)]
+        if law:
+            sd = 1.0 - c1
+            aux[_ix(8, l)] = sd * sd
+            aux[_ix(9, l)] = TWO_PI * s1
+            cs = math.cos(s1)
+            ss = math.sin(s1)
+            c1, s1 = c1 * cs + s1 * ss, s1 * cs - c1 * ss
+        aux[_ix(4, l)] = c1
+        aux[_ix(5, l)] = s1
+        aux[_ix(6, l)] = c1
+        aux[_ix(7, l)] = s1
+    for k in range(K):
+        q = A0 + 4 * k
+        acx = tp[q]
+        acy = tp[q + 1]
+        asx = tp[q + 2]
+        asy = tp[q + 3]
+        q = V0 + 4 * k
+        vcx = tp[q]
+        vcy = tp[q + 1]
+        vsx = tp[q + 2]
+        vsy = tp[q + 3]
+        if k > 0:
+            for l in range(nl):
+                c1 = aux[_ix(6, l)]
+                s1 = aux[_ix(7, l)]
+                ck = aux[_ix(4, l)]
+                sk = aux[_ix(5, l)]
+                aux[_ix(4, l)] = ck * c1 - sk * s1
+                aux[_ix(5, l)] = sk * c1 + ck * s1
+        if law:
+            for l in range(nl):
+                ck = aux[_ix(4, l)]
+                sk = aux[_ix(5, l)]
+                a2 = aux[_ix(8, l)]
+                b2 = aux[_ix(9, l)]
+                ax = (acx * ck + asx * sk) * a2 + (vcx * ck + vsx * sk) * b2
+                ay = (acy * ck + asy * sk) * a2 + (vcy * ck + vsy * sk) * b2
+                if k == 0:
+                    aux[_ix(2, l)] = ax
+                    aux[_ix(3, l)] = ay
+                else:
+                    aux[_ix(2, l)] += ax
+                    aux[_ix(3, l)] += ay
+        else:
+            for l in range(nl):
+                ck = aux[_ix(4, l)]
+                sk = aux[_ix(5, l)]
+                ax = acx * ck + asx * sk
+                ay = acy * ck + asy * sk
+                if k == 0:
+                    aux[_ix(2, l)] = ax
+                    aux[_ix(3, l)] = ay
+                else:
+                    aux[_ix(2, l)] += ax
+                    aux[_ix(3, l)] += ay
+
+
+@njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
+def _lanes_velocity(y, f, hs, nl, lengths, aux, want_sv):
     """θ̈ = J⁺(ẍ − J̇θ̇) (eq. 11) in lanes 0..nl−1: f ← h·y' of the augmented state.
 
     aux row 0 ← det(JJᵀ) (≤ 0: singular); row 1 ← σ_min(J) if ``want_sv``.
@@ -817,9 +942,9 @@ def _lanes_velocity(y, f, hs, nl, lengths, w2r, aux, want_sv):
             g11 += jx * jx
             g12 += jx * jy
             g22 += jy * jy
-        # λ = (JJᵀ)⁻¹(ẍ − J̇θ̇) with ẍ = ω²R (cos 2πt, sin 2πt) of eq. (24); θ̈ = Jᵀλ
-        bx = w2r * y[_ix(iw, l)] - jdx
-        by = w2r * y[_ix(iw + 1, l)] - jdy
+        # λ = (JJᵀ)⁻¹(ẍ − J̇θ̇) with ẍ of the task (aux rows 2, 3, see _lanes_task); θ̈ = Jᵀλ
+        bx = aux[_ix(2, l)] - jdx
+        by = aux[_ix(3, l)] - jdy
         det = g11 * g22 - g12 * g12
         inv = 1.0 / det
         lx = (g22 * bx - g12 * by) * inv
@@ -848,7 +973,7 @@ def _kinetic_rows(n):
 
 
 @njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
-def _lanes_kinetic(y, f, hs, nl, lengths, masses, w2r, aux, want_sv, s):
+def _lanes_kinetic(y, f, hs, nl, lengths, masses, aux, want_sv, s):
     """θ̈ = J_M⁺(ẍ − J̇θ̇) − (I − J_M⁺J)M⁻¹V_cc (eq. 10, ρ = 0) in lanes 0..nl−1.
 
     Solved as in :func:`rhs`: θ̈ = Aλ − w with A = M⁻¹Jᵀ, w = M⁻¹V_cc and
@@ -1019,8 +1144,8 @@ def _lanes_kinetic(y, f, hs, nl, lengths, masses, w2r, aux, want_sv, s):
             s22 += jy * ya
             jwx += jx * w
             jwy += jy * w
-        gx = w2r * y[_ix(iw, l)] - s[_ix(rex, l)] + jwx
-        gy = w2r * y[_ix(iw + 1, l)] - s[_ix(rex + 1, l)] + jwy
+        gx = aux[_ix(2, l)] - s[_ix(rex, l)] + jwx
+        gy = aux[_ix(3, l)] - s[_ix(rex + 1, l)] + jwy
         det = s11 * s22 - s12 * s12
         inv = 1.0 / det
         lx = (s22 * gx - s12 * gy) * inv
@@ -1043,7 +1168,7 @@ def _lanes_kinetic(y, f, hs, nl, lengths, masses, w2r, aux, want_sv, s):
 
 
 @njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
-def _lanes_constant(y, f, hs, nl, lengths, w2r, cp, aux, want_sv, s):
+def _lanes_constant(y, f, hs, nl, lengths, cp, aux, want_sv, s):
     """Eq. (9)/(10) for a constant metric (M = I or W) with the potential term ρg, lanes 0..nl−1.
 
     As :func:`_lanes_velocity`, with V = −ρ g_θ: θ̈ = Aλ − w, A = M⁻¹Jᵀ, w = M⁻¹V,
@@ -1218,8 +1343,8 @@ def _lanes_constant(y, f, hs, nl, lengths, w2r, cp, aux, want_sv, s):
             s22 += jyk * ya
             jwx += jxk * wk
             jwy += jyk * wk
-        gx = w2r * y[_ix(iw, l)] - jdx + jwx
-        gy = w2r * y[_ix(iw + 1, l)] - jdy + jwy
+        gx = aux[_ix(2, l)] - jdx + jwx
+        gy = aux[_ix(3, l)] - jdy + jwy
         det = s11 * s22 - s12 * s12
         inv = 1.0 / det
         lx = (s22 * gx - s12 * gy) * inv
@@ -1249,7 +1374,7 @@ def _general_scratch(lengths, masses):
 
 
 @njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
-def _lanes_general(y, f, hs, nl, w2r, cp, aux, want_sv, gs):
+def _lanes_general(y, f, hs, nl, cp, aux, want_sv, gs):
     """Eq. (9)/(10) with the whole cost (weighted metric and/or ρ g) in lanes 0..nl−1.
 
     Lane by lane through :func:`_accel` (the same code as the scalar :func:`rhs`),
@@ -1283,7 +1408,7 @@ def _lanes_general(y, f, hs, nl, w2r, cp, aux, want_sv, gs):
             f[_ix(ith + k, l)] = h * v
             f[_ix(ic + k, l)] = -hpd * sn
             f[_ix(isn + k, l)] = hpd * c
-        det, p = _accel(td, w2r * y[_ix(iw, l)], w2r * y[_ix(iw + 1, l)], la, ma, cp, work, mats, acc)
+        det, p = _accel(td, aux[_ix(2, l)], aux[_ix(3, l)], la, ma, cp, work, mats, acc)
         if not math.isfinite(p):
             det = math.nan
         for k in range(n):
@@ -1297,19 +1422,20 @@ def _lanes_general(y, f, hs, nl, w2r, cp, aux, want_sv, gs):
 
 
 @njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
-def _lanes_rhs(y, f, hs, nl, lengths, masses, w2r, cp, aux, want_sv, s, gs):
+def _lanes_rhs(y, f, hs, nl, lengths, masses, tp, cp, aux, want_sv, s, gs):
     """The right-hand side in lanes 0..nl−1 for the cost ``cp`` (see :func:`rhs`): the
     plain velocity and kinetic costs on their vectorised paths, a constant metric with
     or without a potential on :func:`_lanes_constant`, the kinetic cost with a potential
-    on :func:`_lanes_general`."""
+    on :func:`_lanes_general`. ẍ of the task ``tp`` first (:func:`_lanes_task`)."""
+    _lanes_task(y, nl, len(lengths), tp, aux)
     if cp[3] == 0 and cp[0] == 0:
-        _lanes_velocity(y, f, hs, nl, lengths, w2r, aux, want_sv)
+        _lanes_velocity(y, f, hs, nl, lengths, aux, want_sv)
     elif cp[3] == 0 and cp[0] == 1:
-        _lanes_kinetic(y, f, hs, nl, lengths, masses, w2r, aux, want_sv, s)
+        _lanes_kinetic(y, f, hs, nl, lengths, masses, aux, want_sv, s)
     elif cp[0] != 1:
-        _lanes_constant(y, f, hs, nl, lengths, w2r, cp, aux, want_sv, s)
+        _lanes_constant(y, f, hs, nl, lengths, cp, aux, want_sv, s)
     else:
-        _lanes_general(y, f, hs, nl, w2r, cp, aux, want_sv, gs)
+        _lanes_general(y, f, hs, nl, cp, aux, want_sv, gs)
 
 
 @njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
@@ -1430,7 +1556,7 @@ def _check_budget(t, h, steps, max_steps):
 @njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
 def _start_lanes(
     fresh, nl, sample, y, f0, f1, aux, s, ones, t, h, steps, sv_min, ending,
-    theta0, c0, s0, theta_dot_particular, Z, mus, lengths, masses, w2r, cp,
+    theta0, c0, s0, theta_dot_particular, Z, mus, lengths, masses, tp, cp,
     rtol, atol, max_steps, gs,
 ):
     """Load the samples of the ``fresh`` lanes: y(0), y'(0) and the first step."""
@@ -1450,7 +1576,7 @@ def _start_lanes(
             y[_ix(3 * n, l)] = 1.0  # cos 2πt, sin 2πt at t = 0
             y[_ix(3 * n + 1, l)] = 0.0
             y[_ix(4 * n + 2, l)] = 0.0  # r
-    _lanes_rhs(y, f1, ones, nl, lengths, masses, w2r, cp, aux, True, s, gs)
+    _lanes_rhs(y, f1, ones, nl, lengths, masses, tp, cp, aux, True, s, gs)
     for l in range(nl):
         if not fresh[l]:
             continue
@@ -1539,14 +1665,13 @@ def _compact(nl, sample, y, f0, t, h, steps, sv_min):
 
 @njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
 def _shoot_lanes(
-    theta0, theta_dot_particular, Z, mus, lengths, masses, radius, center, cp,
+    theta0, theta_dot_particular, Z, mus, lengths, masses, tp, cp,
     rtol, atol, max_steps, sv_floor, out_state, out_status, out_steps, out_sv, out_drift,
 ):
     """:func:`shoot_batch` with ``lengths``/``masses`` as arrays or (faster) tuples."""
     n = len(lengths)
     dim = 4 * n + 3
     N = mus.shape[0]
-    w2r = TWO_PI * TWO_PI * radius
     y = np.zeros(dim * LANES)  # accepted state
     y_new = np.zeros(dim * LANES)
     y_tmp = np.zeros((3 * n + 2) * LANES)  # stage state: the rows the RHS reads
@@ -1555,7 +1680,7 @@ def _shoot_lanes(
     K = np.zeros(_NS * dim * LANES)  # h·y' at the stages, stage j at j·dim·LANES
     e5v = np.zeros(dim * LANES)
     e3v = np.zeros(dim * LANES)
-    aux = np.zeros(2 * LANES)  # det, σ_min of the last right-hand side
+    aux = np.zeros(_AUX_ROWS * LANES)  # det, σ_min of the last right-hand side, ẍ and its scratch
     s = np.zeros(_kinetic_rows(n) * LANES)  # ≥ 8n rows for _lanes_constant too
     gs = _general_scratch(lengths, masses)
     ones = np.ones(LANES)
@@ -1600,7 +1725,7 @@ def _shoot_lanes(
                 break
             _start_lanes(
                 fresh, nl, sample, y, f0, f1, aux, s, ones, t, h, steps, sv_min, ending,
-                theta0, c0, s0, theta_dot_particular, Z, mus, lengths, masses, w2r,
+                theta0, c0, s0, theta_dot_particular, Z, mus, lengths, masses, tp,
                 cp, rtol, atol, max_steps, gs,
             )
             _retire(
@@ -1622,9 +1747,9 @@ def _shoot_lanes(
         for st in range(1, _NS):
             _stage_input(st, y, K, y_tmp, lengths)
             Ks = K[st * dim * LANES : (st + 1) * dim * LANES]
-            _lanes_rhs(y_tmp, Ks, h_step, nl, lengths, masses, w2r, cp, aux, False, s, gs)
+            _lanes_rhs(y_tmp, Ks, h_step, nl, lengths, masses, tp, cp, aux, False, s, gs)
         _solution(y, K, y_new, e5v, e3v, lengths)
-        _lanes_rhs(y_new, f1, ones, nl, lengths, masses, w2r, cp, aux, True, s, gs)
+        _lanes_rhs(y_new, f1, ones, nl, lengths, masses, tp, cp, aux, True, s, gs)
         _error_norms(y, y_new, f1, e5v, e3v, e5, e3, chk, nl, rtol, atol)
         _step_factors(e5, e3, h_step, grow, shrink, nl, dim)
         # ---- per-lane step control (scipy's, as in integrate)
@@ -1667,7 +1792,7 @@ def _shoot_lanes(
 
 @njit(cache=True, nogil=True)
 def shoot_batch(
-    theta0, theta_dot_particular, Z, mus, lengths, masses, radius, center, cp,
+    theta0, theta_dot_particular, Z, mus, lengths, masses, tp, cp,
     rtol, atol, max_steps, sv_floor, out_state, out_status, out_steps, out_sv, out_drift,
 ):
     """Shoot every row of ``mus``: θ̇(t₀) = J⁺ẋ(t₀) − Zμ (eq. 17), t from 0 to 1.
@@ -1692,24 +1817,24 @@ def shoot_batch(
     if n == 3:
         _shoot_lanes(
             theta0, theta_dot_particular, Z, mus, (lengths[0], lengths[1], lengths[2]),
-            (masses[0], masses[1], masses[2]), radius, center, cp, *args,
+            (masses[0], masses[1], masses[2]), tp, cp, *args,
         )
     elif n == 4:
         _shoot_lanes(
             theta0, theta_dot_particular, Z, mus,
             (lengths[0], lengths[1], lengths[2], lengths[3]),
-            (masses[0], masses[1], masses[2], masses[3]), radius, center, cp, *args,
+            (masses[0], masses[1], masses[2], masses[3]), tp, cp, *args,
         )
     else:
         _shoot_lanes(
-            theta0, theta_dot_particular, Z, mus, lengths, masses, radius, center, cp,
+            theta0, theta_dot_particular, Z, mus, lengths, masses, tp, cp,
             *args,
         )
 
 
 @njit(cache=True, nogil=True)
 def trajectory(
-    y0, t_out, lengths, masses, radius, center, cp, rtol, atol, max_steps, sv_floor, y_out,
+    y0, t_out, lengths, masses, tp, cp, rtol, atol, max_steps, sv_floor, y_out,
 ):
     """Integrate from t=0 to t_out[-1] writing the state at every t_out into ``y_out``."""
     n = lengths.shape[0]
@@ -1723,19 +1848,19 @@ def trajectory(
     err3 = np.empty(dim)
     y = y0.copy()
     return integrate(
-        y, 0.0, t_out[-1], lengths, masses, radius, center, cp, rtol, atol,
+        y, 0.0, t_out[-1], lengths, masses, tp, cp, rtol, atol,
         max_steps, sv_floor, t_out, y_out, work, mats, K, y_new, y_tmp, err5, err3,
     )
 
 
 @njit(cache=True, nogil=True)
-def evaluate_rhs(t, y, lengths, masses, radius, cp):
+def evaluate_rhs(t, y, lengths, masses, tp, cp):
     """One right-hand side evaluation from Python (tests, reference comparison)."""
     n = lengths.shape[0]
     work = np.empty((_WORK_ROWS, n))
     mats = np.empty((2, n, n))
     dy = np.empty(2 * n + 1)
-    rhs(t, y, dy, lengths, masses, radius, cp, work, mats)
+    rhs(t, y, dy, lengths, masses, tp, cp, work, mats)
     return dy
 
 

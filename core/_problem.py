@@ -12,7 +12,7 @@ from numpy.typing import ArrayLike, NDArray
 from ._arm import Arm, as_angles, as_finite_vector, rounded
 from ._cost import CostSpec
 from ._errors import require
-from ._task import CircleTask
+from ._task import CircleTask, Task
 from ._tolerance import INTEGRATOR_TOL, TIGHTEST_TOL
 
 FloatArray = NDArray[np.float64]
@@ -25,7 +25,7 @@ SINGULAR_START = 1e-3
 """Smallest allowed σ_min(J(θ₀)) relative to the arm's total length."""
 
 
-def start_configuration(arm: Arm, task: CircleTask, theta1: float | ArrayLike, *, elbow: str = "up") -> FloatArray:
+def start_configuration(arm: Arm, task: Task, theta1: float | ArrayLike, *, elbow: str = "up") -> FloatArray:
     """θ(t₀) from θ₁ (θ₁..θₙ₋₂ for n > 3) and the elbow branch, tip on the start point.
 
     The paper's starts are ``theta1=π/4`` (solutions A, B) and ``theta1=-0.15π``
@@ -40,8 +40,8 @@ class Problem:
 
     arm: Arm
     """The planar arm."""
-    task: CircleTask
-    """The cyclic circle task (eq. 24)."""
+    task: Task
+    """The cyclic task: eq. (24)'s circle (:class:`CircleTask`) or any closed path (:class:`Task`)."""
     theta0: FloatArray
     """Start configuration θ(t₀), shape (n,), with f(θ₀) = x(t₀)."""
     cost: Cost
@@ -61,7 +61,7 @@ class Problem:
     def create(
         cls,
         arm: Arm,
-        task: CircleTask,
+        task: Task,
         theta0: ArrayLike,
         *,
         cost: str | CostSpec = "velocity",
@@ -78,7 +78,7 @@ class Problem:
         and ``obstacles`` complete it, see :class:`CostSpec`) or is a ready
         :class:`CostSpec` (then the other cost arguments must be left at their defaults).
 
-        Raises :class:`RedundancyError` if the circle leaves the workspace, θ₀ misses
+        Raises :class:`RedundancyError` if the task leaves the workspace, θ₀ misses
         the start point by more than ``start_tolerance`` or J(θ₀) is (nearly) singular.
         (Only ``redundancy-lab reproduce`` loosens the tolerance, to run the paper's
         rounded θ(t₀) as printed.)
@@ -204,4 +204,6 @@ class Problem:
         """One line naming the inputs, for titles and tables."""
         lengths = ",".join(f"{v:g}" for v in self.arm.lengths)
         th = ", ".join(f"{v:.4f}" for v in self.theta0)
-        return f"l=({lengths}), R={self.task.radius:g}, C={self.task.center:g}, cost={self.cost_spec.describe()}, θ(t₀)=({th})"
+        task = self.task
+        where = f"R={task.radius:g}, C={task.center:g}" if isinstance(task, CircleTask) else f"task={task.describe()}"
+        return f"l=({lengths}), {where}, cost={self.cost_spec.describe()}, θ(t₀)=({th})"

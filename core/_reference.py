@@ -14,6 +14,8 @@ complex-step differentiation of g, independently of the kernel's analytic g_θ.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
@@ -83,6 +85,13 @@ def circle_acceleration(t: float, radius: float) -> FloatArray:
     return w * w * radius * np.array([np.cos(w * t), np.sin(w * t)])
 
 
+def task_acceleration(t: float, task: Any) -> FloatArray:
+    """ẍ(t) of a task: the circle of eq. (24) for a radius, else the task object's own (numpy) ``acceleration``."""
+    if isinstance(task, (int, float)):
+        return circle_acceleration(t, float(task))
+    return np.asarray(task.acceleration(t), dtype=float)
+
+
 def _smooth_clamp(u: NDArray, delta: float) -> NDArray:
     """σ(u) of core._cost, branch chosen on Re u (so it is analytic for the complex step)."""
     ur = np.real(u)
@@ -135,15 +144,18 @@ def reference_rhs(
     y: FloatArray,
     lengths: FloatArray,
     masses: FloatArray,
-    radius: float,
+    radius: Any,
     kinetic: bool,
     spec: CostSpec | None = None,
 ) -> FloatArray:
-    """Eq. (11), (10) or, with ``spec``, eq. (9)/(10) with the whole cost; y = (θ, θ̇, r)."""
+    """Eq. (11), (10) or, with ``spec``, eq. (9)/(10) with the whole cost; y = (θ, θ̇, r).
+
+    ``radius``: R of eq. (24)'s circle, or any task object (its ``acceleration(t)`` in numpy).
+    """
     n = len(lengths)
     theta, theta_dot = y[:n], y[n : 2 * n]
     J, bias = tip_jacobian_and_bias(theta, theta_dot, lengths)
-    b = circle_acceleration(t, radius) - bias
+    b = task_acceleration(t, radius) - bias
     if spec is not None and (spec.kind == "weighted" or spec.has_potential):
         if spec.kind == "kinetic":
             M = mass_matrix(theta, lengths, masses)
@@ -178,14 +190,14 @@ def reference_shoot(
     theta_dot0: FloatArray,
     lengths: FloatArray,
     masses: FloatArray,
-    radius: float,
+    radius: Any,
     kinetic: bool,
     *,
     rtol: float = 1e-12,
     atol: float = 1e-12,
     spec: CostSpec | None = None,
 ) -> FloatArray:
-    """(θ(t₁), θ̇(t₁), r) by ``solve_ivp`` DOP853 over t ∈ [0, 1] (``spec``: the whole cost)."""
+    """(θ(t₁), θ̇(t₁), r) by ``solve_ivp`` DOP853 over t ∈ [0, 1] (``spec``: the whole cost; ``radius``: R or a task)."""
     y0 = np.concatenate([theta0, theta_dot0, [0.0]])
     sol = solve_ivp(
         reference_rhs,

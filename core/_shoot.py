@@ -130,8 +130,7 @@ def _kernel_options(problem: Problem, max_steps: int) -> tuple[object, ...]:
     return (
         problem.arm.lengths,
         problem.arm.masses,
-        problem.task.radius,
-        problem.task.center,
+        problem.task.kernel_parameters(),
         problem.cost_spec.kernel_parameters(),
         problem.integrator_tol,
         problem.integrator_tol,

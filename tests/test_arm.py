@@ -91,7 +91,8 @@ def test_euler_lagrange_rhs_tracks_the_task_and_matches_the_reference(arm: Arm, 
         theta, theta_dot = _random_state(arm.n)
         t = float(RNG.uniform())
         y = np.concatenate([theta, theta_dot, [0.0]])
-        dy = _kernel.evaluate_rhs(t, y, arm.lengths, arm.masses, radius, _kernel.plain_cost(arm.n, kinetic))
+        tp = CircleTask.create(radius, 0.0).kernel_parameters()
+        dy = _kernel.evaluate_rhs(t, y, arm.lengths, arm.masses, tp, _kernel.plain_cost(arm.n, kinetic))
         acc = dy[arm.n : 2 * arm.n]
         x_dd = CircleTask.create(radius, 0.0).acceleration(t)
         J = arm.jacobian(theta)
@@ -106,7 +107,8 @@ def test_kinetic_rhs_satisfies_the_lagrange_multiplier_form() -> None:
     for _ in range(5):
         theta, theta_dot = _random_state(arm.n)
         y = np.concatenate([theta, theta_dot, [0.0]])
-        acc = _kernel.evaluate_rhs(0.3, y, arm.lengths, arm.masses, 1.0, _kernel.plain_cost(arm.n, True))[arm.n : 2 * arm.n]
+        tp = CircleTask.create(1.0, 0.0).kernel_parameters()
+        acc = _kernel.evaluate_rhs(0.3, y, arm.lengths, arm.masses, tp, _kernel.plain_cost(arm.n, True))[arm.n : 2 * arm.n]
         residual = arm.inertia(theta) @ acc + arm.coriolis(theta, theta_dot)
         np.testing.assert_allclose(arm.null_basis(theta).T @ residual, 0.0, atol=1e-9)
 

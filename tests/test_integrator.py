@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from redundancy_lab.core import _kernel, _reference
+from redundancy_lab.core import CircleTask, _kernel, _reference
 from redundancy_lab.core._errors import (
     STATUS_MAX_STEPS,
     STATUS_NONFINITE,
@@ -101,8 +101,7 @@ def shoot(p, mus, kinetic, *, tol=None, max_steps=20_000, sv_floor=None):
         mus,
         p["lengths"],
         p["masses"],
-        p["radius"],
-        p["center"],
+        CircleTask.create(p["radius"], p["center"]).kernel_parameters(),
         kinetic if isinstance(kinetic, tuple) else _kernel.plain_cost(n, kinetic),
         tol,
         tol,
@@ -198,8 +197,7 @@ def test_scalar_trajectory_agrees_with_batch(kinetic):
             np.array([0.0, 1.0]),
             p["lengths"],
             p["masses"],
-            p["radius"],
-            p["center"],
+            CircleTask.create(p["radius"], p["center"]).kernel_parameters(),
             _kernel.plain_cost(n, kinetic),
             _kernel.DEFAULT_TOL,
             _kernel.DEFAULT_TOL,
@@ -236,7 +234,7 @@ def test_lane_right_hand_side_matches_scalar_one(n, kinetic):
         ]
     )
     f = np.zeros(y.size)
-    aux = np.zeros(2 * lanes)
+    aux = np.zeros(_kernel._AUX_ROWS * lanes)
     scratch = np.zeros(_kernel._kinetic_rows(n) * lanes)
     _kernel._lanes_rhs(
         y.ravel(),
@@ -245,7 +243,7 @@ def test_lane_right_hand_side_matches_scalar_one(n, kinetic):
         lanes,
         tuple(lengths),
         tuple(masses),
-        4 * np.pi**2 * radius,
+        CircleTask.create(radius, 0.0).kernel_parameters(),
         _kernel.plain_cost(n, kinetic),
         aux,
         True,
@@ -255,7 +253,12 @@ def test_lane_right_hand_side_matches_scalar_one(n, kinetic):
     f = f.reshape(y.shape)
     for i in range(lanes):
         expected = _kernel.evaluate_rhs(
-            t[i], np.concatenate([theta[i], theta_dot[i], [0.0]]), lengths, masses, radius, _kernel.plain_cost(n, kinetic)
+            t[i],
+            np.concatenate([theta[i], theta_dot[i], [0.0]]),
+            lengths,
+            masses,
+            CircleTask.create(radius, 0.0).kernel_parameters(),
+            _kernel.plain_cost(n, kinetic),
         )
         got = np.concatenate([f[3 * n + 2 : 4 * n + 2, i], f[:n, i], f[4 * n + 2 : 4 * n + 3, i]])
         np.testing.assert_allclose(got, expected, rtol=1e-11, atol=1e-11 * np.abs(expected).max())
