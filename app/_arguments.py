@@ -18,11 +18,13 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
-from redundancy_lab.core import PAPER, Arm, CircleTask, Problem, RedundancyError, start_configuration
+from redundancy_lab.core import PAPER, TIME_LAWS, Arm, CircleTask, Problem, RedundancyError, Task, start_configuration
 
 from ._limits import (
     ANGLE,
     COORDINATE,
+    CSV_BYTES,
+    CSV_ROWS,
     LENGTH,
     LINKS,
     MASS,
@@ -31,6 +33,7 @@ from ._limits import (
     OBSTACLES,
     RHO,
     START_ROUNDING,
+    TASK_FREQUENCY,
     WEIGHT,
     Limit,
 )
@@ -211,8 +214,23 @@ def add_problem_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="M1,M2,...",
         help="point masses at the link ends (default 1 each)",
     )
-    g.add_argument("--radius", type=bounded(LENGTH), default=1.0, metavar="R", help="circle radius R (default 1)")
-    g.add_argument("--center", type=bounded(COORDINATE), default=6.0, metavar="C", help="circle centre (C, 0) (default 6)")
+    g.add_argument("--radius", type=bounded(LENGTH), default=None, metavar="R", help="circle radius R (default 1)")
+    g.add_argument("--center", type=bounded(COORDINATE), default=None, metavar="C", help="circle centre (C, 0) (default 6)")
+    g.add_argument(
+        "--task",
+        default=None,
+        metavar="SPEC",
+        help="any closed path instead of --radius/--center: circle:CX,CY,R[,PHASE], ellipse:CX,CY,A,B[,TILT[,PHASE]], "
+        "figure8:CX,CY,A,B, lissajous:CX,CY,A,B,P,Q[,DELTA] or csv:PATH (angles in rad; PHASE = angle of the start "
+        "seen from the centre, default π)",
+    )
+    g.add_argument(
+        "--time-law",
+        choices=TIME_LAWS,
+        default="constant",
+        help="constant: the path parameter runs uniformly (default); rest-to-rest: starts and stops at rest",
+    )
+    g.add_argument("--clockwise", action="store_true", help="trace the task in the opposite sense (default counter-clockwise)")
     g.add_argument(
         "--cost",
         choices=("velocity", "weighted", "kinetic"),
@@ -266,7 +284,7 @@ def _shown(theta: FloatArray) -> str:
     return "(" + ", ".join(f"{v:.6g}" for v in theta) + ")"
 
 
-def project_start(arm: Arm, task: CircleTask, theta: list[float] | FloatArray, *, name: str = "θ(t₀)") -> FloatArray:
+def project_start(arm: Arm, task: Task, theta: list[float] | FloatArray, *, name: str = "θ(t₀)") -> FloatArray:
     """A typed start configuration on the start fiber f⁻¹(x(t₀)): projected if it misses a little.
 
     A θ(t₀) typed with a few decimals puts the tip near, not on, the start point. If the
@@ -278,7 +296,7 @@ def project_start(arm: Arm, task: CircleTask, theta: list[float] | FloatArray, *
 
     Args:
         arm: The arm.
-        task: The circle task; its start point x(t₀) is the target.
+        task: The task; its start point x(t₀) is the target.
         theta: The typed joint angles, shape (n,).
         name: How the messages name the start (``"θ(t₀)"``, ``"target θ(t₀)"``).
 
@@ -325,15 +343,73 @@ def project_start(arm: Arm, task: CircleTask, theta: list[float] | FloatArray, *
     return projected
 
 
+_TASK_BOUNDS: dict[str, tuple[tuple[str, Limit], ...]] = {
+    "circle": (("CX", COORDINATE), ("CY", COORDINATE), ("R", LENGTH), ("PHASE", ANGLE)),
+    "ellipse": (("CX", COORDINATE), ("CY", COORDINATE), ("A", LENGTH), ("B", LENGTH), ("TILT", ANGLE), ("PHASE", ANGLE)),
+    "figure8": (("CX", COORDINATE), ("CY", COORDINATE), ("A", LENGTH), ("B", LENGTH)),
+    "lissajous": (
+        ("CX", COORDINATE),
+        ("CY", COORDINATE),
+        ("A", LENGTH),
+        ("B", LENGTH),
+        ("P", TASK_FREQUENCY),
+        ("Q", TASK_FREQUENCY),
+        ("DELTA", ANGLE),
+    ),
+}
+"""The bounds (:mod:`._limits`) of every ``--task`` parameter, in order."""
+
+
+def task_from_spec(spec: str, *, time_law: str = "constant", clockwise: bool = False) -> Task:
+    """The task of a ``--task`` SPEC, each number inside its bound of :mod:`._limits` (csv: size and rows)."""
+    family, _, rest = spec.partition(":")
+    bounds = _TASK_BOUNDS.get(family.strip().lower())
+    if bounds is not None:
+        for text, (name, limit) in zip(rest.split(","), bounds, strict=False):
+            try:
+                value = float(text)
+            except ValueError:
+                continue  # the core names the unreadable number
+            problem = limit.problem(int(value) if limit.integer and value == int(value) else value)
+            if math.isfinite(value) and problem is not None:
+                raise RedundancyError(f"--task {family}: {name} {problem}")
+    return Task.from_spec(
+        spec, time_law=time_law, clockwise=clockwise, max_bytes=int(CSV_BYTES.high), max_rows=int(CSV_ROWS.high)
+    )
+
+
+def task_from_args(args: argparse.Namespace) -> Task:
+    """The task of the flags: ``--task`` SPEC, or eq. (24)'s circle from ``--radius``/``--center`` (default R = 1, C = 6)."""
+    law = getattr(args, "time_law", "constant")
+    clockwise = bool(getattr(args, "clockwise", False))
+    spec = getattr(args, "task", None)
+    if spec is not None:
+        if args.radius is not None or args.center is not None:
+            raise RedundancyError("give either --task or --radius/--center, not both")
+        return task_from_spec(spec, time_law=law, clockwise=clockwise)
+    radius = 1.0 if args.radius is None else args.radius
+    center = 6.0 if args.center is None else args.center
+    if law == "constant" and not clockwise:
+        return CircleTask.create(radius, center)
+    return Task.circle(center, 0.0, radius, time_law=law, clockwise=clockwise)
+
+
+def with_task(record: dict, problem: Problem) -> dict:
+    """``record`` with the ``task`` object of the problem's task added (the ``--json`` contract: keys are only added)."""
+    if "task" not in record:
+        record = {**record, "task": problem.task.to_json()}
+    return record
+
+
 def problem_from_args(args: argparse.Namespace) -> Problem:
     """Build and validate the :class:`core.Problem` the flags describe."""
     if len(args.links) > LINKS.high:
         raise RedundancyError(f"--links: the number of links {LINKS.problem(len(args.links))}")
     arm = Arm.create(args.links, args.masses)
-    task = CircleTask.create(args.radius, args.center)
+    task = task_from_args(args)
     if args.theta0 is not None and args.theta1 is not None:
         raise RedundancyError("give either --theta0 or --theta1, not both")
-    task.check_workspace(arm)  # before the start, so an unreachable circle is what gets reported
+    task.check_workspace(arm)  # before the start, so an unreachable task is what gets reported
     if args.theta0 is not None:
         theta0 = project_start(arm, task, args.theta0)
     else:

@@ -22,7 +22,7 @@ from redundancy_lab.core import (
     trajectory,
 )
 
-from ._arguments import add_problem_arguments, bounded, count, mus, number, problem_from_args
+from ._arguments import add_problem_arguments, bounded, count, mus, number, problem_from_args, with_task
 from ._exit import EXIT_OK, EXIT_SEARCH_FAILED
 from ._limits import ITERATIONS, MU, NAIVE_SAMPLES, SWEEP_SAMPLES
 from ._output import Progress, dump_json, key_values, table
@@ -207,7 +207,7 @@ def run_solve(args: argparse.Namespace) -> int:
     cheaper = check_cheaper(problem, result, enabled=args.catalog)
     record.update(cheaper.record)
     if args.json:
-        dump_json(record)
+        dump_json(with_task(record, problem))
         return status
     print(problem.describe())
     print(
@@ -261,6 +261,7 @@ def run_sweep(args: argparse.Namespace) -> int:
                 "velocity_mismatch": shots.velocity_mismatch.tolist(),
                 "min_singular_value": shots.min_singular_value.tolist(),
                 "manipulability": problem.manipulability,
+                "task": problem.task.to_json(),
             }
         )
         return 0

@@ -36,6 +36,7 @@ from ._arguments import (
     number,
     problem_from_args,
     project_start,
+    with_task,
 )
 from ._exit import EXIT_OK, EXIT_SEARCH_FAILED
 from ._limits import CATALOG_SAMPLES as CATALOG_SAMPLES_LIMIT
@@ -188,7 +189,7 @@ def run_catalog(args: argparse.Namespace) -> int:
         return report_catalog_nd(problem, result, as_json=args.json)
     status = EXIT_OK if result.solutions else EXIT_SEARCH_FAILED
     if args.json:
-        dump_json(catalog_record(problem, result))
+        dump_json(with_task(catalog_record(problem, result), problem))
         return status
     print(problem.describe())
     print(f"periodic solutions with μ in [{result.mu_range[0]:.6g}, {result.mu_range[1]:.6g}]:")
@@ -286,7 +287,7 @@ def run_lift(args: argparse.Namespace) -> int:
         continuation_steps=args.steps,
     )
     if args.json:
-        dump_json(lift_record(result))
+        dump_json(with_task(lift_record(result), problem))
     else:
         print(problem.describe())
         rows = []
@@ -371,7 +372,7 @@ def run_continue(args: argparse.Namespace) -> int:
             problem, mu0=args.mu0, klass=args.klass, steps=args.steps, turns=args.turns, tol=args.tol, progress=bar
         )
     if args.json:
-        dump_json(continue_record(problem, result))
+        dump_json(with_task(continue_record(problem, result), problem))
         return EXIT_OK if result.complete else EXIT_SEARCH_FAILED
     print(problem.describe())
     stride = max(1, len(result.points) // 36)

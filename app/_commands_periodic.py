@@ -21,7 +21,7 @@ from redundancy_lab.core import (
     wrap_angle,
 )
 
-from ._arguments import add_problem_arguments, angles, bounded, count, mus, problem_from_args
+from ._arguments import add_problem_arguments, angles, bounded, count, mus, problem_from_args, with_task
 from ._limits import CYCLES, GAIN, HOMOTOPY_CLASS, OPTIMUM_STEPS
 from ._output import Progress, dump_json, key_values, table
 
@@ -168,7 +168,7 @@ def run_local(args: argparse.Namespace) -> int:
             cycle = str(exc)
     record = local_record(comparison, problem.cost, cycle)
     if args.json:
-        dump_json(record)
+        dump_json(with_task(record, problem))
         return 0
     run, glob = comparison.local, comparison.global_
     print(problem.describe())
@@ -296,7 +296,7 @@ def run_optimize_start(args: argparse.Namespace) -> int:
     with Progress("optimize-start", enabled=not args.json) as bar:
         result = optimize_start(problem, args.klass, steps=args.steps, progress=bar)
     if args.json:
-        dump_json(optimum_record(result, problem.cost))
+        dump_json(with_task(optimum_record(result, problem.cost), problem))
         return 0
     best = result.optimum
     star = best.point

@@ -18,7 +18,7 @@ from redundancy_lab.core import (
     track,
 )
 
-from ._arguments import add_problem_arguments, bounded, count, problem_from_args
+from ._arguments import add_problem_arguments, bounded, count, problem_from_args, with_task
 from ._limits import ANGLE, COORDINATE, MU, TRACK_STEPS
 from ._output import Progress, dump_json, fmt, table
 
@@ -113,7 +113,7 @@ def run_track(args: argparse.Namespace) -> int:
             progress=bar,
         )
     if args.json:
-        dump_json(track_record(result))
+        dump_json(with_task(track_record(result), problem))
         return 0 if result.complete else 1
     print(problem.describe())
     held = "θ₁ and the elbow branch" if hold == "theta1" else "the fiber coordinate s"

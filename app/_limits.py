@@ -126,6 +126,14 @@ ANGLE = Limit(-1000.0, 1000.0, integer=False)
 """rad, any typed joint angle (``--theta0``, ``--theta1``, ``--home``, …). Angles count modulo 2π;
 at 1000 rad a float still resolves 1e-13 rad, well below the 1e-10 the solutions close to, while
 at 1e17 its spacing exceeds 2π and the angle means nothing (1e308 overflowed the inverse kinematics)."""
+TASK_FREQUENCY = Limit(1, 64)
+"""``--task lissajous`` P and Q: the task then has max(P, Q) harmonics, each ~4 % of a 3R shot
+(``core._task.HARMONICS_MAX``), and the motion's speed grows ∝ max(P, Q), so do its integration steps."""
+CSV_BYTES = Limit(1, 2_000_000)
+"""Size of a ``--task csv:PATH`` file (bytes): 2 MB hold ~100 000 rows of three numbers."""
+CSV_ROWS = Limit(8, 100_000)
+"""Rows of a ``--task csv:PATH`` file (the last repeats the first): the Fourier fit of 100 000 rows
+by up to 64 harmonics takes ~0.2 s; fewer than 8 rows do not describe a path."""
 PORT = Limit(0, 65535)
 """``--port`` of the dashboard: a TCP port (0 lets the system pick a free one)."""
 START_ROUNDING = 0.01

@@ -9,6 +9,7 @@ import numpy as np
 
 from redundancy_lab.core import CatalogND, Problem, RedundancyError, SearchResult, catalog, cost_unit
 
+from ._arguments import with_task
 from ._output import dump_json, table
 
 SAME_ROOT = 1e-6
@@ -58,7 +59,7 @@ def catalog_nd_record(problem: Problem, result: CatalogND) -> dict[str, Any]:
 def report_catalog_nd(problem: Problem, result: CatalogND, *, as_json: bool) -> int:
     """Print the n ≥ 4 catalog (table, or JSON); exit status 0."""
     if as_json:
-        dump_json(catalog_nd_record(problem, result))
+        dump_json(with_task(catalog_nd_record(problem, result), problem))
         return 0
     box = " × ".join(f"[{lo:.6g}, {hi:.6g}]" for lo, hi in result.box)
     print(problem.describe())

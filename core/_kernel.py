@@ -783,10 +783,10 @@ def integrate(
 # A lane's state is augmented so that the right-hand side is pure arithmetic. Rows:
 #     θ̇ (n) | cos φ_k (n) | sin φ_k (n) | cos 2πt, sin 2πt | θ (n) | r
 # with φ_k = θ_1 + … + θ_k the absolute link angles, (cos φ_k, sin φ_k)' = φ̇_k (−sin, cos)
-# and (cos 2πt, sin 2πt)' = 2π (−sin, cos) (the task's harmonics follow from it, :func:`_lanes_task`). This is the same ODE as eqs. (10)/(11) (the
-# extra rows are functions of θ and t). θ itself is still integrated, so θ(t₁) is the
-# unwrapped joint angle. The right-hand side reads only the first 3n + 2 rows, so the
-# stage states are formed for those only.
+# and (cos 2πt, sin 2πt)' = 2π (−sin, cos) (the task's harmonics follow from these two rows,
+# see _lanes_task). This is the same ODE as eqs. (10)/(11) (the extra rows are functions
+# of θ and t). θ itself is still integrated, so θ(t₁) is the unwrapped joint angle. The
+# right-hand side reads only the first 3n + 2 rows, so the stage states are formed for those only.
 
 LANES = 32
 """Samples in flight in :func:`shoot_batch`."""

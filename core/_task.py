@@ -71,7 +71,7 @@ def _cos_sin(angle: float) -> tuple[float, float]:
     """(cos, sin) of an angle, exact at multiples of π/2 (so the default phase π gives exact coefficients)."""
     q = angle / (0.5 * math.pi)
     if q == round(q):
-        return ((1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0))[int(round(q)) % 4]
+        return ((1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0))[round(q) % 4]
     return math.cos(angle), math.sin(angle)
 
 
@@ -147,7 +147,12 @@ class Task:
         c, s = _cos_sin(phase)
         params = {"CX": cx, "CY": cy, "R": radius, "PHASE": phase}
         return cls._make(
-            "circle", params, (cx, cy), [(radius * c, radius * s, -radius * s, radius * c)], time_law=time_law, clockwise=clockwise
+            "circle",
+            params,
+            (cx, cy),
+            [(radius * c, radius * s, -radius * s, radius * c)],
+            time_law=time_law,
+            clockwise=clockwise,
         )
 
     @classmethod
@@ -206,7 +211,7 @@ class Task:
                 float(v) == round(float(v)) and 1 <= v <= HARMONICS_MAX,
                 f"the frequency {name} must be a whole number from 1 to {HARMONICS_MAX}, got {v:g}",
             )
-        p, q = int(round(float(p))), int(round(float(q)))
+        p, q = round(float(p)), round(float(q))
         harmonics = [[0.0, 0.0, 0.0, 0.0] for _ in range(max(p, q))]
         cd, sd = _cos_sin(delta)
         harmonics[p - 1][0] += -a * cd  # −A cos(2πPu + δ) = −A cos δ cos 2πPu + A sin δ sin 2πPu
@@ -218,9 +223,7 @@ class Task:
         return cls._make(family, params, (cx, cy), [tuple(h) for h in harmonics], time_law=time_law, clockwise=clockwise)  # type: ignore[misc]
 
     @classmethod
-    def figure8(
-        cls, cx: float, cy: float, a: float, b: float, *, time_law: str = "constant", clockwise: bool = False
-    ) -> Task:
+    def figure8(cls, cx: float, cy: float, a: float, b: float, *, time_law: str = "constant", clockwise: bool = False) -> Task:
         """Gerono's lemniscate x(u) = (CX − A cos 2πu, CY − B sin 4πu): half-width A, half-height B, crossing at
         the centre, from (CX − A, CY) round the left lobe counter-clockwise and the right one clockwise."""
         return cls.lissajous(cx, cy, a, b, 1, 2, 0.0, time_law=time_law, clockwise=clockwise, family="figure8")
@@ -522,7 +525,7 @@ class Task:
         u = np.linspace(0.0, 1.0, self._geometry.cells + 1)
         x = self.path(u)
         ang = np.unwrap(np.arctan2(x[:, 1], x[:, 0]))
-        return int(round((ang[-1] - ang[0]) / TWO_PI))
+        return round((ang[-1] - ang[0]) / TWO_PI)
 
 
 @functools.lru_cache(maxsize=256)

@@ -70,7 +70,7 @@ from ._homotopy import HomotopyClass, homotopy_class
 from ._problem import Problem, start_configuration
 from ._search import METHODS, search
 from ._shoot import Cancelled, shoot_many
-from ._task import CircleTask
+from ._task import CircleTask, as_circle
 from ._tolerance import TRACK_E
 
 FloatArray = NDArray[np.float64]
@@ -182,6 +182,8 @@ class _Family:
     """The problems of one arm, task, cost and held start as the parameter moves."""
 
     def __init__(self, problem: Problem, param: str, hold: str) -> None:
+        if param in ("radius", "center"):
+            as_circle(problem.task, f"following the {param}")
         self.base = problem
         self.param = param
         self.hold = hold
@@ -196,9 +198,9 @@ class _Family:
     def value(self) -> float:
         """The parameter's value in the base problem."""
         if self.param == "radius":
-            return self.base.task.radius
+            return as_circle(self.base.task, "the radius").radius
         if self.param == "center":
-            return self.base.task.center
+            return as_circle(self.base.task, "the centre").center
         return float(self.base.arm.lengths[int(self.param[-1]) - 1])
 
     def at(self, p: float) -> tuple[Problem, float]:
@@ -208,9 +210,9 @@ class _Family:
             return hit
         arm, task = self.base.arm, self.base.task
         if self.param == "radius":
-            task = CircleTask.create(p, task.center)
+            task = CircleTask.create(p, as_circle(task, "the radius").center)
         elif self.param == "center":
-            task = CircleTask.create(task.radius, p)
+            task = CircleTask.create(as_circle(task, "the centre").radius, p)
         else:
             lengths = arm.lengths.copy()
             lengths[int(self.param[-1]) - 1] = p

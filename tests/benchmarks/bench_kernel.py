@@ -10,6 +10,11 @@ non-zero if θ(t₁) is off by more than --max-error anywhere, if a potential co
 less than --min-potential-ratio of the velocity cost's shots/s, or (with --min-rate)
 if the velocity sweep is slower.
 
+Tasks: the circle (K = 1, the baseline) against the same circle with seven more harmonics
+(K = 8, ``harmonic_task``), both costs, same run: the 8-harmonic task must keep
+--min-task-ratio (0.7) of the circle's shots/s, and its θ(t₁) must match the reference,
+which evaluates ẍ from the task object in numpy.
+
     PYTHONPATH=. python benchmarks/bench_kernel.py [--ref-samples 41] [--repeats 5]
 """
 
@@ -22,7 +27,7 @@ import time
 
 import numpy as np
 
-from redundancy_lab.core import CostSpec, _kernel, _reference
+from redundancy_lab.core import CircleTask, CostSpec, Task, _kernel, _reference
 from redundancy_lab.core._errors import STATUS_OK
 
 DISCS = [[2.5, 3.0, 0.6], [5.0, 2.0, 0.4]]
@@ -65,7 +70,19 @@ def task1():
         "masses": np.ones(3),
         "radius": radius,
         "center": center,
+        "tp": CircleTask.create(radius, center).kernel_parameters(),
+        "task": CircleTask.create(radius, center),
     }
+
+
+def harmonic_task(p, K=8):
+    """Task 1's circle plus sine harmonics k = 2..K of size 0.02/k (x(0) unchanged), with its own J⁺ẋ(t₀)."""
+    base = list(p["task"].coefficients)
+    for k in range(2, K + 1):
+        base += [0.0, 0.0, 0.02 / k, 0.015 / k]
+    task = Task(family="csv", parameters=(), offset=p["task"].offset, coefficients=tuple(base))
+    J, _ = _reference.tip_jacobian_and_bias(p["theta0"], np.zeros(3), p["lengths"])
+    return {**p, "task": task, "tp": task.kernel_parameters(), "theta_dot_particular": np.linalg.pinv(J) @ task.velocity(0.0)}
 
 
 def shoot(p, mus, spec, tol):
@@ -78,8 +95,7 @@ def shoot(p, mus, spec, tol):
         np.ascontiguousarray(mus[:, None]),
         p["lengths"],
         p["masses"],
-        p["radius"],
-        p["center"],
+        p["tp"],
         spec.kernel_parameters(),
         tol,
         tol,
@@ -101,6 +117,50 @@ def rate(p, mus, spec, tol, repeats, chunk):
     return len(mus) / best
 
 
+def task_harmonics(p, mus, args) -> bool:
+    """Circle (K = 1) against the 8-harmonic task, velocity and kinetic costs, interleaved in one run."""
+    ok = True
+    q = harmonic_task(p)
+    for name in ("velocity", "kinetic"):
+        spec = spec_of(name)
+        shoot(q, mus[:4], spec, args.tol)
+        best = {"circle": 0.0, "K=8": 0.0}
+        for _ in range(max(1, args.repeats)):
+            best["circle"] = max(best["circle"], rate(p, mus, spec, args.tol, 1, len(mus)))
+            best["K=8"] = max(best["K=8"], rate(q, mus, spec, args.tol, 1, len(mus)))
+        _, status, steps, _, drift = shoot(q, mus, spec, args.tol)
+        ratio = best["K=8"] / best["circle"]
+        good = ratio >= args.min_task_ratio and int(np.sum(status != STATUS_OK)) == 0
+        print(
+            f"task {name:9s}: circle {best['circle']:8.0f} shots/s, 8 harmonics {best['K=8']:8.0f} shots/s = "
+            f"{ratio:.2f} × circle (steps/shot {steps.mean():.1f}, failed {int(np.sum(status != STATUS_OK))}, "
+            f"max drift {np.nanmax(drift):.1e})  {'ok' if good else 'TOO SLOW'}"
+        )
+        ok &= good
+        k_ref = min(args.ref_samples, args.extra_ref_samples)
+        if k_ref:
+            sub = np.linspace(-q["Mm"], q["Mm"], k_ref)
+            got = shoot(q, sub, spec, args.tol)[0]
+            ref = np.array(
+                [
+                    _reference.reference_shoot(
+                        q["theta0"],
+                        q["theta_dot_particular"] - q["Z"][:, 0] * mu,
+                        q["lengths"],
+                        q["masses"],
+                        q["task"],
+                        spec.kind == "kinetic",
+                    )
+                    for mu in sub
+                ]
+            )
+            d_theta = float(np.abs(got[:, :3] - ref[:, :3]).max())
+            good = d_theta <= args.max_error
+            print(f"{'':17s}8 harmonics vs reference on {k_ref} μ: max |Δθ(t₁)| = {d_theta:.2e}  {'ok' if good else 'FAIL'}")
+            ok &= good
+    return ok
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--samples", type=int, default=2001, help="μ values in the timed sweep")
@@ -114,6 +174,7 @@ def main(argv=None) -> int:
     )
     ap.add_argument("--extra-ref-samples", type=int, default=9, help="μ values checked for the costs beyond velocity/kinetic")
     ap.add_argument("--costs", default=",".join(COSTS), help="comma list of the costs to time")
+    ap.add_argument("--min-task-ratio", type=float, default=0.7, help="fail if the 8-harmonic task is slower than this × circle")
     args = ap.parse_args(argv)
 
     p = task1()
@@ -158,7 +219,7 @@ def main(argv=None) -> int:
                         p["theta_dot_particular"] - p["Z"][:, 0] * mu,
                         p["lengths"],
                         p["masses"],
-                        p["radius"],
+                        p["task"],
                         kinetic,
                         spec=spec,
                     )
@@ -176,6 +237,7 @@ def main(argv=None) -> int:
                 f"|Δθ̇|/(1+|θ̇|) ≤ {d_theta_dot:.1e}, |Δr|/r ≤ {d_r:.1e}  {'ok' if good else 'FAIL'}"
             )
             ok &= good
+    ok &= task_harmonics(p, mus, args)
     if args.min_rate and velocity_rate < args.min_rate:
         print(f"velocity sweep {velocity_rate:.0f} shots/s < required {args.min_rate:.0f}  FAIL")
         ok = False
