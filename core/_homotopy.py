@@ -96,21 +96,32 @@ def class_support(problem: Problem) -> str | None:
 
     Classes need three links and every |x(t)| of the task strictly inside the band
     whose fibers encircle the stretched configuration (:func:`core._fiber.hole_band`).
+    Only |x(t)| matters (the fiber of x projects onto the level curve d = |x| of the
+    θ₃–θ₂ plane whatever the direction of x), so this holds for any closed path. A path
+    that winds round the base makes θ₁ gain 2π per turn: no motion returns to θ(t₀).
     """
     if problem.arm.n != 3:
         return f"homotopy classes are implemented for 3 links (one degree of redundancy), not {problem.arm.n}"
     lower, upper = hole_band(problem.arm)
-    near, far = problem.task.distance_range()
+    task = problem.task
+    near, far = task.distance_range()
     margin = MARGIN * upper
     if near <= lower + margin:
-        where = f" (first at t = {problem.task.first_time_at_distance(lower):.4f})" if far > lower else ""
+        crossing = ""
+        if far > lower:
+            t_cross = task.first_time_at_distance(lower)
+            crossing = f"the path crosses the critical radius {lower:.6g} at t = {t_cross:.4f}: "
+        where = f" (first at t = {task.first_time_at_distance(lower):.4f})" if far > lower else ""
         return (
-            f"the fibers do not all encircle the stretched configuration: |x(t)| comes down to {near:.6g}, "
+            f"{crossing}the fibers do not all encircle the stretched configuration: |x(t)| comes down to {near:.6g}, "
             f"not above the critical value {lower:.6g} of the tip distance{where}, so the fiber changes shape "
             "along the task"
         )
     if far >= upper - margin:
-        return f"the circle reaches |x| = {far:.6g} ≥ l₁+l₂+l₃ = {upper:g}: the loop can pass through the stretched configuration"
+        return f"the path reaches |x| = {far:.6g} ≥ l₁+l₂+l₃ = {upper:g}: the loop can pass through the stretched configuration"
+    turns = task.base_winding()
+    if turns != 0:
+        return f"the path winds {turns:+d} times round the base: θ₁ gains {turns:+d}·2π per period, so no motion closes"
     return None
 
 

@@ -521,11 +521,8 @@ class Task:
         )
 
     def base_winding(self) -> int:
-        """How many times the path winds counter-clockwise around the arm's base (the origin)."""
-        u = np.linspace(0.0, 1.0, self._geometry.cells + 1)
-        x = self.path(u)
-        ang = np.unwrap(np.arctan2(x[:, 1], x[:, 0]))
-        return round((ang[-1] - ang[0]) / TWO_PI)
+        """How many times the path winds counter-clockwise round the arm's base (the origin)."""
+        return self._geometry.winding
 
 
 @functools.lru_cache(maxsize=256)
@@ -604,6 +601,8 @@ class _PathGeometry:
     """Where |x| is smallest."""
     u_far: float
     """Where |x| is largest."""
+    winding: int
+    """Turns of x(u) round the origin over one period."""
 
     @classmethod
     def of(cls, task: Task) -> _PathGeometry:
@@ -629,6 +628,7 @@ class _PathGeometry:
         pts = task.path(allu)
         g = np.einsum("ij,ij->i", pts, pts)
         i_near, i_far = int(np.argmin(g)), int(np.argmax(g))
+        angle = np.unwrap(np.arctan2(pts[:, 1], pts[:, 0]))
         return cls(
             task=task, cells=cells, u=allu, g=g, size=size,
             near=math.sqrt(float(g[i_near])), far=math.sqrt(float(g[i_far])),
@@ -730,6 +730,10 @@ class CircleTask(Task):
         r, c, d = r / k, c / k, d / k
         cos_a = (r * r + c * c - d * d) / (2.0 * r * c)
         return self.t0 + math.acos(min(1.0, max(-1.0, cos_a))) / TWO_PI
+
+    def base_winding(self) -> int:
+        """1 if the circle goes round the base (|C| < R), else 0."""
+        return 1 if abs(self.center) < self.radius else 0
 
     def describe(self) -> str:
         """``circle:C,0,R`` (R and C of eq. 24)."""
