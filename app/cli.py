@@ -82,7 +82,7 @@ class Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The full parser: dashboard flags plus one subparser per command."""
-    from . import _commands_atlas, _commands_core, _commands_homotopy, _commands_periodic, _commands_track
+    from . import _commands_atlas, _commands_core, _commands_homotopy, _commands_periodic, _commands_track, _commands_workspace
     from ._arguments import count
     from ._limits import PORT
 
@@ -104,6 +104,7 @@ def build_parser() -> argparse.ArgumentParser:
         module.register(sub)
     _commands_track.register(sub)
     _commands_atlas.register(sub)
+    _commands_workspace.register(sub)
     for choice in sub.choices.values():
         if choice.epilog is None:
             choice.epilog = EPILOG

@@ -20,7 +20,7 @@ import numpy as np
 import plotly.graph_objects as go
 from numpy.typing import NDArray
 
-from redundancy_lab.core import Problem, SearchResult, Sweep, cost_unit, wrap_angle
+from redundancy_lab.core import Arm, CircleTask, Problem, SearchResult, Sweep, Task, cost_unit, critical_distances, wrap_angle
 
 FloatArray = NDArray[np.float64]
 
@@ -106,15 +106,22 @@ def describe_inputs(problem: Problem) -> str:
     """Short statement of the inputs for titles."""
     lengths = ",".join(f"{v:g}" for v in problem.arm.lengths)
     th = ", ".join(f"{v:.3f}" for v in problem.theta0)
-    return f"R={problem.task.radius:g}, C={problem.task.center:g}, l=({lengths}), {problem.cost} cost, θ(t₀)=({th})"
+    return f"{_task_words(problem.task)}, l=({lengths}), {problem.cost} cost, θ(t₀)=({th})"
+
+
+def _task_words(task: Task) -> str:
+    """'R=1, C=6' for eq. (24)'s circle, else the task's one-line description."""
+    return f"R={task.radius:g}, C={task.center:g}" if isinstance(task, CircleTask) else task.describe()
 
 
 def _meta(kind: str, problem: Problem | None, **extra: Any) -> dict[str, Any]:
     meta: dict[str, Any] = {"kind": kind, "valid": problem is not None}
     if problem is not None:
+        circle = isinstance(problem.task, CircleTask)
         meta.update(
-            R=problem.task.radius,
-            C=problem.task.center,
+            R=problem.task.radius if circle else None,
+            C=problem.task.center if circle else None,
+            task=problem.task.spec(),
             cost=problem.cost,
             theta0=[float(v) for v in problem.theta0],
             lengths=[float(v) for v in problem.arm.lengths],
@@ -907,7 +914,7 @@ def lifting_figure(
     spec.set("x", rows, title="fiber coordinate s of θ(t₀) [rad]")
     title = (
         "Classes followed once around the start fiber (lifting)"
-        f"<br><span style='font-size:10px'>R={problem.task.radius:g}, C={problem.task.center:g}, "
+        f"<br><span style='font-size:10px'>{_task_words(problem.task)}, "
         f"{problem.cost} cost; dashed: the current start</span>"
     )
     meta = _meta(
@@ -948,3 +955,73 @@ def local_figure(
 def to_html(fig: go.Figure) -> str:
     """A standalone HTML page of ``fig`` (plotly.js inlined: opens offline)."""
     return fig.to_html(include_plotlyjs=True, full_html=True)
+
+
+WORKSPACE_SAMPLES = 721
+"""Points of the task's path in :func:`workspace_figure`."""
+CRITICAL_COLOR = "#8e44ad"
+"""Colour of the critical radii |l₁ ± l₂ ± l₃| in :func:`workspace_figure`."""
+
+
+def workspace_figure(arm: Arm, task: Task, *, title: str | None = None) -> go.Figure:
+    """The fiber-topology picture: the reachable annulus, the critical radii |l₁ ± l₂ ± l₃| (3 links)
+    as circles about the base, and the task's path over them, with its start, its direction and
+    the points where it crosses a critical radius (there the self-motion fiber changes shape and
+    homotopy classes are not defined)."""
+    spec = _Spec()
+    inner, outer = arm.reach
+    a = np.linspace(0.0, 2.0 * math.pi, 361)
+    circles: list[tuple[float, str, str, str]] = [(outer, "reach l₁+…+lₙ", "#444444", "solid")]
+    if inner > 0:
+        circles.append((inner, "inner edge of the workspace", "#444444", "solid"))
+    if arm.n == 3:
+        for d in critical_distances(arm)[1:]:
+            if d > 0 and not any(abs(d - c[0]) <= 1e-12 * outer for c in circles):
+                circles.append((float(d), f"critical radius {d:.4g}", CRITICAL_COLOR, "dash"))
+    for radius, name, color, dash in circles:
+        spec.trace(
+            x=radius * np.cos(a),
+            y=radius * np.sin(a),
+            mode="lines",
+            name=name,
+            line={"color": color, "dash": dash, "width": 1.2},
+            hoverinfo="name",
+        )
+    t = np.linspace(task.t0, task.t1, WORKSPACE_SAMPLES)
+    x = task.position(t)
+    spec.trace(
+        x=x[:, 0],
+        y=x[:, 1],
+        mode="lines",
+        name=f"task {task.describe()}",
+        line={"color": "#1f77b4", "width": 2.5},
+        customdata=t,
+        hovertemplate="t = %{customdata:.4f}<br>x = (%{x:.4f}, %{y:.4f})<extra></extra>",
+    )
+    start = task.start_point
+    spec.trace(x=[start[0]], y=[start[1]], mode="markers", name="start x(t₀)", marker={"color": "#1f77b4", "size": 9})
+    k = max(1, WORKSPACE_SAMPLES // 12)
+    spec.annotations.append(
+        {"x": x[k, 0], "y": x[k, 1], "ax": x[k - 1, 0], "ay": x[k - 1, 1], "xref": "x", "yref": "y", "axref": "x",
+         "ayref": "y", "showarrow": True, "arrowhead": 3, "arrowsize": 1.5, "arrowcolor": "#1f77b4", "text": ""}
+    )  # fmt: skip
+    crossings = [(d, tc) for d, _, color, _ in circles if color == CRITICAL_COLOR for tc in task.crossings(d)]
+    if crossings:
+        pts = task.position(np.array([tc for _, tc in crossings]))
+        spec.trace(
+            x=pts[:, 0],
+            y=pts[:, 1],
+            mode="markers",
+            name="crosses a critical radius",
+            marker={"color": CRITICAL_COLOR, "size": 8, "symbol": "x"},
+            text=[f"|x| = {d:.4g} at t = {tc:.4f}" for d, tc in crossings],
+            hoverinfo="text",
+        )
+    spec.trace(x=[0.0], y=[0.0], mode="markers", name="base", marker={"color": "#444444", "size": 7, "symbol": "square"})
+    spec.set("x", 1, title="x [length]", scaleanchor="y", scaleratio=1, zeroline=False)
+    spec.set("y", 1, title="y [length]", zeroline=False)
+    lengths = ",".join(f"{v:g}" for v in arm.lengths)
+    heading = title or "Workspace, critical radii and the task"
+    full = f"{heading}<br><span style='font-size:10px'>l=({lengths}); task {task.describe()}</span>"
+    meta = _meta("workspace", None, task=task.spec(), crossings=[[d, tc] for d, tc in crossings], valid=True)
+    return spec.figure(full, meta, legend_y=-0.2, per_row=2)

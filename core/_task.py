@@ -633,6 +633,7 @@ class _PathGeometry:
             task=task, cells=cells, u=allu, g=g, size=size,
             near=math.sqrt(float(g[i_near])), far=math.sqrt(float(g[i_far])),
             u_near=float(allu[i_near]), u_far=float(allu[i_far]),
+            winding=round(float(angle[-1] - angle[0]) / TWO_PI) if float(g.min()) > 0 else 0,
         )  # fmt: skip
 
     def _root(self, d: float, i: int) -> float:
