@@ -419,7 +419,7 @@ class Task:
         [K, law (0 constant, 1 rest-to-rest), c_x, c_y, then per k the coefficients (x, y of cos 2πku,
         x, y of sin 2πku) of x(u), then those of x'(u), then those of x''(u)].
         """
-        return _kernel_parameters(self.coefficients, self.offset, self.time_law)
+        return _kernel_parameters(self.coefficients, self.offset, self.time_law).copy()
 
     # ----------------------------------------------------------- description
     def spec(self) -> str:
@@ -539,7 +539,6 @@ def _kernel_parameters(coefficients: tuple[float, ...], offset: tuple[float, flo
         out[4 + 4 * j : 8 + 4 * j] = (ax, ay, bx, by)
         out[4 + 4 * K + 4 * j : 8 + 4 * K + 4 * j] = (w * bx, w * by, -(w * ax), -(w * ay))  # x'(u)
         out[4 + 8 * K + 4 * j : 8 + 8 * K + 4 * j] = (-(w2 * ax), -(w2 * ay), -(w2 * bx), -(w2 * by))  # x''(u)
-    out.setflags(write=False)
     return out
 
 

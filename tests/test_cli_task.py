@@ -49,7 +49,7 @@ def test_time_law_and_direction_flags(capsys) -> None:
 def test_csv_task_from_the_cli(tmp_path: Path, capsys) -> None:
     t = np.arange(256) / 255
     path = tmp_path / "task1.csv"
-    path.write_text("".join(f"{x!r},{y!r}\n" for x, y in CircleTask.create(1.0, 6.0).position(t)))
+    path.write_text("".join(f"{x:.17g},{y:.17g}\n" for x, y in CircleTask.create(1.0, 6.0).position(t)))
     plain = run_json(capsys, "solve")
     out = run_json(capsys, "solve", "--task", f"csv:{path}")
     assert out["task"]["family"] == "csv" and out["task"]["harmonics"] == 1 and out["task"]["fit_residual"] < 1e-12

@@ -152,7 +152,7 @@ def _circle_rows(n: int = 256, with_t: bool = False) -> list[str]:
     task = CircleTask.create(1.0, 6.0)
     t = np.arange(n) / (n - 1)
     x = task.position(t)
-    return [(f"{ti!r},{xi!r},{yi!r}" if with_t else f"{xi!r},{yi!r}") for ti, (xi, yi) in zip(t, x, strict=True)]
+    return [(f"{ti:.17g},{xi:.17g},{yi:.17g}" if with_t else f"{xi:.17g},{yi:.17g}") for ti, (xi, yi) in zip(t, x, strict=True)]
 
 
 def test_csv_fits_a_sampled_circle_with_one_harmonic(tmp_path: Path) -> None:
@@ -168,7 +168,7 @@ def test_csv_fits_a_sampled_circle_with_one_harmonic(tmp_path: Path) -> None:
 def test_csv_harmonics_are_the_fewest_meeting_the_accuracy(tmp_path: Path) -> None:
     src = Task.from_spec("lissajous:4,2,1,0.8,3,2,0.5")
     t = np.arange(301) / 300
-    rows = [f"{x!r},{y!r}" for x, y in src.position(t)]
+    rows = [f"{x:.17g},{y:.17g}" for x, y in src.position(t)]
     fit = Task.from_csv(_write(tmp_path, rows))
     assert fit.harmonics == 3 and fit.fit_residual <= 1e-9 * fit.size
     np.testing.assert_allclose(fit.position(np.linspace(0, 1, 77)), src.position(np.linspace(0, 1, 77)), atol=1e-9)
@@ -218,7 +218,7 @@ def test_csv_limits_and_missing_file(tmp_path: Path) -> None:
     noisy = rng.normal(size=(300, 2))
     noisy[-1] = noisy[0]
     with pytest.raises(RedundancyError, match="harmonics fit the path only to"):
-        Task.from_csv(_write(tmp_path, [f"{x!r},{y!r}" for x, y in noisy], "noise.csv"))
+        Task.from_csv(_write(tmp_path, [f"{x:.17g},{y:.17g}" for x, y in noisy], "noise.csv"))
 
 
 # --------------------------------------------------------------------------- geometry
