@@ -254,7 +254,7 @@ class Task:
             size = os.path.getsize(path)
         except OSError as exc:
             raise RedundancyError(f"csv task: cannot read {path!r}: {exc.strerror or exc}") from None
-        require(size <= max_bytes, f"csv task {name}: the file has {size} bytes, more than the limit of {max_bytes}")
+        require(size <= max_bytes, f"csv task {name}: the file has {size} bytes, more than the limit of {max_bytes} bytes")
         try:
             with open(path, encoding="utf-8") as fh:
                 text = fh.read(max_bytes + 1)
@@ -561,8 +561,8 @@ def _parse_rows(text: str, name: str, max_rows: int) -> FloatArray:
             bad = next(f for f in fields if not _is_number(f))
             raise RedundancyError(f"csv task {name}: line {number}: {bad[:30]!r} is not a number") from None
         require(all(math.isfinite(v) for v in values), f"csv task {name}: line {number} holds a non-finite number")
-        require(not rows or len(values) == len(rows[0]), f"csv task {name}: line {number} has {len(values)} fields, "
-                f"the first row {len(rows[0])}")  # fmt: skip
+        if rows and len(values) != len(rows[0]):
+            raise RedundancyError(f"csv task {name}: line {number} has {len(values)} fields, the first row {len(rows[0])}")
         rows.append(values)
         require(len(rows) <= max_rows, f"csv task {name}: more than the limit of {max_rows} rows")
     require(len(rows) >= CSV_MIN_ROWS, f"csv task {name}: {len(rows)} rows, at least {CSV_MIN_ROWS} are needed "
