@@ -56,7 +56,7 @@ from numpy.typing import ArrayLike, NDArray
 from ._arm import Arm, as_finite_vector
 from ._common import TWO_PI, wrap_angle
 from ._errors import RedundancyError, require
-from ._task import CircleTask
+from ._task import Task
 
 FloatArray = NDArray[np.float64]
 
@@ -301,7 +301,7 @@ def fiber_coordinates(arm: Arm, x: ArrayLike, theta: ArrayLike) -> FloatArray:
     return out
 
 
-def start_on_fiber(arm: Arm, task: CircleTask, s: float) -> FloatArray:
+def start_on_fiber(arm: Arm, task: Task, s: float) -> FloatArray:
     """θ(t₀) at fiber coordinate ``s`` of the fiber of the start point x(t₀).
 
     ``s`` is taken modulo 2π. s ∈ (−π, 0) gives the elbow-up branch (the paper's),
@@ -311,7 +311,7 @@ def start_on_fiber(arm: Arm, task: CircleTask, s: float) -> FloatArray:
     return _points(_geometry(arm, task.start_point), np.array([float(s)]))[0]
 
 
-def fiber_coordinate(arm: Arm, task: CircleTask, theta0: ArrayLike) -> float:
+def fiber_coordinate(arm: Arm, task: Task, theta0: ArrayLike) -> float:
     """The fiber coordinate s ∈ (−π, π] of a start configuration θ(t₀) (inverse of :func:`start_on_fiber`).
 
     Angles are compared modulo 2π.
