@@ -431,7 +431,8 @@ class Task:
     def describe(self) -> str:
         """One line: family, parameters, time law and direction."""
         if self.family == "csv":
-            text = f"csv:{os.path.basename(self.source or '')} ({self.harmonics} harmonics, residual {self.fit_residual:.2g})"
+            many = "harmonic" if self.harmonics == 1 else "harmonics"
+            text = f"csv:{os.path.basename(self.source or '')} ({self.harmonics} {many}, residual {self.fit_residual:.2g})"
         else:
             text = self.spec()
         extra = [w for w, on in (("clockwise", self.clockwise), ("rest-to-rest", self.time_law != "constant")) if on]
