@@ -19,6 +19,7 @@ from redundancy_lab.core import (
     homotopy_class,
     search,
     shoot,
+    shoot_many,
     start_configuration,
     trajectory,
 )
@@ -363,19 +364,24 @@ def test_compiled_shots_match_the_numpy_reference(arm: Arm, spec: str, law: str,
 PHI = -1.0472
 """The held end-effector orientation (rad)."""
 LINKS_4R = (7.0, 7.0, 4.0, 1.5)
+PHASE_4R = 0.79
+"""Start of the circle (its angle from the centre): near the wrist's farthest point from the base, where
+|x(t₀)| = 11.46 > |l₁ + l₂ − l₃| = 10 and the start fiber is one simple closed curve (the catalog needs that)."""
 
 
 def wrist_task() -> Task:
     """The wrist's circle: the end effector's circle (R = 4 about (6, 4)) shifted by −l₄(cos φ, sin φ)."""
-    return Task.circle(6.0 - 1.5 * math.cos(PHI), 4.0 - 1.5 * math.sin(PHI), 4.0)
+    return Task.circle(6.0 - 1.5 * math.cos(PHI), 4.0 - 1.5 * math.sin(PHI), 4.0, PHASE_4R)
 
 
 def test_fixed_orientation_4r_reduces_to_the_weighted_3r_problem() -> None:
     arm3 = Arm.create(LINKS_4R[:3])
     task = wrist_task()
-    problem = Problem.create(arm3, task, start_configuration(arm3, task, math.pi / 4), cost="weighted",
+    problem = Problem.create(arm3, task, start_configuration(arm3, task, 1.0), cost="weighted",
                              weight_matrix=(np.eye(3) + 1.0).ravel())  # fmt: skip
-    res = search(problem, 0.0)
+    mus = np.linspace(-problem.manipulability, problem.manipulability, 201)
+    shots = shoot_many(problem, mus)
+    res = search(problem, float(mus[np.nanargmin(shots.E)]), method="newton")
     assert res.converged
     n = 4001
     t, theta, theta_dot, _ = trajectory(problem, res.shot.mu, samples=n)
@@ -383,7 +389,8 @@ def test_fixed_orientation_4r_reduces_to_the_weighted_3r_problem() -> None:
     theta4_dot = np.column_stack([theta_dot, -theta_dot.sum(axis=1)])
     arm4 = Arm.create(LINKS_4R)
     tips = np.array([arm4.tip(th) for th in theta4])
-    end_effector = np.column_stack([6.0 - 4.0 * np.cos(2 * np.pi * t), 4.0 - 4.0 * np.sin(2 * np.pi * t)])
+    a = 2 * np.pi * t + PHASE_4R
+    end_effector = np.column_stack([6.0 + 4.0 * np.cos(a), 4.0 + 4.0 * np.sin(a)])
     np.testing.assert_allclose(tips, end_effector, atol=1e-7)
     np.testing.assert_allclose(theta4.sum(axis=1), PHI, atol=1e-12)
     power = 0.5 * np.einsum("ij,ij->i", theta4_dot, theta4_dot)  # ½‖θ̇‖² of the 4R path
