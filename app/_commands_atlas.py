@@ -143,7 +143,7 @@ def run_atlas(args: argparse.Namespace) -> int:
     from ._atlas import DEFAULT_CHUNK, AtlasSpec, compute_atlas, grid_axis, load_atlas, locate_folds, point_key, require_extra
 
     if args.task is not None or args.time_law != "constant" or args.clockwise:
-        raise RedundancyError("the atlas grids eq. (24)'s circle (--radius, --center): --task, --time-law and --clockwise do not apply")
+        raise RedundancyError("the atlas grids the circle about (C, 0); --task, --time-law, --clockwise don't apply")
     require_extra()
     arm = Arm.create(args.links, args.masses)
     if arm.n != 3:
