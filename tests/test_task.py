@@ -397,3 +397,16 @@ def test_fixed_orientation_4r_reduces_to_the_weighted_3r_problem() -> None:
     h = 1.0 / (n - 1)
     simpson = h / 3 * (power[0] + power[-1] + 4 * power[1:-1:2].sum() + 2 * power[2:-1:2].sum())
     assert simpson == pytest.approx(res.shot.r, rel=1e-8)
+
+
+def test_workspace_figure_draws_the_critical_radii_and_the_crossings(arm: Arm) -> None:
+    from redundancy_lab.app.figures import workspace_figure
+
+    task = Task.from_spec("ellipse:4.5,0,1.5,0.5")
+    fig = workspace_figure(arm, task)
+    names = [tr.name for tr in fig.data]
+    assert "reach l₁+…+lₙ" in names and "critical radius 3.5" in names and "critical radius 2.5" in names
+    crossed = next(tr for tr in fig.data if tr.name == "crosses a critical radius")
+    assert len(crossed.x) == 2  # |x| ∈ [3, 6] crosses 3.5 twice, no other critical radius
+    np.testing.assert_allclose(np.hypot(crossed.x, crossed.y), 3.5, atol=1e-9)
+    assert fig.layout.meta["kind"] == "workspace" and len(fig.layout.meta["crossings"]) == 2
