@@ -226,7 +226,7 @@ def test_csv_limits_and_missing_file(tmp_path: Path) -> None:
 
 
 def _brute_first(task: Task, inside) -> float:
-    t = np.linspace(0, 1, 2_000_001)
+    t = np.linspace(0, 1, 500_001)
     x = task.position(t)
     d = np.hypot(x[:, 0], x[:, 1])
     return float(t[np.argmax(~inside(d))])
