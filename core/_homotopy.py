@@ -111,10 +111,9 @@ def class_support(problem: Problem) -> str | None:
         if far > lower:
             t_cross = task.first_time_at_distance(lower)
             crossing = f"the path crosses the critical radius {lower:.6g} at t = {t_cross:.4f}: "
-        where = f" (first at t = {task.first_time_at_distance(lower):.4f})" if far > lower else ""
         return (
             f"{crossing}the fibers do not all encircle the stretched configuration: |x(t)| comes down to {near:.6g}, "
-            f"not above the critical value {lower:.6g} of the tip distance{where}, so the fiber changes shape "
+            f"not above the critical value {lower:.6g} of the tip distance, so the fiber changes shape "
             "along the task"
         )
     if far >= upper - margin:
