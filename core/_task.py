@@ -67,6 +67,12 @@ GRID_PER_HARMONIC = 256
 """Grid cells per harmonic (plus 1024) on which the geometry brackets the roots it refines."""
 
 
+def _shortest(v: float) -> str:
+    """The shortest text that reads back as ``v`` ('6', '0.79', '3.141592653589793')."""
+    text = repr(float(v))
+    return text[:-2] if text.endswith(".0") else text
+
+
 def _cos_sin(angle: float) -> tuple[float, float]:
     """(cos, sin) of an angle, exact at multiples of π/2 (so the default phase π gives exact coefficients)."""
     q = angle / (0.5 * math.pi)
@@ -426,7 +432,11 @@ class Task:
         """The ``--task`` text of this task (without the time law and direction)."""
         if self.family == "csv":
             return f"csv:{self.source}"
-        return f"{self.family}:" + ",".join(f"{v:.12g}" for _, v in self.parameters)
+        values = list(self.parameters)
+        defaults = {"PHASE": math.pi, "TILT": 0.0, "DELTA": 0.0}
+        while values and values[-1][0] in defaults and values[-1][1] == defaults[values[-1][0]]:
+            values.pop()  # trailing defaults are left out (so the text reads back exactly)
+        return f"{self.family}:" + ",".join(_shortest(v) for _, v in values)
 
     def describe(self) -> str:
         """One line: family, parameters, time law and direction."""
