@@ -748,11 +748,11 @@ class CircleTask(Task):
 
     def describe(self) -> str:
         """``circle:C,0,R`` (R and C of eq. 24)."""
-        return f"circle:{self.center:.12g},0,{self.radius:.12g}"
+        return f"circle:{_shortest(self.center)},0,{_shortest(self.radius)}"
 
     def spec(self) -> str:
         """The ``--task`` text of this circle."""
-        return f"circle:{self.center:.12g},0,{self.radius:.12g}"
+        return f"circle:{_shortest(self.center)},0,{_shortest(self.radius)}"
 
     def check_workspace(self, arm: Arm, *, margin: float = 1e-6) -> None:
         """Raise unless the circle fits the arm: R ≥ :data:`RADIUS_FLOOR` × reach, and the
