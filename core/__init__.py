@@ -45,7 +45,7 @@ from ._problem import COSTS, Cost, Problem, start_configuration
 from ._reference import reference_shoot
 from ._search import METHODS, STALL_KINDS, SearchResult, SearchStep, search
 from ._shoot import Cancelled, Shot, Shots, Sweep, cost_along, cost_parts, potential_along, shoot, shoot_many, sweep, trajectory
-from ._task import CircleTask
+from ._task import FAMILIES, TIME_LAWS, CircleTask, Task, as_circle
 from ._tolerance import ErrorEstimate, ToleranceModel, error_estimate
 from ._track import AT_FOLD as TRACK_AT_FOLD
 from ._track import CORRECTOR_TOLERANCE as TRACK_TOLERANCE
@@ -61,6 +61,7 @@ __all__ = [
     "COSTS",
     "COST_KINDS",
     "COST_UNITS",
+    "FAMILIES",
     "GRADIENTS",
     "METHODS",
     "PAPER",
@@ -68,6 +69,7 @@ __all__ = [
     "ROOT_TOLERANCE",
     "SCAN_STEPS",
     "STALL_KINDS",
+    "TIME_LAWS",
     "TRACK_AT_FOLD",
     "TRACK_PARAMS",
     "TRACK_TOLERANCE",
@@ -109,11 +111,13 @@ __all__ = [
     "Shots",
     "SolutionND",
     "Sweep",
+    "Task",
     "ToleranceModel",
     "Track",
     "TrackEvent",
     "TrackPoint",
     "Trap",
+    "as_circle",
     "atlas_point",
     "cache_notes",
     "catalog",

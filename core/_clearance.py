@@ -14,7 +14,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._arm import Arm
 from ._errors import require
-from ._task import CircleTask
+from ._task import CircleTask, as_circle
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -125,7 +125,8 @@ def obstacle_hits(arm: Arm, task: CircleTask, discs: ArrayLike, theta2: ArrayLik
     zero = np.zeros_like(t2)
     tip0 = link_ends(arm.lengths, np.stack([zero, t2, t3], axis=-1))[..., -1, :]  # f(0, θ₂, θ₃)
     rho = np.hypot(tip0[..., 0], tip0[..., 1])
-    C, R = task.center, task.radius
+    circle = as_circle(task, "the phase portrait's obstacle map")
+    C, R = circle.center, circle.radius
     # points of the task circle (C + R cos φ, R sin φ) at distance ρ from the base
     with np.errstate(divide="ignore", invalid="ignore"):
         cos_phi = (rho * rho - C * C - R * R) / (2.0 * C * R) if C != 0.0 else np.full_like(rho, np.nan)

@@ -20,7 +20,6 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 
-from ._common import TWO_PI
 from ._errors import STATUS_NONFINITE, STATUS_OK, STATUS_SINGULAR, require
 from ._problem import Problem
 from ._shoot import SINGULAR_FLOOR, Shots, Sweep, sweep_range
@@ -52,7 +51,7 @@ def _rhs_factory(problem: Problem, n_lanes: int) -> tuple[Rhs, NDArray[np.bool_]
     W = np.asarray(problem.cost_spec.weight, dtype=float)
     W_inv = np.linalg.inv(W)
     plain = bool(np.array_equal(W, np.eye(n)))
-    w2r = TWO_PI * TWO_PI * problem.task.radius
+    task_acceleration = problem.task.acceleration  # ẍ(t) of any task, in numpy
     floor = SINGULAR_FLOOR * float(lengths.sum())
     frozen = np.zeros(n_lanes, dtype=bool)
     sv_min = np.full(n_lanes, np.inf)
@@ -68,9 +67,9 @@ def _rhs_factory(problem: Problem, n_lanes: int) -> tuple[Rhs, NDArray[np.bool_]
         jy = np.cumsum((lengths * c)[:, ::-1], axis=1)[:, ::-1]
         phi_dot = np.cumsum(theta_dot, axis=1)
         q = lengths * phi_dot * phi_dot
-        a = TWO_PI * t
-        bx = w2r * np.cos(a) + np.sum(q * c, axis=1)  # ẍ − J̇θ̇
-        by = w2r * np.sin(a) + np.sum(q * s, axis=1)
+        xdd = task_acceleration(t)
+        bx = xdd[0] + np.sum(q * c, axis=1)  # ẍ − J̇θ̇
+        by = xdd[1] + np.sum(q * s, axis=1)
         if plain:  # θ̈ = J⁺(ẍ − J̇θ̇), eq. (11)
             ux, uy = jx, jy
         else:  # θ̈ = W⁻¹Jᵀ(JW⁻¹Jᵀ)⁻¹(ẍ − J̇θ̇), eq. (9) with V = 0
