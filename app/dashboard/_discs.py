@@ -5,6 +5,7 @@ enter the cost (the ρ g term of eq. 6) only with the potential ``obstacles``. W
 is here is plain numpy (no viser), so the engine and the renderers share it:
 
 * :func:`cost_arguments`: the ``Problem.create`` keywords of the inputs' cost;
+* :func:`create_problem`: the one ``Problem.create`` of the dashboard's inputs (3 and 4 links), with the notes;
 * :func:`obstacle_notes`: a disc that covers the start configuration or the task;
 * :func:`inside_pieces`: the parts of the links inside a disc (drawn red);
 * :func:`phase_shading`: which (θ₂, θ₃) of the phase portrait hit a disc (cached).
@@ -19,7 +20,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from redundancy_lab.core import Arm, CircleTask, link_clearance, obstacle_hits, segment_inside
+from redundancy_lab.core import Arm, CircleTask, Problem, link_clearance, obstacle_hits, segment_inside
 
 from ._model import Inputs
 
@@ -28,6 +29,11 @@ Disc = tuple[float, float, float]
 
 SHADING_GRID = 121
 """Points per axis of the phase portrait's obstacle map over (−π, π]² (121² configurations × 2 a map)."""
+SHADING_THREE_ONLY = (
+    "The phase portrait's obstacle shading is for 3 links only (with 4 the tip distance depends on θ₂, θ₃, θ₄, "
+    "not on a plane); the discs are drawn in the scene and their links red."
+)
+"""The note with discs and a 4-link arm (the joint loops are not shaded)."""
 SHADING_DEFINITION = (
     "shaded: configurations that hit an obstacle. For a 3R arm the tip distance |f(θ)| depends only on "
     "(θ₂, θ₃); a point is a configuration of the task at the times t where |x(t)| equals that distance "
@@ -49,6 +55,15 @@ def cost_arguments(inputs: Inputs) -> dict[str, Any]:
     if inputs.potential == "obstacles":
         out["obstacles"] = [list(d) for d in inputs.obstacles]
     return out
+
+
+def create_problem(arm: Arm, task: CircleTask, theta0: FloatArray, inputs: Inputs) -> tuple[Problem, tuple[str, ...]]:
+    """The problem of ``inputs`` from θ(t₀) = ``theta0``, with its cost (metric, ρ, potential, discs), and the disc notes.
+
+    The one place the dashboard creates the problem of its inputs, for any number of links.
+    """
+    problem = Problem.create(arm, task, theta0, cost=inputs.cost, **cost_arguments(inputs))
+    return problem, obstacle_notes(arm, task, problem.theta0, inputs)
 
 
 def obstacle_notes(arm: Arm, task: CircleTask, theta0: FloatArray, inputs: Inputs) -> tuple[str, ...]:
@@ -77,6 +92,8 @@ def obstacle_notes(arm: Arm, task: CircleTask, theta0: FloatArray, inputs: Input
         )
     elif inputs.rho == 0.0:
         notes.append("ρ = 0: the obstacle potential has no weight in the cost; move ρ to add it.")
+    if arm.n != 3:
+        notes.append(SHADING_THREE_ONLY)
     return tuple(notes)
 
 

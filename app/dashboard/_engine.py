@@ -61,7 +61,7 @@ from redundancy_lab.core import (
 )
 
 from . import _four_link as four_link
-from ._discs import cost_arguments, obstacle_notes, same_cost
+from ._discs import create_problem, same_cost
 from ._model import (
     MAX_SOLUTIONS,
     TRAJECTORY_SAMPLES,
@@ -267,8 +267,8 @@ def build_problem(inputs: Inputs) -> tuple[Problem, tuple[str, ...], float | Non
         theta0, note = project_onto_fiber(arm, task, start.theta0)
         if note:
             notes.append(note)
-    problem = Problem.create(arm, task, theta0, cost=inputs.cost, **cost_arguments(inputs))
-    notes.extend(obstacle_notes(arm, task, problem.theta0, inputs))
+    problem, disc_notes = create_problem(arm, task, theta0, inputs)
+    notes.extend(disc_notes)
     try:
         s: float | None = fiber_coordinate(arm, task, problem.theta0)
     except RedundancyError as exc:

@@ -54,6 +54,7 @@ from redundancy_lab.core import (
 )
 
 from .. import figures
+from ._discs import create_problem
 from ._model import BOUNDS, FOUR_LINK_THETA2, LINK_COUNTS, MAX_SOLUTIONS, Found, Inputs, SearchParams, check_inputs, check_search
 from ._text import escape_markdown as md
 from ._text import plain_words, with_detail
@@ -159,7 +160,8 @@ def build_problem(inputs: Inputs) -> tuple[Problem, tuple[str, ...]]:
             "With 4 links the start is set by θ₁, θ₂ and the elbow (the fiber coordinate s and a typed θ(t₀) are for 3 links)."
         )
     theta0 = start_configuration(arm, task, (start.theta1, start.theta2), elbow=start.elbow)
-    return Problem.create(arm, task, theta0, cost=inputs.cost), tuple(notes)
+    problem, disc_notes = create_problem(arm, task, theta0, inputs)  # the cost with ρ, the potential and the discs
+    return problem, (*notes, *disc_notes)
 
 
 def _same(a: tuple[float, ...], b: tuple[float, ...]) -> bool:
