@@ -19,10 +19,10 @@ from redundancy_lab.core import METHODS, PAPER
 
 from .. import figures
 from . import _four_link as four_link
+from ._export import FIGURE_FILES
 from ._model import BOUNDS, Inputs, SearchParams, Start, StartMode
 from ._obstacles import ObstacleControls, build_obstacle_controls
 from ._requests import LOCAL_GRADIENTS, MAX_LOCAL_CYCLES
-from ._trajectories import FIGURE_NAMES as TRAJECTORY_FIGURES
 from ._trajectories import TrajectoryExports, TrajectoryTab, build_trajectory_exports, build_trajectory_tab
 
 CONTROL_WIDTH = 340
@@ -31,9 +31,8 @@ PLOT_WIDTH = 470
 """Width of the docked plot panel [px]."""
 TOLERANCES = ("1e-6", "1e-8", "1e-10")
 """Offered tolerances on E."""
-FIGURE_NAMES = ("E(μ) and r(μ)", "phase portrait", "winding count", "search history", "lifting", "local vs global")
-"""Figures offered for HTML export."""
-FIGURE_NAMES += tuple(TRAJECTORY_FIGURES)  # the tab "Joint trajectories"
+FIGURE_NAMES = tuple(FIGURE_FILES)
+"""Figures offered for HTML export (the Export folder's names of :data:`~._export.FIGURE_FILES`, in its order)."""
 NONE = "none"
 """Dropdown entry for 'no solution'."""
 

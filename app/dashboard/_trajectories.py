@@ -42,8 +42,6 @@ TRAJECTORIES_PART = "joint_trajectories"
 """Part (and HTML file stem) of θᵢ(t), θ̇ᵢ(t), p(t)."""
 STROBOSCOPE_PART = "stroboscope"
 """Part (and HTML file stem) of the stroboscopic plot."""
-FIGURE_NAMES = {"joint trajectories": TRAJECTORIES_PART, "motion (Fig. 7)": STROBOSCOPE_PART}
-"""Figure name in the Export folder's dropdown → its part."""
 CACHE_SIZE = 16
 """Trajectories (with their cost rate) kept per process, newest last."""
 _SAFE = re.compile(r"[^A-Za-z0-9_-]+")
