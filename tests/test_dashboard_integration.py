@@ -1,0 +1,168 @@
+"""The dashboard's features together: 4 links, obstacle discs with ρ and a potential, the Joint trajectories tab.
+
+Each of them has its own tests (tests/test_dashboard_session.py); these run them in
+combination, through the same layer: a real :class:`Session` on a real viser client,
+GUI events sent over a plain websocket the way the page sends them.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from collections.abc import Iterator
+from typing import Any
+
+import numpy as np
+import pytest
+from scipy.integrate import simpson
+
+from redundancy_lab.app.dashboard import Session
+from redundancy_lab.app.dashboard import _export as export
+from redundancy_lab.app.dashboard import _trajectories as trajectories
+from redundancy_lab.app.dashboard._discs import SHADING_THREE_ONLY
+from redundancy_lab.core import potential_along
+
+from .test_dashboard_session import Page, server, wait_for
+
+__all__ = ["server"]  # the module-scoped viser server fixture, shared
+
+
+@pytest.fixture()
+def tab(server: Any) -> Iterator[tuple[Session, Page]]:
+    srv, clients = server
+    page = Page(srv.get_port())
+    client = clients.get(timeout=10)
+    session = Session(client)
+    wait_for(lambda: session.settled() and session.engine.state.solutions != (), 180)
+    yield session, page
+    session.close()
+    page.close()
+
+
+def _obstacle_potential(session: Session, page: Page, rho: float) -> None:
+    """Potential obstacles, ρ and one disc (the default one), as the page sets them."""
+    c = session.ui.task.obstacles
+    page.set_value(c.potential, "obstacles")
+    page.set_value(c.rho, rho)
+    page.set_value(c.add, True)
+
+
+def _csv_rows(content: bytes) -> list[list[str]]:
+    return list(csv.reader(io.StringIO(content.decode())))
+
+
+def _check_cost_rate(session: Session, rho: float) -> Any:
+    """The selected solution's p(t) in the tab: p_potential = ρ·g(θ(t)) ≠ 0, and ∫p dt = r."""
+    state = session.engine.state
+    sel = state.solution(state.selected)
+    assert state.problem is not None and sel is not None
+    traj = trajectories.joint_trajectory(state.problem, sel)
+    g = potential_along(state.problem, sel.theta)
+    assert float(np.max(np.abs(g))) > 0.0  # the potential is felt on this trajectory
+    assert np.array_equal(traj.p_potential, rho * g)
+    assert simpson(traj.p, x=traj.t) == pytest.approx(sel.result.shot.r, rel=1e-3)
+    return traj
+
+
+def test_four_links_with_discs_put_the_potential_in_the_cost_and_say_the_shading_is_for_3_links(
+    tab: tuple[Session, Page], monkeypatch: Any
+) -> None:
+    session, page = tab
+    engine, ui = session.engine, session.ui
+    page.set_value(ui.links.links, "4")
+    wait_for(lambda: engine.state.catalog_nd is not None and session.settled(), 180)
+    r_without = engine.state.catalog_nd.solutions[0].r
+    _obstacle_potential(session, page, 2.0)
+    wait_for(lambda: engine.state.inputs.obstacles != () and engine.state.catalog_nd is not None and session.settled(), 300)
+    state = engine.state
+    assert state.problem is not None and state.problem.arm.n == 4 and state.error is None
+    spec = state.problem.cost_spec
+    assert spec.has_potential and spec.rho == 2.0 and spec.obstacles.tolist() == [[4.5, -1.5, 0.5]]
+    assert state.catalog_nd.solutions[0].r != r_without  # the catalog ranks by the cost with the potential
+    assert SHADING_THREE_ONLY in state.notes
+    assert "shading is for 3 links only" in ui.header.message.content
+    assert session.ctx.figures["phase"].layout.meta["kind"] == "loops"
+    # the Joint trajectories tab: four angles, p(t) with its potential part ρ·g
+    wait_for(lambda: session.ctx.figures["joint_trajectories"].layout.meta["solutions"][0]["label"] == state.selected, 30)
+    traj = _check_cost_rate(session, 2.0)
+    assert traj.theta.shape[1] == 4
+    sent: list[tuple[str, bytes]] = []
+    monkeypatch.setattr(session.client, "send_file_download", lambda name, content, **kw: sent.append((name, content)))
+    page.set_value(ui.export.motion.trajectories_csv, True)
+    page.set_value(ui.export.motion.stroboscope_csv, True)
+    wait_for(lambda: len(sent) == 2, 20)
+    rows = _csv_rows(sent[0][1])
+    assert rows[0][4:12] == [*(f"theta{i}" for i in range(1, 5)), *(f"theta_dot{i}" for i in range(1, 5))]
+    potential = [float(r[-1]) for r in rows[1:] if r[0] == state.selected]
+    assert potential == pytest.approx(list(traj.p_potential), rel=1e-10, abs=1e-12) and max(map(abs, potential)) > 0
+    strobe = _csv_rows(sent[1][1])
+    assert strobe[0][-2:] == ["tip_x", "tip_y"] and len(strobe[0]) == 4 + 2 * 5  # base, 3 joints, tip
+    for name, part in (("joint trajectories", "joint_trajectories"), ("motion (Fig. 7)", "stroboscope")):
+        page.set_value(ui.export.figure, name)
+        wait_for(lambda name=name: ui.export.figure.value == name, 10)
+        before = len(sent)
+        page.set_value(ui.export.figure_html, True)
+        wait_for(lambda before=before: len(sent) == before + 1, 20)
+        assert sent[-1][0] == f"{part}.html" and f'"solution":"{state.selected}"' in sent[-1][1].decode()
+
+
+def test_three_links_with_the_obstacle_potential_give_p_potential_rho_g_on_the_trajectory(tab: tuple[Session, Page]) -> None:
+    session, page = tab
+    _obstacle_potential(session, page, 3.0)
+    wait_for(lambda: session.engine.state.inputs.obstacles != () and session.settled(), 180)
+    state = session.engine.state
+    assert state.problem is not None and state.problem.cost_spec.has_potential
+    wait_for(lambda: session.ctx.figures["joint_trajectories"].layout.meta["solutions"][0]["label"] == state.selected, 30)
+    _check_cost_rate(session, 3.0)
+    assert SHADING_THREE_ONLY not in state.notes
+    assert session.ctx.figures["phase"].layout.meta["obstacle_shaded"] is not None
+
+
+def test_kinetic_cost_with_the_manipulability_potential(tab: tuple[Session, Page]) -> None:
+    session, page = tab
+    page.set_value(session.ui.task.cost, "kinetic")
+    page.set_value(session.ui.task.obstacles.potential, "manipulability")
+    page.set_value(session.ui.task.obstacles.rho, -1.0)
+    wait_for(lambda: session.engine.state.inputs.rho == -1.0 and session.engine.state.solutions != () and session.settled(), 180)
+    state = session.engine.state
+    assert state.problem is not None and state.problem.kinetic and state.problem.cost_spec.rho == -1.0
+    wait_for(lambda: session.ctx.figures["joint_trajectories"].layout.meta["solutions"][0]["label"] == state.selected, 30)
+    traj = _check_cost_rate(session, -1.0)
+    sel = state.solution(state.selected)
+    assert sel is not None
+    motion = [0.5 * v @ state.problem.metric(q) @ v for q, v in zip(sel.theta, traj.theta_dot, strict=True)]
+    assert np.allclose(traj.p_motion, motion, rtol=1e-12, atol=0.0)
+
+
+def test_a_session_with_four_links_and_discs_saves_loads_and_goes_back_to_three_links(tab: tuple[Session, Page]) -> None:
+    session, page = tab
+    engine, ui = session.engine, session.ui
+    page.set_value(ui.links.links, "4")
+    wait_for(lambda: engine.state.catalog_nd is not None and session.settled(), 180)
+    _obstacle_potential(session, page, 1.5)
+    wait_for(lambda: engine.state.inputs.obstacles != () and engine.state.catalog_nd is not None and session.settled(), 300)
+    doc = json.loads(export.session_bytes(engine.state))
+    assert len(doc["inputs"]["lengths"]) == 4 and doc["inputs"]["obstacles"] == [[4.5, -1.5, 0.5]]
+    assert doc["inputs"]["potential"] == "obstacles" and doc["inputs"]["rho"] == 1.5
+    doc["inputs"]["obstacles"] = [[2.0, -3.0, 0.75]]
+    doc["inputs"]["lengths"][3] = 1.05
+    page.upload(ui.export.load, "four_discs.json", json.dumps(doc).encode())
+    wait_for(lambda: engine.state.inputs.obstacles == ((2.0, -3.0, 0.75),) and engine.state.catalog_nd is not None, 300)
+    wait_for(session.settled, 120)
+    state = engine.state
+    assert state.problem is not None and state.problem.arm.n == 4 and state.problem.arm.lengths[3] == 1.05
+    assert state.problem.cost_spec.obstacles.tolist() == [[2.0, -3.0, 0.75]] and state.problem.cost_spec.rho == 1.5
+    assert ui.links.links.value == "4" and ui.links.length4.value == 1.05
+    assert session.obstacles.discs == [(2.0, -3.0, 0.75)] and ui.task.obstacles.potential.value == "obstacles"
+    assert {f.label for f in state.solutions} >= {s["label"] for s in doc["solutions"][:1]}  # the saved label is kept
+    # back to 3 links: the discs stay, in the cost, and the phase portrait is shaded again
+    page.set_value(ui.links.links, "3")
+    wait_for(lambda: engine.state.problem.arm.n == 3 and engine.state.solutions != () and session.settled(), 180)
+    state = engine.state
+    assert state.error is None and state.plane is None and state.sweep is not None
+    assert state.problem.cost_spec.obstacles.tolist() == [[2.0, -3.0, 0.75]] and state.problem.cost_spec.rho == 1.5
+    assert SHADING_THREE_ONLY not in state.notes
+    meta = session.ctx.figures["phase"].layout.meta
+    assert meta["kind"] != "loops" and meta["obstacle_grid"] == 121
+    assert all(f.homotopy_class is not None for f in state.solutions) and all(f.theta.shape[1] == 3 for f in state.solutions)
