@@ -1028,6 +1028,15 @@ class JointTrajectory:
     """μ_f (first component), for the title."""
     r: float = math.nan
     """r = ∫p dt as the integrator accumulated it, for the title."""
+    mu_vector: tuple[float, ...] = ()
+    """μ_f with all its n − 2 components (empty: only ``mu`` is known), for the title and the CSV."""
+
+    @property
+    def mu_text(self) -> str:
+        """μ_f as the title writes it: ``1.2345`` for 3 links, ``(1.2345, -0.5)`` for 4."""
+        if len(self.mu_vector) > 1:
+            return "(" + ", ".join(f"{v:.5g}" for v in self.mu_vector) + ")"
+        return f"{self.mu:.5g}"
 
     @property
     def p(self) -> FloatArray:
@@ -1168,7 +1177,7 @@ def joint_trajectories_figure(
     spec.set("y", 3, title=f"p [{rate_unit(cost)}]")
 
     def said(traj: JointTrajectory) -> str:
-        return f"{_text(traj.label)} ({class_label(traj.homotopy_class)}, μ<sub>f</sub>={traj.mu:.5g}, r={traj.r:.5g})"
+        return f"{_text(traj.label)} ({class_label(traj.homotopy_class)}, μ<sub>f</sub>={traj.mu_text}, r={traj.r:.5g})"
 
     versus = f" · dashed: {said(compare)}" if len(drawn) > 1 and compare is not None else ""
     inputs = "" if problem is None else f"<br><span style='font-size:10px'>{describe_inputs(problem)}</span>"

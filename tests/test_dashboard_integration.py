@@ -93,7 +93,14 @@ def test_four_links_with_discs_put_the_potential_in_the_cost_and_say_the_shading
     page.set_value(ui.export.motion.stroboscope_csv, True)
     wait_for(lambda: len(sent) == 2, 20)
     rows = _csv_rows(sent[0][1])
-    assert rows[0][4:12] == [*(f"theta{i}" for i in range(1, 5)), *(f"theta_dot{i}" for i in range(1, 5))]
+    sel = state.solution(state.selected)
+    assert sel is not None and len(sel.mu_vector) == 2
+    assert rows[0][:5] == ["label", "homotopy_class", "mu_f", "mu_f2", "t"]  # both components of μ_f, as in trajectories.csv
+    assert rows[0][5:13] == [*(f"theta{i}" for i in range(1, 5)), *(f"theta_dot{i}" for i in range(1, 5))]
+    mus = {(float(r[2]), float(r[3])) for r in rows[1:] if r[0] == state.selected}
+    assert len(mus) == 1 and mus.pop() == pytest.approx(sel.mu_vector, rel=1e-11)  # 12 significant digits
+    title = session.ctx.figures["joint_trajectories"].layout.title.text
+    assert f"μ<sub>f</sub>=({sel.mu_vector[0]:.5g}, {sel.mu_vector[1]:.5g})" in title
     potential = [float(r[-1]) for r in rows[1:] if r[0] == state.selected]
     assert potential == pytest.approx(list(traj.p_potential), rel=1e-10, abs=1e-12) and max(map(abs, potential)) > 0
     strobe = _csv_rows(sent[1][1])

@@ -13,6 +13,7 @@ the folder's figure dropdown.
 from __future__ import annotations
 
 import dataclasses
+import math
 import re
 import threading
 from collections.abc import Sequence
@@ -144,6 +145,7 @@ def joint_trajectory(problem: Problem, found: Found) -> figures.JointTrajectory:
         p_potential=potential,
         mu=found.mu,
         r=float(found.result.shot.r),
+        mu_vector=found.mu_vector,
     )
     with _cache_lock:
         _cache.append((found, problem, traj))
@@ -239,13 +241,15 @@ def joint_trajectories_csv(trajs: Sequence[figures.JointTrajectory]) -> str:
     """One row per sample: ``label,homotopy_class,mu_f,t,theta1..n,theta_dot1..n,p,p_motion,p_potential``.
 
     The same columns after ``mu_f`` as ``redundancy-lab solve --trajectory-csv``; the
-    label is a quoted text cell (a formula-like start neutralised).
+    label is a quoted text cell (a formula-like start neutralised). With 4 links μ_f has
+    two components: ``mu_f,mu_f2`` (as in the Export folder's trajectories CSV).
     """
     n = trajs[0].theta.shape[1] if trajs else 3
+    mus = ("mu_f", *(f"mu_f{k}" for k in range(2, n - 1)))
     header = (
         "label",
         "homotopy_class",
-        "mu_f",
+        *mus,
         "t",
         *(f"theta{i + 1}" for i in range(n)),
         *(f"theta_dot{i + 1}" for i in range(n)),
@@ -255,7 +259,8 @@ def joint_trajectories_csv(trajs: Sequence[figures.JointTrajectory]) -> str:
     )
     lines = [",".join(csv_text(h) for h in header)]
     for tr in trajs:
-        head = (csv_text(tr.label), "" if tr.homotopy_class is None else str(int(tr.homotopy_class)), _number(tr.mu))
+        mu = tr.mu_vector if len(tr.mu_vector) == len(mus) else (tr.mu, *([math.nan] * (len(mus) - 1)))
+        head = (csv_text(tr.label), "" if tr.homotopy_class is None else str(int(tr.homotopy_class)), *map(_number, mu))
         p = tr.p
         for i in range(len(tr.t)):
             cells = (
