@@ -1039,6 +1039,11 @@ class JointTrajectory:
         return f"{self.mu:.5g}"
 
     @property
+    def class_text(self) -> str:
+        """'class 0', … for 3 links; for 4 links 'ranked by r' (homotopy classes are defined for 3 links only)."""
+        return "ranked by r" if self.theta.shape[1] >= 4 else class_label(self.homotopy_class)
+
+    @property
     def p(self) -> FloatArray:
         """The cost rate p = ½θ̇ᵀMθ̇ + ρg (eq. 6), shape (T,)."""
         return self.p_motion + self.p_potential
@@ -1177,7 +1182,7 @@ def joint_trajectories_figure(
     spec.set("y", 3, title=f"p [{rate_unit(cost)}]")
 
     def said(traj: JointTrajectory) -> str:
-        return f"{_text(traj.label)} ({class_label(traj.homotopy_class)}, μ<sub>f</sub>={traj.mu_text}, r={traj.r:.5g})"
+        return f"{_text(traj.label)} ({traj.class_text}, μ<sub>f</sub>={traj.mu_text}, r={traj.r:.5g})"
 
     versus = f" · dashed: {said(compare)}" if len(drawn) > 1 and compare is not None else ""
     inputs = "" if problem is None else f"<br><span style='font-size:10px'>{describe_inputs(problem)}</span>"
@@ -1314,7 +1319,7 @@ def stroboscope_figure(
     spec.set("y", 1, title="y", scaleanchor="x", scaleratio=1)
 
     def said(traj: JointTrajectory) -> str:
-        return f"{_text(traj.label)} ({class_label(traj.homotopy_class)})"
+        return f"{_text(traj.label)} ({traj.class_text})"
 
     versus = f" · dashed: {said(compare)}" if len(drawn) > 1 and compare is not None else ""
     inputs = "" if problem is None else f"<br><span style='font-size:10px'>{describe_inputs(problem)}</span>"

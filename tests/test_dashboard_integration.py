@@ -101,6 +101,8 @@ def test_four_links_with_discs_put_the_potential_in_the_cost_and_say_the_shading
     assert len(mus) == 1 and mus.pop() == pytest.approx(sel.mu_vector, rel=1e-11)  # 12 significant digits
     title = session.ctx.figures["joint_trajectories"].layout.title.text
     assert f"μ<sub>f</sub>=({sel.mu_vector[0]:.5g}, {sel.mu_vector[1]:.5g})" in title
+    assert "class ?" not in title and "ranked by r" in title  # no homotopy class for 4 links
+    assert "class ?" not in session.ctx.figures["stroboscope"].layout.title.text
     potential = [float(r[-1]) for r in rows[1:] if r[0] == state.selected]
     assert potential == pytest.approx(list(traj.p_potential), rel=1e-10, abs=1e-12) and max(map(abs, potential)) > 0
     strobe = _csv_rows(sent[1][1])
