@@ -14,9 +14,9 @@ from redundancy_lab.core import (
     RedundancyError,
     SearchResult,
     cost_parts,
+    cost_rate,
     cost_unit,
     homotopy_class,
-    potential_along,
     search,
     sweep,
     trajectory,
@@ -138,9 +138,7 @@ def write_trajectory_csv(path: str, problem: Problem, mu: np.ndarray) -> None:
     """θᵢ(t), θ̇ᵢ(t), p(t), ½θ̇ᵀMθ̇ and ρg over one period into ``path`` (text fields quoted)."""
     t, theta, theta_dot, _ = trajectory(problem, mu, samples=TRAJECTORY_SAMPLES)
     n = problem.arm.n
-    motion = np.array([0.5 * v @ problem.metric(q) @ v for q, v in zip(theta, theta_dot, strict=True)])
-    spec = problem.cost_spec
-    potential = spec.rho * potential_along(problem, theta) if spec.has_potential else np.zeros(len(t))
+    motion, potential = cost_rate(problem, theta, theta_dot)
     header = ["t", *(f"theta{i + 1}" for i in range(n)), *(f"theta_dot{i + 1}" for i in range(n)), "p", "p_motion", "p_potential"]
     try:
         with open(path, "w", newline="", encoding="utf-8") as fh:

@@ -43,6 +43,7 @@ from ._problem import COSTS, Cost, Problem, start_configuration
 from ._reference import reference_shoot
 from ._search import METHODS, STALL_KINDS, SearchResult, SearchStep, search
 from ._shoot import Cancelled, Shot, Shots, Sweep, cost_along, cost_parts, potential_along, shoot, shoot_many, sweep, trajectory
+from ._shoot import cost_rate as cost_rate
 from ._task import CircleTask
 from ._tolerance import ErrorEstimate, ToleranceModel, error_estimate
 from ._track import AT_FOLD as TRACK_AT_FOLD
@@ -118,6 +119,7 @@ __all__ = [
     "continue_class",
     "cost_along",
     "cost_parts",
+    "cost_rate",
     "cost_unit",
     "critical_distances",
     "error_estimate",

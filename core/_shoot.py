@@ -337,6 +337,22 @@ def potential_along(problem: Problem, theta: FloatArray) -> FloatArray:
     return np.array([_kernel.potential_terms(np.ascontiguousarray(q), lengths, cp)[0] for q in theta])
 
 
+def cost_rate(problem: Problem, theta: FloatArray, theta_dot: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """(½θ̇ᵀM(θ)θ̇, ρg(θ)) at each row of (θ, θ̇), each shape (T,): the two parts of p (eq. 6).
+
+    The one evaluation of the cost rate along a trajectory (:func:`cost_parts`, the CLI's
+    trajectory CSV and the dashboard's p(t) all use it). M is constant unless the cost is kinetic.
+    """
+    theta, theta_dot = np.asarray(theta, dtype=float), np.asarray(theta_dot, dtype=float)
+    if problem.kinetic:
+        motion = np.array([0.5 * v @ problem.metric(q) @ v for q, v in zip(theta, theta_dot, strict=True)])
+    else:
+        motion = 0.5 * np.einsum("ti,ij,tj->t", theta_dot, problem.metric(theta[0]), theta_dot)
+    spec = problem.cost_spec
+    potential = spec.rho * potential_along(problem, theta) if spec.has_potential else np.zeros(len(theta))
+    return motion, potential
+
+
 def cost_parts(problem: Problem, mu: ArrayLike, *, samples: int = PARTS_SAMPLES) -> tuple[float, float]:
     """(∫½θ̇ᵀMθ̇ dt, ∫ρg dt) of the problem's own cost along its solution from μ (eq. 6).
 
@@ -347,9 +363,7 @@ def cost_parts(problem: Problem, mu: ArrayLike, *, samples: int = PARTS_SAMPLES)
 
     t, theta, theta_dot, _ = trajectory(problem, mu, samples=samples)
     require(bool(np.all(np.isfinite(theta))), "the trajectory failed; its cost is undefined")
-    motion = np.array([0.5 * v @ problem.metric(q) @ v for q, v in zip(theta, theta_dot, strict=True)])
-    spec = problem.cost_spec
-    potential = spec.rho * potential_along(problem, theta) if spec.has_potential else np.zeros(len(t))
+    motion, potential = cost_rate(problem, theta, theta_dot)
     return float(simpson(motion, x=t)), float(simpson(potential, x=t))
 
 

@@ -3,9 +3,10 @@
 Both figures are drawn from the trajectories the engine already computed for
 playback (:data:`~._model.TRAJECTORY_SAMPLES` samples per period, θ and θ̇ straight
 from the integrator); only the cost rate p = ½θ̇ᵀM(θ)θ̇ + ρg(θ) (eq. 6) is evaluated
-here, for whatever cost the session's :class:`~redundancy_lab.core.Problem` has. The
-two renderers are parts of :data:`~._render.PARTS`, so they follow the selection and
-the compared solution like every other plot. The Export folder gets a CSV of each
+(by the core's :func:`~redundancy_lab.core.cost_rate`, as for the CLI's trajectory CSV),
+for whatever cost the session's :class:`~redundancy_lab.core.Problem` has.
+The two renderers are parts of :data:`~._render.PARTS`, so they follow the selection
+and the compared solution like every other plot. The Export folder gets a CSV of each
 (:func:`joint_trajectories_csv`, :func:`stroboscope_csv`); the HTML pages go through
 the folder's figure dropdown.
 """
@@ -23,7 +24,7 @@ import numpy as np
 import viser
 from numpy.typing import NDArray
 
-from redundancy_lab.core import Problem, potential_along, trajectory
+from redundancy_lab.core import Problem, cost_rate, trajectory
 
 from .. import figures
 from ._export import NothingToExport, _number, csv_text
@@ -102,18 +103,6 @@ def build_trajectory_exports(gui: viser.GuiApi) -> TrajectoryExports:
 
 
 # The data: the engine's trajectories with their cost rate. -----------------------------------
-
-
-def cost_rate(problem: Problem, theta: FloatArray, theta_dot: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """(½θ̇ᵀM(θ)θ̇, ρg(θ)) at each row of (θ, θ̇) for the problem's own cost (eq. 6), each shape (T,)."""
-    if problem.cost == "kinetic":
-        motion = np.array([0.5 * v @ problem.metric(q) @ v for q, v in zip(theta, theta_dot, strict=True)])
-    else:
-        W = problem.metric(theta[0])
-        motion = 0.5 * np.einsum("ti,ij,tj->t", theta_dot, W, theta_dot)
-    spec = problem.cost_spec
-    potential = spec.rho * potential_along(problem, theta) if spec.has_potential else np.zeros(len(theta))
-    return motion, potential
 
 
 _cache: list[tuple[Found, Problem, figures.JointTrajectory]] = []
