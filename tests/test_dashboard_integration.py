@@ -10,7 +10,6 @@ from __future__ import annotations
 import csv
 import io
 import json
-from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -23,21 +22,9 @@ from redundancy_lab.app.dashboard import _trajectories as trajectories
 from redundancy_lab.app.dashboard._discs import SHADING_THREE_ONLY
 from redundancy_lab.core import potential_along
 
-from .test_dashboard_session import Page, server, wait_for
+from .test_dashboard_session import Page, server, tab, wait_for
 
-__all__ = ["server"]  # the module-scoped viser server fixture, shared
-
-
-@pytest.fixture()
-def tab(server: Any) -> Iterator[tuple[Session, Page]]:
-    srv, clients = server
-    page = Page(srv.get_port())
-    client = clients.get(timeout=10)
-    session = Session(client)
-    wait_for(lambda: session.settled() and session.engine.state.solutions != (), 180)
-    yield session, page
-    session.close()
-    page.close()
+__all__ = ["server", "tab"]  # the fixtures (a viser server per module, a fresh tab per test), shared
 
 
 def _obstacle_potential(session: Session, page: Page, rho: float) -> None:
@@ -175,3 +162,22 @@ def test_a_session_with_four_links_and_discs_saves_loads_and_goes_back_to_three_
     meta = session.ctx.figures["phase"].layout.meta
     assert meta["kind"] != "loops" and meta["obstacle_grid"] == 121
     assert all(f.homotopy_class is not None for f in state.solutions) and all(f.theta.shape[1] == 3 for f in state.solutions)
+
+
+def test_a_disc_over_a_four_link_start_is_said_and_its_links_drawn_red(tab: tuple[Session, Page]) -> None:
+    session, page = tab
+    engine, ui = session.engine, session.ui
+    c = ui.task.obstacles
+    page.set_value(ui.links.links, "4")
+    wait_for(lambda: engine.state.catalog_nd is not None and session.settled(), 180)
+    page.set_value(c.add, True)  # potential none: the disc is drawn, not in the cost
+    wait_for(lambda: engine.state.inputs.obstacles != () and engine.state.catalog_nd is not None and session.settled(), 180)
+    page.set_value(c.x, 1.0)  # over link 1 at θ₁ = π/4
+    page.set_value(c.y, 1.0)
+    wait_for(lambda: engine.state.inputs.obstacles == ((1.0, 1.0, 0.5),) and engine.state.catalog_nd is not None, 180)
+    wait_for(session.settled, 120)
+    state = engine.state
+    assert state.problem is not None and state.problem.arm.n == 4 and not state.problem.cost_spec.has_potential
+    assert any("Disc 1 covers the start configuration (link 1 inside it)" in n for n in state.notes), state.notes
+    assert any("not in the cost (potential none)" in n for n in state.notes) and SHADING_THREE_ONLY in state.notes
+    wait_for(lambda: session.obstacles.red_pieces["arm"] >= 1, 10)
