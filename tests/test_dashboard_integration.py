@@ -79,7 +79,9 @@ def test_four_links_with_discs_put_the_potential_in_the_cost_and_say_the_shading
     page.set_value(ui.export.motion.trajectories_csv, True)
     page.set_value(ui.export.motion.stroboscope_csv, True)
     wait_for(lambda: len(sent) == 2, 20)
-    rows = _csv_rows(sent[0][1])
+    files = dict(sent)  # the two clicks are handled on their own threads: in either order
+    assert set(files) == {f"joint_trajectories_{state.selected}.csv", f"stroboscope_{state.selected}.csv"}
+    rows = _csv_rows(files[f"joint_trajectories_{state.selected}.csv"])
     sel = state.solution(state.selected)
     assert sel is not None and len(sel.mu_vector) == 2
     assert rows[0][:5] == ["label", "homotopy_class", "mu_f", "mu_f2", "t"]  # both components of μ_f, as in trajectories.csv
@@ -92,7 +94,7 @@ def test_four_links_with_discs_put_the_potential_in_the_cost_and_say_the_shading
     assert "class ?" not in session.ctx.figures["stroboscope"].layout.title.text
     potential = [float(r[-1]) for r in rows[1:] if r[0] == state.selected]
     assert potential == pytest.approx(list(traj.p_potential), rel=1e-10, abs=1e-12) and max(map(abs, potential)) > 0
-    strobe = _csv_rows(sent[1][1])
+    strobe = _csv_rows(files[f"stroboscope_{state.selected}.csv"])
     assert strobe[0][-2:] == ["tip_x", "tip_y"] and len(strobe[0]) == 4 + 2 * 5  # base, 3 joints, tip
     for name, part in (("joint trajectories", "joint_trajectories"), ("motion (Fig. 7)", "stroboscope")):
         page.set_value(ui.export.figure, name)
