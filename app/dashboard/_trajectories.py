@@ -3,9 +3,10 @@
 Both figures are drawn from the trajectories the engine already computed for
 playback (:data:`~._model.TRAJECTORY_SAMPLES` samples per period, θ and θ̇ straight
 from the integrator); only the cost rate p = ½θ̇ᵀM(θ)θ̇ + ρg(θ) (eq. 6) is evaluated
-here, for whatever cost the session's :class:`~redundancy_lab.core.Problem` has. The
-two renderers are parts of :data:`~._render.PARTS`, so they follow the selection and
-the compared solution like every other plot. The Export folder gets a CSV of each
+(by the core's :func:`~redundancy_lab.core.cost_rate`, as for the CLI's trajectory CSV),
+for whatever cost the session's :class:`~redundancy_lab.core.Problem` has.
+The two renderers are parts of :data:`~._render.PARTS`, so they follow the selection
+and the compared solution like every other plot. The Export folder gets a CSV of each
 (:func:`joint_trajectories_csv`, :func:`stroboscope_csv`); the HTML pages go through
 the folder's figure dropdown.
 """
@@ -13,6 +14,7 @@ the folder's figure dropdown.
 from __future__ import annotations
 
 import dataclasses
+import math
 import re
 import threading
 from collections.abc import Sequence
@@ -22,7 +24,7 @@ import numpy as np
 import viser
 from numpy.typing import NDArray
 
-from redundancy_lab.core import Problem, potential_along, trajectory
+from redundancy_lab.core import Problem, cost_rate, trajectory
 
 from .. import figures
 from ._export import NothingToExport, _number, csv_text
@@ -42,8 +44,6 @@ TRAJECTORIES_PART = "joint_trajectories"
 """Part (and HTML file stem) of θᵢ(t), θ̇ᵢ(t), p(t)."""
 STROBOSCOPE_PART = "stroboscope"
 """Part (and HTML file stem) of the stroboscopic plot."""
-FIGURE_NAMES = {"joint trajectories": TRAJECTORIES_PART, "motion (Fig. 7)": STROBOSCOPE_PART}
-"""Figure name in the Export folder's dropdown → its part."""
 CACHE_SIZE = 16
 """Trajectories (with their cost rate) kept per process, newest last."""
 _SAFE = re.compile(r"[^A-Za-z0-9_-]+")
@@ -105,18 +105,6 @@ def build_trajectory_exports(gui: viser.GuiApi) -> TrajectoryExports:
 # The data: the engine's trajectories with their cost rate. -----------------------------------
 
 
-def cost_rate(problem: Problem, theta: FloatArray, theta_dot: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """(½θ̇ᵀM(θ)θ̇, ρg(θ)) at each row of (θ, θ̇) for the problem's own cost (eq. 6), each shape (T,)."""
-    if problem.cost == "kinetic":
-        motion = np.array([0.5 * v @ problem.metric(q) @ v for q, v in zip(theta, theta_dot, strict=True)])
-    else:
-        W = problem.metric(theta[0])
-        motion = 0.5 * np.einsum("ti,ij,tj->t", theta_dot, W, theta_dot)
-    spec = problem.cost_spec
-    potential = spec.rho * potential_along(problem, theta) if spec.has_potential else np.zeros(len(theta))
-    return motion, potential
-
-
 _cache: list[tuple[Found, Problem, figures.JointTrajectory]] = []
 _cache_lock = threading.Lock()
 
@@ -146,6 +134,7 @@ def joint_trajectory(problem: Problem, found: Found) -> figures.JointTrajectory:
         p_potential=potential,
         mu=found.mu,
         r=float(found.result.shot.r),
+        mu_vector=found.mu_vector,
     )
     with _cache_lock:
         _cache.append((found, problem, traj))
@@ -241,13 +230,15 @@ def joint_trajectories_csv(trajs: Sequence[figures.JointTrajectory]) -> str:
     """One row per sample: ``label,homotopy_class,mu_f,t,theta1..n,theta_dot1..n,p,p_motion,p_potential``.
 
     The same columns after ``mu_f`` as ``redundancy-lab solve --trajectory-csv``; the
-    label is a quoted text cell (a formula-like start neutralised).
+    label is a quoted text cell (a formula-like start neutralised). With 4 links μ_f has
+    two components: ``mu_f,mu_f2`` (as in the Export folder's trajectories CSV).
     """
     n = trajs[0].theta.shape[1] if trajs else 3
+    mus = ("mu_f", *(f"mu_f{k}" for k in range(2, n - 1)))
     header = (
         "label",
         "homotopy_class",
-        "mu_f",
+        *mus,
         "t",
         *(f"theta{i + 1}" for i in range(n)),
         *(f"theta_dot{i + 1}" for i in range(n)),
@@ -257,7 +248,8 @@ def joint_trajectories_csv(trajs: Sequence[figures.JointTrajectory]) -> str:
     )
     lines = [",".join(csv_text(h) for h in header)]
     for tr in trajs:
-        head = (csv_text(tr.label), "" if tr.homotopy_class is None else str(int(tr.homotopy_class)), _number(tr.mu))
+        mu = tr.mu_vector if len(tr.mu_vector) == len(mus) else (tr.mu, *([math.nan] * (len(mus) - 1)))
+        head = (csv_text(tr.label), "" if tr.homotopy_class is None else str(int(tr.homotopy_class)), *map(_number, mu))
         p = tr.p
         for i in range(len(tr.t)):
             cells = (
