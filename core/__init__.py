@@ -44,7 +44,20 @@ from ._preview import PreviewSweep, preview_sweep, previewable
 from ._problem import COSTS, Cost, Problem, start_configuration
 from ._reference import reference_shoot
 from ._search import METHODS, STALL_KINDS, SearchResult, SearchStep, search
-from ._shoot import Cancelled, Shot, Shots, Sweep, cost_along, cost_parts, cost_rate, potential_along, shoot, shoot_many, sweep, trajectory
+from ._shoot import (
+    Cancelled,
+    Shot,
+    Shots,
+    Sweep,
+    cost_along,
+    cost_parts,
+    cost_rate,
+    potential_along,
+    shoot,
+    shoot_many,
+    sweep,
+    trajectory,
+)
 from ._task import FAMILIES, TIME_LAWS, CircleTask, Task, as_circle
 from ._tolerance import ErrorEstimate, ToleranceModel, error_estimate
 from ._track import AT_FOLD as TRACK_AT_FOLD
