@@ -431,3 +431,23 @@ def problem_from_args(args: argparse.Namespace) -> Problem:
         potential=getattr(args, "potential", "none"),
         obstacles=obstacles,
     )
+
+
+def host_problem(host: str) -> str | None:
+    """Why the dashboard cannot listen on ``host`` (not a name or address of this machine), or ``None``.
+
+    Checked before the server starts: viser would otherwise fail in a background thread
+    and leave the command waiting.
+    """
+    import socket
+
+    if not host.strip():
+        return "--host must not be empty (127.0.0.1: this machine only; 0.0.0.0: every interface)"
+    try:
+        family, kind, proto, _, address = socket.getaddrinfo(host, 0, type=socket.SOCK_STREAM)[0]
+        with socket.socket(family, kind, proto) as sock:
+            sock.bind(address)
+    except (OSError, UnicodeError, ValueError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        return f"--host {host!r} is not an address of this machine: {reason}"
+    return None

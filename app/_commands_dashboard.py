@@ -12,7 +12,7 @@ import argparse
 
 from redundancy_lab.core import RedundancyError
 
-from ._arguments import count
+from ._arguments import count, host_problem
 from ._limits import PORT
 
 
@@ -44,7 +44,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run_dashboard(args: argparse.Namespace) -> int:
     """``redundancy-lab dashboard``."""
     from ._atlas_source import open_source
-    from .cli import host_problem
 
     problem = host_problem(args.host)
     if problem is not None:

@@ -363,7 +363,8 @@ def _run_all_classes(args: argparse.Namespace, problem: Problem) -> int:
         every = optimize_classes(problem, steps=args.steps, progress=bar)
     elapsed = time.perf_counter() - tic
     if args.json:
-        dump_json({"classes": [optimum_record(result, problem.cost) for result in every.values()], "elapsed_s": elapsed})
+        classes = [with_task(optimum_record(result, problem.cost), problem) for result in every.values()]
+        dump_json({"classes": classes, "elapsed_s": elapsed})
         return 0
     print(problem.describe())
     print("every homotopy class at the given start, followed together around the start fiber\n")

@@ -248,7 +248,6 @@ def test_lane_right_hand_side_matches_scalar_one(n, kinetic):
         aux,
         True,
         scratch,
-        _kernel._general_scratch(lengths, masses),
     )
     f = f.reshape(y.shape)
     for i in range(lanes):

@@ -14,6 +14,7 @@ import urllib.request
 from typing import Any
 
 from redundancy_lab.app import cli, figures
+from redundancy_lab.app.dashboard._model import SESSION_FORMAT, SESSION_VERSION
 
 from .helpers import (
     SET_R,
@@ -134,7 +135,7 @@ def test_export_downloads_a_valid_session_json_that_loads_back(page: Any) -> Non
     path = info.value.path()
     with open(path, encoding="utf-8") as fh:
         doc = json.load(fh)
-    assert doc["format"] == "redundancy-lab-session" and doc["version"] == 1
+    assert doc["format"] == SESSION_FORMAT and doc["version"] == SESSION_VERSION
     assert doc["inputs"]["radius"] == 1.0 and doc["solutions"][0]["label"] == "S1"
     assert abs(doc["solutions"][0]["mu_f"][0] - (-0.0345)) < 1e-4
     assert doc["solutions"][0]["homotopy_class"] == 0 and doc["solutions"][0]["history"]
