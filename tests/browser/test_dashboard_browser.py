@@ -203,17 +203,18 @@ def test_phase_portrait_shows_direction_winding_and_the_count(page: Any) -> None
     m = wait_meta(page, "phase", "m.labels && Object.keys(m.labels).length >= 1")
     label, text = next(iter(m["labels"].items()))
     assert m["arrows"][label] >= 3 and "class" in text
-    # plotly draws the annotations after the figure's data: wait until they are all in the page
-    page.wait_for_function(
-        "(n) => window.__plot('phase').querySelectorAll('.annotation-arrow-g path').length >= n",
-        arg=m["arrows"][label],
+    # plotly draws the annotations after the figure's data, and playback redraws the figure: wait for
+    # one drawn state (read in one go) that has every arrow, the winding label and the stretched mark
+    drawn = page.wait_for_function(
+        "([n, label]) => { const p = window.__plot('phase');"
+        " const texts = [...p.querySelectorAll('.annotation-text')].map((e) => e.textContent);"
+        " const arrows = p.querySelectorAll('.annotation-arrow-g path').length;"
+        " const ok = arrows >= n && texts.some((t) => t.includes('class') && t.includes(label))"
+        " && texts.includes('stretched');"
+        " return ok ? { texts, arrows } : null; }",
+        arg=[m["arrows"][label], label],
         timeout=15_000,
-    )
-    drawn = page.evaluate(
-        "() => { const p = window.__plot('phase'); return {"
-        " texts: [...p.querySelectorAll('.annotation-text')].map((e) => e.textContent),"
-        " arrows: p.querySelectorAll('.annotation-arrow-g path').length }; }"
-    )
+    ).json_value()
     assert any("class" in t and label in t for t in drawn["texts"]), drawn
     assert any(t == "stretched" for t in drawn["texts"]), drawn
     assert drawn["arrows"] >= m["arrows"][label], drawn
