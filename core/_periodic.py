@@ -187,27 +187,33 @@ def _newton_secant(fmap: _Map, s: float, mu: float, goal: float) -> tuple[float,
             s, mu, F = s_try, mu_try, F_new
             D = np.stack([d_s, d_mu], axis=1)
             continue
-        factor = 0.5
-        while True:
-            s_try, mu_try = s + factor * float(step[0]), mu + factor * float(step[1])
-            try:
-                _, F_try, _ = fmap.value(s_try, mu_try)
-                ok = bool(np.all(np.isfinite(F_try))) and float(np.linalg.norm(F_try)) < norm0
-            except RedundancyError:
-                ok = False
-            if ok:
-                break
-            factor *= 0.5
-            if factor < 1e-6:
-                if max(E, v) < 10.0 * max(goal, floor):
-                    return s, mu, k, D, None  # no further decrease: at the noise floor
-                return s, mu, k, D, f"no Gauss–Newton step decreases ‖F‖ at E = {E:.3g}, mismatch = {v:.3g}"
-        s, mu = s_try, mu_try
+        halved = _backtrack(fmap, s, mu, step, norm0)
+        if halved is None:
+            if max(E, v) < 10.0 * max(goal, floor):
+                return s, mu, k, D, None  # no further decrease: at the noise floor
+            return s, mu, k, D, f"no Gauss–Newton step decreases ‖F‖ at E = {E:.3g}, mismatch = {v:.3g}"
+        s, mu = halved
         try:
             here, F, D, centre = fmap.jacobian(s, mu)
         except RedundancyError as exc:
             return s, mu, k, D, f"no valid start at s = {s:.9g}: {exc}"
     return s, mu, MAX_ITERATIONS, D, f"no convergence in {MAX_ITERATIONS} iterations"
+
+
+def _backtrack(fmap: _Map, s: float, mu: float, step: FloatArray, norm0: float) -> tuple[float, float] | None:
+    """(s, μ) + 2⁻ᵏ·step for the first k ≥ 1 whose ‖F‖ is finite and below ``norm0`` (shots of F alone),
+    or ``None`` once the factor falls below 1e-6 (the rejected full step's backtracking)."""
+    factor = 0.5
+    while factor >= 1e-6:
+        s_try, mu_try = s + factor * float(step[0]), mu + factor * float(step[1])
+        try:
+            _, F_try, _ = fmap.value(s_try, mu_try)
+            if bool(np.all(np.isfinite(F_try))) and float(np.linalg.norm(F_try)) < norm0:
+                return s_try, mu_try
+        except RedundancyError:
+            pass
+        factor *= 0.5
+    return None
 
 
 def _measures(problem: Problem, F: FloatArray) -> tuple[float, float]:
@@ -247,22 +253,12 @@ def _newton(fmap: _Map, s: float, mu: float, goal: float) -> tuple[float, float,
             s, mu = s_try, mu_try
             here, F, D, centre = full
             continue
-        factor = 0.5
-        while True:
-            s_try, mu_try = s + factor * float(step[0]), mu + factor * float(step[1])
-            try:
-                _, F_try, _ = fmap.value(s_try, mu_try)
-                ok = bool(np.all(np.isfinite(F_try))) and float(np.linalg.norm(F_try)) < norm0
-            except RedundancyError:
-                ok = False
-            if ok:
-                break
-            factor *= 0.5
-            if factor < 1e-6:
-                if max(E, v) < 10.0 * max(goal, floor):
-                    return s, mu, k, D, None  # no further decrease: at the noise floor
-                return s, mu, k, D, f"no Gauss–Newton step decreases ‖F‖ at E = {E:.3g}, mismatch = {v:.3g}"
-        s, mu = s_try, mu_try
+        halved = _backtrack(fmap, s, mu, step, norm0)
+        if halved is None:
+            if max(E, v) < 10.0 * max(goal, floor):
+                return s, mu, k, D, None  # no further decrease: at the noise floor
+            return s, mu, k, D, f"no Gauss–Newton step decreases ‖F‖ at E = {E:.3g}, mismatch = {v:.3g}"
+        s, mu = halved
         try:
             here, F, D, centre = fmap.jacobian(s, mu)
         except RedundancyError as exc:
