@@ -467,6 +467,9 @@ STRETCHED_COLOR = "#111111"
 """Colour of the stretched configuration's marker in the phase portrait."""
 ARROWS_PER_LOOP = 4
 """Direction arrows drawn along each joint loop of the phase portrait."""
+ARROW_LENGTH = 0.2
+"""Shortest drawn arrow (rad on both axes, ≈ 13 px on a 400 px plot): plotly leaves an arrow out when its
+head lies inside the annotation's (empty) text box at the tail, which a slow stretch of a small loop gives."""
 _TIMES = {1: "once", 2: "twice"}
 
 
@@ -502,19 +505,31 @@ def winding_turns(theta: FloatArray) -> FloatArray:
 
 
 def _loop_arrows(theta: FloatArray, color: str, opacity: float, count: int = ARROWS_PER_LOOP) -> list[dict[str, Any]]:
-    """Arrow annotations along a loop (θ₃ across, θ₂ up), pointing the way t runs."""
+    """Arrow annotations along a loop (θ₃ across, θ₂ up), pointing the way t runs.
+
+    Each arrow's head is a sample of the loop and its tail the latest earlier sample at least
+    :data:`ARROW_LENGTH` away (at most a quarter of the closed loop back; a loop too small for
+    that gets its tail on the same chord, further out), so that plotly draws every arrow with its head.
+    """
     n = len(theta)
     if n < 8:
         return []
-    half = max(1, n // 80)
+    loop = wrap_angle(np.asarray(theta, dtype=float)[:, [2, 1]])
     out = []
     for k in range(count):
         i = round((k + 0.5) * (n - 1) / count)
-        a, b = theta[max(0, i - half)], theta[min(n - 1, i + half)]
-        tail = wrap_angle(np.array([a[2], a[1]]))
-        head = wrap_angle(np.array([b[2], b[1]]))
-        if np.any(np.abs(head - tail) > 1.0) or float(np.hypot(*(head - tail))) < 1e-9:
-            continue  # the loop crosses ±π here (drawn in pieces) or stands still
+        head = loop[i]
+        back = head - loop[(i - np.arange(1, n // 4)) % (n - 1)]  # minus the earlier samples (the loop closes)
+        jump = np.flatnonzero(np.any(np.abs(back) > 1.0, axis=1))
+        back = back[: jump[0]] if jump.size else back  # up to where the loop crosses ±π (drawn in pieces)
+        if not len(back):
+            continue
+        length = np.hypot(back[:, 0], back[:, 1])
+        far = np.flatnonzero(length >= ARROW_LENGTH)
+        j = int(far[0]) if far.size else len(back) - 1
+        if length[j] < 1e-9:
+            continue  # it stands still
+        tail = head - back[j] * max(1.0, ARROW_LENGTH / float(length[j]))
         out.append(
             {
                 "x": float(head[0]),
@@ -532,6 +547,8 @@ def _loop_arrows(theta: FloatArray, color: str, opacity: float, count: int = ARR
                 "arrowcolor": color,
                 "opacity": opacity,
                 "text": "",
+                "font": {"size": 1},  # the empty text box at the tail as small as it goes (see ARROW_LENGTH)
+                "borderpad": 0,
                 "name": "direction",
             }
         )

@@ -192,7 +192,9 @@ def test_phase_portrait_teaches_homotopy(problem_ab: Problem, classed: list[figu
     for a in arrows[: meta["arrows"]["A"]]:
         head = int(np.argmin(np.hypot(loop[:, 0] - a.x, loop[:, 1] - a.y)))
         tail = int(np.argmin(np.hypot(loop[:, 0] - a.ax, loop[:, 1] - a.ay)))
-        assert 0 < head - tail < len(loop) // 10  # the head is a little later in t than the tail
+        assert 0 < (head - tail) % (len(loop) - 1) < len(loop) // 4  # the head is a little later in t (the loop closes)
+    for a in arrows:  # long enough that plotly draws it with its head (it leaves a short one out)
+        assert math.hypot(a.x - a.ax, a.y - a.ay) >= figures.ARROW_LENGTH - 1e-12
     # A winding label on each loop, in words.
     notes = [a for a in fig.layout.annotations if a.name == "winding label"]
     assert len(notes) == len(classed)
