@@ -14,7 +14,9 @@ and the periodic solutions of class K are *exactly* the points where λ = K. So
 1. shoot a grid of μ with the compiled batch shooter;
 2. bisect every interval where δ jumps by more than :data:`MAX_DELTA_STEP` (so the
    unwrapping is unambiguous) and the edges of failed samples (which split the
-   range into runs and are reported as gaps);
+   range into runs and are reported as gaps); a sample whose motion comes within
+   :data:`SINGULAR_MARGIN` of a singularity counts as failed (solutions accumulate
+   where a motion passes through one, so a search there would not end);
 3. in each run, find every crossing of every integer level between consecutive
    samples, and look between samples at every local extremum of λ that comes
    close to a level without crossing it (a pair of roots closer than the spacing);
@@ -74,6 +76,11 @@ MAX_TIGHTENINGS = 3
 """Rounds of tightening the integrator for one root."""
 GAP_RESOLUTION = 1e-6
 """Failed regions are located to this fraction of the range."""
+SINGULAR_MARGIN = 1e-2
+"""Samples whose motion comes closer to a singularity than σ_min(J) = SINGULAR_MARGIN·(l₁ + … + lₙ) are
+not searched (a gap). Where a motion passes through a singular configuration at some μ*, θ(t₁) winds
+faster and faster as μ → μ* and the periodic solutions accumulate there, each costlier than the last
+(r → ∞) and slower to integrate; a catalog that followed them would not end."""
 ROOT_TOLERANCE = REQUESTED_E
 """E = Σ|θ(t₁) − θ(t₀)| every catalogued solution reaches, true error included: a root whose estimated
 integration error (:func:`core._tolerance.error_estimate`) would hide more is polished again with the
@@ -185,6 +192,8 @@ class _Grid:
         self.E = np.empty(0)
         self.r = np.empty(0)
         self.status = np.empty(0, dtype=np.int64)
+        self.min_singular_value = np.empty(0)
+        self.singular_floor = SINGULAR_MARGIN * float(np.sum(problem.arm.lengths))
         self.count = 0
 
     def add(self, mus: FloatArray, should_stop: Callable[[], bool] | None) -> None:
@@ -203,6 +212,7 @@ class _Grid:
         mu = shots.mu[order, 0]
         self.mu = mu
         self.status = shots.status[order]
+        self.min_singular_value = shots.min_singular_value[order]
         self.delta = fiber_offsets(self.problem, self.fiber, shots.theta1[order])
         self.g = (shots.e[order] @ self.problem.Z)[:, 0]
         self.E = shots.E[order]
@@ -210,7 +220,21 @@ class _Grid:
 
     @property
     def ok(self) -> NDArray[np.bool_]:
-        return (self.status == STATUS_OK) & np.isfinite(self.delta)
+        return (self.status == STATUS_OK) & np.isfinite(self.delta) & ~self.singular
+
+    @property
+    def singular(self) -> NDArray[np.bool_]:
+        """Samples whose motion comes within :data:`SINGULAR_MARGIN` of a singularity (not searched)."""
+        return self.min_singular_value < self.singular_floor
+
+    def reason(self, i: int) -> str:
+        """Why sample ``i`` is not usable."""
+        if self.status[i] == STATUS_OK and self.singular[i]:
+            return (
+                f"the motion passes within σ_min(J) < {self.singular_floor:.3g} of a singular configuration "
+                "(periodic solutions accumulate there, ever costlier; not searched)"
+            )
+        return failure_reason(int(self.status[i])) or "non-finite end point"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -662,7 +686,7 @@ def _gaps(grid: _Grid, runs: list[NDArray[np.int64]], unresolved: set[int]) -> l
     gaps: list[Gap] = []
     mu = grid.mu
     if not runs:
-        reasons = sorted({failure_reason(int(s)) or "non-finite end point" for s in grid.status})
+        reasons = sorted({grid.reason(i) for i in range(mu.size)})
         return [Gap((float(mu[0]), float(mu[-1])), "; ".join(reasons))]
     edges = [(-1, int(runs[0][0]))]
     edges += [(int(r0[-1]), int(r1[0])) for r0, r1 in itertools.pairwise(runs)]
@@ -672,7 +696,7 @@ def _gaps(grid: _Grid, runs: list[NDArray[np.int64]], unresolved: set[int]) -> l
         lo = float(mu[left]) if left >= 0 else float(mu[0])
         hi = float(mu[right]) if right < mu.size else float(mu[-1])
         if inside:
-            reasons = sorted({failure_reason(int(grid.status[i])) or "non-finite end point" for i in inside})
+            reasons = sorted({grid.reason(i) for i in inside})
             gaps.append(Gap((lo, hi), "; ".join(reasons)))
         elif left in unresolved:
             gaps.append(Gap((lo, hi), "θ(t₁) jumps along the start fiber faster than the grid can resolve"))

@@ -23,6 +23,7 @@ from redundancy_lab.core import (
     start_configuration,
     trajectory,
 )
+from redundancy_lab.core._catalog import SINGULAR_MARGIN, catalog
 from redundancy_lab.core._homotopy import class_support
 
 FAMILY_SPECS = [
@@ -410,3 +411,26 @@ def test_workspace_figure_draws_the_critical_radii_and_the_crossings(arm: Arm) -
     assert len(crossed.x) == 2  # |x| ∈ [3, 6] crosses 3.5 twice, no other critical radius
     np.testing.assert_allclose(np.hypot(crossed.x, crossed.y), 3.5, atol=1e-9)
     assert fig.layout.meta["kind"] == "workspace" and len(fig.layout.meta["crossings"]) == 2
+
+
+def test_the_catalog_ends_where_the_4r_motions_pass_a_singularity() -> None:
+    # Near μ* ≈ 9.1008 the reduced arm's motion passes through a singular configuration: θ(t₁) winds
+    # ever faster as μ → μ*, so periodic solutions accumulate there (each costlier, r → ∞). The catalog
+    # leaves that neighbourhood out as a gap that says so, and lists the solutions around it.
+    arm3 = Arm.create(LINKS_4R[:3])
+    task = wrist_task()
+    problem = Problem.create(arm3, task, start_configuration(arm3, task, 1.0), cost="weighted",
+                             weight_matrix=(np.eye(3) + 1.0).ravel())  # fmt: skip
+    cat = catalog(problem, mu_min=9.05, mu_max=9.35, samples=61)
+    singular = [g for g in cat.gaps if "singular configuration" in g.reason]
+    assert len(singular) == 1
+    lo, hi = singular[0].mu_range
+    mus = np.linspace(9.05, 9.35, 1201)
+    sigma = shoot_many(problem, mus).min_singular_value
+    floor = SINGULAR_MARGIN * sum(LINKS_4R[:3])
+    assert lo <= mus[np.argmin(sigma)] <= hi and sigma.min() < 0.2 * floor  # it holds the near-singular μ
+    assert np.all(sigma[(mus < lo - 1e-3) | (mus > hi + 1e-3)] >= 0.5 * floor)  # and not much more
+    res = search(problem, 9.2, method="newton", tol=1e-10)
+    assert res.converged
+    near = [s for s in cat.solutions if abs(s.mu_f - res.mu_f[0]) < 1e-7]
+    assert len(near) == 1 and near[0].r == pytest.approx(res.shot.r, rel=1e-9)
