@@ -22,6 +22,8 @@ from ._atlas import (
     warm_kernels,
     workspace_status,
 )
+from ._blend import BLEND as TRACK_BLEND
+from ._blend import blend_tasks, series_task
 from ._cache import cache_notes
 from ._catalog import DEFAULT_SAMPLES as CATALOG_SAMPLES
 from ._catalog import ROOT_TOLERANCE, Catalog, Trap, catalog
@@ -84,6 +86,7 @@ __all__ = [
     "STALL_KINDS",
     "TIME_LAWS",
     "TRACK_AT_FOLD",
+    "TRACK_BLEND",
     "TRACK_PARAMS",
     "TRACK_TOLERANCE",
     "Arm",
@@ -132,6 +135,7 @@ __all__ = [
     "Trap",
     "as_circle",
     "atlas_point",
+    "blend_tasks",
     "cache_notes",
     "catalog",
     "catalog_grid",
@@ -165,6 +169,7 @@ __all__ = [
     "scan_classes",
     "search",
     "segment_inside",
+    "series_task",
     "shoot",
     "shoot_many",
     "solve_periodic",

@@ -63,6 +63,7 @@ from numpy.typing import NDArray
 from scipy.optimize import brentq
 
 from ._arm import Arm
+from ._blend import BLEND, blend_tasks
 from ._common import wrap_angle
 from ._errors import RedundancyError, require
 from ._fiber import fiber_coordinate, fiber_coordinates, start_on_fiber
@@ -70,7 +71,7 @@ from ._homotopy import HomotopyClass, homotopy_class
 from ._problem import Problem, start_configuration
 from ._search import METHODS, search
 from ._shoot import Cancelled, shoot_many
-from ._task import CircleTask, as_circle
+from ._task import CircleTask, Task, as_circle
 from ._tolerance import TRACK_E
 
 FloatArray = NDArray[np.float64]
@@ -181,7 +182,9 @@ class Track:
 class _Family:
     """The problems of one arm, task, cost and held start as the parameter moves."""
 
-    def __init__(self, problem: Problem, param: str, hold: str) -> None:
+    def __init__(self, problem: Problem, param: str, hold: str, target: Task | None = None) -> None:
+        self.target = target
+        """The task at w = 1 when ``param`` is ``blend`` (the base task is at w = 0)."""
         if param in ("radius", "center"):
             as_circle(problem.task, f"following the {param}")
         self.base = problem
@@ -197,6 +200,8 @@ class _Family:
 
     def value(self) -> float:
         """The parameter's value in the base problem."""
+        if self.param == BLEND:
+            return 0.0
         if self.param == "radius":
             return as_circle(self.base.task, "the radius").radius
         if self.param == "center":
@@ -209,7 +214,10 @@ class _Family:
         if hit is not None:
             return hit
         arm, task = self.base.arm, self.base.task
-        if self.param == "radius":
+        if self.param == BLEND:
+            assert self.target is not None
+            task = blend_tasks(self.base.task, self.target, p)
+        elif self.param == "radius":
             task = CircleTask.create(p, as_circle(task, "the radius").center)
         elif self.param == "center":
             task = CircleTask.create(as_circle(task, "the centre").radius, p)
@@ -424,6 +432,7 @@ def track(
     tol: float = CORRECTOR_TOLERANCE,
     should_stop: Callable[[], bool] | None = None,
     progress: Callable[[float], None] | None = None,
+    into: Task | None = None,
 ) -> Track:
     """Follow the periodic solution found from ``mu0`` while ``param`` moves to ``to``.
 
@@ -441,6 +450,8 @@ def track(
         tol: E every point reaches (default :data:`CORRECTOR_TOLERANCE`).
         should_stop: Polled between steps; True raises :class:`Cancelled`.
         progress: Told the fraction of the way from the start to ``to``.
+        into: With ``param="blend"``: the task the problem's task is blended into
+            (:func:`core._blend.blend_tasks`; the weight w runs from 0 to ``to``, 1 = ``into``).
 
     Returns:
         The branch and its events. Once seeded it never raises: a fold or a lost
@@ -452,7 +463,8 @@ def track(
     """
     tic = time.perf_counter()
     require(problem.arm.n == 3, f"tracking is implemented for 3 links (one μ), got {problem.arm.n}")
-    require(param in PARAMS, f"param must be one of {', '.join(PARAMS)}, got {param!r}")
+    require(param in PARAMS or param == BLEND, f"param must be one of {', '.join(PARAMS)} or {BLEND}, got {param!r}")
+    require((param == BLEND) == (into is not None), "the task to blend into (into=) is given with param='blend', and only then")
     require(hold in HOLDS, f"hold must be one of {', '.join(HOLDS)}, got {hold!r}")
     require(method in METHODS, f"method must be one of {', '.join(METHODS)}, got {method!r}")
     require(at_fold in AT_FOLD, f"at_fold must be one of {', '.join(AT_FOLD)}, got {at_fold!r}")
@@ -460,7 +472,7 @@ def track(
     require(int(max_points) == max_points and max_points >= 2, f"max_points must be at least 2, got {max_points}")
     require(math.isfinite(tol) and tol > 0, f"the tolerance must be positive, got {tol}")
     require(math.isfinite(mu0), f"μ₀ must be finite, got {mu0}")
-    family = _Family(problem, param, hold)
+    family = _Family(problem, param, hold, into)
     p0 = family.value()
     require(math.isfinite(to) and to != p0, f"the target must be finite and differ from the current {param} = {p0:g}, got {to}")
     tracker = _Tracker(family, abs(to - p0), 1.0, tol)

@@ -513,6 +513,6 @@ def test_a_solutions_task_is_checked_like_the_inputs() -> None:
 
 def test_an_unknown_version_names_the_versions_read() -> None:
     doc = valid_doc()
-    doc["version"] = 3
-    with pytest.raises(SessionFileError, match="reads versions 1, 2"):
+    doc["version"] = 4
+    with pytest.raises(SessionFileError, match="reads versions 1, 2, 3"):
         session_from_json(json.dumps(doc))

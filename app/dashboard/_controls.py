@@ -19,10 +19,12 @@ from redundancy_lab.core import METHODS, PAPER
 
 from .. import figures
 from . import _four_link as four_link
+from . import _task_chooser as task_chooser
 from ._export import FIGURE_FILES
 from ._model import BOUNDS, Inputs, SearchParams, Start, StartMode
 from ._obstacles import ObstacleControls, build_obstacle_controls
 from ._requests import LOCAL_GRADIENTS, MAX_LOCAL_CYCLES
+from ._task_chooser import TaskChooser
 from ._trajectories import TrajectoryExports, TrajectoryTab, build_trajectory_exports, build_trajectory_tab
 
 CONTROL_WIDTH = 340
@@ -67,6 +69,8 @@ class TaskControls:
     """Samples of the sweep."""
     obstacles: ObstacleControls
     """The potential, ρ and the obstacle discs (see :mod:`._obstacles`)."""
+    chooser: TaskChooser | None = None
+    """The task dropdown, each family's parameters, the csv upload, time law, direction (see :mod:`._task_chooser`)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -285,8 +289,10 @@ def build_header(gui: viser.GuiApi) -> Header:
 def build_task_controls(gui: viser.GuiApi) -> TaskControls:
     """Folder "Task" (circle R, C) with its sub-folder "Arm and cost"."""
     with gui.add_folder("Task"):
+        chooser = task_chooser.build_choice(gui)
         radius = gui.add_slider("R", *BOUNDS["radius"], 0.01, 1.0, hint="circle radius R")
         center = gui.add_slider("C", *BOUNDS["center"], 0.01, 6.0, hint="circle centre (C, 0); start point (C − R, 0)")
+        task_chooser.build_families(gui, chooser, (radius, center))
         with gui.add_folder("Arm and cost", expand_by_default=False):
             lo, hi = BOUNDS["lengths"]
             lengths = gui.add_vector3(
@@ -303,7 +309,14 @@ def build_task_controls(gui: viser.GuiApi) -> TaskControls:
             )
         obstacles = build_obstacle_controls(gui)
     return TaskControls(
-        radius=radius, center=center, lengths=lengths, masses=masses, cost=cost, samples=samples, obstacles=obstacles
+        radius=radius,
+        center=center,
+        lengths=lengths,
+        masses=masses,
+        cost=cost,
+        samples=samples,
+        obstacles=obstacles,
+        chooser=chooser,
     )
 
 
@@ -510,7 +523,7 @@ def read_inputs(ui: Ui, *, mode: StartMode, theta1: float) -> Inputs:
         start=start,
         samples=int(t.samples.value),
     )
-    return four_link.extend_inputs(ui.links, inputs)
+    return four_link.extend_inputs(ui.links, task_chooser.extend_inputs(t.chooser, inputs))
 
 
 def read_search(ui: Ui) -> SearchParams:
@@ -531,6 +544,7 @@ def show_inputs(ui: Ui, inputs: Inputs, search: SearchParams) -> None:
     t, s, c = ui.task, ui.start, ui.search
     t.radius.value = inputs.radius
     t.center.value = inputs.center
+    task_chooser.show_task(t.chooser, inputs)
     t.lengths.value = inputs.lengths[:3]
     t.masses.value = inputs.masses[:3]
     four_link.show_links(ui, inputs, search)

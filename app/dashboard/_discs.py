@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from redundancy_lab.core import Arm, CircleTask, Problem, link_clearance, obstacle_hits, segment_inside
+from redundancy_lab.core import Arm, CircleTask, Problem, Task, link_clearance, obstacle_hits, segment_inside
 
 from ._model import Inputs
 
@@ -57,7 +57,7 @@ def cost_arguments(inputs: Inputs) -> dict[str, Any]:
     return out
 
 
-def create_problem(arm: Arm, task: CircleTask, theta0: FloatArray, inputs: Inputs) -> tuple[Problem, tuple[str, ...]]:
+def create_problem(arm: Arm, task: Task, theta0: FloatArray, inputs: Inputs) -> tuple[Problem, tuple[str, ...]]:
     """The problem of ``inputs`` from θ(t₀) = ``theta0``, with its cost (metric, ρ, potential, discs), and the disc notes.
 
     The one place the dashboard creates the problem of its inputs, for any number of links.
@@ -66,7 +66,7 @@ def create_problem(arm: Arm, task: CircleTask, theta0: FloatArray, inputs: Input
     return problem, obstacle_notes(arm, task, problem.theta0, inputs)
 
 
-def obstacle_notes(arm: Arm, task: CircleTask, theta0: FloatArray, inputs: Inputs) -> tuple[str, ...]:
+def obstacle_notes(arm: Arm, task: Task, theta0: FloatArray, inputs: Inputs) -> tuple[str, ...]:
     """Notes for the panel: discs the start configuration passes through, discs the tip cannot avoid."""
     discs = np.asarray(inputs.obstacles, dtype=float).reshape(-1, 3)
     if discs.shape[0] == 0:
@@ -84,7 +84,8 @@ def obstacle_notes(arm: Arm, task: CircleTask, theta0: FloatArray, inputs: Input
     circle = task.position(np.linspace(0.0, 1.0, 361))
     for j, (x, y, r) in enumerate(discs):
         if np.any(np.hypot(circle[:, 0] - x, circle[:, 1] - y) < r):
-            notes.append(f"Disc {j + 1} covers part of the task circle: the tip has to pass through it.")
+            what = "circle" if isinstance(task, CircleTask) else "path"
+            notes.append(f"Disc {j + 1} covers part of the task {what}: the tip has to pass through it.")
     if inputs.potential != "obstacles":
         notes.append(
             f"The discs are drawn but not in the cost (potential {inputs.potential}): choose potential obstacles "
@@ -94,6 +95,8 @@ def obstacle_notes(arm: Arm, task: CircleTask, theta0: FloatArray, inputs: Input
         notes.append("ρ = 0: the obstacle potential has no weight in the cost; move ρ to add it.")
     if arm.n != 3:
         notes.append(SHADING_THREE_ONLY)
+    elif not isinstance(task, CircleTask):
+        notes.append("The phase portrait's obstacle shading is drawn for the circle about (C, 0) only.")
     return tuple(notes)
 
 
@@ -136,7 +139,7 @@ def same_cost(a: Any, b: Any) -> bool:
 
 def shading_of(problem: Any, inputs: Inputs) -> tuple[FloatArray, Any, str] | None:
     """The phase portrait's ``shading`` argument for a problem and the discs of its inputs (``None``: no discs, or n ≠ 3)."""
-    if problem is None or not inputs.obstacles or problem.arm.n != 3:
+    if problem is None or not inputs.obstacles or problem.arm.n != 3 or not isinstance(problem.task, CircleTask):
         return None
     axis, hit = phase_shading(problem.arm.lengths, problem.task.radius, problem.task.center, inputs.obstacles)
     return axis, hit, SHADING_DEFINITION

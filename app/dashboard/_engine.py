@@ -44,6 +44,7 @@ from redundancy_lab.core import (
     RedundancyError,
     SearchResult,
     Sweep,
+    Task,
     catalog,
     compare,
     continue_class,
@@ -90,6 +91,8 @@ from ._requests import (
     Request,
     SearchRequest,
 )
+from ._task_choice import describe as describe_task
+from ._task_choice import task_of
 from ._text import plain_words, with_detail
 from ._warmup import WARMUP, Warmup
 from ._worker import Batch, Worker
@@ -106,7 +109,7 @@ LIFT_STEPS = 72
 """Continuation steps once around the start fiber."""
 TRACK_STEPS = 3
 """Nominal continuation steps when a solution is tracked to a changed task parameter (folds refine it)."""
-PARAM_SYMBOLS = {"radius": "R", "center": "C", "link1": "l₁", "link2": "l₂", "link3": "l₃"}
+PARAM_SYMBOLS = {"radius": "R", "center": "C", "link1": "l₁", "link2": "l₂", "link3": "l₃", "blend": "w (old task 0 → new 1)"}
 """How the tracked parameters are named in messages."""
 MU0_SLACK = 0.01
 """How far beyond ±M_m a search may start (the μ₀ slider's range is ±M_m rounded to 0.01)."""
@@ -256,10 +259,10 @@ def build_problem(inputs: Inputs) -> tuple[Problem, tuple[str, ...], float | Non
     """
     check_inputs(inputs)
     arm = Arm.create(inputs.lengths, inputs.masses)
-    task = CircleTask.create(inputs.radius, inputs.center)
+    task = task_of(inputs)
     task.check_workspace(arm)
     start = inputs.start
-    notes: list[str] = []
+    notes: list[str] = [f"Task {describe_task(task)}."] if task.family == "csv" else []
     if start.mode == "theta1":
         theta0 = start_configuration(arm, task, start.theta1, elbow=start.elbow)
     elif start.mode == "fiber":
@@ -310,6 +313,8 @@ def parameter_path(old: Problem, new: Problem) -> list[tuple[str, float]] | None
     if not same_cost(old, new):  # ρ, the potential or a disc moved: search from the old μ_f
         return None
     path: list[tuple[str, float]] = []
+    if not (isinstance(old.task, CircleTask) and isinstance(new.task, CircleTask)):
+        return task_path(old, new)
     values = [("radius", old.task.radius, new.task.radius), ("center", old.task.center, new.task.center)]
     values += [(f"link{i + 1}", a, b) for i, (a, b) in enumerate(zip(old.arm.lengths, new.arm.lengths, strict=True))]
     for name, a, b in values:
@@ -318,9 +323,38 @@ def parameter_path(old: Problem, new: Problem) -> list[tuple[str, float]] | None
     return path
 
 
-def moved(problem: Problem, param: str, value: float, theta0: FloatArray) -> Problem:
-    """``problem`` with one parameter set to ``value`` and the start ``theta0`` (a tracked point's)."""
+def same_path(a: Task, b: Task) -> bool:
+    """Whether two tasks trace the same x(t) (offset, series and time law)."""
+    return a.offset == b.offset and a.coefficients == b.coefficients and a.time_law == b.time_law
+
+
+def task_path(old: Problem, new: Problem) -> list[tuple[str, float]] | None:
+    """The parameters to move from ``old`` to ``new`` when a task is not eq. (24)'s circle: the blend weight w
+    from the old task to the new one (:func:`~redundancy_lab.core.blend_tasks`; only with the same time law),
+    then the link lengths; ``None``: not by tracking."""
+    path: list[tuple[str, float]] = []
+    if not same_path(old.task, new.task):
+        if old.task.time_law != new.task.time_law:
+            return None
+        path.append(("blend", 1.0))
+    for i, (a, b) in enumerate(zip(old.arm.lengths, new.arm.lengths, strict=True)):
+        if float(a) != float(b):
+            path.append((f"link{i + 1}", float(b)))
+    return path
+
+
+def moved(problem: Problem, param: str, value: float, theta0: FloatArray, *, into: Task | None = None) -> Problem:
+    """``problem`` with one parameter set to ``value`` and the start ``theta0`` (a tracked point's).
+
+    ``into``: the new task when ``param`` is ``blend`` (w = ``value`` = 1 puts it in place).
+    """
     task, arm = problem.task, problem.arm
+    if param == "blend" or not isinstance(task, CircleTask):
+        lengths = list(arm.lengths)
+        if param.startswith("link"):
+            lengths[int(param[4:]) - 1] = value
+        new_task = into if param == "blend" and into is not None else task
+        return Problem.create(Arm.create(lengths, arm.masses), new_task, np.asarray(theta0), cost=problem.cost_spec)
     radius, center = (value, task.center) if param == "radius" else (task.radius, value if param == "center" else task.center)
     lengths = list(arm.lengths)
     if param.startswith("link"):
@@ -361,6 +395,8 @@ class Engine:
         self._track: list[tuple[str, float]] = []
         self._track_problem: Problem | None = None
         """The problem at which the μ of ``_track`` are solutions (``None``: unknown, e.g. loaded)."""
+        self._classes: dict[str, int | None] = {}
+        """The last known class of each label (a solution searched for anew on a new task must keep it)."""
         self._last_progress = 0.0
         self.worker = Worker(self._handle, name=f"{name}-worker", on_error=self._crashed)
 
@@ -519,6 +555,7 @@ class Engine:
                 done.append("cleared the solutions")
             if LoadRequest.kind in batch:
                 load: LoadRequest = batch.take(LoadRequest.kind)
+                self._classes = {}
                 self._track, self._track_problem = loaded_track(
                     load.loaded,
                     tol=load.loaded.search.tol,
@@ -581,6 +618,7 @@ class Engine:
                 catalog_nd=None,
             )
             return ["invalid input"]
+        self._classes.update({f.label: f.homotopy_class for f in self.state.solutions})
         # Nothing of the previous problem may be drawn with this one's inputs: its sweep,
         # fibers, solutions and search are cleared until recomputed (figures keep showing
         # the last result, labelled with its own inputs, meanwhile).
@@ -661,12 +699,15 @@ class Engine:
             start, origin = mu, f"followed from μ_f = {mu:.6g}"
             klass: int | None = None
             if old is not None and path:
-                tracked = self._track_one(old, path, label, mu, hold, stop, messages)
+                tracked = self._track_one(old, path, label, mu, hold, stop, messages, into=problem.task)
                 if tracked is None:
                     continue  # folded or lost: announced
                 if tracked is not False:
                     start, klass = tracked
                     origin = f"tracked from μ_f = {mu:.6g} ({', '.join(PARAM_SYMBOLS[n] for n, _ in path)} moved)"
+            circles = old is not None and isinstance(old.task, CircleTask) and isinstance(problem.task, CircleTask)
+            if klass is None and old is not None and not circles and not same_path(old.task, problem.task):
+                klass = self._classes.get(label)  # searched for anew on another path: it must keep its class
             res = search(
                 problem, start, sigma=params.sigma, tol=params.tol, max_iter=TRACK_MAX_ITER, method="newton", should_stop=stop
             )
@@ -708,6 +749,8 @@ class Engine:
         hold: str,
         stop: Callable[[], bool],
         messages: list[str],
+        *,
+        into: Task | None = None,
     ) -> tuple[float, int] | bool | None:
         """Track one solution along ``path``: (μ_f, class) at the end, ``None`` if it folds or is lost
         (announced in ``messages``), ``False`` if tracking cannot start (search from the old μ_f instead)."""
@@ -715,8 +758,11 @@ class Engine:
         klass: int | None = None
         for param, to in path:
             try:
-                tr = track(at, param, to, mu0=mu, hold=hold, method="newton", steps=TRACK_STEPS, should_stop=stop)
-            except RedundancyError:
+                blend = {"into": into} if param == "blend" else {}
+                tr = track(at, param, to, mu0=mu, hold=hold, method="newton", steps=TRACK_STEPS, should_stop=stop, **blend)
+            except RedundancyError as exc:
+                if param == "blend":  # the new task is not reachable from the old by blending: say so, search anew
+                    messages.append(with_detail(f"{label} could not be tracked to the new task; searched for anew.", exc))
                 return False
             klass = tr.homotopy_class
             name = f"{label} ({figures_class(klass)})"
@@ -735,7 +781,7 @@ class Engine:
                 return None
             last = tr.points[-1]
             mu = last.mu_f
-            at = moved(at, param, to, last.theta0)
+            at = moved(at, param, to, last.theta0, into=into)
         assert klass is not None
         return mu, klass
 

@@ -42,7 +42,6 @@ from redundancy_lab.core import (
     Arm,
     Cancelled,
     CatalogND,
-    CircleTask,
     Problem,
     RedundancyError,
     SearchResult,
@@ -56,6 +55,7 @@ from redundancy_lab.core import (
 from .. import figures
 from ._discs import create_problem
 from ._model import BOUNDS, FOUR_LINK_THETA2, LINK_COUNTS, MAX_SOLUTIONS, Found, Inputs, SearchParams, check_inputs, check_search
+from ._task_choice import task_of
 from ._text import escape_markdown as md
 from ._text import plain_words, with_detail
 
@@ -151,7 +151,7 @@ def build_problem(inputs: Inputs) -> tuple[Problem, tuple[str, ...]]:
     """
     check_inputs(inputs)
     arm = Arm.create(inputs.lengths, inputs.masses)
-    task = CircleTask.create(inputs.radius, inputs.center)
+    task = task_of(inputs)
     task.check_workspace(arm)
     notes: list[str] = []
     start = inputs.start

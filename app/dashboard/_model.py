@@ -34,9 +34,10 @@ FOUR_LINK_THETA2 = -0.8
 """Default θ₂ of a 4-link start (with θ₁ = π/4: the README's 4-link catalog example)."""
 SESSION_FORMAT = "redundancy-lab-session"
 """The ``format`` field of a session file."""
-SESSION_VERSION = 2
-"""The ``version`` field of a session file this code writes (version 2: each solution carries its task)."""
-READ_VERSIONS = (1, 2)
+SESSION_VERSION = 3
+"""The ``version`` field of a session file this code writes (version 2: each solution carries its task;
+version 3: the task may be any closed path, ``inputs.task``, ``time_law``, ``clockwise``, ``task_fit``)."""
+READ_VERSIONS = (1, 2, 3)
 """Session versions this code reads (version 1 files have no task per solution: those are searched for)."""
 MAX_SESSION_BYTES = 1_000_000
 """Largest session file accepted for loading."""
@@ -96,6 +97,15 @@ class Inputs:
     """ρ, the weight of the potential term (ignored with potential ``none``)."""
     obstacles: tuple[tuple[float, float, float], ...] = ()
     """Discs (x, y, radius) in the scene; they enter the cost only with potential ``obstacles``."""
+    task: str = ""
+    """The task as ``--task`` SPEC (``circle:…``, ``ellipse:…``, ``figure8:…``, ``lissajous:…``, ``csv:NAME``);
+    ``""``: the circle about (C, 0) of ``radius`` and ``center`` (the paper's Task 1). See :mod:`._task_choice`."""
+    time_law: str = "constant"
+    """``constant`` or ``rest-to-rest`` (the CLI's ``--time-law``)."""
+    clockwise: bool = False
+    """Trace the task clockwise (the CLI's ``--clockwise``)."""
+    task_fit: tuple[float, ...] = ()
+    """A csv task's fit: (rows, residual, c_x, c_y, then a_kx, a_ky, b_kx, b_ky for k = 1..K), counter-clockwise."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -208,6 +218,7 @@ def inputs_to_dict(inputs: Inputs) -> dict[str, Any]:
     d["masses"] = list(inputs.masses)
     d["start"]["theta0"] = None if inputs.start.theta0 is None else list(inputs.start.theta0)
     d["obstacles"] = [list(disc) for disc in inputs.obstacles]
+    d["task_fit"] = list(inputs.task_fit)
     return d
 
 
@@ -319,6 +330,7 @@ def inputs_from_dict(d: Any) -> Inputs:
     if len(discs) > most:
         raise SessionFileError(f"inputs.obstacles has {len(discs)} discs; at most {most} are allowed")
     obstacles = tuple(_disc(disc, f"inputs.obstacles[{i}]") for i, disc in enumerate(discs))
+    task = _task_fields(d)
     return Inputs(
         radius=_finite(d.get("radius"), "inputs.radius", lo=BOUNDS["radius"][0], hi=BOUNDS["radius"][1]),
         center=_finite(d.get("center"), "inputs.center", lo=BOUNDS["center"][0], hi=BOUNDS["center"][1]),
@@ -330,7 +342,36 @@ def inputs_from_dict(d: Any) -> Inputs:
         potential=_choice(d.get("potential", "none"), "inputs.potential", POTENTIALS),
         rho=_finite(d.get("rho", 0.0), "inputs.rho", lo=BOUNDS["rho"][0], hi=BOUNDS["rho"][1]),
         obstacles=obstacles,  # type: ignore[arg-type]
+        **task,
     )
+
+
+def _task_fields(d: Mapping[str, Any]) -> dict[str, Any]:
+    """``task``, ``time_law``, ``clockwise`` and ``task_fit`` of the inputs (absent before version 3: Task 1's circle)."""
+    from redundancy_lab.core import TIME_LAWS
+
+    from ._task_choice import MAX_SPEC_CHARS, task_of
+
+    spec = d.get("task", "")
+    if not isinstance(spec, str) or len(spec) > MAX_SPEC_CHARS or not spec.isprintable():
+        raise SessionFileError(f"inputs.task must be a task spec of at most {MAX_SPEC_CHARS} printable characters")
+    clockwise = d.get("clockwise", False)
+    if not isinstance(clockwise, bool):
+        raise SessionFileError(f"inputs.clockwise must be true or false, got {clockwise!r}")
+    fit = d.get("task_fit", [])
+    if not isinstance(fit, list) or len(fit) > 4 + 4 * 64:
+        raise SessionFileError("inputs.task_fit must be a list of at most 260 numbers")
+    fields = {
+        "task": spec,
+        "time_law": _choice(d.get("time_law", "constant"), "inputs.time_law", TIME_LAWS),
+        "clockwise": clockwise,
+        "task_fit": tuple(_finite(v, f"inputs.task_fit[{i}]", lo=-1e6, hi=1e6) for i, v in enumerate(fit)),
+    }
+    try:
+        task_of(Inputs(**fields))  # type: ignore[arg-type]
+    except RedundancyError as exc:
+        raise SessionFileError(f"inputs.task: {exc}") from None
+    return fields
 
 
 def search_from_dict(d: Any) -> SearchParams:

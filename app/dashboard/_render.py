@@ -27,6 +27,7 @@ from ._engine import STATE_FIELDS, State
 from ._model import Found, StartMode
 from ._playback import Playback, pose_at
 from ._scene import GHOSTS, ArmScene, forward
+from ._task_choice import critical_radii, path_points
 from ._text import DETAIL, folded, hint, plain_words
 from ._text import escape_markdown as md
 from ._trajectories import render_joint_trajectories, render_stroboscope
@@ -170,9 +171,12 @@ def render_problem(state: State, ui: Ui, ctx: Context) -> bool:
     """The circle and the arm at θ(t₀) in 3D, the θ(t₀) line, the start sliders, μ₀'s range."""
     inputs = state.inputs
     shown = state.shown
-    ctx.scene.set_task(inputs.radius, inputs.center, valid=state.error is None)
+    path = path_points(inputs)
+    if path is not None:
+        ctx.scene.set_path(path, valid=state.error is None)
     if shown is not None:
         ctx.scene.set_workspace(*shown.arm.reach)
+        ctx.scene.set_critical(critical_radii(shown.arm.lengths))
         sel = state.solution(state.selected)
         color = figures.class_rgb(sel.homotopy_class if sel else 0)
         ctx.scene.set_arm(shown.arm.lengths, color, dim=state.error is not None)

@@ -39,6 +39,8 @@ START_COLOR: RGB = (20, 150, 60)
 JOINT_COLOR: RGB = (60, 60, 60)
 WORKSPACE_COLOR: RGB = (185, 185, 185)
 GRID_COLOR: RGB = (226, 226, 226)
+CRITICAL_COLOR: RGB = (222, 120, 30)
+"""The critical radii |l₁ ± l₂ ± l₃| (the fiber-topology picture), thin dashed circles about the base."""
 RIBBON = 0.045
 """Width of the circle and trace ribbons [length units]."""
 
@@ -197,6 +199,8 @@ class ArmScene:
         self._label: viser.LabelHandle | None = None
         self._task_key: tuple[float, ...] | None = None
         self._reach_key: tuple[float, ...] | None = None
+        self._critical_key: tuple[float, ...] | None = None
+        self._critical_labels: list[viser.LabelHandle] = []
         self.on_pose: Callable[[FloatArray], None] | None = None
         """Called with the joints (n+1, 2) of every pose shown (the obstacles part colours links inside discs)."""
         self.on_ghosts: Callable[[FloatArray | None], None] | None = None
@@ -239,6 +243,50 @@ class ArmScene:
             )
         self._start.position = (center - radius, 0.0, 0.02)
         self._start.color = START_COLOR if valid else INVALID_COLOR
+
+    def set_path(self, path: FloatArray, *, valid: bool) -> None:
+        """Any closed task path x(t) (points (N, 2), the first the start x(t₀)), red when the inputs are invalid."""
+        pts = np.asarray(path, dtype=float)
+        key = (hash(pts.tobytes()), float(valid))
+        if key == self._task_key:
+            return
+        self._task_key = key
+        self._mesh("/task/circle", [pts], CIRCLE_COLOR if valid else INVALID_COLOR, z=0.01)
+        if self._start is None:
+            self._start = self._scene.add_icosphere(
+                "/task/start", radius=0.1, color=START_COLOR, subdivisions=2, cast_shadow=False, receive_shadow=False
+            )
+        self._start.position = (float(pts[0, 0]), float(pts[0, 1]), 0.02)
+        self._start.color = START_COLOR if valid else INVALID_COLOR
+
+    def set_critical(self, radii: Sequence[float]) -> None:
+        """Thin dashed circles about the base at the critical radii |l₁ ± l₂ ± l₃| (3 links), each labelled.
+
+        Where the task crosses one, the self-motion fiber changes shape and homotopy classes are not defined.
+        """
+        key = tuple(float(d) for d in radii)
+        if key == self._critical_key:
+            return
+        self._critical_key = key
+        for label in self._critical_labels:
+            label.remove()
+        self._critical_labels = []
+        if not key:
+            self._hide("/critical")
+            return
+        paths = [p for d in key for p in dashes(circle_path(0.0, 0.0, d, max(48, int(40 * d))), 2)]
+        self._mesh("/critical", paths, CRITICAL_COLOR, width=0.025, z=-0.015)
+        for i, d in enumerate(key):
+            a = math.radians(-100.0 + 12.0 * i)  # below the base, spread so the labels do not overlap
+            self._critical_labels.append(
+                self._scene.add_label(
+                    f"/critical_label{i}",
+                    f"critical radius {d:.3g}" if i else f"critical radius |l₁ ± l₂ ± l₃| = {d:.3g}",
+                    position=(d * math.cos(a), d * math.sin(a), 0.05),
+                    font_screen_scale=0.7,
+                    anchor="center-left",
+                )
+            )
 
     def set_workspace(self, inner: float, outer: float) -> None:
         """Dashed circles at the arm's reach (and its inner hole, if any)."""

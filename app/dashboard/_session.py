@@ -20,9 +20,10 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
+import numpy as np
 import viser
 
-from redundancy_lab.core import PAPER, Arm, CircleTask, start_configuration
+from redundancy_lab.core import PAPER, Arm, start_configuration
 
 from .. import figures
 from .._atlas_source import AtlasSource, bundled_source
@@ -38,6 +39,8 @@ from ._playback import Playback, pose_at
 from ._render import PARTS, WAIT, Context, label_of, messages_markdown, parts_for, show_message
 from ._requests import CatalogRequest, LiftRequest, LocalRequest, OptimizeRequest
 from ._scene import ArmScene
+from ._task_choice import critical_radii, task_of
+from ._task_chooser import wire_task_chooser
 from ._text import escape_markdown as md
 from ._throttle import Throttle
 from ._trajectories import wire_trajectories
@@ -100,7 +103,10 @@ class Session:
         )
         self.upload_guard = refuse_large_uploads(client, self.ui.export.load, limit=MAX_SESSION_BYTES, refused=self._refused)
         """Whether oversized uploads are refused before they are buffered (see :mod:`._upload`)."""
+        self.csv_guard = False
+        """The same for the csv path upload of the task chooser (set when it is wired)."""
         self._wire_task()
+        wire_task_chooser(self)
         self._wire_start()
         self._wire_search()
         self._wire_solutions()
@@ -116,10 +122,11 @@ class Session:
     def _draw_start(self, inputs: Inputs) -> None:
         """Circle and arm at θ(t₀) before the solver is ready (no compiled code needed)."""
         arm = Arm.create(inputs.lengths, inputs.masses)
-        task = CircleTask.create(inputs.radius, inputs.center)
+        task = task_of(inputs)
         theta0 = start_configuration(arm, task, inputs.start.theta1, elbow=inputs.start.elbow)
-        self.scene.set_task(inputs.radius, inputs.center, valid=True)
+        self.scene.set_path(task.position(np.linspace(task.t0, task.t1, 221)), valid=True)
         self.scene.set_workspace(*arm.reach)
+        self.scene.set_critical(critical_radii(arm.lengths))
         self.scene.set_arm(arm.lengths, figures.class_rgb(0))
         self.scene.pose(theta0)
 

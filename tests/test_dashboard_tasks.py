@@ -1,0 +1,255 @@
+"""The dashboard's task chooser over a websocket: every family, csv uploads, sessions, followed solutions.
+
+GUI events are sent the way the page sends them (:class:`Page` of test_dashboard_session);
+the answers are read from the session's state, its figures and its scene.
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+import numpy as np
+import pytest
+
+from redundancy_lab.app.dashboard import Session, session_from_json
+from redundancy_lab.app.dashboard import _export as export
+from redundancy_lab.app.dashboard._task_choice import CSV_UPLOAD_BYTES, PARAMETERS, critical_radii, task_of
+from redundancy_lab.core import PAPER, CircleTask, Task, blend_tasks, critical_distances, series_task
+
+from .test_dashboard_session import Page, server, tab, wait_for
+
+__all__ = ["server", "tab"]  # the fixtures (a viser server per module, a fresh tab per test), shared
+
+FAMILIES = ("circle", "ellipse", "figure8", "lissajous")
+
+
+def _settled_on(session: Session, prefix: str, timeout: float = 240.0) -> None:
+    """Wait until the state answers inputs whose task starts with ``prefix`` and the tab is idle."""
+
+    def done() -> bool:
+        st = session.engine.state
+        return st.inputs.task.startswith(prefix) and session.settled() and (st.sweep is not None or st.error is not None)
+
+    wait_for(done, timeout)
+
+
+def _choose(session: Session, page: Page, choice: str) -> None:
+    chooser = session.ui.task.chooser
+    assert chooser is not None
+    page.set_value(chooser.choice, choice)
+
+
+def _box(session: Session, family: str, name: str) -> Any:
+    chooser = session.ui.task.chooser
+    assert chooser is not None
+    names = [n for n, _, _ in PARAMETERS[family]]
+    return chooser.numbers[family][names.index(name)]
+
+
+def _scene_path(session: Session) -> np.ndarray:
+    mesh = session.scene._meshes["/task/circle"]
+    v = np.asarray(mesh.vertices, dtype=float)
+    return 0.5 * (v[0::2, :2] + v[1::2, :2])  # the ribbon's centre line
+
+
+def _ellipse_csv(rows: int = 256, *, close: bool = True) -> bytes:
+    task = Task.ellipse(5.5, 0.0, 1.2, 0.6)
+    u = np.linspace(0.0, 1.0, rows + 1)
+    pts = task.path(u)
+    if not close:
+        pts[-1] += 0.05
+    return ("x,y\n" + "\n".join(f"{float(x)!r},{float(y)!r}" for x, y in pts)).encode()
+
+
+@pytest.mark.parametrize("family", FAMILIES)
+def test_each_family_gives_its_sweep_its_classes_and_its_path_in_the_scene(tab: tuple[Session, Page], family: str) -> None:
+    session, page = tab
+    chooser = session.ui.task.chooser
+    assert chooser is not None and not chooser.folders[family].visible and session.ui.task.radius.visible
+    _choose(session, page, family)
+    _settled_on(session, f"{family}:")
+    state = session.engine.state
+    assert state.error is None, state.error
+    assert chooser.folders[family].visible and not session.ui.task.radius.visible  # only this family's boxes
+    assert all(not f.visible for name, f in chooser.folders.items() if name != family)
+    task = state.problem.task
+    assert task.family == family and task.spec() == task_of(state.inputs).spec()
+    assert state.sweep is not None and int(np.sum(state.sweep.shots.ok)) > 0.5 * state.inputs.samples
+    meta = session.ctx.figures["sweep"].layout.meta
+    assert meta is None or "invalid" not in json.dumps(meta)
+    # the path drawn in the scene is x(t) of the task, starting at its start point
+    drawn = _scene_path(session)
+    exact = task.position(np.linspace(0.0, 1.0, len(drawn)))
+    assert float(np.max(np.linalg.norm(drawn - exact, axis=1))) < 1e-5
+    start = session.scene._start.position
+    assert np.allclose(start[:2], task.start_point, atol=1e-6)
+    for f in state.solutions:  # a class where it is defined, else the core's reason
+        assert (f.homotopy_class is None) == (f.class_reason is not None)
+
+
+def test_the_critical_radii_are_drawn_about_the_base_and_follow_the_links(tab: tuple[Session, Page]) -> None:
+    session, page = tab
+    expected = [float(d) for d in critical_distances(PAPER.arm())[1:]]
+    assert list(session.scene._critical_key) == pytest.approx(expected)
+    assert len(session.scene._critical_labels) == len(expected)
+    page.set_value(session.ui.task.lengths, (3.0, 2.5, 1.8))
+    wait_for(lambda: session.engine.state.inputs.lengths == (3.0, 2.5, 1.8) and session.settled(), 240)
+    assert list(session.scene._critical_key) == pytest.approx(critical_radii((3.0, 2.5, 1.8)))
+    assert session.scene._critical_key != tuple(expected)
+
+
+def test_an_ellipse_outside_the_workspace_is_said_in_one_line_and_the_tab_keeps_working(tab: tuple[Session, Page]) -> None:
+    session, page = tab
+    _choose(session, page, "ellipse")
+    _settled_on(session, "ellipse:")
+    page.set_value(_box(session, "ellipse", "A"), 3.0)
+    wait_for(lambda: session.engine.state.inputs.task.startswith("ellipse:5.5,0.0,3.0") and session.settled(), 60)
+    state = session.engine.state
+    assert state.problem is None and "leaves the workspace" in (state.error or "")
+    assert "leaves the workspace" in session.ui.header.message.content or "leaves the workspace" in str(
+        session.ui.start.theta0.content
+    )
+    assert "\n" not in state.error
+    page.set_value(_box(session, "ellipse", "A"), 1.0)
+    wait_for(lambda: session.engine.state.inputs.task.startswith("ellipse:5.5,0.0,1.0") and session.settled(), 240)
+    assert session.engine.state.error is None and session.engine.state.sweep is not None
+
+
+def test_a_csv_upload_is_fitted_and_its_harmonics_reported(tab: tuple[Session, Page]) -> None:
+    session, page = tab
+    chooser = session.ui.task.chooser
+    assert chooser is not None and chooser.upload is not None
+    page.upload(chooser.upload, "ellipse.csv", _ellipse_csv())
+    _settled_on(session, "csv:ellipse.csv")
+    state = session.engine.state
+    assert state.error is None, state.error
+    task = state.problem.task
+    assert task.family == "csv" and task.harmonics == 1  # an ellipse: one harmonic
+    t = np.linspace(0.0, 1.0, 50)
+    assert float(np.max(np.abs(task.position(t) - Task.ellipse(5.5, 0.0, 1.2, 0.6).position(t)))) < 1e-9
+    assert "fitted by 1 harmonic" in chooser.csv_info.content
+    assert any("fitted by 1 harmonic" in n for n in state.notes)
+    assert chooser.choice.value == "csv file" and chooser.folders["csv"].visible
+
+
+@pytest.mark.parametrize(
+    ("content", "says"),
+    [
+        (_ellipse_csv(close=False), "does not close"),
+        (b"x,y\n1,2\n3,4\n1,2\n", "at least 8 are needed"),
+        (b"x,y\n" + b"1,2\n" * 4 + b"one,2\n" + b"1,2\n" * 4, "is not a number"),
+    ],
+)
+def test_a_bad_csv_gives_the_cores_message_and_the_task_stays(tab: tuple[Session, Page], content: bytes, says: str) -> None:
+    session, page = tab
+    chooser = session.ui.task.chooser
+    assert chooser is not None and chooser.upload is not None
+    before = session.engine.state.inputs
+    page.upload(chooser.upload, "bad.csv", content)
+    wait_for(lambda: says in chooser.csv_info.content, 30)
+    assert says in session.ui.header.message.content
+    assert session.engine.state.inputs == before and chooser.choice.value != "csv file"
+    assert session.settled() and session.engine.state.error is None  # still serving the old task
+
+
+def test_an_oversized_csv_is_refused_before_it_is_buffered(tab: tuple[Session, Page]) -> None:
+    session, page = tab
+    chooser = session.ui.task.chooser
+    assert chooser is not None and chooser.upload is not None and session.csv_guard
+    before = session.engine.state.inputs
+    page.upload(chooser.upload, "huge.csv", b"1,2\n" * 8, announced=CSV_UPLOAD_BYTES + 1)
+    wait_for(lambda: "refused before upload" in chooser.csv_info.content, 30)
+    assert f"at most {CSV_UPLOAD_BYTES:,}" in session.ui.header.message.content
+    assert session.engine.state.inputs == before
+    page.upload(chooser.upload, "ellipse.csv", _ellipse_csv())  # the tab still takes a good file
+    _settled_on(session, "csv:ellipse.csv")
+    assert session.engine.state.error is None
+
+
+def test_a_session_with_an_ellipse_saves_and_loads(tab: tuple[Session, Page]) -> None:
+    session, page = tab
+    _choose(session, page, "ellipse")
+    _settled_on(session, "ellipse:")
+    page.set_value(session.ui.task.chooser.clockwise, True)
+    wait_for(lambda: session.engine.state.inputs.clockwise and session.settled(), 240)
+    state = session.engine.state
+    assert state.error is None and state.solutions, state.messages
+    saved = export.session_bytes(state)
+    doc = json.loads(saved)
+    assert doc["version"] == 3 and doc["inputs"]["task"].startswith("ellipse:") and doc["inputs"]["clockwise"] is True
+    loaded = session_from_json(saved)
+    assert loaded.inputs == state.inputs
+    mus = {f.label: f.mu for f in state.solutions}
+    _choose(session, page, "circle about (C, 0)")  # go elsewhere, then load
+    wait_for(lambda: session.engine.state.inputs.task == "" and session.settled(), 240)
+    session.load_upload("s.json", saved)
+    wait_for(lambda: session.engine.state.inputs == state.inputs and session.settled(), 240)
+    after = session.engine.state
+    assert session.ui.task.chooser.choice.value == "ellipse" and session.ui.task.chooser.clockwise.value is True
+    assert after.problem is not None and after.problem.task.spec() == state.problem.task.spec()
+    for f in after.solutions:
+        if f.label in mus:
+            assert f.mu == pytest.approx(mus[f.label], abs=1e-6)
+    assert {f.label for f in after.solutions} & set(mus)
+
+
+def test_a_csv_session_round_trip_keeps_the_fitted_path() -> None:
+    task = Task.from_csv_text(_ellipse_csv().decode(), name="e.csv")
+    from redundancy_lab.app.dashboard import Inputs, SearchParams, session_to_json
+    from redundancy_lab.app.dashboard._task_choice import fit_of
+
+    inputs = Inputs(task="csv:e.csv", task_fit=fit_of(task), time_law="rest-to-rest")
+    text = session_to_json(inputs, SearchParams(), (), theta0=None, manipulability=None, last_search=None, selected=None)
+    loaded = session_from_json(text)
+    assert loaded.inputs == inputs
+    back = task_of(loaded.inputs)
+    assert back.coefficients == task.coefficients and back.time_law == "rest-to-rest" and back.harmonics == 1
+
+
+def test_a_followed_solution_keeps_its_class_across_a_family_change_or_is_said_lost(tab: tuple[Session, Page]) -> None:
+    session, page = tab
+    before = {f.label: f.homotopy_class for f in session.engine.state.solutions}
+    assert before and all(k is not None for k in before.values())
+    _choose(session, page, "ellipse")
+    _settled_on(session, "ellipse:")
+    state = session.engine.state
+    assert state.error is None
+    now = {f.label: f for f in state.solutions}
+    text = " ".join(state.messages)
+    kept = 0
+    for label, klass in before.items():
+        if label in now:
+            assert now[label].homotopy_class == klass, (label, klass, now[label].homotopy_class)
+            assert "tracked" in now[label].origin and "w (old task" in now[label].origin
+            kept += 1
+        else:
+            assert label in text, (label, text)  # lost, folded or merged: said per solution
+    assert kept >= 1
+
+
+def test_blending_two_tasks_is_each_task_at_its_end_and_the_series_in_between() -> None:
+    a = CircleTask.create(1.0, 6.0)
+    b = Task.figure8(5.5, 0.0, 1.0, 0.8)
+    assert blend_tasks(a, b, 0.0) is a and blend_tasks(a, b, 1.0) is b
+    mid = blend_tasks(a, b, 0.25)
+    u = np.linspace(0.0, 1.0, 33)
+    assert np.allclose(mid.path(u), 0.75 * a.path(u) + 0.25 * b.path(u), atol=1e-14)
+    assert mid.harmonics == 2
+    with pytest.raises(Exception, match="different time laws"):
+        blend_tasks(a, Task.circle(6.0, 0.0, 1.0, time_law="rest-to-rest"), 0.5)
+    fitted = Task.from_csv_text(_ellipse_csv().decode(), name="e.csv")
+    again = series_task(fitted.offset, fitted.coefficients, name="e.csv", rows=257, residual=fitted.fit_residual or 0.0)
+    assert again.coefficients == fitted.coefficients and again.spec() == "csv:e.csv"
+    reverse = series_task(fitted.offset, fitted.coefficients, name="e", rows=257, residual=0.0, clockwise=True)
+    assert reverse.start_point == pytest.approx(fitted.start_point) and reverse.clockwise
+
+
+def test_the_default_task_is_the_papers_circle_exactly() -> None:
+    from redundancy_lab.app.dashboard import Inputs
+
+    task = task_of(Inputs())
+    assert isinstance(task, CircleTask) and task.radius == 1.0 and task.center == 6.0
+    assert task_of(Inputs(radius=1.2, center=5.0)) == CircleTask.create(1.2, 5.0)
+    other = task_of(Inputs(clockwise=True))  # as the CLI's --clockwise with --radius/--center
+    assert not isinstance(other, CircleTask) and other.start_point == pytest.approx(task.start_point)
