@@ -76,8 +76,9 @@ def test_each_family_gives_its_sweep_its_classes_and_its_path_in_the_scene(tab: 
     task = state.problem.task
     assert task.family == family and task.spec() == task_of(state.inputs).spec()
     assert state.sweep is not None and int(np.sum(state.sweep.shots.ok)) > 0.5 * state.inputs.samples
-    meta = session.ctx.figures["sweep"].layout.meta
-    assert meta is None or "invalid" not in json.dumps(meta)
+    for part in ("sweep", "phase"):  # the plots are of this task
+        meta = session.ctx.figures[part].layout.meta
+        assert meta["valid"] and meta["task"] == task.spec(), (part, meta.get("task"))
     # the path drawn in the scene is x(t) of the task, starting at its start point
     drawn = _scene_path(session)
     exact = task.position(np.linspace(0.0, 1.0, len(drawn)))
@@ -86,6 +87,10 @@ def test_each_family_gives_its_sweep_its_classes_and_its_path_in_the_scene(tab: 
     assert np.allclose(start[:2], task.start_point, atol=1e-6)
     for f in state.solutions:  # a class where it is defined, else the core's reason
         assert (f.homotopy_class is None) == (f.class_reason is not None)
+    # the Workspace tab: the annulus, the critical radii and this task over them
+    names = [tr.name for tr in chooser.workspace.figure.data]
+    assert f"task {task.describe()}" in names
+    assert sum(1 for n in names if n.startswith("critical radius")) == len(critical_radii(state.problem.arm.lengths))
 
 
 def test_the_critical_radii_are_drawn_about_the_base_and_follow_the_links(tab: tuple[Session, Page]) -> None:
@@ -253,3 +258,26 @@ def test_the_default_task_is_the_papers_circle_exactly() -> None:
     assert task_of(Inputs(radius=1.2, center=5.0)) == CircleTask.create(1.2, 5.0)
     other = task_of(Inputs(clockwise=True))  # as the CLI's --clockwise with --radius/--center
     assert not isinstance(other, CircleTask) and other.start_point == pytest.approx(task.start_point)
+
+
+def test_catalog_optimise_and_exports_work_on_a_figure_eight(tab: tuple[Session, Page], monkeypatch: Any) -> None:
+    session, page = tab
+    _choose(session, page, "figure8")
+    _settled_on(session, "figure8:")
+    page.set_value(session.ui.solutions.find_all, True)
+    wait_for(lambda: session.engine.state.catalog is not None and session.settled(), 600)
+    state = session.engine.state
+    cat = state.catalog
+    assert cat.solutions and state.problem.task.family == "figure8"
+    for sol in cat.solutions:
+        assert (sol.homotopy_class is None) == (sol.class_reason is not None)
+    assert len(state.solutions) >= len([s for s in cat.solutions if s.homotopy_class is not None])
+    page.set_value(session.ui.solutions.optimize, True)
+    wait_for(lambda: session.engine.state.optimum is not None and session.settled(), 900)
+    opt = session.engine.state.optimum
+    assert opt.optimum.point.r <= opt.given.r + 1e-9  # the optimum over the start fiber is no worse than the given start
+    state = session.engine.state
+    rows = export.trajectories_bytes(state).decode().splitlines()
+    assert len(rows) > 1 and export.sweep_bytes(state)
+    assert json.loads(export.session_bytes(state))["inputs"]["task"].startswith("figure8:")
+    wait_for(lambda: session.ctx.figures["joint_trajectories"].layout.meta["valid"], 30)

@@ -28,6 +28,7 @@ from ._model import Found, StartMode
 from ._playback import Playback, pose_at
 from ._scene import GHOSTS, ArmScene, forward
 from ._task_choice import critical_radii, path_points
+from ._task_chooser import render_workspace
 from ._text import DETAIL, folded, hint, plain_words
 from ._text import escape_markdown as md
 from ._trajectories import render_joint_trajectories, render_stroboscope
@@ -177,6 +178,7 @@ def render_problem(state: State, ui: Ui, ctx: Context) -> bool:
     if shown is not None:
         ctx.scene.set_workspace(*shown.arm.reach)
         ctx.scene.set_critical(critical_radii(shown.arm.lengths))
+        render_workspace(ui.task.chooser, state)
         sel = state.solution(state.selected)
         color = figures.class_rgb(sel.homotopy_class if sel else 0)
         ctx.scene.set_arm(shown.arm.lengths, color, dim=state.error is not None)

@@ -21,6 +21,7 @@ import viser
 
 from redundancy_lab.core import TIME_LAWS, RedundancyError
 
+from .. import figures
 from ._model import Inputs
 from ._task_choice import (
     CHOICES,
@@ -34,6 +35,7 @@ from ._task_choice import (
     family_of,
     fit_of,
     spec_of,
+    task_of,
     values_of,
 )
 from ._text import escape_markdown as md
@@ -73,6 +75,10 @@ class TaskChooser:
     """Name of the csv file of :attr:`fit`."""
     fit: tuple[float, ...] = ()
     """The csv fit (``Inputs.task_fit``) of the last good upload."""
+    workspace: viser.GuiPlotlyHandle | None = None
+    """The plot panel's Workspace tab: the annulus, the critical radii and the task over them."""
+    drawn: tuple[Any, ...] | None = None
+    """What the workspace plot shows now (arm lengths, task series, validity)."""
 
 
 def build_choice(gui: viser.GuiApi) -> TaskChooser:
@@ -177,6 +183,18 @@ def wire_task_chooser(session: Session) -> None:
     for handle in handles:
         if handle is not None:
             handle.on_update(changed)
+    panel = session.ui.plots.panel
+    if panel is not None:
+        gui = session.client.gui
+        with panel.add_tab("Workspace", viser.Icon.CHART_CIRCLES):
+            gui.add_markdown(
+                "The reachable annulus, the **critical radii** |l₁ ± l₂ ± l₃| (dashed: where the task crosses one, the "
+                "self-motion fiber changes shape and homotopy classes are not defined) and the task over them; the same "
+                "circles are drawn about the base in the 3D scene."
+            )
+            chooser.workspace = gui.add_plotly(
+                figures.placeholder_figure("workspace", "Workspace", "computing…"), config=figures.PLOT_CONFIG, aspect=1.0
+            )
     upload = chooser.upload
     if upload is None:
         return
@@ -212,6 +230,22 @@ def upload_csv(session: Session, name: str, content: bytes) -> None:
     show_family(chooser)
     _report(session, chooser, f"Path {describe(task)}.", bad=False)
     session.engine.set_inputs(session.inputs())
+
+
+def render_workspace(chooser: TaskChooser | None, state: Any) -> None:
+    """Draw the workspace figure (:func:`app.figures.workspace_figure`) of the shown arm and the inputs' task."""
+    if chooser is None or chooser.workspace is None or state.shown is None:
+        return
+    try:
+        task = task_of(state.inputs)
+    except RedundancyError:
+        return
+    arm = state.shown.arm
+    key = (tuple(float(v) for v in arm.lengths), task.offset, task.coefficients, task.time_law, state.error is None)
+    if key == chooser.drawn:
+        return
+    chooser.drawn = key
+    chooser.workspace.figure = figures.workspace_figure(arm, task)
 
 
 def _report(session: Session, chooser: TaskChooser, text: str, *, bad: bool) -> None:
