@@ -226,7 +226,7 @@ def test_a_followed_solution_keeps_its_class_across_a_family_change_or_is_said_l
     for label, klass in before.items():
         if label in now:
             assert now[label].homotopy_class == klass, (label, klass, now[label].homotopy_class)
-            assert "tracked" in now[label].origin and "w (old task" in now[label].origin
+            assert "tracked" in now[label].origin and "task blend w" in now[label].origin
             kept += 1
         else:
             assert label in text, (label, text)  # lost, folded or merged: said per solution
@@ -281,3 +281,23 @@ def test_catalog_optimise_and_exports_work_on_a_figure_eight(tab: tuple[Session,
     assert len(rows) > 1 and export.sweep_bytes(state)
     assert json.loads(export.session_bytes(state))["inputs"]["task"].startswith("figure8:")
     wait_for(lambda: session.ctx.figures["joint_trajectories"].layout.meta["valid"], 30)
+
+
+def test_a_path_across_a_critical_radius_loses_the_followed_classes_and_says_why(tab: tuple[Session, Page]) -> None:
+    session, page = tab
+    _choose(session, page, "ellipse")
+    _settled_on(session, "ellipse:")
+    before = [f.label for f in session.engine.state.solutions]
+    assert before
+    page.set_value(_box(session, "ellipse", "CX"), 4.6)  # |x(t)| now dips to 3.4, below the critical radius 3.5
+    wait_for(lambda: session.engine.state.inputs.task.startswith("ellipse:4.6,") and session.settled(), 240)
+    state = session.engine.state
+    assert state.error is None and state.problem is not None
+    text = " ".join(state.messages)
+    for label in before:  # each followed solution is said lost: its class is not defined on the new path
+        assert label not in {f.label for f in state.solutions}
+        assert f"{label} (class" in text and "could not be followed beyond task blend w" in text
+    assert state.solutions, "the search on the new path finds a solution"
+    for f in state.solutions:
+        assert f.homotopy_class is None and "crosses the critical radius 3.5" in (f.class_reason or "")
+    wait_for(lambda: "path crosses the critical radius 3" in session.ui.search.result.content, 30)  # the reason is shown

@@ -109,7 +109,7 @@ LIFT_STEPS = 72
 """Continuation steps once around the start fiber."""
 TRACK_STEPS = 3
 """Nominal continuation steps when a solution is tracked to a changed task parameter (folds refine it)."""
-PARAM_SYMBOLS = {"radius": "R", "center": "C", "link1": "l₁", "link2": "l₂", "link3": "l₃", "blend": "w (old task 0 → new 1)"}
+PARAM_SYMBOLS = {"radius": "R", "center": "C", "link1": "l₁", "link2": "l₂", "link3": "l₃", "blend": "task blend w"}
 """How the tracked parameters are named in messages."""
 MU0_SLACK = 0.01
 """How far beyond ±M_m a search may start (the μ₀ slider's range is ±M_m rounded to 0.01)."""
