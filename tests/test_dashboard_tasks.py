@@ -301,3 +301,36 @@ def test_a_path_across_a_critical_radius_loses_the_followed_classes_and_says_why
     for f in state.solutions:
         assert f.homotopy_class is None and "crosses the critical radius 3.5" in (f.class_reason or "")
     wait_for(lambda: "path crosses the critical radius 3" in session.ui.search.result.content, 30)  # the reason is shown
+
+
+def test_a_time_law_change_searches_anew_and_keeps_each_class_or_says_it_is_lost(tab: tuple[Session, Page]) -> None:
+    session, page = tab
+    before = {f.label: f.homotopy_class for f in session.engine.state.solutions}
+    assert before
+    page.set_value(session.ui.task.chooser.time_law, "rest-to-rest")
+    wait_for(lambda: session.engine.state.inputs.time_law == "rest-to-rest" and session.settled(), 240)
+    state = session.engine.state
+    assert state.error is None and state.problem.task.time_law == "rest-to-rest"
+    assert float(np.linalg.norm(state.problem.task.velocity(0.0))) == 0.0  # it starts at rest
+    text = " ".join(state.messages)
+    assert "The time law changed (constant → rest-to-rest)" in text
+    now = {f.label: f for f in state.solutions}
+    for label, klass in before.items():
+        if label in now:
+            assert now[label].homotopy_class == klass
+        else:
+            assert label in text
+
+
+def test_the_atlas_says_a_task_other_than_its_circle_differs() -> None:
+    from redundancy_lab.app._atlas_source import bundled_source
+    from redundancy_lab.app.dashboard import Inputs
+    from redundancy_lab.app.dashboard._atlas_tab import differences
+    from redundancy_lab.app.dashboard._task_choice import CHOICES
+
+    assert CHOICES[0] == "circle about (C, 0)"
+    spec = bundled_source().data.spec
+    assert not any("task" in d for d in differences(spec, Inputs()))
+    said = differences(spec, Inputs(task="ellipse:5.5,0,1.2,0.6"))
+    assert any(d.startswith("task ellipse:5.5,0,1.2,0.6 here") for d in said)
+    assert any("clockwise" in d for d in differences(spec, Inputs(clockwise=True)))

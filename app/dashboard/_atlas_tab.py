@@ -36,6 +36,7 @@ from .._atlas import AtlasSpec
 from .._atlas_source import AtlasSource
 from ..atlas_figures import count_figure, optimum_figure
 from ._model import Inputs
+from ._task_chooser import show_task
 from ._text import escape_markdown as md
 
 if TYPE_CHECKING:
@@ -64,6 +65,10 @@ def differences(spec: AtlasSpec, inputs: Inputs) -> list[str]:
     def vec(v: Sequence[float]) -> str:
         return "(" + ", ".join(f"{x:g}" for x in v) + ")"
 
+    if inputs.task or inputs.time_law != "constant" or inputs.clockwise:
+        way = ", ".join(w for w, on in (("clockwise", inputs.clockwise), (inputs.time_law, inputs.time_law != "constant")) if on)
+        here = (inputs.task or "the circle about (C, 0)") + (f" ({way})" if way else "")
+        out.append(f"task {here} here, the circle about (C, 0) at constant speed counter-clockwise in the atlas")
     lengths = tuple(float(v) for v in inputs.lengths)
     if len(lengths) != len(spec.links) or not np.allclose(lengths, spec.links, atol=TOL, rtol=0):
         out.append(f"link lengths {vec(lengths)} here, {vec(spec.links)} in the atlas")
@@ -384,7 +389,7 @@ class AtlasTab:
             return True
 
     def switch(self) -> None:
-        """Set the session's arm, cost and start to the dataset's (the task stays)."""
+        """Set the session's arm, cost and start to the dataset's (the task becomes the circle about (C, 0); R and C stay)."""
         with self._lock:
             src = self.source
             if src is None:
@@ -394,6 +399,7 @@ class AtlasTab:
             t.lengths.value = spec.links
             t.masses.value = spec.masses
             t.cost.value = spec.cost
+            show_task(t.chooser, Inputs())  # the atlas's task: the circle about (C, 0), the R and C sliders
             if not spec.start.optimal:
                 st.theta1.value = round(spec.start.theta1, 4)
                 st.elbow.value = spec.start.elbow

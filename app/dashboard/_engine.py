@@ -690,6 +690,11 @@ class Engine:
         params = self.state.search_params
         old = self._track_problem
         path = None if old is None else parameter_path(old, problem)
+        if path is None and old is not None and self._track and old.task.time_law != problem.task.time_law:
+            messages.append(
+                f"The time law changed ({old.task.time_law} → {problem.task.time_law}): the solutions cannot be tracked "
+                "(a blend of two tasks needs one time law), so each is searched for anew from its μ_f and kept only in its class."
+            )
         hold = "s" if self.state.inputs.start.mode == "fiber" else "theta1"
         found: list[Found] = []
         kept: list[tuple[str, float]] = []
