@@ -15,7 +15,7 @@ import numpy as np
 
 from redundancy_lab.core import Task
 
-from .helpers import wait_meta
+from .helpers import set_number, wait_meta
 from .test_four_link_browser import choose
 
 PATH_JS = """() => {
@@ -45,10 +45,15 @@ def test_choosing_an_ellipse_updates_e_mu_and_draws_its_path_in_the_scene(page: 
     page.wait_for_function(CRITICAL_JS, timeout=10_000)  # the critical radii about the base, labelled
     files = page.locator("input[type=file]").count()
     tic = time.monotonic()
+    set_number(page, "R", 1.1)  # the baseline of the same run: R typed to its E(μ)
+    wait_meta(page, "sweep", "m.valid && m.R === 1.1", timeout_ms=60_000)
+    baseline = time.monotonic() - tic
+    page.wait_for_timeout(1500)  # the followed solutions settle
+    tic = time.monotonic()
     choose(page, "task", "ellipse")
     m = wait_meta(page, "sweep", "m.valid && m.task && m.task.startsWith('ellipse:')", timeout_ms=60_000)
     elapsed = time.monotonic() - tic
-    print(f"\nchoosing the ellipse → its E(μ) in the page: {elapsed:.2f} s")
+    print(f"\nchoosing the ellipse → its E(μ) in the page: {elapsed:.2f} s; R typed → E(μ): {baseline:.2f} s")
     task = Task.from_spec(m["task"])
     assert task.family == "ellipse"
     assert page.locator("input[type=file]").count() == files  # the csv upload stays hidden (and out of the page)
