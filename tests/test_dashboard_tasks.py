@@ -135,6 +135,7 @@ def test_a_csv_upload_is_fitted_and_its_harmonics_reported(tab: tuple[Session, P
     assert float(np.max(np.abs(task.position(t) - Task.ellipse(5.5, 0.0, 1.2, 0.6).position(t)))) < 1e-9
     assert "fitted by 1 harmonic" in chooser.csv_info.content
     assert any("fitted by 1 harmonic" in n for n in state.notes)
+    assert "csv path of 1 harmonic" in (state.status.last or "") and "csv path of 1 harmonic" in session.ui.header.status.content
     assert chooser.choice.value == "csv file" and chooser.folders["csv"].visible
 
 

@@ -657,6 +657,8 @@ class Engine:
             return [f"sweep of {inputs.samples} samples (all failed)"]
         self._set(sweep=result, fibers=fibers, notes=notes + fiber_notes)
         done = [f"sweep of {inputs.samples} samples"]
+        if problem.task.family == "csv":  # the harmonics the fit chose, in the status line too
+            done.insert(0, f"csv path of {problem.task.harmonics} harmonic{'s' if problem.task.harmonics > 1 else ''}")
         if stop():
             raise Cancelled("superseded")
         tracked = self._follow(problem, stop, messages)
