@@ -76,6 +76,8 @@ MAX_TIGHTENINGS = 3
 """Rounds of tightening the integrator for one root."""
 GAP_RESOLUTION = 1e-6
 """Failed regions are located to this fraction of the range."""
+POLISH_LIMIT = 1e-2
+"""A refined crossing with E above this is not polished by Newton: the bracket closed on a jump of λ, not a root."""
 SINGULAR_MARGIN = 1e-2
 """Samples whose motion comes closer to a singularity than σ_min(J) = SINGULAR_MARGIN·(l₁ + … + lₙ) are
 not searched (a gap). Where a motion passes through a singular configuration at some μ*, θ(t₁) winds
@@ -555,8 +557,9 @@ def _solutions(
     mus = np.array([m for m, _ in unique])
     first = shoot_many(problem, mus[:, None])
     grid.count += len(first)
+    turned = np.abs(wrap_angle(first.e)).sum(axis=1) < 0.5 * first.E  # back only modulo 2π: not a root to polish
     for k, (mu, br) in enumerate(unique):
-        if first.E[k] < tol:
+        if first.E[k] < tol or turned[k] or not first.E[k] < POLISH_LIMIT:
             continue
         polished = search(problem, mu, method="newton", tol=tol, max_iter=30)
         grid.count += polished.shots
