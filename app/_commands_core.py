@@ -165,8 +165,8 @@ def solve_record(problem: Problem, result: SearchResult) -> dict[str, Any]:
     label = homotopy_class(problem, shot)
     return {
         "mu_f": result.mu_f.tolist(),
-        "E": shot.E,
-        "r": shot.r,
+        "E": shot.solution.E,
+        "r": shot.solution.r,
         "iterations": result.iterations,
         "status": result.status,
         "converged": result.converged,
@@ -178,14 +178,14 @@ def solve_record(problem: Problem, result: SearchResult) -> dict[str, Any]:
         "e": shot.e.tolist(),
         "Z": problem.Z.tolist(),
         "manipulability": problem.manipulability,
-        "velocity_mismatch": shot.velocity_mismatch,
-        "min_singular_value": shot.min_singular_value,
+        "velocity_mismatch": shot.solution.velocity_mismatch,
+        "min_singular_value": shot.solution.min_singular_value,
         "cost": problem.cost,
         "homotopy_class": label.value,
         "homotopy_class_reason": label.reason,
         "history": [{"k": h.k, "mu": h.mu.tolist(), "H": h.H, "sigma": h.sigma, "E": h.E} for h in result.history],
         **cost_record(problem),
-        **cost_parts_record(problem, shot.mu, shot.ok),
+        **cost_parts_record(problem, shot.solution.mu, shot.solution.ok),
         "stall_kind": result.stall_kind,
     }
 
@@ -198,10 +198,12 @@ def run_solve(args: argparse.Namespace) -> int:
     record = solve_record(problem, result)
     status = EXIT_OK if result.converged else EXIT_SEARCH_FAILED
     if args.trajectory_csv is not None:
-        if result.shot.ok:
-            write_trajectory_csv(args.trajectory_csv, problem, result.shot.mu)
+        if result.shot.solution.ok:
+            write_trajectory_csv(args.trajectory_csv, problem, result.shot.solution.mu)
         else:
-            raise RedundancyError(f"--trajectory-csv: the last shot failed ({result.shot.reason}), no trajectory to write")
+            raise RedundancyError(
+                f"--trajectory-csv: the last shot failed ({result.shot.solution.reason}), no trajectory to write"
+            )
     cheaper = check_cheaper(problem, result, enabled=args.catalog)
     record.update(cheaper.record)
     if args.json:
@@ -213,8 +215,8 @@ def run_solve(args: argparse.Namespace) -> int:
             [
                 ("status", f"{result.status} ({result.message})"),
                 ("μ_f", result.mu_f.tolist()),
-                ("E = Σ|θ(t₁) − θ(t₀)|  [rad]", result.shot.E),
-                (f"r = ∫p dt  [{cost_unit(problem.cost)}]", result.shot.r),
+                ("E = Σ|θ(t₁) − θ(t₀)|  [rad]", result.shot.solution.E),
+                (f"r = ∫p dt  [{cost_unit(problem.cost)}]", result.shot.solution.r),
                 *(
                     [("  ∫½θ̇ᵀMθ̇ dt / ∫ρg dt", f"{record['r_motion']:.10g} / {record['r_potential']:.10g}")]
                     if problem.cost_spec.has_potential and record["r_motion"] is not None
@@ -228,8 +230,8 @@ def run_solve(args: argparse.Namespace) -> int:
                     else f"— ({record['homotopy_class_reason']})",
                 ),
                 ("θ̇(t₀)  [rad/s]", result.shot.theta_dot0.tolist()),
-                ("‖θ̇(t₁) − θ̇(t₀)‖  [rad/s]", result.shot.velocity_mismatch),
-                ("min σ(J) along the way", result.shot.min_singular_value),
+                ("‖θ̇(t₁) − θ̇(t₀)‖  [rad/s]", result.shot.solution.velocity_mismatch),
+                ("min σ(J) along the way", result.shot.solution.min_singular_value),
                 ("M_m", problem.manipulability),
                 ("Z", problem.Z[:, 0].tolist() if problem.n_mu == 1 else problem.Z.tolist()),
             ]

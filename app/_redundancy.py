@@ -127,7 +127,7 @@ def check_cheaper(problem: Problem, result: SearchResult, *, enabled: bool) -> C
         return CheaperCheck({"cheaper_known": None, "catalog_check": check}, None)
     best_mu = np.atleast_1d(np.asarray(best.mu_f, dtype=float))
     same = bool(np.abs(best_mu - result.mu_f).max() <= SAME_ROOT * (1.0 + float(np.abs(best_mu).max())))
-    if result.converged and (same or best.r >= result.shot.r):
+    if result.converged and (same or best.r >= result.shot.solution.r):
         return CheaperCheck({"cheaper_known": None, "catalog_check": check}, None)
     known = {
         "mu_f": best_mu.tolist(),
@@ -139,7 +139,7 @@ def check_cheaper(problem: Problem, result: SearchResult, *, enabled: bool) -> C
     mu_text = ", ".join(f"{v:.9g}" for v in best_mu)
     if result.converged:
         note = f"a cheaper periodic solution is known: μ_f = ({mu_text}) with r = {best.r:.6g}"
-        note += f" (this one has r = {result.shot.r:.6g})"
+        note += f" (this one has r = {result.shot.solution.r:.6g})"
     else:
         note = "the search did not close the cycle, but the catalog knows a periodic solution: "
         note += f"μ_f = ({mu_text}) with r = {best.r:.6g}"

@@ -117,9 +117,9 @@ def reproduce(progress: Callable[[float], None] | None = None) -> dict[str, Any]
             {
                 "solution": name,
                 "mu_f": float(res_ex.mu_f[0]),
-                "E": res_ex.shot.E,
+                "E": res_ex.shot.solution.E,
                 "status": res_ex.status,
-                "velocity_mismatch": res_ex.shot.velocity_mismatch,
+                "velocity_mismatch": res_ex.shot.solution.velocity_mismatch,
             }
         )
         tick()
@@ -128,7 +128,9 @@ def reproduce(progress: Callable[[float], None] | None = None) -> dict[str, Any]
     kin_ex = search(problems[("AB", "exact", "kinetic")], 0.0, sigma=0.5)
     rows.append(_row("kinetic energy: μ_f (A start, μ₀ = 0)", "0.00971", float(kin_pr.mu_f[0]), float(kin_ex.mu_f[0])))
     kinetic_note = "≈0.7 % high (known: see README)"
-    rows.append(_row("kinetic energy: its cost r", "35.088", kin_pr.shot.r, kin_ex.shot.r, rel=0.01, note=kinetic_note))
+    rows.append(
+        _row("kinetic energy: its cost r", "35.088", kin_pr.shot.solution.r, kin_ex.shot.solution.r, rel=0.01, note=kinetic_note)
+    )
     tick()
     a_pr = search(problems[("AB", "printed", "velocity")], 0.0, sigma=0.5)
     along_pr = cost_along(problems[("AB", "printed", "velocity")], a_pr.mu_f, "kinetic")
@@ -138,9 +140,9 @@ def reproduce(progress: Callable[[float], None] | None = None) -> dict[str, Any]
         {
             "solution": "kinetic (Fig. 6)",
             "mu_f": float(kin_ex.mu_f[0]),
-            "E": kin_ex.shot.E,
+            "E": kin_ex.shot.solution.E,
             "status": kin_ex.status,
-            "velocity_mismatch": kin_ex.shot.velocity_mismatch,
+            "velocity_mismatch": kin_ex.shot.solution.velocity_mismatch,
         }
     )
     # Fig. 6's remark ("the motions of joint one have moved much less than that of

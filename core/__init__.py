@@ -58,6 +58,7 @@ from ._shoot import (
     sweep,
     trajectory,
 )
+from ._solution import PeriodicSolution
 from ._task import FAMILIES, TIME_LAWS, CircleTask, Task, as_circle
 from ._tolerance import ErrorEstimate, ToleranceModel, error_estimate
 from ._track import AT_FOLD as TRACK_AT_FOLD
@@ -113,6 +114,7 @@ __all__ = [
     "LocalVersusGlobal",
     "PaperExample",
     "PeriodicOptimum",
+    "PeriodicSolution",
     "PeriodicSolve",
     "PreviewSweep",
     "Problem",

@@ -536,7 +536,11 @@ def _solutions(
             continue
         polished = search(problem, mu, method="newton", tol=tol, max_iter=30)
         grid.count += polished.shots
-        if polished.shot.ok and first.E[k] > polished.shot.E and abs(polished.mu_f[0] - mu) < br.b - br.a + 1e-9:
+        if (
+            polished.shot.solution.ok
+            and first.E[k] > polished.shot.solution.E
+            and abs(polished.mu_f[0] - mu) < br.b - br.a + 1e-9
+        ):
             mus[k] = float(polished.mu_f[0])
     mus, tols, values = _tighten(problem, mus, tol, grid)
     h = 1e-6 * (1.0 + np.abs(mus))
@@ -610,13 +614,13 @@ def _tighten(problem: Problem, mus: FloatArray, tol: float, grid: _Grid) -> tupl
         tight = problem.with_integrator_tol(tau)
         polished = search(tight, float(mus[k]), method="newton", tol=tol, max_iter=20)
         grid.count += polished.shots
-        if not polished.shot.ok or abs(polished.mu_f[0] - mus[k]) > 1e-6 * (1.0 + abs(mus[k])):
+        if not polished.shot.solution.ok or abs(polished.mu_f[0] - mus[k]) > 1e-6 * (1.0 + abs(mus[k])):
             continue
         mus[k], tols[k] = float(polished.mu_f[0]), tau
         one = error_estimate(tight, polished.mu_f[None, :])
         grid.count += 2
         shot = polished.shot
-        values.E[k], values.r[k], values.velocity_mismatch[k] = shot.E, shot.r, shot.velocity_mismatch
+        values.E[k], values.r[k], values.velocity_mismatch[k] = shot.solution.E, shot.solution.r, shot.solution.velocity_mismatch
         values.E_error[k], values.r_error[k] = float(one.theta1[0]), float(one.r[0])
     return mus, tols, values
 

@@ -350,7 +350,7 @@ def seed_solution(
         require(math.isfinite(mu0), f"μ₀ must be finite, got {mu0}")
         result = search(problem, mu0, method="newton", tol=tol, max_iter=60)
         require(
-            result.converged or result.shot.E < 1e-8,
+            result.converged or result.shot.solution.E < 1e-8,
             f"the search from μ₀ = {mu0:g} does not close the cycle ({result.message}); try another μ₀ or --class",
         )
         mu = float(result.mu_f[0])
@@ -551,9 +551,9 @@ def _lift_end(problem: Problem, mu0: float, method: str, sigma: float, tol: floa
         mu_f=float(result.mu_f[0]),
         status=result.status,
         message=result.message,
-        E=result.shot.E,
-        r=result.shot.r,
-        velocity_mismatch=result.shot.velocity_mismatch,
+        E=result.shot.solution.E,
+        r=result.shot.solution.r,
+        velocity_mismatch=result.shot.solution.velocity_mismatch,
         homotopy_class=homotopy_class(problem, result.shot, tolerance=max(1e-6, 10 * tol)),
     )
 

@@ -184,15 +184,15 @@ def homotopy_class(
         encircle the stretched configuration, a failed integration, or a loop that
         does not close (E > ``tolerance``). Never a guess.
     """
-    mu = shot_or_mu.mu if isinstance(shot_or_mu, Shot) else shot_or_mu
+    mu = shot_or_mu.solution.mu if isinstance(shot_or_mu, Shot) else shot_or_mu
     support = class_support(problem)
     if support is not None:
         return HomotopyClass(None, support, math.nan, math.nan, 0)
     winding = open_winding(problem, mu, samples=samples)
     if winding.reason is not None:
         reason = winding.reason
-        if isinstance(shot_or_mu, Shot) and shot_or_mu.reason is not None:
-            reason = f"{reason}: {shot_or_mu.reason}"
+        if isinstance(shot_or_mu, Shot) and shot_or_mu.solution.reason is not None:
+            reason = f"{reason}: {shot_or_mu.solution.reason}"
         return HomotopyClass(None, reason, math.nan, math.nan, int(winding.theta.shape[0]))
     end = winding.theta[-1]
     closure = float(np.abs(end - problem.theta0).sum())

@@ -346,8 +346,11 @@ def global_cycles(problem: Problem, cycles: int, *, mu0: ArrayLike = 0.0, tol: f
     require(int(cycles) == cycles and cycles >= 1, f"cycles must be a positive integer, got {cycles}")
     result = search(problem, mu0, method="newton", tol=tol, max_iter=50)
     shot = result.shot
-    require(shot.ok and 100 * tol >= shot.E, f"no periodic solution from μ₀ = {np.ravel(mu0).tolist()}: {result.message}")
-    mu_f = shot.mu
+    require(
+        shot.solution.ok and 100 * tol >= shot.solution.E,
+        f"no periodic solution from μ₀ = {np.ravel(mu0).tolist()}: {result.message}",
+    )
+    mu_f = shot.solution.mu
     K = int(cycles)
     drift = np.empty(K)
     drift_fixed = np.empty(K)
@@ -355,13 +358,13 @@ def global_cycles(problem: Problem, cycles: int, *, mu0: ArrayLike = 0.0, tol: f
     mu = mu_f
     for k in range(K):
         again = shot if k == 0 else search(replanned, mu, method="newton", tol=tol, max_iter=50).shot
-        require(again.ok, f"the re-planned global solution failed in cycle {k + 1}: {again.reason}")
-        mu = again.mu
+        require(again.solution.ok, f"the re-planned global solution failed in cycle {k + 1}: {again.solution.reason}")
+        mu = again.solution.mu
         drift[k] = float(np.linalg.norm(again.theta1 - problem.theta0))
         replanned = problem.with_start(again.theta1)
         step = shoot(fixed, mu_f)
-        drift_fixed[k] = float(np.linalg.norm(step.theta1 - problem.theta0)) if step.ok else np.nan
-        if not step.ok:
+        drift_fixed[k] = float(np.linalg.norm(step.theta1 - problem.theta0)) if step.solution.ok else np.nan
+        if not step.solution.ok:
             drift_fixed[k:] = np.nan
             fixed = problem
         elif k + 1 < K:
@@ -375,13 +378,13 @@ def global_cycles(problem: Problem, cycles: int, *, mu0: ArrayLike = 0.0, tol: f
     p_velocity = 0.5 * np.einsum("ij,ij->i", thd, thd)
     p_kinetic = np.array([0.5 * v @ mass_matrix(q, lengths, masses) @ v for q, v in zip(th, thd, strict=True)])
     plain = not problem.cost_spec.has_potential
-    cost_velocity = shot.r if plain and problem.cost == "velocity" else float(simpson(p_velocity, x=t))
-    cost_kinetic = shot.r if plain and problem.kinetic else float(simpson(p_kinetic, x=t))
+    cost_velocity = shot.solution.r if plain and problem.cost == "velocity" else float(simpson(p_velocity, x=t))
+    cost_kinetic = shot.solution.r if plain and problem.kinetic else float(simpson(p_kinetic, x=t))
     return GlobalCycles(
         mu_f=mu_f,
-        r=shot.r,
-        E=shot.E,
-        velocity_mismatch=shot.velocity_mismatch,
+        r=shot.solution.r,
+        E=shot.solution.E,
+        velocity_mismatch=shot.solution.velocity_mismatch,
         cost_velocity=float(cost_velocity),
         cost_kinetic=float(cost_kinetic),
         drift=drift,

@@ -234,7 +234,7 @@ class _Evaluator:
         result = search(problem, mu_guess, method="newton", tol=SEARCH_TOL, max_iter=40)
         self.shots += result.shots
         shot = result.shot
-        if not (shot.ok and result.converged):
+        if not (shot.solution.ok and result.converged):
             return None
         return self.point(problem, s, shot)
 
@@ -244,10 +244,10 @@ class _Evaluator:
         return FiberPoint(
             s=wrap_s(s),
             theta0=problem.theta0.copy(),
-            mu_f=shot.mu.copy(),
-            r=shot.r,
-            E=shot.E,
-            velocity_mismatch=shot.velocity_mismatch,
+            mu_f=shot.solution.mu.copy(),
+            r=shot.solution.r,
+            E=shot.solution.E,
+            velocity_mismatch=shot.solution.velocity_mismatch,
             mismatch_along_z=float(problem.Z[:, 0] @ mismatch),
             dr_ds=float((M @ mismatch) @ self.tangent(s)),
             theta_dot0=shot.theta_dot0.copy(),

@@ -63,11 +63,6 @@ _Outcome = tuple[float, float, float, int, "str | None", float, "Shots | None", 
 """(μ, E, dδ/dμ, iterations, failure reason, accepted E, last batch of shots, shots used)."""
 
 
-def _rows(shots: Shots, part: slice) -> Shots:
-    """The rows ``part`` of a batch of shots."""
-    return Shots(**{f.name: getattr(shots, f.name)[part] for f in dataclasses.fields(Shots)})
-
-
 def _corrector(problem: Problem, mu: float, tol: float, spread: float) -> Generator[FloatArray, _Reply, _Outcome]:
     """:meth:`core._continuation._Corrector.solve` as a generator: yields μ batches, is sent their shots.
 
@@ -142,7 +137,7 @@ def _lockstep(
             size = len(requests[key])
             part = slice(offset, offset + size)
             offset += size
-            mine = _rows(shots, part)
+            mine = shots.rows(part)
             try:
                 nxt[key] = correctors[key].send((delta[part], mine.E, mine.steps, mine))
             except StopIteration as done:

@@ -85,7 +85,7 @@ class PeriodicSolve:
     @property
     def mu_f(self) -> FloatArray:
         """μ of the solution, shape (1,)."""
-        return self.shot.mu
+        return self.shot.solution.mu
 
 
 def _residual(problem: Problem, shots: object, k: int) -> FloatArray:
@@ -271,25 +271,7 @@ def _first_row(shots: object | None) -> Shots | None:
     if shots is None:
         return None
     assert isinstance(shots, Shots)
-    return Shots(**{f.name: getattr(shots, f.name)[:1] for f in dataclasses.fields(Shots)})
-
-
-def _as_shot(problem: Problem, one: Shots) -> Shot:
-    """The :class:`Shot` that :func:`core._shoot.shoot` returns for row 0 of ``one`` (shot from ``problem``)."""
-    mu = problem.mu_vector(one.mu[0])
-    return Shot(
-        mu=mu,
-        theta_dot0=problem.theta_dot0(mu),
-        theta1=one.theta1[0],
-        theta_dot1=one.theta_dot1[0],
-        e=one.e[0],
-        E=float(one.E[0]),
-        r=float(one.r[0]),
-        velocity_mismatch=float(one.velocity_mismatch[0]),
-        min_singular_value=float(one.min_singular_value[0]),
-        status=int(one.status[0]),
-        steps=int(one.steps[0]),
-    )
+    return shots.rows(slice(0, 1))
 
 
 def solve_periodic(problem: Problem, s: float, mu: float, *, goal: float = GOAL, secant: bool = False) -> PeriodicSolve:
@@ -343,19 +325,19 @@ def solve_periodic(problem: Problem, s: float, mu: float, *, goal: float = GOAL,
         shot = shoot(here, mu)
         fmap.shots += 1
     else:
-        shot = _as_shot(here, again)
+        shot = again.row(0, here)
     if est is None:  # failed, or tightened after the last estimate
         est = error_estimate(here, np.array([[mu]]))
         fmap.shots += 2
     E_err, v_err, r_err = float(est.theta1[0]), float(est.theta_dot1[0]), float(est.r[0])
-    converged = failure is None and shot.ok
+    converged = failure is None and shot.solution.ok
     if converged:
         message = (
-            f"E = {shot.E:.3g} ± {E_err:.2g}, velocity mismatch = {shot.velocity_mismatch:.3g} ± {v_err:.2g} "
+            f"E = {shot.solution.E:.3g} ± {E_err:.2g}, velocity mismatch = {shot.solution.velocity_mismatch:.3g} ± {v_err:.2g} "
             f"after {iterations} iterations (integrator tol {here.integrator_tol:.2g})"
         )
     else:
-        message = failure or f"the shot at the solution failed: {shot.reason}"
+        message = failure or f"the shot at the solution failed: {shot.solution.reason}"
     return PeriodicSolve(
         converged=converged,
         s=float(s),

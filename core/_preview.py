@@ -111,21 +111,7 @@ def preview_shots(problem: Problem, mus: FloatArray, *, tol: float = PREVIEW_TOL
     status[(status == STATUS_OK) & ~np.all(np.isfinite(state), axis=1)] = STATUS_NONFINITE
     if not sol.success:
         status[status == STATUS_OK] = STATUS_NONFINITE
-    state[status != STATUS_OK] = np.nan
-    theta1, theta_dot1 = state[:, :n], state[:, n : 2 * n]
-    e = theta1 - problem.theta0
-    return Shots(
-        mu=mu,
-        theta1=theta1,
-        theta_dot1=theta_dot1,
-        e=e,
-        E=np.abs(e).sum(axis=1),
-        r=state[:, 2 * n].copy(),
-        velocity_mismatch=np.linalg.norm(theta_dot1 - theta_dot0, axis=1),
-        min_singular_value=sv_min,
-        status=status,
-        steps=np.full(N, int(sol.t.size - 1), dtype=np.int64),
-    )
+    return Shots.from_ends(problem, mu, state, status, np.full(N, int(sol.t.size - 1), dtype=np.int64), sv_min)
 
 
 def preview_sweep(

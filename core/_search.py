@@ -100,7 +100,7 @@ class SearchResult:
     @property
     def mu_f(self) -> FloatArray:
         """The final μ, shape (n−2,)."""
-        return self.shot.mu
+        return self.shot.solution.mu
 
     @property
     def converged(self) -> bool:
@@ -163,38 +163,38 @@ def _paper(
 ) -> SearchResult:
     counter = _Counter(problem, should_stop)
     current = counter.shoot(mu)
-    history = [SearchStep(0, mu, current.H, sigma, current.E)]
+    history = [SearchStep(0, mu, current.H, sigma, current.solution.E)]
 
     def done(status: Status, message: str, kind: StallKind | None = None) -> SearchResult:
         return SearchResult(status, current, tuple(history), counter.count, message, goal(current), kind)
 
     def goal(shot: Shot) -> float:
-        return accepted(problem, tol, shot.steps, mu_scale=float(np.abs(shot.mu).max()))
+        return accepted(problem, tol, shot.steps, mu_scale=float(np.abs(shot.solution.mu).max()))
 
-    if not current.ok:
-        return done("failed", f"the shot at μ₀ failed: {current.reason}")
+    if not current.solution.ok:
+        return done("failed", f"the shot at μ₀ failed: {current.solution.reason}")
     for k in range(1, max_iter + 1):
-        if goal(current) > current.E:
-            return done("converged", _converged(current.E, tol, goal(current), k - 1))
+        if goal(current) > current.solution.E:
+            return done("converged", _converged(current.solution.E, tol, goal(current), k - 1))
         g = problem.Z.T @ current.e  # Zᵀe_k, eq. (22)
         if np.linalg.norm(g) <= STALL_RATIO * np.linalg.norm(current.e):
-            return done("stalled", *_diagnose(problem, counter, current, g, "paper", f"Zᵀe = 0 at E = {current.E:.3g}"))
+            return done("stalled", *_diagnose(problem, counter, current, g, "paper", f"Zᵀe = 0 at E = {current.solution.E:.3g}"))
         while True:
-            candidate = counter.shoot(current.mu + sigma * g)
-            if candidate.ok and candidate.H <= current.H:
+            candidate = counter.shoot(current.solution.mu + sigma * g)
+            if candidate.solution.ok and candidate.H <= current.H:
                 break
             sigma *= 0.5
             if sigma < SIGMA_FLOOR:
-                why = f"H cannot decrease along Zᵀe (σ < {SIGMA_FLOOR:g}) at E = {current.E:.3g}"
+                why = f"H cannot decrease along Zᵀe (σ < {SIGMA_FLOOR:g}) at E = {current.solution.E:.3g}"
                 return done("stalled", *_diagnose(problem, counter, current, g, "paper", why))
-        if np.array_equal(candidate.mu, current.mu):
-            why = f"μ no longer moves (σZᵀe below round-off) at E = {current.E:.3g}"
+        if np.array_equal(candidate.solution.mu, current.solution.mu):
+            why = f"μ no longer moves (σZᵀe below round-off) at E = {current.solution.E:.3g}"
             return done("stalled", *_diagnose(problem, counter, current, g, "paper", why, moved=False))
         current = candidate
-        history.append(SearchStep(k, current.mu, current.H, sigma, current.E))
-    if goal(current) > current.E:
-        return done("converged", _converged(current.E, tol, goal(current), max_iter))
-    return done("max_iter", f"E = {current.E:.3g} after {max_iter} iterations (tolerance {tol:g})")
+        history.append(SearchStep(k, current.solution.mu, current.H, sigma, current.solution.E))
+    if goal(current) > current.solution.E:
+        return done("converged", _converged(current.solution.E, tol, goal(current), max_iter))
+    return done("max_iter", f"E = {current.solution.E:.3g} after {max_iter} iterations (tolerance {tol:g})")
 
 
 def _newton(
@@ -203,55 +203,56 @@ def _newton(
     del sigma  # Gauss–Newton picks its own step length
     counter = _Counter(problem, should_stop)
     current = counter.shoot(mu)
-    history = [SearchStep(0, mu, current.H, 1.0, current.E)]
+    history = [SearchStep(0, mu, current.H, 1.0, current.solution.E)]
 
     sensitivity = 0.0  # ‖de/dμ‖, once known
 
     def goal(shot: Shot) -> float:
-        return accepted(problem, tol, shot.steps, sensitivity, float(np.abs(shot.mu).max()))
+        return accepted(problem, tol, shot.steps, sensitivity, float(np.abs(shot.solution.mu).max()))
 
     def done(status: Status, message: str, kind: StallKind | None = None) -> SearchResult:
         return SearchResult(status, current, tuple(history), counter.count, message, goal(current), kind)
 
-    if not current.ok:
-        return done("failed", f"the shot at μ₀ failed: {current.reason}")
+    if not current.solution.ok:
+        return done("failed", f"the shot at μ₀ failed: {current.solution.reason}")
     k_mu = problem.n_mu
     for k in range(1, max_iter + 1):
-        if goal(current) > current.E:
-            return done("converged", _converged(current.E, tol, goal(current), k - 1))
+        if goal(current) > current.solution.E:
+            return done("converged", _converged(current.solution.E, tol, goal(current), k - 1))
         if should_stop is not None and should_stop():
             raise Cancelled("search cancelled")
-        h = 1e-6 * (1.0 + float(np.abs(current.mu).max()))
-        probes = np.repeat(current.mu[None, :], 2 * k_mu, axis=0)
+        h = 1e-6 * (1.0 + float(np.abs(current.solution.mu).max()))
+        probes = np.repeat(current.solution.mu[None, :], 2 * k_mu, axis=0)
         for j in range(k_mu):
             probes[2 * j, j] += h
             probes[2 * j + 1, j] -= h
         fd = shoot_many(problem, probes)
         counter.count += 2 * k_mu
         if not np.all(fd.ok):
-            return done("failed", f"a shot next to μ = {current.mu.tolist()} failed: {fd.failed}")
+            return done("failed", f"a shot next to μ = {current.solution.mu.tolist()} failed: {fd.failed}")
         D = (fd.e[0::2] - fd.e[1::2]).T / (2 * h)  # de/dμ, shape (n, n−2)
         sensitivity = float(np.linalg.norm(D, 2))
-        if goal(current) > current.E:
-            return done("converged", _converged(current.E, tol, goal(current), k - 1))
+        if goal(current) > current.solution.E:
+            return done("converged", _converged(current.solution.E, tol, goal(current), k - 1))
         step, *_ = np.linalg.lstsq(D, -current.e, rcond=None)
         if np.linalg.norm(D.T @ current.e) <= STALL_RATIO * np.linalg.norm(D) * np.linalg.norm(current.e):
-            why = f"(de/dμ)ᵀe = 0 at E = {current.E:.3g}"
+            why = f"(de/dμ)ᵀe = 0 at E = {current.solution.E:.3g}"
             return done("stalled", *_diagnose(problem, counter, current, step, "newton", why, gradient=D.T @ current.e, D=D))
         factor = 1.0
         while True:
-            candidate = counter.shoot(current.mu + factor * step)
-            if candidate.ok and candidate.H < current.H:
+            candidate = counter.shoot(current.solution.mu + factor * step)
+            if candidate.solution.ok and candidate.H < current.H:
                 break
             factor *= 0.5
             if factor < SIGMA_FLOOR:
-                why = f"no step along the Gauss–Newton direction decreases H (factor < {SIGMA_FLOOR:g}) at E = {current.E:.3g}"
+                E = current.solution.E
+                why = f"no step along the Gauss–Newton direction decreases H (factor < {SIGMA_FLOOR:g}) at E = {E:.3g}"
                 return done("stalled", *_diagnose(problem, counter, current, step, "newton", why, gradient=D.T @ current.e, D=D))
         current = candidate
-        history.append(SearchStep(k, current.mu, current.H, factor, current.E))
-    if goal(current) > current.E:
-        return done("converged", _converged(current.E, tol, goal(current), max_iter))
-    return done("max_iter", f"E = {current.E:.3g} after {max_iter} iterations (tolerance {tol:g})")
+        history.append(SearchStep(k, current.solution.mu, current.H, factor, current.solution.E))
+    if goal(current) > current.solution.E:
+        return done("converged", _converged(current.solution.E, tol, goal(current), max_iter))
+    return done("max_iter", f"E = {current.solution.E:.3g} after {max_iter} iterations (tolerance {tol:g})")
 
 
 def _converged(E: float, tol: float, goal: float, iterations: int) -> str:
@@ -283,8 +284,8 @@ def _diagnose(
     shots for the slope dH/dσ along the direction.
     """
     e_norm = float(np.linalg.norm(current.e))
-    noise = NOISE_MARGIN * floor_of(problem, current.steps, mu_scale=float(np.abs(current.mu).max()))
-    if noise > current.E:
+    noise = NOISE_MARGIN * floor_of(problem, current.steps, mu_scale=float(np.abs(current.solution.mu).max()))
+    if noise > current.solution.E:
         return f"{why}: E is at the integrator's noise floor (< {noise:.2g}); σ underflow, not a trap", "sigma_underflow"
     if method == "paper":
         ratio = float(np.linalg.norm(direction)) / e_norm
@@ -300,8 +301,8 @@ def _diagnose(
     if not moved:
         return f"{why} ({size}): σ underflow", "sigma_underflow"
     length = float(np.linalg.norm(direction))
-    h = 1e-6 * (1.0 + float(np.abs(current.mu).max()))
-    probes = current.mu[None, :] + np.array([[h], [-h]]) * (direction / length)[None, :]
+    h = 1e-6 * (1.0 + float(np.abs(current.solution.mu).max()))
+    probes = current.solution.mu[None, :] + np.array([[h], [-h]]) * (direction / length)[None, :]
     shots = shoot_many(problem, probes)
     counter.count += 2
     if not np.all(shots.ok):

@@ -12,6 +12,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import _kernel
 from ._errors import STATUS_OK, RedundancyError, failure_reason, require
 from ._problem import Problem
+from ._solution import PeriodicSolution
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -69,13 +70,69 @@ class Shots:
     def __len__(self) -> int:
         return int(self.mu.shape[0])
 
+    @classmethod
+    def from_ends(
+        cls,
+        problem: Problem,
+        mu: FloatArray,
+        state: FloatArray,
+        status: IntArray,
+        steps: IntArray,
+        min_singular_value: FloatArray,
+    ) -> Shots:
+        """The shots of the rows of ``mu`` from their end states (θ(t₁), θ̇(t₁), r), shape (N, 2n+1).
+
+        Rows whose ``status`` is not success are set to NaN (in ``state`` too).
+        """
+        n = problem.arm.n
+        state[status != STATUS_OK] = np.nan
+        theta1, theta_dot1 = state[:, :n], state[:, n : 2 * n]
+        e = theta1 - problem.theta0
+        theta_dot0 = problem.theta_dot_particular[None, :] - mu @ problem.Z.T
+        return cls(
+            mu=mu,
+            theta1=theta1,
+            theta_dot1=theta_dot1,
+            e=e,
+            E=np.abs(e).sum(axis=1),
+            r=state[:, 2 * n].copy(),
+            velocity_mismatch=np.linalg.norm(theta_dot1 - theta_dot0, axis=1),
+            min_singular_value=min_singular_value,
+            status=status,
+            steps=steps,
+        )
+
+    def rows(self, part: slice | NDArray[np.intp]) -> Shots:
+        """The shots of the rows ``part``."""
+        return Shots(**{f.name: getattr(self, f.name)[part] for f in dataclasses.fields(Shots)})
+
+    def row(self, i: int, problem: Problem) -> Shot:
+        """Row ``i`` as the :class:`Shot` that :func:`shoot` returns for its μ (shot from ``problem``)."""
+        mu = problem.mu_vector(self.mu[i])
+        return Shot(
+            solution=PeriodicSolution(
+                mu=mu,
+                theta0=problem.theta0.copy(),
+                E=float(self.E[i]),
+                r=float(self.r[i]),
+                velocity_mismatch=float(self.velocity_mismatch[i]),
+                min_singular_value=float(self.min_singular_value[i]),
+                status=int(self.status[i]),
+            ),
+            theta_dot0=problem.theta_dot0(mu),
+            theta1=self.theta1[i],
+            theta_dot1=self.theta_dot1[i],
+            e=self.e[i],
+            steps=int(self.steps[i]),
+        )
+
 
 @dataclasses.dataclass(frozen=True)
 class Shot:
-    """One shot: :class:`Shots` of a single μ, plus the trajectory on request."""
+    """One shot: its :class:`PeriodicSolution` and the end state, plus the trajectory on request."""
 
-    mu: FloatArray
-    """Null-space parameter, shape (n−2,)."""
+    solution: PeriodicSolution
+    """μ, θ(t₀), E, r, the velocity mismatch, σ_min and the integrator status (no homotopy class)."""
     theta_dot0: FloatArray
     """θ̇(t₀) = J⁺ẋ(t₀) − Zμ (eq. 17), shape (n,)."""
     theta1: FloatArray
@@ -84,16 +141,6 @@ class Shot:
     """θ̇(t₁), shape (n,)."""
     e: FloatArray
     """e = θ(t₁) − θ(t₀) (eq. 20), shape (n,)."""
-    E: float
-    """Σᵢ |eᵢ|."""
-    r: float
-    """Cost r = ∫ p dt."""
-    velocity_mismatch: float
-    """‖θ̇(t₁) − θ̇(t₀)‖."""
-    min_singular_value: float
-    """Smallest σ_min(J) met along the way."""
-    status: int
-    """Integrator status (0 = success)."""
     steps: int
     """DOP853 steps taken."""
     t: FloatArray | None = None
@@ -104,16 +151,6 @@ class Shot:
     """θ̇(t) at ``t``, shape (T, n), if requested."""
     cost_so_far: FloatArray | None = None
     """∫₀ᵗ p dt at ``t``, shape (T,), if requested."""
-
-    @property
-    def ok(self) -> bool:
-        """Whether the integration succeeded."""
-        return self.status == STATUS_OK
-
-    @property
-    def reason(self) -> str | None:
-        """Why the integration failed, ``None`` if it did not."""
-        return failure_reason(self.status)
 
     @property
     def H(self) -> float:
@@ -197,24 +234,7 @@ def shoot_many(problem: Problem, mus: ArrayLike) -> Shots:
         sv,
         drift,
     )
-    bad = status != STATUS_OK
-    state[bad] = np.nan
-    theta1 = state[:, :n]
-    theta_dot1 = state[:, n : 2 * n]
-    e = theta1 - problem.theta0
-    theta_dot0 = problem.theta_dot_particular[None, :] - mu @ problem.Z.T
-    return Shots(
-        mu=mu,
-        theta1=theta1,
-        theta_dot1=theta_dot1,
-        e=e,
-        E=np.abs(e).sum(axis=1),
-        r=state[:, 2 * n].copy(),
-        velocity_mismatch=np.linalg.norm(theta_dot1 - theta_dot0, axis=1),
-        min_singular_value=sv,
-        status=status,
-        steps=steps,
-    )
+    return Shots.from_ends(problem, mu, state, status, steps, sv)
 
 
 def shoot(problem: Problem, mu: ArrayLike, *, samples: int = 0) -> Shot:
@@ -232,23 +252,7 @@ def shoot(problem: Problem, mu: ArrayLike, *, samples: int = 0) -> Shot:
     if samples:
         require(samples >= 2, f"a trajectory needs at least 2 samples, got {samples}")
         t, theta, theta_dot, cost_so_far = _trajectory(problem, mu_vec, samples)
-    return Shot(
-        mu=mu_vec,
-        theta_dot0=problem.theta_dot0(mu_vec),
-        theta1=one.theta1[0],
-        theta_dot1=one.theta_dot1[0],
-        e=one.e[0],
-        E=float(one.E[0]),
-        r=float(one.r[0]),
-        velocity_mismatch=float(one.velocity_mismatch[0]),
-        min_singular_value=float(one.min_singular_value[0]),
-        status=int(one.status[0]),
-        steps=int(one.steps[0]),
-        t=t,
-        theta=theta,
-        theta_dot=theta_dot,
-        cost_so_far=cost_so_far,
-    )
+    return dataclasses.replace(one.row(0, problem), t=t, theta=theta, theta_dot=theta_dot, cost_so_far=cost_so_far)
 
 
 def _trajectory(

@@ -15,6 +15,6 @@ for name, mu0 in (("A", 0.0), ("B", 5.0)):
     result = search(problem, mu0, sigma=0.5)
     shot = result.shot
     print(
-        f"solution {name}: {result.status}, μ_f = {float(result.mu_f[0]):.6g}, E = {shot.E:.2e}, "
-        f"r = {shot.r:.6g}, ‖θ̇(t₁) − θ̇(t₀)‖ = {shot.velocity_mismatch:.3g}"
+        f"solution {name}: {result.status}, μ_f = {float(result.mu_f[0]):.6g}, E = {shot.solution.E:.2e}, "
+        f"r = {shot.solution.r:.6g}, ‖θ̇(t₁) − θ̇(t₀)‖ = {shot.solution.velocity_mismatch:.3g}"
     )

@@ -78,7 +78,7 @@ def test_complete_against_a_fine_grid(problem_ab: Problem, catalog_ab: Catalog) 
     roots = []
     for i in minima:
         result = search(problem_ab, mus[i], method="newton", tol=1e-10, max_iter=50)
-        if result.shot.E < 1e-8 and lo <= result.mu_f[0] <= hi:
+        if result.shot.solution.E < 1e-8 and lo <= result.mu_f[0] <= hi:
             roots.append(float(result.mu_f[0]))
     roots = sorted(set(np.round(roots, 7)))
     assert roots == pytest.approx([s.mu_f for s in catalog_ab.solutions], abs=2e-7)

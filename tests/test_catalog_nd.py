@@ -100,7 +100,7 @@ def test_solutions_found_by_search_from_random_starts_are_in_the_catalog(four_li
         result = search(four_link, rng.uniform(-M, M, 2), method="paper", max_iter=150)
         if not result.converged or np.any(np.abs(result.mu_f) > M):
             continue
-        found.append(result.shot.r)
+        found.append(result.shot.solution.r)
         missed += not np.any(np.abs(known - result.mu_f).max(axis=1) < 1e-6 * (1 + np.abs(result.mu_f).max()))
     assert len(found) >= 2
     assert missed <= len(found) // 10

@@ -199,7 +199,7 @@ def test_r_is_stationary_under_null_space_perturbations_with_fixed_ends(name: st
     cost = {"velocity": dict(cost="velocity"), "kinetic": dict(cost="kinetic")}.get(name) or COSTS3[name]
     problem = _problem(ARM3, TASK3, **cost)
     sol = search(problem, 0.0, tol=1e-11, max_iter=100)
-    assert sol.shot.ok
+    assert sol.shot.solution.ok
     t, theta, _, _ = trajectory(problem, sol.mu_f, samples=4001)
     arm, task = problem.arm, problem.task
 
@@ -221,7 +221,7 @@ def test_r_is_stationary_under_null_space_perturbations_with_fixed_ends(name: st
     for eps in (2e-2, 1e-2):
         th_e, v_e = path(eps)
         diffs.append(_cost_of_path(problem, th_e, v_e, t) - r0)
-    assert r0 == pytest.approx(sol.shot.r, abs=1e-4)  # the difference quotient's error on θ̇
+    assert r0 == pytest.approx(sol.shot.solution.r, abs=1e-4)  # the difference quotient's error on θ̇
     ratio = diffs[0] / diffs[1]
     assert 3.5 < ratio < 4.5, f"r changes as ε^{np.log2(abs(ratio)):.2f}, not ε²"
 
@@ -250,7 +250,7 @@ def test_large_rho_keeps_the_links_outside_the_obstacle() -> None:
     disc = AVOIDABLE_DISC
     plain = _problem(ARM3, TASK3)
     a = search(plain, 0.0, tol=1e-10, max_iter=100)
-    assert a.shot.ok
+    assert a.shot.solution.ok
     assert _clearance(plain, a.mu_f, disc) < 0.0  # the plain solution hits the disc
     assert np.min(np.hypot(*(ARM3.joint_positions(plain.theta0)[:, None, :] - np.array(disc[:2])).T)) > disc[2]
     guarded = _problem(ARM3, TASK3, rho=50.0, potential="obstacles", obstacles=[disc])
@@ -298,5 +298,5 @@ def test_shot_cost_parts_add_up() -> None:
     from redundancy_lab.core import cost_parts
 
     motion, potential = cost_parts(problem, 1.0)
-    assert motion + potential == pytest.approx(shot.r, rel=1e-9)
+    assert motion + potential == pytest.approx(shot.solution.r, rel=1e-9)
     assert potential > 0.0

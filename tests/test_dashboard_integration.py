@@ -48,7 +48,7 @@ def _check_cost_rate(session: Session, rho: float) -> Any:
     g = potential_along(state.problem, sel.theta)
     assert float(np.max(np.abs(g))) > 0.0  # the potential is felt on this trajectory
     assert np.array_equal(traj.p_potential, rho * g)
-    assert simpson(traj.p, x=traj.t) == pytest.approx(sel.result.shot.r, rel=1e-3)
+    assert simpson(traj.p, x=traj.t) == pytest.approx(sel.result.shot.solution.r, rel=1e-3)
     return traj
 
 

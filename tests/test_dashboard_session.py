@@ -352,7 +352,7 @@ def test_optimise_shows_what_it_found_and_go_there_keeps_its_class(tab: tuple[Se
     state = engine.state
     sel = state.solution(state.selected)
     assert sel is not None and sel.homotopy_class == -1, [(f.label, f.homotopy_class) for f in state.solutions]
-    assert abs(sel.result.shot.r - p.r) < 1e-6 * p.r
+    assert abs(sel.result.shot.solution.r - p.r) < 1e-6 * p.r
     assert max(abs(a - b) for a, b in zip(ui.start.typed.value, p.theta0, strict=True)) < 1e-4  # typed box followed
     assert "You are at the optimal start" in ui.solutions.optimum.content
 

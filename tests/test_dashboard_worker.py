@@ -391,5 +391,5 @@ def test_the_table_is_sorted_by_class_then_r(engine: Engine) -> None:
     rows = [line for line in solutions_markdown(s).splitlines() if line.startswith("| ") and "■" in line]
     classes = [int(line.split("|")[2].strip().replace("+", "")) for line in rows]
     assert classes == sorted(classes) and len(set(classes)) >= 5
-    keys = [(f.homotopy_class, f.result.shot.r) for f in ordered(s.solutions)]
+    keys = [(f.homotopy_class, f.result.shot.solution.r) for f in ordered(s.solutions)]
     assert keys == sorted(keys)

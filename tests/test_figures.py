@@ -31,7 +31,7 @@ def solutions(problem_ab: Problem) -> list[figures.Solution]:
     for label, mu0, klass in (("A", 0.0, 0), ("B", 5.0, -1)):
         res = search(problem_ab, mu0)
         _, theta, _, _ = trajectory(problem_ab, res.mu_f, samples=121)
-        out.append(figures.Solution(label, float(res.mu_f[0]), res.shot.E, res.shot.r, klass, theta))
+        out.append(figures.Solution(label, float(res.mu_f[0]), res.shot.solution.E, res.shot.solution.r, klass, theta))
     return out
 
 
@@ -143,7 +143,7 @@ def classed(problem_ab: Problem) -> list[figures.Solution]:
         assert res.converged
         t, theta, _, _ = trajectory(problem_ab, res.mu_f, samples=241)
         klass = homotopy_class(problem_ab, res.shot).value
-        out.append(figures.Solution(label, float(res.mu_f[0]), res.shot.E, res.shot.r, klass, theta, t=t))
+        out.append(figures.Solution(label, float(res.mu_f[0]), res.shot.solution.E, res.shot.solution.r, klass, theta, t=t))
     return out
 
 
@@ -259,7 +259,7 @@ SAMPLES = 241  # the dashboard's TRAJECTORY_SAMPLES
 def _joint(problem: Problem, mu: float, label: str, klass: int | None) -> figures.JointTrajectory:
     t, theta, theta_dot, _ = trajectory(problem, mu, samples=SAMPLES)
     motion, potential = cost_rate(problem, theta, theta_dot)
-    return figures.JointTrajectory(label, klass, t, theta, theta_dot, motion, potential, mu=mu, r=shoot(problem, mu).r)
+    return figures.JointTrajectory(label, klass, t, theta, theta_dot, motion, potential, mu=mu, r=shoot(problem, mu).solution.r)
 
 
 @pytest.fixture(scope="module")
@@ -324,7 +324,7 @@ def test_joint_trajectories_of_the_kinetic_energy_solution(problem_ab_kinetic: P
     arm = problem_ab_kinetic.arm
     expected = [0.5 * v @ arm.inertia(q) @ v for q, v in zip(traj.theta, traj.theta_dot, strict=True)]
     assert np.allclose(motion, expected, rtol=1e-12)
-    assert abs(fig.layout.meta["solutions"][0]["r_trapezoid"] - res.shot.r) < 1e-4 * res.shot.r
+    assert abs(fig.layout.meta["solutions"][0]["r_trapezoid"] - res.shot.solution.r) < 1e-4 * res.shot.solution.r
     assert "mass·length²/s²" in fig.layout.yaxis3.title.text
 
 

@@ -25,7 +25,7 @@ def solutions(problem_ab: Problem, problem_cd: Problem) -> dict[str, tuple[Probl
     out = {}
     for name, (problem, mu0) in runs.items():
         result = search(problem, mu0, sigma=0.5, tol=1e-10, max_iter=400)
-        assert result.shot.E < 1e-8, (name, result.message)
+        assert result.shot.solution.E < 1e-8, (name, result.message)
         out[name] = (problem, result)
     return out
 

@@ -189,8 +189,8 @@ def test_direct_periodic_solve_from_solution_a(problem_ab: Problem, optimum) -> 
     assert solved.converged, solved.message
     star = optimum.optimum.point
     assert solved.s == pytest.approx(star.s, abs=1e-8)
-    assert solved.shot.r == pytest.approx(star.r, abs=1e-9)
-    assert solved.shot.E < 1e-9 and solved.shot.velocity_mismatch < 1e-9
+    assert solved.shot.solution.r == pytest.approx(star.r, abs=1e-9)
+    assert solved.shot.solution.E < 1e-9 and solved.shot.solution.velocity_mismatch < 1e-9
     assert solved.E_error < 1e-9 and solved.velocity_error < 1e-9
     assert np.linalg.matrix_rank(solved.jacobian) == 2  # an isolated solution in (s, μ)
     assert solved.iterations <= 8

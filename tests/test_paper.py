@@ -51,7 +51,7 @@ def test_paper_search_reproduces_mu_f(request, fixture, mu0, expected, tolerance
     problem: Problem = request.getfixturevalue(fixture)
     result = search(problem, mu0, sigma=0.5)
     assert result.status == "converged", result.message
-    assert result.shot.E < 1e-8
+    assert result.shot.solution.E < 1e-8
     assert abs(result.mu_f[0] - expected) <= tolerance, result.mu_f
 
 
@@ -60,12 +60,12 @@ def test_kinetic_energy_solution_and_costs(problem_ab, problem_ab_kinetic) -> No
     assert kinetic.converged, kinetic.message
     assert abs(kinetic.mu_f[0] - 0.00971) <= 5e-6
     # costs: printed 35.088 (its own) and 36.824 (along A); ~0.7% higher here, as the README says
-    assert kinetic.shot.r == pytest.approx(35.088, rel=0.01)
+    assert kinetic.shot.solution.r == pytest.approx(35.088, rel=0.01)
     a = search(problem_ab, 0.0, sigma=0.5)
     along_a = cost_along(problem_ab, a.mu_f, "kinetic")
     assert along_a == pytest.approx(36.824, rel=0.01)
     # the kinetic-energy solution is the cheaper one in kinetic energy (section 4)
-    assert kinetic.shot.r < along_a
+    assert kinetic.shot.solution.r < along_a
 
 
 @pytest.mark.parametrize("method", ["paper", "newton"])
@@ -83,13 +83,13 @@ def test_search_result_closes_the_cycle_under_an_independent_integrator(request,
         problem.kinetic,
     )
     assert np.abs(y1[: problem.arm.n] - problem.theta0).sum() < 1e-7
-    assert y1[-1] == pytest.approx(result.shot.r, rel=1e-8)
+    assert y1[-1] == pytest.approx(result.shot.solution.r, rel=1e-8)
 
 
 def test_theta_dot_is_not_periodic_although_the_paper_says_it_follows(problem_ab) -> None:
     """Section 3 claims θ̇(t₁) = θ̇(t₀) once θ(t₁) = θ(t₀); solution A shows otherwise."""
     a = search(problem_ab, 0.0)
     assert a.converged
-    assert a.shot.velocity_mismatch > 1e-2
+    assert a.shot.solution.velocity_mismatch > 1e-2
     again = shoot(problem_ab, a.mu_f)
-    assert again.velocity_mismatch == pytest.approx(a.shot.velocity_mismatch, rel=1e-9)
+    assert again.solution.velocity_mismatch == pytest.approx(a.shot.solution.velocity_mismatch, rel=1e-9)

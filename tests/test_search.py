@@ -43,7 +43,7 @@ def test_a_start_on_the_trap_is_reported_stalled_never_converged(problem_ab) -> 
     result = search(problem_ab, traps[len(traps) // 2], sigma=0.5)
     assert result.status == "stalled", result.message
     assert not result.converged
-    assert result.shot.E > 1.0
+    assert result.shot.solution.E > 1.0
     assert "Zᵀe" in result.message
 
 
@@ -51,13 +51,13 @@ def test_max_iter_is_reported(problem_ab) -> None:
     result = search(problem_ab, 5.0, sigma=0.5, max_iter=2)
     assert result.status == "max_iter"
     assert result.iterations == 2
-    assert result.shot.E > 1e-8
+    assert result.shot.solution.E > 1e-8
 
 
 def test_failed_first_shot_is_reported_not_raised(problem_ab) -> None:
     result = search(problem_ab, 1e5, sigma=0.5)
     assert result.status == "failed"
-    assert result.shot.reason is not None and result.shot.reason in result.message
+    assert result.shot.solution.reason is not None and result.shot.solution.reason in result.message
 
 
 def test_search_can_be_cancelled(problem_ab) -> None:
@@ -93,7 +93,7 @@ def test_a_start_on_a_real_trap_is_a_trap_and_next_to_it_uphill(problem_ab) -> N
     result = search(problem_ab, trap, sigma=0.5)
     assert (result.status, result.stall_kind) == ("stalled", "trap"), result.message
     assert np.linalg.norm(problem_ab.Z.T @ result.shot.e) <= 1e-6 * np.linalg.norm(result.shot.e)
-    assert result.shot.E > 1.0
+    assert result.shot.solution.E > 1.0
     kinds = set()
     for offset in (-0.01, 0.01):
         side = search(problem_ab, trap + offset, sigma=0.5)
@@ -125,7 +125,7 @@ def test_a_tolerance_below_the_noise_floor_converges_at_the_floor(problem_ab) ->
         result = search(problem_ab, 0.0, tol=1e-16, method=method)
         assert result.status == "converged" and result.stall_kind is None, result.message
         assert "noise floor" in result.message
-        assert result.shot.E < result.accepted_tol < 1e-9
+        assert result.shot.solution.E < result.accepted_tol < 1e-9
 
 
 class _Model:
@@ -139,19 +139,7 @@ class _Model:
     def shoot(self, problem: Problem, mu) -> Shot:
         mu = np.atleast_1d(np.asarray(mu, dtype=float))
         many = self.shoot_many(problem, mu[None, :])
-        return Shot(
-            mu=mu,
-            theta_dot0=problem.theta_dot0(mu),
-            theta1=many.theta1[0],
-            theta_dot1=many.theta_dot1[0],
-            e=many.e[0],
-            E=float(many.E[0]),
-            r=0.0,
-            velocity_mismatch=0.0,
-            min_singular_value=1.0,
-            status=int(many.status[0]),
-            steps=1,
-        )
+        return many.row(0, problem)
 
     def shoot_many(self, problem: Problem, mus) -> Shots:
         mus = np.asarray(mus, dtype=float).reshape(-1, problem.n_mu)

@@ -311,7 +311,7 @@ def test_a_path_round_the_base_has_no_class(arm: Arm) -> None:
 def solution_a(problem_ab: Problem):
     res = search(problem_ab, 0.0)
     assert res.converged
-    return res.shot
+    return res.shot.solution
 
 
 @pytest.mark.parametrize("alpha", [0.4, -1.3, 2.5])
@@ -320,8 +320,8 @@ def test_rotated_task_1_gives_the_same_solution(arm: Arm, theta0_ab: np.ndarray,
     theta0 = theta0_ab + np.array([alpha, 0.0, 0.0])
     res = search(Problem.create(arm, task, theta0), 0.0)
     assert res.converged
-    assert float(res.shot.mu[0]) == pytest.approx(float(solution_a.mu[0]), abs=1e-9)
-    assert res.shot.r == pytest.approx(solution_a.r, abs=1e-9)
+    assert float(res.shot.solution.mu[0]) == pytest.approx(float(solution_a.mu[0]), abs=1e-9)
+    assert res.shot.solution.r == pytest.approx(solution_a.r, abs=1e-9)
 
 
 def test_ellipse_with_equal_axes_is_the_circle(arm: Arm, theta0_ab: np.ndarray, problem_ab: Problem, solution_a) -> None:
@@ -330,16 +330,16 @@ def test_ellipse_with_equal_axes_is_the_circle(arm: Arm, theta0_ab: np.ndarray, 
     np.testing.assert_allclose(ellipse.position(t), problem_ab.task.position(t), atol=1e-14)
     np.testing.assert_allclose(ellipse.acceleration(t), problem_ab.task.acceleration(t), atol=1e-12)
     res = search(Problem.create(arm, ellipse, theta0_ab), 0.0)
-    assert float(res.shot.mu[0]) == pytest.approx(float(solution_a.mu[0]), abs=1e-9)
-    assert res.shot.r == pytest.approx(solution_a.r, abs=1e-9)
+    assert float(res.shot.solution.mu[0]) == pytest.approx(float(solution_a.mu[0]), abs=1e-9)
+    assert res.shot.solution.r == pytest.approx(solution_a.r, abs=1e-9)
 
 
 def test_task_1_read_through_csv_gives_solution_a(tmp_path: Path, arm: Arm, theta0_ab: np.ndarray, solution_a) -> None:
     task = Task.from_spec(f"csv:{_write(tmp_path, _circle_rows(256))}")
     res = search(Problem.create(arm, task, theta0_ab), 0.0)
     assert res.converged
-    assert float(res.shot.mu[0]) == pytest.approx(float(solution_a.mu[0]), abs=1e-7)
-    assert res.shot.r == pytest.approx(solution_a.r, abs=1e-7)
+    assert float(res.shot.solution.mu[0]) == pytest.approx(float(solution_a.mu[0]), abs=1e-7)
+    assert res.shot.solution.r == pytest.approx(solution_a.r, abs=1e-7)
 
 
 @pytest.mark.parametrize("spec", ["ellipse:5.8,0.4,1.1,0.6,0.3", "figure8:5.8,0.3,0.9,0.5"])
@@ -350,10 +350,10 @@ def test_compiled_shots_match_the_numpy_reference(arm: Arm, spec: str, law: str,
     problem = Problem.create(arm, task, start_configuration(arm, task, math.pi / 4), cost="kinetic" if kinetic else "velocity")
     for mu in (-2.0, 0.5):
         shot = shoot(problem, mu)
-        assert shot.ok
+        assert shot.solution.ok
         ref = _reference.reference_shoot(problem.theta0, problem.theta_dot0(mu), arm.lengths, arm.masses, task, kinetic)
         np.testing.assert_allclose(shot.theta1, ref[:3], atol=1e-8)
-        assert shot.r == pytest.approx(ref[6], rel=1e-8)
+        assert shot.solution.r == pytest.approx(ref[6], rel=1e-8)
     _, theta, _, _ = trajectory(problem, 0.5, samples=21)
     tips = np.array([arm.tip(th) for th in theta])
     np.testing.assert_allclose(tips, task.position(np.linspace(0, 1, 21)), atol=1e-7)
@@ -384,7 +384,7 @@ def test_fixed_orientation_4r_reduces_to_the_weighted_3r_problem() -> None:
     res = search(problem, float(mus[np.nanargmin(shots.E)]), method="newton")
     assert res.converged
     n = 4001
-    t, theta, theta_dot, _ = trajectory(problem, res.shot.mu, samples=n)
+    t, theta, theta_dot, _ = trajectory(problem, res.shot.solution.mu, samples=n)
     theta4 = np.column_stack([theta, PHI - theta.sum(axis=1)])  # θ₄ = φ − θ₁ − θ₂ − θ₃
     theta4_dot = np.column_stack([theta_dot, -theta_dot.sum(axis=1)])
     arm4 = Arm.create(LINKS_4R)
@@ -396,7 +396,7 @@ def test_fixed_orientation_4r_reduces_to_the_weighted_3r_problem() -> None:
     power = 0.5 * np.einsum("ij,ij->i", theta4_dot, theta4_dot)  # ½‖θ̇‖² of the 4R path
     h = 1.0 / (n - 1)
     simpson = h / 3 * (power[0] + power[-1] + 4 * power[1:-1:2].sum() + 2 * power[2:-1:2].sum())
-    assert simpson == pytest.approx(res.shot.r, rel=1e-8)
+    assert simpson == pytest.approx(res.shot.solution.r, rel=1e-8)
 
 
 def test_workspace_figure_draws_the_critical_radii_and_the_crossings(arm: Arm) -> None:

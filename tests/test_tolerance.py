@@ -53,14 +53,14 @@ def _true_E_and_r(problem: Problem, mu: float) -> tuple[float, float]:
 def test_the_noise_floor_is_not_the_error(edge: Problem, edge_catalog) -> None:
     # the root of class +6 at the default τ: its computed E is at the noise floor ...
     found = search(edge, edge_catalog.by_class(6)[0].mu_f, method="newton", tol=1e-10)
-    assert found.converged and found.shot.E < 1e-9
+    assert found.converged and found.shot.solution.E < 1e-9
     mu = float(found.mu_f[0])
     true_E, _ = _true_E_and_r(edge, mu)
     # ... but its true E is far larger (measured 5.3e-8) ...
     assert true_E > 1e-8
     # ... and the error estimate of that shot sees it, within a factor 10
     est = error_estimate(edge, np.array([[mu]]))
-    assert abs(true_E - found.shot.E) <= est.theta1[0] < 10 * abs(true_E - found.shot.E)
+    assert abs(true_E - found.shot.solution.E) <= est.theta1[0] < 10 * abs(true_E - found.shot.solution.E)
 
 
 def test_catalog_tightens_high_classes_and_its_error_bars_hold(edge: Problem, edge_catalog) -> None:
@@ -82,7 +82,7 @@ def test_a_tolerance_below_the_floor_ends_at_the_floor(problem_ab: Problem) -> N
     assert result.converged, result.message
     assert "noise floor" in result.message
     assert result.accepted_tol > 1e-16
-    assert result.shot.E < result.accepted_tol < 1e-9
+    assert result.shot.solution.E < result.accepted_tol < 1e-9
     # the same for the corrector: a turn at an impossible tolerance completes
     path = continue_class(problem_ab, mu0=0.0, steps=6, turns=0.25, tol=1e-16)
     assert path.complete, path.failure

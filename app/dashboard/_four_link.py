@@ -297,7 +297,7 @@ def add(engine: Engine, prob: Problem, res: SearchResult, origin: str) -> str:
             return f.label
     label = engine._new_label()
     sols.append(engine._found(prob, label, res, origin))
-    sols = sorted(sols, key=lambda f: f.result.shot.r)[:MAX_SOLUTIONS] if len(sols) > MAX_SOLUTIONS else sols
+    sols = sorted(sols, key=lambda f: f.result.shot.solution.r)[:MAX_SOLUTIONS] if len(sols) > MAX_SOLUTIONS else sols
     engine._track = [(f.label, f.mu_vector) for f in sols]
     engine._track_problem = prob
     engine._set(solutions=tuple(sols))
@@ -520,18 +520,16 @@ def mu_text(found: Found, digits: int = 5) -> str:
 
 def ranked(solutions: tuple[Found, ...]) -> list[Found]:
     """Solutions ranked by r (the 4-link table's and dropdowns' order)."""
-    return sorted(solutions, key=lambda f: (f.result.shot.r, f.label))
+    return sorted(solutions, key=lambda f: (f.result.shot.solution.r, f.label))
 
 
 def solutions_markdown(state: State, unit: str, hint: Callable[[str], str]) -> str:
     """The 4-link Solutions table: rank by r, label, μ_f = (μ₁, μ₂), r, E, ‖Δθ̇‖."""
     rows = [f"| # | | μ_f = (μ₁, μ₂) | r | E | {hint('‖Δθ̇‖')} |", "|---|---|---|---|---|---|"]
     for k, f in enumerate(ranked(state.solutions), start=1):
-        shot = f.result.shot
+        sol = f.result.shot.solution
         mark = "▶" if f.label == state.selected else ""
-        rows.append(
-            f"| {k} | {mark}{md(f.label)} | {mu_text(f, 4)} | {shot.r:.4g} | {shot.E:.1e} | {shot.velocity_mismatch:.1e} |"
-        )
+        rows.append(f"| {k} | {mark}{md(f.label)} | {mu_text(f, 4)} | {sol.r:.4g} | {sol.E:.1e} | {sol.velocity_mismatch:.1e} |")
     return (
         "\n".join(rows) + f"\n\nranked by r (in {unit}); homotopy classes are not defined for 4 links; "
         "‖Δθ̇‖ = ‖θ̇(t₁) − θ̇(t₀)‖ [rad/s]"
@@ -543,7 +541,7 @@ def plane_roots(state: State) -> list[figures.Root]:
     cat = state.catalog_nd
     if cat is None:
         return [
-            figures.Root(mu=(f.mu_vector[0], f.mu_vector[1]), r=f.result.shot.r, rank=k, label=f.label)
+            figures.Root(mu=(f.mu_vector[0], f.mu_vector[1]), r=f.result.shot.solution.r, rank=k, label=f.label)
             for k, f in enumerate(ranked(state.solutions), start=1)
         ]
     out = []
@@ -553,7 +551,9 @@ def plane_roots(state: State) -> list[figures.Root]:
         out.append(figures.Root(mu=mu, r=float(sol.r), rank=k, label=label))
     extra = [f for f in state.solutions if not any(q.label == f.label for q in out)]
     for f in extra:  # found by a search, not in the catalog's box or list
-        out.append(figures.Root(mu=(f.mu_vector[0], f.mu_vector[1]), r=f.result.shot.r, rank=len(out) + 1, label=f.label))
+        out.append(
+            figures.Root(mu=(f.mu_vector[0], f.mu_vector[1]), r=f.result.shot.solution.r, rank=len(out) + 1, label=f.label)
+        )
     return out
 
 

@@ -373,14 +373,14 @@ def result_record(result: SearchResult) -> dict[str, Any]:
     shot = result.shot
     return {
         "mu_f": [float(v) for v in result.mu_f],
-        "E": _num(shot.E),
-        "r": _num(shot.r),
+        "E": _num(shot.solution.E),
+        "r": _num(shot.solution.r),
         "iterations": result.iterations,
         "status": result.status,
         "message": result.message,
         "shots": result.shots,
-        "velocity_mismatch": _num(shot.velocity_mismatch),
-        "min_singular_value": _num(shot.min_singular_value),
+        "velocity_mismatch": _num(shot.solution.velocity_mismatch),
+        "min_singular_value": _num(shot.solution.min_singular_value),
         "theta_dot0": [float(v) for v in shot.theta_dot0],
         "history": [
             {"k": h.k, "mu": [float(v) for v in h.mu], "H": _num(h.H), "sigma": h.sigma, "E": _num(h.E)} for h in result.history

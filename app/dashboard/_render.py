@@ -79,8 +79,8 @@ def figure_solution(found: Found) -> figures.Solution:
     return figures.Solution(
         label=found.label,
         mu=found.mu,
-        E=shot.E,
-        r=shot.r,
+        E=shot.solution.E,
+        r=shot.solution.r,
         homotopy_class=found.homotopy_class,
         theta=found.theta,
         converged=found.converged,
@@ -91,8 +91,8 @@ def figure_solution(found: Found) -> figures.Solution:
 def describe(found: Found) -> str:
     """One line for the solution dropdowns (plain text: dropdowns do not render markdown)."""
     if len(found.mu_vector) > 1:  # 4 links: no class, μ_f has two components
-        return f"{found.label}: μ_f={four_link.mu_text(found)}, r={found.result.shot.r:.5g}"
-    return f"{found.label}: {figures.class_label(found.homotopy_class)}, μ_f={found.mu:.6g}, r={found.result.shot.r:.5g}"
+        return f"{found.label}: μ_f={four_link.mu_text(found)}, r={found.result.shot.solution.r:.5g}"
+    return f"{found.label}: {figures.class_label(found.homotopy_class)}, μ_f={found.mu:.6g}, r={found.result.shot.solution.r:.5g}"
 
 
 def label_of(entry: str) -> str | None:
@@ -105,7 +105,7 @@ def ordered(solutions: Iterable[Found]) -> list[Found]:
     sols = tuple(solutions)
     if any(len(f.mu_vector) > 1 for f in sols):  # 4 links: no classes, ranked by r
         return four_link.ranked(sols)
-    return sorted(sols, key=lambda f: (f.homotopy_class is None, f.homotopy_class or 0, f.result.shot.r, f.label))
+    return sorted(sols, key=lambda f: (f.homotopy_class is None, f.homotopy_class or 0, f.result.shot.solution.r, f.label))
 
 
 def _solutions(state: State) -> list[figures.Solution]:
@@ -345,7 +345,7 @@ def render_result(state: State, ui: Ui, ctx: Context) -> bool | Wait:
             return WAIT  # keep the last result until the search is run again
         _put(result, "content", "no search yet")
         return True
-    shot = res.shot
+    sol = res.shot.solution
     found = state.solution(state.last_search_label)
     klass = figures.class_label(found.homotopy_class) if found else "—"
     reason = f" ({md(found.class_reason)})" if found and found.class_reason else ""
@@ -353,8 +353,8 @@ def render_result(state: State, ui: Ui, ctx: Context) -> bool | Wait:
     arrow = f" → {md(found.label)}" if found else ""
     text = (
         f"**{md(res.status)}** after {res.iterations} iterations ({res.shots} shots){arrow}  \n"
-        f"μ_f = **{', '.join(f'{float(v):.6g}' for v in res.mu_f)}** · E = {shot.E:.3g} rad · r = {shot.r:.5g} {unit}  \n"
-        f"{klass}{reason} · {hint('‖θ̇(t₁) − θ̇(t₀)‖')} = {shot.velocity_mismatch:.3g} rad/s"
+        f"μ_f = **{', '.join(f'{float(v):.6g}' for v in res.mu_f)}** · E = {sol.E:.3g} rad · r = {sol.r:.5g} {unit}  \n"
+        f"{klass}{reason} · {hint('‖θ̇(t₁) − θ̇(t₀)‖')} = {sol.velocity_mismatch:.3g} rad/s"
     )
     if not res.converged:
         text = folded(
@@ -395,8 +395,8 @@ def solutions_markdown(state: State) -> str:
         color = figures.class_color(f.homotopy_class)
         klass = figures.class_label(f.homotopy_class).removeprefix("class ")
         rows.append(
-            f"| {mark}<span style='color:{color}'>■</span> {md(f.label)} | {klass} | {f.mu:.5g} | {shot.r:.4g} | "
-            f"{shot.E:.1e} | {shot.velocity_mismatch:.1e} |"
+            f"| {mark}<span style='color:{color}'>■</span> {md(f.label)} | {klass} | {f.mu:.5g} | {shot.solution.r:.4g} | "
+            f"{shot.solution.E:.1e} | {shot.solution.velocity_mismatch:.1e} |"
         )
     return "\n".join(rows) + f"\n\nr in {unit}; ‖Δθ̇‖ = ‖θ̇(t₁) − θ̇(t₀)‖ [rad/s]"
 

@@ -133,7 +133,7 @@ def joint_trajectory(problem: Problem, found: Found) -> figures.JointTrajectory:
         p_motion=motion,
         p_potential=potential,
         mu=found.mu,
-        r=float(found.result.shot.r),
+        r=float(found.result.shot.solution.r),
         mu_vector=found.mu_vector,
     )
     with _cache_lock:

@@ -46,7 +46,7 @@ def test_the_tab_draws_theta_theta_dot_and_p_of_both_solutions_and_the_arm_poses
         assert counts == {"theta": n, "theta_dot": n, "p": 1, "p_motion": 1, "p_potential": 1}, got
     assert got["drawn"] == got["traces"] == 2 * (2 * n + 3)  # plotly drew every trace
     for s in m["solutions"]:  # ∫p dt of the drawn p is the solution's r
-        r = (a if s["label"] == a.label else b).result.shot.r
+        r = (a if s["label"] == a.label else b).result.shot.solution.r
         assert abs(s["r_trapezoid"] - r) < 1e-4 * r
     strobe = wait_meta(page, "stroboscope", "m.valid === true && Object.keys(m.poses).length === 2")
     assert strobe["poses"] == {a.label: 12, b.label: 12}
