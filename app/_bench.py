@@ -131,7 +131,7 @@ def optimum_bench(*, repeats: int = 3, collocation: bool = True) -> dict[str, An
     task = CircleTask.create(1.0, 6.0)
     problem = Problem.create(arm, task, start_configuration(arm, task, np.pi / 4))
     catalog_s, listing = _cpu(lambda: catalog(problem), repeats)
-    classes = sorted({sol.homotopy_class for sol in listing.solutions if sol.homotopy_class is not None})
+    classes = list(listing.classes)
     for k in classes:  # warm-up
         optimize_start(problem, k, listing=listing)
     optimize_classes(problem, classes, listing=listing)

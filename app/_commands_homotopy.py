@@ -151,14 +151,14 @@ def catalog_record(problem: Problem, result: Catalog) -> dict[str, Any]:
     return {
         "solutions": [
             {
-                "mu_f": s.mu_f,
-                "homotopy_class": s.homotopy_class,
-                "class_reason": s.class_reason,
-                "E": s.E,
-                "r": s.r,
-                "velocity_mismatch": s.velocity_mismatch,
-                "min_singular_value": s.min_singular_value,
-                "winding": s.winding,
+                "mu_f": float(s.solution.mu[0]),
+                "homotopy_class": s.solution.homotopy_class.value,
+                "class_reason": s.solution.homotopy_class.reason,
+                "E": s.solution.E,
+                "r": s.solution.r,
+                "velocity_mismatch": s.solution.velocity_mismatch,
+                "min_singular_value": s.solution.min_singular_value,
+                "winding": s.solution.homotopy_class.winding,
                 "paper_attracting": s.paper_attracting,
                 "E_error": s.E_error,
                 "r_error": s.r_error,
@@ -198,12 +198,12 @@ def run_catalog(args: argparse.Namespace) -> int:
             ["μ_f", "class", "E [rad]", f"r [{cost_unit(problem.cost)}]", "‖θ̇(t₁) − θ̇(t₀)‖", "min σ(J)", "eq. 22 drawn in"],
             [
                 (
-                    s.mu_f,
-                    s.homotopy_class if s.homotopy_class is not None else "—",
-                    s.E,
-                    s.r,
-                    s.velocity_mismatch,
-                    s.min_singular_value,
+                    float(s.solution.mu[0]),
+                    s.solution.homotopy_class.value if s.solution.homotopy_class.value is not None else "—",
+                    s.solution.E,
+                    s.solution.r,
+                    s.solution.velocity_mismatch,
+                    s.solution.min_singular_value,
                     s.paper_attracting,
                 )
                 for s in result.solutions

@@ -21,13 +21,13 @@ def catalog_nd_record(problem: Problem, result: CatalogND) -> dict[str, Any]:
     return {
         "solutions": [
             {
-                "mu_f": s.mu_f.tolist(),
-                "homotopy_class": s.homotopy_class,
-                "class_reason": s.class_reason,
-                "E": s.E,
-                "r": s.r,
-                "velocity_mismatch": s.velocity_mismatch,
-                "min_singular_value": s.min_singular_value,
+                "mu_f": s.solution.mu.tolist(),
+                "homotopy_class": s.solution.homotopy_class.value,
+                "class_reason": s.solution.homotopy_class.reason,
+                "E": s.solution.E,
+                "r": s.solution.r,
+                "velocity_mismatch": s.solution.velocity_mismatch,
+                "min_singular_value": s.solution.min_singular_value,
                 "paper_attracting": s.paper_attracting,
                 "isolation": s.isolation,
                 "seeds": s.seeds,
@@ -69,11 +69,11 @@ def report_catalog_nd(problem: Problem, result: CatalogND, *, as_json: bool) -> 
             ["μ_f", "E [rad]", f"r [{cost_unit(problem.cost)}]", "‖θ̇(t₁) − θ̇(t₀)‖", "min σ(J)", "eq. 22 drawn in", "seeds"],
             [
                 (
-                    "(" + ", ".join(f"{v:.9g}" for v in s.mu_f) + ")",
-                    s.E,
-                    s.r,
-                    s.velocity_mismatch,
-                    s.min_singular_value,
+                    "(" + ", ".join(f"{v:.9g}" for v in s.solution.mu) + ")",
+                    s.solution.E,
+                    s.solution.r,
+                    s.solution.velocity_mismatch,
+                    s.solution.min_singular_value,
                     s.paper_attracting,
                     s.seeds,
                 )
@@ -122,10 +122,11 @@ def check_cheaper(problem: Problem, result: SearchResult, *, enabled: bool) -> C
         "elapsed_s": found.elapsed_s,
         "missed": getattr(found, "missed", None),
     }
-    best = min(found.solutions, key=lambda s: s.r, default=None)
-    if best is None:
+    cheapest = min(found.solutions, key=lambda s: s.solution.r, default=None)
+    if cheapest is None:
         return CheaperCheck({"cheaper_known": None, "catalog_check": check}, None)
-    best_mu = np.atleast_1d(np.asarray(best.mu_f, dtype=float))
+    best = cheapest.solution
+    best_mu = best.mu
     same = bool(np.abs(best_mu - result.mu_f).max() <= SAME_ROOT * (1.0 + float(np.abs(best_mu).max())))
     if result.converged and (same or best.r >= result.shot.solution.r):
         return CheaperCheck({"cheaper_known": None, "catalog_check": check}, None)
@@ -133,7 +134,7 @@ def check_cheaper(problem: Problem, result: SearchResult, *, enabled: bool) -> C
         "mu_f": best_mu.tolist(),
         "r": best.r,
         "E": best.E,
-        "homotopy_class": best.homotopy_class,
+        "homotopy_class": best.homotopy_class.value if best.homotopy_class is not None else None,
         "velocity_mismatch": best.velocity_mismatch,
     }
     mu_text = ", ".join(f"{v:.9g}" for v in best_mu)

@@ -165,8 +165,8 @@ def reproduce(progress: Callable[[float], None] | None = None) -> dict[str, Any]
 
     found_pr = catalog(problems[("AB", "printed", "velocity")])
     found_ex = catalog(problems[("AB", "exact", "velocity")])
-    mus_pr = sorted(float(s.mu_f) for s in found_pr.solutions)
-    mus_ex = sorted(float(s.mu_f) for s in found_ex.solutions)
+    mus_pr = sorted(float(s.solution.mu[0]) for s in found_pr.solutions)
+    mus_ex = sorted(float(s.solution.mu[0]) for s in found_ex.solutions)
     near = ["-10.5", "-5", "0", "5", "10.5"]
     nearest = [min(mus_ex, key=lambda m, t=float(t): abs(m - t)) for t in near] if mus_ex else [math.nan] * 5
     rows.append(

@@ -240,11 +240,11 @@ def _solutions(problem: Problem) -> tuple[tuple[AtlasSolution, ...], int, tuple[
     result = catalog(problem)
     solutions = tuple(
         AtlasSolution(
-            homotopy_class=s.homotopy_class,
-            mu_f=float(s.mu_f),
-            r=float(s.r),
-            E=float(s.E),
-            velocity_mismatch=float(s.velocity_mismatch),
+            homotopy_class=s.solution.homotopy_class.value if s.solution.homotopy_class is not None else None,
+            mu_f=float(s.solution.mu[0]),
+            r=float(s.solution.r),
+            E=float(s.solution.E),
+            velocity_mismatch=float(s.solution.velocity_mismatch),
         )
         for s in result.solutions
     )

@@ -58,6 +58,7 @@ from ._problem import Problem
 from ._search import search
 from ._shoot import CHUNK, Cancelled, Shots, shoot_many, sweep_range
 from ._shoot import concatenate as concatenate_shots
+from ._solution import PeriodicSolution
 from ._tolerance import ESTIMATE_FLOOR, REQUESTED_E, error_estimate, floor_of, model
 
 FloatArray = NDArray[np.float64]
@@ -84,24 +85,11 @@ integrator tightened for it (:mod:`core._tolerance`)."""
 class Solution:
     """One periodic solution θ(t₁) = θ(t₀) of the catalog."""
 
-    mu_f: float
-    """μ_f of θ̇(t₀) = J⁺ẋ(t₀) − μ_f Z (eq. 17)."""
-    homotopy_class: int | None
-    """Winding number around the stretched configuration (:func:`core._homotopy.homotopy_class`); None if undefined."""
-    class_reason: str | None
-    """Why ``homotopy_class`` is None."""
+    solution: PeriodicSolution
+    """μ_f (shape (1,)), θ(t₀), E, r, the velocity mismatch (the paper says it vanishes; it does not), σ_min and
+    the homotopy class (:func:`core._homotopy.homotopy_class`: its winding, or the reason it is undefined)."""
     level: int | None
     """Integer level of the lifted quantity λ where the root was found (equals the class when both exist)."""
-    winding: float
-    """Raw angle swept by the loop around the hole, in turns (integer to round-off)."""
-    E: float
-    """Σ|θ(t₁) − θ(t₀)| at μ_f."""
-    r: float
-    """Cost r = ∫p dt (eq. 1)."""
-    velocity_mismatch: float
-    """‖θ̇(t₁) − θ̇(t₀)‖ (the paper says it vanishes; it does not)."""
-    min_singular_value: float
-    """Smallest σ_min(J) along the solution."""
     paper_attracting: bool
     """Whether the paper's iteration μ ← μ + σZᵀe (eq. 22) is drawn to μ_f for small σ (d(Zᵀe)/dμ < 0)."""
     lifted_slope: float
@@ -167,9 +155,17 @@ class Catalog:
     start: FloatArray | None = None
     """θ(t₀) of the catalogued problem, shape (3,)."""
 
+    @property
+    def classes(self) -> tuple[int, ...]:
+        """The homotopy classes of the solutions, each once, increasing."""
+        labels = [s.solution.homotopy_class for s in self.solutions]
+        return tuple(sorted({hc.value for hc in labels if hc is not None and hc.value is not None}))
+
     def by_class(self, value: int) -> tuple[Solution, ...]:
         """The solutions of homotopy class ``value``."""
-        return tuple(s for s in self.solutions if s.homotopy_class == value)
+        return tuple(
+            s for s in self.solutions if s.solution.homotopy_class is not None and s.solution.homotopy_class.value == value
+        )
 
 
 class _Grid:
@@ -574,15 +570,16 @@ def _solutions(
             warnings.append(f"the solution at μ = {mu:.12g} has class {hc.value} but was found at level {br.level} of λ")
         out.append(
             Solution(
-                mu_f=mu,
-                homotopy_class=hc.value,
-                class_reason=hc.reason,
+                solution=PeriodicSolution(
+                    mu=np.array([mu]),
+                    theta0=problem.theta0.copy(),
+                    E=closure,
+                    r=float(values.r[k]),
+                    velocity_mismatch=float(values.velocity_mismatch[k]),
+                    min_singular_value=float(batch.min_singular_value[k]),
+                    homotopy_class=hc,
+                ),
                 level=br.level if support is None else None,
-                winding=hc.winding,
-                E=closure,
-                r=float(values.r[k]),
-                velocity_mismatch=float(values.velocity_mismatch[k]),
-                min_singular_value=float(batch.min_singular_value[k]),
                 paper_attracting=bool(g_slope < 0),
                 lifted_slope=slope,
                 E_error=float(values.E_error[k]),
@@ -654,7 +651,7 @@ def _traps(problem: Problem, grid: _Grid, roots: FloatArray, solutions: list[Sol
     for k, mu in enumerate(roots):
         E = float(batch.E[k])
         if E < CLOSED_TOLERANCE:
-            if not any(abs(s.mu_f - mu) < 1e-6 * (1.0 + abs(mu)) for s in solutions):
+            if not any(abs(s.solution.mu[0] - mu) < 1e-6 * (1.0 + abs(mu)) for s in solutions):
                 warnings.append(f"Zᵀe = 0 with E = {E:.3g} at μ = {mu:.12g}, which is not in the catalog")
             continue
         traps.append(Trap(mu=float(mu), E=E, attracting=bool(g[2 * n + k] < g[n + k])))

@@ -64,10 +64,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._errors import require
-from ._homotopy import CLOSED_TOLERANCE, class_support
+from ._homotopy import CLOSED_TOLERANCE, HomotopyClass, class_support
 from ._problem import Problem
 from ._shoot import CHUNK, Cancelled, Shots, shoot_many
 from ._shoot import concatenate as concatenate_shots
+from ._solution import PeriodicSolution
 
 FloatArray = NDArray[np.float64]
 
@@ -107,20 +108,9 @@ FD_STEP = 1e-6
 class SolutionND:
     """One periodic solution θ(t₁) = θ(t₀) of the n ≥ 4 catalog."""
 
-    mu_f: FloatArray
-    """μ_f of θ̇(t₀) = J⁺ẋ(t₀) − Zμ_f (eq. 17), shape (n−2,)."""
-    homotopy_class: int | None
-    """Always None for n ≥ 4 (see ``class_reason``)."""
-    class_reason: str | None
-    """Why ``homotopy_class`` is None."""
-    E: float
-    """Σ|θ(t₁) − θ(t₀)| at μ_f."""
-    r: float
-    """Cost r = ∫p dt (eq. 1)."""
-    velocity_mismatch: float
-    """‖θ̇(t₁) − θ̇(t₀)‖ (not zero in general)."""
-    min_singular_value: float
-    """Smallest σ_min(J) along the solution."""
+    solution: PeriodicSolution
+    """μ_f (shape (n−2,)), θ(t₀), E, r, the velocity mismatch (not zero in general), σ_min and the homotopy class
+    (never defined for n ≥ 4: its ``value`` is None with the reason)."""
     paper_attracting: bool
     """Whether μ ← μ + σZᵀe (eq. 22) is drawn to μ_f for small σ (every eigenvalue of Zᵀ de/dμ has negative real part)."""
     isolation: float
@@ -577,19 +567,21 @@ def _measure(
             attracting, isolation = False, math.nan
         out.append(
             SolutionND(
-                mu_f=m,
-                homotopy_class=None,
-                class_reason=reason,
-                E=float(shots.E[k]),
-                r=float(shots.r[k]),
-                velocity_mismatch=float(shots.velocity_mismatch[k]),
-                min_singular_value=float(shots.min_singular_value[k]),
+                solution=PeriodicSolution(
+                    mu=m,
+                    theta0=problem.theta0.copy(),
+                    E=float(shots.E[k]),
+                    r=float(shots.r[k]),
+                    velocity_mismatch=float(shots.velocity_mismatch[k]),
+                    min_singular_value=float(shots.min_singular_value[k]),
+                    homotopy_class=HomotopyClass(None, reason, math.nan, math.nan, 0),
+                ),
                 paper_attracting=attracting,
                 isolation=isolation,
                 seeds=count,
             )
         )
-    out.sort(key=lambda s: s.r)
+    out.sort(key=lambda s: s.solution.r)
     return out
 
 

@@ -365,16 +365,16 @@ def seed_solution(
         )
         found = listing.by_class(int(klass))  # type: ignore[arg-type]
         if found:
-            best = min(found, key=lambda sol: sol.r)
-            return best.mu_f, best.homotopy_class
+            best = min(found, key=lambda sol: sol.solution.r)
+            return float(best.solution.mu[0]), int(klass)  # type: ignore[arg-type]
     for width in (m, 3.0 * m):
         if listing is not None and listing.mu_range[0] <= -width and listing.mu_range[1] >= width:
             continue  # already searched
         listing = catalog(problem, mu_min=-width, mu_max=width, tol=tol)
         found = listing.by_class(int(klass))  # type: ignore[arg-type]
         if found:
-            best = min(found, key=lambda sol: sol.r)
-            return best.mu_f, best.homotopy_class
+            best = min(found, key=lambda sol: sol.solution.r)
+            return float(best.solution.mu[0]), int(klass)  # type: ignore[arg-type]
     raise RedundancyError(f"no periodic solution of class {klass} with |μ| ≤ {3.0 * m:.4g} at this start configuration")
 
 

@@ -310,7 +310,7 @@ def optimize_classes(
         m = problem.manipulability
         listing = catalog(problem, mu_min=-m, mu_max=m, tol=SEARCH_TOL)
     if classes is None:
-        classes = sorted({sol.homotopy_class for sol in listing.solutions if sol.homotopy_class is not None})
+        classes = list(listing.classes)
     wanted = list(classes)
 
     def scan_progress(fraction: float) -> None:

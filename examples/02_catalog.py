@@ -12,5 +12,6 @@ problem = Problem.create(arm, task, start_configuration(arm, task, PAPER.theta1_
 
 cat = catalog(problem)
 print(f"{len(cat.solutions)} periodic solutions, {len(cat.traps)} traps of the paper's search")
-for sol in sorted(cat.solutions, key=lambda s: s.r):
-    print(f"  class {sol.homotopy_class:+d}: μ_f = {sol.mu_f:9.5f}, r = {sol.r:8.4f}, E = {sol.E:.1e}")
+for found in sorted(cat.solutions, key=lambda s: s.solution.r):
+    sol = found.solution
+    print(f"  class {sol.homotopy_class.value:+d}: μ_f = {sol.mu[0]:9.5f}, r = {sol.r:8.4f}, E = {sol.E:.1e}")

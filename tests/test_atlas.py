@@ -106,11 +106,11 @@ def test_atlas_points_equal_direct_runs(small_atlas: tuple[Path, dict], radius: 
     direct = catalog(problem)
     classes: dict[str, int] = {}
     for s in direct.solutions:
-        assert s.homotopy_class is not None
-        classes[str(s.homotopy_class)] = classes.get(str(s.homotopy_class), 0) + 1
+        assert s.solution.homotopy_class.value is not None
+        classes[str(s.solution.homotopy_class.value)] = classes.get(str(s.solution.homotopy_class.value), 0) + 1
     assert point["classes"] == classes
-    assert point["mu_f"] == pytest.approx([s.mu_f for s in direct.solutions], rel=1e-9, abs=1e-12)
-    assert point["r"] == pytest.approx([s.r for s in direct.solutions], rel=1e-9)
+    assert point["mu_f"] == pytest.approx([s.solution.mu[0] for s in direct.solutions], rel=1e-9, abs=1e-12)
+    assert point["r"] == pytest.approx([s.solution.r for s in direct.solutions], rel=1e-9)
     assert np.allclose(point["theta0"], problem.theta0, atol=1e-15)
     assert set(point["optimum"]) == set(classes)
     for k in classes:
@@ -153,7 +153,7 @@ def test_optimal_start_takes_the_catalog_at_the_cheapest_optimum() -> None:
     assert point.start_reason is None and point.catalog_reason is None
     assert np.allclose(point.theta0, best.theta0, atol=1e-12)
     direct = catalog(seed.with_start(best.theta0))
-    assert [s.mu_f for s in point.solutions] == pytest.approx([s.mu_f for s in direct.solutions], rel=1e-9, abs=1e-12)
+    assert [s.mu_f for s in point.solutions] == pytest.approx([s.solution.mu[0] for s in direct.solutions], rel=1e-9, abs=1e-12)
     assert point.optimum[0] == pytest.approx(best.r, rel=1e-9)
     # at θ₀* the class-0 solution is the optimum itself
     zero = next(s for s in point.solutions if s.homotopy_class == 0)
@@ -396,8 +396,8 @@ def test_a_fold_between_two_grid_points_is_located_to_1e_6() -> None:
         return Problem.create(arm, task, start_configuration(arm, task, -0.735, elbow="down"), cost="kinetic")
 
     here, there = catalog(problem(4.95)), catalog(problem(5.0))
-    mus = [s.mu_f for s in here.solutions if s.homotopy_class == 0]
-    assert len(mus) == 3 and sum(s.homotopy_class == 0 for s in there.solutions) == 1
+    mus = [s.solution.mu[0] for s in here.solutions if s.solution.homotopy_class.value == 0]
+    assert len(mus) == 3 and sum(s.solution.homotopy_class.value == 0 for s in there.solutions) == 1
     found = folds_between(problem(4.95), "center", 5.0, 0, np.array(mus))
     (fold,) = found.folds  # the two branches that meet give one fold
     assert found.reached == 1 and not found.notes

@@ -34,39 +34,41 @@ def _paper_mu_f(problem: Problem, mu0: float) -> float:
 
 
 def _one(cat: Catalog, mu: float) -> object:
-    near = [s for s in cat.solutions if abs(s.mu_f - mu) < 1e-7]
-    assert len(near) == 1, (mu, [s.mu_f for s in cat.solutions])
+    near = [s for s in cat.solutions if abs(s.solution.mu[0] - mu) < 1e-7]
+    assert len(near) == 1, (mu, [s.solution.mu[0] for s in cat.solutions])
     return near[0]
 
 
 def test_recovers_a_and_b_and_the_classes_of_fig2(problem_ab: Problem, catalog_ab: Catalog) -> None:
     a = _one(catalog_ab, _paper_mu_f(problem_ab, 0.0))
     b = _one(catalog_ab, _paper_mu_f(problem_ab, 5.0))
-    assert round(a.mu_f, 4) == -0.0345 and round(b.mu_f, 5) == 4.88272
-    assert a.homotopy_class == 0 and b.homotopy_class == -1
-    classes = [s.homotopy_class for s in catalog_ab.solutions]
+    assert round(a.solution.mu[0], 4) == -0.0345 and round(b.solution.mu[0], 5) == 4.88272
+    assert a.solution.homotopy_class.value == 0 and b.solution.homotopy_class.value == -1
+    classes = [s.solution.homotopy_class.value for s in catalog_ab.solutions]
     assert classes == [2, 1, 0, -1, -2]  # one solution per class, μ and class in opposite order
-    near_105 = [s for s in catalog_ab.solutions if 10.0 < abs(s.mu_f) < 11.0]
-    assert sorted(s.homotopy_class for s in near_105) == [-2, 2]  # Fig. 2's solutions near μ = ±10.5
+    near_105 = [s for s in catalog_ab.solutions if 10.0 < abs(s.solution.mu[0]) < 11.0]
+    assert sorted(s.solution.homotopy_class.value for s in near_105) == [-2, 2]  # Fig. 2's solutions near μ = ±10.5
     assert not catalog_ab.gaps and not catalog_ab.warnings
 
 
 def test_recovers_c_and_d(problem_cd: Problem, catalog_cd: Catalog) -> None:
     c = _one(catalog_cd, _paper_mu_f(problem_cd, 0.0))
     d = _one(catalog_cd, _paper_mu_f(problem_cd, -6.0))
-    assert c.homotopy_class == 0 and d.homotopy_class == 1
-    assert [s.homotopy_class for s in catalog_cd.solutions] == [1, 0, -1]
+    assert c.solution.homotopy_class.value == 0 and d.solution.homotopy_class.value == 1
+    assert [s.solution.homotopy_class.value for s in catalog_cd.solutions] == [1, 0, -1]
 
 
 def test_every_solution_is_closed_and_labelled(catalog_ab: Catalog, catalog_cd: Catalog) -> None:
     for cat in (catalog_ab, catalog_cd):
         for s in cat.solutions:
-            assert s.E < 1e-10
-            assert s.level == s.homotopy_class
-            assert abs(s.winding - s.homotopy_class) < 1e-7
-            assert s.velocity_mismatch > 1e-3  # θ̇(t₁) ≠ θ̇(t₀) although θ(t₁) = θ(t₀) (section 3 claims otherwise)
-            assert s.min_singular_value > 0.5
+            assert s.solution.E < 1e-10
+            assert s.level == s.solution.homotopy_class.value
+            assert abs(s.solution.homotopy_class.winding - s.solution.homotopy_class.value) < 1e-7
+            assert s.solution.velocity_mismatch > 1e-3  # θ̇(t₁) ≠ θ̇(t₀) although θ(t₁) = θ(t₀) (section 3 claims otherwise)
+            assert s.solution.min_singular_value > 0.5
+            assert s.solution.mu.shape == (1,) and np.array_equal(s.solution.theta0, cat.start)
         assert np.all(np.isfinite(cat.lifted))
+        assert cat.classes == tuple(sorted(s.solution.homotopy_class.value for s in cat.solutions))
 
 
 def test_complete_against_a_fine_grid(problem_ab: Problem, catalog_ab: Catalog) -> None:
@@ -81,12 +83,14 @@ def test_complete_against_a_fine_grid(problem_ab: Problem, catalog_ab: Catalog) 
         if result.shot.solution.E < 1e-8 and lo <= result.mu_f[0] <= hi:
             roots.append(float(result.mu_f[0]))
     roots = sorted(set(np.round(roots, 7)))
-    assert roots == pytest.approx([s.mu_f for s in catalog_ab.solutions], abs=2e-7)
+    assert roots == pytest.approx([s.solution.mu[0] for s in catalog_ab.solutions], abs=2e-7)
 
 
 def test_a_coarse_grid_finds_the_same_solutions(problem_ab: Problem, catalog_ab: Catalog) -> None:
     coarse = catalog(problem_ab, samples=9)  # 4 μ apart: the bisection and the lifted quantity do the work
-    assert [s.mu_f for s in coarse.solutions] == pytest.approx([s.mu_f for s in catalog_ab.solutions], abs=1e-8)
+    assert [s.solution.mu[0] for s in coarse.solutions] == pytest.approx(
+        [s.solution.mu[0] for s in catalog_ab.solutions], abs=1e-8
+    )
 
 
 def test_traps_are_where_zte_vanishes_with_e_nonzero(problem_ab: Problem, catalog_ab: Catalog) -> None:
@@ -97,7 +101,7 @@ def test_traps_are_where_zte_vanishes_with_e_nonzero(problem_ab: Problem, catalo
     assert np.max(np.abs(g)) < 1e-8 * np.max(np.linalg.norm(shots.e, axis=1))
     assert np.all(shots.E > 1e-3)
     # between neighbouring solutions the end point goes once round the fiber: one trap each
-    sol = [s.mu_f for s in catalog_ab.solutions]
+    sol = [s.solution.mu[0] for s in catalog_ab.solutions]
     for left, right in itertools.pairwise(sol):
         assert sum(left < m < right for m in mus) >= 1
 
@@ -105,9 +109,9 @@ def test_traps_are_where_zte_vanishes_with_e_nonzero(problem_ab: Problem, catalo
 def test_kinetic_cost(problem_ab_kinetic: Problem) -> None:
     cat = catalog(problem_ab_kinetic)
     zero = cat.by_class(0)
-    assert len(zero) == 1 and zero[0].mu_f == pytest.approx(0.00971, abs=5e-6)
-    assert homotopy_class(problem_ab_kinetic, zero[0].mu_f).value == 0
-    assert all(s.E < 1e-10 for s in cat.solutions)
+    assert len(zero) == 1 and zero[0].solution.mu[0] == pytest.approx(0.00971, abs=5e-6)
+    assert homotopy_class(problem_ab_kinetic, zero[0].solution.mu[0]).value == 0
+    assert all(s.solution.E < 1e-10 for s in cat.solutions)
 
 
 def test_failed_samples_split_the_range(problem_ab: Problem, catalog_ab: Catalog, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -129,7 +133,7 @@ def test_failed_samples_split_the_range(problem_ab: Problem, catalog_ab: Catalog
     lo, hi = cat.gaps[0].mu_range
     assert 3.99 < lo <= 4.0 and 6.0 <= hi < 6.01
     assert "singular" in cat.gaps[0].reason
-    assert [s.homotopy_class for s in cat.solutions] == [2, 1, 0, -2]  # B (in the gap) is missing, nothing else
+    assert [s.solution.homotopy_class.value for s in cat.solutions] == [2, 1, 0, -2]  # B (in the gap) is missing, nothing else
 
 
 def test_speed_once_compiled(problem_ab: Problem, catalog_ab: Catalog) -> None:

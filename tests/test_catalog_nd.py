@@ -49,7 +49,7 @@ def test_catalog_dispatches_to_the_box_search_for_four_links(four_link: Problem,
     assert listing.seeds == listing.samples**2 == listing.mu.shape[0]
     np.testing.assert_allclose(listing.spacing, 2 * M / (listing.samples - 1))
     assert listing.solutions, listing.missed
-    assert all(s.homotopy_class is None and s.class_reason for s in listing.solutions)
+    assert all(s.solution.homotopy_class.value is None and s.solution.homotopy_class.reason for s in listing.solutions)
     assert "spacing" in listing.missed and str(listing.outcomes.stalled) in listing.missed
     o = listing.outcomes
     assert o.converged + o.outside + o.stalled + o.left_box + o.failed + o.max_iter == listing.promising
@@ -57,15 +57,15 @@ def test_catalog_dispatches_to_the_box_search_for_four_links(four_link: Problem,
 
 
 def test_every_listed_solution_is_periodic_distinct_in_the_box_and_ranked_by_r(four_link: Problem, listing) -> None:
-    mus = np.array([s.mu_f for s in listing.solutions])
+    mus = np.array([s.solution.mu for s in listing.solutions])
     assert mus.shape == (len(listing.solutions), 2)
     again = shoot_many(four_link, mus)  # independent re-shot of every μ_f
     assert np.all(again.ok)
     assert np.all(again.E < CLOSED_TOLERANCE)
     warned = [w for w in listing.warnings if "reaches only" in w]
     assert np.sum(again.E >= 1e-10) <= len(warned)  # every root above the tolerance is named in a warning
-    np.testing.assert_allclose(again.r, [s.r for s in listing.solutions], rtol=1e-9)
-    assert all(a.r <= b.r for a, b in itertools.pairwise(listing.solutions))
+    np.testing.assert_allclose(again.r, [s.solution.r for s in listing.solutions], rtol=1e-9)
+    assert all(a.solution.r <= b.solution.r for a, b in itertools.pairwise(listing.solutions))
     lo, hi = listing.box[:, 0], listing.box[:, 1]
     assert np.all((mus >= lo - 1e-9) & (mus <= hi + 1e-9))
     for a, b in itertools.combinations(mus, 2):
@@ -74,14 +74,14 @@ def test_every_listed_solution_is_periodic_distinct_in_the_box_and_ranked_by_r(f
     best = listing.solutions[0]
     y1 = reference_shoot(
         four_link.theta0,
-        four_link.theta_dot0(best.mu_f),
+        four_link.theta_dot0(best.solution.mu),
         four_link.arm.lengths,
         four_link.arm.masses,
         four_link.task.radius,
         four_link.kinetic,
     )
     assert np.abs(y1[:4] - four_link.theta0).sum() < 1e-7
-    assert y1[-1] == pytest.approx(best.r, rel=1e-7)
+    assert y1[-1] == pytest.approx(best.solution.r, rel=1e-7)
 
 
 def test_solutions_found_by_search_from_random_starts_are_in_the_catalog(four_link: Problem, listing) -> None:
@@ -93,7 +93,7 @@ def test_solutions_found_by_search_from_random_starts_are_in_the_catalog(four_li
     """
     rng = np.random.default_rng(7)
     M = four_link.manipulability
-    known = np.array([s.mu_f for s in listing.solutions])
+    known = np.array([s.solution.mu for s in listing.solutions])
     found: list[float] = []
     missed = 0
     for _ in range(16):

@@ -50,7 +50,7 @@ MUST_COMPARE = {"velocity": {0, -1}, "kinetic": {-2, 0, 1, 2}}
 
 
 def catalog_classes(problem: Problem) -> list[int]:
-    return sorted({s.homotopy_class for s in catalog(problem).solutions if s.homotopy_class is not None})
+    return list(catalog(problem).classes)
 
 
 @pytest.mark.slow
@@ -137,7 +137,7 @@ def test_the_obstacle_minimiser_at_large_rho_avoids_the_disc() -> None:
     plain = Problem.create(arm, task, theta0)
     a = search(plain, 0.0, tol=1e-10, max_iter=100)
     guarded = Problem.create(arm, task, theta0, rho=50.0, potential="obstacles", obstacles=[AVOIDABLE_DISC])
-    cheapest = min(catalog(guarded).solutions, key=lambda sol: sol.r)
+    cheapest = min(catalog(guarded).solutions, key=lambda sol: sol.solution.r)
     nodes = 128
     nlp = PeriodicCollocation(
         arm.lengths, arm.masses, task.radius, task.center, cost="velocity", nodes=nodes, rho=50.0,
@@ -154,4 +154,4 @@ def test_the_obstacle_minimiser_at_large_rho_avoids_the_disc() -> None:
         for p, q in itertools.pairwise(arm.joint_positions(theta))
     )
     assert clearance > 0.1
-    assert cheapest.r - 1e-9 <= result.r < cheapest.r + 5e-3
+    assert cheapest.solution.r - 1e-9 <= result.r < cheapest.solution.r + 5e-3

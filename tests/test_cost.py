@@ -256,8 +256,8 @@ def test_large_rho_keeps_the_links_outside_the_obstacle() -> None:
     guarded = _problem(ARM3, TASK3, rho=50.0, potential="obstacles", obstacles=[disc])
     found = catalog(guarded)
     assert found.solutions
-    cheapest = min(found.solutions, key=lambda sol: sol.r)
-    assert _clearance(guarded, np.atleast_1d(cheapest.mu_f), disc) > 0.0
+    cheapest = min(found.solutions, key=lambda sol: sol.solution.r)
+    assert _clearance(guarded, cheapest.solution.mu, disc) > 0.0
 
 
 def test_a_disc_on_the_path_joint_one_must_take_cannot_be_avoided() -> None:

@@ -59,14 +59,14 @@ def test_four_links_with_discs_put_the_potential_in_the_cost_and_say_the_shading
     engine, ui = session.engine, session.ui
     page.set_value(ui.links.links, "4")
     wait_for(lambda: engine.state.catalog_nd is not None and session.settled(), 180)
-    r_without = engine.state.catalog_nd.solutions[0].r
+    r_without = engine.state.catalog_nd.solutions[0].solution.r
     _obstacle_potential(session, page, 2.0)
     wait_for(lambda: engine.state.inputs.obstacles != () and engine.state.catalog_nd is not None and session.settled(), 300)
     state = engine.state
     assert state.problem is not None and state.problem.arm.n == 4 and state.error is None
     spec = state.problem.cost_spec
     assert spec.has_potential and spec.rho == 2.0 and spec.obstacles.tolist() == [[4.5, -1.5, 0.5]]
-    assert state.catalog_nd.solutions[0].r != r_without  # the catalog ranks by the cost with the potential
+    assert state.catalog_nd.solutions[0].solution.r != r_without  # the catalog ranks by the cost with the potential
     assert SHADING_THREE_ONLY in state.notes
     assert "shading is for 3 links only" in ui.header.message.content
     assert session.ctx.figures["phase"].layout.meta["kind"] == "loops"

@@ -85,16 +85,16 @@ def _cases() -> list:
 @pytest.mark.parametrize("name", [pytest.param(n, marks=[pytest.mark.slow] if n in SLOW else []) for n in TASKS])
 def test_catalog_classes(name: str) -> None:
     listing = _catalog(name)
-    found = sorted({s.homotopy_class for s in listing.solutions})
+    found = sorted({s.solution.homotopy_class.value for s in listing.solutions})
     assert None not in found
     assert found == list(TASKS[name][5])
     assert not listing.warnings
     # every catalogued E holds with its error bar: compared with the kernel at the tightest tolerance
-    tight = shoot_many(_problem(name).with_integrator_tol(1e-13), np.array([[s.mu_f] for s in listing.solutions]))
+    tight = shoot_many(_problem(name).with_integrator_tol(1e-13), np.array([s.solution.mu for s in listing.solutions]))
     for sol, E_true, r_true in zip(listing.solutions, tight.E, tight.r, strict=True):
-        assert sol.E < 1e-10
-        assert abs(E_true - sol.E) <= sol.E_error
-        assert abs(r_true - sol.r) <= sol.r_error
+        assert sol.solution.E < 1e-10
+        assert abs(E_true - sol.solution.E) <= sol.E_error
+        assert abs(r_true - sol.solution.r) <= sol.r_error
 
 
 @pytest.mark.parametrize(("name", "klass"), _cases())

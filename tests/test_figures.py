@@ -437,7 +437,10 @@ def test_mu_plane_heat_map_is_log_e_on_the_catalog_grid_with_the_roots_by_rank(p
     mu1, mu2 = grid[:, 0, 0], grid[0, :, 1]
     E = catalog4.E.reshape(s, s).copy()
     E[3, 5] = np.nan  # a failed shot
-    roots = [figures.Root(mu=(float(q.mu_f[0]), float(q.mu_f[1])), r=q.r, rank=k) for k, q in enumerate(catalog4.solutions, 1)]
+    roots = [
+        figures.Root(mu=(float(q.solution.mu[0]), float(q.solution.mu[1])), r=q.solution.r, rank=k)
+        for k, q in enumerate(catalog4.solutions, 1)
+    ]
     roots[0] = dataclasses.replace(roots[0], label="S1")
     fig = figures.mu_plane_figure(mu1, mu2, E, problem4, roots=roots[::-1], selected="S1", mu0=(0.0, 0.0))
     heat = fig.data[0]
@@ -455,8 +458,8 @@ def test_mu_plane_heat_map_is_log_e_on_the_catalog_grid_with_the_roots_by_rank(p
     rs = [float(t.name.rsplit("r=", 1)[1]) for t in markers]
     assert rs == sorted(rs)  # rank 1 is the cheapest
     for t, q in zip(markers, catalog4.solutions, strict=True):
-        assert t.x[0] == pytest.approx(q.mu_f[0]) and t.y[0] == pytest.approx(q.mu_f[1])
-        i, j = int(np.argmin(np.abs(mu1 - q.mu_f[0]))), int(np.argmin(np.abs(mu2 - q.mu_f[1])))
+        assert t.x[0] == pytest.approx(q.solution.mu[0]) and t.y[0] == pytest.approx(q.solution.mu[1])
+        i, j = int(np.argmin(np.abs(mu1 - q.solution.mu[0]))), int(np.argmin(np.abs(mu2 - q.solution.mu[1])))
         if t.text[0] in ("1", "2", "3"):  # the cheap roots (wide basins) sit in dark valleys of E
             assert expected[j, i] < np.nanpercentile(expected, 25)
     chosen = markers[0]
@@ -471,7 +474,7 @@ def test_mu_plane_heat_map_is_log_e_on_the_catalog_grid_with_the_roots_by_rank(p
 def test_joint_loops_are_the_two_projections_of_each_periodic_loop(problem4: Problem, catalog4) -> None:  # type: ignore[no-untyped-def]
     sols = []
     for k, q in enumerate(catalog4.solutions[:3]):
-        t, theta, _, _ = trajectory(problem4, q.mu_f, samples=121)
+        t, theta, _, _ = trajectory(problem4, q.solution.mu, samples=121)
         assert np.allclose(theta[0], theta[-1], atol=1e-6)  # a periodic solution: a closed loop
         sols.append(figures.Solution(f"S{k + 1}", float(q.mu_f[0]), q.E, q.r, None, theta, t=t))
     at = sols[1].theta[40]

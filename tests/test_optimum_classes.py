@@ -17,7 +17,7 @@ from redundancy_lab.core._optimum import SCAN_STEPS, SEARCH_TOL, optimize_start
 
 
 def _classes(listing) -> list[int]:
-    return sorted({sol.homotopy_class for sol in listing.solutions if sol.homotopy_class is not None})
+    return list(listing.classes)
 
 
 def _same_path(a, b) -> None:

@@ -52,7 +52,7 @@ def _true_E_and_r(problem: Problem, mu: float) -> tuple[float, float]:
 
 def test_the_noise_floor_is_not_the_error(edge: Problem, edge_catalog) -> None:
     # the root of class +6 at the default τ: its computed E is at the noise floor ...
-    found = search(edge, edge_catalog.by_class(6)[0].mu_f, method="newton", tol=1e-10)
+    found = search(edge, edge_catalog.by_class(6)[0].solution.mu, method="newton", tol=1e-10)
     assert found.converged and found.shot.solution.E < 1e-9
     mu = float(found.mu_f[0])
     true_E, _ = _true_E_and_r(edge, mu)
@@ -65,16 +65,16 @@ def test_the_noise_floor_is_not_the_error(edge: Problem, edge_catalog) -> None:
 
 def test_catalog_tightens_high_classes_and_its_error_bars_hold(edge: Problem, edge_catalog) -> None:
     assert not edge_catalog.warnings
-    classes = [s.homotopy_class for s in edge_catalog.solutions]
+    classes = [s.solution.homotopy_class.value for s in edge_catalog.solutions]
     assert classes == list(range(6, -7, -1))
     plus6 = edge_catalog.by_class(6)[0]
     assert plus6.integrator_tol < INTEGRATOR_TOL  # tightened for this root
     assert edge_catalog.by_class(0)[0].integrator_tol == INTEGRATOR_TOL  # not needed for class 0
     for sol in edge_catalog.solutions[:1] + edge_catalog.solutions[-1:]:  # the two highest classes, solve_ivp
-        true_E, true_r = _true_E_and_r(edge, sol.mu_f)
-        assert abs(true_E - sol.E) <= sol.E_error
-        assert abs(true_r - sol.r) <= sol.r_error
-        assert sol.E < 1e-10 and sol.E_error < 5e-10
+        true_E, true_r = _true_E_and_r(edge, sol.solution.mu[0])
+        assert abs(true_E - sol.solution.E) <= sol.E_error
+        assert abs(true_r - sol.solution.r) <= sol.r_error
+        assert sol.solution.E < 1e-10 and sol.E_error < 5e-10
 
 
 def test_a_tolerance_below_the_floor_ends_at_the_floor(problem_ab: Problem) -> None:

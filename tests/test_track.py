@@ -69,7 +69,7 @@ def _assert_periodic_and_same_class(path: Track, klass: int) -> None:
 def _catalog_solution(problem: Problem, klass: int) -> float:
     found = catalog(problem).by_class(klass)
     assert len(found) == 1, found
-    return found[0].mu_f
+    return float(found[0].solution.mu[0])
 
 
 @pytest.fixture(scope="module", params=[(0.0, 0), (5.0, -1)], ids=["A", "B"])
@@ -167,7 +167,7 @@ def _fold_problem(center: float) -> Problem:
 
 @pytest.fixture(scope="module")
 def fold_roots() -> list[float]:
-    roots = [s.mu_f for s in catalog(_fold_problem(4.95), mu_min=-1.0, mu_max=1.0).by_class(0)]
+    roots = [s.solution.mu[0] for s in catalog(_fold_problem(4.95), mu_min=-1.0, mu_max=1.0).by_class(0)]
     assert len(roots) == 3
     return roots
 

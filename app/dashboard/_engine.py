@@ -865,10 +865,12 @@ class Engine:
         cat = catalog(problem, should_stop=self._job_stop(), progress=self._job_progress(what))
         tol = self.state.search_params.tol
         for sol in cat.solutions:
-            res = search(problem, sol.mu_f, method="newton", tol=tol, max_iter=TRACK_MAX_ITER, should_stop=self._job_stop())
+            mu = sol.solution.mu
+            res = search(problem, mu, method="newton", tol=tol, max_iter=TRACK_MAX_ITER, should_stop=self._job_stop())
             if res.converged:
-                self._add(problem, res, "catalog", (sol.homotopy_class, sol.class_reason))
-        classes = sorted({s.homotopy_class for s in cat.solutions if s.homotopy_class is not None})
+                hc = sol.solution.homotopy_class
+                self._add(problem, res, "catalog", (hc.value, hc.reason))
+        classes = cat.classes
         klass = f"classes {', '.join(f'{k:+d}' if k else '0' for k in classes)}" if classes else "no classes"
         text = f"Catalog: {len(cat.solutions)} periodic solutions ({klass}), {len(cat.traps)} traps of the paper's iteration"
         text += (

@@ -241,7 +241,7 @@ def _catalog(engine: Engine, prob: Problem, samples: int | None, stop: Callable[
     used: set[str] = set()
     tol = engine.state.search_params.tol
     for sol in cat.solutions[:MAX_SOLUTIONS]:
-        res = search(prob, sol.mu_f, method="newton", tol=tol, max_iter=30, should_stop=stop)
+        res = search(prob, sol.solution.mu, method="newton", tol=tol, max_iter=30, should_stop=stop)
         if not res.converged:
             continue
         mu = tuple(float(v) for v in res.mu_f)
@@ -265,7 +265,7 @@ def _catalog(engine: Engine, prob: Problem, samples: int | None, stop: Callable[
     lost = len(cat.solutions) - len(found)
     text = (
         f"Catalog of the μ-plane: {len(cat.solutions)} periodic solutions in [−M_m, M_m]², ranked by r "
-        f"(cheapest r = {cat.solutions[0].r:.5g})"
+        f"(cheapest r = {cat.solutions[0].solution.r:.5g})"
         if cat.solutions
         else "Catalog of the μ-plane: no periodic solution in the box"
     )
@@ -546,9 +546,9 @@ def plane_roots(state: State) -> list[figures.Root]:
         ]
     out = []
     for k, sol in enumerate(cat.solutions, start=1):
-        mu = (float(sol.mu_f[0]), float(sol.mu_f[1]))
+        mu = (float(sol.solution.mu[0]), float(sol.solution.mu[1]))
         label = next((f.label for f in state.solutions if _same(f.mu_vector, mu) or _close(f.mu_vector, mu, cat)), None)
-        out.append(figures.Root(mu=mu, r=float(sol.r), rank=k, label=label))
+        out.append(figures.Root(mu=mu, r=float(sol.solution.r), rank=k, label=label))
     extra = [f for f in state.solutions if not any(q.label == f.label for q in out)]
     for f in extra:  # found by a search, not in the catalog's box or list
         out.append(

@@ -50,7 +50,7 @@ def main() -> int:
         cpu, wall, found = _best(problem, args.repeats)
         base = cpu if base is None else base
         extra = f", {found.promising} promising seeds: {found.outcomes}" if hasattr(found, "outcomes") else ""
-        cheapest = min((s.r for s in found.solutions), default=float("nan"))
+        cheapest = min((s.solution.r for s in found.solutions), default=float("nan"))
         print(
             f"{name}: cpu {cpu * 1e3:.0f} ms (wall {wall * 1e3:.0f} ms, {cpu / base:.1f}× the baseline), "
             f"{found.shots} shots, {len(found.solutions)} solutions, cheapest r = {cheapest:.6g}{extra}"

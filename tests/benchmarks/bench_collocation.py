@@ -55,7 +55,7 @@ def main(argv: list[str] | None = None) -> int:
     for cost in ("velocity", "kinetic"):
         problem = Problem.create(arm, task, theta0, cost=cost)
         optimize_start(problem, 0)  # warm: compile or load the kernel
-        classes = sorted({s.homotopy_class for s in catalog(problem).solutions if s.homotopy_class is not None})
+        classes = list(catalog(problem).classes)
         for klass in classes:
             row: dict = {"cost": cost, "class": klass, "nodes": 0}
             tic = time.perf_counter()

@@ -105,7 +105,7 @@ def follow_solutions(page: Any, dash: Any, count: int) -> list[str]:
     session = next(iter(dash.sessions.values()))
     engine = session.engine
     assert engine.worker.wait_idle(120)
-    roots = sorted(catalog(engine.state.problem).solutions, key=lambda s: abs(s.mu_f))
+    roots = sorted(catalog(engine.state.problem).solutions, key=lambda s: abs(s.solution.mu[0]))
     engine.clear_solutions()
     for sol in roots[:count]:
         engine.run_search(SearchParams(mu0=float(sol.mu_f), method="newton"))

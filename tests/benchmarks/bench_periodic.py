@@ -59,14 +59,14 @@ def main() -> None:
     problem = Problem.create(arm, task, start_configuration(arm, task, math.pi / 4), cost=args.cost)
     s0 = fiber_coordinate(arm, task, problem.theta0)
     _, c_catalog, listing = timed(lambda: catalog(problem), args.repeats)
-    classes = sorted({sol.homotopy_class for sol in listing.solutions if sol.homotopy_class is not None})
+    classes = list(listing.classes)
     for k in classes:  # warm-up
         optimize_start(problem, k, listing=listing)
     print(f"Task 1, {args.cost} cost, A/B start: classes {classes}; best of {args.repeats}, seconds wall / CPU")
     print(f"{'K':>3}  {'optimize_start':>17}  {'scan (' + str(SCAN_STEPS) + ' steps)':>17}  {'direct solve':>17}  {'r*':>16}")
     totals = [0.0, 0.0]
     for k in classes:
-        mu = min(listing.by_class(k), key=lambda sol: sol.r).mu_f
+        mu = min(listing.by_class(k), key=lambda sol: sol.solution.r).solution.mu[0]
         w_all, c_all, result = timed(lambda k=k: optimize_start(problem, k, listing=listing), args.repeats)
         w_scan, c_scan, _ = timed(
             lambda k=k: continue_class(problem, klass=k, steps=SCAN_STEPS, tol=SEARCH_TOL, listing=listing), args.repeats
