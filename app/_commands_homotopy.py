@@ -237,16 +237,16 @@ def _target(args: argparse.Namespace, problem: Problem) -> np.ndarray:
 
 def _end_record(end: LiftEnd) -> dict[str, Any]:
     return {
-        "theta0": end.theta0.tolist(),
+        "theta0": end.solution.theta0.tolist(),
         "s": end.s,
-        "mu_f": end.mu_f,
+        "mu_f": float(end.solution.mu[0]),
         "status": end.status,
         "message": end.message,
-        "E": end.E,
-        "r": end.r,
-        "velocity_mismatch": end.velocity_mismatch,
-        "homotopy_class": end.homotopy_class.value,
-        "class_reason": end.homotopy_class.reason,
+        "E": end.solution.E,
+        "r": end.solution.r,
+        "velocity_mismatch": end.solution.velocity_mismatch,
+        "homotopy_class": end.solution.homotopy_class.value,
+        "class_reason": end.solution.homotopy_class.reason,
     }
 
 
@@ -264,7 +264,7 @@ def lift_record(result: Lift) -> dict[str, Any]:
         else {
             "complete": cont.complete,
             "failure": cont.failure,
-            "mu_f": cont.points[-1].mu_f,
+            "mu_f": float(cont.points[-1].solution.mu[0]),
             "s": cont.points[-1].s,
             "steps": len(cont.points) - 1,
         },
@@ -292,17 +292,10 @@ def run_lift(args: argparse.Namespace) -> int:
         print(problem.describe())
         rows = []
         for name, end in (("source (Step 1)", result.source), ("target (Step 2)", result.target)):
+            sol = end.solution
+            hc = sol.homotopy_class
             rows.append(
-                (
-                    name,
-                    end.theta0.tolist(),
-                    end.s,
-                    end.mu_f,
-                    end.homotopy_class.value if end.homotopy_class.ok else "—",
-                    end.E,
-                    end.r,
-                    end.status,
-                )
+                (name, sol.theta0.tolist(), end.s, float(sol.mu[0]), hc.value if hc.ok else "—", sol.E, sol.r, end.status)
             )
         print(f"μ₀ = {result.mu0:g}, method {result.method}")
         print(table(["start", "θ(t₀)", "s", "μ_f", "class", "E", "r", "status"], rows, digits=8))
@@ -313,14 +306,14 @@ def run_lift(args: argparse.Namespace) -> int:
             pairs.append(
                 (
                     "continued along the fiber to the target",
-                    f"μ_f = {c.points[-1].mu_f:.9g}" if c.complete else f"failed: {c.failure}",
+                    f"μ_f = {c.points[-1].solution.mu[0]:.9g}" if c.complete else f"failed: {c.failure}",
                 )
             )
             agrees = "—" if result.continued_agrees is None else result.continued_agrees
             pairs.append(("continuation ends on the target's solution", agrees))
         for end in (result.source, result.target):
-            if end.homotopy_class.reason:
-                pairs.append(("no class", end.homotopy_class.reason))
+            if end.solution.homotopy_class.reason:
+                pairs.append(("no class", end.solution.homotopy_class.reason))
         print(key_values(pairs))
     converged = result.source.status == "converged" and result.target.status == "converged"
     return EXIT_OK if converged else EXIT_SEARCH_FAILED
@@ -338,15 +331,15 @@ def continue_record(problem: Problem, result: Continuation) -> dict[str, Any]:
         "points": [
             {
                 "s": p.s,
-                "theta0": p.theta0.tolist(),
-                "mu_f": p.mu_f,
-                "E": p.E,
-                "r": p.r,
-                "velocity_mismatch": p.velocity_mismatch,
+                "theta0": p.solution.theta0.tolist(),
+                "mu_f": float(p.solution.mu[0]),
+                "E": p.solution.E,
+                "r": p.solution.r,
+                "velocity_mismatch": p.solution.velocity_mismatch,
                 "mismatch_along_fiber": p.mismatch_along_fiber,
                 "dr_ds": p.dr_ds,
-                "min_singular_value": p.min_singular_value,
-                "homotopy_class": p.homotopy_class,
+                "min_singular_value": p.solution.min_singular_value,
+                "homotopy_class": p.solution.homotopy_class.value,
                 "accepted_E": p.accepted_E,
             }
             for p in result.points
@@ -382,7 +375,10 @@ def run_continue(args: argparse.Namespace) -> int:
     print(
         table(
             ["s", "μ_f", "class", "E", f"r [{cost_unit(problem.cost)}]", "‖θ̇(t₁) − θ̇(t₀)‖", "dr/ds"],
-            [(p.s, p.mu_f, p.homotopy_class, p.E, p.r, p.velocity_mismatch, p.dr_ds) for p in (result.points[i] for i in shown)],
+            [
+                (p.s, float(sol.mu[0]), sol.homotopy_class.value, sol.E, sol.r, sol.velocity_mismatch, p.dr_ds)
+                for p, sol in ((result.points[i], result.points[i].solution) for i in shown)
+            ],
             digits=8,
         )
     )

@@ -278,12 +278,12 @@ def optimum_record(result: PeriodicOptimum, cost: str) -> dict[str, Any]:
         ],
         "scan": {
             "s": [-float(wrap_angle(-p.s)) for p in scan.points],  # into (−π, π]
-            "r": [p.r for p in scan.points],
-            "mu_f": [p.mu_f for p in scan.points],
-            "velocity_mismatch": [p.velocity_mismatch for p in scan.points],
+            "r": [p.solution.r for p in scan.points],
+            "mu_f": [float(p.solution.mu[0]) for p in scan.points],
+            "velocity_mismatch": [p.solution.velocity_mismatch for p in scan.points],
             "mismatch_along_fiber": [p.mismatch_along_fiber for p in scan.points],
             "dr_ds": [p.dr_ds for p in scan.points],
-            "homotopy_class": [p.homotopy_class for p in scan.points],
+            "homotopy_class": [p.solution.homotopy_class.value for p in scan.points],
         },
         "continuation_closes": scan.closes,
         "continuation_failures": [] if scan.failure is None else [scan.failure],

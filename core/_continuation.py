@@ -37,10 +37,11 @@ from ._arm import as_finite_vector
 from ._common import TWO_PI, wrap_angle
 from ._errors import RedundancyError, require
 from ._fiber import fiber_coordinate, start_on_fiber
-from ._homotopy import HomotopyClass, homotopy_class
+from ._homotopy import homotopy_class
 from ._problem import Problem
 from ._search import METHODS, search
 from ._shoot import Cancelled, Shots, shoot_many
+from ._solution import PeriodicSolution
 from ._tolerance import REQUESTED_E, accepted
 
 if TYPE_CHECKING:
@@ -68,22 +69,11 @@ BRACKET_WIDTH = 2.0
 class ContinuationPoint:
     """One periodic solution on the continuation path."""
 
+    solution: PeriodicSolution
+    """μ_f (shape (1,)) of θ̇(t₀) = J⁺ẋ(t₀) − μ_f Z (eq. 17) at θ(t₀) = θ₀(s) (shape (3,)), E, r, the velocity
+    mismatch, σ_min and the class (recomputed from its trajectory)."""
     s: float
     """Fiber coordinate of the start (unwrapped along the path: s₀ … s₀ ± 2π)."""
-    theta0: FloatArray
-    """Start configuration θ(t₀) at s, shape (3,)."""
-    mu_f: float
-    """μ_f of θ̇(t₀) = J⁺ẋ(t₀) − μ_f Z (eq. 17) at that start."""
-    E: float
-    """Σ|θ(t₁) − θ(t₀)|."""
-    r: float
-    """Cost r = ∫p dt (eq. 1)."""
-    velocity_mismatch: float
-    """‖θ̇(t₁) − θ̇(t₀)‖."""
-    min_singular_value: float
-    """Smallest σ_min(J) along the solution."""
-    homotopy_class: int | None
-    """Class of this solution (recomputed from its trajectory)."""
     mismatch_along_fiber: float
     """(θ̇(t₁) − θ̇(t₀))·t̂, t̂ the unit tangent of the start fiber towards increasing s (signed; the whole
     mismatch lies along the fiber, since J(θ₀)θ̇ = ẋ(t₀) at both ends)."""
@@ -128,17 +118,17 @@ class Continuation:
     @property
     def mu_f(self) -> FloatArray:
         """μ_f(s), shape (P,)."""
-        return np.array([p.mu_f for p in self.points])
+        return np.array([p.solution.mu[0] for p in self.points])
 
     @property
     def r(self) -> FloatArray:
         """r(s), shape (P,)."""
-        return np.array([p.r for p in self.points])
+        return np.array([p.solution.r for p in self.points])
 
     @property
     def velocity_mismatch(self) -> FloatArray:
         """‖θ̇(t₁) − θ̇(t₀)‖ as a function of s, shape (P,)."""
-        return np.array([p.velocity_mismatch for p in self.points])
+        return np.array([p.solution.velocity_mismatch for p in self.points])
 
     @property
     def dr_ds(self) -> FloatArray:
@@ -161,24 +151,15 @@ class Continuation:
 class LiftEnd:
     """The search from μ₀ at one start configuration."""
 
-    theta0: FloatArray
-    """Start configuration θ(t₀), shape (3,)."""
+    solution: PeriodicSolution
+    """Where the search ended: μ_f (shape (1,)), θ(t₀) (shape (3,)), E, r, the velocity mismatch, σ_min and the
+    class (value None with the reason if it does not close)."""
     s: float | None
-    """Its fiber coordinate (None if it has none)."""
-    mu_f: float
-    """Where the search ended."""
+    """The fiber coordinate of θ(t₀) (None if it has none)."""
     status: str
     """Search status: converged, stalled, max_iter or failed."""
     message: str
     """Why the search stopped."""
-    E: float
-    """Σ|θ(t₁) − θ(t₀)| at μ_f."""
-    r: float
-    """Cost r at μ_f."""
-    velocity_mismatch: float
-    """‖θ̇(t₁) − θ̇(t₀)‖ at μ_f."""
-    homotopy_class: HomotopyClass
-    """Class of the solution (value None with the reason if it does not close)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -311,14 +292,16 @@ def _point(
     M = problem.metric(problem.theta0)
     klass = homotopy_class(problem, mu, samples=class_samples)
     point = ContinuationPoint(
+        solution=PeriodicSolution(
+            mu=np.array([mu]),
+            theta0=problem.theta0.copy(),
+            E=closure,
+            r=float(one.r[0]),
+            velocity_mismatch=float(one.velocity_mismatch[0]),
+            min_singular_value=float(one.min_singular_value[0]),
+            homotopy_class=klass,
+        ),
         s=s,
-        theta0=problem.theta0.copy(),
-        mu_f=mu,
-        E=closure,
-        r=float(one.r[0]),
-        velocity_mismatch=float(one.velocity_mismatch[0]),
-        min_singular_value=float(one.min_singular_value[0]),
-        homotopy_class=klass.value,
         mismatch_along_fiber=float(mismatch @ tangent) / float(np.linalg.norm(tangent)),
         dr_ds=float(mismatch @ M @ tangent),
         slope=slope,
@@ -466,10 +449,10 @@ def _follow(
             remaining = s_end - here.s
             h = math.copysign(min(abs(h), abs(remaining)), remaining)
             s_new = here.s + h
-            guess = here.mu_f
+            guess = float(here.solution.mu[0])
             spread = 0.0
             if len(points) >= 3:  # quadratic predictor through the last three points (Lagrange)
-                (s0, m0), (s1, m1), (s2, m2) = ((q.s, q.mu_f) for q in points[-3:])
+                (s0, m0), (s1, m1), (s2, m2) = ((q.s, q.solution.mu[0]) for q in points[-3:])
                 guess = (
                     m0 * (s_new - s1) * (s_new - s2) / ((s0 - s1) * (s0 - s2))
                     + m1 * (s_new - s0) * (s_new - s2) / ((s1 - s0) * (s1 - s2))
@@ -478,7 +461,7 @@ def _follow(
                 secant = m2 + (m2 - m1) / (s2 - s1) * (s_new - s2)
                 spread = BRACKET_WIDTH * abs(guess - secant) + 1e-6 * (1.0 + abs(guess))
             elif prev is not None:  # secant predictor through the last two points
-                guess += (here.mu_f - prev.mu_f) / (here.s - prev.s) * h
+                guess += (here.solution.mu[0] - prev.solution.mu[0]) / (here.s - prev.s) * h
             try:
                 at = problem.with_start(start_on_fiber(problem.arm, problem.task, s_new))
                 corrector = _Corrector(at, float(wrap_angle(s_new)))
@@ -486,16 +469,17 @@ def _follow(
                 shots += corrector.shots
                 if why is None:
                     point, used = _point(at, s_new, mu_new, closure, slope, iters, corrector.goal, corrector.last, samples)
-                    if klass is None or point.homotopy_class == klass:
+                    landed = point.solution.homotopy_class.value
+                    if klass is None or landed == klass:
                         break
-                    why = f"the corrector landed on class {point.homotopy_class} instead of {klass} (μ = {mu_new:.9g})"
+                    why = f"the corrector landed on class {landed} instead of {klass} (μ = {mu_new:.9g})"
                 last_reason = why
             except RedundancyError as exc:
                 last_reason = f"no valid start configuration at s = {s_new:.6g}: {exc}"
             halvings += 1
             if abs(h) <= abs(nominal) * 0.5**MAX_HALVINGS:
                 failure = (
-                    f"stopped at s = {here.s:.6g} (μ_f = {here.mu_f:.9g}, dδ/dμ = {here.slope:.3g}): no step down to "
+                    f"stopped at s = {here.s:.6g} (μ_f = {here.solution.mu[0]:.9g}, dδ/dμ = {here.slope:.3g}): no step down to "
                     f"{abs(h):.3g} in s succeeds; last attempt: {last_reason}"
                 )
                 if abs(here.slope) < 1e-2 * max(1e-12, abs(points[0].slope)):
@@ -515,7 +499,8 @@ def _follow(
     complete = failure is None
     closes: bool | None = None
     if complete and full_turn:
-        closes = abs(points[-1].mu_f - points[0].mu_f) < 1e-6 * (1.0 + abs(points[0].mu_f))
+        mu_start, mu_end = float(points[0].solution.mu[0]), float(points[-1].solution.mu[0])
+        closes = abs(mu_end - mu_start) < 1e-6 * (1.0 + abs(mu_start))
     return Continuation(
         homotopy_class=klass,
         points=tuple(points),
@@ -545,16 +530,12 @@ def _lift_end(problem: Problem, mu0: float, method: str, sigma: float, tol: floa
         s: float | None = _start_s(problem)
     except RedundancyError:
         s = None
+    labelled = homotopy_class(problem, result.shot, tolerance=max(1e-6, 10 * tol))
     return LiftEnd(
-        theta0=problem.theta0.copy(),
+        solution=dataclasses.replace(result.shot.solution, homotopy_class=labelled),
         s=s,
-        mu_f=float(result.mu_f[0]),
         status=result.status,
         message=result.message,
-        E=result.shot.solution.E,
-        r=result.shot.solution.r,
-        velocity_mismatch=result.shot.solution.velocity_mismatch,
-        homotopy_class=homotopy_class(problem, result.shot, tolerance=max(1e-6, 10 * tol)),
     )
 
 
@@ -591,18 +572,20 @@ def lift(
     target_problem = problem.with_start(as_finite_vector(target_theta0, "target θ(t₀)", length=problem.arm.n))
     source = _lift_end(problem, mu0, method, sigma, tol, max_iter)
     target = _lift_end(target_problem, mu0, method, sigma, tol, max_iter)
-    a, b = source.homotopy_class.value, target.homotopy_class.value
+    a, b = source.solution.homotopy_class.value, target.solution.homotopy_class.value
     agree = None if a is None or b is None else a == b
     continued: Continuation | None = None
     continued_agrees: bool | None = None
     if continuation_steps and a is not None and target.s is not None:
         try:
-            continued = continue_to(problem, source.mu_f, target.s, steps=continuation_steps, tol=min(tol, CORRECTOR_TOLERANCE))
+            continued = continue_to(
+                problem, source.solution.mu[0], target.s, steps=continuation_steps, tol=min(tol, CORRECTOR_TOLERANCE)
+            )
         except RedundancyError:
             continued = None
-        if continued is not None and continued.complete and target.homotopy_class.value is not None:
-            end = continued.points[-1].mu_f
-            continued_agrees = abs(end - target.mu_f) < 1e-6 * (1.0 + abs(end))
+        if continued is not None and continued.complete and target.solution.homotopy_class.value is not None:
+            end = float(continued.points[-1].solution.mu[0])
+            continued_agrees = abs(end - float(target.solution.mu[0])) < 1e-6 * (1.0 + abs(end))
     return Lift(
         mu0=mu0,
         method=method,

@@ -160,10 +160,10 @@ class _Path:
 def _predict(points: list[ContinuationPoint], s_new: float, h: float) -> tuple[float, float]:
     """(μ guess, bracket spread) at s_new: :func:`core._continuation._follow`'s predictor."""
     here = points[-1]
-    guess = here.mu_f
+    guess = float(here.solution.mu[0])
     spread = 0.0
     if len(points) >= 3:  # quadratic predictor through the last three points (Lagrange)
-        (s0, m0), (s1, m1), (s2, m2) = ((q.s, q.mu_f) for q in points[-3:])
+        (s0, m0), (s1, m1), (s2, m2) = ((q.s, q.solution.mu[0]) for q in points[-3:])
         guess = (
             m0 * (s_new - s1) * (s_new - s2) / ((s0 - s1) * (s0 - s2))
             + m1 * (s_new - s0) * (s_new - s2) / ((s1 - s0) * (s1 - s2))
@@ -173,7 +173,7 @@ def _predict(points: list[ContinuationPoint], s_new: float, h: float) -> tuple[f
         spread = BRACKET_WIDTH * abs(guess - secant) + 1e-6 * (1.0 + abs(guess))
     elif len(points) == 2:  # secant predictor through the last two points
         prev = points[-2]
-        guess += (here.mu_f - prev.mu_f) / (here.s - prev.s) * h
+        guess += (here.solution.mu[0] - prev.solution.mu[0]) / (here.s - prev.s) * h
     return guess, spread
 
 
@@ -246,7 +246,7 @@ def scan_classes(
             path.shots += used
             if why is None:
                 point, samples = _point(at, s_new, mu_new, closure, slope, iters, goal, last, path.samples)
-                if point.homotopy_class == k:
+                if point.solution.homotopy_class.value == k:
                     path.points.append(point)
                     path.samples = samples
                     path.step_times.append(elapsed)
@@ -267,7 +267,7 @@ def scan_classes(
             points=tuple(path.points),
             s_range=(s_start, s_end),
             complete=True,
-            closes=abs(last_point.mu_f - first.mu_f) < 1e-6 * (1.0 + abs(first.mu_f)),
+            closes=bool(abs(last_point.solution.mu[0] - first.solution.mu[0]) < 1e-6 * (1.0 + abs(first.solution.mu[0]))),
             failure=None,
             shots=path.shots,
             step_times=np.array(path.step_times),

@@ -27,10 +27,10 @@ def turn_a(problem_ab: Problem) -> Continuation:
 
 def test_lift_a_to_c(problem_ab: Problem, problem_cd: Problem, theta0_cd: np.ndarray) -> None:
     result = lift(problem_ab, 0.0, theta0_cd)
-    assert result.source.mu_f == pytest.approx(_mu_f(problem_ab, 0.0), abs=1e-9)
-    assert result.target.mu_f == pytest.approx(_mu_f(problem_cd, 0.0), abs=1e-9)
-    assert round(result.target.mu_f, 6) == -0.004345  # the paper's C
-    assert result.source.homotopy_class.value == 0 and result.target.homotopy_class.value == 0
+    assert result.source.solution.mu[0] == pytest.approx(_mu_f(problem_ab, 0.0), abs=1e-9)
+    assert result.target.solution.mu[0] == pytest.approx(_mu_f(problem_cd, 0.0), abs=1e-9)
+    assert round(result.target.solution.mu[0], 6) == -0.004345  # the paper's C
+    assert result.source.solution.homotopy_class.value == 0 and result.target.solution.homotopy_class.value == 0
     assert result.agree is True
     # continuing A along the fiber to the C/D start ends on C: the paper's lift is the topological one here
     assert result.continued is not None and result.continued.complete
@@ -41,8 +41,8 @@ def test_lift_a_to_c(problem_ab: Problem, problem_cd: Problem, theta0_cd: np.nda
 def test_lift_of_b_lands_in_class_of_b_not_on_d(problem_ab: Problem, problem_cd: Problem, theta0_cd: np.ndarray) -> None:
     result = lift(problem_ab, 5.0, theta0_cd)
     d_class = homotopy_class(problem_cd, _mu_f(problem_cd, -6.0)).value
-    assert result.source.homotopy_class.value == -1
-    assert result.target.homotopy_class.value == -1 != d_class  # μ₀ = 5 lifts B to class −1, D is class +1
+    assert result.source.solution.homotopy_class.value == -1
+    assert result.target.solution.homotopy_class.value == -1 != d_class  # μ₀ = 5 lifts B to class −1, D is class +1
     assert result.agree is True and result.continued_agrees is True
 
 
@@ -54,9 +54,9 @@ def test_lift_rejects_a_target_off_the_start_point(problem_ab: Problem) -> None:
 def test_full_turn_keeps_the_class_and_closes(turn_a: Continuation) -> None:
     assert turn_a.complete and turn_a.failure is None
     assert turn_a.closes is True
-    assert {p.homotopy_class for p in turn_a.points} == {0}
+    assert {p.solution.homotopy_class.value for p in turn_a.points} == {0}
     # every point reaches the requested 1e-10 or, where the integrator cannot resolve that, its noise floor
-    assert all(p.accepted_E > p.E for p in turn_a.points)
+    assert all(p.accepted_E > p.solution.E for p in turn_a.points)
     assert all(p.accepted_E == max(1e-10, p.accepted_E) < 5e-10 for p in turn_a.points)
     assert turn_a.s[-1] - turn_a.s[0] == pytest.approx(2 * math.pi)
     assert turn_a.mu_f[0] == pytest.approx(-0.0345067, abs=1e-6)
@@ -67,13 +67,13 @@ def test_continuation_reaches_c_from_a(problem_ab: Problem, problem_cd: Problem,
     s_c = fiber_coordinate(problem_cd.arm, problem_cd.task, theta0_cd)
     path = continue_to(problem_ab, _mu_f(problem_ab, 0.0), s_c, steps=12)
     assert path.complete
-    assert path.points[-1].mu_f == pytest.approx(_mu_f(problem_cd, 0.0), abs=1e-8)
-    assert np.allclose(path.points[-1].theta0, theta0_cd, atol=1e-12)
+    assert path.points[-1].solution.mu[0] == pytest.approx(_mu_f(problem_cd, 0.0), abs=1e-8)
+    assert np.allclose(path.points[-1].solution.theta0, theta0_cd, atol=1e-12)
 
 
 def test_velocity_mismatch_lies_along_the_fiber_and_is_dr_ds(turn_a: Continuation) -> None:
     for p in turn_a.points:
-        assert abs(abs(p.mismatch_along_fiber) - p.velocity_mismatch) < 1e-8  # all of θ̇(t₁) − θ̇(t₀) is along the fiber
+        assert abs(abs(p.mismatch_along_fiber) - p.solution.velocity_mismatch) < 1e-8  # all of θ̇(t₁) − θ̇(t₀) is along the fiber
     # first variation of r against a finite difference of r(s) on the continuation
     s, r, dr = turn_a.s, turn_a.r, turn_a.dr_ds
     centred = (r[2:] - r[:-2]) / (s[2:] - s[:-2])
@@ -96,8 +96,8 @@ def test_dr_ds_is_the_first_variation_of_r(fixture: str, request: pytest.Fixture
 
 def test_kinetic_continuation_steps(problem_ab_kinetic: Problem) -> None:
     path = continue_class(problem_ab_kinetic, klass=0, steps=8, turns=0.25)
-    assert path.complete and {p.homotopy_class for p in path.points} == {0}
-    assert path.points[0].mu_f == pytest.approx(0.00971, abs=5e-6)
+    assert path.complete and {p.solution.homotopy_class.value for p in path.points} == {0}
+    assert path.points[0].solution.mu[0] == pytest.approx(0.00971, abs=5e-6)
     assert path.closes is None  # not a full turn
 
 

@@ -105,7 +105,7 @@ def test_class_goes_round_and_its_optimum_is_periodic(name: str, klass: int) -> 
     assert scan.complete and scan.failure is None
     assert scan.closes is True
     assert scan.s[-1] - scan.s[0] == pytest.approx(2 * math.pi)
-    assert {p.homotopy_class for p in scan.points} == {klass}
+    assert {p.solution.homotopy_class.value for p in scan.points} == {klass}
     # the truly periodic optimum of the class
     star = result.optimum.point
     assert result.homotopy_class == klass

@@ -476,7 +476,7 @@ def test_joint_loops_are_the_two_projections_of_each_periodic_loop(problem4: Pro
     for k, q in enumerate(catalog4.solutions[:3]):
         t, theta, _, _ = trajectory(problem4, q.solution.mu, samples=121)
         assert np.allclose(theta[0], theta[-1], atol=1e-6)  # a periodic solution: a closed loop
-        sols.append(figures.Solution(f"S{k + 1}", float(q.mu_f[0]), q.E, q.r, None, theta, t=t))
+        sols.append(figures.Solution(f"S{k + 1}", float(q.solution.mu[0]), q.solution.E, q.solution.r, None, theta, t=t))
     at = sols[1].theta[40]
     fig = figures.joint_loops_figure(problem4, sols, selected="S2", compare="S3", point=at, time=0.33)
     loops = [t for t in fig.data if t.mode == "lines"]

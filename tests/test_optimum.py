@@ -98,7 +98,7 @@ def test_continuation_goes_once_round_and_closes(optimum) -> None:
     scan = optimum.continuation
     assert scan.closes and scan.failure is None
     assert scan.s[-1] - scan.s[0] == pytest.approx(2 * math.pi)
-    assert {p.homotopy_class for p in scan.points} == {0}  # the class is recomputed at every start
+    assert {p.solution.homotopy_class.value for p in scan.points} == {0}  # the class is recomputed at every start
     r = scan.r
     assert r.min() >= optimum.optimum.point.r - 1e-12
     assert 5.62 < r.max() <= 5.6373  # the two maxima (mirror images, r = 5.63726 refined) on the coarse grid

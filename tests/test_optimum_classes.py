@@ -20,12 +20,22 @@ def _classes(listing) -> list[int]:
     return list(listing.classes)
 
 
+def _same_record(p, q, path: str = "") -> None:
+    """Field by field (into nested records such as a point's PeriodicSolution and HomotopyClass), NaN equal to NaN."""
+    for field in dataclasses.fields(p):
+        x, y = getattr(p, field.name), getattr(q, field.name)
+        if dataclasses.is_dataclass(x):
+            _same_record(x, y, f"{path}{field.name}.")
+        elif x is None or isinstance(x, str):
+            assert x == y, (path + field.name, x, y)
+        else:
+            assert np.array_equal(x, y, equal_nan=True), (path + field.name, x, y)
+
+
 def _same_path(a, b) -> None:
     assert len(a.points) == len(b.points)
     for p, q in zip(a.points, b.points, strict=True):
-        for field in dataclasses.fields(p):
-            x, y = getattr(p, field.name), getattr(q, field.name)
-            assert np.array_equal(x, y, equal_nan=True), (field.name, x, y)
+        _same_record(p, q)
     assert (a.complete, a.closes, a.failure, a.shots, a.s_range) == (b.complete, b.closes, b.failure, b.shots, b.s_range)
 
 

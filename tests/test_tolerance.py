@@ -86,7 +86,7 @@ def test_a_tolerance_below_the_floor_ends_at_the_floor(problem_ab: Problem) -> N
     # the same for the corrector: a turn at an impossible tolerance completes
     path = continue_class(problem_ab, mu0=0.0, steps=6, turns=0.25, tol=1e-16)
     assert path.complete, path.failure
-    assert all(p.accepted_E > p.E for p in path.points)
+    assert all(p.accepted_E > p.solution.E for p in path.points)
 
 
 def test_model_arithmetic(problem_ab: Problem) -> None:
