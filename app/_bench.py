@@ -154,29 +154,29 @@ def optimum_bench(*, repeats: int = 3, collocation: bool = True) -> dict[str, An
     for k in classes:
         seconds, result = old_cpu[k], singles[k]
         star, given = result.optimum.point, result.given
-        same = joint[k].optimum.point.r == star.r and joint[k].optimum.point.s == star.s
+        same = joint[k].optimum.point.solution.r == star.solution.r and joint[k].optimum.point.s == star.s
         row: dict[str, Any] = {
             "class": k,
             "optimize_s": seconds,
             "optimize_wall_s": old_wall[k],
             "joint_share_s": per_class_joint,
             "joint_same": bool(same),
-            "r": star.r,
+            "r": star.solution.r,
         }
         if module is not None:
-            at_star = problem.with_start(star.theta0)
-            at_given = problem.with_start(given.theta0)
+            at_star = problem.with_start(star.solution.theta0)
+            at_given = problem.with_start(given.solution.theta0)
             try:
                 ref = module.refined(
-                    problem, lambda n, at=at_star, mu=star.mu_f: module.seed_from(at, mu, n), r_tol=1e-9, theta_tol=1e-7
+                    problem, lambda n, at=at_star, mu=star.solution.mu: module.seed_from(at, mu, n), r_tol=1e-9, theta_tol=1e-7
                 )
             except Exception as exc:  # the oracle may not resolve a class: say so in the row
                 row["collocation_error"] = str(exc)[:200]
                 rows.append(row)
                 continue
             nlp = module.cached_collocation(problem, ref.nodes)
-            seed_given = module.seed_from(at_given, given.mu_f, ref.nodes)
-            seed_star = module.seed_from(at_star, star.mu_f, ref.nodes)
+            seed_given = module.seed_from(at_given, given.solution.mu, ref.nodes)
+            seed_star = module.seed_from(at_star, star.solution.mu, ref.nodes)
             colloc_s, from_given = _cpu(lambda nlp=nlp, seed=seed_given: nlp.solve(seed), 1)
             star_s, from_star = _cpu(lambda nlp=nlp, seed=seed_star: nlp.solve(seed), repeats)
             row.update(
@@ -185,8 +185,8 @@ def optimum_bench(*, repeats: int = 3, collocation: bool = True) -> dict[str, An
                 collocation_iterations=from_given.iterations,
                 collocation_success=bool(from_given.success),
                 collocation_from_optimum_s=star_s,
-                collocation_dr=abs(from_star.r - star.r),
-                collocation_dtheta0=float(np.abs(from_star.theta0 - star.theta0).max()),
+                collocation_dr=abs(from_star.r - star.solution.r),
+                collocation_dtheta0=float(np.abs(from_star.theta0 - star.solution.theta0).max()),
                 ratio=colloc_s / seconds,
                 ratio_from_optimum=star_s / seconds,
                 joint_ratio=colloc_s / per_class_joint,

@@ -236,11 +236,11 @@ def run_local(args: argparse.Namespace) -> int:
 def _point_record(point: FiberPoint) -> dict[str, Any]:
     return {
         "s": point.s,
-        "theta0": point.theta0.tolist(),
-        "mu_f": point.mu_f.tolist(),
-        "r": point.r,
-        "E": point.E,
-        "velocity_mismatch": point.velocity_mismatch,
+        "theta0": point.solution.theta0.tolist(),
+        "mu_f": point.solution.mu.tolist(),
+        "r": point.solution.r,
+        "E": point.solution.E,
+        "velocity_mismatch": point.solution.velocity_mismatch,
         "mismatch_along_z": point.mismatch_along_z,
         "dr_ds": point.dr_ds,
         "E_error": point.E_error,
@@ -256,11 +256,11 @@ def optimum_record(result: PeriodicOptimum, cost: str) -> dict[str, Any]:
     star = best.point
     scan = result.continuation
     return {
-        "theta0": star.theta0.tolist(),
-        "mu_f": star.mu_f.tolist(),
-        "r": star.r,
-        "E": star.E,
-        "velocity_mismatch": star.velocity_mismatch,
+        "theta0": star.solution.theta0.tolist(),
+        "mu_f": star.solution.mu.tolist(),
+        "r": star.solution.r,
+        "E": star.solution.E,
+        "velocity_mismatch": star.solution.velocity_mismatch,
         "closure_error_5": result.closure_error_5,
         "closure_errors": result.closure_errors.tolist(),
         "velocity_closure_errors": result.velocity_closure_errors.tolist(),
@@ -271,7 +271,7 @@ def optimum_record(result: PeriodicOptimum, cost: str) -> dict[str, Any]:
         "theta_dot0": star.theta_dot0.tolist(),
         "homotopy_class": result.homotopy_class,
         "class_reason": result.class_reason,
-        "r_of_solution_at_given_start": result.given.r,
+        "r_of_solution_at_given_start": result.given.solution.r,
         "given": _point_record(result.given),
         "minima": [
             {**_point_record(m.point), "s_from_mismatch": m.s_from_mismatch, "curvature": m.curvature} for m in result.minima
@@ -318,12 +318,12 @@ def run_optimize_start(args: argparse.Namespace) -> int:
         key_values(
             [
                 ("fiber coordinate s*", star.s),
-                ("θ₀*  [rad]", star.theta0.tolist()),
-                ("μ_f", star.mu_f.tolist()),
-                ("r at θ₀*", star.r),
-                ("r at the given θ(t₀)", result.given.r),
-                ("‖θ̇(t₁) − θ̇(t₀)‖ at θ₀*  [rad/s]", star.velocity_mismatch),
-                ("‖θ̇(t₁) − θ̇(t₀)‖ at the given θ(t₀)", result.given.velocity_mismatch),
+                ("θ₀*  [rad]", star.solution.theta0.tolist()),
+                ("μ_f", star.solution.mu.tolist()),
+                ("r at θ₀*", star.solution.r),
+                ("r at the given θ(t₀)", result.given.solution.r),
+                ("‖θ̇(t₁) − θ̇(t₀)‖ at θ₀*  [rad/s]", star.solution.velocity_mismatch),
+                ("‖θ̇(t₁) − θ̇(t₀)‖ at the given θ(t₀)", result.given.solution.velocity_mismatch),
                 ("s where the mismatch is zero", best.s_from_mismatch),
                 ("d²r/ds² at s*", best.curvature),
                 ("homotopy class at θ₀*", result.homotopy_class if result.homotopy_class is not None else result.class_reason),
@@ -346,7 +346,16 @@ def run_optimize_start(args: argparse.Namespace) -> int:
         print(
             table(
                 ["s", "r", "μ_f", "‖θ̇(t₁) − θ̇(t₀)‖", "θ(t₀)"],
-                [(m.point.s, m.point.r, m.point.mu_f[0], m.point.velocity_mismatch, m.point.theta0) for m in result.minima],
+                [
+                    (
+                        m.point.s,
+                        m.point.solution.r,
+                        m.point.solution.mu[0],
+                        m.point.solution.velocity_mismatch,
+                        m.point.solution.theta0,
+                    )
+                    for m in result.minima
+                ],
                 digits=10,
             )
         )
@@ -375,9 +384,9 @@ def _run_all_classes(args: argparse.Namespace, problem: Problem) -> int:
                 (
                     k,
                     result.optimum.point.s,
-                    result.optimum.point.r,
-                    result.given.r,
-                    result.optimum.point.velocity_mismatch,
+                    result.optimum.point.solution.r,
+                    result.given.solution.r,
+                    result.optimum.point.solution.velocity_mismatch,
                     result.closure_error_5,
                     len(result.minima),
                 )

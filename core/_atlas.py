@@ -226,11 +226,11 @@ def _optimum(problem: Problem, klass: int, steps: int, listing: Catalog) -> Atla
         reason = f"the optimum found is not of class {klass} (class at θ₀*: {found})"
     return AtlasOptimum(
         homotopy_class=klass,
-        r_star=float(star.r) if reason is None else math.nan,
+        r_star=float(star.solution.r) if reason is None else math.nan,
         reason=reason,
-        theta0_star=np.asarray(star.theta0, dtype=float).copy() if reason is None else nan3,
-        mu_f_star=float(star.mu_f[0]) if reason is None else math.nan,
-        velocity_mismatch=float(star.velocity_mismatch) if reason is None else math.nan,
+        theta0_star=np.asarray(star.solution.theta0, dtype=float).copy() if reason is None else nan3,
+        mu_f_star=float(star.solution.mu[0]) if reason is None else math.nan,
+        velocity_mismatch=float(star.solution.velocity_mismatch) if reason is None else math.nan,
         closure_error_5=float(result.closure_error_5) if reason is None else math.nan,
         elapsed_s=time.perf_counter() - tic,
     )

@@ -58,6 +58,7 @@ from ._periodic import GOAL, PeriodicSolve, multipliers_of, return_map, solve_pe
 from ._problem import Problem
 from ._search import search
 from ._shoot import Shot, trajectory
+from ._solution import PeriodicSolution
 from ._tolerance import CLOSURE_GOAL as TOLERANCE_CLOSURE_GOAL
 from ._tolerance import REQUESTED_E
 
@@ -94,18 +95,11 @@ for all the refinements, and every minimum's r and s agree with the central-diff
 class FiberPoint:
     """The class's periodic solution from one start θ₀(s) on the start fiber."""
 
+    solution: PeriodicSolution
+    """μ_f (shape (1,)), θ(t₀) = θ₀(s) (shape (3,)), E, r, the velocity mismatch and σ_min of the periodic
+    solution (its class is not computed here)."""
     s: float
     """Fiber coordinate of θ(t₀), wrapped into (−π, π]."""
-    theta0: FloatArray
-    """θ(t₀) = θ₀(s), shape (3,)."""
-    mu_f: FloatArray
-    """μ_f of the periodic solution, shape (1,)."""
-    r: float
-    """Its cost r = ∫p dt."""
-    E: float
-    """Its closure Σ|θᵢ(t₁) − θᵢ(t₀)|."""
-    velocity_mismatch: float
-    """‖θ̇(t₁) − θ̇(t₀)‖."""
     mismatch_along_z: float
     """Zᵀ(θ̇(t₁) − θ̇(t₀)): the signed mismatch (the whole mismatch is this times Z)."""
     dr_ds: float
@@ -242,12 +236,8 @@ class _Evaluator:
         mismatch = shot.theta_dot1 - shot.theta_dot0
         M = problem.metric(problem.theta0)
         return FiberPoint(
+            solution=shot.solution,
             s=wrap_s(s),
-            theta0=problem.theta0.copy(),
-            mu_f=shot.solution.mu.copy(),
-            r=shot.solution.r,
-            E=shot.solution.E,
-            velocity_mismatch=shot.solution.velocity_mismatch,
             mismatch_along_z=float(problem.Z[:, 0] @ mismatch),
             dr_ds=float((M @ mismatch) @ self.tangent(s)),
             theta_dot0=shot.theta_dot0.copy(),
@@ -335,16 +325,16 @@ def _refine(problem: Problem, klass: int, seed: tuple[float, float]) -> FiberMin
     curvature = (ahead.dr_ds - behind.dr_ds) / (2 * h)
     if not curvature > 0:
         return f"the stationary point at s = {star.s:.6g} is not a minimum (d²r/ds² = {curvature:.3g})"
-    second = ahead.r - 2 * star.r + behind.r
-    vertex = solved.s + h * (behind.r - ahead.r) / (2 * second) if second > 0 else solved.s
+    second = ahead.solution.r - 2 * star.solution.r + behind.solution.r
+    vertex = solved.s + h * (behind.solution.r - ahead.solution.r) / (2 * second) if second > 0 else solved.s
     return FiberMinimum(point=star, s_brent=wrap_s(vertex), s_from_mismatch=star.s, curvature=float(curvature))
 
 
 def _closure(point: FiberPoint) -> tuple[FloatArray, FloatArray]:
     """(‖θ(k t₁) − θ₀‖, ‖θ̇(k t₁) − θ̇₀‖) for k = 1..PERIODS, integrated at the point's own tolerance."""
     assert point.problem is not None
-    _, theta_k, theta_dot_k, _ = trajectory(point.problem, point.mu_f, samples=PERIODS + 1, periods=PERIODS)
-    return np.linalg.norm(theta_k[1:] - point.theta0, axis=1), np.linalg.norm(theta_dot_k[1:] - point.theta_dot0, axis=1)
+    _, theta_k, theta_dot_k, _ = trajectory(point.problem, point.solution.mu, samples=PERIODS + 1, periods=PERIODS)
+    return np.linalg.norm(theta_k[1:] - point.solution.theta0, axis=1), np.linalg.norm(theta_dot_k[1:] - point.theta_dot0, axis=1)
 
 
 def _periodic_over_periods(problem: Problem, best: FiberMinimum) -> tuple[FiberMinimum, FloatArray, FloatArray]:
@@ -365,7 +355,9 @@ def _periodic_over_periods(problem: Problem, best: FiberMinimum) -> tuple[FiberM
             break
         growth = worst / max(float(closure[0]), float(velocity[0]), 1e-300)
         goal = max(1e-14, min(0.1 * goal, 0.2 * CLOSURE_GOAL / max(growth, 1.0)))
-        solved = solve_periodic(best.point.problem or problem, best.point.s, float(best.point.mu_f[0]), goal=goal, secant=SECANT)
+        solved = solve_periodic(
+            best.point.problem or problem, best.point.s, float(best.point.solution.mu[0]), goal=goal, secant=SECANT
+        )
         if not solved.converged:
             break
         point = _Evaluator(solved.problem).point(solved.problem, solved.s, solved.shot, solved)
@@ -444,26 +436,26 @@ def optimum_of_scan(
         f"r(s) has no minimum along the continuation ({scan.failure or 'no failure'}; {'; '.join(notes) or 'no seeds'})",
     )
     s_given = given.s
-    r_best = min(m.point.r for m in minima)
-    tied = [m for m in minima if m.point.r <= r_best + TIE * abs(r_best)]  # r < 0 with ρ < 0
+    r_best = min(m.point.solution.r for m in minima)
+    tied = [m for m in minima if m.point.solution.r <= r_best + TIE * abs(r_best)]  # r < 0 with ρ < 0
     best = min(tied, key=lambda m: abs(math.remainder(m.point.s - s_given, TWO_PI)))
     chosen = best
     best, closure, velocity_closure = _periodic_over_periods(problem, best)
     minima = [best if m is chosen else m for m in minima]
-    star = best.point.problem if best.point.problem is not None else problem.with_start(best.point.theta0)
-    klass_star = homotopy_class(star, best.point.mu_f, samples=CLASS_SAMPLES)
+    star = best.point.problem if best.point.problem is not None else problem.with_start(best.point.solution.theta0)
+    klass_star = homotopy_class(star, best.point.solution.mu, samples=CLASS_SAMPLES)
     if progress is not None:
         progress(1.0)
     return PeriodicOptimum(
         homotopy_class=klass_star.value,
         class_reason=klass_star.reason,
         optimum=best,
-        minima=tuple(sorted(minima, key=lambda m: m.point.r)),
+        minima=tuple(sorted(minima, key=lambda m: m.point.solution.r)),
         given=given,
         continuation=scan,
         closure_errors=closure,
         velocity_closure_errors=velocity_closure,
         elapsed_s=time.perf_counter() - tic,
         notes=tuple(notes),
-        return_map=return_map(star, best.point.s, float(best.point.mu_f[0])),
+        return_map=return_map(star, best.point.s, float(best.point.solution.mu[0])),
     )

@@ -10,7 +10,7 @@ arm, task = PAPER.arm(), PAPER.task()
 problem = Problem.create(arm, task, start_configuration(arm, task, PAPER.theta1_ab), cost="velocity")
 
 opt = optimize_start(problem, 0)
-best = opt.optimum.point
+best, given = opt.optimum.point.solution, opt.given.solution
 print(f"class {opt.homotopy_class}: θ₀* = {best.theta0.round(5)}, r* = {best.r:.6f}")
-print(f"  from the given start r = {opt.given.r:.6f}; ‖θ̇(t₁) − θ̇(t₀)‖ at the optimum = {best.velocity_mismatch:.1e}")
+print(f"  from the given start r = {given.r:.6f}; ‖θ̇(t₁) − θ̇(t₀)‖ at the optimum = {best.velocity_mismatch:.1e}")
 print(f"  closure after 5 periods: {opt.closure_error_5:.1e} rad")

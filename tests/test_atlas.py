@@ -115,7 +115,7 @@ def test_atlas_points_equal_direct_runs(small_atlas: tuple[Path, dict], radius: 
     assert set(point["optimum"]) == set(classes)
     for k in classes:
         try:
-            r_star = optimize_start(problem, int(k)).optimum.point.r
+            r_star = optimize_start(problem, int(k)).optimum.point.solution.r
         except RedundancyError as exc:
             assert point["optimum"][k] is None
             assert point["optimum_reason"][k] == str(exc)
@@ -151,13 +151,13 @@ def test_optimal_start_takes_the_catalog_at_the_cheapest_optimum() -> None:
     best = optimize_start(seed, 0).optimum.point
     point = atlas_point(arm, 0.5, 4.5, start=AtlasStart(optimal=True))
     assert point.start_reason is None and point.catalog_reason is None
-    assert np.allclose(point.theta0, best.theta0, atol=1e-12)
-    direct = catalog(seed.with_start(best.theta0))
+    assert np.allclose(point.theta0, best.solution.theta0, atol=1e-12)
+    direct = catalog(seed.with_start(best.solution.theta0))
     assert [s.mu_f for s in point.solutions] == pytest.approx([s.solution.mu[0] for s in direct.solutions], rel=1e-9, abs=1e-12)
-    assert point.optimum[0] == pytest.approx(best.r, rel=1e-9)
+    assert point.optimum[0] == pytest.approx(best.solution.r, rel=1e-9)
     # at θ₀* the class-0 solution is the optimum itself
     zero = next(s for s in point.solutions if s.homotopy_class == 0)
-    assert zero.r == pytest.approx(best.r, rel=1e-6)
+    assert zero.r == pytest.approx(best.solution.r, rel=1e-6)
 
 
 def _spec_keys(path: Path) -> list[tuple[float, float]]:

@@ -72,33 +72,33 @@ def test_collocation_agrees_with_optimize_start_for_every_class(request: pytest.
         star, given = result.optimum.point, result.given
         # seeded from the class's periodic solution a little way along the fiber from optimize_start's optimum
         # (so IPOPT has to move θ(0) itself), N raised until the discretisation error is far below the tolerances
-        near = periodic_at(problem, star.s + SEED_OFFSET, star.mu_f)
+        near = periodic_at(problem, star.s + SEED_OFFSET, star.solution.mu)
         assert near is not None, f"class {klass}: no periodic solution at s* + {SEED_OFFSET}"
-        at_near = problem.with_start(near.theta0)
+        at_near = problem.with_start(near.solution.theta0)
         try:
             ref = refined(
                 problem,
-                lambda nodes, at=at_near, mu=near.mu_f: seed_from(at, mu, nodes),
+                lambda nodes, at=at_near, mu=near.solution.mu: seed_from(at, mu, nodes),
                 r_tol=REFINE * R_TOL,
                 theta_tol=REFINE * THETA_TOL,
             )
         except Unresolved as exc:  # too fast a motion for N ≤ 256: said, not hidden
             unresolved[klass] = str(exc)
-            warnings.warn(f"{problem.cost} class {klass} (r* = {star.r:.6g}) not checked: {exc}", stacklevel=1)
+            warnings.warn(f"{problem.cost} class {klass} (r* = {star.solution.r:.6g}) not checked: {exc}", stacklevel=1)
             continue
         got = ref.result
         assert got.constraint_violation < 1e-10 and got.derivative_mismatch < 1e-9  # IPOPT constr_viol_tol = 1e-11
-        dr = abs(got.r - star.r)
-        dtheta = float(np.abs(got.theta0 - star.theta0).max())
-        assert dr < R_TOL, f"class {klass}: r = {got.r!r} by collocation (N = {ref.nodes}), {star.r!r} by optimize_start"
-        assert dtheta < THETA_TOL, f"class {klass}: θ₀ = {got.theta0} by collocation, {star.theta0} by optimize_start"
+        dr = abs(got.r - star.solution.r)
+        dtheta = float(np.abs(got.theta0 - star.solution.theta0).max())
+        assert dr < R_TOL, f"class {klass}: r = {got.r!r} by collocation (N = {ref.nodes}), {star.solution.r!r} by optimize_start"
+        assert dtheta < THETA_TOL, f"class {klass}: θ₀ = {got.theta0} by collocation, {star.solution.theta0} by optimize_start"
         # seeded at the given start instead (θ̇ not periodic there), IPOPT must find one of the listed minima itself
-        start = problem.with_start(given.theta0)
-        free = cached_collocation(problem, ref.nodes).solve(seed_from(start, given.mu_f, ref.nodes))
+        start = problem.with_start(given.solution.theta0)
+        free = cached_collocation(problem, ref.nodes).solve(seed_from(start, given.solution.mu, ref.nodes))
         assert free.success, f"class {klass}: IPOPT {free.status} from the given start"
-        nearest = min(result.minima, key=lambda m: float(np.abs(m.point.theta0 - free.theta0).max()))
-        assert abs(free.r - nearest.point.r) < R_TOL
-        assert np.abs(free.theta0 - nearest.point.theta0).max() < THETA_TOL
+        nearest = min(result.minima, key=lambda m: float(np.abs(m.point.solution.theta0 - free.theta0).max()))
+        assert abs(free.r - nearest.point.solution.r) < R_TOL
+        assert np.abs(free.theta0 - nearest.point.solution.theta0).max() < THETA_TOL
         compared[klass] = (ref.nodes, dr, dtheta)
     missing = MUST_COMPARE[problem.cost] - compared.keys()
     assert not missing, f"classes {sorted(missing)} were not compared (optimize_start failed: {skipped})"

@@ -335,7 +335,7 @@ def test_optimise_shows_what_it_found_and_go_there_keeps_its_class(tab: tuple[Se
     p = opt.optimum.point
     text = ui.solutions.optimum.content
     assert ui.solutions.optimum.visible and ui.solutions.go_optimum.visible
-    assert f"{p.theta0[0]:.4f}" in text and f"{p.r:.6g}" in text and "‖θ̇(t₁) − θ̇(t₀)‖" in text
+    assert f"{p.solution.theta0[0]:.4f}" in text and f"{p.solution.r:.6g}" in text and "‖θ̇(t₁) − θ̇(t₀)‖" in text
     assert "Go to the optimal start" in text
     minima = session.ctx.figures["lifting"].layout.meta["minima"]
     assert any(m["best"] and m["class"] == -1 and abs(m["s"] - p.s) < 1e-9 for m in minima)

@@ -109,18 +109,18 @@ def test_class_goes_round_and_its_optimum_is_periodic(name: str, klass: int) -> 
     # the truly periodic optimum of the class
     star = result.optimum.point
     assert result.homotopy_class == klass
-    assert star.E < 1e-8 and star.E + star.E_error < 1e-8
-    assert star.velocity_mismatch < 1e-8 and star.velocity_mismatch + star.velocity_error < 1e-8
+    assert star.solution.E < 1e-8 and star.solution.E + star.E_error < 1e-8
+    assert star.solution.velocity_mismatch < 1e-8 and star.solution.velocity_mismatch + star.velocity_error < 1e-8
     # every local minimum, lowest first; the optimum is the lowest (mirror-image ties allowed)
-    r = [m.point.r for m in result.minima]
+    r = [m.point.solution.r for m in result.minima]
     assert r == sorted(r)
-    assert star.r <= r[0] * (1 + 1e-9)
+    assert star.solution.r <= r[0] * (1 + 1e-9)
     for m in result.minima:
         assert m.curvature > 0
-        assert m.point.velocity_mismatch < 1e-8
+        assert m.point.solution.velocity_mismatch < 1e-8
         assert abs(m.s_brent - m.point.s) < 1e-5  # the parabola through values of r alone agrees
     # the scan's r never dips below the lowest minimum
-    assert scan.r.min() >= star.r - 1e-9 * (1 + star.r)
+    assert scan.r.min() >= star.solution.r - 1e-9 * (1 + star.solution.r)
 
 
 @pytest.mark.parametrize(("name", "klass"), _cases())
@@ -146,7 +146,7 @@ def test_mirror_classes_have_equal_cost_and_mirrored_optima(name: str) -> None:
     pairs = [k for k in classes if k > 0 and -k in classes]
     for k in pairs:
         a, b = _optimum(name, k), _optimum(name, -k)
-        assert a.optimum.point.r == pytest.approx(b.optimum.point.r, rel=1e-9)
-        mirrored = [m for m in b.minima if np.allclose(m.point.theta0, -a.optimum.point.theta0, atol=1e-7)]
+        assert a.optimum.point.solution.r == pytest.approx(b.optimum.point.solution.r, rel=1e-9)
+        mirrored = [m for m in b.minima if np.allclose(m.point.solution.theta0, -a.optimum.point.solution.theta0, atol=1e-7)]
         assert mirrored, f"no minimum of class {-k} mirrors the optimum of class {k}"
-        assert mirrored[0].point.mu_f[0] == pytest.approx(-a.optimum.point.mu_f[0], abs=1e-7)
+        assert mirrored[0].point.solution.mu[0] == pytest.approx(-a.optimum.point.solution.mu[0], abs=1e-7)

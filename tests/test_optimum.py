@@ -36,25 +36,25 @@ def optimum_kinetic(problem_ab_kinetic: Problem):
 
 def test_given_start_is_solution_a(optimum) -> None:
     given = optimum.given
-    assert given.mu_f[0] == pytest.approx(-0.0345067, abs=1e-7)
-    assert given.r == pytest.approx(R_A, abs=1e-9)
-    assert given.velocity_mismatch == pytest.approx(0.10950, abs=1e-4)
+    assert given.solution.mu[0] == pytest.approx(-0.0345067, abs=1e-7)
+    assert given.solution.r == pytest.approx(R_A, abs=1e-9)
+    assert given.solution.velocity_mismatch == pytest.approx(0.10950, abs=1e-4)
 
 
 def test_optimum_is_cheaper_than_a_and_in_class_0(optimum) -> None:
     star = optimum.optimum.point
     assert optimum.homotopy_class == 0
-    assert star.r <= R_A
-    assert star.r == pytest.approx(2.6261744913, abs=1e-9)
+    assert star.solution.r <= R_A
+    assert star.solution.r == pytest.approx(2.6261744913, abs=1e-9)
     assert star.s == pytest.approx(-0.7106042618, abs=1e-9)
-    np.testing.assert_allclose(star.theta0, [0.8297301839, -0.9396171058, -1.2134648960], atol=1e-9)
+    np.testing.assert_allclose(star.solution.theta0, [0.8297301839, -0.9396171058, -1.2134648960], atol=1e-9)
     assert optimum.optimum.curvature == pytest.approx(4.2034, abs=1e-3)  # a true minimum
 
 
 def test_velocity_mismatch_vanishes_at_the_minimum_of_r(optimum) -> None:
     best = optimum.optimum
     # the direct periodic solve makes θ̇(t₁) = θ̇(t₀) there to 1e-9 (measured 4e-11)
-    assert best.point.velocity_mismatch < 1e-9
+    assert best.point.solution.velocity_mismatch < 1e-9
     assert abs(best.point.mismatch_along_z) < 1e-9
     assert abs(best.point.s - best.s_from_mismatch) < 1e-9
     # and it is the minimum of r: the vertex of the parabola through r(s* ± 1e-3) alone (measured 2e-7 off,
@@ -66,9 +66,9 @@ def test_mismatch_grows_like_distance_from_the_optimum(problem_ab: Problem, opti
     star = optimum.optimum.point
     mismatch = []
     for h in (1e-2, 1e-3, 1e-4):
-        point = periodic_at(problem_ab, star.s + h, star.mu_f)
+        point = periodic_at(problem_ab, star.s + h, star.solution.mu)
         assert point is not None
-        mismatch.append(point.velocity_mismatch)
+        mismatch.append(point.solution.velocity_mismatch)
     ratios = np.array(mismatch[:-1]) / np.array(mismatch[1:])
     np.testing.assert_allclose(ratios, 10.0, rtol=0.05)
 
@@ -77,21 +77,21 @@ def test_dr_ds_is_the_boundary_term_of_the_first_variation(problem_ab: Problem, 
     # dr/ds = (θ̇(t₁) − θ̇(t₀))·dθ₀/ds, checked against central differences of r at the A start
     given = optimum.given
     h = 1e-4
-    plus = periodic_at(problem_ab, given.s + h, given.mu_f)
-    minus = periodic_at(problem_ab, given.s - h, given.mu_f)
+    plus = periodic_at(problem_ab, given.s + h, given.solution.mu)
+    minus = periodic_at(problem_ab, given.s - h, given.solution.mu)
     assert plus is not None and minus is not None
-    fd = (plus.r - minus.r) / (2 * h)
+    fd = (plus.solution.r - minus.solution.r) / (2 * h)
     assert given.dr_ds == pytest.approx(fd, rel=1e-6)
     # and the mismatch is all along Z: ‖θ̇(t₁) − θ̇(t₀)‖ = |Zᵀ(θ̇(t₁) − θ̇(t₀))|
-    assert abs(given.mismatch_along_z) == pytest.approx(given.velocity_mismatch, rel=1e-9)
+    assert abs(given.mismatch_along_z) == pytest.approx(given.solution.velocity_mismatch, rel=1e-9)
 
 
 def test_the_two_minima_are_mirror_images(optimum) -> None:
     assert len(optimum.minima) == 2
     a, b = (m.point for m in optimum.minima)
-    assert a.r == pytest.approx(b.r, rel=1e-10)
-    np.testing.assert_allclose(a.theta0, -b.theta0, atol=1e-8)
-    assert a.mu_f[0] == pytest.approx(-b.mu_f[0], abs=1e-8)
+    assert a.solution.r == pytest.approx(b.solution.r, rel=1e-10)
+    np.testing.assert_allclose(a.solution.theta0, -b.solution.theta0, atol=1e-8)
+    assert a.solution.mu[0] == pytest.approx(-b.solution.mu[0], abs=1e-8)
 
 
 def test_continuation_goes_once_round_and_closes(optimum) -> None:
@@ -100,7 +100,7 @@ def test_continuation_goes_once_round_and_closes(optimum) -> None:
     assert scan.s[-1] - scan.s[0] == pytest.approx(2 * math.pi)
     assert {p.solution.homotopy_class.value for p in scan.points} == {0}  # the class is recomputed at every start
     r = scan.r
-    assert r.min() >= optimum.optimum.point.r - 1e-12
+    assert r.min() >= optimum.optimum.point.solution.r - 1e-12
     assert 5.62 < r.max() <= 5.6373  # the two maxima (mirror images, r = 5.63726 refined) on the coarse grid
 
 
@@ -124,12 +124,12 @@ def test_optimum_is_periodic_over_5_periods(optimum) -> None:
 def test_kinetic_energy_optimum(optimum_kinetic) -> None:
     star = optimum_kinetic.optimum.point
     given = optimum_kinetic.given
-    assert given.r == pytest.approx(35.3048113, abs=1e-6)
-    assert given.velocity_mismatch == pytest.approx(4.2622, abs=1e-3)
+    assert given.solution.r == pytest.approx(35.3048113, abs=1e-6)
+    assert given.solution.velocity_mismatch == pytest.approx(4.2622, abs=1e-3)
     assert optimum_kinetic.homotopy_class == 0
-    assert star.r == pytest.approx(30.4485271, abs=1e-6)
-    assert star.r < given.r
-    assert star.velocity_mismatch < 1e-9
+    assert star.solution.r == pytest.approx(30.4485271, abs=1e-6)
+    assert star.solution.r < given.solution.r
+    assert star.solution.velocity_mismatch < 1e-9
     assert abs(star.s - optimum_kinetic.optimum.s_from_mismatch) < 1e-9
     assert optimum_kinetic.closure_error_5 < 1e-7
 
@@ -167,7 +167,7 @@ def test_a_dense_scan_finds_no_other_minimum(radius: float, center: float, theta
         assert len(found) == len(expected), (klass, found, expected)
         np.testing.assert_allclose(found, expected, atol=1e-8)
         a, b = default.optimum.point, dense.optimum.point
-        assert abs(a.r - b.r) <= a.r_error + b.r_error  # the same optimum, to its estimated integration error
+        assert abs(a.solution.r - b.solution.r) <= a.r_error + b.r_error  # the same optimum, to its estimated integration error
 
 
 def test_multipliers_agree_with_the_finite_difference_monodromy(optimum) -> None:
@@ -175,7 +175,7 @@ def test_multipliers_agree_with_the_finite_difference_monodromy(optimum) -> None
     from redundancy_lab.core._periodic import floquet_multipliers, monodromy
 
     star = optimum.optimum.point
-    full = np.abs(floquet_multipliers(monodromy(star.problem, star.mu_f)))
+    full = np.abs(floquet_multipliers(monodromy(star.problem, star.solution.mu)))
     np.testing.assert_allclose(np.abs(optimum.multipliers), full, rtol=1e-4, atol=1e-3)
     assert abs(optimum.multipliers[0]) == pytest.approx(full[0], rel=1e-6)
 
@@ -189,7 +189,7 @@ def test_direct_periodic_solve_from_solution_a(problem_ab: Problem, optimum) -> 
     assert solved.converged, solved.message
     star = optimum.optimum.point
     assert solved.s == pytest.approx(star.s, abs=1e-8)
-    assert solved.shot.solution.r == pytest.approx(star.r, abs=1e-9)
+    assert solved.shot.solution.r == pytest.approx(star.solution.r, abs=1e-9)
     assert solved.shot.solution.E < 1e-9 and solved.shot.solution.velocity_mismatch < 1e-9
     assert solved.E_error < 1e-9 and solved.velocity_error < 1e-9
     assert np.linalg.matrix_rank(solved.jacobian) == 2  # an isolated solution in (s, μ)

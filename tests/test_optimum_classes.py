@@ -77,16 +77,16 @@ def test_optimize_classes_equals_optimize_start(problem_ab: Problem) -> None:
     for k, joint in every.items():
         alone = optimize_start(problem_ab, k, listing=listing)
         assert joint.homotopy_class == alone.homotopy_class == k
-        assert [m.point.r for m in joint.minima] == [m.point.r for m in alone.minima]
+        assert [m.point.solution.r for m in joint.minima] == [m.point.solution.r for m in alone.minima]
         assert [m.point.s for m in joint.minima] == [m.point.s for m in alone.minima]
-        assert joint.optimum.point.r == alone.optimum.point.r
-        np.testing.assert_array_equal(joint.optimum.point.theta0, alone.optimum.point.theta0)
+        assert joint.optimum.point.solution.r == alone.optimum.point.solution.r
+        np.testing.assert_array_equal(joint.optimum.point.solution.theta0, alone.optimum.point.solution.theta0)
         np.testing.assert_array_equal(joint.closure_errors, alone.closure_errors)
         np.testing.assert_array_equal(joint.return_map, alone.return_map)
-        assert joint.given.r == alone.given.r
+        assert joint.given.solution.r == alone.given.solution.r
     # mirror classes: equal r* (θ → −θ with time reversed)
-    assert every[1].optimum.point.r == pytest.approx(every[-1].optimum.point.r, rel=1e-9)
-    assert every[2].optimum.point.r == pytest.approx(every[-2].optimum.point.r, rel=1e-9)
+    assert every[1].optimum.point.solution.r == pytest.approx(every[-1].optimum.point.solution.r, rel=1e-9)
+    assert every[2].optimum.point.solution.r == pytest.approx(every[-2].optimum.point.solution.r, rel=1e-9)
 
 
 def test_bad_classes_are_refused(problem_ab: Problem) -> None:

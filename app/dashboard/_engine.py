@@ -918,13 +918,13 @@ class Engine:
         what = f"optimising the start of class {klass} over the start fiber"
         self._status(what, progress=0.0)
         opt = optimize_start(problem, int(klass), progress=self._job_progress(what), listing=self.state.catalog)
-        p = opt.optimum.point
-        gain = 100.0 * (1.0 - p.r / opt.given.r) if opt.given.r else 0.0
-        th = ", ".join(f"{v:.4f}" for v in p.theta0)
+        p, star, given = opt.optimum.point, opt.optimum.point.solution, opt.given.solution
+        gain = 100.0 * (1.0 - star.r / given.r) if given.r else 0.0
+        th = ", ".join(f"{v:.4f}" for v in star.theta0)
         messages.append(
-            f"Optimal start of class {klass}: s* = {p.s:.5f}, θ(t₀)* = ({th}), r = {p.r:.6g} "
-            f"vs {opt.given.r:.6g} at the given start ({gain:.2f}% lower); ‖θ̇(t₁) − θ̇(t₀)‖ = {p.velocity_mismatch:.2e} "
-            f"there (vs {opt.given.velocity_mismatch:.2e}); "
+            f"Optimal start of class {klass}: s* = {p.s:.5f}, θ(t₀)* = ({th}), r = {star.r:.6g} "
+            f"vs {given.r:.6g} at the given start ({gain:.2f}% lower); ‖θ̇(t₁) − θ̇(t₀)‖ = {star.velocity_mismatch:.2e} "
+            f"there (vs {given.velocity_mismatch:.2e}); "
             f"closure after 5 periods {opt.closure_error_5:.2e} rad. Press 'Go to the optimal start' to go there."
         )
         lifting = tuple(c for c in self.state.lifting if c.homotopy_class != opt.continuation.homotopy_class)

@@ -290,7 +290,7 @@ class Session:
         self.ui.start.fiber_s.value = round(point.s, 3)
         inputs = dataclasses.replace(self.inputs(), start=Start(mode="fiber", s=point.s))
         origin = f"optimal start of {figures.class_label(opt.homotopy_class)}"
-        self.engine.set_inputs(inputs, also_track=((float(point.mu_f[0]), origin),))
+        self.engine.set_inputs(inputs, also_track=((float(point.solution.mu[0]), origin),))
 
     def inputs(self) -> Inputs:
         """The inputs the controls describe now."""

@@ -67,14 +67,16 @@ def main(argv: list[str] | None = None) -> int:
                 continue
             row["optimize_s"] = time.perf_counter() - tic
             star, given = result.optimum.point, result.given
-            near = periodic_at(problem, star.s + 0.05, star.mu_f)
+            near = periodic_at(problem, star.s + 0.05, star.solution.mu)
             if near is None:
                 row.update(error="no periodic solution at s* + 0.05 to seed the refinement")
                 rows.append(row)
                 continue
-            at_near = problem.with_start(near.theta0)
+            at_near = problem.with_start(near.solution.theta0)
             try:
-                ref = refined(problem, lambda n, at=at_near, mu=near.mu_f: seed_from(at, mu, n), r_tol=1e-9, theta_tol=1e-7)
+                ref = refined(
+                    problem, lambda n, at=at_near, mu=near.solution.mu: seed_from(at, mu, n), r_tol=1e-9, theta_tol=1e-7
+                )
             except Unresolved as exc:
                 row.update(error=f"collocation unresolved up to N = 256 ({exc})"[:200])
                 rows.append(row)
@@ -82,20 +84,20 @@ def main(argv: list[str] | None = None) -> int:
             nodes = ref.nodes
             nlp = cached_collocation(problem, nodes)
             row["nodes"] = nodes
-            from_given = nlp.solve(seed_from(problem.with_start(given.theta0), given.mu_f, nodes))
-            from_star = nlp.solve(seed_from(problem.with_start(star.theta0), star.mu_f, nodes))
-            nearest = min(result.minima, key=lambda m: abs(m.point.r - from_given.r))
+            from_given = nlp.solve(seed_from(problem.with_start(given.solution.theta0), given.solution.mu, nodes))
+            from_star = nlp.solve(seed_from(problem.with_start(star.solution.theta0), star.solution.mu, nodes))
+            nearest = min(result.minima, key=lambda m: abs(m.point.solution.r - from_given.r))
             row.update(
-                r=star.r,
+                r=star.solution.r,
                 collocation_s=from_given.solve_s,
                 collocation_iterations=from_given.iterations,
                 collocation_status=from_given.status,
                 collocation_from_optimum_s=from_star.solve_s,
-                dr=abs(from_star.r - star.r),
-                dtheta0=float(np.abs(from_star.theta0 - star.theta0).max()),
+                dr=abs(from_star.r - star.solution.r),
+                dtheta0=float(np.abs(from_star.theta0 - star.solution.theta0).max()),
                 from_given_r=from_given.r,
-                from_given_dr=abs(from_given.r - nearest.point.r),
-                from_given_dtheta0=float(np.abs(from_given.theta0 - nearest.point.theta0).max()),
+                from_given_dr=abs(from_given.r - nearest.point.solution.r),
+                from_given_dtheta0=float(np.abs(from_given.theta0 - nearest.point.solution.theta0).max()),
                 ratio=row["optimize_s"] / from_given.solve_s,
             )
             rows.append(row)
