@@ -83,13 +83,13 @@ def test_four_links_with_discs_put_the_potential_in_the_cost_and_say_the_shading
     assert set(files) == {f"joint_trajectories_{state.selected}.csv", f"stroboscope_{state.selected}.csv"}
     rows = _csv_rows(files[f"joint_trajectories_{state.selected}.csv"])
     sel = state.solution(state.selected)
-    assert sel is not None and len(sel.mu_vector) == 2
+    assert sel is not None and len(sel.solution.mu) == 2
     assert rows[0][:5] == ["label", "homotopy_class", "mu_f", "mu_f2", "t"]  # both components of μ_f, as in trajectories.csv
     assert rows[0][5:13] == [*(f"theta{i}" for i in range(1, 5)), *(f"theta_dot{i}" for i in range(1, 5))]
     mus = {(float(r[2]), float(r[3])) for r in rows[1:] if r[0] == state.selected}
-    assert len(mus) == 1 and mus.pop() == pytest.approx(sel.mu_vector, rel=1e-11)  # 12 significant digits
+    assert len(mus) == 1 and mus.pop() == pytest.approx(tuple(sel.solution.mu), rel=1e-11)  # 12 significant digits
     title = session.ctx.figures["joint_trajectories"].layout.title.text
-    assert f"μ<sub>f</sub>=({sel.mu_vector[0]:.5g}, {sel.mu_vector[1]:.5g})" in title
+    assert f"μ<sub>f</sub>=({sel.solution.mu[0]:.5g}, {sel.solution.mu[1]:.5g})" in title
     assert "class ?" not in title and "ranked by r" in title  # no homotopy class for 4 links
     assert "class ?" not in session.ctx.figures["stroboscope"].layout.title.text
     potential = [float(r[-1]) for r in rows[1:] if r[0] == state.selected]
@@ -163,7 +163,9 @@ def test_a_session_with_four_links_and_discs_saves_loads_and_goes_back_to_three_
     assert SHADING_THREE_ONLY not in state.notes
     meta = session.ctx.figures["phase"].layout.meta
     assert meta["kind"] != "loops" and meta["obstacle_grid"] == 121
-    assert all(f.homotopy_class is not None for f in state.solutions) and all(f.theta.shape[1] == 3 for f in state.solutions)
+    assert all(f.solution.homotopy_class.value is not None for f in state.solutions) and all(
+        f.theta.shape[1] == 3 for f in state.solutions
+    )
 
 
 def test_a_disc_over_a_four_link_start_is_said_and_its_links_drawn_red(tab: tuple[Session, Page]) -> None:

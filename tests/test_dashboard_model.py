@@ -34,7 +34,7 @@ from redundancy_lab.app.dashboard import (
 from redundancy_lab.app.dashboard._discs import cost_arguments, inside_pieces
 from redundancy_lab.app.dashboard._export import csv_text
 from redundancy_lab.app.dashboard._model import MAX_DEPTH, MAX_NUMBER_CHARS, check_inputs, check_search, inputs_to_dict
-from redundancy_lab.core import RedundancyError
+from redundancy_lab.core import HomotopyClass, PeriodicSolution, RedundancyError
 
 HEAD = '{"format": "redundancy-lab-session", "version": 1, '
 
@@ -238,15 +238,20 @@ def test_sweep_csv_quotes_the_failure_reason_and_keeps_the_columns() -> None:
     assert rows[2][1] == "" and rows[2][5] == "'=cmd|' /C calc'!A0, bad"
 
 
+def _solution(mu: list[float], klass: int | None, reason: str | None) -> PeriodicSolution:
+    """A stand-in solution record with μ and a class (the CSV reads nothing else)."""
+    hc = HomotopyClass(klass, reason, float(klass) if klass is not None else math.nan, 0.0, 0)
+    return PeriodicSolution(np.array(mu), np.zeros(len(mu) + 2), 0.0, 0.0, 0.0, 1.0, hc)
+
+
 def test_trajectories_csv_quotes_labels_and_neutralises_formulas() -> None:
     t = np.linspace(0.0, 1.0, 3)
     theta = np.zeros((3, 3))
     sols = [
         Found(
             label=label,
+            solution=_solution([0.5], k, None if k is not None else "the loop does not close"),
             result=SimpleNamespace(mu_f=np.array([0.5])),
-            homotopy_class=k,
-            class_reason=None,
             t=t,
             theta=theta,
             origin="test",
@@ -379,9 +384,8 @@ def test_trajectories_csv_of_four_links_has_both_mu_components_and_four_angles()
     t = np.linspace(0.0, 1.0, 3)
     sol = Found(
         label="S1",
+        solution=_solution([0.5, -1.5], None, "not for 4 links"),
         result=SimpleNamespace(mu_f=np.array([0.5, -1.5])),  # type: ignore[arg-type]
-        homotopy_class=None,
-        class_reason="not for 4 links",
         t=t,
         theta=np.arange(12.0).reshape(3, 4),
         origin="test",

@@ -325,8 +325,8 @@ def test_optimise_shows_what_it_found_and_go_there_keeps_its_class(tab: tuple[Se
     engine.run_search(dataclasses.replace(session.search_params(), mu0=5.0))
     wait_for(lambda: len(engine.state.solutions) >= 2 and session.settled(), 60)
     engine.run_search(session.search_params())  # μ₀ = 0 again: class 0 is selected and μ₀ = 0 is the last search
-    wait_for(lambda: session.settled() and engine.state.solution(engine.state.selected).homotopy_class == 0, 60)
-    other = next(f for f in engine.state.solutions if f.homotopy_class == -1)
+    wait_for(lambda: session.settled() and engine.state.solution(engine.state.selected).solution.homotopy_class.value == 0, 60)
+    other = next(f for f in engine.state.solutions if f.solution.homotopy_class.value == -1)
     engine.select(other.label)
     page.set_value(ui.solutions.optimize, True)
     wait_for(lambda: engine.state.optimum is not None and session.settled(), 120)
@@ -351,9 +351,11 @@ def test_optimise_shows_what_it_found_and_go_there_keeps_its_class(tab: tuple[Se
     wait_for(session.settled, 60)
     state = engine.state
     sel = state.solution(state.selected)
-    assert sel is not None and sel.homotopy_class == -1, [(f.label, f.homotopy_class) for f in state.solutions]
-    assert abs(sel.result.shot.solution.r - p.r) < 1e-6 * p.r
-    assert max(abs(a - b) for a, b in zip(ui.start.typed.value, p.theta0, strict=True)) < 1e-4  # typed box followed
+    assert sel is not None and sel.solution.homotopy_class.value == -1, [
+        (f.label, f.solution.homotopy_class.value) for f in state.solutions
+    ]
+    assert abs(sel.result.shot.solution.r - p.solution.r) < 1e-6 * p.solution.r
+    assert max(abs(a - b) for a, b in zip(ui.start.typed.value, p.solution.theta0, strict=True)) < 1e-4  # typed box followed
     assert "You are at the optimal start" in ui.solutions.optimum.content
 
 
@@ -367,7 +369,7 @@ def test_mu0_and_sigma_re_run_the_search_live_and_the_newest_wins(tab: tuple[Ses
     wait_for(lambda: engine.state.search_params.mu0 == 5.0 and session.settled(), 60)
     state = engine.state
     assert state.last_search is not None and state.last_search.converged
-    assert state.solution(state.last_search_label).homotopy_class == -1  # μ₀ = 5 finds solution B's class
+    assert state.solution(state.last_search_label).solution.homotopy_class.value == -1  # μ₀ = 5 finds solution B's class
     page.set_value(session.ui.search.sigma, 0.3)
     wait_for(lambda: engine.state.search_params.sigma == 0.3 and session.settled(), 60)
     assert engine.state.search_params.mu0 == 5.0 and engine.state.last_search is not None
@@ -473,8 +475,8 @@ def test_the_joint_trajectories_follow_the_selection_and_the_compared_solution(t
     engine = session.engine
     engine.run_search(dataclasses.replace(session.search_params(), mu0=5.0))  # solution B beside A
     wait_for(lambda: len(engine.state.solutions) >= 2 and session.settled(), 60)
-    a = next(f for f in engine.state.solutions if f.homotopy_class == 0)
-    b = next(f for f in engine.state.solutions if f.homotopy_class == -1)
+    a = next(f for f in engine.state.solutions if f.solution.homotopy_class.value == 0)
+    b = next(f for f in engine.state.solutions if f.solution.homotopy_class.value == -1)
     ui = session.ui
     for chosen in (a, b):
         page.set_value(ui.solutions.selected, next(e for e in ui.solutions.selected.options if e.startswith(chosen.label + ":")))
@@ -638,7 +640,7 @@ def test_four_links_give_the_heat_map_a_table_ranked_by_r_and_the_joint_loops(ta
     wait_for(lambda: engine.state.problem.arm.n == 3 and engine.state.solutions != () and session.settled(), 120)
     assert engine.state.plane is None and engine.state.sweep is not None
     assert session.ctx.figures["sweep"].layout.meta["kind"] == "sweep"
-    assert all(f.homotopy_class is not None for f in engine.state.solutions)
+    assert all(f.solution.homotopy_class.value is not None for f in engine.state.solutions)
     assert not any(h.disabled for h in four_link.three_only(ui)) and not ui.links.length4.visible
 
 
@@ -665,7 +667,7 @@ def test_a_four_link_session_file_loads_and_is_re_solved(tab: tuple[Session, Pag
     state = engine.state
     assert session.ui.links.links.value == "4" and session.ui.links.length4.value == 1.0
     mine = state.solution("mine")
-    assert mine is not None and mine.mu_vector == pytest.approx((6.3224, -1.0867), abs=1e-3)  # the label is kept
+    assert mine is not None and tuple(mine.solution.mu) == pytest.approx((6.3224, -1.0867), abs=1e-3)  # the label is kept
     assert Sp().mu0_rest == ()
     engine.run_job(CatalogRequest())  # "find all" for 4 links: the catalog on the finer grid
     wait_for(lambda: engine.state.catalog_nd is not None and engine.state.catalog_nd.samples == 101 and session.settled(), 180)
@@ -858,8 +860,8 @@ def test_a_loaded_solution_is_re_solved_at_its_own_task_and_tracked_in_its_class
         first.run_search(SearchParams(mu0=5.0))
         assert first.worker.wait_idle(120)
         saved = first.state
-        assert saved.solutions and saved.solutions[0].homotopy_class is not None
-        label, klass = saved.solutions[0].label, saved.solutions[0].homotopy_class
+        assert saved.solutions and saved.solutions[0].solution.homotopy_class.value is not None
+        label, klass = saved.solutions[0].label, saved.solutions[0].solution.homotopy_class.value
         # the session's task is R = 1.05; the solution was solved at R = 1.0 (its own task)
         text = session_to_json(
             dataclasses.replace(saved.inputs, radius=1.05),
@@ -882,7 +884,7 @@ def test_a_loaded_solution_is_re_solved_at_its_own_task_and_tracked_in_its_class
         s = other.state
         sol = s.solution(label)
         assert s.inputs.radius == 1.05 and sol is not None
-        assert sol.homotopy_class == klass
+        assert sol.solution.homotopy_class.value == klass
         assert "tracked from" in sol.origin and "R moved" in sol.origin
     finally:
         other.close()

@@ -158,7 +158,7 @@ def test_first_state_is_the_papers_task_1_from_solution_a(engine: Engine) -> Non
 def test_second_search_adds_solution_b_and_a_repeat_adds_nothing(engine: Engine) -> None:
     engine.run_search(SearchParams(mu0=5.0))
     assert engine.worker.wait_idle(30)
-    mus = [f.mu for f in engine.state.solutions]
+    mus = [f.solution.mu[0] for f in engine.state.solutions]
     assert len(mus) == 2 and abs(mus[1] - 4.88272) < 1e-4
     engine.run_search(SearchParams(mu0=4.9, method="newton"))
     assert engine.worker.wait_idle(30)
@@ -213,7 +213,7 @@ def test_solutions_follow_a_change_of_the_task(engine: Engine) -> None:
     assert engine.worker.wait_idle(30)
     s = engine.state
     assert [f.label for f in s.solutions] == ["S1", "S2"]
-    assert all(f.converged for f in s.solutions)
+    assert all(f.result.converged for f in s.solutions)
     assert s.inputs.radius == 1.1 and s.sweep is not None
 
 
@@ -292,12 +292,12 @@ def test_loading_a_session_re_solves_its_solutions(engine: Engine) -> None:
 def test_classes_of_a_and_b_and_the_catalog(engine: Engine) -> None:
     engine.run_search(SearchParams(mu0=5.0))
     assert engine.worker.wait_idle(30)
-    assert [f.homotopy_class for f in engine.state.solutions] == [0, -1]
+    assert [f.solution.homotopy_class.value for f in engine.state.solutions] == [0, -1]
     engine.run_job(CatalogRequest())
     assert engine.worker.wait_idle(60)
     s = engine.state
-    assert s.catalog is not None and {f.homotopy_class for f in s.solutions} >= {-2, -1, 0, 1, 2}
-    assert len(s.solutions) == len({round(f.mu, 6) for f in s.solutions})  # A and B were not added twice
+    assert s.catalog is not None and {f.solution.homotopy_class.value for f in s.solutions} >= {-2, -1, 0, 1, 2}
+    assert len(s.solutions) == len({round(f.solution.mu[0], 6) for f in s.solutions})  # A and B were not added twice
     assert any("Catalog:" in m for m in s.messages)
 
 
@@ -347,7 +347,7 @@ def test_a_cold_compile_is_announced_with_progress_and_then_the_work_is_done() -
 
 
 def _classes(state: State) -> dict[str, int | None]:
-    return {f.label: f.homotopy_class for f in state.solutions}
+    return {f.label: f.solution.homotopy_class.value for f in state.solutions}
 
 
 def test_a_change_of_r_tracks_each_solution_in_its_class(engine: Engine) -> None:
@@ -391,5 +391,5 @@ def test_the_table_is_sorted_by_class_then_r(engine: Engine) -> None:
     rows = [line for line in solutions_markdown(s).splitlines() if line.startswith("| ") and "■" in line]
     classes = [int(line.split("|")[2].strip().replace("+", "")) for line in rows]
     assert classes == sorted(classes) and len(set(classes)) >= 5
-    keys = [(f.homotopy_class, f.result.shot.solution.r) for f in ordered(s.solutions)]
+    keys = [(f.solution.homotopy_class.value, f.result.shot.solution.r) for f in ordered(s.solutions)]
     assert keys == sorted(keys)

@@ -37,6 +37,7 @@ from redundancy_lab.core import (
     CatalogND,
     CircleTask,
     Continuation,
+    HomotopyClass,
     LocalVersusGlobal,
     PeriodicOptimum,
     PreviewSweep,
@@ -293,10 +294,9 @@ def fiber_set(problem: Problem) -> tuple[tuple[tuple[str, FloatArray], ...], tup
     return tuple(out), tuple(notes)
 
 
-def classify(problem: Problem, result: SearchResult) -> tuple[int | None, str | None]:
-    """Homotopy class of a solution (winding number) and why it is ``None`` when it is."""
-    klass = homotopy_class(problem, result.shot)
-    return klass.value, klass.reason
+def classify(problem: Problem, result: SearchResult) -> HomotopyClass:
+    """Homotopy class of a solution (winding number), with the reason where it cannot be computed."""
+    return homotopy_class(problem, result.shot)
 
 
 def parameter_path(old: Problem, new: Problem) -> list[tuple[str, float]] | None:
@@ -678,19 +678,20 @@ class Engine:
                     )
                 )
                 continue
-            twin = next((f for f in found if self._same(f.mu, float(res.mu_f[0]))), None)
+            twin = next((f for f in found if self._same(float(f.solution.mu[0]), float(res.mu_f[0]))), None)
             if twin is not None:
                 messages.append(f"{label} is now the same solution as {twin.label} (μ_f = {float(res.mu_f[0]):.6g}); dropped.")
                 continue
             sol = self._found(problem, label, res, origin)
-            if klass is not None and sol.homotopy_class != klass:
+            landed = sol.solution.homotopy_class.value
+            if klass is not None and landed != klass:
                 messages.append(
                     f"{label} ({figures_class(klass)}) is lost: the tracked branch ends in "
-                    f"{figures_class(sol.homotopy_class)} on the new task."
+                    f"{figures_class(landed)} on the new task."
                 )
                 continue
             found.append(sol)
-            kept.append((label, sol.mu))
+            kept.append((label, float(sol.solution.mu[0])))
         self._track = kept
         self._track_problem = problem
         state = self.state
@@ -744,15 +745,14 @@ class Engine:
         return abs(a - b) <= SAME_ROOT * (1.0 + abs(a))
 
     def _found(
-        self, problem: Problem, label: str, result: SearchResult, origin: str, klass: tuple[int | None, str | None] | None = None
+        self, problem: Problem, label: str, result: SearchResult, origin: str, klass: HomotopyClass | None = None
     ) -> Found:
         t, theta, theta_dot, _ = trajectory(problem, result.mu_f, samples=TRAJECTORY_SAMPLES)
-        klass, reason = classify(problem, result) if klass is None else klass
+        labelled = classify(problem, result) if klass is None else klass
         return Found(
             label=label,
+            solution=dataclasses.replace(result.shot.solution, homotopy_class=labelled),
             result=result,
-            homotopy_class=klass,
-            class_reason=reason,
             t=t,
             theta=theta,
             origin=origin,
@@ -810,12 +810,12 @@ class Engine:
         self._set(search_params=params, last_search=res, last_search_label=label, selected=label)
         return [] if quiet else [f"search converged in {res.iterations} iterations"]
 
-    def _add(self, problem: Problem, res: SearchResult, origin: str, klass: tuple[int | None, str | None] | None = None) -> str:
+    def _add(self, problem: Problem, res: SearchResult, origin: str, klass: HomotopyClass | None = None) -> str:
         """Add a converged result as a solution (or refresh the one it equals); its label."""
         mu = float(res.mu_f[0])
         sols = list(self.state.solutions)
         for i, f in enumerate(sols):
-            if self._same(f.mu, mu):
+            if self._same(float(f.solution.mu[0]), mu):
                 sols[i] = self._found(problem, f.label, res, f.origin, klass)
                 self._set(solutions=tuple(sols))
                 return f.label
@@ -823,7 +823,7 @@ class Engine:
         sols.append(self._found(problem, label, res, origin, klass))
         if len(sols) > MAX_SOLUTIONS:
             sols = sols[-MAX_SOLUTIONS:]
-        self._track = [(f.label, f.mu) for f in sols]
+        self._track = [(f.label, float(f.solution.mu[0])) for f in sols]
         self._track_problem = problem
         self._set(solutions=tuple(sols))
         return label
@@ -868,8 +868,7 @@ class Engine:
             mu = sol.solution.mu
             res = search(problem, mu, method="newton", tol=tol, max_iter=TRACK_MAX_ITER, should_stop=self._job_stop())
             if res.converged:
-                hc = sol.solution.homotopy_class
-                self._add(problem, res, "catalog", (hc.value, hc.reason))
+                self._add(problem, res, "catalog", sol.solution.homotopy_class)
         classes = cat.classes
         klass = f"classes {', '.join(f'{k:+d}' if k else '0' for k in classes)}" if classes else "no classes"
         text = f"Catalog: {len(cat.solutions)} periodic solutions ({klass}), {len(cat.traps)} traps of the paper's iteration"
@@ -890,7 +889,7 @@ class Engine:
         self._status(what, progress=0.0)
         path = continue_class(
             problem,
-            mu0=sel.mu,
+            mu0=float(sel.solution.mu[0]),
             steps=LIFT_STEPS,
             should_stop=self._job_stop(),
             progress=self._job_progress(what),
@@ -914,7 +913,8 @@ class Engine:
         klass = request.klass
         if klass is None:
             sel = self.state.solution(self.state.selected)
-            klass = sel.homotopy_class if sel is not None and sel.homotopy_class is not None else 0
+            klass = sel.solution.homotopy_class.value if sel is not None else None
+            klass = 0 if klass is None else klass
         what = f"optimising the start of class {klass} over the start fiber"
         self._status(what, progress=0.0)
         opt = optimize_start(problem, int(klass), progress=self._job_progress(what), listing=self.state.catalog)

@@ -72,8 +72,9 @@ def trajectories_csv(solutions: Sequence[Found]) -> str:
     lines = [_csv_row(csv_text(h) for h in header)]
     for f in solutions:
         label = csv_text(f.label)
-        klass = "" if f.homotopy_class is None else str(int(f.homotopy_class))
-        mu = [_number(v) for v in f.mu_vector] if n > 3 else [_number(f.mu)]
+        value = f.solution.homotopy_class.value
+        klass = "" if value is None else str(int(value))
+        mu = [_number(v) for v in f.solution.mu] if n > 3 else [_number(f.solution.mu[0])]
         for t, th in zip(f.t, f.theta, strict=True):
             lines.append(_csv_row((label, klass, *mu, _number(t, ".6g"), *(_number(v) for v in th))))
     return "\n".join(lines) + "\n"

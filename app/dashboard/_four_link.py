@@ -256,7 +256,7 @@ def _catalog(engine: Engine, prob: Problem, samples: int | None, stop: Callable[
             label = _fresh_label(engine, used | {lbl for lbl, _ in old})
         used.add(label)
         found.append(engine._found(prob, label, res, f"catalog (rank {len(found) + 1} in r)"))
-    engine._track = [(f.label, f.mu_vector) for f in found]
+    engine._track = [(f.label, _vector(f.solution.mu)) for f in found]
     engine._track_problem = prob
     state = engine.state
     selected = state.selected if any(f.label == state.selected for f in found) else (found[0].label if found else None)
@@ -291,14 +291,14 @@ def add(engine: Engine, prob: Problem, res: SearchResult, origin: str) -> str:
     mu = tuple(float(v) for v in res.mu_f)
     sols = list(engine.state.solutions)
     for i, f in enumerate(sols):
-        if _same(f.mu_vector, mu):
+        if _same(_vector(f.solution.mu), mu):
             sols[i] = engine._found(prob, f.label, res, f.origin)
             engine._set(solutions=tuple(sols))
             return f.label
     label = engine._new_label()
     sols.append(engine._found(prob, label, res, origin))
-    sols = sorted(sols, key=lambda f: f.result.shot.solution.r)[:MAX_SOLUTIONS] if len(sols) > MAX_SOLUTIONS else sols
-    engine._track = [(f.label, f.mu_vector) for f in sols]
+    sols = sorted(sols, key=lambda f: f.solution.r)[:MAX_SOLUTIONS] if len(sols) > MAX_SOLUTIONS else sols
+    engine._track = [(f.label, _vector(f.solution.mu)) for f in sols]
     engine._track_problem = prob
     engine._set(solutions=tuple(sols))
     return label
@@ -512,7 +512,7 @@ def wire(session: Session) -> None:
 
 def mu_text(found: Found, digits: int = 5) -> str:
     """μ_f as text: a number for 3 links, ``(μ₁, μ₂)`` for 4."""
-    mu = found.mu_vector
+    mu = _vector(found.solution.mu)
     if len(mu) == 1:
         return f"{mu[0]:.{digits}g}"
     return "(" + ", ".join(f"{v:.{digits}g}" for v in mu) + ")"
@@ -520,14 +520,14 @@ def mu_text(found: Found, digits: int = 5) -> str:
 
 def ranked(solutions: tuple[Found, ...]) -> list[Found]:
     """Solutions ranked by r (the 4-link table's and dropdowns' order)."""
-    return sorted(solutions, key=lambda f: (f.result.shot.solution.r, f.label))
+    return sorted(solutions, key=lambda f: (f.solution.r, f.label))
 
 
 def solutions_markdown(state: State, unit: str, hint: Callable[[str], str]) -> str:
     """The 4-link Solutions table: rank by r, label, μ_f = (μ₁, μ₂), r, E, ‖Δθ̇‖."""
     rows = [f"| # | | μ_f = (μ₁, μ₂) | r | E | {hint('‖Δθ̇‖')} |", "|---|---|---|---|---|---|"]
     for k, f in enumerate(ranked(state.solutions), start=1):
-        sol = f.result.shot.solution
+        sol = f.solution
         mark = "▶" if f.label == state.selected else ""
         rows.append(f"| {k} | {mark}{md(f.label)} | {mu_text(f, 4)} | {sol.r:.4g} | {sol.E:.1e} | {sol.velocity_mismatch:.1e} |")
     return (
@@ -541,18 +541,23 @@ def plane_roots(state: State) -> list[figures.Root]:
     cat = state.catalog_nd
     if cat is None:
         return [
-            figures.Root(mu=(f.mu_vector[0], f.mu_vector[1]), r=f.result.shot.solution.r, rank=k, label=f.label)
+            figures.Root(mu=(_vector(f.solution.mu)[0], _vector(f.solution.mu)[1]), r=f.solution.r, rank=k, label=f.label)
             for k, f in enumerate(ranked(state.solutions), start=1)
         ]
     out = []
     for k, sol in enumerate(cat.solutions, start=1):
         mu = (float(sol.solution.mu[0]), float(sol.solution.mu[1]))
-        label = next((f.label for f in state.solutions if _same(f.mu_vector, mu) or _close(f.mu_vector, mu, cat)), None)
+        label = next(
+            (f.label for f in state.solutions if _same(_vector(f.solution.mu), mu) or _close(_vector(f.solution.mu), mu, cat)),
+            None,
+        )
         out.append(figures.Root(mu=mu, r=float(sol.solution.r), rank=k, label=label))
     extra = [f for f in state.solutions if not any(q.label == f.label for q in out)]
     for f in extra:  # found by a search, not in the catalog's box or list
         out.append(
-            figures.Root(mu=(f.mu_vector[0], f.mu_vector[1]), r=f.result.shot.solution.r, rank=len(out) + 1, label=f.label)
+            figures.Root(
+                mu=(_vector(f.solution.mu)[0], _vector(f.solution.mu)[1]), r=f.solution.r, rank=len(out) + 1, label=f.label
+            )
         )
     return out
 

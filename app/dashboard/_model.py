@@ -21,7 +21,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from redundancy_lab.core import COSTS, METHODS, PAPER, POTENTIALS, RedundancyError, SearchResult
+from redundancy_lab.core import COSTS, METHODS, PAPER, POTENTIALS, PeriodicSolution, RedundancyError, SearchResult
 
 from .._limits import DASHBOARD
 
@@ -122,12 +122,11 @@ class Found:
 
     label: str
     """Stable name in this session (``S1``, ``S2``, …)."""
+    solution: PeriodicSolution
+    """μ_f (shape (n−2,)), θ(t₀), E, r, the velocity mismatch, σ_min and the homotopy class (its ``value`` None with
+    the ``reason`` where it cannot be computed)."""
     result: SearchResult
-    """The search that found (or re-found) it."""
-    homotopy_class: int | None
-    """Winding number of its joint loop; ``None`` when it could not be computed."""
-    class_reason: str | None
-    """Why the class is ``None`` (else ``None``)."""
+    """The search that found (or re-found) it: its status, message and history."""
     t: FloatArray
     """Sample times over one period, shape (T,)."""
     theta: FloatArray
@@ -136,21 +135,6 @@ class Found:
     """How it was found, e.g. ``search from μ₀ = 0``."""
     theta_dot: FloatArray | None = None
     """θ̇(t), shape (T, n), from the same integration as ``theta`` (``None``: not kept)."""
-
-    @property
-    def mu(self) -> float:
-        """μ_f (first component)."""
-        return float(self.result.mu_f[0])
-
-    @property
-    def mu_vector(self) -> tuple[float, ...]:
-        """μ_f, all n − 2 components."""
-        return tuple(float(v) for v in self.result.mu_f)
-
-    @property
-    def converged(self) -> bool:
-        """Whether the cycle closes to the search's tolerance."""
-        return self.result.converged
 
 
 class SessionFileError(ValueError):
@@ -425,8 +409,8 @@ def session_to_json(
             {
                 "label": f.label,
                 "origin": f.origin,
-                "homotopy_class": f.homotopy_class,
-                "class_reason": f.class_reason,
+                "homotopy_class": f.solution.homotopy_class.value,
+                "class_reason": f.solution.homotopy_class.reason,
                 "task": own,
                 "task_theta0": own_theta0,
                 **result_record(f.result),

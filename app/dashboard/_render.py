@@ -75,24 +75,25 @@ def _recomputing(state: State) -> bool:
 
 def figure_solution(found: Found) -> figures.Solution:
     """The figure-side view of a solution."""
-    shot = found.result.shot
+    sol = found.solution
     return figures.Solution(
         label=found.label,
-        mu=found.mu,
-        E=shot.solution.E,
-        r=shot.solution.r,
-        homotopy_class=found.homotopy_class,
+        mu=float(sol.mu[0]),
+        E=sol.E,
+        r=sol.r,
+        homotopy_class=sol.homotopy_class.value,
         theta=found.theta,
-        converged=found.converged,
+        converged=found.result.converged,
         t=found.t,
     )
 
 
 def describe(found: Found) -> str:
     """One line for the solution dropdowns (plain text: dropdowns do not render markdown)."""
-    if len(found.mu_vector) > 1:  # 4 links: no class, μ_f has two components
-        return f"{found.label}: μ_f={four_link.mu_text(found)}, r={found.result.shot.solution.r:.5g}"
-    return f"{found.label}: {figures.class_label(found.homotopy_class)}, μ_f={found.mu:.6g}, r={found.result.shot.solution.r:.5g}"
+    sol = found.solution
+    if len(sol.mu) > 1:  # 4 links: no class, μ_f has two components
+        return f"{found.label}: μ_f={four_link.mu_text(found)}, r={sol.r:.5g}"
+    return f"{found.label}: {figures.class_label(sol.homotopy_class.value)}, μ_f={sol.mu[0]:.6g}, r={sol.r:.5g}"
 
 
 def label_of(entry: str) -> str | None:
@@ -103,9 +104,14 @@ def label_of(entry: str) -> str | None:
 def ordered(solutions: Iterable[Found]) -> list[Found]:
     """Solutions by class (unknown last), then by cost r: the order of the table and the dropdowns."""
     sols = tuple(solutions)
-    if any(len(f.mu_vector) > 1 for f in sols):  # 4 links: no classes, ranked by r
+    if any(len(f.solution.mu) > 1 for f in sols):  # 4 links: no classes, ranked by r
         return four_link.ranked(sols)
-    return sorted(sols, key=lambda f: (f.homotopy_class is None, f.homotopy_class or 0, f.result.shot.solution.r, f.label))
+
+    def key(f: Found) -> tuple[bool, int, float, str]:
+        value = f.solution.homotopy_class.value
+        return value is None, value or 0, f.solution.r, f.label
+
+    return sorted(sols, key=key)
 
 
 def _solutions(state: State) -> list[figures.Solution]:
@@ -174,7 +180,7 @@ def render_problem(state: State, ui: Ui, ctx: Context) -> bool:
     if shown is not None:
         ctx.scene.set_workspace(*shown.arm.reach)
         sel = state.solution(state.selected)
-        color = figures.class_rgb(sel.homotopy_class if sel else 0)
+        color = figures.class_rgb(sel.solution.homotopy_class.value if sel else 0)
         ctx.scene.set_arm(shown.arm.lengths, color, dim=state.error is not None)
         if not ctx.playback.playing or state.problem is None:
             ctx.scene.pose(shown.theta0)
@@ -347,8 +353,9 @@ def render_result(state: State, ui: Ui, ctx: Context) -> bool | Wait:
         return True
     sol = res.shot.solution
     found = state.solution(state.last_search_label)
-    klass = figures.class_label(found.homotopy_class) if found else "—"
-    reason = f" ({md(found.class_reason)})" if found and found.class_reason else ""
+    hc = found.solution.homotopy_class if found else None
+    klass = figures.class_label(hc.value) if hc else "—"
+    reason = f" ({md(hc.reason)})" if hc and hc.reason else ""
     unit = cost_unit(state.problem.cost)
     arrow = f" → {md(found.label)}" if found else ""
     text = (
@@ -386,17 +393,17 @@ def solutions_markdown(state: State) -> str:
     if not state.solutions:
         return "none yet" if state.error is None else "none (invalid input)"
     unit = cost_unit(state.problem.cost) if state.problem else ""
-    if any(len(f.mu_vector) > 1 for f in state.solutions):  # 4 links: ranked by r
+    if any(len(f.solution.mu) > 1 for f in state.solutions):  # 4 links: ranked by r
         return four_link.solutions_markdown(state, unit, hint)
     rows = [f"| | class | μ_f | r | E | {hint('‖Δθ̇‖')} |", "|---|---|---|---|---|---|"]
     for f in ordered(state.solutions):
-        shot = f.result.shot
+        sol = f.solution
         mark = "▶" if f.label == state.selected else ""
-        color = figures.class_color(f.homotopy_class)
-        klass = figures.class_label(f.homotopy_class).removeprefix("class ")
+        color = figures.class_color(sol.homotopy_class.value)
+        klass = figures.class_label(sol.homotopy_class.value).removeprefix("class ")
         rows.append(
-            f"| {mark}<span style='color:{color}'>■</span> {md(f.label)} | {klass} | {f.mu:.5g} | {shot.solution.r:.4g} | "
-            f"{shot.solution.E:.1e} | {shot.solution.velocity_mismatch:.1e} |"
+            f"| {mark}<span style='color:{color}'>■</span> {md(f.label)} | {klass} | {sol.mu[0]:.5g} | {sol.r:.4g} | "
+            f"{sol.E:.1e} | {sol.velocity_mismatch:.1e} |"
         )
     return "\n".join(rows) + f"\n\nr in {unit}; ‖Δθ̇‖ = ‖θ̇(t₁) − θ̇(t₀)‖ [rad/s]"
 
@@ -429,7 +436,7 @@ def render_motion(state: State, ui: Ui, ctx: Context) -> bool | Wait:
         scene.set_ghosts(None, (0, 0, 0))
         scene.set_compare(None)
         return True
-    color = figures.class_rgb(sel.homotopy_class)
+    color = figures.class_rgb(sel.solution.homotopy_class.value)
     lengths = problem.arm.lengths
     scene.set_arm(lengths, color)
     joints = forward(lengths, sel.theta)
@@ -441,7 +448,7 @@ def render_motion(state: State, ui: Ui, ctx: Context) -> bool | Wait:
         scene.set_ghosts(None, color)
     other = state.solution(state.compare)
     if other is not None and other.label != sel.label:
-        scene.set_compare(lengths, figures.class_rgb(other.homotopy_class))
+        scene.set_compare(lengths, figures.class_rgb(other.solution.homotopy_class.value))
     else:
         scene.set_compare(None)
     ctx.show_time(ctx.playback.time)

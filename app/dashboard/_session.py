@@ -276,7 +276,7 @@ class Session:
         state = self.engine.state
         opt = state.optimum
         sel = state.solution(state.selected)
-        klass = 0 if sel is None or sel.homotopy_class is None else sel.homotopy_class
+        klass = 0 if sel is None or sel.solution.homotopy_class.value is None else sel.solution.homotopy_class.value
         if any_class and opt is not None:
             klass = opt.homotopy_class if opt.homotopy_class is not None else klass
         if opt is None or (opt.homotopy_class is not None and opt.homotopy_class != klass):

@@ -122,19 +122,19 @@ def joint_trajectory(problem: Problem, found: Found) -> figures.JointTrajectory:
                 return traj
     theta_dot = getattr(found, "theta_dot", None)
     if theta_dot is None:
-        _, _, theta_dot, _ = trajectory(problem, found.result.mu_f, samples=len(found.t))
+        _, _, theta_dot, _ = trajectory(problem, found.solution.mu, samples=len(found.t))
     motion, potential = cost_rate(problem, found.theta, theta_dot)
     traj = figures.JointTrajectory(
         label=found.label,
-        homotopy_class=found.homotopy_class,
+        homotopy_class=found.solution.homotopy_class.value,
         t=found.t,
         theta=found.theta,
         theta_dot=theta_dot,
         p_motion=motion,
         p_potential=potential,
-        mu=found.mu,
-        r=float(found.result.shot.solution.r),
-        mu_vector=found.mu_vector,
+        mu=float(found.solution.mu[0]),
+        r=float(found.solution.r),
+        mu_vector=tuple(float(v) for v in found.solution.mu),
     )
     with _cache_lock:
         _cache.append((found, problem, traj))

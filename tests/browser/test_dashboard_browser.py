@@ -196,7 +196,7 @@ def test_optimal_start_preset_moves_to_the_truly_periodic_optimum(page: Any, das
     assert abs(m["theta0"][1] - (-0.9396)) < 1e-3
     session = next(s for s in dashboard.sessions.values() if s.engine.state.inputs.start.mode == "fiber")
     best = session.engine.state.solution(session.engine.state.selected)
-    assert best is not None and best.homotopy_class == 0 and best.result.shot.solution.velocity_mismatch < 1e-6
+    assert best is not None and best.solution.homotopy_class.value == 0 and best.result.shot.solution.velocity_mismatch < 1e-6
 
 
 def test_phase_portrait_shows_direction_winding_and_the_count(page: Any) -> None:

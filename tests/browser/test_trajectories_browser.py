@@ -31,8 +31,8 @@ def test_the_tab_draws_theta_theta_dot_and_p_of_both_solutions_and_the_arm_poses
     wait_meta(page, "sweep", "m.solutions.length >= 2 && m.mu0 === 5")
     session = _session(dashboard)
     state = session.engine.state
-    a = next(f for f in state.solutions if f.homotopy_class == 0)
-    b = next(f for f in state.solutions if f.homotopy_class == -1)
+    a = next(f for f in state.solutions if f.solution.homotopy_class.value == 0)
+    b = next(f for f in state.solutions if f.solution.homotopy_class.value == -1)
     session.engine.select(b.label)
     session.engine.set_compare(a.label)
     _open_tab(page)
