@@ -3,9 +3,10 @@
 A shot (:class:`core._shoot.Shot`), a catalogued root (:class:`core._catalog.Solution`), a
 point of a continuation (:class:`core._continuation.ContinuationPoint`), the end of a lift
 (:class:`core._continuation.LiftEnd`), a solution at a start on the fiber
-(:class:`core._optimum.FiberPoint`) and the dashboard's solutions each hold one
-:class:`PeriodicSolution` and only what is theirs besides (a fiber coordinate, a bracket
-level, a trajectory …), so E, r, the velocity mismatch, σ_min and the class are read one way.
+(:class:`core._optimum.FiberPoint`) and the catalog's n ≥ 4 roots
+(:class:`core._catalog_nd.SolutionND`) each hold one :class:`PeriodicSolution` and only what
+is theirs besides (a fiber coordinate, a bracket level, the end state …), so E, r, the
+velocity mismatch, σ_min and the class are read one way (``record.solution.E``).
 """
 
 from __future__ import annotations
