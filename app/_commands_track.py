@@ -77,12 +77,12 @@ def track_record(result: Track) -> dict[str, Any]:
         "points": [
             {
                 "param": q.param,
-                "mu_f": q.mu_f,
-                "r": q.r,
-                "E": q.E,
-                "homotopy_class": q.homotopy_class,
-                "velocity_mismatch": q.velocity_mismatch,
-                "theta0": q.theta0.tolist(),
+                "mu_f": float(q.solution.mu[0]),
+                "r": q.solution.r,
+                "E": q.solution.E,
+                "homotopy_class": q.solution.homotopy_class.value,
+                "velocity_mismatch": q.solution.velocity_mismatch,
+                "theta0": q.solution.theta0.tolist(),
                 "slope": q.slope,
                 "newton_iterations": q.newton_iterations,
             }
@@ -124,7 +124,7 @@ def run_track(args: argparse.Namespace) -> int:
     print(
         table(
             [args.param, "μ_f", f"r [{cost_unit(problem.cost)}]", "E [rad]", "class"],
-            [(q.param, q.mu_f, q.r, q.E, q.homotopy_class) for q in result.points],
+            [(q.param, float(s.mu[0]), s.r, s.E, s.homotopy_class.value) for q, s in ((q, q.solution) for q in result.points)],
             digits=9,
         )
     )
@@ -135,6 +135,7 @@ def run_track(args: argparse.Namespace) -> int:
     folds = len(result.folds)
     if not result.complete and folds and result.points[-1].param == result.start:
         status += f": turned at {folds} fold{'s' if folds > 1 else ''} and came back to {args.param} = {result.start:g}"
-        status += f" on another branch (μ_f = {result.points[-1].mu_f:.9g}, was {result.points[0].mu_f:.9g})"
+        end, seed = result.points[-1].solution.mu[0], result.points[0].solution.mu[0]
+        status += f" on another branch (μ_f = {end:.9g}, was {seed:.9g})"
     print(f"\n{status}; {len(result.points)} points, {result.shots} shots, mean step {mean}, {result.elapsed_s:.2f} s")
     return 0 if result.complete else 1

@@ -70,6 +70,7 @@ from ._homotopy import HomotopyClass, homotopy_class
 from ._problem import Problem, start_configuration
 from ._search import METHODS, search
 from ._shoot import Cancelled, shoot_many
+from ._solution import PeriodicSolution
 from ._task import CircleTask, as_circle
 from ._tolerance import TRACK_E
 
@@ -99,20 +100,11 @@ FOLD_TOLERANCE = 1e-10
 class TrackPoint:
     """One periodic solution on the tracked branch."""
 
+    solution: PeriodicSolution
+    """μ_f (shape (1,)) of θ̇(t₀) = J⁺ẋ(t₀) − μ_f Z (eq. 17) at θ(t₀) (shape (3,)) at this parameter, E (the
+    closing gap), r, the velocity mismatch, σ_min and the class (recomputed from this point's trajectory)."""
     param: float
     """Value of the moving parameter."""
-    mu_f: float
-    """μ_f of θ̇(t₀) = J⁺ẋ(t₀) − μ_f Z (eq. 17) at that parameter."""
-    E: float
-    """Σ|θ(t₁) − θ(t₀)| (the closing gap)."""
-    r: float
-    """Cost r = ∫p dt (eq. 1)."""
-    velocity_mismatch: float
-    """‖θ̇(t₁) − θ̇(t₀)‖."""
-    homotopy_class: int | None
-    """Class recomputed from this point's trajectory."""
-    theta0: FloatArray
-    """Start configuration θ(t₀) at this parameter, shape (3,)."""
     slope: float
     """∂δ/∂μ (zero at a fold)."""
     tangent_param: float
@@ -170,7 +162,7 @@ class Track:
     @property
     def mu_f(self) -> FloatArray:
         """μ_f of every point, shape (P,)."""
-        return np.array([q.mu_f for q in self.points])
+        return np.array([q.solution.mu[0] for q in self.points])
 
     @property
     def folds(self) -> tuple[TrackEvent, ...]:
@@ -191,8 +183,8 @@ class _Family:
         self.elbow = "up" if problem.theta0[2] < 0 else "down"
         self.s_held = fiber_coordinate(problem.arm, problem.task, problem.theta0) if hold == "s" else math.nan
         self.shots = 0
-        self.last: tuple[float, float, float, float, float] = (math.nan,) * 5
-        """(p, μ, E, r, ‖θ̇(t₁) − θ̇(t₀)‖) of the last first-in-batch shot."""
+        self.last: tuple[float, float, float, float, float, float] = (math.nan,) * 6
+        """(p, μ, E, r, ‖θ̇(t₁) − θ̇(t₀)‖, σ_min) of the last first-in-batch shot."""
         self._cache: dict[float, tuple[Problem, float]] = {}
 
     def value(self) -> float:
@@ -237,7 +229,8 @@ class _Family:
         problem, s0 = self.at(p)
         shots = shoot_many(problem, mus[:, None])
         self.shots += len(shots)
-        self.last = (p, float(mus[0]), float(shots.E[0]), float(shots.r[0]), float(shots.velocity_mismatch[0]))
+        first = (float(shots.E[0]), float(shots.r[0]), float(shots.velocity_mismatch[0]), float(shots.min_singular_value[0]))
+        self.last = (p, float(mus[0]), *first)
         s1 = fiber_coordinates(problem.arm, problem.task.start_point, shots.theta1)
         return wrap_angle(s1 - s0), shots.E
 
@@ -379,16 +372,19 @@ def _point(family: _Family, node: _Node, tangent_param: float, label: HomotopyCl
     problem, _ = family.at(node.p)
     if family.last[:2] != (node.p, node.mu):
         family.offsets(node.p, np.array([node.mu]))
-    _, _, closure, r, mismatch = family.last
+    _, _, closure, r, mismatch, sigma = family.last
     label = homotopy_class(problem, node.mu) if label is None else label
     return TrackPoint(
+        solution=PeriodicSolution(
+            mu=np.array([node.mu]),
+            theta0=problem.theta0.copy(),
+            E=closure,
+            r=r,
+            velocity_mismatch=mismatch,
+            min_singular_value=sigma,
+            homotopy_class=label,
+        ),
         param=node.p,
-        mu_f=node.mu,
-        E=closure,
-        r=r,
-        velocity_mismatch=mismatch,
-        homotopy_class=label.value,
-        theta0=problem.theta0.copy(),
         slope=node.d_mu,
         tangent_param=tangent_param,
         newton_iterations=node.iterations,
@@ -468,10 +464,11 @@ def track(
     direction = math.copysign(1.0, to - p0)
     t = tracker.tangent(node, None, direction)
     seed = _point(family, node, float(t[0]))
-    if seed.homotopy_class is None:
-        why = homotopy_class(family.at(p0)[0], node.mu).reason
-        raise RedundancyError(f"the seed (μ_f = {node.mu:.9g}) has no homotopy class to keep: {why}")
-    klass = seed.homotopy_class
+    seed_class = seed.solution.homotopy_class
+    assert seed_class is not None  # _point always labels the point
+    if seed_class.value is None:
+        raise RedundancyError(f"the seed (μ_f = {node.mu:.9g}) has no homotopy class to keep: {seed_class.reason}")
+    klass = seed_class.value
     points = [seed]
     events: list[TrackEvent] = []
     step_times: list[float] = []
@@ -562,7 +559,7 @@ def track(
             )
             if ok:
                 fold_point = _fold_point(family, fold_node)
-                if fold_point.homotopy_class == klass:
+                if fold_point.solution.homotopy_class.value == klass:
                     points.append(fold_point)
             if at_fold == "stop":
                 step_times.append(time.perf_counter() - step_tic)

@@ -405,7 +405,7 @@ def test_a_fold_between_two_grid_points_is_located_to_1e_6() -> None:
     # independently: just below the fold δ(μ) still has its two roots near the fold's μ, just above none
     for center, roots in ((fold.value - 1e-6, 2), (fold.value + 1e-6, 0)):
         near = catalog(problem(center), mu_min=fold.mu - 0.05, mu_max=fold.mu + 0.05, samples=401)
-        assert sum(s.homotopy_class == 0 for s in near.solutions) == roots, center
+        assert sum(s.solution.homotopy_class.value == 0 for s in near.solutions) == roots, center
 
 
 def test_folds_of_the_bundled_atlas_are_cached_per_pair(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -105,7 +105,7 @@ def test_solutions_found_by_search_from_random_starts_are_in_the_catalog(four_li
     assert len(found) >= 2
     assert missed <= len(found) // 10
     # no search found a cycle cheaper than the catalog's cheapest
-    assert listing.solutions[0].r <= min(found) * (1 + 1e-9)
+    assert listing.solutions[0].solution.r <= min(found) * (1 + 1e-9)
 
 
 def test_the_issues_case_solve_stalls_at_r_144_while_a_cheap_periodic_solution_exists(capsys) -> None:
@@ -130,7 +130,7 @@ def test_solve_names_a_cheaper_periodic_solution_after_a_converged_search(capsys
     assert main(["solve", "--links", "3,2.5,2,1", "--theta1", "0.5,-0.5", "--method", "newton"]) == 0
     text = capsys.readouterr().out
     assert "a cheaper periodic solution is known" in text
-    assert f"{listing.solutions[0].r:.6g}" in text
+    assert f"{listing.solutions[0].solution.r:.6g}" in text
     assert main(["solve", "--links", "3,2.5,2,1", "--theta1", "0.5,-0.5", "--method", "newton", "--no-catalog"]) == 0
     assert "cheaper" not in capsys.readouterr().out
 

@@ -604,7 +604,7 @@ def test_four_links_give_the_heat_map_a_table_ranked_by_r_and_the_joint_loops(ta
     rows = _table_rows(ui.solutions.table.content)
     assert [int(r[0]) for r in rows] == list(range(1, len(rows) + 1)) and len(rows) == len(state.solutions)
     rs = [float(r[3]) for r in rows]
-    assert rs == sorted(rs) and rs[0] == pytest.approx(cat.solutions[0].r, rel=1e-3)
+    assert rs == sorted(rs) and rs[0] == pytest.approx(cat.solutions[0].solution.r, rel=1e-3)
     assert "ranked by r" in ui.solutions.table.content and "not defined for 4 links" in ui.solutions.table.content
     assert ui.links.length4.visible and ui.links.mu0_2.visible and ui.links.theta2.visible
     for handle in four_link.three_only(ui):

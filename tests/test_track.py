@@ -60,8 +60,8 @@ def _tight_E(problem: Problem, mu: float) -> float:
 
 def _assert_periodic_and_same_class(path: Track, klass: int) -> None:
     assert path.homotopy_class == klass
-    assert [q.homotopy_class for q in path.points] == [klass] * len(path.points)
-    assert all(q.E <= CORRECTOR_TOLERANCE for q in path.points)
+    assert [q.solution.homotopy_class.value for q in path.points] == [klass] * len(path.points)
+    assert all(q.solution.E <= CORRECTOR_TOLERANCE for q in path.points)
     params = path.param_values
     assert np.all(np.diff(params) * np.sign(path.to - path.start) > 0)  # no fold: p moves one way
 
@@ -77,7 +77,7 @@ def a_or_b(request: pytest.FixtureRequest) -> tuple[float, int, Track, Track]:
     """Solution A (μ₀ = 0, class 0) or B (μ₀ = 5, class −1): C 6 → 5.5, then R 1 → 1.5 at C = 5.5."""
     mu0, klass = request.param
     first = track(_problem(), "center", 5.5, mu0=mu0)
-    second = track(_problem(1.0, 5.5), "radius", 1.5, mu0=first.points[-1].mu_f)
+    second = track(_problem(1.0, 5.5), "radius", 1.5, mu0=first.points[-1].solution.mu[0])
     return mu0, klass, first, second
 
 
@@ -87,26 +87,28 @@ def test_a_and_b_keep_their_class_and_stay_periodic(a_or_b: tuple[float, int, Tr
         assert path.complete and path.events == ()
         assert path.points[-1].param == to
         _assert_periodic_and_same_class(path, klass)
-    assert second.points[0].mu_f == pytest.approx(first.points[-1].mu_f, abs=1e-9)  # the second leg starts where the first ended
+    assert second.points[0].solution.mu[0] == pytest.approx(
+        first.points[-1].solution.mu[0], abs=1e-9
+    )  # the second leg starts where the first ended
 
 
 def test_endpoint_is_the_direct_solution_at_the_final_task(a_or_b: tuple[float, int, Track, Track]) -> None:
     _, klass, first, second = a_or_b
     for path, final in ((first, _problem(1.0, 5.5)), (second, _problem(1.5, 5.5))):
         end = path.points[-1]
-        assert end.mu_f == pytest.approx(_catalog_solution(final, klass), abs=1e-7)
-        assert homotopy_class(final, end.mu_f).value == klass
-        assert np.allclose(end.theta0, final.theta0, atol=1e-12)
+        assert end.solution.mu[0] == pytest.approx(_catalog_solution(final, klass), abs=1e-7)
+        assert homotopy_class(final, end.solution.mu[0]).value == klass
+        assert np.allclose(end.solution.theta0, final.theta0, atol=1e-12)
         assert (
-            _tight_E(final, end.mu_f) <= CORRECTOR_TOLERANCE + INTEGRATION_ERROR
+            _tight_E(final, end.solution.mu[0]) <= CORRECTOR_TOLERANCE + INTEGRATION_ERROR
         )  # periodic in truth, not only to the integrator
 
 
 def test_forward_then_back_returns_to_the_start() -> None:
     forward = track(_problem(), "center", 5.5, mu0=5.0)
-    back = track(_problem(1.0, 5.5), "center", 6.0, mu0=forward.points[-1].mu_f)
+    back = track(_problem(1.0, 5.5), "center", 6.0, mu0=forward.points[-1].solution.mu[0])
     assert back.complete and back.homotopy_class == forward.homotopy_class == -1
-    assert back.points[-1].mu_f == pytest.approx(forward.points[0].mu_f, abs=1e-7)
+    assert back.points[-1].solution.mu[0] == pytest.approx(forward.points[0].solution.mu[0], abs=1e-7)
 
 
 def test_stepping_r_does_not_turn_class_2_into_class_3() -> None:
@@ -116,7 +118,7 @@ def test_stepping_r_does_not_turn_class_2_into_class_3() -> None:
     path = track(start, "radius", 1.3, mu0=mu2, method="newton", steps=1)
     assert path.complete
     _assert_periodic_and_same_class(path, 2)
-    assert path.points[-1].mu_f == pytest.approx(_catalog_solution(_problem(1.3), 2), abs=1e-7)
+    assert path.points[-1].solution.mu[0] == pytest.approx(_catalog_solution(_problem(1.3), 2), abs=1e-7)
 
 
 def test_towards_the_workspace_edge_the_branch_is_lost_not_swapped() -> None:
@@ -126,8 +128,8 @@ def test_towards_the_workspace_edge_the_branch_is_lost_not_swapped() -> None:
     assert [e.kind for e in path.events] == ["lost"]
     assert 1.49 < path.events[0].param < 1.5
     assert "no step down to" in path.events[0].reason
-    assert {q.homotopy_class for q in path.points} == {0}
-    assert all(q.E <= CORRECTOR_TOLERANCE for q in path.points)
+    assert {q.solution.homotopy_class.value for q in path.points} == {0}
+    assert all(q.solution.E <= CORRECTOR_TOLERANCE for q in path.points)
 
 
 def test_hold_s_keeps_the_fiber_coordinate() -> None:
@@ -138,10 +140,12 @@ def test_hold_s_keeps_the_fiber_coordinate() -> None:
     _assert_periodic_and_same_class(path, 0)
     for q in path.points:
         task = CircleTask.create(q.param, 6.0)
-        assert float(fiber_coordinates(start.arm, task.start_point, q.theta0[None, :])[0]) == pytest.approx(s0, abs=1e-12)
+        assert float(fiber_coordinates(start.arm, task.start_point, q.solution.theta0[None, :])[0]) == pytest.approx(
+            s0, abs=1e-12
+        )
     # a different start from θ₁ held: the class-0 solution at R = 1.1 is not the same μ
     held_theta1 = track(start, "radius", 1.1, mu0=0.0)
-    assert abs(held_theta1.points[-1].mu_f - path.points[-1].mu_f) > 1e-3
+    assert abs(held_theta1.points[-1].solution.mu[0] - path.points[-1].solution.mu[0]) > 1e-3
 
 
 def test_a_link_length_moves() -> None:
@@ -149,7 +153,7 @@ def test_a_link_length_moves() -> None:
     assert path.complete
     _assert_periodic_and_same_class(path, 0)
     longer = _problem(arm=Arm.create((3.1, 2.5, 2.0)))
-    assert path.points[-1].mu_f == pytest.approx(_catalog_solution(longer, 0), abs=1e-7)
+    assert path.points[-1].solution.mu[0] == pytest.approx(_catalog_solution(longer, 0), abs=1e-7)
 
 
 # A task with a fold: kinetic cost, unequal masses, elbow down. At C = 4.95 the class-0 solutions near μ = 0
@@ -190,13 +194,15 @@ def _fiber_offset(center: float, mu: FloatLike) -> np.ndarray:
 
 
 def test_fold_is_reported_and_located(fold_stop: Track, fold_roots: list[float]) -> None:
-    assert fold_stop.points[0].mu_f == pytest.approx(fold_roots[0], abs=1e-7)  # the paper's search from −0.5 finds the first
+    assert fold_stop.points[0].solution.mu[0] == pytest.approx(
+        fold_roots[0], abs=1e-7
+    )  # the paper's search from −0.5 finds the first
     assert not fold_stop.complete
     assert [e.kind for e in fold_stop.events] == ["fold"]
     fold = fold_stop.events[0]
     assert 4.95 < fold.param < 5.0
     assert fold_stop.points[-1].param == fold.param  # the last point is the fold itself
-    assert {q.homotopy_class for q in fold_stop.points} == {0}
+    assert {q.solution.homotopy_class.value for q in fold_stop.points} == {0}
     # independently, to 1e-6 in C: just before the fold δ(μ) still changes sign near the fold's μ, just after it does not
     window = (fold.mu - 0.01, fold.mu + 0.01)
     side = math.copysign(1.0, float(_fiber_offset(fold.param, fold.mu + 0.01)[0]))
@@ -215,10 +221,10 @@ def test_turning_at_the_fold_reaches_the_neighbouring_solution(
 ) -> None:
     assert [e.kind for e in fold_turn.events] == ["fold"]
     assert fold_turn.events[0].param == pytest.approx(fold_stop.events[0].param, abs=1e-9)
-    assert {q.homotopy_class for q in fold_turn.points} == {0}  # the class does stay the same round the turn
+    assert {q.solution.homotopy_class.value for q in fold_turn.points} == {0}  # the class does stay the same round the turn
     end = fold_turn.points[-1]
     assert end.param == 4.95 and not fold_turn.complete  # back at the starting C after one turn
-    assert end.mu_f == pytest.approx(fold_roots[1], abs=1e-7)  # on the other branch: the neighbouring class-0 solution
+    assert end.solution.mu[0] == pytest.approx(fold_roots[1], abs=1e-7)  # on the other branch: the neighbouring class-0 solution
     p = fold_turn.param_values
     k = int(np.argmax(p))
     assert np.all(np.diff(p[: k + 1]) > 0) and np.all(np.diff(p[k:]) < 0)  # out to the fold, then back

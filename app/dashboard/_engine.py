@@ -734,8 +734,8 @@ class Engine:
                 if not tr.events:
                     messages.append(f"{name} could not be followed beyond {sym} = {tr.points[-1].param:.4g}.")
                 return None
-            last = tr.points[-1]
-            mu = last.mu_f
+            last = tr.points[-1].solution
+            mu = float(last.mu[0])
             at = moved(at, param, to, last.theta0)
         assert klass is not None
         return mu, klass

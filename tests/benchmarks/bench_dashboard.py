@@ -108,7 +108,7 @@ def follow_solutions(page: Any, dash: Any, count: int) -> list[str]:
     roots = sorted(catalog(engine.state.problem).solutions, key=lambda s: abs(s.solution.mu[0]))
     engine.clear_solutions()
     for sol in roots[:count]:
-        engine.run_search(SearchParams(mu0=float(sol.mu_f), method="newton"))
+        engine.run_search(SearchParams(mu0=float(sol.solution.mu[0]), method="newton"))
         assert engine.worker.wait_idle(120)
     labels = [f.label for f in engine.state.solutions]
     wait_meta(page, "sweep", f"(m.solutions || []).length >= {count}", timeout_ms=60_000)

@@ -82,11 +82,11 @@ def test_a_typed_r_updates_e_of_mu_first_and_then_the_followed_solutions(page: A
     session = dashboard.sessions[max(dashboard.sessions)]
     engine = session.engine
     assert engine.worker.wait_idle(120)
-    roots = sorted(catalog(engine.state.problem).solutions, key=lambda s: abs(s.mu_f))[:3]
+    roots = sorted(catalog(engine.state.problem).solutions, key=lambda s: abs(s.solution.mu[0]))[:3]
     assert len(roots) == 3
     engine.clear_solutions()
     for sol in roots:
-        engine.run_search(SearchParams(mu0=float(sol.mu_f), method="newton"))
+        engine.run_search(SearchParams(mu0=float(sol.solution.mu[0]), method="newton"))
         assert engine.worker.wait_idle(120)
     labels = sorted(f.label for f in engine.state.solutions)
     count = len(labels)
