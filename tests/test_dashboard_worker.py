@@ -284,7 +284,7 @@ def test_loading_a_session_re_solves_its_solutions(engine: Engine) -> None:
         assert other.worker.wait_idle(60)
         t = other.state
         assert [f.label for f in t.solutions][:2] == ["S1", "S2"]
-        assert abs(t.solutions[1].mu - 4.88272) < 1e-4 and t.selected in ("S1", "S2")
+        assert abs(t.solutions[1].solution.mu[0] - 4.88272) < 1e-4 and t.selected in ("S1", "S2")
     finally:
         other.close()
 
