@@ -372,13 +372,14 @@ def run_continue(args: argparse.Namespace) -> int:
     shown = list(range(0, len(result.points), stride))
     if shown[-1] != len(result.points) - 1:
         shown.append(len(result.points) - 1)
+    rows = []
+    for p in (result.points[i] for i in shown):
+        sol = p.solution
+        rows.append((p.s, float(sol.mu[0]), sol.homotopy_class.value, sol.E, sol.r, sol.velocity_mismatch, p.dr_ds))
     print(
         table(
             ["s", "μ_f", "class", "E", f"r [{cost_unit(problem.cost)}]", "‖θ̇(t₁) − θ̇(t₀)‖", "dr/ds"],
-            [
-                (p.s, float(sol.mu[0]), sol.homotopy_class.value, sol.E, sol.r, sol.velocity_mismatch, p.dr_ds)
-                for p, sol in ((result.points[i], result.points[i].solution) for i in shown)
-            ],
+            rows,
             digits=8,
         )
     )

@@ -124,7 +124,10 @@ def run_track(args: argparse.Namespace) -> int:
     print(
         table(
             [args.param, "μ_f", f"r [{cost_unit(problem.cost)}]", "E [rad]", "class"],
-            [(q.param, float(s.mu[0]), s.r, s.E, s.homotopy_class.value) for q, s in ((q, q.solution) for q in result.points)],
+            [
+                (q.param, float(q.solution.mu[0]), q.solution.r, q.solution.E, q.solution.homotopy_class.value)
+                for q in result.points
+            ],
             digits=9,
         )
     )
