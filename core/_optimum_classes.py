@@ -63,11 +63,6 @@ _Outcome = tuple[float, float, float, int, "str | None", float, "Shots | None", 
 """(μ, E, dδ/dμ, iterations, failure reason, accepted E, last batch of shots, shots used)."""
 
 
-def _rows(shots: Shots, part: slice) -> Shots:
-    """The rows ``part`` of a batch of shots."""
-    return Shots(**{f.name: getattr(shots, f.name)[part] for f in dataclasses.fields(Shots)})
-
-
 def _corrector(problem: Problem, mu: float, tol: float, spread: float) -> Generator[FloatArray, _Reply, _Outcome]:
     """:meth:`core._continuation._Corrector.solve` as a generator: yields μ batches, is sent their shots.
 
@@ -142,7 +137,7 @@ def _lockstep(
             size = len(requests[key])
             part = slice(offset, offset + size)
             offset += size
-            mine = _rows(shots, part)
+            mine = shots.rows(part)
             try:
                 nxt[key] = correctors[key].send((delta[part], mine.E, mine.steps, mine))
             except StopIteration as done:
@@ -165,10 +160,10 @@ class _Path:
 def _predict(points: list[ContinuationPoint], s_new: float, h: float) -> tuple[float, float]:
     """(μ guess, bracket spread) at s_new: :func:`core._continuation._follow`'s predictor."""
     here = points[-1]
-    guess = here.mu_f
+    guess = float(here.solution.mu[0])
     spread = 0.0
     if len(points) >= 3:  # quadratic predictor through the last three points (Lagrange)
-        (s0, m0), (s1, m1), (s2, m2) = ((q.s, q.mu_f) for q in points[-3:])
+        (s0, m0), (s1, m1), (s2, m2) = ((q.s, q.solution.mu[0]) for q in points[-3:])
         guess = (
             m0 * (s_new - s1) * (s_new - s2) / ((s0 - s1) * (s0 - s2))
             + m1 * (s_new - s0) * (s_new - s2) / ((s1 - s0) * (s1 - s2))
@@ -178,7 +173,7 @@ def _predict(points: list[ContinuationPoint], s_new: float, h: float) -> tuple[f
         spread = BRACKET_WIDTH * abs(guess - secant) + 1e-6 * (1.0 + abs(guess))
     elif len(points) == 2:  # secant predictor through the last two points
         prev = points[-2]
-        guess += (here.mu_f - prev.mu_f) / (here.s - prev.s) * h
+        guess += (here.solution.mu[0] - prev.solution.mu[0]) / (here.s - prev.s) * h
     return guess, spread
 
 
@@ -251,7 +246,7 @@ def scan_classes(
             path.shots += used
             if why is None:
                 point, samples = _point(at, s_new, mu_new, closure, slope, iters, goal, last, path.samples)
-                if point.homotopy_class == k:
+                if point.solution.homotopy_class.value == k:
                     path.points.append(point)
                     path.samples = samples
                     path.step_times.append(elapsed)
@@ -272,7 +267,7 @@ def scan_classes(
             points=tuple(path.points),
             s_range=(s_start, s_end),
             complete=True,
-            closes=abs(last_point.mu_f - first.mu_f) < 1e-6 * (1.0 + abs(first.mu_f)),
+            closes=bool(abs(last_point.solution.mu[0] - first.solution.mu[0]) < 1e-6 * (1.0 + abs(first.solution.mu[0]))),
             failure=None,
             shots=path.shots,
             step_times=np.array(path.step_times),
@@ -315,7 +310,7 @@ def optimize_classes(
         m = problem.manipulability
         listing = catalog(problem, mu_min=-m, mu_max=m, tol=SEARCH_TOL)
     if classes is None:
-        classes = sorted({sol.homotopy_class for sol in listing.solutions if sol.homotopy_class is not None})
+        classes = list(listing.classes)
     wanted = list(classes)
 
     def scan_progress(fraction: float) -> None:

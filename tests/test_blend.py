@@ -30,7 +30,7 @@ def test_a_blend_between_two_circles_ends_where_tracking_the_centre_ends() -> No
     assert by_centre.complete and by_blend.complete
     assert by_blend.homotopy_class == by_centre.homotopy_class == 0
     assert by_blend.points[-1].param == 1.0
-    assert by_blend.points[-1].mu_f == pytest.approx(by_centre.points[-1].mu_f, abs=1e-7)
+    assert by_blend.points[-1].solution.mu[0] == pytest.approx(by_centre.points[-1].solution.mu[0], abs=1e-7)
 
 
 @pytest.mark.parametrize("mu0", [0.0, 4.88])
@@ -39,12 +39,12 @@ def test_a_solution_followed_into_an_ellipse_is_a_periodic_solution_of_its_class
     ellipse = Task.ellipse(5.5, 0.0, 1.2, 0.6)
     tr = track(old, "blend", 1.0, mu0=mu0, method="newton", steps=3, into=ellipse)
     assert tr.complete and not tr.events
-    end = tr.points[-1]
+    end = tr.points[-1].solution
     new = Problem.create(old.arm, ellipse, end.theta0)
     assert np.allclose(PAPER.arm().tip(end.theta0), ellipse.start_point, atol=1e-9)  # the start follows the task
-    res = search(new, end.mu_f, method="newton")
-    assert res.converged and float(res.mu_f[0]) == pytest.approx(end.mu_f, abs=1e-6)
-    assert homotopy_class(new, res.shot).value == tr.homotopy_class == end.homotopy_class
+    res = search(new, float(end.mu[0]), method="newton")
+    assert res.converged and float(res.mu_f[0]) == pytest.approx(end.mu[0], abs=1e-6)
+    assert homotopy_class(new, res.shot).value == tr.homotopy_class == end.homotopy_class.value
 
 
 def test_a_blend_needs_its_target_and_one_time_law() -> None:

@@ -86,7 +86,7 @@ def test_each_family_gives_its_sweep_its_classes_and_its_path_in_the_scene(tab: 
     start = session.scene._start.position
     assert np.allclose(start[:2], task.start_point, atol=1e-6)
     for f in state.solutions:  # a class where it is defined, else the core's reason
-        assert (f.homotopy_class is None) == (f.class_reason is not None)
+        assert (f.solution.homotopy_class.value is None) == (f.solution.homotopy_class.reason is not None)
     # the Workspace tab: the annulus, the critical radii and this task over them
     names = [tr.name for tr in chooser.workspace.figure.data]
     assert f"task {task.describe()}" in names
@@ -186,7 +186,7 @@ def test_a_session_with_an_ellipse_saves_and_loads(tab: tuple[Session, Page]) ->
     assert doc["version"] == 3 and doc["inputs"]["task"].startswith("ellipse:") and doc["inputs"]["clockwise"] is True
     loaded = session_from_json(saved)
     assert loaded.inputs == state.inputs
-    mus = {f.label: f.mu for f in state.solutions}
+    mus = {f.label: float(f.solution.mu[0]) for f in state.solutions}
     _choose(session, page, "circle about (C, 0)")  # go elsewhere, then load
     wait_for(lambda: session.engine.state.inputs.task == "" and session.settled(), 240)
     session.load_upload("s.json", saved)
@@ -196,7 +196,7 @@ def test_a_session_with_an_ellipse_saves_and_loads(tab: tuple[Session, Page]) ->
     assert after.problem is not None and after.problem.task.spec() == state.problem.task.spec()
     for f in after.solutions:
         if f.label in mus:
-            assert f.mu == pytest.approx(mus[f.label], abs=1e-6)
+            assert f.solution.mu[0] == pytest.approx(mus[f.label], abs=1e-6)
     assert {f.label for f in after.solutions} & set(mus)
 
 
@@ -215,7 +215,7 @@ def test_a_csv_session_round_trip_keeps_the_fitted_path() -> None:
 
 def test_a_followed_solution_keeps_its_class_across_a_family_change_or_is_said_lost(tab: tuple[Session, Page]) -> None:
     session, page = tab
-    before = {f.label: f.homotopy_class for f in session.engine.state.solutions}
+    before = {f.label: f.solution.homotopy_class.value for f in session.engine.state.solutions}
     assert before and all(k is not None for k in before.values())
     _choose(session, page, "ellipse")
     _settled_on(session, "ellipse:")
@@ -226,7 +226,7 @@ def test_a_followed_solution_keeps_its_class_across_a_family_change_or_is_said_l
     kept = 0
     for label, klass in before.items():
         if label in now:
-            assert now[label].homotopy_class == klass, (label, klass, now[label].homotopy_class)
+            assert now[label].solution.homotopy_class.value == klass, (label, klass, now[label].solution.homotopy_class)
             assert "tracked" in now[label].origin and "task blend w" in now[label].origin
             kept += 1
         else:
@@ -271,12 +271,14 @@ def test_catalog_optimise_and_exports_work_on_a_figure_eight(tab: tuple[Session,
     cat = state.catalog
     assert cat.solutions and state.problem.task.family == "figure8"
     for sol in cat.solutions:
-        assert (sol.homotopy_class is None) == (sol.class_reason is not None)
-    assert len(state.solutions) >= len([s for s in cat.solutions if s.homotopy_class is not None])
+        hc = sol.solution.homotopy_class
+        assert hc is not None and (hc.value is None) == (hc.reason is not None)
+    assert len(state.solutions) >= len([s for s in cat.solutions if s.solution.homotopy_class.value is not None])
     page.set_value(session.ui.solutions.optimize, True)
     wait_for(lambda: session.engine.state.optimum is not None and session.settled(), 900)
     opt = session.engine.state.optimum
-    assert opt.optimum.point.r <= opt.given.r + 1e-9  # the optimum over the start fiber is no worse than the given start
+    # the optimum over the start fiber is no worse than the given start
+    assert opt.optimum.point.solution.r <= opt.given.solution.r + 1e-9
     state = session.engine.state
     rows = export.trajectories_bytes(state).decode().splitlines()
     assert len(rows) > 1 and export.sweep_bytes(state)
@@ -300,13 +302,14 @@ def test_a_path_across_a_critical_radius_loses_the_followed_classes_and_says_why
         assert f"{label} (class" in text and "could not be followed beyond task blend w" in text
     assert state.solutions, "the search on the new path finds a solution"
     for f in state.solutions:
-        assert f.homotopy_class is None and "crosses the critical radius 3.5" in (f.class_reason or "")
+        hc = f.solution.homotopy_class
+        assert hc.value is None and "crosses the critical radius 3.5" in (hc.reason or "")
     wait_for(lambda: "path crosses the critical radius 3" in session.ui.search.result.content, 30)  # the reason is shown
 
 
 def test_a_time_law_change_searches_anew_and_keeps_each_class_or_says_it_is_lost(tab: tuple[Session, Page]) -> None:
     session, page = tab
-    before = {f.label: f.homotopy_class for f in session.engine.state.solutions}
+    before = {f.label: f.solution.homotopy_class.value for f in session.engine.state.solutions}
     assert before
     page.set_value(session.ui.task.chooser.time_law, "rest-to-rest")
     wait_for(lambda: session.engine.state.inputs.time_law == "rest-to-rest" and session.settled(), 240)
@@ -318,7 +321,7 @@ def test_a_time_law_change_searches_anew_and_keeps_each_class_or_says_it_is_lost
     now = {f.label: f for f in state.solutions}
     for label, klass in before.items():
         if label in now:
-            assert now[label].homotopy_class == klass
+            assert now[label].solution.homotopy_class.value == klass
         else:
             assert label in text
 

@@ -31,7 +31,7 @@ def solutions(problem_ab: Problem) -> list[figures.Solution]:
     for label, mu0, klass in (("A", 0.0, 0), ("B", 5.0, -1)):
         res = search(problem_ab, mu0)
         _, theta, _, _ = trajectory(problem_ab, res.mu_f, samples=121)
-        out.append(figures.Solution(label, float(res.mu_f[0]), res.shot.E, res.shot.r, klass, theta))
+        out.append(figures.Solution(label, float(res.mu_f[0]), res.shot.solution.E, res.shot.solution.r, klass, theta))
     return out
 
 
@@ -143,7 +143,7 @@ def classed(problem_ab: Problem) -> list[figures.Solution]:
         assert res.converged
         t, theta, _, _ = trajectory(problem_ab, res.mu_f, samples=241)
         klass = homotopy_class(problem_ab, res.shot).value
-        out.append(figures.Solution(label, float(res.mu_f[0]), res.shot.E, res.shot.r, klass, theta, t=t))
+        out.append(figures.Solution(label, float(res.mu_f[0]), res.shot.solution.E, res.shot.solution.r, klass, theta, t=t))
     return out
 
 
@@ -261,7 +261,7 @@ SAMPLES = 241  # the dashboard's TRAJECTORY_SAMPLES
 def _joint(problem: Problem, mu: float, label: str, klass: int | None) -> figures.JointTrajectory:
     t, theta, theta_dot, _ = trajectory(problem, mu, samples=SAMPLES)
     motion, potential = cost_rate(problem, theta, theta_dot)
-    return figures.JointTrajectory(label, klass, t, theta, theta_dot, motion, potential, mu=mu, r=shoot(problem, mu).r)
+    return figures.JointTrajectory(label, klass, t, theta, theta_dot, motion, potential, mu=mu, r=shoot(problem, mu).solution.r)
 
 
 @pytest.fixture(scope="module")
@@ -326,7 +326,7 @@ def test_joint_trajectories_of_the_kinetic_energy_solution(problem_ab_kinetic: P
     arm = problem_ab_kinetic.arm
     expected = [0.5 * v @ arm.inertia(q) @ v for q, v in zip(traj.theta, traj.theta_dot, strict=True)]
     assert np.allclose(motion, expected, rtol=1e-12)
-    assert abs(fig.layout.meta["solutions"][0]["r_trapezoid"] - res.shot.r) < 1e-4 * res.shot.r
+    assert abs(fig.layout.meta["solutions"][0]["r_trapezoid"] - res.shot.solution.r) < 1e-4 * res.shot.solution.r
     assert "mass·length²/s²" in fig.layout.yaxis3.title.text
 
 
@@ -439,7 +439,10 @@ def test_mu_plane_heat_map_is_log_e_on_the_catalog_grid_with_the_roots_by_rank(p
     mu1, mu2 = grid[:, 0, 0], grid[0, :, 1]
     E = catalog4.E.reshape(s, s).copy()
     E[3, 5] = np.nan  # a failed shot
-    roots = [figures.Root(mu=(float(q.mu_f[0]), float(q.mu_f[1])), r=q.r, rank=k) for k, q in enumerate(catalog4.solutions, 1)]
+    roots = [
+        figures.Root(mu=(float(q.solution.mu[0]), float(q.solution.mu[1])), r=q.solution.r, rank=k)
+        for k, q in enumerate(catalog4.solutions, 1)
+    ]
     roots[0] = dataclasses.replace(roots[0], label="S1")
     fig = figures.mu_plane_figure(mu1, mu2, E, problem4, roots=roots[::-1], selected="S1", mu0=(0.0, 0.0))
     heat = fig.data[0]
@@ -457,8 +460,8 @@ def test_mu_plane_heat_map_is_log_e_on_the_catalog_grid_with_the_roots_by_rank(p
     rs = [float(t.name.rsplit("r=", 1)[1]) for t in markers]
     assert rs == sorted(rs)  # rank 1 is the cheapest
     for t, q in zip(markers, catalog4.solutions, strict=True):
-        assert t.x[0] == pytest.approx(q.mu_f[0]) and t.y[0] == pytest.approx(q.mu_f[1])
-        i, j = int(np.argmin(np.abs(mu1 - q.mu_f[0]))), int(np.argmin(np.abs(mu2 - q.mu_f[1])))
+        assert t.x[0] == pytest.approx(q.solution.mu[0]) and t.y[0] == pytest.approx(q.solution.mu[1])
+        i, j = int(np.argmin(np.abs(mu1 - q.solution.mu[0]))), int(np.argmin(np.abs(mu2 - q.solution.mu[1])))
         if t.text[0] in ("1", "2", "3"):  # the cheap roots (wide basins) sit in dark valleys of E
             assert expected[j, i] < np.nanpercentile(expected, 25)
     chosen = markers[0]
@@ -473,9 +476,9 @@ def test_mu_plane_heat_map_is_log_e_on_the_catalog_grid_with_the_roots_by_rank(p
 def test_joint_loops_are_the_two_projections_of_each_periodic_loop(problem4: Problem, catalog4) -> None:  # type: ignore[no-untyped-def]
     sols = []
     for k, q in enumerate(catalog4.solutions[:3]):
-        t, theta, _, _ = trajectory(problem4, q.mu_f, samples=121)
+        t, theta, _, _ = trajectory(problem4, q.solution.mu, samples=121)
         assert np.allclose(theta[0], theta[-1], atol=1e-6)  # a periodic solution: a closed loop
-        sols.append(figures.Solution(f"S{k + 1}", float(q.mu_f[0]), q.E, q.r, None, theta, t=t))
+        sols.append(figures.Solution(f"S{k + 1}", float(q.solution.mu[0]), q.solution.E, q.solution.r, None, theta, t=t))
     at = sols[1].theta[40]
     fig = figures.joint_loops_figure(problem4, sols, selected="S2", compare="S3", point=at, time=0.33)
     loops = [t for t in fig.data if t.mode == "lines"]

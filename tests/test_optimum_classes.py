@@ -17,15 +17,25 @@ from redundancy_lab.core._optimum import SCAN_STEPS, SEARCH_TOL, optimize_start
 
 
 def _classes(listing) -> list[int]:
-    return sorted({sol.homotopy_class for sol in listing.solutions if sol.homotopy_class is not None})
+    return list(listing.classes)
+
+
+def _same_record(p, q, path: str = "") -> None:
+    """Field by field (into nested records such as a point's PeriodicSolution and HomotopyClass), NaN equal to NaN."""
+    for field in dataclasses.fields(p):
+        x, y = getattr(p, field.name), getattr(q, field.name)
+        if dataclasses.is_dataclass(x):
+            _same_record(x, y, f"{path}{field.name}.")
+        elif x is None or isinstance(x, str):
+            assert x == y, (path + field.name, x, y)
+        else:
+            assert np.array_equal(x, y, equal_nan=True), (path + field.name, x, y)
 
 
 def _same_path(a, b) -> None:
     assert len(a.points) == len(b.points)
     for p, q in zip(a.points, b.points, strict=True):
-        for field in dataclasses.fields(p):
-            x, y = getattr(p, field.name), getattr(q, field.name)
-            assert np.array_equal(x, y, equal_nan=True), (field.name, x, y)
+        _same_record(p, q)
     assert (a.complete, a.closes, a.failure, a.shots, a.s_range) == (b.complete, b.closes, b.failure, b.shots, b.s_range)
 
 
@@ -67,16 +77,16 @@ def test_optimize_classes_equals_optimize_start(problem_ab: Problem) -> None:
     for k, joint in every.items():
         alone = optimize_start(problem_ab, k, listing=listing)
         assert joint.homotopy_class == alone.homotopy_class == k
-        assert [m.point.r for m in joint.minima] == [m.point.r for m in alone.minima]
+        assert [m.point.solution.r for m in joint.minima] == [m.point.solution.r for m in alone.minima]
         assert [m.point.s for m in joint.minima] == [m.point.s for m in alone.minima]
-        assert joint.optimum.point.r == alone.optimum.point.r
-        np.testing.assert_array_equal(joint.optimum.point.theta0, alone.optimum.point.theta0)
+        assert joint.optimum.point.solution.r == alone.optimum.point.solution.r
+        np.testing.assert_array_equal(joint.optimum.point.solution.theta0, alone.optimum.point.solution.theta0)
         np.testing.assert_array_equal(joint.closure_errors, alone.closure_errors)
         np.testing.assert_array_equal(joint.return_map, alone.return_map)
-        assert joint.given.r == alone.given.r
+        assert joint.given.solution.r == alone.given.solution.r
     # mirror classes: equal r* (θ → −θ with time reversed)
-    assert every[1].optimum.point.r == pytest.approx(every[-1].optimum.point.r, rel=1e-9)
-    assert every[2].optimum.point.r == pytest.approx(every[-2].optimum.point.r, rel=1e-9)
+    assert every[1].optimum.point.solution.r == pytest.approx(every[-1].optimum.point.solution.r, rel=1e-9)
+    assert every[2].optimum.point.solution.r == pytest.approx(every[-2].optimum.point.solution.r, rel=1e-9)
 
 
 def test_bad_classes_are_refused(problem_ab: Problem) -> None:

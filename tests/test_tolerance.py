@@ -52,29 +52,29 @@ def _true_E_and_r(problem: Problem, mu: float) -> tuple[float, float]:
 
 def test_the_noise_floor_is_not_the_error(edge: Problem, edge_catalog) -> None:
     # the root of class +6 at the default τ: its computed E is at the noise floor ...
-    found = search(edge, edge_catalog.by_class(6)[0].mu_f, method="newton", tol=1e-10)
-    assert found.converged and found.shot.E < 1e-9
+    found = search(edge, edge_catalog.by_class(6)[0].solution.mu, method="newton", tol=1e-10)
+    assert found.converged and found.shot.solution.E < 1e-9
     mu = float(found.mu_f[0])
     true_E, _ = _true_E_and_r(edge, mu)
     # ... but its true E is far larger (measured 5.3e-8) ...
     assert true_E > 1e-8
     # ... and the error estimate of that shot sees it, within a factor 10
     est = error_estimate(edge, np.array([[mu]]))
-    assert abs(true_E - found.shot.E) <= est.theta1[0] < 10 * abs(true_E - found.shot.E)
+    assert abs(true_E - found.shot.solution.E) <= est.theta1[0] < 10 * abs(true_E - found.shot.solution.E)
 
 
 def test_catalog_tightens_high_classes_and_its_error_bars_hold(edge: Problem, edge_catalog) -> None:
     assert not edge_catalog.warnings
-    classes = [s.homotopy_class for s in edge_catalog.solutions]
+    classes = [s.solution.homotopy_class.value for s in edge_catalog.solutions]
     assert classes == list(range(6, -7, -1))
     plus6 = edge_catalog.by_class(6)[0]
     assert plus6.integrator_tol < INTEGRATOR_TOL  # tightened for this root
     assert edge_catalog.by_class(0)[0].integrator_tol == INTEGRATOR_TOL  # not needed for class 0
     for sol in edge_catalog.solutions[:1] + edge_catalog.solutions[-1:]:  # the two highest classes, solve_ivp
-        true_E, true_r = _true_E_and_r(edge, sol.mu_f)
-        assert abs(true_E - sol.E) <= sol.E_error
-        assert abs(true_r - sol.r) <= sol.r_error
-        assert sol.E < 1e-10 and sol.E_error < 5e-10
+        true_E, true_r = _true_E_and_r(edge, sol.solution.mu[0])
+        assert abs(true_E - sol.solution.E) <= sol.E_error
+        assert abs(true_r - sol.solution.r) <= sol.r_error
+        assert sol.solution.E < 1e-10 and sol.E_error < 5e-10
 
 
 def test_a_tolerance_below_the_floor_ends_at_the_floor(problem_ab: Problem) -> None:
@@ -82,11 +82,11 @@ def test_a_tolerance_below_the_floor_ends_at_the_floor(problem_ab: Problem) -> N
     assert result.converged, result.message
     assert "noise floor" in result.message
     assert result.accepted_tol > 1e-16
-    assert result.shot.E < result.accepted_tol < 1e-9
+    assert result.shot.solution.E < result.accepted_tol < 1e-9
     # the same for the corrector: a turn at an impossible tolerance completes
     path = continue_class(problem_ab, mu0=0.0, steps=6, turns=0.25, tol=1e-16)
     assert path.complete, path.failure
-    assert all(p.accepted_E > p.E for p in path.points)
+    assert all(p.accepted_E > p.solution.E for p in path.points)
 
 
 def test_model_arithmetic(problem_ab: Problem) -> None:

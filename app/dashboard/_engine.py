@@ -37,6 +37,7 @@ from redundancy_lab.core import (
     CatalogND,
     CircleTask,
     Continuation,
+    HomotopyClass,
     LocalVersusGlobal,
     PeriodicOptimum,
     PreviewSweep,
@@ -296,10 +297,9 @@ def fiber_set(problem: Problem) -> tuple[tuple[tuple[str, FloatArray], ...], tup
     return tuple(out), tuple(notes)
 
 
-def classify(problem: Problem, result: SearchResult) -> tuple[int | None, str | None]:
-    """Homotopy class of a solution (winding number) and why it is ``None`` when it is."""
-    klass = homotopy_class(problem, result.shot)
-    return klass.value, klass.reason
+def classify(problem: Problem, result: SearchResult) -> HomotopyClass:
+    """Homotopy class of a solution (winding number), with the reason where it cannot be computed."""
+    return homotopy_class(problem, result.shot)
 
 
 def parameter_path(old: Problem, new: Problem) -> list[tuple[str, float]] | None:
@@ -618,7 +618,7 @@ class Engine:
                 catalog_nd=None,
             )
             return ["invalid input"]
-        self._classes.update({f.label: f.homotopy_class for f in self.state.solutions})
+        self._classes.update({f.label: f.solution.homotopy_class.value for f in self.state.solutions})
         # Nothing of the previous problem may be drawn with this one's inputs: its sweep,
         # fibers, solutions and search are cleared until recomputed (figures keep showing
         # the last result, labelled with its own inputs, meanwhile).
@@ -726,19 +726,20 @@ class Engine:
                     )
                 )
                 continue
-            twin = next((f for f in found if self._same(f.mu, float(res.mu_f[0]))), None)
+            twin = next((f for f in found if self._same(float(f.solution.mu[0]), float(res.mu_f[0]))), None)
             if twin is not None:
                 messages.append(f"{label} is now the same solution as {twin.label} (μ_f = {float(res.mu_f[0]):.6g}); dropped.")
                 continue
             sol = self._found(problem, label, res, origin)
-            if klass is not None and sol.homotopy_class != klass:
+            landed = sol.solution.homotopy_class.value
+            if klass is not None and landed != klass:
                 messages.append(
                     f"{label} ({figures_class(klass)}) is lost: the tracked branch ends in "
-                    f"{figures_class(sol.homotopy_class)} on the new task."
+                    f"{figures_class(landed)} on the new task."
                 )
                 continue
             found.append(sol)
-            kept.append((label, sol.mu))
+            kept.append((label, float(sol.solution.mu[0])))
         self._track = kept
         self._track_problem = problem
         state = self.state
@@ -786,8 +787,8 @@ class Engine:
                 if not tr.events:
                     messages.append(f"{name} could not be followed beyond {sym} = {tr.points[-1].param:.4g}.")
                 return None
-            last = tr.points[-1]
-            mu = last.mu_f
+            last = tr.points[-1].solution
+            mu = float(last.mu[0])
             at = moved(at, param, to, last.theta0, into=into)
         assert klass is not None
         return mu, klass
@@ -797,15 +798,14 @@ class Engine:
         return abs(a - b) <= SAME_ROOT * (1.0 + abs(a))
 
     def _found(
-        self, problem: Problem, label: str, result: SearchResult, origin: str, klass: tuple[int | None, str | None] | None = None
+        self, problem: Problem, label: str, result: SearchResult, origin: str, klass: HomotopyClass | None = None
     ) -> Found:
         t, theta, theta_dot, _ = trajectory(problem, result.mu_f, samples=TRAJECTORY_SAMPLES)
-        klass, reason = classify(problem, result) if klass is None else klass
+        labelled = classify(problem, result) if klass is None else klass
         return Found(
             label=label,
+            solution=dataclasses.replace(result.shot.solution, homotopy_class=labelled),
             result=result,
-            homotopy_class=klass,
-            class_reason=reason,
             t=t,
             theta=theta,
             origin=origin,
@@ -863,12 +863,12 @@ class Engine:
         self._set(search_params=params, last_search=res, last_search_label=label, selected=label)
         return [] if quiet else [f"search converged in {res.iterations} iterations"]
 
-    def _add(self, problem: Problem, res: SearchResult, origin: str, klass: tuple[int | None, str | None] | None = None) -> str:
+    def _add(self, problem: Problem, res: SearchResult, origin: str, klass: HomotopyClass | None = None) -> str:
         """Add a converged result as a solution (or refresh the one it equals); its label."""
         mu = float(res.mu_f[0])
         sols = list(self.state.solutions)
         for i, f in enumerate(sols):
-            if self._same(f.mu, mu):
+            if self._same(float(f.solution.mu[0]), mu):
                 sols[i] = self._found(problem, f.label, res, f.origin, klass)
                 self._set(solutions=tuple(sols))
                 return f.label
@@ -876,7 +876,7 @@ class Engine:
         sols.append(self._found(problem, label, res, origin, klass))
         if len(sols) > MAX_SOLUTIONS:
             sols = sols[-MAX_SOLUTIONS:]
-        self._track = [(f.label, f.mu) for f in sols]
+        self._track = [(f.label, float(f.solution.mu[0])) for f in sols]
         self._track_problem = problem
         self._set(solutions=tuple(sols))
         return label
@@ -918,10 +918,11 @@ class Engine:
         cat = catalog(problem, should_stop=self._job_stop(), progress=self._job_progress(what))
         tol = self.state.search_params.tol
         for sol in cat.solutions:
-            res = search(problem, sol.mu_f, method="newton", tol=tol, max_iter=TRACK_MAX_ITER, should_stop=self._job_stop())
+            mu = sol.solution.mu
+            res = search(problem, mu, method="newton", tol=tol, max_iter=TRACK_MAX_ITER, should_stop=self._job_stop())
             if res.converged:
-                self._add(problem, res, "catalog", (sol.homotopy_class, sol.class_reason))
-        classes = sorted({s.homotopy_class for s in cat.solutions if s.homotopy_class is not None})
+                self._add(problem, res, "catalog", sol.solution.homotopy_class)
+        classes = cat.classes
         klass = f"classes {', '.join(f'{k:+d}' if k else '0' for k in classes)}" if classes else "no classes"
         text = f"Catalog: {len(cat.solutions)} periodic solutions ({klass}), {len(cat.traps)} traps of the paper's iteration"
         text += (
@@ -941,7 +942,7 @@ class Engine:
         self._status(what, progress=0.0)
         path = continue_class(
             problem,
-            mu0=sel.mu,
+            mu0=float(sel.solution.mu[0]),
             steps=LIFT_STEPS,
             should_stop=self._job_stop(),
             progress=self._job_progress(what),
@@ -965,17 +966,18 @@ class Engine:
         klass = request.klass
         if klass is None:
             sel = self.state.solution(self.state.selected)
-            klass = sel.homotopy_class if sel is not None and sel.homotopy_class is not None else 0
+            klass = sel.solution.homotopy_class.value if sel is not None else None
+            klass = 0 if klass is None else klass
         what = f"optimising the start of class {klass} over the start fiber"
         self._status(what, progress=0.0)
         opt = optimize_start(problem, int(klass), progress=self._job_progress(what), listing=self.state.catalog)
-        p = opt.optimum.point
-        gain = 100.0 * (1.0 - p.r / opt.given.r) if opt.given.r else 0.0
-        th = ", ".join(f"{v:.4f}" for v in p.theta0)
+        p, star, given = opt.optimum.point, opt.optimum.point.solution, opt.given.solution
+        gain = 100.0 * (1.0 - star.r / given.r) if given.r else 0.0
+        th = ", ".join(f"{v:.4f}" for v in star.theta0)
         messages.append(
-            f"Optimal start of class {klass}: s* = {p.s:.5f}, θ(t₀)* = ({th}), r = {p.r:.6g} "
-            f"vs {opt.given.r:.6g} at the given start ({gain:.2f}% lower); ‖θ̇(t₁) − θ̇(t₀)‖ = {p.velocity_mismatch:.2e} "
-            f"there (vs {opt.given.velocity_mismatch:.2e}); "
+            f"Optimal start of class {klass}: s* = {p.s:.5f}, θ(t₀)* = ({th}), r = {star.r:.6g} "
+            f"vs {given.r:.6g} at the given start ({gain:.2f}% lower); ‖θ̇(t₁) − θ̇(t₀)‖ = {star.velocity_mismatch:.2e} "
+            f"there (vs {given.velocity_mismatch:.2e}); "
             f"closure after 5 periods {opt.closure_error_5:.2e} rad. Press 'Go to the optimal start' to go there."
         )
         lifting = tuple(c for c in self.state.lifting if c.homotopy_class != opt.continuation.homotopy_class)

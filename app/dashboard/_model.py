@@ -21,7 +21,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from redundancy_lab.core import COSTS, METHODS, PAPER, POTENTIALS, RedundancyError, SearchResult
+from redundancy_lab.core import COSTS, METHODS, PAPER, POTENTIALS, PeriodicSolution, RedundancyError, SearchResult
 
 from .._limits import DASHBOARD
 
@@ -132,12 +132,11 @@ class Found:
 
     label: str
     """Stable name in this session (``S1``, ``S2``, …)."""
+    solution: PeriodicSolution
+    """μ_f (shape (n−2,)), θ(t₀), E, r, the velocity mismatch, σ_min and the homotopy class (its ``value`` None with
+    the ``reason`` where it cannot be computed)."""
     result: SearchResult
-    """The search that found (or re-found) it."""
-    homotopy_class: int | None
-    """Winding number of its joint loop; ``None`` when it could not be computed."""
-    class_reason: str | None
-    """Why the class is ``None`` (else ``None``)."""
+    """The search that found (or re-found) it: its status, message and history."""
     t: FloatArray
     """Sample times over one period, shape (T,)."""
     theta: FloatArray
@@ -146,21 +145,6 @@ class Found:
     """How it was found, e.g. ``search from μ₀ = 0``."""
     theta_dot: FloatArray | None = None
     """θ̇(t), shape (T, n), from the same integration as ``theta`` (``None``: not kept)."""
-
-    @property
-    def mu(self) -> float:
-        """μ_f (first component)."""
-        return float(self.result.mu_f[0])
-
-    @property
-    def mu_vector(self) -> tuple[float, ...]:
-        """μ_f, all n − 2 components."""
-        return tuple(float(v) for v in self.result.mu_f)
-
-    @property
-    def converged(self) -> bool:
-        """Whether the cycle closes to the search's tolerance."""
-        return self.result.converged
 
 
 class SessionFileError(ValueError):
@@ -414,14 +398,14 @@ def result_record(result: SearchResult) -> dict[str, Any]:
     shot = result.shot
     return {
         "mu_f": [float(v) for v in result.mu_f],
-        "E": _num(shot.E),
-        "r": _num(shot.r),
+        "E": _num(shot.solution.E),
+        "r": _num(shot.solution.r),
         "iterations": result.iterations,
         "status": result.status,
         "message": result.message,
         "shots": result.shots,
-        "velocity_mismatch": _num(shot.velocity_mismatch),
-        "min_singular_value": _num(shot.min_singular_value),
+        "velocity_mismatch": _num(shot.solution.velocity_mismatch),
+        "min_singular_value": _num(shot.solution.min_singular_value),
         "theta_dot0": [float(v) for v in shot.theta_dot0],
         "history": [
             {"k": h.k, "mu": [float(v) for v in h.mu], "H": _num(h.H), "sigma": h.sigma, "E": _num(h.E)} for h in result.history
@@ -466,8 +450,8 @@ def session_to_json(
             {
                 "label": f.label,
                 "origin": f.origin,
-                "homotopy_class": f.homotopy_class,
-                "class_reason": f.class_reason,
+                "homotopy_class": f.solution.homotopy_class.value,
+                "class_reason": f.solution.homotopy_class.reason,
                 "task": own,
                 "task_theta0": own_theta0,
                 **result_record(f.result),

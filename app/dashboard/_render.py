@@ -77,24 +77,25 @@ def _recomputing(state: State) -> bool:
 
 def figure_solution(found: Found) -> figures.Solution:
     """The figure-side view of a solution."""
-    shot = found.result.shot
+    sol = found.solution
     return figures.Solution(
         label=found.label,
-        mu=found.mu,
-        E=shot.E,
-        r=shot.r,
-        homotopy_class=found.homotopy_class,
+        mu=float(sol.mu[0]),
+        E=sol.E,
+        r=sol.r,
+        homotopy_class=sol.homotopy_class.value,
         theta=found.theta,
-        converged=found.converged,
+        converged=found.result.converged,
         t=found.t,
     )
 
 
 def describe(found: Found) -> str:
     """One line for the solution dropdowns (plain text: dropdowns do not render markdown)."""
-    if len(found.mu_vector) > 1:  # 4 links: no class, μ_f has two components
-        return f"{found.label}: μ_f={four_link.mu_text(found)}, r={found.result.shot.r:.5g}"
-    return f"{found.label}: {figures.class_label(found.homotopy_class)}, μ_f={found.mu:.6g}, r={found.result.shot.r:.5g}"
+    sol = found.solution
+    if len(sol.mu) > 1:  # 4 links: no class, μ_f has two components
+        return f"{found.label}: μ_f={four_link.mu_text(found)}, r={sol.r:.5g}"
+    return f"{found.label}: {figures.class_label(sol.homotopy_class.value)}, μ_f={sol.mu[0]:.6g}, r={sol.r:.5g}"
 
 
 def label_of(entry: str) -> str | None:
@@ -105,9 +106,14 @@ def label_of(entry: str) -> str | None:
 def ordered(solutions: Iterable[Found]) -> list[Found]:
     """Solutions by class (unknown last), then by cost r: the order of the table and the dropdowns."""
     sols = tuple(solutions)
-    if any(len(f.mu_vector) > 1 for f in sols):  # 4 links: no classes, ranked by r
+    if any(len(f.solution.mu) > 1 for f in sols):  # 4 links: no classes, ranked by r
         return four_link.ranked(sols)
-    return sorted(sols, key=lambda f: (f.homotopy_class is None, f.homotopy_class or 0, f.result.shot.r, f.label))
+
+    def key(f: Found) -> tuple[bool, int, float, str]:
+        value = f.solution.homotopy_class.value
+        return value is None, value or 0, f.solution.r, f.label
+
+    return sorted(sols, key=key)
 
 
 def _solutions(state: State) -> list[figures.Solution]:
@@ -180,7 +186,7 @@ def render_problem(state: State, ui: Ui, ctx: Context) -> bool:
         ctx.scene.set_critical(critical_radii(shown.arm.lengths))
         render_workspace(ui.task.chooser, state)
         sel = state.solution(state.selected)
-        color = figures.class_rgb(sel.homotopy_class if sel else 0)
+        color = figures.class_rgb(sel.solution.homotopy_class.value if sel else 0)
         ctx.scene.set_arm(shown.arm.lengths, color, dim=state.error is not None)
         if not ctx.playback.playing or state.problem is None:
             ctx.scene.pose(shown.theta0)
@@ -351,16 +357,17 @@ def render_result(state: State, ui: Ui, ctx: Context) -> bool | Wait:
             return WAIT  # keep the last result until the search is run again
         _put(result, "content", "no search yet")
         return True
-    shot = res.shot
+    sol = res.shot.solution
     found = state.solution(state.last_search_label)
-    klass = figures.class_label(found.homotopy_class) if found else "—"
-    reason = f" ({md(found.class_reason)})" if found and found.class_reason else ""
+    hc = found.solution.homotopy_class if found else None
+    klass = figures.class_label(hc.value) if hc else "—"
+    reason = f" ({md(hc.reason)})" if hc and hc.reason else ""
     unit = cost_unit(state.problem.cost)
     arrow = f" → {md(found.label)}" if found else ""
     text = (
         f"**{md(res.status)}** after {res.iterations} iterations ({res.shots} shots){arrow}  \n"
-        f"μ_f = **{', '.join(f'{float(v):.6g}' for v in res.mu_f)}** · E = {shot.E:.3g} rad · r = {shot.r:.5g} {unit}  \n"
-        f"{klass}{reason} · {hint('‖θ̇(t₁) − θ̇(t₀)‖')} = {shot.velocity_mismatch:.3g} rad/s"
+        f"μ_f = **{', '.join(f'{float(v):.6g}' for v in res.mu_f)}** · E = {sol.E:.3g} rad · r = {sol.r:.5g} {unit}  \n"
+        f"{klass}{reason} · {hint('‖θ̇(t₁) − θ̇(t₀)‖')} = {sol.velocity_mismatch:.3g} rad/s"
     )
     if not res.converged:
         text = folded(
@@ -392,17 +399,17 @@ def solutions_markdown(state: State) -> str:
     if not state.solutions:
         return "none yet" if state.error is None else "none (invalid input)"
     unit = cost_unit(state.problem.cost) if state.problem else ""
-    if any(len(f.mu_vector) > 1 for f in state.solutions):  # 4 links: ranked by r
+    if any(len(f.solution.mu) > 1 for f in state.solutions):  # 4 links: ranked by r
         return four_link.solutions_markdown(state, unit, hint)
     rows = [f"| | class | μ_f | r | E | {hint('‖Δθ̇‖')} |", "|---|---|---|---|---|---|"]
     for f in ordered(state.solutions):
-        shot = f.result.shot
+        sol = f.solution
         mark = "▶" if f.label == state.selected else ""
-        color = figures.class_color(f.homotopy_class)
-        klass = figures.class_label(f.homotopy_class).removeprefix("class ")
+        color = figures.class_color(sol.homotopy_class.value)
+        klass = figures.class_label(sol.homotopy_class.value).removeprefix("class ")
         rows.append(
-            f"| {mark}<span style='color:{color}'>■</span> {md(f.label)} | {klass} | {f.mu:.5g} | {shot.r:.4g} | "
-            f"{shot.E:.1e} | {shot.velocity_mismatch:.1e} |"
+            f"| {mark}<span style='color:{color}'>■</span> {md(f.label)} | {klass} | {sol.mu[0]:.5g} | {sol.r:.4g} | "
+            f"{sol.E:.1e} | {sol.velocity_mismatch:.1e} |"
         )
     return "\n".join(rows) + f"\n\nr in {unit}; ‖Δθ̇‖ = ‖θ̇(t₁) − θ̇(t₀)‖ [rad/s]"
 
@@ -435,7 +442,7 @@ def render_motion(state: State, ui: Ui, ctx: Context) -> bool | Wait:
         scene.set_ghosts(None, (0, 0, 0))
         scene.set_compare(None)
         return True
-    color = figures.class_rgb(sel.homotopy_class)
+    color = figures.class_rgb(sel.solution.homotopy_class.value)
     lengths = problem.arm.lengths
     scene.set_arm(lengths, color)
     joints = forward(lengths, sel.theta)
@@ -447,7 +454,7 @@ def render_motion(state: State, ui: Ui, ctx: Context) -> bool | Wait:
         scene.set_ghosts(None, color)
     other = state.solution(state.compare)
     if other is not None and other.label != sel.label:
-        scene.set_compare(lengths, figures.class_rgb(other.homotopy_class))
+        scene.set_compare(lengths, figures.class_rgb(other.solution.homotopy_class.value))
     else:
         scene.set_compare(None)
     ctx.show_time(ctx.playback.time)
@@ -467,7 +474,7 @@ def render_lifting(state: State, ui: Ui, ctx: Context) -> bool:
         for m in opt.minima:
             p = m.point
             best = abs(p.s - opt.optimum.point.s) < 1e-9
-            minima.append(figures.Minimum(opt.homotopy_class, p.s, p.r, p.velocity_mismatch, best))
+            minima.append(figures.Minimum(opt.homotopy_class, p.s, p.solution.r, p.solution.velocity_mismatch, best))
     fig = figures.lifting_figure(curves, state.problem, s_now=state.fiber_s, minima=minima, request=state.request)
     return _set_figure("lifting", ui, ctx, fig)
 
@@ -478,17 +485,17 @@ def optimum_markdown(state: State) -> str:
     if opt is None or state.problem is None:
         return ""
     p = opt.optimum.point
-    given = opt.given
+    star, given = p.solution, opt.given.solution
     unit = cost_unit(state.problem.cost)
-    th = ", ".join(f"{v:.4f}" for v in p.theta0)
-    gain = 100.0 * (1.0 - p.r / given.r) if given.r else 0.0
+    th = ", ".join(f"{v:.4f}" for v in star.theta0)
+    gain = 100.0 * (1.0 - star.r / given.r) if given.r else 0.0
     here = state.fiber_s is not None and abs(float(np.angle(np.exp(1j * (state.fiber_s - p.s))))) < 2e-3
     where = "**You are at the optimal start.**" if here else "Press *Go to the optimal start* to move θ(t₀) there."
     return (
         f"**Optimal start of {figures.class_label(opt.homotopy_class)}** (r minimised over the start fiber)  \n"
         f"θ₀* = ({th}) rad · s* = {p.s:.4f}  \n"
-        f"r* = **{p.r:.6g}** {unit} ({gain:.2f}% below {given.r:.6g} at the given start)  \n"
-        f"{hint('‖θ̇(t₁) − θ̇(t₀)‖')} = {p.velocity_mismatch:.1e} rad/s there (vs {given.velocity_mismatch:.1e}): "
+        f"r* = **{star.r:.6g}** {unit} ({gain:.2f}% below {given.r:.6g} at the given start)  \n"
+        f"{hint('‖θ̇(t₁) − θ̇(t₀)‖')} = {star.velocity_mismatch:.1e} rad/s there (vs {given.velocity_mismatch:.1e}): "
         f"θ̇ repeats too, so the motion is periodic from cycle to cycle  \n{where}"
     )
 

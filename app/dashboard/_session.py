@@ -283,7 +283,7 @@ class Session:
         state = self.engine.state
         opt = state.optimum
         sel = state.solution(state.selected)
-        klass = 0 if sel is None or sel.homotopy_class is None else sel.homotopy_class
+        klass = 0 if sel is None or sel.solution.homotopy_class.value is None else sel.solution.homotopy_class.value
         if any_class and opt is not None:
             klass = opt.homotopy_class if opt.homotopy_class is not None else klass
         if opt is None or (opt.homotopy_class is not None and opt.homotopy_class != klass):
@@ -297,7 +297,7 @@ class Session:
         self.ui.start.fiber_s.value = round(point.s, 3)
         inputs = dataclasses.replace(self.inputs(), start=Start(mode="fiber", s=point.s))
         origin = f"optimal start of {figures.class_label(opt.homotopy_class)}"
-        self.engine.set_inputs(inputs, also_track=((float(point.mu_f[0]), origin),))
+        self.engine.set_inputs(inputs, also_track=((float(point.solution.mu[0]), origin),))
 
     def inputs(self) -> Inputs:
         """The inputs the controls describe now."""
