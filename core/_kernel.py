@@ -1911,3 +1911,373 @@ def plain_cost(n, kinetic):
     """The cost argument ``cp`` of the plain velocity (``kinetic=False``) or kinetic cost, ρ = 0."""
     eye = np.eye(n)
     return (1 if kinetic else 0, np.ascontiguousarray(np.stack([eye, eye])), 0.0, 0, np.zeros((0, 3)), 1.0)
+
+
+# ---------------------------------------------------------------------------
+# Batched shooter from per-sample starts, with lane groups that share one step sequence.
+#
+# :func:`shoot_starts` is :func:`_shoot_lanes` with three changes. (1) Every sample has
+# its own start (θ(t₀), θ̇(t₀)), so one call can shoot many start configurations (e.g. a
+# whole scan of the start fiber, or every class at once). (2) Samples come in groups: the
+# first sample of a group (its lead) runs DOP853 with the usual step control, and the
+# others of the group take exactly the lead's steps (same h, same accepts and rejects).
+# A follower's end state is then the lead's *discrete* one-period map evaluated at the
+# follower's start, so a difference quotient (follower − lead)/h is the derivative of that
+# map, free of the step-size noise that separate adaptive shots carry (the internal
+# numerical differentiation of the shooting map). (3) The stage combinations loop over
+# the lanes in flight only, so a call with few lanes costs in proportion to its lanes.
+# Also, for n ≥ 3, the angle of (θ₃, θ₂) around the hole nearest θ(t₀) (core._homotopy)
+# is accumulated over the accepted steps: turns and the largest increment per sample.
+
+
+@njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
+def _combine_in_flight(y, K, out, js, coef, lengths, nl):
+    """:func:`_combine` over lanes 0..nl−1 only."""
+    stride = (4 * len(lengths) + 3) * LANES
+    rows = out.shape[0] // LANES
+    for c in range(rows):
+        for l in range(nl):
+            q = _ix(c, l)
+            acc = y[q]
+            for i in range(len(js)):
+                acc += coef[i] * K[np.uint64(js[i] * stride) + q]
+            out[q] = acc
+
+
+@njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
+def _stage_in_flight(st, y, K, y_tmp, lengths, nl):
+    """:func:`_stage_input` over lanes 0..nl−1 only."""
+    for stage in literal_unroll(_STAGES):
+        if stage[0] == st:
+            _combine_in_flight(y, K, y_tmp, stage[1], stage[2], lengths, nl)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
+def _solution_in_flight(y, K, y_new, e5v, e3v, lengths, nl):
+    """:func:`_solution` over lanes 0..nl−1 only."""
+    stride = (4 * len(lengths) + 3) * LANES
+    rows = y.shape[0] // LANES
+    for c in range(rows):
+        for l in range(nl):
+            q = _ix(c, l)
+            yn = y[q]
+            a5 = 0.0
+            a3 = 0.0
+            for jj in range(_NB):
+                kj = K[np.uint64(_BJ[jj] * stride) + q]
+                yn += _BW[jj] * kj
+                a5 += _B5[jj] * kj
+                a3 += _B3[jj] * kj
+            y_new[q] = yn
+            e5v[q] = a5
+            e3v[q] = a3
+
+
+@njit(cache=True, nogil=True)
+def _hole_angle(y, l, n, c2, c3):
+    """atan2(θ₂ − c₂, θ₃ − c₃) of lane l (core._homotopy's angle in the θ₃–θ₂ plane)."""
+    return math.atan2(y[_ix(3 * n + 3, l)] - c2, y[_ix(3 * n + 4, l)] - c3)
+
+
+@njit(cache=True, nogil=True)
+def _wrap_pi(a):
+    """a into [−π, π) (core._common.wrap_angle)."""
+    return (a + math.pi) % TWO_PI - math.pi
+
+
+@njit(cache=True, nogil=True)
+def _group_size(lead, i, N):
+    """Samples in the group whose lead is sample i."""
+    size = 1
+    while i + size < N and lead[i + size] == i:
+        size += 1
+    return size
+
+
+@njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
+def _starts_lanes(
+    theta0s, theta_dot0s, lead, lengths, masses, tp, cp,
+    rtol, atol, max_steps, sv_floor, out_state, out_status, out_steps, out_sv, out_drift, out_wind,
+):
+    """:func:`shoot_starts` with ``lengths``/``masses`` as arrays or (faster) tuples."""
+    n = len(lengths)
+    dim = 4 * n + 3
+    N = theta0s.shape[0]
+    y = np.zeros(dim * LANES)
+    y_new = np.zeros(dim * LANES)
+    y_tmp = np.zeros((3 * n + 2) * LANES)
+    f0 = np.zeros(dim * LANES)
+    f1 = np.zeros(dim * LANES)
+    K = np.zeros(_NS * dim * LANES)
+    e5v = np.zeros(dim * LANES)
+    e3v = np.zeros(dim * LANES)
+    aux = np.zeros(_AUX_ROWS * LANES)
+    s = np.zeros(_kinetic_rows(n) * LANES)
+    ones = np.ones(LANES)
+    t = np.zeros(LANES)
+    h = np.zeros(LANES)
+    h_step = np.zeros(LANES)
+    grow = np.zeros(LANES)
+    shrink = np.zeros(LANES)
+    e5 = np.zeros(LANES)
+    e3 = np.zeros(LANES)
+    chk = np.zeros(LANES)
+    sv_min = np.zeros(LANES)
+    landing = np.zeros(LANES, dtype=np.bool_)
+    accept = np.zeros(LANES, dtype=np.bool_)
+    fresh = np.zeros(LANES, dtype=np.bool_)
+    ending = np.full(LANES, -1, dtype=np.int64)
+    sample = np.full(LANES, -1, dtype=np.int64)
+    steps = np.zeros(LANES, dtype=np.int64)
+    gl = np.zeros(LANES, dtype=np.int64)  # lane of each lane's lead
+    hole = np.zeros((LANES, 2))  # (c2, c3) per lane
+    angle = np.zeros(LANES)
+    turns = np.zeros(LANES)
+    largest = np.zeros(LANES)
+    theta = np.empty(n)
+    theta_l = np.empty(n)
+    winding = n >= 3
+    next_sample = 0
+    nl = 0
+    while True:
+        # ---- load whole groups into idle lanes (a group starts together), then start them
+        placed_any = False
+        while next_sample < N:
+            size = _group_size(lead, next_sample, N)
+            idle = 0
+            for l in range(LANES):
+                if sample[l] < 0:
+                    idle += 1
+            if idle < size:
+                break
+            placed_any = True
+            first = -1
+            placed = 0
+            for l in range(LANES):
+                if placed == size:
+                    break
+                if sample[l] >= 0:
+                    continue
+                i = next_sample + placed
+                if first < 0:
+                    first = l
+                gl[l] = first
+                sample[l] = i
+                fresh[l] = True
+                nl = max(nl, l + 1)
+                phi = 0.0
+                for k in range(n):
+                    phi += theta0s[i, k]
+                    y[_ix(k, l)] = theta_dot0s[i, k]
+                    y[_ix(n + k, l)] = math.cos(phi)
+                    y[_ix(2 * n + k, l)] = math.sin(phi)
+                    y[_ix(3 * n + 2 + k, l)] = theta0s[i, k]
+                y[_ix(3 * n, l)] = 1.0
+                y[_ix(3 * n + 1, l)] = 0.0
+                y[_ix(4 * n + 2, l)] = 0.0
+                t[l] = 0.0
+                steps[l] = 0
+                ending[l] = -1
+                turns[l] = 0.0
+                largest[l] = 0.0
+                if winding:
+                    hole[l, 0] = TWO_PI * np.round(theta0s[i, 1] / TWO_PI)
+                    hole[l, 1] = TWO_PI * np.round(theta0s[i, 2] / TWO_PI)
+                    angle[l] = _hole_angle(y, l, n, hole[l, 0], hole[l, 1])
+                placed += 1
+            next_sample += size
+        if placed_any:
+            _lanes_rhs(y, f1, ones, nl, lengths, masses, tp, cp, aux, True, s)
+        for l in range(nl):
+            if not fresh[l]:
+                continue
+            sv_min[l] = aux[_ix(1, l)]
+            for c in range(dim):
+                f0[_ix(c, l)] = f1[_ix(c, l)]
+            if gl[l] != l:
+                continue
+            d0 = 0.0
+            d1 = 0.0
+            for c in range(dim):
+                q = _ix(c, l)
+                sc = atol + abs(y[q]) * rtol
+                d0 += (y[q] / sc) ** 2
+                d1 += (f0[q] / sc) ** 2
+            d0 = math.sqrt(d0 / dim)
+            d1 = math.sqrt(d1 / dim)
+            h[l] = min(1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1, _H_MAX)
+            ending[l] = _check_budget(0.0, h[l], 0, max_steps)
+        for l in range(nl):
+            if fresh[l]:
+                fresh[l] = False
+                h[l] = h[gl[l]]
+                ending[l] = ending[gl[l]]
+        # ---- write out ended lanes
+        for l in range(nl):
+            if sample[l] < 0 or ending[l] < 0:
+                continue
+            i = sample[l]
+            status = ending[l]
+            for k in range(n):
+                theta[k] = y[_ix(3 * n + 2 + k, l)]
+                theta_l[k] = theta0s[i, k]
+                out_state[i, k] = theta[k]
+                out_state[i, n + k] = y[_ix(k, l)]
+            out_state[i, 2 * n] = y[_ix(4 * n + 2, l)]
+            drift = math.nan
+            if status == STATUS_OK:
+                for c in range(2 * n + 1):
+                    if not math.isfinite(out_state[i, c]):
+                        status = STATUS_NONFINITE
+                        break
+            if status == STATUS_OK:
+                drift = _tip_drift(theta, theta_l, lengths)
+                if not drift <= 1e-6:
+                    status = STATUS_DRIFT
+            out_status[i] = status
+            out_steps[i] = steps[l]
+            out_sv[i] = sv_min[l]
+            out_drift[i] = drift
+            out_wind[i, 0] = turns[l] / TWO_PI
+            out_wind[i, 1] = largest[l]
+            sample[l] = -1
+            ending[l] = -1
+        # ---- keep the lanes in flight contiguous: the last running lane moves into the first idle one
+        l = 0
+        while l < nl:
+            if sample[l] >= 0:
+                l += 1
+                continue
+            last = nl - 1
+            while last > l and sample[last] < 0:
+                last -= 1
+            if last == l:
+                nl = l
+                break
+            for c in range(dim):
+                y[_ix(c, l)] = y[_ix(c, last)]
+                f0[_ix(c, l)] = f0[_ix(c, last)]
+            sample[l] = sample[last]
+            t[l] = t[last]
+            h[l] = h[last]
+            steps[l] = steps[last]
+            sv_min[l] = sv_min[last]
+            ending[l] = ending[last]
+            hole[l, 0] = hole[last, 0]
+            hole[l, 1] = hole[last, 1]
+            angle[l] = angle[last]
+            turns[l] = turns[last]
+            largest[l] = largest[last]
+            gl[l] = l if gl[last] == last else gl[last]
+            for m in range(nl):
+                if sample[m] >= 0 and gl[m] == last:
+                    gl[m] = l
+            sample[last] = -1
+            nl = last
+            l += 1
+        if nl == 0:
+            if next_sample >= N:
+                return
+            continue
+        if next_sample < N:
+            idle = LANES - nl
+            if idle >= _group_size(lead, next_sample, N):
+                continue  # room for the next group: load it before stepping
+        # ---- one DOP853 step in every lane
+        for l in range(nl):
+            landing[l] = t[l] + h[l] >= 1.0
+            h_step[l] = 1.0 - t[l] if landing[l] else h[l]
+        K0 = K[: dim * LANES]
+        for c in range(dim):
+            for l in range(nl):
+                K0[_ix(c, l)] = h_step[l] * f0[_ix(c, l)]
+        for st in range(1, _NS):
+            _stage_in_flight(st, y, K, y_tmp, lengths, nl)
+            Ks = K[st * dim * LANES : (st + 1) * dim * LANES]
+            _lanes_rhs(y_tmp, Ks, h_step, nl, lengths, masses, tp, cp, aux, False, s)
+        _solution_in_flight(y, K, y_new, e5v, e3v, lengths, nl)
+        _lanes_rhs(y_new, f1, ones, nl, lengths, masses, tp, cp, aux, True, s)
+        _error_norms(y, y_new, f1, e5v, e3v, e5, e3, chk, nl, rtol, atol)
+        _step_factors(e5, e3, h_step, grow, shrink, nl, dim)
+        # ---- step control: the leads decide (scipy's, as in integrate), their followers copy
+        for l in range(nl):
+            if gl[l] != l:
+                continue
+            steps[l] += 1
+            accept[l] = False
+            if not (chk[l] == 0.0 and aux[_ix(0, l)] > 0.0):
+                h[l] *= _MIN_FACTOR
+            elif e5[l] < 1.0:
+                accept[l] = True
+                if not landing[l] or h_step[l] >= h[l]:
+                    h[l] = min(grow[l], _H_MAX)
+                t[l] = 1.0 if landing[l] else t[l] + h_step[l]
+                sv = aux[_ix(1, l)]
+                sv_min[l] = min(sv_min[l], sv)
+                if sv < sv_floor:
+                    ending[l] = STATUS_SINGULAR
+                    continue
+                if landing[l]:
+                    ending[l] = STATUS_OK
+                    continue
+            else:
+                h[l] = shrink[l]
+            ending[l] = _check_budget(t[l], h[l], steps[l], max_steps)
+        for l in range(nl):
+            g = gl[l]
+            if g == l:
+                continue
+            steps[l] = steps[g]
+            accept[l] = accept[g]
+            h[l] = h[g]
+            t[l] = t[g]
+            ending[l] = ending[g]
+            if accept[g]:
+                sv_min[l] = min(sv_min[l], aux[_ix(1, l)])
+        for c in range(dim):
+            for l in range(nl):
+                q = _ix(c, l)
+                ok = accept[l]
+                a = y_new[q]
+                b = y[q]
+                y[q] = a if ok else b
+                a = f1[q]
+                b = f0[q]
+                f0[q] = a if ok else b
+        if winding:
+            for l in range(nl):
+                if accept[l]:
+                    a = _hole_angle(y, l, n, hole[l, 0], hole[l, 1])
+                    inc = _wrap_pi(a - angle[l])
+                    angle[l] = a
+                    turns[l] += inc
+                    largest[l] = max(largest[l], abs(inc))
+
+
+@njit(cache=True, nogil=True)
+def shoot_starts(
+    theta0s, theta_dot0s, lead, lengths, masses, tp, cp,
+    rtol, atol, max_steps, sv_floor, out_state, out_status, out_steps, out_sv, out_drift, out_wind,
+):
+    """Shoot one period from every row of (``theta0s``, ``theta_dot0s``), shape (N, n) each.
+
+    ``lead[i]`` is the first sample of sample i's group (``lead[i] = i`` for a lead; a
+    group's samples are consecutive, at most LANES of them): followers take their lead's
+    step sequence (see above). Outputs as :func:`shoot_batch`, plus ``out_wind[i]`` =
+    (turns of (θ₃, θ₂) around the hole nearest θ(t₀) over the accepted steps, the largest
+    angle increment between two accepted steps); zeros for n < 3.
+    """
+    n = lengths.shape[0]
+    args = (rtol, atol, max_steps, sv_floor, out_state, out_status, out_steps, out_sv, out_drift, out_wind)
+    if n == 3:
+        _starts_lanes(
+            theta0s, theta_dot0s, lead, (lengths[0], lengths[1], lengths[2]),
+            (masses[0], masses[1], masses[2]), tp, cp, *args,
+        )
+    elif n == 4:
+        _starts_lanes(
+            theta0s, theta_dot0s, lead, (lengths[0], lengths[1], lengths[2], lengths[3]),
+            (masses[0], masses[1], masses[2], masses[3]), tp, cp, *args,
+        )
+    else:
+        _starts_lanes(theta0s, theta_dot0s, lead, lengths, masses, tp, cp, *args)
