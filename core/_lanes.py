@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -73,7 +74,9 @@ def shoot_starts(problem: Problem, theta0s: ArrayLike, theta_dot0s: ArrayLike, l
     th = np.ascontiguousarray(theta0s, dtype=float)
     vel = np.ascontiguousarray(theta_dot0s, dtype=float)
     n = problem.arm.n
-    require(th.ndim == 2 and th.shape[1] == n and vel.shape == th.shape, f"starts need shape (N, {n}), got {th.shape}, {vel.shape}")
+    require(
+        th.ndim == 2 and th.shape[1] == n and vel.shape == th.shape, f"starts need shape (N, {n}), got {th.shape}, {vel.shape}"
+    )
     N = th.shape[0]
     leads = np.arange(N, dtype=np.int64) if lead is None else np.ascontiguousarray(lead, dtype=np.int64)
     require(leads.shape == (N,), "one lead per sample")
@@ -155,3 +158,110 @@ def fiber_starts(problem: Problem, s: ArrayLike) -> FiberStarts:
 def unit_step(value: float, relative: float) -> float:
     """A difference step of ``relative``·(1 + |value|)."""
     return relative * (1.0 + abs(value)) if math.isfinite(value) else relative
+
+
+class FiberMath:
+    """:func:`fiber_starts` and :func:`core._fiber.fiber_coordinates` for a few points at a time, in scalar
+    arithmetic (the same formulas as :mod:`core._fiber`; numpy's per-call overhead dominates at a handful of points).
+    """
+
+    def __init__(self, problem: Problem) -> None:
+        from ._fiber import _geometry
+
+        require(problem.arm.n == 3, f"fiber starts are implemented for 3 links, got {problem.arm.n}")
+        self.geo = _geometry(problem.arm, problem.task.start_point)
+        self.lengths = tuple(float(v) for v in problem.arm.lengths)
+        v = problem.task.velocity(problem.task.t0)
+        self.v = (float(v[0]), float(v[1]))
+        self.limit = SINGULAR_START * float(sum(self.lengths))
+
+    def theta(self, s: float) -> tuple[float, float, float]:
+        """θ₀(s) (:func:`core._fiber.fiber_points`)."""
+        geo = self.geo
+        l1, l2, l3 = geo.lengths
+        alpha = geo.alpha
+        u = alpha * math.cos(s)
+        c2 = math.cos(0.5 * s) ** 2
+        s2 = math.sin(0.5 * s) ** 2
+        q = (l1 * geo.d / (l2 * l3)) * math.sin(alpha * c2) * math.sin(alpha * s2)
+        sn = math.sin(s)
+        sign = 1.0 if sn > 0.0 else (-1.0 if sn < 0.0 else 0.0)
+        theta3 = sign * 2.0 * math.asin(math.sqrt(min(max(q, 0.0), 1.0)))
+        if geo.d >= l1:
+            gamma = math.atan2(-l1 * math.sin(u), geo.d - l1 * math.cos(u))
+        else:
+            gamma = math.pi + math.atan2(l1 * math.sin(u), l1 * math.cos(u) - geo.d)
+        beta = math.atan2(l3 * math.sin(theta3), l2 + l3 * math.cos(theta3))
+        return geo.phi + u, gamma - u - beta + geo.theta2_shift, theta3
+
+    def starts(self, s: Sequence[float]) -> FiberStarts:
+        """:func:`fiber_starts` of the fiber coordinates ``s``."""
+        l1, l2, l3 = self.lengths
+        vx, vy = self.v
+        thetas, parts, zs, bad = [], [], [], []
+        for value in s:
+            t1, t2, t3 = self.theta(float(value))
+            p1 = t1
+            p2 = p1 + t2
+            p3 = p2 + t3
+            x3, y3 = -l3 * math.sin(p3), l3 * math.cos(p3)
+            x2, y2 = x3 - l2 * math.sin(p2), y3 + l2 * math.cos(p2)
+            x1, y1 = x2 - l1 * math.sin(p1), y2 + l1 * math.cos(p1)
+            g11 = x1 * x1 + x2 * x2 + x3 * x3
+            g12 = x1 * y1 + x2 * y2 + x3 * y3
+            g22 = y1 * y1 + y2 * y2 + y3 * y3
+            det = g11 * g22 - g12 * g12
+            half = 0.5 * (g11 + g22)
+            sv = math.sqrt(max(half - math.sqrt(max(half * half - det, 0.0)), 0.0))
+            lx = (g22 * vx - g12 * vy) / det
+            ly = (g11 * vy - g12 * vx) / det
+            # Z = (J_y × J_x)/‖·‖
+            zx = y2 * x3 - y3 * x2
+            zy = y3 * x1 - y1 * x3
+            zz = y1 * x2 - y2 * x1
+            norm = math.sqrt(zx * zx + zy * zy + zz * zz)
+            thetas.append((t1, t2, t3))
+            parts.append((x1 * lx + y1 * ly, x2 * lx + y2 * ly, x3 * lx + y3 * ly))
+            zs.append((zx / norm, zy / norm, zz / norm))
+            bad.append(not sv > self.limit)
+        return FiberStarts(
+            s=np.array(s, dtype=float),
+            theta0=np.array(thetas),
+            particular=np.array(parts),
+            Z=np.array(zs),
+            singular=np.array(bad, dtype=bool),
+        )
+
+    def coordinate(self, theta: Sequence[float]) -> float:
+        """The fiber coordinate s ∈ (−π, π] of a θ on the fiber (:func:`core._fiber.fiber_coordinates`); NaN for NaN."""
+        if not all(math.isfinite(v) for v in theta):
+            return math.nan
+        geo = self.geo
+        l1, l2, l3 = geo.lengths
+        alpha = geo.alpha
+        u = (theta[0] - geo.phi + math.pi) % (2 * math.pi) - math.pi
+        theta3 = (theta[2] + math.pi) % (2 * math.pi) - math.pi
+        P = l2 * l3 * math.sin(0.5 * theta3) ** 2 / (l1 * geo.d)
+        disc = math.sqrt(max(1.0 - (math.cos(alpha) + 2.0 * P) ** 2, 0.0))
+        gap = math.atan(2.0 * P / (math.sin(alpha) + disc))
+        ratio = min(max(gap / alpha, 0.0), 1.0)
+        if u > 0.5 * alpha:
+            magnitude = 2.0 * math.asin(math.sqrt(ratio))
+        elif u < -0.5 * alpha:
+            magnitude = math.pi - 2.0 * math.asin(math.sqrt(ratio))
+        else:
+            magnitude = math.acos(min(max(u / alpha, -1.0), 1.0))
+        s = -magnitude if theta3 < 0.0 else magnitude
+        return math.pi if s <= -math.pi else s
+
+    def offsets(self, theta1: FloatArray, s: float) -> FloatArray:
+        """δ = wrap(s₁ − s) of each row of θ(t₁), shape (N,)."""
+        out = np.empty(len(theta1))
+        for i, row in enumerate(theta1.tolist()):
+            out[i] = (self.coordinate(row) - s + math.pi) % (2 * math.pi) - math.pi
+        return out
+
+    def tangent(self, s: float, h: float = 1e-5) -> FloatArray:
+        """dθ₀/ds by central differences (:func:`core._continuation.fiber_tangent`)."""
+        a, b = self.theta(s + h), self.theta(s - h)
+        return np.array([(a[0] - b[0]) / (2 * h), (a[1] - b[1]) / (2 * h), (a[2] - b[2]) / (2 * h)])

@@ -387,6 +387,28 @@ def optimize_start(
 ) -> PeriodicOptimum:
     """Minimise r over the start fiber within homotopy class ``klass`` (the fully periodic solution).
 
+    Steps (1)–(4) of the module docstring run in lockstep with few compiled calls
+    (:func:`core._optimum_fast.optimize_fast`); a class that fails there is done by
+    :func:`optimize_scanned`, which halves failed continuation steps and says why it stops.
+    Arguments and errors as :func:`optimize_scanned`.
+    """
+    require(problem.arm.n == 3, f"optimising the start along its fiber needs 3 links, got {problem.arm.n}")
+    require(int(klass) == klass, f"the homotopy class must be an integer, got {klass}")
+    from ._optimum_fast import optimize_fast
+
+    return optimize_fast(problem, [int(klass)], steps=steps, listing=listing, progress=progress)[int(klass)]
+
+
+def optimize_scanned(
+    problem: Problem,
+    klass: int = 0,
+    *,
+    steps: int = SCAN_STEPS,
+    progress: Callable[[float], None] | None = None,
+    listing: Catalog | None = None,
+) -> PeriodicOptimum:
+    """Minimise r over the start fiber within homotopy class ``klass`` (the fully periodic solution), step by step.
+
     Args:
         problem: Arm, task, cost and the given start θ(t₀) (the continuation starts there).
         klass: The homotopy class K (winding number, :func:`core._homotopy.homotopy_class`).

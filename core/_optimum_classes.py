@@ -47,7 +47,7 @@ from ._continuation import (
 )
 from ._errors import RedundancyError, require
 from ._fiber import fiber_coordinates, start_on_fiber
-from ._optimum import SCAN_STEPS, SEARCH_TOL, PeriodicOptimum, optimum_of_scan
+from ._optimum import SCAN_STEPS, SEARCH_TOL, PeriodicOptimum
 from ._problem import Problem
 from ._shoot import Shots, shoot_many
 from ._tolerance import accepted
@@ -291,7 +291,7 @@ def optimize_classes(
     listing: Catalog | None = None,
     progress: Callable[[float], None] | None = None,
 ) -> dict[int, PeriodicOptimum]:
-    """:func:`core._optimum.optimize_start` of every class in ``classes`` from one joint scan of the start fiber.
+    """:func:`core._optimum.optimize_start` of every class in ``classes``, all in lockstep (:mod:`core._optimum_fast`).
 
     Args:
         problem: Arm, task, cost and the given start θ(t₀) (3 links).
@@ -302,12 +302,11 @@ def optimize_classes(
 
     Returns:
         Each class's optimum, by class, in the order asked (as ``optimize_start`` returns it; ``elapsed_s``
-        is the class's refinement plus an equal share of the joint scan).
+        is an equal share of the whole).
 
     Raises:
         RedundancyError: As ``optimize_start`` for any class.
     """
-    tic = time.perf_counter()
     require(problem.arm.n == 3, f"optimising the start along its fiber needs 3 links, got {problem.arm.n}")
     if listing is None:
         from ._catalog import catalog
@@ -318,16 +317,6 @@ def optimize_classes(
         classes = sorted({sol.homotopy_class for sol in listing.solutions if sol.homotopy_class is not None})
     wanted = list(classes)
 
-    def scan_progress(fraction: float) -> None:
-        if progress is not None:
-            progress(0.6 * fraction)
+    from ._optimum_fast import optimize_fast
 
-    scans = scan_classes(problem, wanted, steps=steps, tol=SEARCH_TOL, listing=listing, progress=scan_progress)
-    share = (time.perf_counter() - tic) / max(1, len(wanted))
-    out: dict[int, PeriodicOptimum] = {}
-    for i, k in enumerate(wanted):
-        start = time.perf_counter() - share
-        out[int(k)] = optimum_of_scan(problem, int(k), scans[int(k)], tic=start)
-        if progress is not None:
-            progress(0.6 + 0.4 * (i + 1) / len(wanted))
-    return out
+    return optimize_fast(problem, wanted, steps=steps, listing=listing, progress=progress)

@@ -1,0 +1,744 @@
+"""Every class's periodic optimum with few compiled calls: the steps of :func:`core._optimum.optimize_start`
+written as generators of shots that run in lockstep.
+
+:func:`core._optimum.optimize_start` (1) follows a class once round the start fiber, (2) seeds the minima
+of r(s) from the scan, (3) refines each by the direct periodic solve and checks it is a minimum, and
+(4) checks the optimum over five periods. Each step is a chain of compiled calls, each call shooting a
+handful of lanes, and each continuation point also integrated a dense trajectory for its class. Here
+every step of every class is a generator that yields the shots it needs next (starts θ(t₀), θ̇(t₀) and
+lane groups, :func:`core._lanes.shoot_starts`) and is sent their results; :func:`_lockstep` runs all
+generators of a round in one compiled call per integrator tolerance, whatever their class, start or
+step. Lanes are independent, so each class computes exactly what it would alone (``optimize_start``
+of one class and ``optimize_classes`` of many agree bit for bit).
+
+What changed against the class-by-class path (same s grid, same acceptance rules, same solutions):
+
+* The corrector's dδ/dμ comes from a follower lane taking its lead's steps (the derivative of the
+  discrete map, :mod:`core._lanes`) instead of two separately adaptive shots μ ± h: two lanes, not three.
+* A continuation point's class is the winding of (θ₃, θ₂) around the hole summed over the accepted
+  DOP853 steps of the shot that closed it (computed in the kernel), which equals
+  :func:`core._homotopy.homotopy_class` whenever every increment is below its
+  :data:`core._homotopy.MAX_INCREMENT`; otherwise (or for a loop that does not close) homotopy_class
+  itself is called.
+* The direct periodic solve (Gauss–Newton on θ(t₁) = θ(t₀), θ̇(t₁) = θ̇(t₀) for (s, μ)) takes its
+  6×2 Jacobian from one lane group (lead, s + h_s, μ + h_μ) per iterate: one compiled call per
+  iteration (:func:`core._periodic.solve_periodic` took finite differences of separate shots). The
+  Jacobian at the solution, for the return map, is central (four followers).
+* The five-period closure is five chained one-period shots (each period starting from the last
+  period's end state), not one dense trajectory.
+
+Any failure of a class in this path (a corrector that does not converge, a class that changes, a
+start that is not valid) sends that class to the class-by-class path
+(:func:`core._optimum.optimize_scanned`), so every message and fallback stays that path's.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable, Generator, Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ._common import TWO_PI, wrap_angle
+from ._continuation import BRACKET_WIDTH, MAX_NEWTON, Continuation, ContinuationPoint
+from ._errors import RedundancyError, require
+from ._fiber import fiber_coordinate
+from ._homotopy import CLOSED_TOLERANCE, MAX_INCREMENT, class_support, homotopy_class
+from ._lanes import FiberMath, FiberStarts, StartShots, shoot_starts
+from ._optimum import (
+    CLOSURE_GOAL,
+    CLOSURE_RETRIES,
+    CURVATURE_STEP,
+    DUPLICATE_S,
+    PERIODS,
+    SCAN_STEPS,
+    SEARCH_TOL,
+    TIE,
+    FiberMinimum,
+    FiberPoint,
+    PeriodicOptimum,
+    _seeds,
+    optimize_scanned,
+    wrap_s,
+)
+from ._periodic import GOAL, MAX_ITERATIONS, MAX_TIGHTENINGS, return_map
+from ._problem import Problem
+from ._tolerance import (
+    ESTIMATE_FLOOR,
+    ESTIMATE_RATIO,
+    ESTIMATE_SAFETY,
+    TIGHTEST_TOL,
+    accepted,
+    floor_of,
+    model,
+)
+
+if TYPE_CHECKING:
+    from ._catalog import Catalog
+
+FloatArray = NDArray[np.float64]
+
+H_MU = 1e-7
+"""Follower offset in μ (times 1 + |μ|) for dδ/dμ and ∂F/∂μ (a difference of the discrete map: no step noise)."""
+H_S = 1e-7
+"""Follower offset in s for ∂F/∂s."""
+BRACKET = 10
+"""Followers of a corrector's first group (Chebyshev points across the predictor's uncertainty, around the lead)."""
+H_CENTRAL = 1e-5
+"""Offsets (in s; in μ times 1 + |μ|) of the central-difference Jacobian at a solution (for its return map)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class _Request:
+    """Shots one generator asks for: starts, lane groups (local lead indices) and the integrator tolerance."""
+
+    tau: float
+    theta0: FloatArray
+    theta_dot0: FloatArray
+    lead: NDArray[np.int64]
+
+
+class _Fallback(Exception):
+    """A class leaves this path for the class-by-class one (the reason is for debugging only)."""
+
+
+_Gen = Generator[list[_Request], list[StartShots], object]
+
+
+def _req(tau: float, starts: FiberStarts, mus: FloatArray, rows: Sequence[int] | None = None, groups: int = 0) -> _Request:
+    """Shots of μ values from the starts' rows (``rows``: which start row per μ; ``groups`` > 0: all in groups of
+    that size, each led by its first)."""
+    idx = np.arange(len(mus)) if rows is None else np.asarray(rows)
+    th = starts.theta0[idx]
+    vel = starts.particular[idx] - np.asarray(mus, dtype=float)[:, None] * starts.Z[idx]
+    n = len(mus)
+    lead = np.arange(n, dtype=np.int64) if groups <= 0 else (np.arange(n, dtype=np.int64) // groups) * groups
+    return _Request(float(tau), th, vel, lead)
+
+
+def _take(shots: StartShots, part: slice) -> StartShots:
+    return StartShots(**{f.name: getattr(shots, f.name)[part] for f in dataclasses.fields(StartShots)})
+
+
+def _lockstep(problem: Problem, gens: dict[int, _Gen]) -> dict[int, object]:
+    """Run the generators together: each round, every request of one tolerance goes into one compiled call.
+
+    A generator's outcome (its return value, or the :class:`_Fallback` it raised) is stored by key.
+    """
+    out: dict[int, object] = {}
+    pending: dict[int, list[_Request]] = {}
+    for key, gen in gens.items():
+        try:
+            pending[key] = next(gen)
+        except StopIteration as done:
+            out[key] = done.value
+        except _Fallback as why:
+            out[key] = why
+    problems: dict[float, Problem] = {}
+    while pending:
+        taus = sorted({r.tau for reqs in pending.values() for r in reqs})
+        answers: dict[int, list[StartShots | None]] = {k: [None] * len(reqs) for k, reqs in pending.items()}
+        for tau in taus:
+            items = [(k, i, r) for k, reqs in pending.items() for i, r in enumerate(reqs) if r.tau == tau]
+            offsets = np.cumsum([0] + [len(r.lead) for _, _, r in items])
+            at = problems.get(tau)
+            if at is None:
+                at = problems[tau] = problem if tau == problem.integrator_tol else problem.with_integrator_tol(tau)
+            shots = shoot_starts(
+                at,
+                np.concatenate([r.theta0 for _, _, r in items]),
+                np.concatenate([r.theta_dot0 for _, _, r in items]),
+                np.concatenate([r.lead + offsets[j] for j, (_, _, r) in enumerate(items)]),
+            )
+            for j, (k, i, _) in enumerate(items):
+                answers[k][i] = _take(shots, slice(offsets[j], offsets[j + 1]))
+        nxt: dict[int, list[_Request]] = {}
+        for key in pending:
+            try:
+                nxt[key] = gens[key].send(answers[key])  # type: ignore[arg-type]
+            except StopIteration as done:
+                out[key] = done.value
+            except _Fallback as why:
+                out[key] = why
+        pending = nxt
+    return out
+
+
+_FIBERS: dict[tuple[int, tuple[float, ...]], tuple[object, FiberMath]] = {}
+"""FiberMath by (task id, link lengths); the task is kept so that its id stays its own."""
+
+
+def _fiber(problem: Problem) -> FiberMath:
+    key = (id(problem.task), tuple(float(v) for v in problem.arm.lengths))
+    known = _FIBERS.get(key)
+    if known is None or known[0] is not problem.task:
+        if len(_FIBERS) > 64:
+            _FIBERS.clear()
+        known = _FIBERS[key] = (problem.task, FiberMath(problem))
+    return known[1]
+
+
+def fiber_starts(problem: Problem, s: FloatArray) -> FiberStarts:
+    """θ₀(s), J⁺ẋ(t₀), Z at the fiber coordinates s (:class:`core._lanes.FiberMath`)."""
+    return _fiber(problem).starts(np.atleast_1d(s).tolist())
+
+
+def _offsets(problem: Problem, s: FloatArray, shots: StartShots) -> FloatArray:
+    """δ = wrap(s₁ − s) of each shot (θ(t₁) on the start fiber), shape (N,); s: one value per shot (all equal)."""
+    return _fiber(problem).offsets(shots.theta1, float(s[0]))
+
+
+def _klass(problem: Problem, supported: bool, starts: FiberStarts, row: int, mu: float, shot: StartShots, E: float) -> int | None:
+    """The class of the closed shot ``shot`` (row 0) from its winding, or from homotopy_class where that is not exact."""
+    turns = float(shot.turns[0])
+    value = round(turns) if math.isfinite(turns) else None
+    if (
+        supported
+        and value is not None
+        and float(shot.largest_turn[0]) < MAX_INCREMENT
+        and E <= CLOSED_TOLERANCE
+        and abs(turns - value) <= 0.25
+    ):
+        return int(value)
+    at = problem.with_start(starts.theta0[row])
+    return homotopy_class(at, mu).value
+
+
+def _tangent(problem: Problem, s: float, h: float = 1e-5) -> FloatArray:
+    """dθ₀/ds (as :func:`core._continuation.fiber_tangent`)."""
+    return _fiber(problem).tangent(s, h)
+
+
+# ---------------------------------------------------------------------------------------------- the scan
+
+
+def _corrector(problem: Problem, starts: FiberStarts, s: float, mu: float, tol: float, spread: float) -> _Gen:
+    """Newton on δ(μ) at the start row 0 of ``starts`` (the bracket first if ``spread`` > 0), as
+    :class:`core._continuation._Corrector`, dδ/dμ from a follower lane.
+
+    Returns (μ, E, dδ/dμ, iterations, accepted E, the shot at μ (one row)); raises :class:`_Fallback`.
+    """
+    tau = problem.integrator_tol
+    extra = 0
+    if spread > 0.0:
+        # one lane group: the lead at the guess, followers at Chebyshev points of [μ − spread, μ + spread]; δ of the
+        # lead's discrete map is smooth across the group, so a low-degree interpolant locates its zero
+        extra = 1
+        nodes = np.concatenate([[mu], mu + spread * np.cos(np.pi * (np.arange(BRACKET) + 0.5) / BRACKET)[::-1]])
+        (shots,) = yield [_req(tau, starts, nodes, rows=[0] * len(nodes), groups=len(nodes))]
+        delta = _offsets(problem, np.full(len(nodes), s), shots)
+        if np.all(np.isfinite(delta)):
+            delta = np.unwrap(delta)
+            if not (np.all(delta > 0.0) or np.all(delta < 0.0)):
+                x = (nodes - mu) / spread  # interpolation in Chebyshev form on [−1, 1]
+                coef = np.linalg.solve(np.polynomial.chebyshev.chebvander(x, len(nodes) - 1), delta)
+                roots = mu + spread * np.polynomial.chebyshev.chebroots(coef)
+                real = roots[np.abs(roots.imag) < 1e-9 * (1.0 + spread)].real
+                inside = real[np.abs(real - mu) <= spread]
+                if inside.size == 0:
+                    mu = float(nodes[int(np.argmin(np.abs(delta)))])
+                else:
+                    mu = float(inside[int(np.argmin(np.abs(inside - mu)))])
+    slope = math.nan
+    for k in range(1, MAX_NEWTON + 1):
+        h = H_MU * (1.0 + abs(mu))
+        (shots,) = yield [_req(tau, starts, np.array([mu, mu + h]), rows=[0, 0], groups=2)]
+        delta = _offsets(problem, np.full(2, s), shots)
+        if not np.all(np.isfinite(delta)):
+            raise _Fallback(f"a shot near μ = {mu:.9g} failed")
+        slope = float(wrap_angle(delta[1] - delta[0])) / h
+        closure = float(np.abs(shots.theta1[0] - starts.theta0[0]).sum())
+        goal = accepted(problem, tol, float(shots.steps[0]), abs(slope), abs(mu))
+        if closure < goal:
+            return mu, closure, slope, k + extra, goal, _take(shots, slice(0, 1))
+        if slope == 0.0 or not math.isfinite(slope):
+            raise _Fallback(f"dδ/dμ = 0 at μ = {mu:.9g}")
+        mu = mu - float(delta[0]) / slope
+    raise _Fallback("the corrector did not converge")
+
+
+def _predict(points: list[ContinuationPoint], s_new: float, h: float) -> tuple[float, float]:
+    """(μ guess, bracket spread): :func:`core._continuation._follow`'s predictor."""
+    here = points[-1]
+    guess = here.mu_f
+    spread = 0.0
+    if len(points) >= 3:
+        (s0, m0), (s1, m1), (s2, m2) = ((q.s, q.mu_f) for q in points[-3:])
+        guess = (
+            m0 * (s_new - s1) * (s_new - s2) / ((s0 - s1) * (s0 - s2))
+            + m1 * (s_new - s0) * (s_new - s2) / ((s1 - s0) * (s1 - s2))
+            + m2 * (s_new - s0) * (s_new - s1) / ((s2 - s0) * (s2 - s1))
+        )
+        secant = m2 + (m2 - m1) / (s2 - s1) * (s_new - s2)
+        spread = BRACKET_WIDTH * abs(guess - secant) + 1e-6 * (1.0 + abs(guess))
+    elif len(points) == 2:
+        prev = points[-2]
+        guess += (here.mu_f - prev.mu_f) / (here.s - prev.s) * h
+    return guess, spread
+
+
+@dataclasses.dataclass
+class _Scan:
+    """A class's scan: the path, and the accepted shot and start of every point."""
+
+    continuation: Continuation
+    shots: list[StartShots]
+    starts: list[FiberStarts]
+
+
+def _scan(problem: Problem, klass: int, seed: float, steps: int, tol: float) -> _Gen:
+    """The class followed once round the start fiber on the grid s₀ + 2πj/steps (no halving: a failed step falls back)."""
+    tic = time.perf_counter()
+    supported = class_support(problem) is None
+    s_start = fiber_coordinate(problem.arm, problem.task, problem.theta0)
+    grid = s_start + TWO_PI * np.arange(steps + 1) / steps
+    grid[-1] = s_start + TWO_PI
+    points: list[ContinuationPoint] = []
+    shots_kept: list[StartShots] = []
+    starts_kept: list[FiberStarts] = []
+    times: list[float] = []
+    used = 0
+    h = TWO_PI / steps
+    M_const = None if problem.kinetic else problem.metric(problem.theta0)
+    for j, s in enumerate(grid):
+        step_tic = time.perf_counter()
+        starts = fiber_starts(problem, np.array([float(s)]))
+        if bool(starts.singular[0]):
+            raise _Fallback(f"a singular start at s = {s:.6g}")
+        guess, spread = (seed, 0.0) if j == 0 else _predict(points, float(s), h)
+        mu, E, slope, iterations, goal, shot = yield from _corrector(problem, starts, float(wrap_angle(s)), guess, tol, spread)
+        used += (BRACKET + 1 if spread > 0 else 0) + 2 * (iterations - (1 if spread > 0 else 0))
+        value = _klass(problem, supported, starts, 0, mu, shot, E)
+        if value != klass:
+            raise _Fallback(f"the class changed to {value} at s = {s:.6g}")
+        theta0 = starts.theta0[0]
+        mismatch = shot.theta_dot1[0] - shot.theta_dot0[0]
+        tangent = _tangent(problem, float(s))
+        M = problem.metric(theta0) if M_const is None else M_const
+        points.append(
+            ContinuationPoint(
+                s=float(s),
+                theta0=theta0.copy(),
+                mu_f=mu,
+                E=E,
+                r=float(shot.r[0]),
+                velocity_mismatch=float(np.linalg.norm(mismatch)),
+                min_singular_value=float(shot.min_singular_value[0]),
+                homotopy_class=value,
+                mismatch_along_fiber=float(mismatch @ tangent) / float(np.linalg.norm(tangent)),
+                dr_ds=float(mismatch @ M @ tangent),
+                slope=slope,
+                newton_iterations=iterations,
+                accepted_E=goal,
+            )
+        )
+        shots_kept.append(shot)
+        starts_kept.append(starts)
+        if j > 0:
+            times.append(time.perf_counter() - step_tic)
+    first, last = points[0], points[-1]
+    continuation = Continuation(
+        homotopy_class=klass,
+        points=tuple(points),
+        s_range=(s_start, s_start + TWO_PI),
+        complete=True,
+        closes=abs(last.mu_f - first.mu_f) < 1e-6 * (1.0 + abs(first.mu_f)),
+        failure=None,
+        shots=used,
+        step_times=np.array(times),
+        elapsed_s=time.perf_counter() - tic,
+    )
+    return _Scan(continuation, shots_kept, starts_kept)
+
+
+# ------------------------------------------------------------------------------------ the direct periodic solve
+
+
+@dataclasses.dataclass(frozen=True)
+class _Solved:
+    """A converged direct periodic solve (what :class:`core._periodic.PeriodicSolve` carries, and the shot)."""
+
+    s: float
+    mu: float
+    tau: float
+    theta0: FloatArray
+    theta_dot0: FloatArray
+    shot: StartShots
+    jacobian: FloatArray
+    E_error: float
+    velocity_error: float
+    r_error: float
+    iterations: int
+
+
+def _residuals(starts: FiberStarts, shots: StartShots) -> FloatArray:
+    """F = (θ(t₁) − θ₀, θ̇(t₁) − θ̇₀) per row, shape (N, 6)."""
+    return np.concatenate([shots.theta1 - shots.theta0, shots.theta_dot1 - shots.theta_dot0], axis=1)
+
+
+def _group(tau: float, problem: Problem, s: float, mu: float) -> tuple[_Request, FiberStarts, float]:
+    """The lane group (lead (s, μ), follower (s + H_S, μ), follower (s, μ + h_μ)) and h_μ."""
+    h_mu = H_MU * (1.0 + abs(mu))
+    starts = fiber_starts(problem, np.array([s, s + H_S]))
+    return _req(tau, starts, np.array([mu, mu, mu + h_mu]), rows=[0, 1, 0], groups=3), starts, h_mu
+
+
+def _jacobian(F: FloatArray, h_mu: float) -> FloatArray:
+    """∂F/∂(s, μ) from a group's residuals (rows: lead, s follower, μ follower), shape (6, 2)."""
+    return np.stack([(F[1] - F[0]) / H_S, (F[2] - F[0]) / h_mu], axis=1)
+
+
+def _measures(F: FloatArray) -> tuple[float, float]:
+    return float(np.abs(F[:3]).sum()), float(np.linalg.norm(F[3:]))
+
+
+def _valid(problem: Problem, s: float) -> bool:
+    try:
+        starts = fiber_starts(problem, np.array([s]))
+    except RedundancyError:
+        return False
+    return not bool(starts.singular[0])
+
+
+def _newton(problem: Problem, tau: float, s: float, mu: float, goal: float) -> _Gen:
+    """Gauss–Newton on F(s, μ) = 0 at tolerance τ with backtracking on ‖F‖ (:func:`core._periodic._newton`'s rule),
+    each iterate one lane group. Returns (s, μ, iterations, the iterate's group shots, its starts)."""
+    at = problem.with_integrator_tol(tau)
+    req, starts, h_mu = _group(tau, problem, s, mu)
+    (shots,) = yield [req]
+    for k in range(1, MAX_ITERATIONS + 1):
+        F_all = _residuals(starts, shots)
+        if not np.all(np.isfinite(F_all)):
+            raise _Fallback(f"a shot near (s, μ) = ({s:.9g}, {mu:.9g}) failed")
+        F = F_all[0]
+        D = _jacobian(F_all, h_mu)
+        E, v = _measures(F)
+        floor = floor_of(at, float(shots.steps[0]), float(np.linalg.norm(D, 2)), abs(mu))
+        if max(E, v) < max(goal, floor):
+            return s, mu, k, shots, starts
+        step, *_ = np.linalg.lstsq(D, -F, rcond=None)
+        norm0 = float(np.linalg.norm(F))
+        factor = 1.0
+        while True:
+            s_try, mu_try = s + factor * float(step[0]), mu + factor * float(step[1])
+            if _valid(problem, s_try):
+                req, starts_try, h_try = _group(tau, problem, s_try, mu_try)
+                (trial,) = yield [req]
+                F_try = _residuals(starts_try, trial)
+                if np.all(np.isfinite(F_try)) and float(np.linalg.norm(F_try[0])) < norm0:
+                    s, mu, shots, starts, h_mu = s_try, mu_try, trial, starts_try, h_try
+                    break
+            factor *= 0.5
+            if factor < 1e-6:
+                if max(E, v) < 10.0 * max(goal, floor):
+                    return s, mu, k, shots, starts  # at the noise floor
+                raise _Fallback(f"no Gauss–Newton step decreases ‖F‖ at E = {E:.3g}, mismatch = {v:.3g}")
+    raise _Fallback(f"no convergence in {MAX_ITERATIONS} iterations")
+
+
+def _estimate_request(tau: float, starts: FiberStarts, mu: float) -> tuple[_Request, float]:
+    """The comparison shot of :func:`core._tolerance.error_estimate` and the scale of the difference."""
+    tight = max(TIGHTEST_TOL, tau * ESTIMATE_RATIO)
+    if tight <= 0.01 * tau:
+        return _req(tight, starts, np.array([mu]), rows=[0]), ESTIMATE_SAFETY
+    return _req(100.0 * tau, starts, np.array([mu]), rows=[0]), ESTIMATE_SAFETY / 99.0
+
+
+def _solve(problem: Problem, s: float, mu: float, goal: float, tau: float) -> _Gen:
+    """:func:`core._periodic.solve_periodic` from (s, μ) at integrator tolerance τ, tightened while the error
+    estimate exceeds ``goal``; ends with a central-difference Jacobian at the solution. Returns a :class:`_Solved`."""
+    iterations = 0
+    errors = (math.nan, math.nan, math.nan)
+    for attempt in range(MAX_TIGHTENINGS + 1):
+        s, mu, used, shots, starts = yield from _newton(problem, tau, s, mu, goal)
+        iterations += used
+        req, scale = _estimate_request(tau, starts, mu)
+        (ref,) = yield [req]
+        here = _take(shots, slice(0, 1))
+        errors = (
+            scale * float(np.abs(here.theta1[0] - ref.theta1[0]).sum()) + ESTIMATE_FLOOR,
+            scale * float(np.linalg.norm(here.theta_dot1[0] - ref.theta_dot1[0])) + ESTIMATE_FLOOR,
+            scale * float(abs(here.r[0] - ref.r[0])) + ESTIMATE_FLOOR * (1.0 + abs(float(here.r[0])) / 100.0),
+        )
+        error = max(errors[0], errors[1])
+        if not math.isfinite(error):
+            raise _Fallback("the error estimate failed")
+        if error - ESTIMATE_FLOOR < goal or attempt == MAX_TIGHTENINGS:
+            break
+        tighter = model(problem.with_integrator_tol(tau)).tightened(goal, error)
+        if not tighter < tau:
+            break
+        tau = tighter
+    # the Jacobian at the solution, central differences along the lead's steps (for the return map)
+    h_mu = H_CENTRAL * (1.0 + abs(mu))
+    around = fiber_starts(problem, np.array([s, s + H_CENTRAL, s - H_CENTRAL]))
+    (central,) = yield [_req(tau, around, np.array([mu, mu, mu, mu + h_mu, mu - h_mu]), rows=[0, 1, 2, 0, 0], groups=5)]
+    F = _residuals(around, central)
+    if not np.all(np.isfinite(F)):
+        raise _Fallback("the shot at the solution failed")
+    D = np.stack([(F[1] - F[2]) / (2 * H_CENTRAL), (F[3] - F[4]) / (2 * h_mu)], axis=1)
+    return _Solved(
+        s=float(s),
+        mu=float(mu),
+        tau=float(tau),
+        theta0=around.theta0[0].copy(),
+        theta_dot0=central.theta_dot0[0].copy(),
+        shot=_take(central, slice(0, 1)),
+        jacobian=D,
+        E_error=errors[0],
+        velocity_error=errors[1],
+        r_error=errors[2],
+        iterations=iterations,
+    )
+
+
+def _fixed_start(problem: Problem, s: float, mu: float, tol: float) -> _Gen:
+    """The periodic solution from the fixed start θ₀(s), Newton on δ(μ) from ``mu``; returns (μ, E, shot, starts)."""
+    if not _valid(problem, s):
+        raise _Fallback(f"no valid start at s = {s:.6g}")
+    starts = fiber_starts(problem, np.array([s]))
+    mu, E, _, _, _, shot = yield from _corrector(problem, starts, float(wrap_angle(s)), mu, tol, 0.0)
+    return mu, E, shot, starts
+
+
+# ------------------------------------------------------------------------------------------------ the records
+
+
+def _fiber_point(
+    problem: Problem,
+    s: float,
+    mu: float,
+    theta0: FloatArray,
+    shot: StartShots,
+    tau: float,
+    errors: tuple[float, float, float] | None = None,
+) -> FiberPoint:
+    """The :class:`FiberPoint` of a shot (row 0) from θ₀(s)."""
+    at = problem.with_start(theta0).with_integrator_tol(tau)
+    theta_dot0 = shot.theta_dot0[0]
+    mismatch = shot.theta_dot1[0] - theta_dot0
+    e = shot.theta1[0] - theta0
+    M = at.metric(theta0)
+    E_err, v_err, r_err = (math.nan, math.nan, math.nan) if errors is None else errors
+    return FiberPoint(
+        s=wrap_s(s),
+        theta0=theta0.copy(),
+        mu_f=np.array([mu]),
+        r=float(shot.r[0]),
+        E=float(np.abs(e).sum()),
+        velocity_mismatch=float(np.linalg.norm(mismatch)),
+        mismatch_along_z=float(at.Z[:, 0] @ mismatch),
+        dr_ds=float((M @ mismatch) @ _tangent(problem, s, 1e-6)),
+        theta_dot0=theta_dot0.copy(),
+        E_error=E_err,
+        velocity_error=v_err,
+        r_error=r_err,
+        integrator_tol=tau,
+        problem=at,
+    )
+
+
+def _solved_point(problem: Problem, solved: _Solved) -> FiberPoint:
+    return _fiber_point(
+        problem,
+        solved.s,
+        solved.mu,
+        solved.theta0,
+        solved.shot,
+        solved.tau,
+        (solved.E_error, solved.velocity_error, solved.r_error),
+    )
+
+
+def _refine(problem: Problem, klass: int, seed: tuple[float, float], supported: bool) -> _Gen:
+    """:func:`core._optimum._refine` in lockstep: (FiberMinimum, the solve) or the reason there is none."""
+    try:
+        solved = yield from _solve(problem, seed[0], seed[1], GOAL, problem.integrator_tol)
+    except _Fallback as why:
+        return f"the periodic solve from s = {wrap_s(seed[0]):.6g} did not converge: {why}"
+    starts = fiber_starts(problem, np.array([solved.s]))
+    E = float(np.abs(solved.shot.theta1[0] - solved.theta0).sum())
+    value = _klass(problem.with_integrator_tol(solved.tau), supported, starts, 0, solved.mu, solved.shot, E)
+    if value != klass:
+        return f"the periodic solve from s = {wrap_s(seed[0]):.6g} landed on class {value}, not {klass}"
+    star = _solved_point(problem, solved)
+    h = CURVATURE_STEP
+    D = solved.jacobian
+    d_s, d_mu = D[:3, 0], D[:3, 1]
+    slope = -float(d_mu @ d_s) / float(d_mu @ d_mu) if float(d_mu @ d_mu) > 0 else 0.0
+    slope = slope if math.isfinite(slope) else 0.0
+    at = problem.with_integrator_tol(solved.tau)
+    sides = {}
+    gens = {
+        +1: _fixed_start(at, solved.s + h, solved.mu + h * slope, SEARCH_TOL),
+        -1: _fixed_start(at, solved.s - h, solved.mu - h * slope, SEARCH_TOL),
+    }
+    try:
+        sides = yield from _together(gens)
+    except _Fallback:
+        return f"r(s) could not be evaluated beside s = {star.s:.6g}"
+    ahead = _fiber_point(at, solved.s + h, sides[+1][0], sides[+1][3].theta0[0], sides[+1][2], solved.tau)
+    behind = _fiber_point(at, solved.s - h, sides[-1][0], sides[-1][3].theta0[0], sides[-1][2], solved.tau)
+    curvature = (ahead.dr_ds - behind.dr_ds) / (2 * h)
+    if not curvature > 0:
+        return f"the stationary point at s = {star.s:.6g} is not a minimum (d²r/ds² = {curvature:.3g})"
+    second = ahead.r - 2 * star.r + behind.r
+    vertex = solved.s + h * (behind.r - ahead.r) / (2 * second) if second > 0 else solved.s
+    return FiberMinimum(point=star, s_brent=wrap_s(vertex), s_from_mismatch=star.s, curvature=float(curvature)), solved
+
+
+def _together(gens: dict[int, _Gen]) -> Generator[list[_Request], list[StartShots], dict[int, object]]:
+    """Run several generators as one: their requests concatenated each round; raises the first _Fallback."""
+    out: dict[int, object] = {}
+    pending: dict[int, list[_Request]] = {}
+    for key, gen in gens.items():
+        try:
+            pending[key] = next(gen)
+        except StopIteration as done:
+            out[key] = done.value
+    while pending:
+        keys = list(pending)
+        answers = yield [r for k in keys for r in pending[k]]
+        offset = 0
+        nxt: dict[int, list[_Request]] = {}
+        for key in keys:
+            size = len(pending[key])
+            mine = answers[offset : offset + size]
+            offset += size
+            try:
+                nxt[key] = gens[key].send(mine)
+            except StopIteration as done:
+                out[key] = done.value
+        pending = nxt
+    return out
+
+
+def _closure(point: FiberPoint) -> _Gen:
+    """(‖θ(k t₁) − θ₀‖, ‖θ̇(k t₁) − θ̇₀‖), k = 1..PERIODS: PERIODS chained one-period shots at the point's tolerance."""
+    theta, theta_dot = point.theta0.copy(), point.theta_dot0.copy()
+    closure = np.full(PERIODS, np.nan)
+    velocity = np.full(PERIODS, np.nan)
+    for k in range(PERIODS):
+        (shot,) = yield [_Request(point.integrator_tol, theta[None, :], theta_dot[None, :], np.zeros(1, dtype=np.int64))]
+        if not bool(shot.ok[0]):
+            break
+        theta, theta_dot = shot.theta1[0].copy(), shot.theta_dot1[0].copy()
+        closure[k] = float(np.linalg.norm(theta - point.theta0))
+        velocity[k] = float(np.linalg.norm(theta_dot - point.theta_dot0))
+    return closure, velocity
+
+
+def _over_periods(problem: Problem, best: FiberMinimum, solved: _Solved) -> _Gen:
+    """:func:`core._optimum._periodic_over_periods` in lockstep: returns (minimum, closure, velocity closure, solve)."""
+    closure, velocity = yield from _closure(best.point)
+    goal = GOAL
+    for _ in range(CLOSURE_RETRIES):
+        worst = max(float(closure[-1]), float(velocity[-1]))
+        if worst < CLOSURE_GOAL or not np.all(np.isfinite(closure)):
+            break
+        growth = worst / max(float(closure[0]), float(velocity[0]), 1e-300)
+        goal = max(1e-14, min(0.1 * goal, 0.2 * CLOSURE_GOAL / max(growth, 1.0)))
+        try:
+            again = yield from _solve(problem, solved.s, solved.mu, goal, solved.tau)
+        except _Fallback:
+            break
+        point = _solved_point(problem, again)
+        new_closure, new_velocity = yield from _closure(point)
+        if not max(new_closure[-1], new_velocity[-1]) < worst:
+            break
+        best = dataclasses.replace(best, point=point, s_from_mismatch=point.s)
+        closure, velocity, solved = new_closure, new_velocity, again
+    return best, closure, velocity, solved
+
+
+def _optimum(problem: Problem, klass: int, seed: float, steps: int) -> _Gen:
+    """Steps (1)–(4) of optimize_start for one class; returns a :class:`PeriodicOptimum` (its elapsed_s unset)."""
+    supported = class_support(problem) is None
+    scan = yield from _scan(problem, klass, seed, steps, SEARCH_TOL)
+    first = scan.continuation.points[0]
+    given = _fiber_point(problem, first.s, first.mu_f, scan.starts[0].theta0[0], scan.shots[0], problem.integrator_tol)
+    seeds = _seeds(scan.continuation)
+    found = yield from _together({i: _refine(problem, klass, seed, supported) for i, seed in enumerate(seeds)})
+    minima: list[FiberMinimum] = []
+    solves: list[_Solved] = []
+    notes: list[str] = []
+    for i in range(len(seeds)):
+        result = found[i]
+        if isinstance(result, str):
+            notes.append(result)
+            continue
+        minimum, solved = result  # type: ignore[misc]
+        if all(abs(math.remainder(minimum.point.s - m.point.s, TWO_PI)) > DUPLICATE_S for m in minima):
+            minima.append(minimum)
+            solves.append(solved)
+    if not minima:
+        raise _Fallback("no minimum")
+    r_best = min(m.point.r for m in minima)
+    tied = [i for i, m in enumerate(minima) if m.point.r <= r_best + TIE * abs(r_best)]
+    chosen = min(tied, key=lambda i: abs(math.remainder(minima[i].point.s - given.s, TWO_PI)))
+    best, closure, velocity, solved = yield from _over_periods(problem, minima[chosen], solves[chosen])
+    minima[chosen] = best
+    star = best.point.problem if best.point.problem is not None else problem.with_start(best.point.theta0)
+    starts = fiber_starts(problem, np.array([solved.s]))
+    value = _klass(star, supported, starts, 0, solved.mu, solved.shot, float(np.abs(solved.shot.theta1[0] - solved.theta0).sum()))
+    reason = None if value is not None else homotopy_class(star, best.point.mu_f).reason
+    return PeriodicOptimum(
+        homotopy_class=value,
+        class_reason=reason,
+        optimum=best,
+        minima=tuple(sorted(minima, key=lambda m: m.point.r)),
+        given=given,
+        continuation=scan.continuation,
+        closure_errors=closure,
+        velocity_closure_errors=velocity,
+        elapsed_s=math.nan,
+        notes=tuple(notes),
+        return_map=return_map(star, best.point.s, float(best.point.mu_f[0]), jacobian=solved.jacobian),
+    )
+
+
+def optimize_fast(
+    problem: Problem,
+    classes: Sequence[int],
+    *,
+    steps: int = SCAN_STEPS,
+    listing: Catalog | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> dict[int, PeriodicOptimum]:
+    """The periodic optimum of every class of ``classes`` (module docstring), by class in the order asked.
+
+    Raises:
+        RedundancyError: As :func:`core._optimum.optimize_start` (from its path, for a class that falls back).
+    """
+    tic = time.perf_counter()
+    require(problem.arm.n == 3, f"optimising the start along its fiber needs 3 links, got {problem.arm.n}")
+    wanted = [int(k) for k in classes]
+    require(all(int(k) == k for k in classes), f"homotopy classes must be integers, got {list(classes)}")
+    require(len(set(wanted)) == len(wanted), f"each class once, got {wanted}")
+    require(int(steps) == steps and steps >= 1, f"steps must be a positive integer, got {steps}")
+    from ._continuation import seed_solution
+
+    if listing is None:
+        from ._catalog import catalog
+
+        m = problem.manipulability
+        listing = catalog(problem, mu_min=-m, mu_max=m, tol=SEARCH_TOL)
+    seeds = {k: seed_solution(problem, klass=k, tol=SEARCH_TOL, listing=listing)[0] for k in wanted}
+    results = _lockstep(problem, {k: _optimum(problem, k, seeds[k], int(steps)) for k in wanted})
+    if progress is not None:
+        progress(0.9)
+    share = (time.perf_counter() - tic) / max(1, len(wanted))
+    out: dict[int, PeriodicOptimum] = {}
+    for k in wanted:
+        result = results[k]
+        if isinstance(result, PeriodicOptimum):
+            out[k] = dataclasses.replace(result, elapsed_s=share)
+        else:
+            out[k] = optimize_scanned(problem, k, steps=int(steps), listing=listing)
+    if progress is not None:
+        progress(1.0)
+    return out
