@@ -254,11 +254,11 @@ class FiberMath:
         s = -magnitude if theta3 < 0.0 else magnitude
         return math.pi if s <= -math.pi else s
 
-    def offsets(self, theta1: FloatArray, s: float) -> FloatArray:
-        """δ = wrap(s₁ − s) of each row of θ(t₁), shape (N,)."""
+    def offsets(self, theta1: FloatArray, s: ArrayLike) -> FloatArray:
+        """δ = wrap(s₁ − s) of each row of θ(t₁) (s: one fiber coordinate per row), shape (N,)."""
         out = np.empty(len(theta1))
-        for i, row in enumerate(theta1.tolist()):
-            out[i] = (self.coordinate(row) - s + math.pi) % (2 * math.pi) - math.pi
+        for i, (row, at) in enumerate(zip(theta1.tolist(), np.broadcast_to(s, len(theta1)).tolist(), strict=True)):
+            out[i] = (self.coordinate(row) - at + math.pi) % (2 * math.pi) - math.pi
         return out
 
     def tangent(self, s: float, h: float = 1e-5) -> FloatArray:

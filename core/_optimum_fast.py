@@ -87,7 +87,11 @@ H_MU = 1e-7
 H_S = 1e-7
 """Follower offset in s for ∂F/∂s."""
 BRACKET = 10
-"""Followers of a corrector's first group (Chebyshev points across the predictor's uncertainty, around the lead)."""
+"""Followers of a corrector's bracket group (Chebyshev points across the predictor's uncertainty, around the lead)."""
+WIDEN = 4.0
+"""Factor on the bracket's half-width when it shows no sign change."""
+WIDENINGS = 2
+"""Widenings of a bracket before Newton starts from the guess."""
 H_CENTRAL = 1e-5
 """Offsets (in s; in μ times 1 + |μ|) of the central-difference Jacobian at a solution (for its return map)."""
 
@@ -188,8 +192,8 @@ def fiber_starts(problem: Problem, s: FloatArray) -> FiberStarts:
 
 
 def _offsets(problem: Problem, s: FloatArray, shots: StartShots) -> FloatArray:
-    """δ = wrap(s₁ − s) of each shot (θ(t₁) on the start fiber), shape (N,); s: one value per shot (all equal)."""
-    return _fiber(problem).offsets(shots.theta1, float(s[0]))
+    """δ = wrap(s₁ − s) of each shot (θ(t₁) on the start fiber), shape (N,); s: one value per shot."""
+    return _fiber(problem).offsets(shots.theta1, s)
 
 
 def _klass(problem: Problem, supported: bool, starts: FiberStarts, row: int, mu: float, shot: StartShots, E: float) -> int | None:
@@ -216,69 +220,96 @@ def _tangent(problem: Problem, s: float, h: float = 1e-5) -> FloatArray:
 # ---------------------------------------------------------------------------------------------- the scan
 
 
-def _corrector(problem: Problem, starts: FiberStarts, s: float, mu: float, tol: float, spread: float) -> _Gen:
-    """Newton on δ(μ) at the start row 0 of ``starts`` (the bracket first if ``spread`` > 0), as
-    :class:`core._continuation._Corrector`, dδ/dμ from a follower lane.
+def _bracket(nodes: FloatArray, delta: FloatArray, mu: float, spread: float) -> float | None:
+    """The zero of the interpolant of δ through ``nodes`` nearest ``mu`` within ``spread``; None without a sign change."""
+    if not np.all(np.isfinite(delta)):
+        return None
+    delta = np.unwrap(delta)
+    if np.all(delta > 0.0) or np.all(delta < 0.0):
+        return None
+    x = (nodes - mu) / spread  # interpolation in Chebyshev form on [−1, 1]
+    coef = np.linalg.solve(np.polynomial.chebyshev.chebvander(x, len(nodes) - 1), delta)
+    roots = mu + spread * np.polynomial.chebyshev.chebroots(coef)
+    real = roots[np.abs(roots.imag) < 1e-9 * (1.0 + spread)].real
+    inside = real[np.abs(real - mu) <= spread]
+    if inside.size == 0:
+        return float(nodes[int(np.argmin(np.abs(delta)))])
+    return float(inside[int(np.argmin(np.abs(inside - mu)))])
 
-    Returns (μ, E, dδ/dμ, iterations, accepted E, the shot at μ (one row)); raises :class:`_Fallback`.
+
+def _corrector(problem: Problem, starts: FiberStarts, s: float, mu: float, tol: float, spread: float) -> _Gen:
+    """Newton on δ(μ) at the start row 0 of ``starts`` (a bracket first if ``spread`` > 0), with
+    :class:`core._continuation._Corrector`'s acceptance; dδ/dμ and dδ/ds from follower lanes.
+
+    The bracket is one lane group: the lead at the guess, followers at Chebyshev points of
+    [μ − spread, μ + spread]. δ of the lead's discrete map is smooth across the group, so the
+    zero of the interpolant is accurate; without a sign change the bracket is widened
+    (×:data:`WIDEN`, at most :data:`WIDENINGS` times) before Newton starts from the guess.
+
+    Returns (μ, E, dδ/dμ, iterations, accepted E, the shot at μ (one row), dμ/ds along the solutions);
+    raises :class:`_Fallback`.
     """
     tau = problem.integrator_tol
     extra = 0
-    if spread > 0.0:
-        # one lane group: the lead at the guess, followers at Chebyshev points of [μ − spread, μ + spread]; δ of the
-        # lead's discrete map is smooth across the group, so a low-degree interpolant locates its zero
-        extra = 1
-        nodes = np.concatenate([[mu], mu + spread * np.cos(np.pi * (np.arange(BRACKET) + 0.5) / BRACKET)[::-1]])
+    guess = mu
+    for _ in range(WIDENINGS + 1 if spread > 0.0 else 0):
+        extra += 1
+        nodes = np.concatenate([[guess], guess + spread * np.cos(np.pi * (np.arange(BRACKET) + 0.5) / BRACKET)[::-1]])
         (shots,) = yield [_req(tau, starts, nodes, rows=[0] * len(nodes), groups=len(nodes))]
-        delta = _offsets(problem, np.full(len(nodes), s), shots)
-        if np.all(np.isfinite(delta)):
-            delta = np.unwrap(delta)
-            if not (np.all(delta > 0.0) or np.all(delta < 0.0)):
-                x = (nodes - mu) / spread  # interpolation in Chebyshev form on [−1, 1]
-                coef = np.linalg.solve(np.polynomial.chebyshev.chebvander(x, len(nodes) - 1), delta)
-                roots = mu + spread * np.polynomial.chebyshev.chebroots(coef)
-                real = roots[np.abs(roots.imag) < 1e-9 * (1.0 + spread)].real
-                inside = real[np.abs(real - mu) <= spread]
-                if inside.size == 0:
-                    mu = float(nodes[int(np.argmin(np.abs(delta)))])
-                else:
-                    mu = float(inside[int(np.argmin(np.abs(inside - mu)))])
+        root = _bracket(nodes, _offsets(problem, np.full(len(nodes), s), shots), guess, spread)
+        if root is not None:
+            mu = root
+            break
+        spread *= WIDEN
+    ahead = fiber_starts(problem, np.array([s + H_S]))
+    both = FiberStarts(
+        s=np.array([s, s + H_S]),
+        theta0=np.concatenate([starts.theta0[:1], ahead.theta0]),
+        particular=np.concatenate([starts.particular[:1], ahead.particular]),
+        Z=np.concatenate([starts.Z[:1], ahead.Z]),
+        singular=np.concatenate([starts.singular[:1], ahead.singular]),
+    )
     slope = math.nan
     for k in range(1, MAX_NEWTON + 1):
         h = H_MU * (1.0 + abs(mu))
-        (shots,) = yield [_req(tau, starts, np.array([mu, mu + h]), rows=[0, 0], groups=2)]
-        delta = _offsets(problem, np.full(2, s), shots)
+        (shots,) = yield [_req(tau, both, np.array([mu, mu + h, mu]), rows=[0, 0, 1], groups=3)]
+        delta = _offsets(problem, np.array([s, s, s + H_S]), shots)
         if not np.all(np.isfinite(delta)):
             raise _Fallback(f"a shot near μ = {mu:.9g} failed")
         slope = float(wrap_angle(delta[1] - delta[0])) / h
         closure = float(np.abs(shots.theta1[0] - starts.theta0[0]).sum())
         goal = accepted(problem, tol, float(shots.steps[0]), abs(slope), abs(mu))
         if closure < goal:
-            return mu, closure, slope, k + extra, goal, _take(shots, slice(0, 1))
+            d_s = float(wrap_angle(delta[2] - delta[0])) / H_S
+            return mu, closure, slope, k + extra, goal, _take(shots, slice(0, 1)), -d_s / slope
         if slope == 0.0 or not math.isfinite(slope):
             raise _Fallback(f"dδ/dμ = 0 at μ = {mu:.9g}")
         mu = mu - float(delta[0]) / slope
     raise _Fallback("the corrector did not converge")
 
 
-def _predict(points: list[ContinuationPoint], s_new: float, h: float) -> tuple[float, float]:
-    """(μ guess, bracket spread): :func:`core._continuation._follow`'s predictor."""
-    here = points[-1]
-    guess = here.mu_f
-    spread = 0.0
+def _predict(points: list[ContinuationPoint], tangents: list[float], s_new: float) -> tuple[float, float]:
+    """(μ guess, bracket spread) at s_new: the cubic Hermite extrapolation through the last two points (values and
+    tangents dμ/ds); the spread is BRACKET_WIDTH times its difference from the next lower order (the parabola
+    through the last three points, or the tangent line)."""
+    here, m1 = points[-1], tangents[-1]
+    line = here.mu_f + m1 * (s_new - here.s)
+    if len(points) == 1:
+        return line, BRACKET_WIDTH * 0.5 * abs(line - here.mu_f) + 1e-6 * (1.0 + abs(line))
+    prev, m0 = points[-2], tangents[-2]
+    h = here.s - prev.s
+    x = (s_new - prev.s) / h
+    h00, h10, h01, h11 = 2 * x**3 - 3 * x**2 + 1, x**3 - 2 * x**2 + x, -2 * x**3 + 3 * x**2, x**3 - x**2
+    guess = h00 * prev.mu_f + h10 * h * m0 + h01 * here.mu_f + h11 * h * m1
+    lower = line
     if len(points) >= 3:
-        (s0, m0), (s1, m1), (s2, m2) = ((q.s, q.mu_f) for q in points[-3:])
-        guess = (
-            m0 * (s_new - s1) * (s_new - s2) / ((s0 - s1) * (s0 - s2))
-            + m1 * (s_new - s0) * (s_new - s2) / ((s1 - s0) * (s1 - s2))
-            + m2 * (s_new - s0) * (s_new - s1) / ((s2 - s0) * (s2 - s1))
+        (s0, q0), (s1, q1), (s2, q2) = ((q.s, q.mu_f) for q in points[-3:])
+        lower = (
+            q0 * (s_new - s1) * (s_new - s2) / ((s0 - s1) * (s0 - s2))
+            + q1 * (s_new - s0) * (s_new - s2) / ((s1 - s0) * (s1 - s2))
+            + q2 * (s_new - s0) * (s_new - s1) / ((s2 - s0) * (s2 - s1))
         )
-        secant = m2 + (m2 - m1) / (s2 - s1) * (s_new - s2)
-        spread = BRACKET_WIDTH * abs(guess - secant) + 1e-6 * (1.0 + abs(guess))
-    elif len(points) == 2:
-        prev = points[-2]
-        guess += (here.mu_f - prev.mu_f) / (here.s - prev.s) * h
-    return guess, spread
+    return guess, BRACKET_WIDTH * abs(guess - lower) + 1e-6 * (1.0 + abs(guess))
 
 
 @dataclasses.dataclass
@@ -301,17 +332,20 @@ def _scan(problem: Problem, klass: int, seed: float, steps: int, tol: float) -> 
     shots_kept: list[StartShots] = []
     starts_kept: list[FiberStarts] = []
     times: list[float] = []
+    tangents: list[float] = []
     used = 0
-    h = TWO_PI / steps
     M_const = None if problem.kinetic else problem.metric(problem.theta0)
     for j, s in enumerate(grid):
         step_tic = time.perf_counter()
         starts = fiber_starts(problem, np.array([float(s)]))
         if bool(starts.singular[0]):
             raise _Fallback(f"a singular start at s = {s:.6g}")
-        guess, spread = (seed, 0.0) if j == 0 else _predict(points, float(s), h)
-        mu, E, slope, iterations, goal, shot = yield from _corrector(problem, starts, float(wrap_angle(s)), guess, tol, spread)
-        used += (BRACKET + 1 if spread > 0 else 0) + 2 * (iterations - (1 if spread > 0 else 0))
+        guess, spread = (seed, 0.0) if j == 0 else _predict(points, tangents, float(s))
+        mu, E, slope, iterations, goal, shot, tangent_mu = yield from _corrector(
+            problem, starts, float(wrap_angle(s)), guess, tol, spread
+        )
+        tangents.append(tangent_mu)
+        used += 3 * iterations
         value = _klass(problem, supported, starts, 0, mu, shot, E)
         if value != klass:
             raise _Fallback(f"the class changed to {value} at s = {s:.6g}")
@@ -501,7 +535,7 @@ def _fixed_start(problem: Problem, s: float, mu: float, tol: float) -> _Gen:
     if not _valid(problem, s):
         raise _Fallback(f"no valid start at s = {s:.6g}")
     starts = fiber_starts(problem, np.array([s]))
-    mu, E, _, _, _, shot = yield from _corrector(problem, starts, float(wrap_angle(s)), mu, tol, 0.0)
+    mu, E, _, _, _, shot, _ = yield from _corrector(problem, starts, float(wrap_angle(s)), mu, tol, 0.0)
     return mu, E, shot, starts
 
 
