@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _kernel
-from ._errors import STATUS_OK, require
+from ._errors import STATUS_OK, RedundancyError, require
 from ._fiber import fiber_points
 from ._problem import SINGULAR_START, Problem
 from ._shoot import MAX_STEPS, _kernel_options
@@ -65,35 +65,51 @@ class StartShots:
         return self.status == STATUS_OK
 
 
-def shoot_starts(problem: Problem, theta0s: ArrayLike, theta_dot0s: ArrayLike, lead: ArrayLike | None = None) -> StartShots:
+_OPTIONS: dict[int, tuple[Problem, tuple[object, ...]]] = {}
+"""The kernel's arm, task, cost and accuracy arguments by id(problem) (the problem is kept so that its id stays its own)."""
+
+
+def _options(problem: Problem) -> tuple[object, ...]:
+    known = _OPTIONS.get(id(problem))
+    if known is None or known[0] is not problem:
+        if len(_OPTIONS) > 64:
+            _OPTIONS.clear()
+        options = list(_kernel_options(problem, MAX_STEPS))
+        if problem.arm.n in (3, 4):  # tuples make n a compile-time constant (as in core._shoot._shoot_batch)
+            options[0] = tuple(float(v) for v in options[0])  # type: ignore[union-attr]
+            options[1] = tuple(float(v) for v in options[1])  # type: ignore[union-attr]
+        known = _OPTIONS[id(problem)] = (problem, tuple(options))
+    return known[1]
+
+
+def shoot_starts(
+    problem: Problem, theta0s: ArrayLike, theta_dot0s: ArrayLike, lead: ArrayLike | None = None
+) -> StartShots:
     """Shoot one period from every row of ``theta0s``, ``theta_dot0s`` (shape (N, n)) with ``problem``'s arm, task, cost
     and integrator tolerance.
 
-    ``lead[i]``: the first sample of sample i's group (consecutive samples; default: every sample its own group).
+    ``lead[i]``: the first sample of sample i's group (consecutive samples, at most :data:`MAX_GROUP`; default: every
+    sample its own group).
     """
     th = np.ascontiguousarray(theta0s, dtype=float)
     vel = np.ascontiguousarray(theta_dot0s, dtype=float)
     n = problem.arm.n
-    require(
-        th.ndim == 2 and th.shape[1] == n and vel.shape == th.shape, f"starts need shape (N, {n}), got {th.shape}, {vel.shape}"
-    )
+    if not (th.ndim == 2 and th.shape[1] == n and vel.shape == th.shape):
+        raise RedundancyError(f"starts need shape (N, {n}), got {th.shape}, {vel.shape}")
     N = th.shape[0]
     leads = np.arange(N, dtype=np.int64) if lead is None else np.ascontiguousarray(lead, dtype=np.int64)
-    require(leads.shape == (N,), "one lead per sample")
+    if leads.shape != (N,) or (N and int(np.max(np.arange(N) - leads)) >= MAX_GROUP):
+        raise RedundancyError(f"one lead per sample, groups of at most {MAX_GROUP}")
     state = np.empty((N, 2 * n + 1))
     status = np.empty(N, dtype=np.int64)
     steps = np.empty(N, dtype=np.int64)
     sv = np.empty(N)
     drift = np.empty(N)
     wind = np.zeros((N, 2))
-    options = _kernel_options(problem, MAX_STEPS)
-    lengths, masses = options[0], options[1]
-    if n in (3, 4):  # tuples make n a compile-time constant (as in core._shoot._shoot_batch)
-        lengths = tuple(float(v) for v in lengths)  # type: ignore[assignment]
-        masses = tuple(float(v) for v in masses)  # type: ignore[assignment]
-    _kernel._starts_lanes(th, vel, leads, lengths, masses, *options[2:], state, status, steps, sv, drift, wind)
+    _kernel._starts_lanes(th, vel, leads, *_options(problem), state, status, steps, sv, drift, wind)
     bad = status != STATUS_OK
-    state[bad] = np.nan
+    if bad.any():
+        state[bad] = np.nan
     return StartShots(
         theta0=th,
         theta_dot0=vel,

@@ -237,7 +237,45 @@ def _bracket(nodes: FloatArray, delta: FloatArray, mu: float, spread: float) -> 
     return float(inside[int(np.argmin(np.abs(inside - mu)))])
 
 
-def _corrector(problem: Problem, starts: FiberStarts, s: float, mu: float, tol: float, spread: float) -> _Gen:
+@dataclasses.dataclass
+class _Progress:
+    """What a corrector is shooting now, for the scan's look-ahead: μ of its Newton group and the latest tangent."""
+
+    newton: bool = False
+    mu: float = math.nan
+    tangent: float = math.nan
+
+
+def _with_ahead(problem: Problem, starts: FiberStarts, s: float) -> FiberStarts:
+    """Row 0 of ``starts`` and the start at s + H_S (the s follower's)."""
+    ahead = fiber_starts(problem, np.array([s + H_S]))
+    return FiberStarts(
+        s=np.array([s, s + H_S]),
+        theta0=np.concatenate([starts.theta0[:1], ahead.theta0]),
+        particular=np.concatenate([starts.particular[:1], ahead.particular]),
+        Z=np.concatenate([starts.Z[:1], ahead.Z]),
+        singular=np.concatenate([starts.singular[:1], ahead.singular]),
+    )
+
+
+def _bracket_request(tau: float, both: FiberStarts, guess: float, spread: float) -> tuple[_Request, FloatArray]:
+    """The bracket group: lead at the guess, followers at Chebyshev points of [guess ± spread], and one follower at
+    (s + H_S, guess) for a tangent estimate. Returns the request and the μ nodes (lead first)."""
+    nodes = np.concatenate([[guess], guess + spread * np.cos(np.pi * (np.arange(BRACKET) + 0.5) / BRACKET)[::-1]])
+    mus = np.concatenate([nodes, [guess]])
+    return _req(tau, both, mus, rows=[0] * len(nodes) + [1], groups=len(mus)), nodes
+
+
+def _corrector(
+    problem: Problem,
+    starts: FiberStarts,
+    s: float,
+    mu: float,
+    tol: float,
+    spread: float,
+    progress: _Progress | None = None,
+    prefetched: StartShots | None = None,
+) -> _Gen:
     """Newton on δ(μ) at the start row 0 of ``starts`` (a bracket first if ``spread`` > 0), with
     :class:`core._continuation._Corrector`'s acceptance; dδ/dμ and dδ/ds from follower lanes.
 
@@ -245,47 +283,63 @@ def _corrector(problem: Problem, starts: FiberStarts, s: float, mu: float, tol: 
     [μ − spread, μ + spread]. δ of the lead's discrete map is smooth across the group, so the
     zero of the interpolant is accurate; without a sign change the bracket is widened
     (×:data:`WIDEN`, at most :data:`WIDENINGS` times) before Newton starts from the guess.
+    ``prefetched``: the first bracket's shots, already taken (the scan's look-ahead).
 
     Returns (μ, E, dδ/dμ, iterations, accepted E, the shot at μ (one row), dμ/ds along the solutions);
     raises :class:`_Fallback`.
     """
     tau = problem.integrator_tol
+    state = progress if progress is not None else _Progress()
+    both = _with_ahead(problem, starts, s)
     extra = 0
     guess = mu
-    for _ in range(WIDENINGS + 1 if spread > 0.0 else 0):
+    for attempt in range(WIDENINGS + 1 if spread > 0.0 else 0):
         extra += 1
-        nodes = np.concatenate([[guess], guess + spread * np.cos(np.pi * (np.arange(BRACKET) + 0.5) / BRACKET)[::-1]])
-        (shots,) = yield [_req(tau, starts, nodes, rows=[0] * len(nodes), groups=len(nodes))]
-        root = _bracket(nodes, _offsets(problem, np.full(len(nodes), s), shots), guess, spread)
+        req, nodes = _bracket_request(tau, both, guess, spread)
+        if attempt == 0 and prefetched is not None:
+            shots = prefetched
+        else:
+            state.newton = False
+            (shots,) = yield [req]
+        delta = _offsets(problem, np.array([s] * len(nodes) + [s + H_S]), shots)
+        root = _bracket(nodes, delta[:-1], guess, spread)
         if root is not None:
             mu = root
+            if np.all(np.isfinite(delta)):  # tangent at the root: dδ/ds at the guess over the interpolant's dδ/dμ
+                x = (nodes - guess) / spread
+                coef = np.linalg.solve(np.polynomial.chebyshev.chebvander(x, len(nodes) - 1), np.unwrap(delta[:-1]))
+                d_mu = float(np.polynomial.chebyshev.chebval((root - guess) / spread, np.polynomial.chebyshev.chebder(coef)))
+                d_s = float(wrap_angle(delta[-1] - delta[0])) / H_S
+                state.tangent = -d_s * spread / d_mu if d_mu != 0.0 else math.nan
             break
         spread *= WIDEN
-    ahead = fiber_starts(problem, np.array([s + H_S]))
-    both = FiberStarts(
-        s=np.array([s, s + H_S]),
-        theta0=np.concatenate([starts.theta0[:1], ahead.theta0]),
-        particular=np.concatenate([starts.particular[:1], ahead.particular]),
-        Z=np.concatenate([starts.Z[:1], ahead.Z]),
-        singular=np.concatenate([starts.singular[:1], ahead.singular]),
-    )
     slope = math.nan
     for k in range(1, MAX_NEWTON + 1):
         h = H_MU * (1.0 + abs(mu))
+        state.newton, state.mu = True, mu
         (shots,) = yield [_req(tau, both, np.array([mu, mu + h, mu]), rows=[0, 0, 1], groups=3)]
         delta = _offsets(problem, np.array([s, s, s + H_S]), shots)
         if not np.all(np.isfinite(delta)):
             raise _Fallback(f"a shot near μ = {mu:.9g} failed")
         slope = float(wrap_angle(delta[1] - delta[0])) / h
+        d_s = float(wrap_angle(delta[2] - delta[0])) / H_S
+        state.tangent = -d_s / slope if slope != 0.0 else math.nan
         closure = float(np.abs(shots.theta1[0] - starts.theta0[0]).sum())
         goal = accepted(problem, tol, float(shots.steps[0]), abs(slope), abs(mu))
         if closure < goal:
-            d_s = float(wrap_angle(delta[2] - delta[0])) / H_S
-            return mu, closure, slope, k + extra, goal, _take(shots, slice(0, 1)), -d_s / slope
+            return mu, closure, slope, k + extra, goal, _take(shots, slice(0, 1)), state.tangent
         if slope == 0.0 or not math.isfinite(slope):
             raise _Fallback(f"dδ/dμ = 0 at μ = {mu:.9g}")
         mu = mu - float(delta[0]) / slope
     raise _Fallback("the corrector did not converge")
+
+
+@dataclasses.dataclass(frozen=True)
+class _Provisional:
+    """A point still being corrected, as the predictor reads points."""
+
+    s: float
+    mu_f: float
 
 
 def _predict(points: list[ContinuationPoint], tangents: list[float], s_new: float) -> tuple[float, float]:
@@ -335,15 +389,41 @@ def _scan(problem: Problem, klass: int, seed: float, steps: int, tol: float) -> 
     tangents: list[float] = []
     used = 0
     M_const = None if problem.kinetic else problem.metric(problem.theta0)
+    ahead: tuple[float, float, float, StartShots] | None = None  # (μ it was predicted from, guess, spread, shots)
     for j, s in enumerate(grid):
         step_tic = time.perf_counter()
         starts = fiber_starts(problem, np.array([float(s)]))
         if bool(starts.singular[0]):
             raise _Fallback(f"a singular start at s = {s:.6g}")
-        guess, spread = (seed, 0.0) if j == 0 else _predict(points, tangents, float(s))
-        mu, E, slope, iterations, goal, shot, tangent_mu = yield from _corrector(
-            problem, starts, float(wrap_angle(s)), guess, tol, spread
-        )
+        prefetched = None
+        if j == 0:
+            guess, spread = seed, 0.0
+        elif ahead is not None and ahead[0] == points[-1].mu_f:
+            guess, spread, prefetched = ahead[1], ahead[2], ahead[3]
+        else:
+            guess, spread = _predict(points, tangents, float(s))
+        ahead = None
+        progress = _Progress()
+        gen = _corrector(problem, starts, float(wrap_angle(s)), guess, tol, spread, progress, prefetched)
+        following = j + 1 < len(grid)
+        next_s = float(grid[j + 1]) if following else math.nan
+        next_starts = fiber_starts(problem, np.array([next_s])) if following else None
+        try:
+            reqs = next(gen)
+            while True:
+                spec = None
+                if following and progress.newton and math.isfinite(progress.tangent) and not bool(next_starts.singular[0]):
+                    # look ahead: the next point's bracket, predicted from the iterate being shot now
+                    g, w = _predict([*points, _Provisional(float(s), progress.mu)], [*tangents, progress.tangent], next_s)
+                    both = _with_ahead(problem, next_starts, float(wrap_angle(next_s)))
+                    spec = (progress.mu, g, w, _bracket_request(problem.integrator_tol, both, g, w)[0])
+                answers = yield reqs if spec is None else [*reqs, spec[3]]
+                if spec is not None:
+                    ahead = (spec[0], spec[1], spec[2], answers[-1])
+                    answers = answers[:-1]
+                reqs = gen.send(answers)
+        except StopIteration as done:
+            mu, E, slope, iterations, goal, shot, tangent_mu = done.value
         tangents.append(tangent_mu)
         used += 3 * iterations
         value = _klass(problem, supported, starts, 0, mu, shot, E)
