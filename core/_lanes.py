@@ -82,9 +82,7 @@ def _options(problem: Problem) -> tuple[object, ...]:
     return known[1]
 
 
-def shoot_starts(
-    problem: Problem, theta0s: ArrayLike, theta_dot0s: ArrayLike, lead: ArrayLike | None = None
-) -> StartShots:
+def shoot_starts(problem: Problem, theta0s: ArrayLike, theta_dot0s: ArrayLike, lead: ArrayLike | None = None) -> StartShots:
     """Shoot one period from every row of ``theta0s``, ``theta_dot0s`` (shape (N, n)) with ``problem``'s arm, task, cost
     and integrator tolerance.
 

@@ -148,10 +148,16 @@ def _lockstep(problem: Problem, gens: dict[int, _Gen]) -> dict[int, object]:
         answers: dict[int, list[StartShots | None]] = {k: [None] * len(reqs) for k, reqs in pending.items()}
         for tau in taus:
             items = [(k, i, r) for k, reqs in pending.items() for i, r in enumerate(reqs) if r.tau == tau]
-            offsets = np.cumsum([0] + [len(r.lead) for _, _, r in items])
             at = problems.get(tau)
             if at is None:
                 at = problems[tau] = problem if tau == problem.integrator_tol else problem.with_integrator_tol(tau)
+            if len(items) == 1:
+                k, i, r = items[0]
+                answers[k][i] = shoot_starts(at, r.theta0, r.theta_dot0, r.lead)
+                continue
+            offsets = [0]
+            for _, _, r in items:
+                offsets.append(offsets[-1] + len(r.lead))
             shots = shoot_starts(
                 at,
                 np.concatenate([r.theta0 for _, _, r in items]),
@@ -220,8 +226,9 @@ def _tangent(problem: Problem, s: float, h: float = 1e-5) -> FloatArray:
 # ---------------------------------------------------------------------------------------------- the scan
 
 
-def _bracket(nodes: FloatArray, delta: FloatArray, mu: float, spread: float) -> float | None:
-    """The zero of the interpolant of δ through ``nodes`` nearest ``mu`` within ``spread``; None without a sign change."""
+def _bracket(nodes: FloatArray, delta: FloatArray, mu: float, spread: float) -> tuple[float, FloatArray] | None:
+    """The zero of the interpolant of δ through ``nodes`` nearest ``mu`` within ``spread`` and the interpolant's
+    Chebyshev coefficients on [mu ± spread]; None without a sign change."""
     if not np.all(np.isfinite(delta)):
         return None
     delta = np.unwrap(delta)
@@ -233,8 +240,13 @@ def _bracket(nodes: FloatArray, delta: FloatArray, mu: float, spread: float) -> 
     real = roots[np.abs(roots.imag) < 1e-9 * (1.0 + spread)].real
     inside = real[np.abs(real - mu) <= spread]
     if inside.size == 0:
-        return float(nodes[int(np.argmin(np.abs(delta)))])
-    return float(inside[int(np.argmin(np.abs(inside - mu)))])
+        return float(nodes[int(np.argmin(np.abs(delta)))]), coef
+    return float(inside[int(np.argmin(np.abs(inside - mu)))]), coef
+
+
+def _wrap(a: float) -> float:
+    """A scalar angle into [−π, π) (core._common.wrap_angle)."""
+    return (a + math.pi) % TWO_PI - math.pi
 
 
 @dataclasses.dataclass
@@ -247,15 +259,8 @@ class _Progress:
 
 
 def _with_ahead(problem: Problem, starts: FiberStarts, s: float) -> FiberStarts:
-    """Row 0 of ``starts`` and the start at s + H_S (the s follower's)."""
-    ahead = fiber_starts(problem, np.array([s + H_S]))
-    return FiberStarts(
-        s=np.array([s, s + H_S]),
-        theta0=np.concatenate([starts.theta0[:1], ahead.theta0]),
-        particular=np.concatenate([starts.particular[:1], ahead.particular]),
-        Z=np.concatenate([starts.Z[:1], ahead.Z]),
-        singular=np.concatenate([starts.singular[:1], ahead.singular]),
-    )
+    """The starts at s (row 0 of ``starts``: the same arithmetic) and s + H_S (the s follower's)."""
+    return fiber_starts(problem, np.array([float(starts.s[0]), s + H_S]))
 
 
 def _bracket_request(tau: float, both: FiberStarts, guess: float, spread: float) -> tuple[_Request, FloatArray]:
@@ -302,14 +307,12 @@ def _corrector(
             state.newton = False
             (shots,) = yield [req]
         delta = _offsets(problem, np.array([s] * len(nodes) + [s + H_S]), shots)
-        root = _bracket(nodes, delta[:-1], guess, spread)
-        if root is not None:
-            mu = root
-            if np.all(np.isfinite(delta)):  # tangent at the root: dδ/ds at the guess over the interpolant's dδ/dμ
-                x = (nodes - guess) / spread
-                coef = np.linalg.solve(np.polynomial.chebyshev.chebvander(x, len(nodes) - 1), np.unwrap(delta[:-1]))
-                d_mu = float(np.polynomial.chebyshev.chebval((root - guess) / spread, np.polynomial.chebyshev.chebder(coef)))
-                d_s = float(wrap_angle(delta[-1] - delta[0])) / H_S
+        found = _bracket(nodes, delta[:-1], guess, spread)
+        if found is not None:
+            mu, coef = found
+            if math.isfinite(delta[-1]):  # tangent at the root: dδ/ds at the guess over the interpolant's dδ/dμ
+                d_mu = float(np.polynomial.chebyshev.chebval((mu - guess) / spread, np.polynomial.chebyshev.chebder(coef)))
+                d_s = _wrap(float(delta[-1] - delta[0])) / H_S
                 state.tangent = -d_s * spread / d_mu if d_mu != 0.0 else math.nan
             break
         spread *= WIDEN
@@ -319,10 +322,11 @@ def _corrector(
         state.newton, state.mu = True, mu
         (shots,) = yield [_req(tau, both, np.array([mu, mu + h, mu]), rows=[0, 0, 1], groups=3)]
         delta = _offsets(problem, np.array([s, s, s + H_S]), shots)
-        if not np.all(np.isfinite(delta)):
+        d0, d1, d2 = float(delta[0]), float(delta[1]), float(delta[2])
+        if not (math.isfinite(d0) and math.isfinite(d1) and math.isfinite(d2)):
             raise _Fallback(f"a shot near μ = {mu:.9g} failed")
-        slope = float(wrap_angle(delta[1] - delta[0])) / h
-        d_s = float(wrap_angle(delta[2] - delta[0])) / H_S
+        slope = _wrap(d1 - d0) / h
+        d_s = _wrap(d2 - d0) / H_S
         state.tangent = -d_s / slope if slope != 0.0 else math.nan
         closure = float(np.abs(shots.theta1[0] - starts.theta0[0]).sum())
         goal = accepted(problem, tol, float(shots.steps[0]), abs(slope), abs(mu))
@@ -330,7 +334,7 @@ def _corrector(
             return mu, closure, slope, k + extra, goal, _take(shots, slice(0, 1)), state.tangent
         if slope == 0.0 or not math.isfinite(slope):
             raise _Fallback(f"dδ/dμ = 0 at μ = {mu:.9g}")
-        mu = mu - float(delta[0]) / slope
+        mu = mu - d0 / slope
     raise _Fallback("the corrector did not converge")
 
 
