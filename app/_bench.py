@@ -12,8 +12,10 @@ the repository's test-only collocation (``tests/collocation.py``) can be importe
 periodic collocation's IPOPT solve of the same optimum (its N chosen by refinement and its
 NLP built beforehand, both untimed), with the ratio. The collocation is never imported on
 the product's runtime path: only here, optionally, from the source checkout. In the same run,
-alternating with the class-by-class path, ``optimize_classes`` (every class from one joint scan of
-the start fiber) is timed, in CPU and wall seconds, with the ratio and whether r*, s* agree.
+alternating with the class-by-class path, ``optimize_classes`` (every class in lockstep) is timed,
+in CPU and wall seconds, with the ratio and whether r*, s* agree; and, once per class, the
+step-by-step path ``optimize_scanned`` (continue_class, then each solve on its own: the path before
+the lockstep one) as the baseline of the speed-up.
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ from redundancy_lab.core import (
     catalog,
     continue_class,
     optimize_classes,
+    optimize_scanned,
     optimize_start,
     reference_shoot,
     shoot,
@@ -150,6 +153,10 @@ def optimum_bench(*, repeats: int = 3, collocation: bool = True) -> dict[str, An
             c, w, singles[k] = _cpu_wall(lambda k=k: optimize_start(problem, k, listing=listing), 1)
             old_cpu[k], old_wall[k] = min(old_cpu[k], c), min(old_wall[k], w)
     assert joint is not None
+    scanned_cpu: dict[int, float] = {}
+    for k in classes:  # the step-by-step path, the baseline (one call each, after a warm-up)
+        optimize_scanned(problem, k, listing=listing)
+        scanned_cpu[k], _ = _cpu(lambda k=k: optimize_scanned(problem, k, listing=listing), 1)
     per_class_joint = joint_s / max(1, len(classes))
     for k in classes:
         seconds, result = old_cpu[k], singles[k]
@@ -162,6 +169,8 @@ def optimum_bench(*, repeats: int = 3, collocation: bool = True) -> dict[str, An
             "joint_share_s": per_class_joint,
             "joint_same": bool(same),
             "r": star.r,
+            "scanned_s": scanned_cpu[k],
+            "scanned_speedup": scanned_cpu[k] / seconds,
         }
         if module is not None:
             at_star = problem.with_start(star.theta0)
@@ -201,6 +210,7 @@ def optimum_bench(*, repeats: int = 3, collocation: bool = True) -> dict[str, An
         "joint_table_s": joint_s,
         "joint_table_wall_s": joint_wall_s,
         "joint_speedup": table_s / joint_s,
+        "scanned_table_s": float(sum(scanned_cpu.values())),
         "catalog_s": catalog_s,
         "collocation": why,
     }
@@ -209,7 +219,10 @@ def optimum_bench(*, repeats: int = 3, collocation: bool = True) -> dict[str, An
 def _optimum_lines(report: dict[str, Any]) -> list[str]:
     lines = ["periodic optimum (optimize-start) of every class of Task 1, A/B start, velocity cost, warm CPU time:"]
     for row in report["classes"]:
-        line = f"  class {row['class']:+d}: {row['optimize_s'] * 1e3:7.1f} ms  (r* = {row['r']:.10g})"
+        line = (
+            f"  class {row['class']:+d}: {row['optimize_s'] * 1e3:7.1f} ms  (r* = {row['r']:.10g}; step by step "
+            f"{row['scanned_s'] * 1e3:.1f} ms, {row['scanned_speedup']:.1f}× faster now)"
+        )
         if "ratio" in row:
             line += (
                 f"; collocation N = {row['collocation_nodes']}: {row['collocation_s'] * 1e3:.1f} ms from the given start, "
@@ -220,12 +233,13 @@ def _optimum_lines(report: dict[str, Any]) -> list[str]:
             line += f"; collocation failed: {row['collocation_error']}"
         lines.append(line)
     lines.append(
-        f"  all classes: {report['table_s'] * 1e3:.1f} ms (goal ≤ {OPTIMUM_TABLE_TARGET_S * 1e3:.0f} ms); "
+        f"  all classes: {report['table_s'] * 1e3:.1f} ms (goal ≤ {OPTIMUM_TABLE_TARGET_S * 1e3:.0f} ms; step by step "
+        f"{report['scanned_table_s'] * 1e3:.1f} ms); "
         f"with the shared catalog {(report['table_s'] + report['catalog_s']) * 1e3:.1f} ms"
     )
     same = all(row["joint_same"] for row in report["classes"])
     line = (
-        f"  all classes at once (optimize_classes: one scan of the fiber for every class): "
+        f"  all classes at once (optimize_classes: every class in lockstep): "
         f"{report['joint_table_s'] * 1e3:.1f} ms CPU, {report['joint_table_wall_s'] * 1e3:.1f} ms wall, against "
         f"{report['table_s'] * 1e3:.1f} ms CPU, {report['table_wall_s'] * 1e3:.1f} ms wall class by class: "
         f"{report['joint_speedup']:.2f}× (same run; r*, s* {'identical' if same else 'DIFFER'})"

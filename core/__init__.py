@@ -36,7 +36,7 @@ from ._fiber import FiberCurve, critical_distances, fiber_coordinate, fiber_curv
 from ._homotopy import HomotopyClass, homotopy_class
 from ._local import GRADIENTS, LocalRun, LocalVersusGlobal, compare, local_scheme
 from ._local_cycle import LimitCycle, local_limit_cycle
-from ._optimum import SCAN_STEPS, FiberPoint, PeriodicOptimum, optimize_start
+from ._optimum import SCAN_STEPS, FiberPoint, PeriodicOptimum, optimize_scanned, optimize_start
 from ._optimum_classes import optimize_classes, scan_classes
 from ._paper import PAPER, PaperExample
 from ._periodic import PeriodicSolve, solve_periodic
@@ -157,6 +157,7 @@ __all__ = [
     "local_scheme",
     "obstacle_hits",
     "optimize_classes",
+    "optimize_scanned",
     "optimize_start",
     "potential_along",
     "preview_sweep",
