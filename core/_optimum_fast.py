@@ -65,8 +65,9 @@ from ._optimum import (
     optimize_scanned,
     wrap_s,
 )
-from ._periodic import GOAL, MAX_ITERATIONS, MAX_TIGHTENINGS, return_map
+from ._periodic import GOAL, MAX_ITERATIONS, MAX_TIGHTENINGS, PeriodicSolve, return_map
 from ._problem import Problem
+from ._shoot import Shot
 from ._tolerance import (
     ESTIMATE_FLOOR,
     ESTIMATE_RATIO,
@@ -558,6 +559,14 @@ def _newton(problem: Problem, tau: float, s: float, mu: float, goal: float) -> _
     raise _Fallback(f"no convergence in {MAX_ITERATIONS} iterations")
 
 
+def _rung(tau: float) -> float:
+    """τ rounded down to the ladder 10^(k/4) (not below TIGHTEST_TOL): a little tighter than the tolerance model
+    asks, so that solves with nearly equal errors (mirror classes) share their compiled calls."""
+    if not (math.isfinite(tau) and tau > 0.0):
+        return tau
+    return max(TIGHTEST_TOL, 10.0 ** (math.floor(4.0 * math.log10(tau) + 1e-9) / 4.0))
+
+
 def _estimate_request(tau: float, starts: FiberStarts, mu: float) -> tuple[_Request, float]:
     """The comparison shot of :func:`core._tolerance.error_estimate` and the scale of the difference."""
     tight = max(TIGHTEST_TOL, tau * ESTIMATE_RATIO)
@@ -587,7 +596,7 @@ def _solve(problem: Problem, s: float, mu: float, goal: float, tau: float) -> _G
             raise _Fallback("the error estimate failed")
         if error - ESTIMATE_FLOOR < goal or attempt == MAX_TIGHTENINGS:
             break
-        tighter = model(problem.with_integrator_tol(tau)).tightened(goal, error)
+        tighter = _rung(model(problem.with_integrator_tol(tau)).tightened(goal, error))
         if not tighter < tau:
             break
         tau = tighter
@@ -860,3 +869,59 @@ def optimize_fast(
     if progress is not None:
         progress(1.0)
     return out
+
+
+def _counting(gen: _Gen, box: list[int]) -> _Gen:
+    """``gen``, adding the lanes of its requests to box[0]."""
+    try:
+        reqs = next(gen)
+        while True:
+            box[0] += sum(len(r.lead) for r in reqs)
+            answers = yield reqs
+            reqs = gen.send(answers)
+    except StopIteration as done:
+        return done.value
+
+
+def solve_by_lanes(problem: Problem, s: float, mu: float, *, goal: float = GOAL) -> PeriodicSolve | None:
+    """:func:`core._periodic.solve_periodic` with its derivatives from follower lanes (:func:`_solve`); None where
+    that path fails (a shot fails, no step decreases ‖F‖, no convergence), so the caller can fall back."""
+    box = [0]
+    out = _lockstep(problem, {0: _counting(_solve(problem, float(s), float(mu), float(goal), problem.integrator_tol), box)})[0]
+    if not isinstance(out, _Solved):
+        return None
+    here = problem.with_start(out.theta0).with_integrator_tol(out.tau)
+    row = out.shot
+    mu_vec = np.array([out.mu])
+    e = row.theta1[0] - out.theta0
+    shot = Shot(
+        mu=mu_vec,
+        theta_dot0=row.theta_dot0[0].copy(),
+        theta1=row.theta1[0].copy(),
+        theta_dot1=row.theta_dot1[0].copy(),
+        e=e,
+        E=float(np.abs(e).sum()),
+        r=float(row.r[0]),
+        velocity_mismatch=float(np.linalg.norm(row.theta_dot1[0] - row.theta_dot0[0])),
+        min_singular_value=float(row.min_singular_value[0]),
+        status=int(row.status[0]),
+        steps=int(row.steps[0]),
+    )
+    message = (
+        f"E = {shot.E:.3g} ± {out.E_error:.2g}, velocity mismatch = {shot.velocity_mismatch:.3g} ± "
+        f"{out.velocity_error:.2g} after {out.iterations} iterations (integrator tol {out.tau:.2g}; derivatives "
+        "from follower lanes)"
+    )
+    return PeriodicSolve(
+        converged=shot.ok,
+        s=out.s,
+        problem=here,
+        shot=shot,
+        iterations=out.iterations,
+        shots=box[0],
+        E_error=out.E_error,
+        velocity_error=out.velocity_error,
+        r_error=out.r_error,
+        jacobian=out.jacobian,
+        message=message,
+    )

@@ -11,12 +11,20 @@ J(θ₀)θ̇(t₁) = ẋ(t₁) = ẋ(t₀) = J(θ₀)θ̇₀ once θ(t₁) = θ�
 Gauss–Newton on all six (a least-squares step, which needs no fiber coordinate of
 θ(t₁)), with backtracking on ‖F‖.
 
-Derivatives. The 6×2 Jacobian ∂F/∂(s, μ) is taken by **central finite differences
-of batched shots**, not by integrating the variational equations: one compiled batch
-call shoots μ and μ ± h_μ from θ₀(s) (three lanes), and one call each shoots μ from
-θ₀(s ± h_s). The step h ≈ 1e-5 keeps the truncation error (∝ h²) and the integrator
-noise amplified by 1/h (≈ 1e-5 relative at τ = 2e-10) both far below what Newton
-needs: the converged point is limited by the residual's noise, not the Jacobian.
+Derivatives. The 6×2 Jacobian ∂F/∂(s, μ) comes from **internal numerical
+differentiation** of the shooting map (:func:`core._optimum_fast.solve_by_lanes`), not
+from integrated variational equations: one compiled call shoots a lane group — the lead
+at (s, μ) and two followers at (s + h_s, μ) and (s, μ + h_μ) that take exactly the lead's
+DOP853 steps (:mod:`core._lanes`). A follower's end state is the lead's *discrete*
+one-period map at the perturbed start, so the forward differences (h = 1e-7) are
+derivatives of that map, with truncation error O(h) and round-off ε/h ≈ 1e-9 but none of
+the step-size noise of separately adaptive shots; each Gauss–Newton iterate is one call.
+The Jacobian returned is central (four followers, h = 1e-5) at the solution. Only if
+that path fails (a shot fails, no step decreases ‖F‖) does the solve fall back to
+**central finite differences of separate batched shots** (below: one call shoots μ and
+μ ± h_μ from θ₀(s), one each μ from θ₀(s ± h_s); h ≈ 1e-5 keeps the truncation error and
+the integrator noise amplified by 1/h, ≈ 1e-5 relative at τ = 2e-10, far below what
+Newton needs), and its message says so.
 
 Tolerances (:mod:`core._tolerance`). The iteration stops when E and the velocity
 mismatch are below max(goal, E_floor); then the true error of θ(t₁), θ̇(t₁) and r is
@@ -301,9 +309,8 @@ def solve_periodic(problem: Problem, s: float, mu: float, *, goal: float = GOAL,
         mu: Seed μ (e.g. the class's μ_f there).
         goal: E, the velocity mismatch and their estimated integration errors should
             all fall below this; the integrator is tightened for this solve if needed.
-        secant: Update ∂F/∂s by the secant of each accepted step (one compiled call per iteration,
-            :func:`_newton_secant`) instead of central differences (three). ``jacobian`` is then the
-            last iterate's (its s column a secant).
+        secant: In the finite-difference fallback only: update ∂F/∂s by the secant of each accepted step
+            (one compiled call per iteration, :func:`_newton_secant`) instead of central differences (three).
 
     Returns:
         The solve (never raises on non-convergence: ``converged`` and ``message`` say).
@@ -311,6 +318,20 @@ def solve_periodic(problem: Problem, s: float, mu: float, *, goal: float = GOAL,
     require(problem.arm.n == 3, f"the direct periodic solve is implemented for 3 links, got {problem.arm.n}")
     require(math.isfinite(s) and math.isfinite(mu), f"the seed must be finite, got s = {s}, μ = {mu}")
     require(math.isfinite(goal) and goal > 0, f"the goal must be positive, got {goal}")
+    from ._optimum_fast import solve_by_lanes
+
+    lanes = solve_by_lanes(problem, s, mu, goal=goal)
+    if lanes is not None:
+        return lanes
+    fallback = solve_periodic_differences(problem, s, mu, goal=goal, secant=secant)
+    return dataclasses.replace(fallback, message=f"{fallback.message} (finite differences: the follower lanes failed)")
+
+
+def solve_periodic_differences(
+    problem: Problem, s: float, mu: float, *, goal: float = GOAL, secant: bool = False
+) -> PeriodicSolve:
+    """:func:`solve_periodic` with ∂F/∂(s, μ) by central finite differences of separate batched shots (its fallback)."""
+    require(problem.arm.n == 3, f"the direct periodic solve is implemented for 3 links, got {problem.arm.n}")
     fmap = _Map(problem)
     iterations = 0
     failure: str | None = None
