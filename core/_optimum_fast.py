@@ -44,7 +44,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._common import TWO_PI, wrap_angle
-from ._continuation import BRACKET_WIDTH, MAX_NEWTON, Continuation, ContinuationPoint
+from ._continuation import BRACKET_WIDTH, MAX_HALVINGS, MAX_NEWTON, Continuation, ContinuationPoint
 from ._errors import RedundancyError, require
 from ._fiber import fiber_coordinate
 from ._homotopy import CLOSED_TOLERANCE, MAX_INCREMENT, class_support, homotopy_class
@@ -381,12 +381,19 @@ class _Scan:
 
 
 def _scan(problem: Problem, klass: int, seed: float, steps: int, tol: float) -> _Gen:
-    """The class followed once round the start fiber on the grid s₀ + 2πj/steps (no halving: a failed step falls back)."""
+    """The class followed once round the start fiber, s₀ → s₀ + 2π in ``steps`` equal steps, a failed step
+    (corrector failure or another class) halved as in :func:`core._continuation.continue_class`; raises
+    :class:`_Fallback` where that path would stop (a step of nominal/2^MAX_HALVINGS fails) or the seed fails.
+
+    Look-ahead: while a point's Newton group is shot, the next point's bracket, predicted from the iterate being
+    shot, rides in the same call; it is used if that iterate is accepted as the point (and the step is not halved).
+    """
     tic = time.perf_counter()
     supported = class_support(problem) is None
     s_start = fiber_coordinate(problem.arm, problem.task, problem.theta0)
-    grid = s_start + TWO_PI * np.arange(steps + 1) / steps
-    grid[-1] = s_start + TWO_PI
+    s_end = s_start + TWO_PI
+    nominal = TWO_PI / steps
+    h = nominal
     points: list[ContinuationPoint] = []
     shots_kept: list[StartShots] = []
     starts_kept: list[FiberStarts] = []
@@ -394,46 +401,76 @@ def _scan(problem: Problem, klass: int, seed: float, steps: int, tol: float) -> 
     tangents: list[float] = []
     used = 0
     M_const = None if problem.kinetic else problem.metric(problem.theta0)
-    ahead: tuple[float, float, float, StartShots] | None = None  # (μ it was predicted from, guess, spread, shots)
-    for j, s in enumerate(grid):
-        step_tic = time.perf_counter()
-        starts = fiber_starts(problem, np.array([float(s)]))
-        if bool(starts.singular[0]):
-            raise _Fallback(f"a singular start at s = {s:.6g}")
-        prefetched = None
-        if j == 0:
-            guess, spread = seed, 0.0
-        elif ahead is not None and ahead[0] == points[-1].mu_f:
-            guess, spread, prefetched = ahead[1], ahead[2], ahead[3]
+    ahead: tuple[float, float, float, float, StartShots] | None = None  # (s, μ predicted from, guess, spread, shots)
+    halvings = 0
+    step_tic = time.perf_counter()
+    while True:
+        if points:
+            remaining = s_end - points[-1].s
+            if abs(remaining) <= 1e-12 * (1.0 + abs(s_end)):
+                break
+            h = min(h, remaining)
+            s = points[-1].s + h
+            if abs(s_end - s) <= 1e-12 * (1.0 + abs(s_end)):
+                s = s_end
         else:
-            guess, spread = _predict(points, tangents, float(s))
-        ahead = None
-        progress = _Progress()
-        gen = _corrector(problem, starts, float(wrap_angle(s)), guess, tol, spread, progress, prefetched)
-        following = j + 1 < len(grid)
-        next_s = float(grid[j + 1]) if following else math.nan
-        next_starts = fiber_starts(problem, np.array([next_s])) if following else None
+            s = s_start
+        # the step after this one, if this one succeeds (for the look-ahead)
+        h_next = min(nominal, 2.0 * h) if (halvings == 0 and h < nominal) else h
+        next_s = s + min(h_next, s_end - s) if points else s + nominal
+        following = points and abs(s_end - s) > 1e-12 * (1.0 + abs(s_end))
+        if not points:
+            following = True
         try:
-            reqs = next(gen)
-            while True:
-                spec = None
-                if following and progress.newton and math.isfinite(progress.tangent) and not bool(next_starts.singular[0]):
-                    # look ahead: the next point's bracket, predicted from the iterate being shot now
-                    g, w = _predict([*points, _Provisional(float(s), progress.mu)], [*tangents, progress.tangent], next_s)
-                    both = _with_ahead(problem, next_starts, float(wrap_angle(next_s)))
-                    spec = (progress.mu, g, w, _bracket_request(problem.integrator_tol, both, g, w)[0])
-                answers = yield reqs if spec is None else [*reqs, spec[3]]
-                if spec is not None:
-                    ahead = (spec[0], spec[1], spec[2], answers[-1])
-                    answers = answers[:-1]
-                reqs = gen.send(answers)
-        except StopIteration as done:
-            mu, E, slope, iterations, goal, shot, tangent_mu = done.value
-        tangents.append(tangent_mu)
+            starts = fiber_starts(problem, np.array([float(s)]))
+            if bool(starts.singular[0]):
+                raise _Fallback(f"a singular start at s = {s:.6g}")
+            prefetched = None
+            if not points:
+                guess, spread = seed, 0.0
+            elif ahead is not None and ahead[0] == s and ahead[1] == points[-1].mu_f:
+                guess, spread, prefetched = ahead[2], ahead[3], ahead[4]
+            else:
+                guess, spread = _predict(points, tangents, float(s))
+            ahead = None
+            progress = _Progress()
+            gen = _corrector(problem, starts, float(wrap_angle(s)), guess, tol, spread, progress, prefetched)
+            next_starts = fiber_starts(problem, np.array([next_s])) if following else None
+            try:
+                reqs = next(gen)
+                while True:
+                    spec = None
+                    if (
+                        next_starts is not None
+                        and progress.newton
+                        and math.isfinite(progress.tangent)
+                        and not bool(next_starts.singular[0])
+                    ):
+                        # look ahead: the next point's bracket, predicted from the iterate being shot now
+                        g, w = _predict([*points, _Provisional(float(s), progress.mu)], [*tangents, progress.tangent], next_s)
+                        both = _with_ahead(problem, next_starts, float(wrap_angle(next_s)))
+                        spec = (next_s, progress.mu, g, w, _bracket_request(problem.integrator_tol, both, g, w)[0])
+                    answers = yield reqs if spec is None else [*reqs, spec[4]]
+                    if spec is not None:
+                        ahead = (spec[0], spec[1], spec[2], spec[3], answers[-1])
+                        answers = answers[:-1]
+                    reqs = gen.send(answers)
+            except StopIteration as done:
+                mu, E, slope, iterations, goal, shot, tangent_mu = done.value
+            value = _klass(problem, supported, starts, 0, mu, shot, E)
+            if value != klass:
+                raise _Fallback(f"the corrector landed on class {value} instead of {klass} at s = {s:.6g}")
+        except (_Fallback, RedundancyError) as why:
+            ahead = None
+            if not points:
+                raise _Fallback(f"the seed does not close: {why}") from None
+            halvings += 1
+            if h <= nominal * 0.5**MAX_HALVINGS:
+                raise _Fallback(f"no step down to {h:.3g} succeeds at s = {points[-1].s:.6g}: {why}") from None
+            h *= 0.5
+            continue
         used += 3 * iterations
-        value = _klass(problem, supported, starts, 0, mu, shot, E)
-        if value != klass:
-            raise _Fallback(f"the class changed to {value} at s = {s:.6g}")
+        tangents.append(tangent_mu)
         theta0 = starts.theta0[0]
         mismatch = shot.theta_dot1[0] - shot.theta_dot0[0]
         tangent = _tangent(problem, float(s))
@@ -457,8 +494,11 @@ def _scan(problem: Problem, klass: int, seed: float, steps: int, tol: float) -> 
         )
         shots_kept.append(shot)
         starts_kept.append(starts)
-        if j > 0:
+        if len(points) > 1:
             times.append(time.perf_counter() - step_tic)
+        step_tic = time.perf_counter()
+        h = h_next
+        halvings = 0
     first, last = points[0], points[-1]
     continuation = Continuation(
         homotopy_class=klass,
