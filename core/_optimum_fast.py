@@ -117,12 +117,21 @@ _Gen = Generator[list[_Request], list[StartShots], object]
 def _req(tau: float, starts: FiberStarts, mus: FloatArray, rows: Sequence[int] | None = None, groups: int = 0) -> _Request:
     """Shots of μ values from the starts' rows (``rows``: which start row per μ; ``groups`` > 0: all in groups of
     that size, each led by its first)."""
-    idx = np.arange(len(mus)) if rows is None else np.asarray(rows)
+    n = len(mus)
+    idx = _ARANGE[:n] if rows is None else np.asarray(rows)
     th = starts.theta0[idx]
     vel = starts.particular[idx] - np.asarray(mus, dtype=float)[:, None] * starts.Z[idx]
-    n = len(mus)
-    lead = np.arange(n, dtype=np.int64) if groups <= 0 else (np.arange(n, dtype=np.int64) // groups) * groups
+    if groups <= 0:
+        lead = _ARANGE[:n]
+    elif groups == n:
+        lead = _ZEROS[:n]
+    else:
+        lead = (_ARANGE[:n] // groups) * groups
     return _Request(float(tau), th, vel, lead)
+
+
+_ARANGE = np.arange(64, dtype=np.int64)
+_ZEROS = np.zeros(64, dtype=np.int64)
 
 
 def _take(shots: StartShots, part: slice) -> StartShots:
@@ -227,16 +236,22 @@ def _tangent(problem: Problem, s: float, h: float = 1e-5) -> FloatArray:
 # ---------------------------------------------------------------------------------------------- the scan
 
 
+_X = np.concatenate([[0.0], np.cos(np.pi * (np.arange(BRACKET) + 0.5) / BRACKET)[::-1]])
+"""The bracket's nodes on [−1, 1]: the lead (0) and BRACKET Chebyshev points."""
+_V_INV = np.linalg.inv(np.polynomial.chebyshev.chebvander(_X, BRACKET))
+"""Chebyshev coefficients of the interpolant from the values at :data:`_X`."""
+_BRACKET_ROWS = np.array([0] * (BRACKET + 1) + [1])
+
+
 def _bracket(nodes: FloatArray, delta: FloatArray, mu: float, spread: float) -> tuple[float, FloatArray] | None:
-    """The zero of the interpolant of δ through ``nodes`` nearest ``mu`` within ``spread`` and the interpolant's
-    Chebyshev coefficients on [mu ± spread]; None without a sign change."""
+    """The zero of the interpolant of δ through ``nodes`` (mu + spread·:data:`_X`) nearest ``mu`` within ``spread``
+    and the interpolant's Chebyshev coefficients on [mu ± spread]; None without a sign change."""
     if not np.all(np.isfinite(delta)):
         return None
     delta = np.unwrap(delta)
     if np.all(delta > 0.0) or np.all(delta < 0.0):
         return None
-    x = (nodes - mu) / spread  # interpolation in Chebyshev form on [−1, 1]
-    coef = np.linalg.solve(np.polynomial.chebyshev.chebvander(x, len(nodes) - 1), delta)
+    coef = _V_INV @ delta
     roots = mu + spread * np.polynomial.chebyshev.chebroots(coef)
     real = roots[np.abs(roots.imag) < 1e-9 * (1.0 + spread)].real
     inside = real[np.abs(real - mu) <= spread]
@@ -264,12 +279,15 @@ def _with_ahead(problem: Problem, starts: FiberStarts, s: float) -> FiberStarts:
     return fiber_starts(problem, np.array([float(starts.s[0]), s + H_S]))
 
 
+_NEWTON_ROWS = np.array([0, 0, 1])
+
+
 def _bracket_request(tau: float, both: FiberStarts, guess: float, spread: float) -> tuple[_Request, FloatArray]:
     """The bracket group: lead at the guess, followers at Chebyshev points of [guess ± spread], and one follower at
     (s + H_S, guess) for a tangent estimate. Returns the request and the μ nodes (lead first)."""
-    nodes = np.concatenate([[guess], guess + spread * np.cos(np.pi * (np.arange(BRACKET) + 0.5) / BRACKET)[::-1]])
-    mus = np.concatenate([nodes, [guess]])
-    return _req(tau, both, mus, rows=[0] * len(nodes) + [1], groups=len(mus)), nodes
+    nodes = guess + spread * _X
+    mus = np.append(nodes, guess)
+    return _req(tau, both, mus, rows=_BRACKET_ROWS, groups=len(mus)), nodes
 
 
 def _corrector(
@@ -321,7 +339,7 @@ def _corrector(
     for k in range(1, MAX_NEWTON + 1):
         h = H_MU * (1.0 + abs(mu))
         state.newton, state.mu = True, mu
-        (shots,) = yield [_req(tau, both, np.array([mu, mu + h, mu]), rows=[0, 0, 1], groups=3)]
+        (shots,) = yield [_req(tau, both, np.array([mu, mu + h, mu]), rows=_NEWTON_ROWS, groups=3)]
         delta = _offsets(problem, np.array([s, s, s + H_S]), shots)
         d0, d1, d2 = float(delta[0]), float(delta[1]), float(delta[2])
         if not (math.isfinite(d0) and math.isfinite(d1) and math.isfinite(d2)):
@@ -800,9 +818,28 @@ def _closure(point: FiberPoint) -> _Gen:
 
 
 def _over_periods(problem: Problem, best: FiberMinimum, solved: _Solved) -> _Gen:
-    """:func:`core._optimum._periodic_over_periods` in lockstep: returns (minimum, closure, velocity closure, solve)."""
-    closure, velocity = yield from _closure(best.point)
+    """:func:`core._optimum._periodic_over_periods` in lockstep: returns (minimum, closure, velocity closure, solve).
+
+    Before the first closure the optimum is solved once to the goal its largest Floquet multiplier asks
+    (0.2·CLOSURE_GOAL/|λ_max|^(PERIODS−1), from the solve's own Jacobian: :func:`core._periodic.return_map`),
+    where that is tighter than GOAL; the closure then decides on further re-solves as before.
+    """
     goal = GOAL
+    if best.point.problem is not None:
+        reduced = return_map(best.point.problem, solved.s, solved.mu, jacobian=solved.jacobian)
+        growth = float(np.max(np.abs(np.linalg.eigvals(reduced)))) ** (PERIODS - 1)
+        wanted = max(1e-14, 0.2 * CLOSURE_GOAL / growth) if math.isfinite(growth) else GOAL
+        if wanted < goal:
+            # start at the tolerance the solve's own error estimate says the goal needs (error ∝ τ)
+            error = max(solved.E_error, solved.velocity_error)
+            tau = min(solved.tau, _rung(model(problem.with_integrator_tol(solved.tau)).tightened(wanted, error)))
+            try:
+                again = yield from _solve(problem, solved.s, solved.mu, wanted, tau)
+                point = _solved_point(problem, again)
+                best, solved, goal = dataclasses.replace(best, point=point, s_from_mismatch=point.s), again, wanted
+            except _Fallback:
+                pass
+    closure, velocity = yield from _closure(best.point)
     for _ in range(CLOSURE_RETRIES):
         worst = max(float(closure[-1]), float(velocity[-1]))
         if worst < CLOSURE_GOAL or not np.all(np.isfinite(closure)):
