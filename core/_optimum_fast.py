@@ -1,7 +1,7 @@
 """Every class's periodic optimum with few compiled calls: the steps of :func:`core._optimum.optimize_start`
 written as generators of shots that run in lockstep.
 
-:func:`core._optimum.optimize_start` (1) follows a class once round the start fiber, (2) seeds the minima
+:func:`core._optimum.optimize_scanned` (1) follows a class once round the start fiber, (2) seeds the minima
 of r(s) from the scan, (3) refines each by the direct periodic solve and checks it is a minimum, and
 (4) checks the optimum over five periods. Each step is a chain of compiled calls, each call shooting a
 handful of lanes, and each continuation point also integrated a dense trajectory for its class. Here
@@ -11,25 +11,31 @@ generators of a round in one compiled call per integrator tolerance, whatever th
 step. Lanes are independent, so each class computes exactly what it would alone (``optimize_start``
 of one class and ``optimize_classes`` of many agree bit for bit).
 
-What changed against the class-by-class path (same s grid, same acceptance rules, same solutions):
+What changed against the step-by-step path (same s grid and halving, same acceptance rules, same solutions):
 
-* The corrector's dδ/dμ comes from a follower lane taking its lead's steps (the derivative of the
-  discrete map, :mod:`core._lanes`) instead of two separately adaptive shots μ ± h: two lanes, not three.
+* The corrector's dδ/dμ and dδ/ds come from follower lanes taking their lead's steps (derivatives of the
+  discrete map, :mod:`core._lanes`) instead of separately adaptive shots μ ± h.
+* The predictor is the cubic Hermite extrapolation through the last two points (values and tangents
+  dμ/ds = −δ_s/δ_μ); its bracket is one lane group (lead at the guess, :data:`BRACKET` followers at
+  Chebyshev points of the predictor's uncertainty), widened ×:data:`WIDEN` when it shows no sign change.
+* Look-ahead: while a point's Newton group is shot, the next point's bracket, predicted from the iterate
+  being shot, rides in the same call; it is used when that iterate is accepted.
 * A continuation point's class is the winding of (θ₃, θ₂) around the hole summed over the accepted
   DOP853 steps of the shot that closed it (computed in the kernel), which equals
   :func:`core._homotopy.homotopy_class` whenever every increment is below its
   :data:`core._homotopy.MAX_INCREMENT`; otherwise (or for a loop that does not close) homotopy_class
   itself is called.
-* The direct periodic solve (Gauss–Newton on θ(t₁) = θ(t₀), θ̇(t₁) = θ̇(t₀) for (s, μ)) takes its
-  6×2 Jacobian from one lane group (lead, s + h_s, μ + h_μ) per iterate: one compiled call per
-  iteration (:func:`core._periodic.solve_periodic` took finite differences of separate shots). The
-  Jacobian at the solution, for the return map, is central (four followers).
-* The five-period closure is five chained one-period shots (each period starting from the last
-  period's end state), not one dense trajectory.
+* The direct periodic solve takes its 6×2 Jacobian from one lane group (lead, s + h_s, μ + h_μ) per
+  iterate: one compiled call per iteration; the Jacobian at the solution, for the return map, is
+  central (four followers). Tightened tolerances are rounded down to a quarter-decade ladder
+  (:func:`_rung`), so that mirror classes, whose errors are nearly equal, share calls.
+* The chosen optimum is solved to the goal its largest Floquet multiplier asks before its first
+  five-period closure (:func:`_over_periods`), and that closure is five chained one-period shots
+  (each period starting from the last period's end state), not one dense trajectory.
 
-Any failure of a class in this path (a corrector that does not converge, a class that changes, a
-start that is not valid) sends that class to the class-by-class path
-(:func:`core._optimum.optimize_scanned`), so every message and fallback stays that path's.
+A class that fails in this path where the step-by-step path would also fail (a seed that does not
+close, a step that cannot be halved further, no minimum) is handed to
+:func:`core._optimum.optimize_scanned`, so every message stays that path's.
 """
 
 from __future__ import annotations
@@ -65,7 +71,7 @@ from ._optimum import (
     optimize_scanned,
     wrap_s,
 )
-from ._periodic import GOAL, MAX_ITERATIONS, MAX_TIGHTENINGS, PeriodicSolve, return_map
+from ._periodic import GOAL, MAX_ITERATIONS, MAX_TIGHTENINGS, PeriodicSolve
 from ._problem import Problem
 from ._shoot import Shot
 from ._tolerance import (
@@ -134,8 +140,11 @@ _ARANGE = np.arange(64, dtype=np.int64)
 _ZEROS = np.zeros(64, dtype=np.int64)
 
 
+_FIELDS = tuple(f.name for f in dataclasses.fields(StartShots))
+
+
 def _take(shots: StartShots, part: slice) -> StartShots:
-    return StartShots(**{f.name: getattr(shots, f.name)[part] for f in dataclasses.fields(StartShots)})
+    return StartShots(*(getattr(shots, name)[part] for name in _FIELDS))
 
 
 def _lockstep(problem: Problem, gens: dict[int, _Gen]) -> dict[int, object]:
@@ -188,18 +197,18 @@ def _lockstep(problem: Problem, gens: dict[int, _Gen]) -> dict[int, object]:
     return out
 
 
-_FIBERS: dict[tuple[int, tuple[float, ...]], tuple[object, FiberMath]] = {}
-"""FiberMath by (task id, link lengths); the task is kept so that its id stays its own."""
+_FIBERS: dict[tuple[int, int], tuple[object, object, FiberMath]] = {}
+"""FiberMath by (id of the task, id of the arm); both are kept so that their ids stay their own."""
 
 
 def _fiber(problem: Problem) -> FiberMath:
-    key = (id(problem.task), tuple(float(v) for v in problem.arm.lengths))
+    key = (id(problem.task), id(problem.arm))
     known = _FIBERS.get(key)
-    if known is None or known[0] is not problem.task:
+    if known is None or known[0] is not problem.task or known[1] is not problem.arm:
         if len(_FIBERS) > 64:
             _FIBERS.clear()
-        known = _FIBERS[key] = (problem.task, FiberMath(problem))
-    return known[1]
+        known = _FIBERS[key] = (problem.task, problem.arm, FiberMath(problem))
+    return known[2]
 
 
 def fiber_starts(problem: Problem, s: FloatArray) -> FiberStarts:
@@ -454,6 +463,7 @@ def _scan(problem: Problem, klass: int, seed: float, steps: int, tol: float) -> 
             progress = _Progress()
             gen = _corrector(problem, starts, float(wrap_angle(s)), guess, tol, spread, progress, prefetched)
             next_starts = fiber_starts(problem, np.array([next_s])) if following else None
+            next_both = None
             try:
                 reqs = next(gen)
                 while True:
@@ -466,7 +476,9 @@ def _scan(problem: Problem, klass: int, seed: float, steps: int, tol: float) -> 
                     ):
                         # look ahead: the next point's bracket, predicted from the iterate being shot now
                         g, w = _predict([*points, _Provisional(float(s), progress.mu)], [*tangents, progress.tangent], next_s)
-                        both = _with_ahead(problem, next_starts, float(wrap_angle(next_s)))
+                        if next_both is None:
+                            next_both = _with_ahead(problem, next_starts, float(wrap_angle(next_s)))
+                        both = next_both
                         spec = (next_s, progress.mu, g, w, _bracket_request(problem.integrator_tol, both, g, w)[0])
                     answers = yield reqs if spec is None else [*reqs, spec[4]]
                     if spec is not None:
@@ -817,6 +829,15 @@ def _closure(point: FiberPoint) -> _Gen:
     return closure, velocity
 
 
+def _return_map(problem: Problem, s: float, mu: float, jacobian: FloatArray) -> FloatArray:
+    """:func:`core._periodic.return_map` (DP = I + T⁺ ∂F/∂(s, μ)) with T = ∂X/∂(s, μ) of X(s, μ) = (θ₀(s), θ̇₀(s, μ))
+    from :class:`core._lanes.FiberMath`: central differences in s (step H_CENTRAL), ∂X/∂μ = (0, −Z) exactly."""
+    around = fiber_starts(problem, np.array([s + H_CENTRAL, s - H_CENTRAL, s]))
+    X = np.concatenate([around.theta0, around.theta_dot0(np.full(3, mu))], axis=1)
+    T = np.stack([(X[0] - X[1]) / (2 * H_CENTRAL), np.concatenate([np.zeros(3), -around.Z[2]])], axis=1)
+    return np.eye(2) + np.linalg.lstsq(T, jacobian, rcond=None)[0]
+
+
 def _over_periods(problem: Problem, best: FiberMinimum, solved: _Solved) -> _Gen:
     """:func:`core._optimum._periodic_over_periods` in lockstep: returns (minimum, closure, velocity closure, solve).
 
@@ -826,7 +847,7 @@ def _over_periods(problem: Problem, best: FiberMinimum, solved: _Solved) -> _Gen
     """
     goal = GOAL
     if best.point.problem is not None:
-        reduced = return_map(best.point.problem, solved.s, solved.mu, jacobian=solved.jacobian)
+        reduced = _return_map(problem, solved.s, solved.mu, solved.jacobian)
         growth = float(np.max(np.abs(np.linalg.eigvals(reduced)))) ** (PERIODS - 1)
         wanted = max(1e-14, 0.2 * CLOSURE_GOAL / growth) if math.isfinite(growth) else GOAL
         if wanted < goal:
@@ -901,7 +922,7 @@ def _optimum(problem: Problem, klass: int, seed: float, steps: int) -> _Gen:
         velocity_closure_errors=velocity,
         elapsed_s=math.nan,
         notes=tuple(notes),
-        return_map=return_map(star, best.point.s, float(best.point.mu_f[0]), jacobian=solved.jacobian),
+        return_map=_return_map(problem, solved.s, solved.mu, solved.jacobian),
     )
 
 
