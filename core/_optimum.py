@@ -85,8 +85,9 @@ PERIODS = 5
 TIE = 1e-9
 """Minima whose r agree to this relative tolerance count as equal (mirror images)."""
 SECANT = True
-"""The direct solves update ∂F/∂s by secants (:func:`core._periodic.solve_periodic`, ``secant``): one compiled call
-per Gauss–Newton iteration instead of three. On Task 1 (A/B start, every class) it takes 287 instead of 353 calls
+"""In :func:`core._periodic.solve_periodic`'s finite-difference fallback (its follower-lane derivatives take one
+compiled call per iteration anyway), update ∂F/∂s by secants (``secant``): one compiled call per Gauss–Newton
+iteration instead of three. On Task 1 (A/B start, every class) it takes 287 instead of 353 calls
 for all the refinements, and every minimum's r and s agree with the central-difference solves to 4e-10 and 3e-11."""
 
 
