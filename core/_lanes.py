@@ -270,10 +270,11 @@ class FiberMath:
 
     def offsets(self, theta1: FloatArray, s: ArrayLike) -> FloatArray:
         """δ = wrap(s₁ − s) of each row of θ(t₁) (s: one fiber coordinate per row), shape (N,)."""
-        out = np.empty(len(theta1))
-        for i, (row, at) in enumerate(zip(theta1.tolist(), np.broadcast_to(s, len(theta1)).tolist(), strict=True)):
-            out[i] = (self.coordinate(row) - at + math.pi) % (2 * math.pi) - math.pi
-        return out
+        rows = theta1.tolist()
+        where = [float(s)] * len(rows) if np.ndim(s) == 0 else np.asarray(s, dtype=float).tolist()
+        return np.array(
+            [(self.coordinate(row) - at + math.pi) % (2 * math.pi) - math.pi for row, at in zip(rows, where, strict=True)]
+        )
 
     def tangent(self, s: float, h: float = 1e-5) -> FloatArray:
         """dθ₀/ds by central differences (:func:`core._continuation.fiber_tangent`)."""

@@ -211,9 +211,21 @@ def _fiber(problem: Problem) -> FiberMath:
     return known[2]
 
 
+_STARTS: dict[tuple[int, tuple[float, ...]], FiberStarts] = {}
+"""Recent :func:`fiber_starts` by (id of the FiberMath, s): the scan asks for each start several times."""
+
+
 def fiber_starts(problem: Problem, s: FloatArray) -> FiberStarts:
-    """θ₀(s), J⁺ẋ(t₀), Z at the fiber coordinates s (:class:`core._lanes.FiberMath`)."""
-    return _fiber(problem).starts(np.atleast_1d(s).tolist())
+    """θ₀(s), J⁺ẋ(t₀), Z at the fiber coordinates s (:class:`core._lanes.FiberMath`; the same values every call)."""
+    fm = _fiber(problem)
+    values = tuple(np.atleast_1d(s).tolist())
+    key = (id(fm), values)
+    known = _STARTS.get(key)
+    if known is None:
+        if len(_STARTS) > 256:
+            _STARTS.clear()
+        known = _STARTS[key] = fm.starts(values)
+    return known
 
 
 def _offsets(problem: Problem, s: FloatArray, shots: StartShots) -> FloatArray:
@@ -252,16 +264,54 @@ _V_INV = np.linalg.inv(np.polynomial.chebyshev.chebvander(_X, BRACKET))
 _BRACKET_ROWS = np.array([0] * (BRACKET + 1) + [1])
 
 
+_DER = np.stack([np.polynomial.chebyshev.chebder(np.eye(BRACKET + 1)[i]) for i in range(BRACKET + 1)], axis=1)
+"""Chebyshev coefficients of the derivative of each basis polynomial: chebder(c) = _DER @ c."""
+_COMPANION = np.polynomial.chebyshev.chebcompanion(np.eye(BRACKET + 1)[BRACKET])
+"""The companion matrix of T_BRACKET; that of c is this with its last column shifted (numpy's chebcompanion)."""
+_COMPANION_SCALE = np.array([1.0] + [math.sqrt(0.5)] * (BRACKET - 1))
+_COMPANION_SCALE = 0.5 * _COMPANION_SCALE / _COMPANION_SCALE[-1]
+
+
+def _cheb_roots(coef: FloatArray) -> NDArray[np.complex128]:
+    """np.polynomial.chebyshev.chebroots of a degree-BRACKET series, without its argument checks."""
+    mat = _COMPANION.copy()
+    mat[:, -1] -= (coef[:-1] / coef[-1]) * _COMPANION_SCALE
+    return np.linalg.eigvals(mat)
+
+
+def _cheb_value(coef: Sequence[float], x: float) -> float:
+    """Σ c_k T_k(x) by Clenshaw's recurrence."""
+    b1 = b2 = 0.0
+    for c in reversed(coef[1:]):
+        b1, b2 = 2.0 * x * b1 - b2 + c, b1
+    return x * b1 - b2 + coef[0]
+
+
+def _unwrap(values: FloatArray) -> FloatArray:
+    """np.unwrap of a short sequence of angles (period 2π)."""
+    out = values.tolist()
+    shift = 0.0
+    for i in range(1, len(out)):
+        step = values[i] - values[i - 1]
+        wrapped = (step + math.pi) % TWO_PI - math.pi
+        if wrapped == -math.pi and step > 0:
+            wrapped = math.pi
+        if abs(step) >= math.pi:
+            shift += wrapped - step
+        out[i] = float(values[i]) + shift
+    return np.array(out)
+
+
 def _bracket(nodes: FloatArray, delta: FloatArray, mu: float, spread: float) -> tuple[float, FloatArray] | None:
     """The zero of the interpolant of δ through ``nodes`` (mu + spread·:data:`_X`) nearest ``mu`` within ``spread``
     and the interpolant's Chebyshev coefficients on [mu ± spread]; None without a sign change."""
     if not np.all(np.isfinite(delta)):
         return None
-    delta = np.unwrap(delta)
+    delta = _unwrap(delta)
     if np.all(delta > 0.0) or np.all(delta < 0.0):
         return None
     coef = _V_INV @ delta
-    roots = mu + spread * np.polynomial.chebyshev.chebroots(coef)
+    roots = mu + spread * _cheb_roots(coef)
     real = roots[np.abs(roots.imag) < 1e-9 * (1.0 + spread)].real
     inside = real[np.abs(real - mu) <= spread]
     if inside.size == 0:
@@ -339,7 +389,7 @@ def _corrector(
         if found is not None:
             mu, coef = found
             if math.isfinite(delta[-1]):  # tangent at the root: dδ/ds at the guess over the interpolant's dδ/dμ
-                d_mu = float(np.polynomial.chebyshev.chebval((mu - guess) / spread, np.polynomial.chebyshev.chebder(coef)))
+                d_mu = _cheb_value((_DER @ coef).tolist(), (mu - guess) / spread)
                 d_s = _wrap(float(delta[-1] - delta[0])) / H_S
                 state.tangent = -d_s * spread / d_mu if d_mu != 0.0 else math.nan
             break
