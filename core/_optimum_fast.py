@@ -144,7 +144,11 @@ _FIELDS = tuple(f.name for f in dataclasses.fields(StartShots))
 
 
 def _take(shots: StartShots, part: slice) -> StartShots:
-    return StartShots(*(getattr(shots, name)[part] for name in _FIELDS))
+    """The rows ``part`` of a batch (built without the frozen dataclass's per-field __init__)."""
+    out = object.__new__(StartShots)
+    source = shots.__dict__
+    out.__dict__.update({name: source[name][part] for name in _FIELDS})
+    return out
 
 
 def _lockstep(problem: Problem, gens: dict[int, _Gen]) -> dict[int, object]:
