@@ -86,8 +86,9 @@ PERIODS = 5
 TIE = 1e-9
 """Minima whose r agree to this relative tolerance count as equal (mirror images)."""
 SECANT = True
-"""The direct solves update ∂F/∂s by secants (:func:`core._periodic.solve_periodic`, ``secant``): one compiled call
-per Gauss–Newton iteration instead of three. On Task 1 (A/B start, every class) it takes 287 instead of 353 calls
+"""In :func:`core._periodic.solve_periodic`'s finite-difference fallback (its follower-lane derivatives take one
+compiled call per iteration anyway), update ∂F/∂s by secants (``secant``): one compiled call per Gauss–Newton
+iteration instead of three. On Task 1 (A/B start, every class) it takes 287 instead of 353 calls
 for all the refinements, and every minimum's r and s agree with the central-difference solves to 4e-10 and 3e-11."""
 
 
@@ -378,6 +379,28 @@ def optimize_start(
     listing: Catalog | None = None,
 ) -> PeriodicOptimum:
     """Minimise r over the start fiber within homotopy class ``klass`` (the fully periodic solution).
+
+    Steps (1)–(4) of the module docstring run in lockstep with few compiled calls
+    (:func:`core._optimum_fast.optimize_fast`); a class that fails there is done by
+    :func:`optimize_scanned`, which halves failed continuation steps and says why it stops.
+    Arguments and errors as :func:`optimize_scanned`.
+    """
+    require(problem.arm.n == 3, f"optimising the start along its fiber needs 3 links, got {problem.arm.n}")
+    require(int(klass) == klass, f"the homotopy class must be an integer, got {klass}")
+    from ._optimum_fast import optimize_fast
+
+    return optimize_fast(problem, [int(klass)], steps=steps, listing=listing, progress=progress)[int(klass)]
+
+
+def optimize_scanned(
+    problem: Problem,
+    klass: int = 0,
+    *,
+    steps: int = SCAN_STEPS,
+    progress: Callable[[float], None] | None = None,
+    listing: Catalog | None = None,
+) -> PeriodicOptimum:
+    """Minimise r over the start fiber within homotopy class ``klass`` (the fully periodic solution), step by step.
 
     Args:
         problem: Arm, task, cost and the given start θ(t₀) (the continuation starts there).
