@@ -335,3 +335,46 @@ def test_the_atlas_says_a_task_other_than_its_circle_differs() -> None:
     said = differences(spec, Inputs(task="ellipse:5.5,0,1.2,0.6"))
     assert any(d.startswith("task ellipse:5.5,0,1.2,0.6 here") for d in said)
     assert any("clockwise" in d for d in differences(spec, Inputs(clockwise=True)))
+
+
+@pytest.mark.parametrize(
+    "spec", ["circle:5.5,0.5,1", "ellipse:5.5,0,1.2,0.6,0.4", "figure8:5.5,0,1,0.8", "lissajous:5.5,0,0.8,0.8,3,2,1.5708"]
+)
+def test_the_phase_portrait_is_shaded_for_every_task_as_the_core_maps_it(spec: str) -> None:
+    from redundancy_lab.app import figures
+    from redundancy_lab.app.dashboard import Inputs
+    from redundancy_lab.app.dashboard._discs import SHADING_GRID, shading_of
+    from redundancy_lab.app.dashboard._engine import build_problem
+    from redundancy_lab.core import obstacle_hits
+
+    discs = ((4.0, -2.5, 0.8), (3.0, 2.0, 0.6))
+    inputs = Inputs(task=spec, potential="obstacles", rho=1.0, obstacles=discs)
+    problem, notes, _ = build_problem(inputs)
+    assert not any("shading" in n for n in notes)  # no "circle only" note any more
+    shading = shading_of(problem, inputs)
+    assert shading is not None
+    axis, hit, _ = shading
+    assert axis.size == SHADING_GRID
+    t2, t3 = np.meshgrid(axis, axis, indexing="ij")
+    assert np.array_equal(hit, obstacle_hits(problem.arm, task_of(inputs), discs, t2, t3))
+    assert 0 < np.count_nonzero(hit) < hit.size
+    fig = figures.phase_figure(problem, (), shading=shading)
+    assert fig.layout.meta["obstacle_shaded"] == int(np.count_nonzero(hit))
+
+
+def test_a_disc_added_on_an_ellipse_shades_its_phase_portrait(tab: tuple[Session, Page]) -> None:
+    from redundancy_lab.core import obstacle_hits
+
+    session, page = tab
+    _choose(session, page, "ellipse")
+    _settled_on(session, "ellipse:")
+    page.set_value(session.ui.task.obstacles.add, True)  # the default disc
+    wait_for(lambda: session.engine.state.inputs.obstacles != () and session.settled(), 180)
+    state = session.engine.state
+    assert state.error is None and state.problem.task.family == "ellipse"
+    axis = np.linspace(-np.pi, np.pi, 121)
+    t2, t3 = np.meshgrid(axis, axis, indexing="ij")
+    expected = int(np.count_nonzero(obstacle_hits(state.problem.arm, state.problem.task, state.inputs.obstacles, t2, t3)))
+    assert expected > 0  # the default disc meets some configurations of the ellipse
+    wait_for(lambda: session.ctx.figures["phase"].layout.meta.get("obstacle_shaded") == expected, 60)
+    assert "circle about (C, 0) only" not in session.ui.header.message.content

@@ -8,7 +8,7 @@ is here is plain numpy (no viser), so the engine and the renderers share it:
 * :func:`create_problem`: the one ``Problem.create`` of the dashboard's inputs (3 and 4 links), with the notes;
 * :func:`obstacle_notes`: a disc that covers the start configuration or the task;
 * :func:`inside_pieces`: the parts of the links inside a disc (drawn red);
-* :func:`phase_shading`: which (θ₂, θ₃) of the phase portrait hit a disc (cached).
+* :func:`phase_shading`: which (θ₂, θ₃) of the phase portrait hit a disc, for any task (cached).
 """
 
 from __future__ import annotations
@@ -95,8 +95,6 @@ def obstacle_notes(arm: Arm, task: Task, theta0: FloatArray, inputs: Inputs) -> 
         notes.append("ρ = 0: the obstacle potential has no weight in the cost; move ρ to add it.")
     if arm.n != 3:
         notes.append(SHADING_THREE_ONLY)
-    elif not isinstance(task, CircleTask):
-        notes.append("The phase portrait's obstacle shading is drawn for the circle about (C, 0) only.")
     return tuple(notes)
 
 
@@ -114,9 +112,8 @@ def inside_pieces(points: FloatArray, discs: Sequence[Disc]) -> list[FloatArray]
 
 
 @functools.lru_cache(maxsize=16)
-def _shading(lengths: tuple[float, ...], radius: float, center: float, discs: tuple[Disc, ...]) -> FloatArray:
+def _shading(lengths: tuple[float, ...], task: Task, discs: tuple[Disc, ...]) -> FloatArray:
     arm = Arm.create(list(lengths), [1.0] * len(lengths))
-    task = CircleTask.create(radius, center)
     axis = np.linspace(-np.pi, np.pi, SHADING_GRID)
     t2, t3 = np.meshgrid(axis, axis, indexing="ij")
     hit = obstacle_hits(arm, task, discs, t2, t3)
@@ -124,11 +121,14 @@ def _shading(lengths: tuple[float, ...], radius: float, center: float, discs: tu
     return hit
 
 
-def phase_shading(lengths: Sequence[float], radius: float, center: float, discs: Sequence[Disc]) -> tuple[FloatArray, Any]:
-    """(axis (G,), hit (G, G) indexed [θ₂, θ₃]) of the phase portrait's obstacle map (cached per arm, task and discs)."""
+def phase_shading(lengths: Sequence[float], task: Task, discs: Sequence[Disc]) -> tuple[FloatArray, Any]:
+    """(axis (G,), hit (G, G) indexed [θ₂, θ₃]) of the phase portrait's obstacle map (cached per arm, task and discs).
+
+    Any closed task (:func:`~redundancy_lab.core.obstacle_hits`: the times where |x(t)| equals the tip distance).
+    """
     axis = np.linspace(-np.pi, np.pi, SHADING_GRID)
     key = tuple(float(v) for v in lengths)
-    return axis, _shading(key, float(radius), float(center), tuple(tuple(float(v) for v in d) for d in discs))  # type: ignore[arg-type]
+    return axis, _shading(key, task, tuple(tuple(float(v) for v in d) for d in discs))  # type: ignore[arg-type]
 
 
 def same_cost(a: Any, b: Any) -> bool:
@@ -139,7 +139,7 @@ def same_cost(a: Any, b: Any) -> bool:
 
 def shading_of(problem: Any, inputs: Inputs) -> tuple[FloatArray, Any, str] | None:
     """The phase portrait's ``shading`` argument for a problem and the discs of its inputs (``None``: no discs, or n ≠ 3)."""
-    if problem is None or not inputs.obstacles or problem.arm.n != 3 or not isinstance(problem.task, CircleTask):
+    if problem is None or not inputs.obstacles or problem.arm.n != 3:
         return None
-    axis, hit = phase_shading(problem.arm.lengths, problem.task.radius, problem.task.center, inputs.obstacles)
+    axis, hit = phase_shading(problem.arm.lengths, problem.task, inputs.obstacles)
     return axis, hit, SHADING_DEFINITION
