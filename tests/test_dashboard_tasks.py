@@ -378,3 +378,26 @@ def test_a_disc_added_on_an_ellipse_shades_its_phase_portrait(tab: tuple[Session
     assert expected > 0  # the default disc meets some configurations of the ellipse
     wait_for(lambda: session.ctx.figures["phase"].layout.meta.get("obstacle_shaded") == expected, 60)
     assert "circle about (C, 0) only" not in session.ui.header.message.content
+
+
+def test_the_workspace_figure_is_offered_as_figure_html_and_is_the_shown_tasks(
+    tab: tuple[Session, Page], monkeypatch: Any
+) -> None:
+    session, page = tab
+    sent: list[tuple[str, bytes]] = []
+    monkeypatch.setattr(session.client, "send_file_download", lambda name, content, **kw: sent.append((name, content)))
+    export_ui = session.ui.export
+    assert "workspace" in export_ui.figure.options
+    _choose(session, page, "figure8")
+    _settled_on(session, "figure8:")
+    spec = session.engine.state.problem.task.spec()
+    wait_for(lambda: session.ctx.figures.get("workspace") is not None, 30)
+    page.set_value(export_ui.figure, "workspace")
+    wait_for(lambda: export_ui.figure.value == "workspace", 10)
+    page.set_value(export_ui.figure_html, True)
+    wait_for(lambda: len(sent) == 1, 20)
+    name, content = sent[0]
+    html = content.decode()
+    assert name == "workspace.html" and html.lstrip().lower().startswith(("<!doctype html>", "<html>"))
+    assert '"kind":"workspace"' in html and f'"task":"{spec}"' in html  # the figure of the task shown now
+    assert session.ctx.figures["workspace"] is session.ui.task.chooser.workspace.figure

@@ -38,6 +38,7 @@ FIGURE_FILES = {
     "local vs global": "local",
     "joint trajectories": "joint_trajectories",
     "motion (Fig. 7)": "stroboscope",
+    "workspace": "workspace",
 }
 """Figure name (as offered in the Export folder) → its part, also the HTML file's stem."""
 FORMULA_STARTS = ("=", "+", "-", "@", "\t", "\r")

@@ -178,7 +178,7 @@ def render_problem(state: State, ui: Ui, ctx: Context) -> bool:
     if shown is not None:
         ctx.scene.set_workspace(*shown.arm.reach)
         ctx.scene.set_critical(critical_radii(shown.arm.lengths))
-        render_workspace(ui.task.chooser, state)
+        render_workspace(ui.task.chooser, state, ctx.figures)
         sel = state.solution(state.selected)
         color = figures.class_rgb(sel.homotopy_class if sel else 0)
         ctx.scene.set_arm(shown.arm.lengths, color, dim=state.error is not None)

@@ -232,8 +232,11 @@ def upload_csv(session: Session, name: str, content: bytes) -> None:
     session.engine.set_inputs(session.inputs())
 
 
-def render_workspace(chooser: TaskChooser | None, state: Any) -> None:
-    """Draw the workspace figure (:func:`app.figures.workspace_figure`) of the shown arm and the inputs' task."""
+def render_workspace(chooser: TaskChooser | None, state: Any, drawn: dict[str, Any] | None = None) -> None:
+    """Draw the workspace figure (:func:`app.figures.workspace_figure`) of the shown arm and the inputs' task.
+
+    ``drawn``: the tab's last figure of each part (``Context.figures``), where it is kept for the Export folder.
+    """
     if chooser is None or chooser.workspace is None or state.shown is None:
         return
     try:
@@ -245,7 +248,10 @@ def render_workspace(chooser: TaskChooser | None, state: Any) -> None:
     if key == chooser.drawn:
         return
     chooser.drawn = key
-    chooser.workspace.figure = figures.workspace_figure(arm, task)
+    fig = figures.workspace_figure(arm, task)
+    chooser.workspace.figure = fig
+    if drawn is not None:
+        drawn["workspace"] = fig
 
 
 def _report(session: Session, chooser: TaskChooser, text: str, *, bad: bool) -> None:
