@@ -14,7 +14,9 @@ import pytest
 
 from redundancy_lab.app.dashboard import Session, session_from_json
 from redundancy_lab.app.dashboard import _export as export
+from redundancy_lab.app.dashboard._class_text import SHORT_REASON, class_cell, reason_footnotes, short_reason
 from redundancy_lab.app.dashboard._task_choice import CSV_UPLOAD_BYTES, PARAMETERS, critical_radii, task_of
+from redundancy_lab.app.dashboard._text import escape_markdown as md
 from redundancy_lab.core import PAPER, CircleTask, Task, blend_tasks, critical_distances, series_task
 
 from .test_dashboard_session import Page, server, tab, wait_for
@@ -302,6 +304,16 @@ def test_a_path_across_a_critical_radius_loses_the_followed_classes_and_says_why
     for f in state.solutions:
         assert f.homotopy_class is None and "crosses the critical radius 3.5" in (f.class_reason or "")
     wait_for(lambda: "path crosses the critical radius 3" in session.ui.search.result.content, 30)  # the reason is shown
+    # the Solutions table: "—" as the CLI writes it, the reason shortened in the cell, whole on hover and below
+    wait_for(lambda: "no homotopy class" in session.ui.solutions.table.content, 30)
+    table = session.ui.solutions.table.content
+    rows = [line for line in table.splitlines() if line.startswith("| ") and "■" in line]
+    assert len(rows) == len(state.solutions)
+    for row in rows:
+        cell = row.split("|")[2].strip()
+        assert cell.startswith("— (<abbr title='the path crosses the critical radius 3.5 at t = ")
+        assert "crosses the critical radius 3\\.5 at t \\= " in cell and "?" not in cell
+    assert f"— no homotopy class: {md(state.solutions[0].class_reason)}" in table
 
 
 def test_a_time_law_change_searches_anew_and_keeps_each_class_or_says_it_is_lost(tab: tuple[Session, Page]) -> None:
@@ -401,3 +413,23 @@ def test_the_workspace_figure_is_offered_as_figure_html_and_is_the_shown_tasks(
     assert name == "workspace.html" and html.lstrip().lower().startswith(("<!doctype html>", "<html>"))
     assert '"kind":"workspace"' in html and f'"task":"{spec}"' in html  # the figure of the task shown now
     assert session.ctx.figures["workspace"] is session.ui.task.chooser.workspace.figure
+
+
+def test_a_missing_class_is_a_dash_with_its_reason_short_in_the_cell_and_whole_on_hover_and_below() -> None:
+    why = (
+        "the path crosses the critical radius 3.5 at t = 0.1300: the fibers do not all encircle the stretched "
+        "configuration: |x(t)| comes down to 3.4"
+    )
+    assert short_reason(why) == "crosses the critical radius 3.5 at t = 0.1300"
+    cell = class_cell(None, why)
+    assert cell.startswith("— (<abbr title='the path crosses")
+    assert "&#124;x(t)&#124;" in cell and "|" not in cell  # a | would split the table row
+    assert cell.endswith(f">{md('crosses the critical radius 3.5 at t = 0.1300')}</abbr>)")
+    assert class_cell(None, None) == "—" and class_cell(0, None) == "0" and class_cell(-2, None) == "-2"
+    long = short_reason("homotopy classes are implemented for 3 links (one degree of redundancy), not 4")
+    assert len(long) == SHORT_REASON and long.endswith("…")
+    notes = reason_footnotes([why, None, why, "the integration failed"])
+    assert notes.count("— no homotopy class:") == 2 and md(why) in notes
+    assert reason_footnotes([None, None]) == ""
+    many = reason_footnotes([f"reason {k}" for k in range(5)])
+    assert many.count("— no homotopy class:") == 3 and "and 2 other reasons" in many

@@ -21,6 +21,7 @@ from redundancy_lab.core import PreviewSweep, cost_unit
 
 from .. import figures
 from . import _four_link as four_link
+from ._class_text import class_cell, reason_footnotes
 from ._controls import NONE, Ui, task_band
 from ._discs import shading_of
 from ._engine import STATE_FIELDS, State
@@ -399,12 +400,14 @@ def solutions_markdown(state: State) -> str:
         shot = f.result.shot
         mark = "▶" if f.label == state.selected else ""
         color = figures.class_color(f.homotopy_class)
-        klass = figures.class_label(f.homotopy_class).removeprefix("class ")
+        klass = class_cell(f.homotopy_class, f.class_reason)
         rows.append(
             f"| {mark}<span style='color:{color}'>■</span> {md(f.label)} | {klass} | {f.mu:.5g} | {shot.r:.4g} | "
             f"{shot.E:.1e} | {shot.velocity_mismatch:.1e} |"
         )
-    return "\n".join(rows) + f"\n\nr in {unit}; ‖Δθ̇‖ = ‖θ̇(t₁) − θ̇(t₀)‖ [rad/s]"
+    notes = reason_footnotes(f.class_reason for f in ordered(state.solutions) if f.homotopy_class is None)
+    notes = f"\n\n{notes}" if notes else ""
+    return "\n".join(rows) + f"\n\nr in {unit}; ‖Δθ̇‖ = ‖θ̇(t₁) − θ̇(t₀)‖ [rad/s]{notes}"
 
 
 def render_solutions(state: State, ui: Ui, ctx: Context) -> bool | Wait:

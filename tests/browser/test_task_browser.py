@@ -91,3 +91,22 @@ def test_a_csv_path_uploads_through_the_real_file_input(page: Any, dashboard: An
     task = _session(dashboard).engine.state.problem.task
     t = np.linspace(0.0, 1.0, 40)
     assert task.family == "csv" and float(np.max(np.abs(task.position(t) - ellipse.position(t)))) < 1e-9
+
+
+def test_a_path_across_a_critical_radius_shows_a_dash_and_its_reason_in_the_solutions_table(page: Any, dashboard: Any) -> None:
+    choose(page, "task", "ellipse")
+    wait_meta(page, "sweep", "m.valid && m.task && m.task.startsWith('ellipse:')", timeout_ms=60_000)
+    boxes = page.locator(
+        "xpath=//label[normalize-space()='CX']/ancestor::div[contains(@class,'mantine-Flex-root')][1]"
+        "//input[contains(@class,'mantine-NumberInput-input')]"
+    )
+    box = next(boxes.nth(i) for i in range(boxes.count()) if boxes.nth(i).is_visible())  # the ellipse's CX
+    box.fill("4.6")  # |x(t)| now dips to 3.4, below the critical radius 3.5
+    box.press("Enter")
+    wait_meta(page, "sweep", "m.valid && m.task && m.task.startsWith('ellipse:4.6,')", timeout_ms=60_000)
+    cell = page.locator("td abbr[title^='the path crosses the critical radius 3.5 at t = ']").first
+    cell.wait_for(timeout=120_000)
+    assert cell.inner_text().startswith("crosses the critical radius 3.5 at t = ")
+    row = cell.locator("xpath=ancestor::td[1]").inner_text()
+    assert row.startswith("— (") and "?" not in row  # as the CLI writes a missing class
+    page.wait_for_function("() => document.body.innerText.includes('— no homotopy class: the path crosses')", timeout=30_000)
