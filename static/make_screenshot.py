@@ -2,7 +2,9 @@
 
 Starts the dashboard in this process on a free port, opens it in headless Chromium
 at 1280×800, finds every homotopy class (catalog), shows solution A with its
-stroboscopic ghosts (the paper's Fig. 7) beside solution B, and saves the page.
+stroboscopic ghosts (the paper's Fig. 7) beside solution B, and saves the page: the
+panel from its top (the Task folder with its task chooser on the paper's circle), the
+3D scene with the critical radii about the base, E(μ)/r(μ) and the phase portrait.
 
 Usage::
 
