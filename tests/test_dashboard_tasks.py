@@ -14,7 +14,9 @@ import pytest
 
 from redundancy_lab.app.dashboard import Session, session_from_json
 from redundancy_lab.app.dashboard import _export as export
+from redundancy_lab.app.dashboard._class_text import SHORT_REASON, class_cell, reason_footnotes, short_reason
 from redundancy_lab.app.dashboard._task_choice import CSV_UPLOAD_BYTES, PARAMETERS, critical_radii, task_of
+from redundancy_lab.app.dashboard._text import escape_markdown as md
 from redundancy_lab.core import PAPER, CircleTask, Task, blend_tasks, critical_distances, series_task
 
 from .test_dashboard_session import Page, server, tab, wait_for
@@ -305,6 +307,16 @@ def test_a_path_across_a_critical_radius_loses_the_followed_classes_and_says_why
         hc = f.solution.homotopy_class
         assert hc.value is None and "crosses the critical radius 3.5" in (hc.reason or "")
     wait_for(lambda: "path crosses the critical radius 3" in session.ui.search.result.content, 30)  # the reason is shown
+    # the Solutions table: "—" as the CLI writes it, the reason shortened in the cell, whole on hover and below
+    wait_for(lambda: "no homotopy class" in session.ui.solutions.table.content, 30)
+    table = session.ui.solutions.table.content
+    rows = [line for line in table.splitlines() if line.startswith("| ") and "■" in line]
+    assert len(rows) == len(state.solutions)
+    for row in rows:
+        cell = row.split("|")[2].strip()
+        assert cell.startswith("— (<abbr title='the path crosses the critical radius 3.5 at t = ")
+        assert "crosses the critical radius 3\\.5 at t \\= " in cell and "?" not in cell
+    assert f"— no homotopy class: {md(state.solutions[0].solution.homotopy_class.reason)}" in table
 
 
 def test_a_time_law_change_searches_anew_and_keeps_each_class_or_says_it_is_lost(tab: tuple[Session, Page]) -> None:
@@ -338,3 +350,89 @@ def test_the_atlas_says_a_task_other_than_its_circle_differs() -> None:
     said = differences(spec, Inputs(task="ellipse:5.5,0,1.2,0.6"))
     assert any(d.startswith("task ellipse:5.5,0,1.2,0.6 here") for d in said)
     assert any("clockwise" in d for d in differences(spec, Inputs(clockwise=True)))
+
+
+@pytest.mark.parametrize(
+    "spec", ["circle:5.5,0.5,1", "ellipse:5.5,0,1.2,0.6,0.4", "figure8:5.5,0,1,0.8", "lissajous:5.5,0,0.8,0.8,3,2,1.5708"]
+)
+def test_the_phase_portrait_is_shaded_for_every_task_as_the_core_maps_it(spec: str) -> None:
+    from redundancy_lab.app import figures
+    from redundancy_lab.app.dashboard import Inputs
+    from redundancy_lab.app.dashboard._discs import SHADING_GRID, shading_of
+    from redundancy_lab.app.dashboard._engine import build_problem
+    from redundancy_lab.core import obstacle_hits
+
+    discs = ((4.0, -2.5, 0.8), (3.0, 2.0, 0.6))
+    inputs = Inputs(task=spec, potential="obstacles", rho=1.0, obstacles=discs)
+    problem, notes, _ = build_problem(inputs)
+    assert not any("shading" in n for n in notes)  # no "circle only" note any more
+    shading = shading_of(problem, inputs)
+    assert shading is not None
+    axis, hit, _ = shading
+    assert axis.size == SHADING_GRID
+    t2, t3 = np.meshgrid(axis, axis, indexing="ij")
+    assert np.array_equal(hit, obstacle_hits(problem.arm, task_of(inputs), discs, t2, t3))
+    assert 0 < np.count_nonzero(hit) < hit.size
+    fig = figures.phase_figure(problem, (), shading=shading)
+    assert fig.layout.meta["obstacle_shaded"] == int(np.count_nonzero(hit))
+
+
+def test_a_disc_added_on_an_ellipse_shades_its_phase_portrait(tab: tuple[Session, Page]) -> None:
+    from redundancy_lab.core import obstacle_hits
+
+    session, page = tab
+    _choose(session, page, "ellipse")
+    _settled_on(session, "ellipse:")
+    page.set_value(session.ui.task.obstacles.add, True)  # the default disc
+    wait_for(lambda: session.engine.state.inputs.obstacles != () and session.settled(), 180)
+    state = session.engine.state
+    assert state.error is None and state.problem.task.family == "ellipse"
+    axis = np.linspace(-np.pi, np.pi, 121)
+    t2, t3 = np.meshgrid(axis, axis, indexing="ij")
+    expected = int(np.count_nonzero(obstacle_hits(state.problem.arm, state.problem.task, state.inputs.obstacles, t2, t3)))
+    assert expected > 0  # the default disc meets some configurations of the ellipse
+    wait_for(lambda: session.ctx.figures["phase"].layout.meta.get("obstacle_shaded") == expected, 60)
+    assert "circle about (C, 0) only" not in session.ui.header.message.content
+
+
+def test_the_workspace_figure_is_offered_as_figure_html_and_is_the_shown_tasks(
+    tab: tuple[Session, Page], monkeypatch: Any
+) -> None:
+    session, page = tab
+    sent: list[tuple[str, bytes]] = []
+    monkeypatch.setattr(session.client, "send_file_download", lambda name, content, **kw: sent.append((name, content)))
+    export_ui = session.ui.export
+    assert "workspace" in export_ui.figure.options
+    _choose(session, page, "figure8")
+    _settled_on(session, "figure8:")
+    spec = session.engine.state.problem.task.spec()
+    wait_for(lambda: session.ctx.figures.get("workspace") is not None, 30)
+    page.set_value(export_ui.figure, "workspace")
+    wait_for(lambda: export_ui.figure.value == "workspace", 10)
+    page.set_value(export_ui.figure_html, True)
+    wait_for(lambda: len(sent) == 1, 20)
+    name, content = sent[0]
+    html = content.decode()
+    assert name == "workspace.html" and html.lstrip().lower().startswith(("<!doctype html>", "<html>"))
+    assert '"kind":"workspace"' in html and f'"task":"{spec}"' in html  # the figure of the task shown now
+    assert session.ctx.figures["workspace"] is session.ui.task.chooser.workspace.figure
+
+
+def test_a_missing_class_is_a_dash_with_its_reason_short_in_the_cell_and_whole_on_hover_and_below() -> None:
+    why = (
+        "the path crosses the critical radius 3.5 at t = 0.1300: the fibers do not all encircle the stretched "
+        "configuration: |x(t)| comes down to 3.4"
+    )
+    assert short_reason(why) == "crosses the critical radius 3.5 at t = 0.1300"
+    cell = class_cell(None, why)
+    assert cell.startswith("— (<abbr title='the path crosses")
+    assert "&#124;x(t)&#124;" in cell and "|" not in cell  # a | would split the table row
+    assert cell.endswith(f">{md('crosses the critical radius 3.5 at t = 0.1300')}</abbr>)")
+    assert class_cell(None, None) == "—" and class_cell(0, None) == "0" and class_cell(-2, None) == "-2"
+    long = short_reason("homotopy classes are implemented for 3 links (one degree of redundancy), not 4")
+    assert len(long) == SHORT_REASON and long.endswith("…")
+    notes = reason_footnotes([why, None, why, "the integration failed"])
+    assert notes.count("— no homotopy class:") == 2 and md(why) in notes
+    assert reason_footnotes([None, None]) == ""
+    many = reason_footnotes([f"reason {k}" for k in range(5)])
+    assert many.count("— no homotopy class:") == 3 and "and 2 other reasons" in many

@@ -21,6 +21,7 @@ from redundancy_lab.core import PreviewSweep, cost_unit
 
 from .. import figures
 from . import _four_link as four_link
+from ._class_text import class_cell, reason_footnotes
 from ._controls import NONE, Ui, task_band
 from ._discs import shading_of
 from ._engine import STATE_FIELDS, State
@@ -184,7 +185,7 @@ def render_problem(state: State, ui: Ui, ctx: Context) -> bool:
     if shown is not None:
         ctx.scene.set_workspace(*shown.arm.reach)
         ctx.scene.set_critical(critical_radii(shown.arm.lengths))
-        render_workspace(ui.task.chooser, state)
+        render_workspace(ui.task.chooser, state, ctx.figures)
         sel = state.solution(state.selected)
         color = figures.class_rgb(sel.solution.homotopy_class.value if sel else 0)
         ctx.scene.set_arm(shown.arm.lengths, color, dim=state.error is not None)
@@ -406,12 +407,16 @@ def solutions_markdown(state: State) -> str:
         sol = f.solution
         mark = "▶" if f.label == state.selected else ""
         color = figures.class_color(sol.homotopy_class.value)
-        klass = figures.class_label(sol.homotopy_class.value).removeprefix("class ")
+        klass = class_cell(sol.homotopy_class.value, sol.homotopy_class.reason)
         rows.append(
             f"| {mark}<span style='color:{color}'>■</span> {md(f.label)} | {klass} | {sol.mu[0]:.5g} | {sol.r:.4g} | "
             f"{sol.E:.1e} | {sol.velocity_mismatch:.1e} |"
         )
-    return "\n".join(rows) + f"\n\nr in {unit}; ‖Δθ̇‖ = ‖θ̇(t₁) − θ̇(t₀)‖ [rad/s]"
+    notes = reason_footnotes(
+        f.solution.homotopy_class.reason for f in ordered(state.solutions) if f.solution.homotopy_class.value is None
+    )
+    notes = f"\n\n{notes}" if notes else ""
+    return "\n".join(rows) + f"\n\nr in {unit}; ‖Δθ̇‖ = ‖θ̇(t₁) − θ̇(t₀)‖ [rad/s]{notes}"
 
 
 def render_solutions(state: State, ui: Ui, ctx: Context) -> bool | Wait:
