@@ -553,9 +553,8 @@ def _solutions(
     mus = np.array([m for m, _ in unique])
     first = shoot_many(problem, mus[:, None])
     grid.count += len(first)
-    turned = np.abs(wrap_angle(first.e)).sum(axis=1) < 0.5 * first.E  # back only modulo 2π: not a root to polish
     for k, (mu, br) in enumerate(unique):
-        if first.E[k] < tol or turned[k] or not first.E[k] < POLISH_LIMIT:
+        if first.E[k] < tol or _hopeless(first, k):
             continue
         polished = search(problem, mu, method="newton", tol=tol, max_iter=30)
         grid.count += polished.shots
@@ -617,6 +616,13 @@ def _solutions(
     return out
 
 
+def _hopeless(shots: Shots, k: int) -> bool:
+    """Whether refined crossing ``k`` is no root to polish: it closes only modulo 2π (a joint made a full turn), or
+    E is above :data:`POLISH_LIMIT` (the bracket closed on a jump of λ)."""
+    E = float(shots.E[k])
+    return not E < POLISH_LIMIT or float(np.abs(wrap_angle(shots.e[k])).sum()) < 0.5 * E
+
+
 def _tighten(problem: Problem, mus: FloatArray, tol: float, grid: _Grid) -> tuple[FloatArray, FloatArray, _RootValues]:
     """Re-polish the roots whose true E may exceed ``tol``, with the integrator tightened for each.
 
@@ -629,7 +635,7 @@ def _tighten(problem: Problem, mus: FloatArray, tol: float, grid: _Grid) -> tupl
     grid.count += 2 * mus.size
     values = _RootValues(here.E.copy(), here.r.copy(), here.velocity_mismatch.copy(), est.theta1.copy(), est.r.copy())
     for k, _ in itertools.product(range(mus.size), range(MAX_TIGHTENINGS)):
-        if values.E[k] + values.E_error[k] - ESTIMATE_FLOOR < tol:
+        if _hopeless(here, k) or values.E[k] + values.E_error[k] - ESTIMATE_FLOOR < tol:
             continue
         current = problem.with_integrator_tol(float(tols[k]))
         tau = model(current).tightened(tol, float(values.E_error[k]))
