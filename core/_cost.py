@@ -82,9 +82,15 @@ obstacle potential turns on and off as links enter and leave a disc's range, whi
 1e-11 it is within 1e-8 (≈1.35x the steps). Re-measured with the C⁴ blend (Task 1, the two
 discs of benchmarks/bench_kernel.py, 9 μ over ±M_m / 5 over ±0.6·M_m): worst |Δθ(t₁)| 3.5e-8 /
 6.1e-8 at 2e-10, 4.6e-8 / 3.1e-8 at 1e-10, 2.7e-8 / 2.4e-8 at 5e-11, 9.8e-9 / 1.8e-9 at 1e-11
-(steps per shot 172, 183, 195, 222 over ±M_m): only 1e-11 agrees to 1e-8. The limit is
-the potential's smoothness (φ and σ are C⁴, so θ is only C⁵ where a link crosses the
-range s or a blend end, below DOP853's order 8)."""
+(steps per shot 172, 183, 195, 222 over ±M_m): only 1e-11 agrees to 1e-8. A smoother g does
+not lift that limit: with a C⁹ blend and φ = z¹⁰ (z = 1 − d/s), or φ = z¹⁰ of the squared
+distance z = ((R + s)² − |q − c|²)/((R + s)² − R²) (smooth through the centre too),
+solve_ivp's DOP853 against itself at 1e-13 (μ = −M_m, −M_m/4, M_m/2 of the same two discs)
+was worst 7e-8–1e-7 off at 2e-10 (this C⁴ g: 5e-8), and with this g the error grows
+steadily also over the stretches where g = 0: the potential sends the arm on faster, more
+sensitive motions, which need the tighter tolerance whatever g's smoothness. At 1e-11 a shot
+takes ≈ 2.1x the velocity cost's steps at 2e-10, so however cheap a step, the obstacle cost
+stays below ≈ 0.47 of the velocity cost's shots/s."""
 WEIGHT_CONDITION = 1e8
 """Largest condition number of a weight matrix W (beyond it J_W⁺ loses the digits
 the closure tolerance needs)."""

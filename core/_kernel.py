@@ -1081,6 +1081,82 @@ def _lanes_potential(y, nl, lengths, cp, s, rb):
 
 
 @njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
+def _lanes_velocity_potential(y, f, hs, nl, lengths, cp, aux, want_sv, s):
+    """Eq. (9) for M = I with the potential term ρg, lanes 0..nl−1 (:func:`_lanes_velocity` plus g_θ).
+
+    With A = Jᵀ and w = −ρ g_θ (see :func:`_lanes_constant`): λ = (JJᵀ)⁻¹(ẍ − J̇θ̇ − ρJg_θ),
+    θ̈ = Jᵀλ + ρ g_θ; g and g_θ from :func:`_lanes_potential` first (scratch rows 0..).
+    ``s``: lane scratch of ≥ :func:`_potential_rows` rows.
+    """
+    n = len(lengths)
+    ic = n
+    isn = 2 * n
+    iw = 3 * n
+    ith = 3 * n + 2
+    ir = 4 * n + 2
+    rho = cp[2]
+    _lanes_potential(y, nl, lengths, cp, s, 0)
+    for l in range(nl):
+        h = hs[l]
+        pd = 0.0
+        jdx = 0.0
+        jdy = 0.0
+        en = 0.0
+        for k in range(n):
+            v = y[_ix(k, l)]
+            c = y[_ix(ic + k, l)]
+            sn = y[_ix(isn + k, l)]
+            pd += v
+            hpd = h * pd
+            f[_ix(ith + k, l)] = h * v
+            f[_ix(ic + k, l)] = -hpd * sn
+            f[_ix(isn + k, l)] = hpd * c
+            w2 = pd * pd * lengths[k]
+            jdx -= w2 * c
+            jdy -= w2 * sn
+            en += v * v
+        # JJᵀ and J g_θ; column k of J is Σ_{i≥k} l_i ẑ×u_i
+        jx = 0.0
+        jy = 0.0
+        g11 = 0.0
+        g12 = 0.0
+        g22 = 0.0
+        jgx = 0.0
+        jgy = 0.0
+        for kk in range(n):
+            k = n - 1 - kk
+            jx -= lengths[k] * y[_ix(isn + k, l)]
+            jy += lengths[k] * y[_ix(ic + k, l)]
+            g11 += jx * jx
+            g12 += jx * jy
+            g22 += jy * jy
+            gk = s[_ix(k, l)]
+            jgx += jx * gk
+            jgy += jy * gk
+        bx = aux[_ix(2, l)] - jdx - rho * jgx
+        by = aux[_ix(3, l)] - jdy - rho * jgy
+        det = g11 * g22 - g12 * g12
+        inv = 1.0 / det
+        lx = (g22 * bx - g12 * by) * inv
+        ly = (g11 * by - g12 * bx) * inv
+        jx = 0.0
+        jy = 0.0
+        for kk in range(n):
+            k = n - 1 - kk
+            jx -= lengths[k] * y[_ix(isn + k, l)]
+            jy += lengths[k] * y[_ix(ic + k, l)]
+            f[_ix(k, l)] = h * (jx * lx + jy * ly + rho * s[_ix(k, l)])
+        f[_ix(iw, l)] = -(h * TWO_PI) * y[_ix(iw + 1, l)]
+        f[_ix(iw + 1, l)] = (h * TWO_PI) * y[_ix(iw, l)]
+        f[_ix(ir, l)] = h * (0.5 * en + rho * s[_ix(n, l)])
+        aux[_ix(0, l)] = det if det > 0.0 else 0.0
+        if want_sv:
+            half = 0.5 * (g11 - g22)
+            lam = 0.5 * (g11 + g22) - math.sqrt(half * half + g12 * g12)
+            aux[_ix(1, l)] = math.sqrt(max(lam, 0.0))
+
+
+@njit(cache=True, nogil=True, error_model="numpy", fastmath=_FM)
 def _lanes_kinetic(y, f, hs, nl, lengths, masses, aux, want_sv, s):
     """θ̈ = J_M⁺(ẍ − J̇θ̇) − (I − J_M⁺J)M⁻¹V_cc (eq. 10, ρ = 0) in lanes 0..nl−1.
 
@@ -1446,12 +1522,15 @@ def _lanes_constant(y, f, hs, nl, lengths, cp, aux, want_sv, s):
 def _lanes_rhs(y, f, hs, nl, lengths, masses, tp, cp, aux, want_sv, s):
     """The right-hand side in lanes 0..nl−1 for the cost ``cp`` (see :func:`rhs`), all
     on vectorised paths: ẍ of the task ``tp`` first (:func:`_lanes_task`), then the plain
-    velocity cost, a constant metric with or without a potential (:func:`_lanes_constant`),
+    velocity cost, M = I with a potential (:func:`_lanes_velocity_potential`), a weighted
+    metric with or without one (:func:`_lanes_constant`),
     the kinetic cost with or without one (:func:`_lanes_kinetic`, then
     :func:`_lanes_kinetic_potential`)."""
     _lanes_task(y, nl, len(lengths), tp, aux)
     if cp[3] == 0 and cp[0] == 0:
         _lanes_velocity(y, f, hs, nl, lengths, aux, want_sv)
+    elif cp[0] == 0:
+        _lanes_velocity_potential(y, f, hs, nl, lengths, cp, aux, want_sv, s)
     elif cp[0] == 1:
         _lanes_kinetic(y, f, hs, nl, lengths, masses, aux, want_sv, s)
         if cp[3] != 0:

@@ -30,6 +30,7 @@ from . import _export as export
 from . import _four_link as four_link
 from ._atlas_tab import AtlasTab
 from ._controls import CONTROL_WIDTH, PLOT_WIDTH, Ui, build_ui, read_inputs, read_search, show_inputs
+from ._discs import prefetch_shading
 from ._engine import Engine, State
 from ._layout import PanelFit
 from ._model import MAX_SESSION_BYTES, Inputs, SearchParams, SessionFileError, Start, session_from_json
@@ -40,7 +41,7 @@ from ._requests import CatalogRequest, LiftRequest, LocalRequest, OptimizeReques
 from ._scene import ArmScene
 from ._text import escape_markdown as md
 from ._throttle import Throttle
-from ._trajectories import wire_trajectories
+from ._trajectories import MARKER_INTERVAL_S, move_time_marker, wire_trajectories
 from ._upload import refuse_large_uploads
 
 PHASE_POINT_INTERVAL_S = 0.25
@@ -88,7 +89,9 @@ class Session:
             client.scene,
             self.scene,
             self.ui.task.obstacles,
-            changed=lambda preview: self.engine.set_inputs(preview_inputs(self.inputs()) if preview else self.inputs()),
+            changed=lambda preview: self.engine.set_inputs(
+                prefetch_shading(preview_inputs(self.inputs()) if preview else self.inputs())
+            ),
             refused=lambda text: self._note(f"**{md(text)}**", alert=text),
         )
         self.panel_fit = PanelFit(client, self.ui.plots.panel, control_width=CONTROL_WIDTH, default=PLOT_WIDTH)
@@ -390,6 +393,7 @@ class Session:
                 self._last_time_sync = now
                 self.ui.playback.time.value = round(t, 3)
             self._throttle("point", PHASE_POINT_INTERVAL_S, self._render_point)
+        self._throttle("marker", MARKER_INTERVAL_S, lambda: move_time_marker(self))
 
     def _render_point(self) -> None:
         self._later("phase")

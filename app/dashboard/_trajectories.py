@@ -9,6 +9,12 @@ The two renderers are parts of :data:`~._render.PARTS`, so they follow the selec
 and the compared solution like every other plot. The Export folder gets a CSV of each
 (:func:`joint_trajectories_csv`, :func:`stroboscope_csv`); the HTML pages go through
 the folder's figure dropdown.
+
+The joint-trajectories figure carries a time marker: a vertical line in each of its
+three rows at the Playback folder's task time t (``layout.meta["time"]``). It follows
+the t slider and the animation by :func:`move_time_marker`, which moves only those
+lines on the figure already drawn (no trace is rebuilt); viser sends a plotly figure
+whole, so the moves are throttled to one per :data:`MARKER_INTERVAL_S`.
 """
 
 from __future__ import annotations
@@ -18,9 +24,10 @@ import math
 import re
 import threading
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import plotly.graph_objects as go
 import viser
 from numpy.typing import NDArray
 
@@ -47,6 +54,14 @@ STROBOSCOPE_PART = "stroboscope"
 CACHE_SIZE = 16
 """Trajectories (with their cost rate) kept per process, newest last."""
 _SAFE = re.compile(r"[^A-Za-z0-9_-]+")
+MARKER = "time marker"
+"""``name`` of the joint-trajectories figure's shapes that mark the playback time t."""
+MARKER_LINE = {"color": "rgba(40, 40, 40, 0.7)", "width": 1.5, "dash": "dot"}
+"""How the time marker is drawn."""
+MARKER_ROWS = 3
+"""Rows of the joint-trajectories figure (θᵢ, θ̇ᵢ, p): one marker line each."""
+MARKER_INTERVAL_S = 0.2
+"""Smallest interval between two moves of the time marker (each resends the figure: viser has no partial update)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -192,7 +207,71 @@ def render_joint_trajectories(state: State, ui: Ui, ctx: Context) -> bool | Wait
         potential=state.problem.cost_spec.potential if state.problem.cost_spec.has_potential else "none",
         request=state.request,
     )
+    place_time_marker(fig, ctx.playback.time)
     return _show(TRAJECTORIES_PART, handle, ctx, fig)
+
+
+# The time marker. ------------------------------------------------------------------------
+
+
+def marker_time(fig: go.Figure, t: float) -> float:
+    """Task time ``t`` wrapped into the figure's period [t₀, t₁] (the x range of its rows), as playback wraps it."""
+    t0, t1 = (float(v) for v in fig.layout.xaxis.range)
+    return t0 + (float(t) - t0) % (t1 - t0)
+
+
+def place_time_marker(fig: go.Figure, t: float) -> None:
+    """Put the vertical lines of the time marker at task time ``t`` in a joint-trajectories figure.
+
+    Moves the lines already there (or adds them once, one per row, spanning its height)
+    and sets ``layout.meta["time"]`` to the marker's t; the traces are not touched.
+    """
+    x = marker_time(fig, t)
+    marks = [s for s in fig.layout.shapes if s.name == MARKER]
+    with fig.batch_update():
+        if len(marks) == MARKER_ROWS:
+            for shape in marks:
+                shape.x0 = x
+                shape.x1 = x
+        else:
+            others = tuple(s for s in fig.layout.shapes if s.name != MARKER)
+            fig.layout.shapes = others + tuple(_marker_shape(x, row) for row in range(1, MARKER_ROWS + 1))
+        fig.layout.meta = {**fig.layout.meta, "time": x}
+
+
+def _marker_shape(x: float, row: int) -> dict[str, Any]:
+    ref = "" if row == 1 else str(row)
+    return {
+        "type": "line",
+        "name": MARKER,
+        "xref": f"x{ref}",
+        "yref": f"y{ref} domain",
+        "x0": x,
+        "x1": x,
+        "y0": 0.0,
+        "y1": 1.0,
+        "line": MARKER_LINE,
+        "layer": "above",
+    }
+
+
+def move_time_marker(session: Session) -> bool:
+    """Move the shown joint-trajectories figure's time marker to the playback's t and resend the figure.
+
+    False (nothing sent) when the figure has no marker (no solution shown) or it is
+    already at that t. Called through the session's throttle on every playback frame
+    and t-slider change.
+    """
+    with session._render_lock:
+        fig = session.ctx.figures.get(TRAJECTORIES_PART)
+        meta = fig.layout.meta if fig is not None else None
+        if not isinstance(meta, dict) or meta.get("time") is None:
+            return False
+        if marker_time(fig, session.playback.time) == meta["time"]:
+            return False
+        place_time_marker(fig, session.playback.time)
+        session.ui.plots.motion.trajectories.figure = fig
+        return True
 
 
 def render_stroboscope(state: State, ui: Ui, ctx: Context) -> bool | Wait:

@@ -16,6 +16,14 @@ COUNT = """(kind) => { const p = window.__plot(kind); const out = {};
         const key = (t.meta.solution || '') + '/' + t.meta.quantity; out[key] = (out[key] || 0) + 1; }
     return { counts: out, drawn: p.querySelectorAll('.scatterlayer .trace').length, traces: p.data.length }; }"""
 """Traces of a figure in the page by (solution, quantity), and how many trace groups plotly drew."""
+MARKER_JS = """() => { const p = window.__plot('trajectories'); if (!p || !p._fullLayout) return null;
+    const fl = p._fullLayout, lines = (fl.shapes || []).filter((s) => s.name === 'time marker');
+    const ax = (s) => fl[s.xref === 'x' ? 'xaxis' : 'xaxis' + s.xref.slice(1)], left = p.getBoundingClientRect().left;
+    const drawn = [...p.querySelectorAll('.shapelayer path')].map((e) => e.getBoundingClientRect())
+        .filter((r) => r.width < 4 && r.height > 20).map((r) => r.left + r.width / 2 - left);
+    const px = lines.map((s) => ax(s).l2p(s.x0) + ax(s)._offset);
+    return { time: p.layout.meta.time, x: lines.map((s) => s.x0), px, drawn }; }"""
+"""The time marker in the page: its t, its lines' x (data, and pixels from the plot's left), the thin vertical paths drawn."""
 
 
 def _session(dashboard: Any) -> Any:
@@ -60,6 +68,33 @@ def test_the_tab_draws_theta_theta_dot_and_p_of_both_solutions_and_the_arm_poses
     session.engine.select(a.label)  # the selection moves: both figures follow
     wait_meta(page, "trajectories", f"m.solutions[0].label === '{a.label}'")
     wait_meta(page, "stroboscope", f"m.poses['{a.label}'] === 12")
+
+
+def test_the_time_marker_follows_the_t_slider_and_playback(page: Any, dashboard: Any) -> None:
+    wait_meta(page, "sweep", "m.solutions.length >= 1")
+    _open_tab(page)
+    wait_meta(page, "trajectories", "m.valid === true && m.solutions.length === 1 && m.time !== undefined")
+    set_number(page, "t", 0.6)  # the Playback folder's t slider
+    wait_meta(page, "trajectories", "m.time === 0.6")
+    page.wait_for_function(f"() => {{ const m = ({MARKER_JS})(); return m && m.drawn.length >= 3; }}")
+    got = page.evaluate(MARKER_JS)
+    assert got["x"] == [0.6, 0.6, 0.6]  # one line per row (θ, θ̇, p)
+    assert max(got["px"]) - min(got["px"]) < 0.5  # the rows share the time axis
+    assert all(abs(d - got["px"][0]) < 2.0 for d in got["drawn"][:3]), got  # drawn where t = 0.6 is
+    set_number(page, "t", 0.25)
+    wait_meta(page, "trajectories", "m.time === 0.25")
+    before = page.evaluate(MARKER_JS)
+    assert before["px"][0] < got["px"][0] - 20  # it moved left with t
+    click_button(page, "Play")
+    seen = set()
+    tic = time.monotonic()
+    while time.monotonic() - tic < 2.5:
+        seen.add(page.evaluate("() => window.__meta('trajectories').time"))
+        time.sleep(0.05)
+    click_button(page, "Pause")
+    assert len(seen) >= 4, seen  # the marker moves while playing
+    session = _session(dashboard)
+    wait_meta(page, "trajectories", f"Math.abs(m.time - {session.playback.time}) < 1e-9", 5_000)  # and stops where t stopped
 
 
 def test_the_exports_download_csvs_of_numbers_with_a_header(page: Any, dashboard: Any) -> None:

@@ -1,0 +1,66 @@
+"""The time marker of the tab "Joint trajectories", on a real session over viser's websocket.
+
+The vertical line at the playback time t in each row of θᵢ(t), θ̇ᵢ(t), p(t) follows the
+Playback folder's t slider and the animation by moving only its shapes on the figure
+already drawn (:func:`~redundancy_lab.app.dashboard._trajectories.move_time_marker`):
+the traces stay the same objects and the part is not re-rendered, and what the page
+is sent carries the line at the new t. (Fixtures from ``test_dashboard_session``.)
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from typing import Any
+
+from redundancy_lab.app.dashboard import Session
+from redundancy_lab.app.dashboard._trajectories import MARKER, MARKER_INTERVAL_S, TRAJECTORIES_PART, marker_time
+
+from .test_dashboard_session import Page, server, tab, wait_for
+
+__all__ = ["server", "tab"]  # the fixtures this module uses
+
+
+def _figure(session: Session) -> Any:
+    return session.ctx.figures[TRAJECTORIES_PART]
+
+
+def _sent_marker(session: Session) -> list[tuple[str, str, float, float]]:
+    """The marker lines in the figure JSON the page was sent: (xref, yref, x0, x1)."""
+    sent = json.loads(session.ui.plots.motion.trajectories._plotly_json_str)
+    return [(s["xref"], s["yref"], s["x0"], s["x1"]) for s in sent["layout"].get("shapes", []) if s.get("name") == MARKER]
+
+
+def _shown(session: Session) -> bool:
+    fig = session.ctx.figures.get(TRAJECTORIES_PART)
+    return fig is not None and bool(fig.layout.meta.get("solutions")) and fig.layout.meta.get("time") is not None
+
+
+def test_the_marker_follows_the_t_slider_and_playback_without_redrawing_the_traces(tab: tuple[Session, Page]) -> None:
+    session, page = tab
+    wait_for(lambda: _shown(session) and session.settled(), 60)
+    fig = _figure(session)
+    traces = fig.data
+    renders = session.renders.get(TRAJECTORIES_PART, 0)
+    assert fig.layout.meta["time"] == marker_time(fig, session.playback.time)  # drawn with the marker at t
+
+    page.set_value(session.ui.playback.time, 0.37)  # the t slider, as the page sends it
+    wait_for(lambda: _sent_marker(session) == [(f"x{r}", f"y{r} domain", 0.37, 0.37) for r in ("", "2", "3")], 10)
+    assert _figure(session) is fig and fig.layout.meta["time"] == 0.37
+    assert all(a is b for a, b in zip(fig.data, traces, strict=True))  # the traces were not rebuilt
+    assert session.renders.get(TRAJECTORIES_PART, 0) == renders  # nor the part rendered again
+
+    page.set_value(session.ui.playback.play, True)  # play: the marker moves with t
+    seen: set[float] = set()
+    tic = time.monotonic()
+    while time.monotonic() - tic < 2.0:
+        seen.add(float(_sent_marker(session)[0][2]))
+        time.sleep(0.02)
+    page.set_value(session.ui.playback.play, True)  # pause
+    wait_for(lambda: not session.playback.playing, 5)
+    assert len(seen) >= 4, seen  # it moved (speed 0.25 periods/s: ~0.5 of the period in 2 s)
+    assert len(seen) <= 2.0 / MARKER_INTERVAL_S + 3, seen  # at most one move per interval
+    wait_for(lambda: fig.layout.meta["time"] == marker_time(fig, session.playback.time), 5)  # the last move is sent
+    assert _sent_marker(session)[0][2] == fig.layout.meta["time"]
+    assert _figure(session) is fig and all(a is b for a, b in zip(fig.data, traces, strict=True))
+    assert session.renders.get(TRAJECTORIES_PART, 0) == renders
