@@ -9,16 +9,13 @@ is here is plain numpy (no viser), so the engine and the renderers share it:
 * :func:`obstacle_notes`: a disc that covers the start configuration or the task;
 * :func:`inside_pieces`: the parts of the links inside a disc (drawn red);
 * :func:`phase_shading`: which (θ₂, θ₃) of the phase portrait hit a disc (cached);
-  :func:`prefetch_shading` computes it in the background as soon as the discs are
-  submitted (a dragged disc's map is then ready, or under way, by the time the phase
-  portrait is drawn after the sweep, instead of delaying that render).
+  :func:`shading_waits`: whether the phase portrait should wait for the followed
+  solutions before computing a new map (a dragged disc).
 """
 
 from __future__ import annotations
 
 import functools
-import threading
-import traceback
 from collections.abc import Sequence
 from typing import Any
 
@@ -126,10 +123,9 @@ def _shading(lengths: tuple[float, ...], radius: float, center: float, discs: tu
     return hit
 
 
-_ShadingKey = tuple[tuple[float, ...], float, float, tuple[Disc, ...]]
-
-
-def _shading_key(lengths: Sequence[float], radius: float, center: float, discs: Sequence[Disc]) -> _ShadingKey:
+def _shading_key(
+    lengths: Sequence[float], radius: float, center: float, discs: Sequence[Disc]
+) -> tuple[tuple[float, ...], float, float, tuple[Disc, ...]]:
     return (
         tuple(float(v) for v in lengths),
         float(radius),
@@ -138,76 +134,38 @@ def _shading_key(lengths: Sequence[float], radius: float, center: float, discs: 
     )
 
 
-class _Prefetch:
-    """One background thread computing the newest submitted obstacle map (older submissions are dropped)."""
-
-    def __init__(self) -> None:
-        self.lock = threading.Lock()
-        self.queued: _ShadingKey | None = None
-        self.running: dict[_ShadingKey, threading.Event] = {}
-        self.thread: threading.Thread | None = None
-        self.computed = 0
-        """Maps computed by the prefetch thread (for tests)."""
-
-    def submit(self, key: _ShadingKey) -> None:
-        with self.lock:
-            if key in self.running:
-                return
-            self.queued = key
-            if self.thread is None:
-                self.thread = threading.Thread(target=self._run, name="shading-prefetch", daemon=True)
-                self.thread.start()
-
-    def wait(self, key: _ShadingKey, timeout: float = 30.0) -> None:
-        """Wait while the map of ``key`` is being computed (then it is in the cache); drop it from the queue."""
-        with self.lock:
-            event = self.running.get(key)
-            if self.queued == key:
-                self.queued = None  # not started yet: the caller computes it
-        if event is not None:
-            event.wait(timeout)
-
-    def _run(self) -> None:
-        while True:
-            with self.lock:
-                key, self.queued = self.queued, None
-                if key is None:
-                    self.thread = None
-                    return
-                event = self.running[key] = threading.Event()
-            try:
-                _shading(*key)
-                self.computed += 1
-            except Exception as exc:  # a bad disc: the render says why, not this thread
-                if not isinstance(exc, ValueError):
-                    traceback.print_exception(exc)
-            finally:
-                with self.lock:
-                    del self.running[key]
-                event.set()
-
-
-_PREFETCH = _Prefetch()
-
-
-def prefetch_shading(inputs: Inputs) -> Inputs:
-    """Start computing the phase portrait's obstacle map of ``inputs`` in the background; returns ``inputs``.
-
-    Nothing to do without discs or for another arm than a 3-link one. A map that is
-    cached costs nothing; while one is computed, :func:`phase_shading` of the same
-    discs waits for it rather than computing it a second time.
-    """
-    if inputs.obstacles and len(inputs.lengths) == 3:
-        _PREFETCH.submit(_shading_key(inputs.lengths, inputs.radius, inputs.center, inputs.obstacles))
-    return inputs
+_mapped: dict[tuple[tuple[float, ...], float, float, tuple[Disc, ...]], None] = {}
+"""Keys of the maps computed lately (those :func:`_shading` holds, oldest first)."""
 
 
 def phase_shading(lengths: Sequence[float], radius: float, center: float, discs: Sequence[Disc]) -> tuple[FloatArray, Any]:
     """(axis (G,), hit (G, G) indexed [θ₂, θ₃]) of the phase portrait's obstacle map (cached per arm, task and discs)."""
     axis = np.linspace(-np.pi, np.pi, SHADING_GRID)
     key = _shading_key(lengths, radius, center, discs)
-    _PREFETCH.wait(key)
-    return axis, _shading(*key)
+    hit = _shading(*key)
+    _mapped.pop(key, None)
+    _mapped[key] = None
+    while len(_mapped) > 16:  # the lru_cache's size
+        del _mapped[next(iter(_mapped))]
+    return axis, hit
+
+
+def shading_waits(state: Any) -> bool:
+    """Whether the phase portrait of ``state`` (an engine ``State``) should wait: its obstacle map is
+    not computed yet, and a job that will follow the solutions is running with none followed yet.
+
+    The map costs tens of milliseconds (far more than the rest of the portrait); a disc
+    dragged in the 3D view changes it on every update. Computed right after the sweep it
+    delays the search that follows the solutions; so the portrait is drawn once they are
+    followed (or the job ends), and E(μ) shows the new sweep and then the followed
+    solutions first.
+    """
+    problem, inputs = state.problem, state.inputs
+    if problem is None or not inputs.obstacles or problem.arm.n != 3 or state.solutions:
+        return False
+    if state.status.running is None or state.error is not None:
+        return False
+    return _shading_key(problem.arm.lengths, problem.task.radius, problem.task.center, inputs.obstacles) not in _mapped
 
 
 def same_cost(a: Any, b: Any) -> bool:

@@ -22,7 +22,7 @@ from redundancy_lab.core import PreviewSweep, cost_unit
 from .. import figures
 from . import _four_link as four_link
 from ._controls import NONE, Ui, task_band
-from ._discs import shading_of
+from ._discs import shading_of, shading_waits
 from ._engine import STATE_FIELDS, State
 from ._model import Found, StartMode
 from ._playback import Playback, pose_at
@@ -263,6 +263,8 @@ def render_phase(state: State, ui: Ui, ctx: Context) -> bool:
         return _render_loops(state, ui, ctx)
     if state.problem is None or state.sweep is None:
         return False  # the fibers come with the sweep
+    if shading_waits(state):
+        return WAIT  # a new obstacle map after the followed solutions (see _discs.shading_waits)
     at = None
     other_at = None
     t = None
@@ -527,7 +529,7 @@ PARTS: dict[str, Part] = {
     "messages": _part("messages error notes shown", render_messages, 0.2),
     "problem": _part("request inputs problem error shown fiber_s", render_problem, 0.1),
     "sweep": _part(
-        "request problem error sweep search_params last_search solutions selected catalog plane catalog_nd", render_sweep, 0.15
+        "request problem error sweep search_params last_search solutions selected catalog plane catalog_nd", render_sweep, 0.1
     ),
     "phase": _part("request problem error sweep fibers solutions selected compare", render_phase, 0.3),
     "winding": _part("request problem error solutions selected compare", render_winding, 0.3),

@@ -30,7 +30,6 @@ from . import _export as export
 from . import _four_link as four_link
 from ._atlas_tab import AtlasTab
 from ._controls import CONTROL_WIDTH, PLOT_WIDTH, Ui, build_ui, read_inputs, read_search, show_inputs
-from ._discs import prefetch_shading
 from ._engine import Engine, State
 from ._layout import PanelFit
 from ._model import MAX_SESSION_BYTES, Inputs, SearchParams, SessionFileError, Start, session_from_json
@@ -89,9 +88,7 @@ class Session:
             client.scene,
             self.scene,
             self.ui.task.obstacles,
-            changed=lambda preview: self.engine.set_inputs(
-                prefetch_shading(preview_inputs(self.inputs()) if preview else self.inputs())
-            ),
+            changed=lambda preview: self.engine.set_inputs(preview_inputs(self.inputs()) if preview else self.inputs()),
             refused=lambda text: self._note(f"**{md(text)}**", alert=text),
         )
         self.panel_fit = PanelFit(client, self.ui.plots.panel, control_width=CONTROL_WIDTH, default=PLOT_WIDTH)

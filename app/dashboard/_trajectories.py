@@ -183,6 +183,40 @@ def _recomputing(state: State) -> bool:
     return state.status.running is not None and state.error is None
 
 
+def _labels(state: State, *, with_compare: bool = True) -> list[str]:
+    """The labels :func:`shown` draws: the selected solution's, then the compared one's if different."""
+    out = [] if state.selected is None else [state.selected]
+    if with_compare and state.compare is not None and state.compare != state.selected and out:
+        out.append(state.compare)
+    return out
+
+
+def _drawn_labels(fig: object) -> list[str] | None:
+    meta = getattr(getattr(fig, "layout", None), "meta", None)
+    if not isinstance(meta, dict) or not meta.get("valid"):
+        return None
+    if "solutions" in meta:
+        return [str(s["label"]) for s in meta["solutions"]]
+    if "poses" in meta:
+        return [str(k) for k in meta["poses"]]
+    return None
+
+
+def _deferred(state: State, ctx: Context, part: str, *, with_compare: bool = True) -> bool:
+    """Whether to keep the drawn figure until the engine's job ends: it shows the same solutions
+    (a dragged disc or a typed R recomputes them under their labels) and a job is running.
+
+    Then the figure is drawn once, from the job's final state (its status says it ended, and a
+    :data:`~._render.WAIT` part is retried on the next state), instead of on each of its
+    intermediate states, whose renders would hold the render lock while E(μ) and the phase
+    portrait wait for it.
+    """
+    if state.error is not None or state.status.running is None:
+        return False
+    drawn = _drawn_labels(ctx.figures.get(part))
+    return drawn is not None and drawn == _labels(state, with_compare=with_compare) and bool(drawn)
+
+
 def render_joint_trajectories(state: State, ui: Ui, ctx: Context) -> bool | Wait:
     """θᵢ(t), θ̇ᵢ(t) and p(t) with its parts of the selected and the compared solution (Figs. 3, 5, 6)."""
     from ._render import WAIT
@@ -193,6 +227,8 @@ def render_joint_trajectories(state: State, ui: Ui, ctx: Context) -> bool | Wait
             TRAJECTORIES_PART, "Joint trajectories", state.error, plain=plain_words(state.error), request=state.request
         )
         return _show(TRAJECTORIES_PART, handle, ctx, fig)
+    if _deferred(state, ctx, TRAJECTORIES_PART):
+        return WAIT
     trajs = shown(state)
     if not trajs:
         if _recomputing(state):
@@ -284,6 +320,8 @@ def render_stroboscope(state: State, ui: Ui, ctx: Context) -> bool | Wait:
             STROBOSCOPE_PART, "Motion of the arm (Fig. 7)", state.error, plain=plain_words(state.error), request=state.request
         )
         return _show(STROBOSCOPE_PART, tab.stroboscope, ctx, fig)
+    if _deferred(state, ctx, STROBOSCOPE_PART, with_compare=bool(tab.strobe_compare.value)):
+        return WAIT
     trajs = shown(state, with_compare=bool(tab.strobe_compare.value))
     if not trajs:
         if _recomputing(state):
