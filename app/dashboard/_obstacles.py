@@ -55,8 +55,9 @@ RED_INTERVAL_S = 0.04
 NONE = "none"
 """Disc dropdown entry when there are no discs."""
 DRAG_SAMPLES = 251
-"""Sweep samples while a disc is dragged (the obstacle potential makes a shot 8–13x a velocity shot:
-1001 samples took 0.6–0.7 s, 251 ~0.15 s); releasing the disc sweeps with the chosen number."""
+"""Sweep samples while a disc is dragged (one disc's potential makes a shot ≈ 4.7x a velocity shot: a
+1001-sample sweep of Task 1 took 0.21 s against 0.045 s, ``tests/benchmarks/bench_obstacles.py``);
+releasing the disc sweeps with the chosen number."""
 
 
 def preview_inputs(inputs: Inputs) -> Inputs:
