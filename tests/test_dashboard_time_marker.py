@@ -1,10 +1,12 @@
-"""The time marker of the tab "Joint trajectories", on a real session over viser's websocket.
+"""The time marker of the tab "Joint trajectories" and its deferred redraws, on a real session over viser's websocket.
 
 The vertical line at the playback time t in each row of θᵢ(t), θ̇ᵢ(t), p(t) follows the
 Playback folder's t slider and the animation by moving only its shapes on the figure
 already drawn (:func:`~redundancy_lab.app.dashboard._trajectories.move_time_marker`):
 the traces stay the same objects and the part is not re-rendered, and what the page
-is sent carries the line at the new t. (Fixtures from ``test_dashboard_session``.)
+is sent carries the line at the new t. And the figures that wait while a job recomputes
+their solutions (the tab's two, the phase portrait's new obstacle map) show the job's
+final state once it ends. (Fixtures from ``test_dashboard_session``.)
 """
 
 from __future__ import annotations
@@ -64,3 +66,34 @@ def test_the_marker_follows_the_t_slider_and_playback_without_redrawing_the_trac
     assert _sent_marker(session)[0][2] == fig.layout.meta["time"]
     assert _figure(session) is fig and all(a is b for a, b in zip(fig.data, traces, strict=True))
     assert session.renders.get(TRAJECTORIES_PART, 0) == renders
+
+
+def test_after_a_dragged_disc_the_trajectories_and_the_phase_portrait_show_the_final_state(tab: tuple[Session, Page]) -> None:
+    """The joint trajectories and the stroboscope wait while a job recomputes the solutions they show,
+    and the phase portrait waits for the followed solutions before a new obstacle map: once the job
+    ends, all of them show its final state (nothing is left stale)."""
+    from .test_dashboard_session import drag
+
+    session, page = tab
+    c = session.ui.task.obstacles
+    page.set_value(c.potential, "obstacles")
+    page.set_value(c.rho, 1.0)
+    page.set_value(c.add, True)
+    wait_for(lambda: session.engine.state.inputs.obstacles != () and session.settled(), 120)
+    drag(page, session, 0, [(4.5 - 0.05 * k, -1.5 - 0.02 * k) for k in range(1, 6)])
+    wait_for(lambda: session.engine.state.inputs.samples == 1001 and session.settled(), 120)
+    time.sleep(0.5)  # the last trailing renders
+    state = session.engine.state
+    disc = [list(state.inputs.obstacles[0])]
+    assert abs(disc[0][0] - 4.25) < 1e-9 and abs(disc[0][1] + 1.6) < 1e-9  # where the drag ended
+    phase = session.ctx.figures["phase"].layout.meta
+    assert phase["obstacles"] == disc and phase["request"] == state.request
+    assert phase["obstacle_shaded"] is not None  # with its map
+    sel = state.solution(state.selected)
+    assert sel is not None
+    traj = _figure(session)
+    assert traj.layout.meta["request"] == state.request and traj.layout.meta["obstacles"] == disc
+    drawn = [list(t.y) for t in traj.data if t.meta and t.meta.get("solution") == sel.label and t.meta["quantity"] == "theta"]
+    assert drawn == [list(sel.theta[:, j]) for j in range(3)]  # the final solution's θ(t)
+    strobe = session.ctx.figures["stroboscope"].layout.meta
+    assert strobe["request"] == state.request and strobe["obstacles"] == disc
