@@ -8,7 +8,9 @@ is here is plain numpy (no viser), so the engine and the renderers share it:
 * :func:`create_problem`: the one ``Problem.create`` of the dashboard's inputs (3 and 4 links), with the notes;
 * :func:`obstacle_notes`: a disc that covers the start configuration or the task;
 * :func:`inside_pieces`: the parts of the links inside a disc (drawn red);
-* :func:`phase_shading`: which (θ₂, θ₃) of the phase portrait hit a disc, for any task (cached).
+* :func:`phase_shading`: which (θ₂, θ₃) of the phase portrait hit a disc, for any task (cached);
+  :func:`shading_waits`: whether the phase portrait should wait for the followed
+  solutions before computing a new map (a dragged disc).
 """
 
 from __future__ import annotations
@@ -121,14 +123,45 @@ def _shading(lengths: tuple[float, ...], task: Task, discs: tuple[Disc, ...]) ->
     return hit
 
 
+def _shading_key(lengths: Sequence[float], task: Task, discs: Sequence[Disc]) -> tuple[tuple[float, ...], Task, tuple[Disc, ...]]:
+    return (tuple(float(v) for v in lengths), task, tuple(tuple(float(v) for v in d) for d in discs))  # type: ignore[misc]
+
+
+_mapped: dict[tuple[tuple[float, ...], Task, tuple[Disc, ...]], None] = {}
+"""Keys of the maps computed lately (those :func:`_shading` holds, oldest first)."""
+
+
 def phase_shading(lengths: Sequence[float], task: Task, discs: Sequence[Disc]) -> tuple[FloatArray, Any]:
     """(axis (G,), hit (G, G) indexed [θ₂, θ₃]) of the phase portrait's obstacle map (cached per arm, task and discs).
 
     Any closed task (:func:`~redundancy_lab.core.obstacle_hits`: the times where |x(t)| equals the tip distance).
     """
     axis = np.linspace(-np.pi, np.pi, SHADING_GRID)
-    key = tuple(float(v) for v in lengths)
-    return axis, _shading(key, task, tuple(tuple(float(v) for v in d) for d in discs))  # type: ignore[arg-type]
+    key = _shading_key(lengths, task, discs)
+    hit = _shading(*key)
+    _mapped.pop(key, None)
+    _mapped[key] = None
+    while len(_mapped) > 16:  # the lru_cache's size
+        del _mapped[next(iter(_mapped))]
+    return axis, hit
+
+
+def shading_waits(state: Any) -> bool:
+    """Whether the phase portrait of ``state`` (an engine ``State``) should wait: its obstacle map is
+    not computed yet, and a job that will follow the solutions is running with none followed yet.
+
+    The map costs tens of milliseconds (far more than the rest of the portrait); a disc
+    dragged in the 3D view changes it on every update. Computed right after the sweep it
+    delays the search that follows the solutions; so the portrait is drawn once they are
+    followed (or the job ends), and E(μ) shows the new sweep and then the followed
+    solutions first.
+    """
+    problem, inputs = state.problem, state.inputs
+    if problem is None or not inputs.obstacles or problem.arm.n != 3 or state.solutions:
+        return False
+    if state.status.running is None or state.error is not None:
+        return False
+    return _shading_key(problem.arm.lengths, problem.task, inputs.obstacles) not in _mapped
 
 
 def same_cost(a: Any, b: Any) -> bool:

@@ -43,7 +43,7 @@ from ._task_choice import critical_radii, task_of
 from ._task_chooser import wire_task_chooser
 from ._text import escape_markdown as md
 from ._throttle import Throttle
-from ._trajectories import wire_trajectories
+from ._trajectories import MARKER_INTERVAL_S, move_time_marker, wire_trajectories
 from ._upload import refuse_large_uploads
 
 PHASE_POINT_INTERVAL_S = 0.25
@@ -397,6 +397,7 @@ class Session:
                 self._last_time_sync = now
                 self.ui.playback.time.value = round(t, 3)
             self._throttle("point", PHASE_POINT_INTERVAL_S, self._render_point)
+        self._throttle("marker", MARKER_INTERVAL_S, lambda: move_time_marker(self))
 
     def _render_point(self) -> None:
         self._later("phase")
