@@ -434,3 +434,19 @@ def test_the_catalog_ends_where_the_4r_motions_pass_a_singularity() -> None:
     assert res.converged
     near = [s.solution for s in cat.solutions if abs(s.solution.mu[0] - res.mu_f[0]) < 1e-7]
     assert len(near) == 1 and near[0].r == pytest.approx(res.shot.solution.r, rel=1e-9)
+
+
+@pytest.mark.parametrize(("mu_f", "r"), [(-4.1905522, 16.4370), (3.6093266, 19.2919)])
+def test_the_readme_lists_the_two_cheapest_4r_solutions(mu_f: float, r: float) -> None:
+    # the README's table of the reduced 4R problem's periodic solutions (its two cheapest rows), recomputed
+    # by a catalog over a short range around each
+    text = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    assert f"| {mu_f:.7f} | — | {r:.4f} |" in text
+    arm3 = Arm.create(LINKS_4R[:3])
+    task = wrist_task()
+    problem = Problem.create(arm3, task, start_configuration(arm3, task, 1.0), cost="weighted",
+                             weight_matrix=(np.eye(3) + 1.0).ravel())  # fmt: skip
+    cat = catalog(problem, mu_min=mu_f - 0.1, mu_max=mu_f + 0.1, samples=41)
+    near = [s.solution for s in cat.solutions if abs(s.solution.mu[0] - mu_f) < 1e-6]
+    assert len(near) == 1 and near[0].homotopy_class is not None and near[0].homotopy_class.value is None
+    assert near[0].r == pytest.approx(r, abs=1e-4)
