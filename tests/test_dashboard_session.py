@@ -758,20 +758,30 @@ def test_dragging_a_disc_previews_the_sweep_then_sweeps_in_full_and_follows_the_
     first = session.engine.state
     assert first.problem is not None and first.problem.cost_spec.has_potential
     assert first.problem.cost_spec.obstacles.tolist() == [[4.5, -1.5, 0.5]]
-    seen: list[int] = []
-    real = session.engine.set_inputs
+    seen: list[tuple[int, bool]] = []
+    searched: list[int] = []
+    real, real_search = session.engine.set_inputs, session.engine._search
 
     def spy(inputs: Any, **kw: Any) -> int:
-        seen.append(inputs.samples)
+        seen.append((inputs.samples, kw.get("preview", False)))
         return real(inputs, **kw)
 
+    def spy_search(params: Any, **kw: Any) -> list[str]:
+        searched.append(session.engine.state.inputs.samples)
+        return real_search(params, **kw)
+
     session.engine.set_inputs = spy  # type: ignore[method-assign]
+    session.engine._search = spy_search  # type: ignore[method-assign]
     try:
         drag(page, session, 0, [(4.5 - 0.1 * k, -1.5 - 0.05 * k) for k in range(1, 8)])
         wait_for(lambda: session.engine.state.inputs.samples == 1001 and session.settled(), 120)
     finally:
         session.engine.set_inputs = real  # type: ignore[method-assign]
-    assert 251 in seen and seen[-1] == 1001  # previews while dragging, the full sweep at release
+        session.engine._search = real_search  # type: ignore[method-assign]
+    assert (251, True) in seen and seen[-1] == (1001, False)  # previews while dragging, the full sweep at release
+    # the user's search is re-run for the released disc only, not for each preview (the next update would wait)
+    assert searched and set(searched) == {1001}
+    assert session.engine.state.last_search is not None
     state = session.engine.state
     x, y, r = state.inputs.obstacles[0]
     assert (round(x, 9), round(y, 9), r) == (3.8, -1.85, 0.5)

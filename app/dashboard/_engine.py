@@ -408,15 +408,17 @@ class Engine:
         with self._lock:
             return self._state
 
-    def set_inputs(self, inputs: Inputs, *, also_track: tuple[tuple[float, str], ...] = ()) -> int:
+    def set_inputs(self, inputs: Inputs, *, also_track: tuple[tuple[float, str], ...] = (), preview: bool = False) -> int:
         """Recompute for new inputs; returns the request's serial number.
 
         Args:
             inputs: The new inputs.
             also_track: (μ, origin) of further solutions to search for on the new problem.
+            preview: A drag's intermediate inputs: sweep and follow the solutions, but do not re-run
+                the user's search (the next drag update would wait for it; the drag's end re-runs it).
         """
         serial = self._next_serial()
-        self.submit(ProblemRequest(serial, inputs, also_track))
+        self.submit(ProblemRequest(serial, inputs, also_track, preview))
         return serial
 
     def submit(self, request: Request) -> None:
@@ -571,7 +573,7 @@ class Engine:
                 batch.drop("job")
             if ProblemRequest.kind in batch:
                 req: ProblemRequest = batch.take(ProblemRequest.kind)
-                rerun = SearchRequest.kind not in batch
+                rerun = SearchRequest.kind not in batch and not req.preview
                 done.extend(self._problem(req.serial, req.inputs, rerun=rerun, messages=messages, extra=req.also_track))
             if SearchRequest.kind in batch:
                 done.extend(self._search(batch.take(SearchRequest.kind).params, messages=messages, origin="search"))

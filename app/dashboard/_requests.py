@@ -30,6 +30,8 @@ class ProblemRequest:
     """The new inputs."""
     also_track: tuple[tuple[float, str], ...] = ()
     """(μ, origin) of further solutions to search for on the new problem."""
+    preview: bool = False
+    """A drag's intermediate inputs: the user's search is not re-run (the drag's end submits the full request)."""
 
 
 @dataclasses.dataclass(frozen=True)

@@ -91,7 +91,9 @@ class Session:
             client.scene,
             self.scene,
             self.ui.task.obstacles,
-            changed=lambda preview: self.engine.set_inputs(preview_inputs(self.inputs()) if preview else self.inputs()),
+            changed=lambda preview: self.engine.set_inputs(
+                preview_inputs(self.inputs()) if preview else self.inputs(), preview=preview
+            ),
             refused=lambda text: self._note(f"**{md(text)}**", alert=text),
         )
         self.panel_fit = PanelFit(client, self.ui.plots.panel, control_width=CONTROL_WIDTH, default=PLOT_WIDTH)
