@@ -215,14 +215,27 @@ def run_catalog(args: argparse.Namespace) -> int:
         print(f"\nno homotopy classes: {result.class_reason}")
     if result.traps:
         print("\ntraps of the paper's iteration (Zᵀe = 0 but e ≠ 0):")
-        print(table(["μ", "E [rad]", "attracting"], [(t.mu, t.E, t.attracting) for t in result.traps], digits=9))
+        rows = [(t.mu, t.E, t.attracting) for t in result.traps]
+        print(table(["μ", "E [rad]", "attracting"], rows[:LISTED], digits=9) + _more(len(rows), "traps"))
     if result.gaps:
         print("\nnot searched (solutions there may be missing):")
-        print(table(["μ from", "μ to", "reason"], [(g.mu_range[0], g.mu_range[1], g.reason) for g in result.gaps]))
-    for w in result.warnings:
+        rows = [(g.mu_range[0], g.mu_range[1], g.reason) for g in result.gaps]
+        print(table(["μ from", "μ to", "reason"], rows[:LISTED]) + _more(len(rows), "gaps"))
+    for w in result.warnings[:LISTED]:
         print(f"warning: {w}")
+    if len(result.warnings) > LISTED:
+        print(f"… and {len(result.warnings) - LISTED} more warnings (all of them in --json)")
     print(f"\n{len(result.solutions)} solutions, {len(result.traps)} traps; {result.shots} shots in {result.elapsed_s:.3f} s")
     return status
+
+
+LISTED = 40
+"""Rows of traps, gaps and warnings the text output of ``catalog`` prints (``--json`` has them all)."""
+
+
+def _more(count: int, what: str) -> str:
+    """The line under a table cut at :data:`LISTED` rows (empty when nothing was cut)."""
+    return f"\n… and {count - LISTED} more {what} (all of them in --json)" if count > LISTED else ""
 
 
 def _target(args: argparse.Namespace, problem: Problem) -> np.ndarray:

@@ -37,6 +37,21 @@ def test_catalog_table_and_range(capsys: pytest.CaptureFixture[str]) -> None:
     assert "class" in text and "4.88271" in text and "1 solutions" in text
 
 
+def test_catalog_text_cuts_long_tables_and_says_so(capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    from redundancy_lab.app import _commands_homotopy
+
+    assert main(["catalog"]) == 0
+    full = capsys.readouterr().out
+    monkeypatch.setattr(_commands_homotopy, "LISTED", 2)
+    assert main(["catalog"]) == 0
+    cut = capsys.readouterr().out
+    traps = [line for line in full.splitlines() if line.endswith(" no") or line.endswith(" yes")]
+    shown = [line for line in cut.splitlines() if line in traps]
+    n_traps = int(full.rsplit(" traps;", 1)[0].rsplit(" ", 1)[1])
+    assert n_traps > 2 and f"… and {n_traps - 2} more traps (all of them in --json)" in cut
+    assert len(shown) == len(traps) - (n_traps - 2)  # the solutions' rows and two traps
+
+
 def test_catalog_kinetic_and_cd_start(capsys: pytest.CaptureFixture[str]) -> None:
     out = _run_json(capsys, ["catalog", "--cost", "kinetic", "--mu-min", "-1", "--mu-max", "1"])
     zero = [s for s in out["solutions"] if s["homotopy_class"] == 0]
