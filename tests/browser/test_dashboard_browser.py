@@ -260,7 +260,7 @@ def test_every_legend_entry_lies_inside_its_figure(page: Any) -> None:
     click_button(page, "Find all classes (catalog)")
     wait_meta(page, "sweep", "m.solutions.length >= 5", timeout_ms=60_000)
     page.get_by_text("count the winding", exact=True).first.click()
-    wait_meta(page, "winding", "Object.keys(m.ends).length >= 5")
+    wait_meta(page, "winding", "m.ends && Object.keys(m.ends).length >= 5")  # a redraw may show it without ends
     time.sleep(0.5)
     out = page.evaluate(
         "() => [...document.querySelectorAll('.js-plotly-plot')].filter((e) => e.offsetParent !== null).map((e) => {"
