@@ -23,6 +23,7 @@ class Throttle:
         self._last: dict[str, float] = {}
         self._pending: dict[str, Callable[[], bool | None]] = {}
         self._timers: dict[str, threading.Timer] = {}
+        self._running = 0
         self._closed = False
 
     def __call__(self, key: str, interval: float, action: Callable[[], bool | None]) -> None:
@@ -38,6 +39,7 @@ class Throttle:
             wait = self._last.get(key, -math.inf) + interval - now
             if wait <= 0.0 and key not in self._timers:
                 run_now = True
+                self._running += 1
             else:
                 self._pending[key] = action
                 if key not in self._timers:
@@ -53,10 +55,10 @@ class Throttle:
         with self._lock:
             self._timers.pop(key, None)
             action = self._pending.pop(key, None)
-            if self._closed:
+            if self._closed or action is None:
                 return
-        if action is not None:
-            self._run(key, action)
+            self._running += 1  # counted before the timer is gone from view: idle() stays False throughout
+        self._run(key, action)
 
     def _run(self, key: str, action: Callable[[], bool | None]) -> None:
         start = time.monotonic()
@@ -65,14 +67,15 @@ class Throttle:
         except Exception as exc:  # a render must never kill a timer thread silently
             traceback.print_exception(exc)
             sent = True
-        if sent is not False:
-            with self._lock:
+        with self._lock:
+            self._running -= 1
+            if sent is not False:
                 self._last[key] = start
 
     def idle(self) -> bool:
-        """Whether no trailing call is waiting."""
+        """Whether no trailing call is waiting and none is running."""
         with self._lock:
-            return not self._timers
+            return not self._timers and not self._running
 
     def close(self) -> None:
         """Drop waiting calls."""
