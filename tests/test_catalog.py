@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import itertools
-import time
 
 import numpy as np
 import pytest
@@ -136,8 +135,11 @@ def test_failed_samples_split_the_range(problem_ab: Problem, catalog_ab: Catalog
     assert [s.solution.homotopy_class.value for s in cat.solutions] == [2, 1, 0, -2]  # B (in the gap) is missing, nothing else
 
 
-def test_speed_once_compiled(problem_ab: Problem, catalog_ab: Catalog) -> None:
-    tic = time.perf_counter()
+def test_a_second_catalog_finds_the_same_solutions(problem_ab: Problem, catalog_ab: Catalog) -> None:
+    # its speed is measured by tests/benchmarks/bench_catalog_nd.py, not here
     cat = catalog(problem_ab)
-    assert time.perf_counter() - tic < 2.0  # typically ~0.1 s; generous for a shared machine
-    assert cat.elapsed_s < 2.0
+    assert cat.elapsed_s > 0
+    again = [(s.solution.homotopy_class.value, s.solution.mu[0]) for s in cat.solutions]
+    first = [(s.solution.homotopy_class.value, s.solution.mu[0]) for s in catalog_ab.solutions]
+    assert [k for k, _ in again] == [k for k, _ in first]
+    np.testing.assert_allclose([m for _, m in again], [m for _, m in first], rtol=0, atol=1e-9)

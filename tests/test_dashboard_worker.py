@@ -220,16 +220,26 @@ def test_solutions_follow_a_change_of_the_task(engine: Engine) -> None:
 def test_burst_of_slider_events_leaves_no_backlog(engine: Engine) -> None:
     t_end = time.monotonic() + 2.0
     i = 0
-    while time.monotonic() < t_end:  # 50 changes per second
+    while time.monotonic() < t_end:  # ~500 changes per second: faster than any sweep
         serial = engine.set_inputs(Inputs(radius=1.0 + 0.002 * (i % 50)))
         i += 1
-        time.sleep(0.02)
+        time.sleep(0.002)
     last = Inputs(radius=1.0 + 0.002 * ((i - 1) % 50))
-    tic = time.monotonic()
-    assert engine.worker.wait_idle(5)
-    assert time.monotonic() - tic < 1.0
+    view: Recorder = engine._view  # type: ignore[assignment]  # the fixture's Recorder
+    with view.lock:
+        during = len(view.updates)
+    assert engine.worker.wait_idle(30)
     s = engine.state
     assert s.request == serial and s.inputs == last and s.sweep is not None and s.error is None
+    # newest request wins: once the burst ended, at most the request then running finishes before the
+    # last one (a backlog would work through the stale requests one by one)
+    with view.lock:
+        answered = [st.request for changed, st in view.updates[during:] if "sweep" in changed and st.sweep is not None]
+    assert answered and answered[-1] == serial, answered
+    assert len(set(answered) - {serial}) <= 1, answered
+    with view.lock:
+        sweeps = {st.request for changed, st in view.updates if "sweep" in changed}
+    assert len(sweeps) < i // 2, (len(sweeps), i)
 
 
 def test_session_json_round_trip(engine: Engine) -> None:

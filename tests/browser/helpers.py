@@ -117,10 +117,31 @@ SET_R = """() => {
 SPAM = """([values, interval]) => new Promise((done) => {
     let i = 0;
     const t0 = performance.now();
+    window.__sent = 0;
     const id = setInterval(() => {
         window.__setR(values[i]);
         i += 1;
+        window.__sent = i;
         if (i >= values.length) { clearInterval(id); done(performance.now() - t0); }
     }, interval);
 })"""
-"""Sets R to each value in turn every ``interval`` ms (needs :data:`SET_R`); the milliseconds it took."""
+"""Sets R to each value in turn every ``interval`` ms (needs :data:`SET_R`); the milliseconds it took.
+
+``window.__sent`` counts the values set so far."""
+
+RECORD_SWEEPS = """() => {
+    window.__sweeps = [];
+    let last = null;
+    const tick = () => {
+        const m = window.__meta('sweep');
+        if (m && m.request !== last) {
+            last = m.request;
+            window.__sweeps.push({ R: m.R, valid: m.valid, request: m.request, sent: window.__sent || 0 });
+        }
+        requestAnimationFrame(tick);
+    };
+    requestAnimationFrame(tick);
+    return true;
+}"""
+"""Logs every E(μ) figure the page shows into ``window.__sweeps``: its R, validity, request serial and
+how many values :data:`SPAM` had set when it appeared (looked at once per animation frame)."""

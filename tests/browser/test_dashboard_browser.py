@@ -17,6 +17,7 @@ from redundancy_lab.app import cli, figures
 from redundancy_lab.app.dashboard._model import SESSION_FORMAT, SESSION_VERSION
 
 from .helpers import (
+    RECORD_SWEEPS,
     SET_R,
     SPAM,
     click_button,
@@ -161,12 +162,22 @@ def test_find_all_classes_colours_every_class(page: Any) -> None:
 
 def test_slider_spam_leaves_no_backlog(page: Any) -> None:
     page.evaluate(SET_R)
+    page.evaluate(RECORD_SWEEPS)
     values = [round(0.9 + 0.01 * (i % 30), 2) for i in range(60)]
     values[-1] = 1.37
     page.evaluate(SPAM, [values, 20])  # as fast as the page takes them (goal 50/s), for about 2–8 s
-    tic = time.monotonic()
-    wait_meta(page, "sweep", "m.R === 1.37 && m.valid === true", timeout_ms=10_000)
-    assert time.monotonic() - tic < 1.0
+    wait_meta(page, "sweep", "m.R === 1.37 && m.valid === true", timeout_ms=20_000)
+    page.wait_for_timeout(1000)  # anything still queued would show up now
+    shown = page.evaluate("() => window.__sweeps")
+    # the newest value wins: far fewer figures than values, and once the last value was set at most the
+    # figures then in flight (in the worker, on the wire) come before the last value's: a backlog would
+    # replay the stale values one by one
+    assert len(shown) < len(values) // 2, shown
+    after = [s for s in shown if s["sent"] == len(values)]
+    assert after and after[-1]["R"] == 1.37 and after[-1]["valid"] is True, shown
+    stale = [s for s in after if s["R"] != 1.37]
+    assert len(stale) <= 2, shown
+    assert meta(page, "sweep")["R"] == 1.37  # and nothing stale replaced it afterwards
 
 
 def test_loading_a_bad_session_file_says_why(page: Any, tmp_path: Any) -> None:
