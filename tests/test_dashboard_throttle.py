@@ -5,6 +5,8 @@ from __future__ import annotations
 import threading
 import time
 
+import pytest
+
 from redundancy_lab.app.dashboard._throttle import Throttle
 
 
@@ -49,3 +51,23 @@ def test_not_idle_while_an_immediate_call_runs() -> None:
     seen: list[bool] = []
     throttle("part", 0.05, lambda: seen.append(throttle.idle()))
     assert seen == [False] and throttle.idle()
+
+
+def test_a_call_that_raises_still_ends_its_run() -> None:
+    # an Exception is printed and the part stays throttled; a BaseException (KeyboardInterrupt in an
+    # immediate call) propagates, and neither leaves the call counted as running
+    throttle = Throttle()
+
+    def broken() -> None:
+        raise ValueError("render failed")
+
+    throttle("part", 0.05, broken)
+    assert throttle.idle()
+
+    def interrupted() -> None:
+        raise KeyboardInterrupt
+
+    time.sleep(0.06)
+    with pytest.raises(KeyboardInterrupt):
+        throttle("other", 0.05, interrupted)
+    assert throttle.idle()

@@ -62,15 +62,16 @@ class Throttle:
 
     def _run(self, key: str, action: Callable[[], bool | None]) -> None:
         start = time.monotonic()
+        sent: bool | None = True
         try:
             sent = action()
         except Exception as exc:  # a render must never kill a timer thread silently
             traceback.print_exception(exc)
-            sent = True
-        with self._lock:
-            self._running -= 1
-            if sent is not False:
-                self._last[key] = start
+        finally:  # even on a BaseException: a call left counted as running would keep idle() False for ever
+            with self._lock:
+                self._running -= 1
+                if sent is not False:
+                    self._last[key] = start
 
     def idle(self) -> bool:
         """Whether no trailing call is waiting and none is running."""
