@@ -42,6 +42,7 @@ from ._exit import EXIT_OK, EXIT_SEARCH_FAILED
 from ._limits import CATALOG_SAMPLES as CATALOG_SAMPLES_LIMIT
 from ._limits import CONTINUATION_POINTS, CONTINUATION_STEPS, CONTINUATION_TURNS, HOMOTOPY_CLASS, ITERATIONS, LIFT_STEPS, MU
 from ._output import Progress, dump_json, key_values, table
+from ._records import solution_record
 from ._redundancy import report_catalog_nd
 
 
@@ -151,14 +152,7 @@ def catalog_record(problem: Problem, result: Catalog) -> dict[str, Any]:
     return {
         "solutions": [
             {
-                "mu_f": float(s.solution.mu[0]),
-                "homotopy_class": s.solution.homotopy_class.value,
-                "class_reason": s.solution.homotopy_class.reason,
-                "E": s.solution.E,
-                "r": s.solution.r,
-                "velocity_mismatch": s.solution.velocity_mismatch,
-                "min_singular_value": s.solution.min_singular_value,
-                "winding": s.solution.homotopy_class.winding,
+                **solution_record(s.solution),
                 "paper_attracting": s.paper_attracting,
                 "E_error": s.E_error,
                 "r_error": s.r_error,
@@ -249,18 +243,7 @@ def _target(args: argparse.Namespace, problem: Problem) -> np.ndarray:
 
 
 def _end_record(end: LiftEnd) -> dict[str, Any]:
-    return {
-        "theta0": end.solution.theta0.tolist(),
-        "s": end.s,
-        "mu_f": float(end.solution.mu[0]),
-        "status": end.status,
-        "message": end.message,
-        "E": end.solution.E,
-        "r": end.solution.r,
-        "velocity_mismatch": end.solution.velocity_mismatch,
-        "homotopy_class": end.solution.homotopy_class.value,
-        "class_reason": end.solution.homotopy_class.reason,
-    }
+    return {**solution_record(end.solution), "s": end.s, "status": end.status, "message": end.message}
 
 
 def lift_record(result: Lift) -> dict[str, Any]:
@@ -343,16 +326,10 @@ def continue_record(problem: Problem, result: Continuation) -> dict[str, Any]:
         "s_range": list(result.s_range),
         "points": [
             {
+                **solution_record(p.solution),
                 "s": p.s,
-                "theta0": p.solution.theta0.tolist(),
-                "mu_f": float(p.solution.mu[0]),
-                "E": p.solution.E,
-                "r": p.solution.r,
-                "velocity_mismatch": p.solution.velocity_mismatch,
                 "mismatch_along_fiber": p.mismatch_along_fiber,
                 "dr_ds": p.dr_ds,
-                "min_singular_value": p.solution.min_singular_value,
-                "homotopy_class": p.solution.homotopy_class.value,
                 "accepted_E": p.accepted_E,
             }
             for p in result.points

@@ -27,6 +27,7 @@ from redundancy_lab.core import (
 from ._arguments import add_problem_arguments, angles, bounded, count, mus, problem_from_args, with_task
 from ._limits import CYCLES, GAIN, HOMOTOPY_CLASS, OPTIMUM_STEPS
 from ._output import Progress, dump_json, key_values, table
+from ._records import solution_record
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -235,12 +236,8 @@ def run_local(args: argparse.Namespace) -> int:
 
 def _point_record(point: FiberPoint) -> dict[str, Any]:
     return {
+        **solution_record(point.solution, mu_as_list=True),
         "s": point.s,
-        "theta0": point.solution.theta0.tolist(),
-        "mu_f": point.solution.mu.tolist(),
-        "r": point.solution.r,
-        "E": point.solution.E,
-        "velocity_mismatch": point.solution.velocity_mismatch,
         "mismatch_along_z": point.mismatch_along_z,
         "dr_ds": point.dr_ds,
         "E_error": point.E_error,
@@ -256,11 +253,7 @@ def optimum_record(result: PeriodicOptimum, cost: str) -> dict[str, Any]:
     star = best.point
     scan = result.continuation
     return {
-        "theta0": star.solution.theta0.tolist(),
-        "mu_f": star.solution.mu.tolist(),
-        "r": star.solution.r,
-        "E": star.solution.E,
-        "velocity_mismatch": star.solution.velocity_mismatch,
+        **solution_record(star.solution, mu_as_list=True),
         "closure_error_5": result.closure_error_5,
         "closure_errors": result.closure_errors.tolist(),
         "velocity_closure_errors": result.velocity_closure_errors.tolist(),
@@ -269,8 +262,8 @@ def optimum_record(result: PeriodicOptimum, cost: str) -> dict[str, Any]:
         "s_from_mismatch": best.s_from_mismatch,
         "curvature": best.curvature,
         "theta_dot0": star.theta_dot0.tolist(),
-        "homotopy_class": result.homotopy_class,
-        "class_reason": result.class_reason,
+        "homotopy_class": result.homotopy_class.value,
+        "class_reason": result.homotopy_class.reason,
         "r_of_solution_at_given_start": result.given.solution.r,
         "given": _point_record(result.given),
         "minima": [
@@ -326,7 +319,7 @@ def run_optimize_start(args: argparse.Namespace) -> int:
                 ("‖θ̇(t₁) − θ̇(t₀)‖ at the given θ(t₀)", result.given.solution.velocity_mismatch),
                 ("s where the mismatch is zero", best.s_from_mismatch),
                 ("d²r/ds² at s*", best.curvature),
-                ("homotopy class at θ₀*", result.homotopy_class if result.homotopy_class is not None else result.class_reason),
+                ("homotopy class at θ₀*", klass.value if (klass := result.homotopy_class).ok else klass.reason),
                 ("‖θ(5t₁) − θ₀*‖  [rad]", result.closure_error_5),
                 ("estimated error of E, r", [star.E_error, star.r_error]),
                 ("integrator rtol = atol", star.integrator_tol),

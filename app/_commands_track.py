@@ -21,6 +21,7 @@ from redundancy_lab.core import (
 from ._arguments import add_problem_arguments, bounded, count, problem_from_args, with_task
 from ._limits import ANGLE, COORDINATE, MU, TRACK_STEPS
 from ._output import Progress, dump_json, fmt, table
+from ._records import solution_record
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -76,13 +77,8 @@ def track_record(result: Track) -> dict[str, Any]:
         "complete": result.complete,
         "points": [
             {
+                **solution_record(q.solution),
                 "param": q.param,
-                "mu_f": float(q.solution.mu[0]),
-                "r": q.solution.r,
-                "E": q.solution.E,
-                "homotopy_class": q.solution.homotopy_class.value,
-                "velocity_mismatch": q.solution.velocity_mismatch,
-                "theta0": q.solution.theta0.tolist(),
                 "slope": q.slope,
                 "newton_iterations": q.newton_iterations,
             }

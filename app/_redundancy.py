@@ -11,6 +11,7 @@ from redundancy_lab.core import CatalogND, Problem, RedundancyError, SearchResul
 
 from ._arguments import with_task
 from ._output import dump_json, table
+from ._records import solution_record
 
 SAME_ROOT = 1e-6
 """A catalogued μ within SAME_ROOT·(1 + ‖μ‖∞) of the search's μ_f is the solution the search found."""
@@ -21,13 +22,7 @@ def catalog_nd_record(problem: Problem, result: CatalogND) -> dict[str, Any]:
     return {
         "solutions": [
             {
-                "mu_f": s.solution.mu.tolist(),
-                "homotopy_class": s.solution.homotopy_class.value,
-                "class_reason": s.solution.homotopy_class.reason,
-                "E": s.solution.E,
-                "r": s.solution.r,
-                "velocity_mismatch": s.solution.velocity_mismatch,
-                "min_singular_value": s.solution.min_singular_value,
+                **solution_record(s.solution, mu_as_list=True),
                 "paper_attracting": s.paper_attracting,
                 "isolation": s.isolation,
                 "seeds": s.seeds,

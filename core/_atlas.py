@@ -221,8 +221,8 @@ def _optimum(problem: Problem, klass: int, steps: int, listing: Catalog) -> Atla
         return AtlasOptimum(klass, math.nan, _describe(exc), nan3, math.nan, math.nan, math.nan, time.perf_counter() - tic)
     star = result.optimum.point
     reason = None
-    if result.homotopy_class != klass:
-        found = result.homotopy_class if result.homotopy_class is not None else result.class_reason
+    if result.homotopy_class.value != klass:
+        found = result.homotopy_class.value if result.homotopy_class.ok else result.homotopy_class.reason
         reason = f"the optimum found is not of class {klass} (class at θ₀*: {found})"
     return AtlasOptimum(
         homotopy_class=klass,

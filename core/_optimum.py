@@ -53,7 +53,7 @@ from ._common import TWO_PI, wrap_angle
 from ._continuation import CLASS_SAMPLES, Continuation, continue_class
 from ._errors import RedundancyError, require
 from ._fiber import start_on_fiber
-from ._homotopy import homotopy_class
+from ._homotopy import HomotopyClass, homotopy_class
 from ._periodic import GOAL, PeriodicSolve, multipliers_of, return_map, solve_periodic
 from ._problem import Problem
 from ._search import search
@@ -138,10 +138,8 @@ class FiberMinimum:
 class PeriodicOptimum:
     """The fully periodic solution (θ and θ̇ periodic) of a class: r minimised over the start fiber."""
 
-    homotopy_class: int | None
-    """The class (winding number), as computed at the optimum."""
-    class_reason: str | None
-    """Why the class could not be computed there (None if it was)."""
+    homotopy_class: HomotopyClass
+    """The class (winding number) as computed at the optimum, or why it could not be."""
     optimum: FiberMinimum
     """The chosen minimum: lowest r, ties (mirror images) broken by nearness to the given start."""
     minima: tuple[FiberMinimum, ...]
@@ -338,6 +336,20 @@ def _closure(point: FiberPoint) -> tuple[FloatArray, FloatArray]:
     return np.linalg.norm(theta_k[1:] - point.solution.theta0, axis=1), np.linalg.norm(theta_dot_k[1:] - point.theta_dot0, axis=1)
 
 
+def closure_goal(closure: FloatArray, velocity: FloatArray, goal: float) -> float | None:
+    """The goal of the next re-solve of an optimum, or None when its closure needs none (or cannot improve).
+
+    ``closure``/``velocity``: ‖θ(k t₁) − θ₀*‖, ‖θ̇(k t₁) − θ̇₀*‖ for k = 1..PERIODS; ``goal``: the last
+    solve's. The first period is wanted right to 0.2·CLOSURE_GOAL/G, G = (worst of period PERIODS)/(worst
+    of period 1) the measured amplification, and at least ten times tighter than before.
+    """
+    worst = max(float(closure[-1]), float(velocity[-1]))
+    if worst < CLOSURE_GOAL or not np.all(np.isfinite(closure)):
+        return None
+    growth = worst / max(float(closure[0]), float(velocity[0]), 1e-300)
+    return max(1e-14, min(0.1 * goal, 0.2 * CLOSURE_GOAL / max(growth, 1.0)))
+
+
 def _periodic_over_periods(problem: Problem, best: FiberMinimum) -> tuple[FiberMinimum, FloatArray, FloatArray]:
     """The optimum, solved again more accurately while its 5-period closure exceeds :data:`CLOSURE_GOAL`.
 
@@ -349,13 +361,12 @@ def _periodic_over_periods(problem: Problem, best: FiberMinimum) -> tuple[FiberM
     integrator, :mod:`core._tolerance`), at most :data:`CLOSURE_RETRIES` times.
     """
     closure, velocity = _closure(best.point)
-    goal = GOAL
+    goal: float | None = GOAL
     for _ in range(CLOSURE_RETRIES):
-        worst = max(float(closure[-1]), float(velocity[-1]))
-        if worst < CLOSURE_GOAL or not np.all(np.isfinite(closure)):
+        goal = closure_goal(closure, velocity, goal)
+        if goal is None:
             break
-        growth = worst / max(float(closure[0]), float(velocity[0]), 1e-300)
-        goal = max(1e-14, min(0.1 * goal, 0.2 * CLOSURE_GOAL / max(growth, 1.0)))
+        worst = max(float(closure[-1]), float(velocity[-1]))
         solved = solve_periodic(
             best.point.problem or problem, best.point.s, float(best.point.solution.mu[0]), goal=goal, secant=SECANT
         )
@@ -470,8 +481,7 @@ def optimum_of_scan(
     if progress is not None:
         progress(1.0)
     return PeriodicOptimum(
-        homotopy_class=klass_star.value,
-        class_reason=klass_star.reason,
+        homotopy_class=klass_star,
         optimum=best,
         minima=tuple(sorted(minima, key=lambda m: m.point.solution.r)),
         given=given,

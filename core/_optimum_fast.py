@@ -68,6 +68,7 @@ from ._optimum import (
     FiberPoint,
     PeriodicOptimum,
     _seeds,
+    closure_goal,
     optimize_scanned,
     wrap_s,
 )
@@ -157,49 +158,41 @@ def _lockstep(problem: Problem, gens: dict[int, _Gen]) -> dict[int, object]:
 
     A generator's outcome (its return value, or the :class:`_Fallback` it raised) is stored by key.
     """
-    out: dict[int, object] = {}
-    pending: dict[int, list[_Request]] = {}
-    for key, gen in gens.items():
-        try:
-            pending[key] = next(gen)
-        except StopIteration as done:
-            out[key] = done.value
-        except _Fallback as why:
-            out[key] = why
+    together = _together(gens, keep_fallbacks=True)
     problems: dict[float, Problem] = {}
-    while pending:
-        taus = sorted({r.tau for reqs in pending.values() for r in reqs})
-        answers: dict[int, list[StartShots | None]] = {k: [None] * len(reqs) for k, reqs in pending.items()}
-        for tau in taus:
-            items = [(k, i, r) for k, reqs in pending.items() for i, r in enumerate(reqs) if r.tau == tau]
-            at = problems.get(tau)
-            if at is None:
-                at = problems[tau] = problem if tau == problem.integrator_tol else problem.with_integrator_tol(tau)
-            if len(items) == 1:
-                k, i, r = items[0]
-                answers[k][i] = shoot_starts(at, r.theta0, r.theta_dot0, r.lead)
-                continue
-            offsets = [0]
-            for _, _, r in items:
-                offsets.append(offsets[-1] + len(r.lead))
-            shots = shoot_starts(
-                at,
-                np.concatenate([r.theta0 for _, _, r in items]),
-                np.concatenate([r.theta_dot0 for _, _, r in items]),
-                np.concatenate([r.lead + offsets[j] for j, (_, _, r) in enumerate(items)]),
-            )
-            for j, (k, i, _) in enumerate(items):
-                answers[k][i] = _take(shots, slice(offsets[j], offsets[j + 1]))
-        nxt: dict[int, list[_Request]] = {}
-        for key in pending:
-            try:
-                nxt[key] = gens[key].send(answers[key])  # type: ignore[arg-type]
-            except StopIteration as done:
-                out[key] = done.value
-            except _Fallback as why:
-                out[key] = why
-        pending = nxt
-    return out
+    try:
+        requests = next(together)
+        while True:
+            requests = together.send(_answer(problem, requests, problems))
+    except StopIteration as done:
+        return done.value  # type: ignore[no-any-return]
+
+
+def _answer(problem: Problem, requests: list[_Request], problems: dict[float, Problem]) -> list[StartShots]:
+    """The shots of ``requests``, in order: one compiled call per integrator tolerance (``problems`` caches
+    the problem at each tolerance)."""
+    answers: list[StartShots | None] = [None] * len(requests)
+    for tau in sorted({r.tau for r in requests}):
+        items = [(i, r) for i, r in enumerate(requests) if r.tau == tau]
+        at = problems.get(tau)
+        if at is None:
+            at = problems[tau] = problem if tau == problem.integrator_tol else problem.with_integrator_tol(tau)
+        if len(items) == 1:
+            i, r = items[0]
+            answers[i] = shoot_starts(at, r.theta0, r.theta_dot0, r.lead)
+            continue
+        offsets = [0]
+        for _, r in items:
+            offsets.append(offsets[-1] + len(r.lead))
+        shots = shoot_starts(
+            at,
+            np.concatenate([r.theta0 for _, r in items]),
+            np.concatenate([r.theta_dot0 for _, r in items]),
+            np.concatenate([r.lead + offsets[j] for j, (_, r) in enumerate(items)]),
+        )
+        for j, (i, _) in enumerate(items):
+            answers[i] = _take(shots, slice(offsets[j], offsets[j + 1]))
+    return answers  # type: ignore[return-value]
 
 
 _FIBERS: dict[tuple[int, int], tuple[object, object, FiberMath]] = {}
@@ -848,29 +841,37 @@ def _refine(problem: Problem, klass: int, seed: tuple[float, float], supported: 
     return FiberMinimum(point=star, s_brent=wrap_s(vertex), s_from_mismatch=star.s, curvature=float(curvature)), solved
 
 
-def _together(gens: dict[int, _Gen]) -> Generator[list[_Request], list[StartShots], dict[int, object]]:
-    """Run several generators as one: their requests concatenated each round; raises the first _Fallback."""
+def _together(
+    gens: dict[int, _Gen], *, keep_fallbacks: bool = False
+) -> Generator[list[_Request], list[StartShots], dict[int, object]]:
+    """Run several generators as one: their requests concatenated each round; returns their outcomes by key.
+
+    A :class:`_Fallback` one of them raises is raised on, or with ``keep_fallbacks`` stored as its outcome.
+    """
     out: dict[int, object] = {}
     pending: dict[int, list[_Request]] = {}
-    for key, gen in gens.items():
+
+    def advance(key: int, answer: list[StartShots] | None) -> None:
         try:
-            pending[key] = next(gen)
+            pending[key] = next(gens[key]) if answer is None else gens[key].send(answer)
         except StopIteration as done:
             out[key] = done.value
+        except _Fallback as why:
+            if not keep_fallbacks:
+                raise
+            out[key] = why
+
+    for key in gens:
+        advance(key, None)
     while pending:
         keys = list(pending)
-        answers = yield [r for k in keys for r in pending[k]]
+        asked = {k: pending.pop(k) for k in keys}
+        answers = yield [r for k in keys for r in asked[k]]
         offset = 0
-        nxt: dict[int, list[_Request]] = {}
         for key in keys:
-            size = len(pending[key])
-            mine = answers[offset : offset + size]
+            size = len(asked[key])
+            advance(key, answers[offset : offset + size])
             offset += size
-            try:
-                nxt[key] = gens[key].send(mine)
-            except StopIteration as done:
-                out[key] = done.value
-        pending = nxt
     return out
 
 
@@ -923,11 +924,10 @@ def _over_periods(problem: Problem, best: FiberMinimum, solved: _Solved) -> _Gen
                 pass
     closure, velocity = yield from _closure(best.point)
     for _ in range(CLOSURE_RETRIES):
-        worst = max(float(closure[-1]), float(velocity[-1]))
-        if worst < CLOSURE_GOAL or not np.all(np.isfinite(closure)):
+        next_goal = closure_goal(closure, velocity, goal)
+        if next_goal is None:
             break
-        growth = worst / max(float(closure[0]), float(velocity[0]), 1e-300)
-        goal = max(1e-14, min(0.1 * goal, 0.2 * CLOSURE_GOAL / max(growth, 1.0)))
+        goal, worst = next_goal, max(float(closure[-1]), float(velocity[-1]))
         try:
             again = yield from _solve(problem, solved.s, solved.mu, goal, solved.tau)
         except _Fallback:
@@ -973,10 +973,8 @@ def _optimum(problem: Problem, klass: int, seed: float, steps: int) -> _Gen:
     starts = fiber_starts(problem, np.array([solved.s]))
     closed = float(np.abs(solved.shot.theta1[0] - solved.theta0).sum())
     label = _klass(star, supported, starts, 0, solved.mu, solved.shot, closed)
-    value, reason = label.value, label.reason
     return PeriodicOptimum(
-        homotopy_class=value,
-        class_reason=reason,
+        homotopy_class=label,
         optimum=best,
         minima=tuple(sorted(minima, key=lambda m: m.point.solution.r)),
         given=given,

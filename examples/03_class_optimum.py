@@ -11,6 +11,6 @@ problem = Problem.create(arm, task, start_configuration(arm, task, PAPER.theta1_
 
 opt = optimize_start(problem, 0)
 best, given = opt.optimum.point.solution, opt.given.solution
-print(f"class {opt.homotopy_class}: θ₀* = {best.theta0.round(5)}, r* = {best.r:.6f}")
+print(f"class {opt.homotopy_class.value}: θ₀* = {best.theta0.round(5)}, r* = {best.r:.6f}")
 print(f"  from the given start r = {given.r:.6f}; ‖θ̇(t₁) − θ̇(t₀)‖ at the optimum = {best.velocity_mismatch:.1e}")
 print(f"  closure after 5 periods: {opt.closure_error_5:.1e} rad")

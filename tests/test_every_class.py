@@ -108,7 +108,7 @@ def test_class_goes_round_and_its_optimum_is_periodic(name: str, klass: int) -> 
     assert {p.solution.homotopy_class.value for p in scan.points} == {klass}
     # the truly periodic optimum of the class
     star = result.optimum.point
-    assert result.homotopy_class == klass
+    assert result.homotopy_class.value == klass
     assert star.solution.E < 1e-8 and star.solution.E + star.E_error < 1e-8
     assert star.solution.velocity_mismatch < 1e-8 and star.solution.velocity_mismatch + star.velocity_error < 1e-8
     # every local minimum, lowest first; the optimum is the lowest (mirror-image ties allowed)

@@ -43,7 +43,7 @@ def test_given_start_is_solution_a(optimum) -> None:
 
 def test_optimum_is_cheaper_than_a_and_in_class_0(optimum) -> None:
     star = optimum.optimum.point
-    assert optimum.homotopy_class == 0
+    assert optimum.homotopy_class.value == 0
     assert star.solution.r <= R_A
     assert star.solution.r == pytest.approx(2.6261744913, abs=1e-9)
     assert star.s == pytest.approx(-0.7106042618, abs=1e-9)
@@ -126,7 +126,7 @@ def test_kinetic_energy_optimum(optimum_kinetic) -> None:
     given = optimum_kinetic.given
     assert given.solution.r == pytest.approx(35.3048113, abs=1e-6)
     assert given.solution.velocity_mismatch == pytest.approx(4.2622, abs=1e-3)
-    assert optimum_kinetic.homotopy_class == 0
+    assert optimum_kinetic.homotopy_class.value == 0
     assert star.solution.r == pytest.approx(30.4485271, abs=1e-6)
     assert star.solution.r < given.solution.r
     assert star.solution.velocity_mismatch < 1e-9

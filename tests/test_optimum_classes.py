@@ -76,7 +76,7 @@ def test_optimize_classes_equals_optimize_start(problem_ab: Problem) -> None:
     assert list(every) == _classes(listing)
     for k, joint in every.items():
         alone = optimize_start(problem_ab, k, listing=listing)
-        assert joint.homotopy_class == alone.homotopy_class == k
+        assert joint.homotopy_class.value == alone.homotopy_class.value == k
         assert [m.point.solution.r for m in joint.minima] == [m.point.solution.r for m in alone.minima]
         assert [m.point.s for m in joint.minima] == [m.point.s for m in alone.minima]
         assert joint.optimum.point.solution.r == alone.optimum.point.solution.r

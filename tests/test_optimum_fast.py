@@ -21,7 +21,7 @@ def test_lockstep_and_step_by_step_find_the_same_optimum(problem_ab: Problem, kl
     listing = catalog(problem_ab)
     fast = optimize_start(problem_ab, klass, listing=listing)
     slow = optimize_scanned(problem_ab, klass, listing=listing)
-    assert fast.homotopy_class == slow.homotopy_class == klass
+    assert fast.homotopy_class.value == slow.homotopy_class.value == klass
     assert len(fast.continuation.points) == len(slow.continuation.points)
     np.testing.assert_allclose(fast.continuation.s, slow.continuation.s, atol=1e-12)  # the same grid
     np.testing.assert_allclose(fast.continuation.mu_f, slow.continuation.mu_f, atol=1e-8)

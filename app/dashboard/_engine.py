@@ -983,7 +983,7 @@ class Engine:
             f"closure after 5 periods {opt.closure_error_5:.2e} rad. Press 'Go to the optimal start' to go there."
         )
         lifting = tuple(c for c in self.state.lifting if c.homotopy_class != opt.continuation.homotopy_class)
-        optima = tuple(o for o in self.state.optima if o.homotopy_class != opt.homotopy_class)
+        optima = tuple(o for o in self.state.optima if o.homotopy_class.value != opt.homotopy_class.value)
         self._set(optimum=opt, optima=(*optima, opt), lifting=(*lifting, opt.continuation))
         return [f"optimal start of class {klass}"]
 

@@ -481,7 +481,7 @@ def render_lifting(state: State, ui: Ui, ctx: Context) -> bool:
         for m in opt.minima:
             p = m.point
             best = abs(p.s - opt.optimum.point.s) < 1e-9
-            minima.append(figures.Minimum(opt.homotopy_class, p.s, p.solution.r, p.solution.velocity_mismatch, best))
+            minima.append(figures.Minimum(opt.homotopy_class.value, p.s, p.solution.r, p.solution.velocity_mismatch, best))
     fig = figures.lifting_figure(curves, state.problem, s_now=state.fiber_s, minima=minima, request=state.request)
     return _set_figure("lifting", ui, ctx, fig)
 
@@ -499,7 +499,7 @@ def optimum_markdown(state: State) -> str:
     here = state.fiber_s is not None and abs(float(np.angle(np.exp(1j * (state.fiber_s - p.s))))) < 2e-3
     where = "**You are at the optimal start.**" if here else "Press *Go to the optimal start* to move θ(t₀) there."
     return (
-        f"**Optimal start of {figures.class_label(opt.homotopy_class)}** (r minimised over the start fiber)  \n"
+        f"**Optimal start of {figures.class_label(opt.homotopy_class.value)}** (r minimised over the start fiber)  \n"
         f"θ₀* = ({th}) rad · s* = {p.s:.4f}  \n"
         f"r* = **{star.r:.6g}** {unit} ({gain:.2f}% below {given.r:.6g} at the given start)  \n"
         f"{hint('‖θ̇(t₁) − θ̇(t₀)‖')} = {star.velocity_mismatch:.1e} rad/s there (vs {given.velocity_mismatch:.1e}): "

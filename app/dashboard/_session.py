@@ -287,8 +287,8 @@ class Session:
         sel = state.solution(state.selected)
         klass = 0 if sel is None or sel.solution.homotopy_class.value is None else sel.solution.homotopy_class.value
         if any_class and opt is not None:
-            klass = opt.homotopy_class if opt.homotopy_class is not None else klass
-        if opt is None or (opt.homotopy_class is not None and opt.homotopy_class != klass):
+            klass = opt.homotopy_class.value if opt.homotopy_class.ok else klass
+        if opt is None or (opt.homotopy_class.ok and opt.homotopy_class.value != klass):
             if run_if_unknown:
                 self._apply_optimum = True
                 self.engine.run_job(OptimizeRequest(klass=klass))
@@ -298,7 +298,7 @@ class Session:
         self.ctx.start_mode = "fiber"
         self.ui.start.fiber_s.value = round(point.s, 3)
         inputs = dataclasses.replace(self.inputs(), start=Start(mode="fiber", s=point.s))
-        origin = f"optimal start of {figures.class_label(opt.homotopy_class)}"
+        origin = f"optimal start of {figures.class_label(opt.homotopy_class.value)}"
         self.engine.set_inputs(inputs, also_track=((float(point.solution.mu[0]), origin),))
 
     def inputs(self) -> Inputs:
