@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-import json
 import subprocess
 import sys
 
 import pytest
 
 from redundancy_lab.app.cli import main
+
+from .helpers import run_json
 
 SOLVE_KEYS = {
     "mu_f",
@@ -25,11 +26,6 @@ SOLVE_KEYS = {
     "min_singular_value",
     "history",
 }
-
-
-def run_json(capsys, *argv: str) -> dict:
-    assert main([*argv, "--json"]) == 0
-    return json.loads(capsys.readouterr().out)
 
 
 def test_solve_json_contract(capsys) -> None:

@@ -3,16 +3,12 @@
 from __future__ import annotations
 
 import csv
-import json
 
 import pytest
 
 from redundancy_lab.app.cli import main
 
-
-def run_json(capsys, *argv: str) -> dict:
-    assert main([*argv, "--json"]) == 0
-    return json.loads(capsys.readouterr().out)
+from .helpers import run_json
 
 
 def test_weighted_identity_solves_like_velocity(capsys) -> None:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 
 import pytest
@@ -10,17 +9,14 @@ import pytest
 from redundancy_lab.app.cli import main
 from redundancy_lab.core import Problem, search
 
+from .helpers import run_json
+
 SOLUTION_KEYS = {"mu_f", "homotopy_class", "E", "r", "velocity_mismatch", "min_singular_value"}
 CD = f"{-0.15 * math.pi!r}"
 
 
-def _run_json(capsys: pytest.CaptureFixture[str], argv: list[str], code: int = 0) -> dict:
-    assert main([*argv, "--json"]) == code
-    return json.loads(capsys.readouterr().out)
-
-
 def test_catalog_json(capsys: pytest.CaptureFixture[str], problem_ab: Problem) -> None:
-    out = _run_json(capsys, ["catalog"])
+    out = run_json(capsys, "catalog")
     assert {"solutions", "traps", "elapsed_s", "gaps", "mu_range"} <= set(out)
     assert all(set(s) >= SOLUTION_KEYS for s in out["solutions"])
     assert [s["homotopy_class"] for s in out["solutions"]] == [2, 1, 0, -1, -2]
@@ -53,15 +49,15 @@ def test_catalog_text_cuts_long_tables_and_says_so(capsys: pytest.CaptureFixture
 
 
 def test_catalog_kinetic_and_cd_start(capsys: pytest.CaptureFixture[str]) -> None:
-    out = _run_json(capsys, ["catalog", "--cost", "kinetic", "--mu-min", "-1", "--mu-max", "1"])
+    out = run_json(capsys, "catalog", "--cost", "kinetic", "--mu-min", "-1", "--mu-max", "1")
     zero = [s for s in out["solutions"] if s["homotopy_class"] == 0]
     assert len(zero) == 1 and zero[0]["mu_f"] == pytest.approx(0.00971, abs=5e-6)
-    out = _run_json(capsys, ["catalog", "--theta1", CD])
+    out = run_json(capsys, "catalog", "--theta1", CD)
     assert [s["homotopy_class"] for s in out["solutions"]] == [1, 0, -1]
 
 
 def test_lift_a_to_c(capsys: pytest.CaptureFixture[str], problem_cd: Problem) -> None:
-    out = _run_json(capsys, ["lift", "--mu0", "0", "--to-theta1", CD])
+    out = run_json(capsys, "lift", "--mu0", "0", "--to-theta1", CD)
     c_mu = float(search(problem_cd, 0.0, tol=1e-10, max_iter=400).mu_f[0])
     assert out["target"]["mu_f"] == pytest.approx(c_mu, abs=1e-9)
     assert out["source"]["homotopy_class"] == out["target"]["homotopy_class"] == 0
@@ -73,13 +69,13 @@ def test_lift_a_to_c(capsys: pytest.CaptureFixture[str], problem_cd: Problem) ->
 def test_lift_with_negative_explicit_starts(capsys: pytest.CaptureFixture[str], problem_ab: Problem, problem_cd: Problem) -> None:
     src = ",".join(repr(float(v)) for v in problem_cd.theta0)
     dst = ",".join(repr(float(v)) for v in problem_ab.theta0)
-    out = _run_json(capsys, ["lift", "--theta0", src, "--mu0", "-6", "--to-theta0", dst, "--steps", "0"])
+    out = run_json(capsys, "lift", "--theta0", src, "--mu0", "-6", "--to-theta0", dst, "--steps", "0")
     assert out["source"]["homotopy_class"] == 1  # D
     assert out["continued"] is None
 
 
 def test_continue_json(capsys: pytest.CaptureFixture[str]) -> None:
-    out = _run_json(capsys, ["continue", "--class", "0", "--steps", "12"])
+    out = run_json(capsys, "continue", "--class", "0", "--steps", "12")
     assert out["complete"] is True and out["closes"] is True and out["failure"] is None
     assert len(out["points"]) == 13
     assert {"s", "mu_f", "r", "velocity_mismatch", "dr_ds", "homotopy_class"} <= set(out["points"][0])
@@ -114,3 +110,25 @@ def test_bad_input_exits_2(capsys: pytest.CaptureFixture[str], argv: list[str], 
 
 def test_class_and_mu0_are_exclusive() -> None:
     assert main(["continue", "--class", "0", "--mu0", "0"]) == 2
+
+
+RECORD_KEYS = {"mu_f", "theta0", "E", "r", "velocity_mismatch", "min_singular_value", "homotopy_class", "class_reason", "winding"}
+"""The keys of one periodic solution, written the same way by every command (app._records.solution_record)."""
+
+
+def test_every_command_writes_a_solution_with_the_same_keys(capsys: pytest.CaptureFixture[str]) -> None:
+    records = {
+        "catalog": run_json(capsys, "catalog")["solutions"],
+        "continue": run_json(capsys, "continue", "--class", "0", "--steps", "6")["points"],
+        "lift": [run_json(capsys, "lift", "--mu0", "0", "--to-theta1", CD, "--steps", "0")["source"]],
+        "track": run_json(capsys, "track", "--param", "center", "--to", "5.95", "--mu0", "5")["points"],
+        "optimize-start": [run_json(capsys, "optimize-start")],
+    }
+    for command, rows in records.items():
+        assert rows, command
+        for row in rows:
+            assert set(row) >= RECORD_KEYS, (command, sorted(RECORD_KEYS - set(row)))
+            assert len(row["theta0"]) == 3 and row["E"] < 1e-8, command
+            assert row["homotopy_class"] is not None or row["class_reason"], command
+            mu = row["mu_f"]
+            assert isinstance(mu, float) or (command == "optimize-start" and len(mu) == 1), command

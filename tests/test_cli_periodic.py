@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import json
-
 import pytest
 
 from redundancy_lab.app.cli import main
+
+from .helpers import run_json
 
 LOCAL_KEYS = {"cycles", "global", "theta0", "n_cycles", "gradient", "gain", "home", "cost"}
 LOCAL_CYCLE_KEYS = {"k", "drift", "cost_velocity", "cost_kinetic"}
@@ -25,11 +25,6 @@ OPTIMUM_KEYS = {
     "scan",
     "given",
 }
-
-
-def run_json(capsys, *argv: str) -> dict:
-    assert main([*argv, "--json"]) == 0
-    return json.loads(capsys.readouterr().out)
 
 
 def test_local_json_contract(capsys) -> None:

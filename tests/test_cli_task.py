@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -11,10 +10,7 @@ import pytest
 from redundancy_lab.app.cli import main
 from redundancy_lab.core import CircleTask
 
-
-def run_json(capsys, *argv: str) -> dict:
-    assert main([*argv, "--json"]) == 0
-    return json.loads(capsys.readouterr().out)
+from .helpers import run_json
 
 
 def test_task_circle_spec_is_task_1(capsys) -> None:
