@@ -1,8 +1,9 @@
 """Every class's periodic optimum from one joint scan (issue 7, item 6): the same answers as class by class.
 
-:func:`scan_classes` runs the correctors of all classes in lockstep at each start of the
-scan (one compiled call per round); the kernel's lanes are independent, so each class's
-path must equal ``continue_class``'s bit for bit, and so must every optimum.
+:func:`scan_classes` runs the scans of all classes in lockstep (one compiled call per round and
+tolerance); each class's path must be ``continue_class``'s on the same s grid, to the corrector's
+accuracy (follower lanes, so not bit for bit), and ``optimize_classes`` must give each class the
+optimum ``optimize_start`` gives it, bit for bit (the same generators, run together or alone).
 """
 
 from __future__ import annotations
@@ -20,27 +21,40 @@ def _classes(listing) -> list[int]:
     return list(listing.classes)
 
 
-def _same_record(p, q, path: str = "") -> None:
-    """Field by field (into nested records such as a point's PeriodicSolution and HomotopyClass), NaN equal to NaN."""
+def _same_record(p, q, path: str = "", *, exact: bool = True) -> None:
+    """Field by field (into nested records such as a point's PeriodicSolution and HomotopyClass), NaN equal to NaN;
+    numbers bit for bit, or (``exact=False``) to 1e-5 relative / 1e-10 absolute."""
     for field in dataclasses.fields(p):
         x, y = getattr(p, field.name), getattr(q, field.name)
         if dataclasses.is_dataclass(x):
-            _same_record(x, y, f"{path}{field.name}.")
+            _same_record(x, y, f"{path}{field.name}.", exact=exact)
         elif x is None or isinstance(x, str):
             assert x == y, (path + field.name, x, y)
-        else:
+        elif exact or isinstance(x, (bool, int)):
             assert np.array_equal(x, y, equal_nan=True), (path + field.name, x, y)
+        else:
+            assert np.allclose(x, y, rtol=1e-5, atol=1e-10, equal_nan=True), (path + field.name, x, y)
 
 
-def _same_path(a, b) -> None:
+def _same_path(a, b, *, exact: bool = True) -> None:
+    """Every point (as :func:`_same_record`), and the outcome (not the timings)."""
     assert len(a.points) == len(b.points)
     for p, q in zip(a.points, b.points, strict=True):
-        _same_record(p, q)
+        _same_record(p, q, exact=exact)
     assert (a.complete, a.closes, a.failure, a.shots, a.s_range) == (b.complete, b.closes, b.failure, b.shots, b.s_range)
 
 
+def _same_class_round_the_fiber(a, b) -> None:
+    """The same class followed once round the fiber from the same first point (to the corrector's accuracy); a
+    step one path halves the other need not (the lockstep corrector's bracket is not continue_class's)."""
+    assert (a.complete, a.closes, a.failure, a.s_range) == (b.complete, b.closes, b.failure, b.s_range)
+    assert {p.solution.homotopy_class.value for p in a.points} == {p.solution.homotopy_class.value for p in b.points}
+    assert abs(a.points[0].solution.mu[0] - b.points[0].solution.mu[0]) < 1e-8
+    assert a.points[-1].s == pytest.approx(b.points[-1].s, abs=1e-12)
+
+
 @pytest.mark.parametrize("which", ["problem_ab", "problem_cd_kinetic"])
-def test_joint_scan_equals_each_class_followed_alone(which: str, request: pytest.FixtureRequest) -> None:
+def test_joint_scan_is_each_class_s_optimize_start_scan(which: str, request: pytest.FixtureRequest) -> None:
     if which == "problem_cd_kinetic":
         cd = request.getfixturevalue("problem_cd")
         problem = Problem.create(cd.arm, cd.task, cd.theta0, cost="kinetic")
@@ -52,21 +66,23 @@ def test_joint_scan_equals_each_class_followed_alone(which: str, request: pytest
     joint = scan_classes(problem, classes, listing=listing)
     assert list(joint) == classes
     for k in classes:
-        alone = continue_class(problem, klass=k, steps=SCAN_STEPS, tol=SEARCH_TOL, listing=listing)
-        _same_path(joint[k], alone)
+        # bit for bit for the velocity cost; the kinetic cost's shots depend slightly on the lanes shot beside
+        # them (measured: E in the 13th digit, a finite-difference slope 2e-7 and σ_min 1.4e-6 relative)
+        _same_path(joint[k], optimize_start(problem, k, listing=listing).continuation, exact=not problem.kinetic)
+        _same_class_round_the_fiber(joint[k], continue_class(problem, klass=k, steps=SCAN_STEPS, tol=SEARCH_TOL, listing=listing))
         assert joint[k].complete and joint[k].closes
 
 
-def test_a_step_too_long_for_the_lockstep_is_left_to_continue_class(problem_ab: Problem) -> None:
-    # three steps round the fiber: some class's step of 2π/3 fails, so that class is followed alone (halving)
+def test_a_coarse_joint_scan_halves_its_steps(problem_ab: Problem) -> None:
+    # three steps round the fiber: some class's step of 2π/3 fails and is halved, in the lockstep as alone
     listing = catalog(problem_ab)
     classes = [-2, 1, 2]
     joint = scan_classes(problem_ab, classes, steps=3, listing=listing)
     halved = 0
     for k in classes:
-        alone = continue_class(problem_ab, klass=k, steps=3, tol=SEARCH_TOL, listing=listing)
-        halved += len(alone.points) > 4
-        _same_path(joint[k], alone)
+        halved += len(joint[k].points) > 4
+        _same_path(joint[k], scan_classes(problem_ab, [k], steps=3, listing=listing)[k])  # together as alone
+        _same_class_round_the_fiber(joint[k], continue_class(problem_ab, klass=k, steps=3, tol=SEARCH_TOL, listing=listing))
     assert halved >= 1  # measured: classes +1 and +2 halve, −2 does not
 
 
