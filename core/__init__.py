@@ -38,8 +38,8 @@ from ._fiber import FiberCurve, critical_distances, fiber_coordinate, fiber_curv
 from ._homotopy import HomotopyClass, homotopy_class
 from ._local import GRADIENTS, LocalRun, LocalVersusGlobal, compare, local_scheme
 from ._local_cycle import LimitCycle, local_limit_cycle
-from ._optimum import SCAN_STEPS, FiberPoint, PeriodicOptimum, optimize_scanned, optimize_start
-from ._optimum_classes import optimize_classes, scan_classes
+from ._optimum import SCAN_STEPS, FiberPoint, PeriodicOptimum, optimize_scanned
+from ._optimum_classes import optimize_classes, optimize_start, scan_classes
 from ._paper import PAPER, PaperExample
 from ._periodic import PeriodicSolve, solve_periodic
 from ._preview import PreviewSweep, preview_sweep, previewable

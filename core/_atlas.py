@@ -11,7 +11,7 @@ at each (R, C), what the paper's method gives from a start configuration there:
 2. the **catalog** from the start (:func:`core._catalog.catalog`): every periodic
    solution θ(t₁) = θ(t₀) with its homotopy class, μ_f (eq. 17) and r = ∫p dt;
 3. for every class the catalog lists, the class's **periodic optimum** r*
-   (:func:`core._optimum.optimize_start`): r minimised over the start fiber, where also
+   (:func:`core._optimum_classes.optimize_start`): r minimised over the start fiber, where also
    θ̇(t₁) = θ̇(t₀).
 
 Where homotopy classes are not defined (the fibers do not all encircle the stretched
@@ -48,7 +48,8 @@ from ._catalog import Catalog, catalog
 from ._errors import RedundancyError, require
 from ._fiber import critical_distances
 from ._homotopy import class_support
-from ._optimum import SCAN_STEPS, optimize_start
+from ._optimum import SCAN_STEPS
+from ._optimum_classes import optimize_start
 from ._paper import PAPER
 from ._problem import Problem, start_configuration
 from ._task import CircleTask

@@ -381,28 +381,6 @@ def _periodic_over_periods(problem: Problem, best: FiberMinimum) -> tuple[FiberM
     return best, closure, velocity
 
 
-def optimize_start(
-    problem: Problem,
-    klass: int = 0,
-    *,
-    steps: int = SCAN_STEPS,
-    progress: Callable[[float], None] | None = None,
-    listing: Catalog | None = None,
-) -> PeriodicOptimum:
-    """Minimise r over the start fiber within homotopy class ``klass`` (the fully periodic solution).
-
-    Steps (1)–(4) of the module docstring run in lockstep with few compiled calls
-    (:func:`core._optimum_fast.optimize_fast`); a class that fails there is done by
-    :func:`optimize_scanned`, which halves failed continuation steps and says why it stops.
-    Arguments and errors as :func:`optimize_scanned`.
-    """
-    require(problem.arm.n == 3, f"optimising the start along its fiber needs 3 links, got {problem.arm.n}")
-    require(int(klass) == klass, f"the homotopy class must be an integer, got {klass}")
-    from ._optimum_fast import optimize_fast
-
-    return optimize_fast(problem, [int(klass)], steps=steps, listing=listing, progress=progress)[int(klass)]
-
-
 def optimize_scanned(
     problem: Problem,
     klass: int = 0,
@@ -445,7 +423,7 @@ def optimum_of_scan(
     progress: Callable[[float], None] | None = None,
     tic: float | None = None,
 ) -> PeriodicOptimum:
-    """Steps (2)–(4) of :func:`optimize_start` from its coarse scan (the class followed once round the fiber).
+    """Steps (2)–(4) of :func:`core._optimum_classes.optimize_start` from its coarse scan (the class once round the fiber).
 
     ``tic``: the ``perf_counter`` the reported ``elapsed_s`` counts from (default: now).
     """

@@ -1,6 +1,6 @@
-"""The periodic optimum of every homotopy class at once, and every class followed round the start fiber at once.
+"""The periodic optimum of one homotopy class or of every class at once, and every class followed round the fiber.
 
-:func:`core._optimum.optimize_start` follows one class round the start fiber and then
+:func:`core._optimum_classes.optimize_start` follows one class round the start fiber and then
 refines the minima of its r(s). Following K classes one after another builds every start
 θ₀(s) of the scan K times and shoots each class's corrector batches in separate compiled
 calls, although the kernel shoots any number of lanes in one call.
@@ -34,6 +34,26 @@ if TYPE_CHECKING:
     from ._catalog import Catalog
 
 FloatArray = NDArray[np.float64]
+
+
+def optimize_start(
+    problem: Problem,
+    klass: int = 0,
+    *,
+    steps: int = SCAN_STEPS,
+    progress: Callable[[float], None] | None = None,
+    listing: Catalog | None = None,
+) -> PeriodicOptimum:
+    """Minimise r over the start fiber within homotopy class ``klass`` (the fully periodic solution).
+
+    Steps (1)–(4) of the module docstring run in lockstep with few compiled calls
+    (:func:`core._optimum_fast.optimize_fast`); a class that fails there is done by
+    :func:`core._optimum.optimize_scanned`, which halves failed continuation steps and says why it
+    stops. Arguments and errors as ``optimize_scanned``.
+    """
+    require(problem.arm.n == 3, f"optimising the start along its fiber needs 3 links, got {problem.arm.n}")
+    require(int(klass) == klass, f"the homotopy class must be an integer, got {klass}")
+    return optimize_fast(problem, [int(klass)], steps=steps, listing=listing, progress=progress)[int(klass)]
 
 
 def scan_classes(
@@ -88,7 +108,7 @@ def optimize_classes(
     listing: Catalog | None = None,
     progress: Callable[[float], None] | None = None,
 ) -> dict[int, PeriodicOptimum]:
-    """:func:`core._optimum.optimize_start` of every class in ``classes``, all in lockstep (:mod:`core._optimum_fast`).
+    """:func:`core._optimum_classes.optimize_start` of every class in ``classes``, all in lockstep (:mod:`core._optimum_fast`).
 
     Args:
         problem: Arm, task, cost and the given start θ(t₀) (3 links).

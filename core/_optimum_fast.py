@@ -1,4 +1,4 @@
-"""Every class's periodic optimum with few compiled calls: the steps of :func:`core._optimum.optimize_start`
+"""Every class's periodic optimum with few compiled calls: the steps of :func:`core._optimum_classes.optimize_start`
 written as generators of shots that run in lockstep.
 
 :func:`core._optimum.optimize_scanned` (1) follows a class once round the start fiber, (2) seeds the minima
@@ -998,7 +998,7 @@ def optimize_fast(
     """The periodic optimum of every class of ``classes`` (module docstring), by class in the order asked.
 
     Raises:
-        RedundancyError: As :func:`core._optimum.optimize_start` (from its path, for a class that falls back).
+        RedundancyError: As :func:`core._optimum_classes.optimize_start` (from its path, for a class that falls back).
     """
     tic = time.perf_counter()
     require(problem.arm.n == 3, f"optimising the start along its fiber needs 3 links, got {problem.arm.n}")

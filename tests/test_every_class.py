@@ -21,8 +21,17 @@ import math
 import numpy as np
 import pytest
 
-from redundancy_lab.core import Arm, CircleTask, Problem, catalog, optimize_classes, shoot_many, start_configuration
-from redundancy_lab.core._optimum import PeriodicOptimum, optimize_start
+from redundancy_lab.core import (
+    Arm,
+    CircleTask,
+    PeriodicOptimum,
+    Problem,
+    catalog,
+    optimize_classes,
+    optimize_start,
+    shoot_many,
+    start_configuration,
+)
 
 TASKS = {
     "task1-AB-velocity": ((3.0, 2.5, 2.0), 1.0, 6.0, math.pi / 4, "velocity", range(-2, 3)),

@@ -17,8 +17,8 @@ import math
 import numpy as np
 import pytest
 
-from redundancy_lab.core import Problem, RedundancyError
-from redundancy_lab.core._optimum import optimize_start, periodic_at
+from redundancy_lab.core import Problem, RedundancyError, optimize_start
+from redundancy_lab.core._optimum import periodic_at
 
 R_A = 2.6339626140
 """r of solution A (velocity cost) at the A/B start."""

@@ -13,8 +13,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from redundancy_lab.core import Problem, RedundancyError, catalog, continue_class, optimize_classes, scan_classes
-from redundancy_lab.core._optimum import SCAN_STEPS, SEARCH_TOL, optimize_start
+from redundancy_lab.core import Problem, RedundancyError, catalog, continue_class, optimize_classes, optimize_start, scan_classes
+from redundancy_lab.core._optimum import SCAN_STEPS, SEARCH_TOL
 
 
 def _classes(listing) -> list[int]:

@@ -32,10 +32,11 @@ from redundancy_lab.core import (
     continue_class,
     fiber_coordinate,
     optimize_classes,
+    optimize_start,
     scan_classes,
     start_configuration,
 )
-from redundancy_lab.core._optimum import SCAN_STEPS, SEARCH_TOL, optimize_start
+from redundancy_lab.core._optimum import SCAN_STEPS, SEARCH_TOL
 from redundancy_lab.core._periodic import solve_periodic
 
 
@@ -76,7 +77,7 @@ def main() -> None:
         totals[1] += c_all
         print(
             f"{k:>3}  {w_all:8.3f}/{c_all:8.3f}  {w_scan:8.3f}/{c_scan:8.3f}  {w_dir:8.3f}/{c_dir:8.3f}  "
-            f"{result.optimum.point.r:16.10f}"
+            f"{result.optimum.point.solution.r:16.10f}"
         )
     print(
         f"all classes: optimize_start {totals[0]:.3f} s wall, {totals[1]:.3f} s CPU (goal ≤ 0.1 s CPU); "
@@ -106,7 +107,7 @@ def main() -> None:
         f"{old[0]:.3f}/{old[1]:.3f} → {new[0]:.3f}/{new[1]:.3f} s wall/CPU ({old[1] / new[1]:.2f}× CPU); "
         f"scans alone {old_scan[0]:.3f}/{old_scan[1]:.3f} → {new_scan[0]:.3f}/{new_scan[1]:.3f} "
         f"({old_scan[1] / new_scan[1]:.2f}× CPU); "
-        f"per class {new[1] / len(classes):.3f} s CPU; r* {[round(joint[k].optimum.point.r, 10) for k in classes]}"
+        f"per class {new[1] / len(classes):.3f} s CPU; r* {[round(joint[k].optimum.point.solution.r, 10) for k in classes]}"
     )
 
 
