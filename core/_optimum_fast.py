@@ -454,13 +454,15 @@ class _Scan:
     starts: list[FiberStarts]
 
 
-def _scan(problem: Problem, klass: int, seed: float, steps: int, tol: float) -> _Gen:
+def _scan(problem: Problem, klass: int, seed: float, steps: int, tol: float, *, look_ahead: bool = True) -> _Gen:
     """The class followed once round the start fiber, s₀ → s₀ + 2π in ``steps`` equal steps, a failed step
     (corrector failure or another class) halved as in :func:`core._continuation.continue_class`; raises
     :class:`_Fallback` where that path would stop (a step of nominal/2^MAX_HALVINGS fails) or the seed fails.
 
     Look-ahead: while a point's Newton group is shot, the next point's bracket, predicted from the iterate being
     shot, rides in the same call; it is used if that iterate is accepted as the point (and the step is not halved).
+    That saves a round per point but shoots a bracket per Newton iteration, of which one is used: worth it for
+    one class alone, not for several in lockstep (their rounds overlap anyway; ``look_ahead=False``).
     """
     tic = time.perf_counter()
     supported = class_support(problem) is None
@@ -509,7 +511,7 @@ def _scan(problem: Problem, klass: int, seed: float, steps: int, tol: float) -> 
             ahead = None
             progress = _Progress()
             gen = _corrector(problem, starts, float(wrap_angle(s)), guess, tol, spread, progress, prefetched)
-            next_starts = fiber_starts(problem, np.array([next_s])) if following else None
+            next_starts = fiber_starts(problem, np.array([next_s])) if following and look_ahead else None
             next_both = None
             try:
                 reqs = next(gen)
@@ -941,10 +943,10 @@ def _over_periods(problem: Problem, best: FiberMinimum, solved: _Solved) -> _Gen
     return best, closure, velocity, solved
 
 
-def _optimum(problem: Problem, klass: int, seed: float, steps: int) -> _Gen:
+def _optimum(problem: Problem, klass: int, seed: float, steps: int, *, look_ahead: bool = True) -> _Gen:
     """Steps (1)–(4) of optimize_start for one class; returns a :class:`PeriodicOptimum` (its elapsed_s unset)."""
     supported = class_support(problem) is None
-    scan = yield from _scan(problem, klass, seed, steps, SEARCH_TOL)
+    scan = yield from _scan(problem, klass, seed, steps, SEARCH_TOL, look_ahead=look_ahead)
     first = scan.continuation.points[0]
     mu_first = float(first.solution.mu[0])
     given = _fiber_point(problem, first.s, mu_first, scan.starts[0].theta0[0], scan.shots[0], problem.integrator_tol)
@@ -1014,7 +1016,8 @@ def optimize_fast(
         m = problem.manipulability
         listing = catalog(problem, mu_min=-m, mu_max=m, tol=SEARCH_TOL)
     seeds = {k: seed_solution(problem, klass=k, tol=SEARCH_TOL, listing=listing)[0] for k in wanted}
-    results = _lockstep(problem, {k: _optimum(problem, k, seeds[k], int(steps)) for k in wanted})
+    alone = len(wanted) == 1  # the scan's look-ahead pays for one class only (_scan)
+    results = _lockstep(problem, {k: _optimum(problem, k, seeds[k], int(steps), look_ahead=alone) for k in wanted})
     if progress is not None:
         progress(0.9)
     share = (time.perf_counter() - tic) / max(1, len(wanted))

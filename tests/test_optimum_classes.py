@@ -9,6 +9,7 @@ optimum ``optimize_start`` gives it, bit for bit (the same generators, run toget
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -86,20 +87,27 @@ def test_a_coarse_joint_scan_halves_its_steps(problem_ab: Problem) -> None:
     assert halved >= 1  # measured: classes +1 and +2 halve, −2 does not
 
 
-def test_optimize_classes_equals_optimize_start(problem_ab: Problem) -> None:
+@pytest.mark.parametrize("which", ["problem_ab", "problem_ab_kinetic"])
+def test_optimize_classes_finds_what_optimize_start_finds(which: str, request: pytest.FixtureRequest) -> None:
+    # the same optimum to the direct solve's accuracy (together, the scans skip the look-ahead brackets, so the
+    # seeds differ in the last digits; the velocity cost's given solution is the same shot)
+    problem_ab = request.getfixturevalue(which)
     listing = catalog(problem_ab)
     every = optimize_classes(problem_ab, listing=listing)
     assert list(every) == _classes(listing)
     for k, joint in every.items():
         alone = optimize_start(problem_ab, k, listing=listing)
         assert joint.homotopy_class.value == alone.homotopy_class.value == k
-        assert [m.point.solution.r for m in joint.minima] == [m.point.solution.r for m in alone.minima]
-        assert [m.point.s for m in joint.minima] == [m.point.s for m in alone.minima]
-        assert joint.optimum.point.solution.r == alone.optimum.point.solution.r
-        np.testing.assert_array_equal(joint.optimum.point.solution.theta0, alone.optimum.point.solution.theta0)
-        np.testing.assert_array_equal(joint.closure_errors, alone.closure_errors)
-        np.testing.assert_array_equal(joint.return_map, alone.return_map)
-        assert joint.given.solution.r == alone.given.solution.r
+        assert len(joint.minima) == len(alone.minima)
+        for a, b in zip(joint.minima, alone.minima, strict=True):
+            assert a.point.solution.r == pytest.approx(b.point.solution.r, rel=1e-10)
+            assert abs(math.remainder(a.point.s - b.point.s, 2 * math.pi)) < 1e-8
+        star, ref = joint.optimum.point, alone.optimum.point
+        assert star.solution.r == pytest.approx(ref.solution.r, rel=1e-10)
+        np.testing.assert_allclose(star.solution.theta0, ref.solution.theta0, rtol=0, atol=1e-8)
+        assert joint.closure_error_5 < 1e-8 or joint.closure_error_5 < 10 * joint.closure_floor
+        np.testing.assert_allclose(np.abs(joint.multipliers), np.abs(alone.multipliers), rtol=1e-5)
+        assert joint.given.solution.r == pytest.approx(alone.given.solution.r, rel=1e-10)
     # mirror classes: equal r* (θ → −θ with time reversed)
     assert every[1].optimum.point.solution.r == pytest.approx(every[-1].optimum.point.solution.r, rel=1e-9)
     assert every[2].optimum.point.solution.r == pytest.approx(every[-2].optimum.point.solution.r, rel=1e-9)
