@@ -80,6 +80,10 @@ OPTIMUM_TARGET_RATIO = 5.0
 """optimize-start must be at least this many times faster than the collocation, per class (issue 7)."""
 OPTIMUM_TABLE_TARGET_S = 0.1
 """CPU seconds the optimum of all classes of Task 1 may take together, warm (issue 7)."""
+SAME_R = 1e-10
+"""optimize_classes and optimize_start agree when r* differs by at most this, relative (the direct solve's accuracy)."""
+SAME_S = 1e-8
+"""… and s* by at most this (rad)."""
 
 
 def _collocation_module() -> ModuleType | None:
@@ -161,7 +165,10 @@ def optimum_bench(*, repeats: int = 3, collocation: bool = True) -> dict[str, An
     for k in classes:
         seconds, result = old_cpu[k], singles[k]
         star, given = result.optimum.point, result.given
-        same = joint[k].optimum.point.solution.r == star.solution.r and joint[k].optimum.point.s == star.s
+        together = joint[k].optimum.point
+        same = abs(together.solution.r - star.solution.r) <= SAME_R * abs(star.solution.r) and (
+            abs(math.remainder(together.s - star.s, 2 * math.pi)) <= SAME_S
+        )
         row: dict[str, Any] = {
             "class": k,
             "optimize_s": seconds,
@@ -242,7 +249,7 @@ def _optimum_lines(report: dict[str, Any]) -> list[str]:
         f"  all classes at once (optimize_classes: every class in lockstep): "
         f"{report['joint_table_s'] * 1e3:.1f} ms CPU, {report['joint_table_wall_s'] * 1e3:.1f} ms wall, against "
         f"{report['table_s'] * 1e3:.1f} ms CPU, {report['table_wall_s'] * 1e3:.1f} ms wall class by class: "
-        f"{report['joint_speedup']:.2f}× (same run; r*, s* {'identical' if same else 'DIFFER'})"
+        f"{report['joint_speedup']:.2f}× (same run; r*, s* {'the same' if same else 'DIFFER'} to {SAME_R:g} relative, {SAME_S:g})"
     )
     ratios = [row["joint_ratio"] for row in report["classes"] if "joint_ratio" in row]
     if ratios:
