@@ -67,8 +67,9 @@ def test_joint_scan_is_each_class_s_optimize_start_scan(which: str, request: pyt
     joint = scan_classes(problem, classes, listing=listing)
     assert list(joint) == classes
     for k in classes:
-        # bit for bit for the velocity cost; the kinetic cost's shots depend slightly on the lanes shot beside
-        # them (measured: E in the 13th digit, a finite-difference slope 2e-7 and σ_min 1.4e-6 relative)
+        # bit for bit for the velocity cost; the kinetic kernel's arithmetic differs in the last bits between
+        # lanes in a vectorized chunk and the scalar remainder (one shot alone vs in a 4-lane batch: 1.6e-14 in
+        # θ(t₁)), which the scan's finite differences amplify (measured: a slope 2e-7, σ_min 1.4e-6 relative)
         _same_path(joint[k], optimize_start(problem, k, listing=listing).continuation, exact=not problem.kinetic)
         _same_class_round_the_fiber(joint[k], continue_class(problem, klass=k, steps=SCAN_STEPS, tol=SEARCH_TOL, listing=listing))
         assert joint[k].complete and joint[k].closes
