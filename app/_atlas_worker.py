@@ -50,8 +50,8 @@ def _records(point: AtlasPoint, worker: str) -> dict[str, dict[str, list[Any]]]:
     solutions = {
         "radius": [point.radius] * len(point.solutions),
         "center": [point.center] * len(point.solutions),
-        "homotopy_class": [s.homotopy_class for s in point.solutions],
-        "mu_f": [s.mu_f for s in point.solutions],
+        "homotopy_class": [s.homotopy_class.value if s.homotopy_class is not None else None for s in point.solutions],
+        "mu_f": [float(s.mu[0]) for s in point.solutions],
         "r": [s.r for s in point.solutions],
         "E": [s.E for s in point.solutions],
         "velocity_mismatch": [s.velocity_mismatch for s in point.solutions],

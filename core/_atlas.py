@@ -52,6 +52,7 @@ from ._optimum import SCAN_STEPS
 from ._optimum_classes import optimize_start
 from ._paper import PAPER
 from ._problem import Problem, start_configuration
+from ._solution import PeriodicSolution
 from ._task import CircleTask
 from ._track import track
 
@@ -79,22 +80,6 @@ class AtlasStart:
         """``theta1:X`` or ``optimal`` with its seed, e.g. ``optimal (seed theta1:0.785398, elbow up)``."""
         base = f"theta1:{self.theta1:.9g}"
         return f"optimal (seed {base}, elbow {self.elbow})" if self.optimal else f"{base}, elbow {self.elbow}"
-
-
-@dataclasses.dataclass(frozen=True)
-class AtlasSolution:
-    """One periodic solution of the catalog at a grid point."""
-
-    homotopy_class: int | None
-    """Its homotopy class (winding number), None if undefined."""
-    mu_f: float
-    """μ_f of θ̇(t₀) = J⁺ẋ(t₀) − μ_f Z (eq. 17)."""
-    r: float
-    """Cost r = ∫p dt."""
-    E: float
-    """Closure Σ|θ(t₁) − θ(t₀)|."""
-    velocity_mismatch: float
-    """‖θ̇(t₁) − θ̇(t₀)‖."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -137,7 +122,7 @@ class AtlasPoint:
     """Why there is no start (None if there is one)."""
     catalog_reason: str | None
     """Why there is no catalog (None if there is one)."""
-    solutions: tuple[AtlasSolution, ...]
+    solutions: tuple[PeriodicSolution, ...]
     """The catalog's periodic solutions, by increasing μ_f."""
     optima: tuple[AtlasOptimum, ...]
     """One entry per class of the catalog (with an optimal start, also the seed start's classes), by increasing class."""
@@ -155,14 +140,15 @@ class AtlasPoint:
         """Class → number of periodic solutions of that class in the catalog."""
         out: dict[int, int] = {}
         for s in self.solutions:
-            if s.homotopy_class is not None:
-                out[s.homotopy_class] = out.get(s.homotopy_class, 0) + 1
+            k = s.homotopy_class.value if s.homotopy_class is not None else None
+            if k is not None:
+                out[k] = out.get(k, 0) + 1
         return dict(sorted(out.items()))
 
     @property
     def unclassified(self) -> int:
         """Periodic solutions without a class."""
-        return sum(1 for s in self.solutions if s.homotopy_class is None)
+        return sum(1 for s in self.solutions if s.homotopy_class is None or s.homotopy_class.value is None)
 
     @property
     def optimum(self) -> dict[int, float]:
@@ -237,23 +223,13 @@ def _optimum(problem: Problem, klass: int, steps: int, listing: Catalog) -> Atla
     )
 
 
-def _solutions(problem: Problem) -> tuple[tuple[AtlasSolution, ...], int, tuple[str, ...], Catalog]:
+def _solutions(problem: Problem) -> tuple[tuple[PeriodicSolution, ...], int, tuple[str, ...], Catalog]:
     result = catalog(problem)
-    solutions = tuple(
-        AtlasSolution(
-            homotopy_class=s.solution.homotopy_class.value if s.solution.homotopy_class is not None else None,
-            mu_f=float(s.solution.mu[0]),
-            r=float(s.solution.r),
-            E=float(s.solution.E),
-            velocity_mismatch=float(s.solution.velocity_mismatch),
-        )
-        for s in result.solutions
-    )
-    return solutions, len(result.gaps), tuple(result.warnings), result
+    return tuple(s.solution for s in result.solutions), len(result.gaps), tuple(result.warnings), result
 
 
-def _class_list(solutions: tuple[AtlasSolution, ...]) -> list[int]:
-    return sorted({s.homotopy_class for s in solutions if s.homotopy_class is not None})
+def _class_list(solutions: tuple[PeriodicSolution, ...]) -> list[int]:
+    return sorted({k for s in solutions if s.homotopy_class is not None and (k := s.homotopy_class.value) is not None})
 
 
 def atlas_point(
@@ -293,7 +269,7 @@ def atlas_point(
         theta0: FloatArray = nan3,
         start_reason: str | None = None,
         catalog_reason: str | None = None,
-        solutions: tuple[AtlasSolution, ...] = (),
+        solutions: tuple[PeriodicSolution, ...] = (),
         optima: tuple[AtlasOptimum, ...] = (),
         gaps: int = 0,
         warnings: tuple[str, ...] = (),

@@ -153,10 +153,10 @@ def test_optimal_start_takes_the_catalog_at_the_cheapest_optimum() -> None:
     assert point.start_reason is None and point.catalog_reason is None
     assert np.allclose(point.theta0, best.solution.theta0, atol=1e-12)
     direct = catalog(seed.with_start(best.solution.theta0))
-    assert [s.mu_f for s in point.solutions] == pytest.approx([s.solution.mu[0] for s in direct.solutions], rel=1e-9, abs=1e-12)
+    assert [s.mu[0] for s in point.solutions] == pytest.approx([s.solution.mu[0] for s in direct.solutions], rel=1e-9, abs=1e-12)
     assert point.optimum[0] == pytest.approx(best.solution.r, rel=1e-9)
     # at θ₀* the class-0 solution is the optimum itself
-    zero = next(s for s in point.solutions if s.homotopy_class == 0)
+    zero = next(s for s in point.solutions if s.homotopy_class.value == 0)
     assert zero.r == pytest.approx(best.solution.r, rel=1e-6)
 
 
