@@ -41,6 +41,7 @@ from ._optimum import SCAN_STEPS, FiberPoint, PeriodicOptimum, optimize_scanned
 from ._optimum_classes import optimize_classes, optimize_start, scan_classes
 from ._paper import PAPER, PaperExample
 from ._periodic import PeriodicSolve, solve_periodic
+from ._periodic_nd import PeriodicSetND, PeriodicSolveND, periodic_solutions_nd, solve_periodic_nd
 from ._preview import PreviewSweep, preview_sweep, previewable
 from ._problem import COSTS, Cost, Problem, start_configuration
 from ._reference import reference_shoot
@@ -115,8 +116,10 @@ __all__ = [
     "LocalVersusGlobal",
     "PaperExample",
     "PeriodicOptimum",
+    "PeriodicSetND",
     "PeriodicSolution",
     "PeriodicSolve",
+    "PeriodicSolveND",
     "PreviewSweep",
     "Problem",
     "RedundancyError",
@@ -163,6 +166,7 @@ __all__ = [
     "optimize_classes",
     "optimize_scanned",
     "optimize_start",
+    "periodic_solutions_nd",
     "potential_along",
     "preview_sweep",
     "previewable",
@@ -174,6 +178,7 @@ __all__ = [
     "shoot",
     "shoot_many",
     "solve_periodic",
+    "solve_periodic_nd",
     "start_configuration",
     "start_on_fiber",
     "sweep",
