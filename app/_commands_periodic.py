@@ -15,12 +15,15 @@ from redundancy_lab.core import (
     LimitCycle,
     LocalVersusGlobal,
     PeriodicOptimum,
+    PeriodicSetND,
     Problem,
     RedundancyError,
+    catalog,
     compare,
     local_limit_cycle,
     optimize_classes,
     optimize_start,
+    periodic_solutions_nd,
     wrap_angle,
 )
 
@@ -70,7 +73,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="the fully periodic optimum of a class: r minimised over the start fiber",
         description="Follow the periodic solution of homotopy class K around the start fiber f⁻¹(x(t₀)) "
         "(continuation in the fiber coordinate s), minimise r(s), and check that there θ̇(t₁) = θ̇(t₀) too "
-        "and that the solution repeats over 5 periods. The given θ(t₀) is where the continuation starts.",
+        "and that the solution repeats over 5 periods. The given θ(t₀) is where the continuation starts. "
+        "With 4 or more links (no classes, an (n−2)-dimensional fiber) it lists the periodic solutions "
+        "(θ and θ̇) the direct solve reaches from every catalog solution, cheapest first.",
     )
     add_problem_arguments(p)
     which = p.add_mutually_exclusive_group()
@@ -296,6 +301,8 @@ def optimum_record(result: PeriodicOptimum, cost: str) -> dict[str, Any]:
 def run_optimize_start(args: argparse.Namespace) -> int:
     """``redundancy-lab optimize-start``."""
     problem = problem_from_args(args)
+    if problem.arm.n >= 4:
+        return _run_links(args, problem)
     if getattr(args, "all_classes", False):
         return _run_all_classes(args, problem)
     with Progress("optimize-start", enabled=not args.json) as bar:
@@ -355,6 +362,81 @@ def run_optimize_start(args: argparse.Namespace) -> int:
     if result.continuation.failure is not None:
         print(f"note: {result.continuation.failure}")
     print(f"\n{result.continuation.shots} shots in the continuation; {result.elapsed_s:.2f} s")
+    return 0
+
+
+def periodic_nd_record(found: PeriodicSetND, given_r: float | None) -> dict[str, Any]:
+    """The ``optimize-start --json`` object for n ≥ 4: the cheapest solution's keys, then every one found."""
+    rows = [
+        {
+            **solution_record(s.solution, mu_as_list=True),
+            "E_error": s.E_error,
+            "velocity_error": s.velocity_error,
+            "r_error": s.r_error,
+            "integrator_tol": s.problem.integrator_tol,
+            "iterations": s.iterations,
+        }
+        for s in found.solves
+    ]
+    return {
+        **(rows[0] if rows else {}),
+        "periodic": rows,
+        "r_cheapest_at_given_start": given_r,
+        "seeds": found.seeds,
+        "duplicates": found.duplicates,
+        "failed": [{"seed_mu": mu.tolist(), "reason": why} for mu, why in found.failed],
+        "elapsed_s": found.elapsed_s,
+    }
+
+
+def _run_links(args: argparse.Namespace, problem: Problem) -> int:
+    """``optimize-start`` with n ≥ 4 links: the periodic solutions reached from every catalog solution."""
+    if args.all_classes or args.klass != 0:
+        raise RedundancyError(
+            f"homotopy classes are defined for 3 links; with {problem.arm.n} links optimize-start lists the periodic "
+            "solutions the direct solve reaches from the catalog (leave out --class and --all-classes)"
+        )
+    listing = catalog(problem)
+    found = periodic_solutions_nd(problem, listing=listing)
+    given = listing.solutions[0].solution.r if listing.solutions else None
+    if args.json:
+        dump_json(with_task(periodic_nd_record(found, given), problem))
+        return 0
+    print(problem.describe())
+    print(
+        f"the direct periodic solve (θ₀ free on the start fiber, μ ∈ R^{problem.arm.n - 2}) from each of the "
+        f"catalog's {found.seeds} solutions at the given start\n"
+    )
+    if found.solves:
+        print(
+            table(
+                ["rank", "r", "E", "‖θ̇(t₁) − θ̇(t₀)‖", "θ₀*  [rad]", "μ*"],
+                [
+                    (
+                        i + 1,
+                        s.solution.r,
+                        s.solution.E,
+                        s.solution.velocity_mismatch,
+                        ", ".join(f"{v:.6f}" for v in s.solution.theta0),
+                        ", ".join(f"{v:.6f}" for v in s.solution.mu),
+                    )
+                    for i, s in enumerate(found.solves)
+                ],
+                digits=10,
+            )
+        )
+    else:
+        print("no periodic solution reached")
+    if given is not None:
+        print(f"\nthe catalog's cheapest at the given start (θ̇ not periodic): r = {given:.10g}")
+    print(
+        f"{len(found.solves)} distinct, {found.duplicates} reached again, {len(found.failed)} seeds reached none; "
+        f"{found.elapsed_s:.2f} s"
+    )
+    for mu, why in found.failed[:5]:
+        print(f"  from μ = ({', '.join(f'{v:.6g}' for v in mu)}): {why}")
+    if len(found.failed) > 5:
+        print(f"  … and {len(found.failed) - 5} more (all of them in --json)")
     return 0
 
 

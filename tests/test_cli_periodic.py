@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from redundancy_lab.app.cli import main
@@ -101,7 +102,11 @@ def test_optimize_start_all_classes(capsys) -> None:
     assert [c["homotopy_class"] for c in out["classes"]] == [-2, -1, 0, 1, 2]
     assert all(c.keys() >= OPTIMUM_KEYS for c in out["classes"])
     zero = out["classes"][2]
-    assert zero == run_json(capsys, "optimize-start") | {"elapsed_s": zero["elapsed_s"]}  # the same optimum
+    alone = run_json(capsys, "optimize-start")  # the same optimum, to the direct solve's accuracy (the joint
+    assert zero.keys() == alone.keys()  # scan skips the look-ahead brackets, so the seeds differ in the last digits)
+    assert zero["homotopy_class"] == alone["homotopy_class"] == 0 and len(zero["minima"]) == len(alone["minima"])
+    assert zero["r"] == pytest.approx(alone["r"], rel=1e-10)
+    assert np.abs(np.subtract(zero["theta0"], alone["theta0"])).max() < 1e-8
     assert out["classes"][1]["r"] == pytest.approx(out["classes"][3]["r"], rel=1e-9)  # mirror classes
     assert main(["optimize-start", "--all-classes"]) == 0
     text = capsys.readouterr().out
@@ -131,3 +136,18 @@ def test_bad_input_exits_2(capsys, argv: list[str], message: str) -> None:
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err
+
+
+def test_optimize_start_with_four_links_lists_the_periodic_solutions_cheapest_first(capsys) -> None:
+    out = run_json(capsys, "optimize-start", "--links", "3,2.5,2,1", "--theta1", "0.5,-0.5")
+    rows = out["periodic"]
+    assert rows and [row["r"] for row in rows] == sorted(row["r"] for row in rows)
+    assert out["r"] == rows[0]["r"] < out["r_cheapest_at_given_start"]  # measured 1.3196 against 3.3371
+    assert all(row["E"] < 1e-8 and row["velocity_mismatch"] < 1e-8 and len(row["mu_f"]) == 2 for row in rows)
+    assert len(rows) + out["duplicates"] + len(out["failed"]) == out["seeds"]
+    assert all(f["reason"] for f in out["failed"])
+
+
+def test_optimize_start_with_four_links_refuses_a_class(capsys) -> None:
+    assert main(["optimize-start", "--links", "3,2.5,2,1", "--theta1", "0.5,-0.5", "--class", "1"]) == 2
+    assert "homotopy classes are defined for 3 links" in capsys.readouterr().err
