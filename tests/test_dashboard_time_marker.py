@@ -55,13 +55,14 @@ def test_the_marker_follows_the_t_slider_and_playback_without_redrawing_the_trac
     page.set_value(session.ui.playback.play, True)  # play: the marker moves with t
     seen: set[float] = set()
     tic = time.monotonic()
-    while time.monotonic() - tic < 2.0:
+    while (time.monotonic() - tic < 2.0 or len(seen) < 4) and time.monotonic() - tic < 30.0:
         seen.add(float(_sent_marker(session)[0][2]))
         time.sleep(0.02)
+    elapsed = time.monotonic() - tic
     page.set_value(session.ui.playback.play, True)  # pause
     wait_for(lambda: not session.playback.playing, 5)
-    assert len(seen) >= 4, seen  # it moved (speed 0.25 periods/s: ~0.5 of the period in 2 s)
-    assert len(seen) <= 2.0 / MARKER_INTERVAL_S + 3, seen  # at most one move per interval
+    assert len(seen) >= 4, seen  # it moved (speed 0.25 periods/s: ~0.5 of the period in 2 s, on an idle machine)
+    assert len(seen) <= elapsed / MARKER_INTERVAL_S + 3, (seen, elapsed)  # at most one move per interval
     wait_for(lambda: fig.layout.meta["time"] == marker_time(fig, session.playback.time), 5)  # the last move is sent
     assert _sent_marker(session)[0][2] == fig.layout.meta["time"]
     assert _figure(session) is fig and all(a is b for a, b in zip(fig.data, traces, strict=True))

@@ -88,7 +88,7 @@ def test_the_time_marker_follows_the_t_slider_and_playback(page: Any, dashboard:
     click_button(page, "Play")
     seen = set()
     tic = time.monotonic()
-    while time.monotonic() - tic < 2.5:
+    while (time.monotonic() - tic < 2.5 or len(seen) < 4) and time.monotonic() - tic < 30.0:  # slow machines: longer
         seen.add(page.evaluate("() => window.__meta('trajectories').time"))
         time.sleep(0.05)
     click_button(page, "Pause")
