@@ -9,13 +9,14 @@ optimum ``optimize_start`` gives it, bit for bit (the same generators, run toget
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 import pytest
 
 from redundancy_lab.core import Problem, RedundancyError, catalog, continue_class, optimize_classes, optimize_start, scan_classes
 from redundancy_lab.core._optimum import SCAN_STEPS, SEARCH_TOL
+
+from .helpers import assert_same_optimum
 
 
 def _classes(listing) -> list[int]:
@@ -99,15 +100,8 @@ def test_optimize_classes_finds_what_optimize_start_finds(which: str, request: p
     for k, joint in every.items():
         alone = optimize_start(problem_ab, k, listing=listing)
         assert joint.homotopy_class.value == alone.homotopy_class.value == k
-        assert len(joint.minima) == len(alone.minima)
-        for a, b in zip(joint.minima, alone.minima, strict=True):
-            assert a.point.solution.r == pytest.approx(b.point.solution.r, rel=1e-10)
-            assert abs(math.remainder(a.point.s - b.point.s, 2 * math.pi)) < 1e-8
-        star, ref = joint.optimum.point, alone.optimum.point
-        assert star.solution.r == pytest.approx(ref.solution.r, rel=1e-10)
-        np.testing.assert_allclose(star.solution.theta0, ref.solution.theta0, rtol=0, atol=1e-8)
+        assert_same_optimum(joint, alone)
         assert joint.closure_error_5 < 1e-8 or joint.closure_error_5 < 10 * joint.closure_floor
-        np.testing.assert_allclose(np.abs(joint.multipliers), np.abs(alone.multipliers), rtol=1e-5)
         assert joint.given.solution.r == pytest.approx(alone.given.solution.r, rel=1e-10)
     # mirror classes: equal r* (θ → −θ with time reversed)
     assert every[1].optimum.point.solution.r == pytest.approx(every[-1].optimum.point.solution.r, rel=1e-9)

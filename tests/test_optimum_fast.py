@@ -8,12 +8,12 @@ follower lanes and the kernel's winding).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
 from redundancy_lab.core import Problem, catalog, optimize_scanned, optimize_start
+
+from .helpers import assert_same_optimum
 
 
 @pytest.mark.parametrize("klass", [0, 1, -2])
@@ -26,16 +26,10 @@ def test_lockstep_and_step_by_step_find_the_same_optimum(problem_ab: Problem, kl
     np.testing.assert_allclose(fast.continuation.s, slow.continuation.s, atol=1e-12)  # the same grid
     np.testing.assert_allclose(fast.continuation.mu_f, slow.continuation.mu_f, atol=1e-8)
     assert {p.solution.homotopy_class.value for p in fast.continuation.points} == {klass}
-    assert len(fast.minima) == len(slow.minima)
-    for a, b in zip(fast.minima, slow.minima, strict=True):
-        assert a.point.solution.r == pytest.approx(b.point.solution.r, rel=1e-10)
-        assert abs(math.remainder(a.point.s - b.point.s, 2 * math.pi)) < 1e-8
-    star, ref = fast.optimum.point, slow.optimum.point
-    assert star.solution.r == pytest.approx(ref.solution.r, rel=1e-10)
-    np.testing.assert_allclose(star.solution.theta0, ref.solution.theta0, atol=1e-8)
+    assert_same_optimum(fast, slow)
+    star = fast.optimum.point
     assert star.solution.velocity_mismatch < 1e-8 and star.solution.E + star.E_error < 1e-8
     assert fast.closure_error_5 < 1e-8
-    np.testing.assert_allclose(np.abs(fast.multipliers), np.abs(slow.multipliers), rtol=1e-5)
 
 
 def test_a_coarse_scan_halves_its_steps_like_the_step_by_step_path(problem_ab: Problem) -> None:
