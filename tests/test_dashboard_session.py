@@ -331,7 +331,7 @@ def test_optimise_shows_what_it_found_and_go_there_keeps_its_class(tab: tuple[Se
     page.set_value(ui.solutions.optimize, True)
     wait_for(lambda: engine.state.optimum is not None and session.settled(), 120)
     opt = engine.state.optimum
-    assert opt is not None and opt.homotopy_class == -1
+    assert opt is not None and opt.homotopy_class.value == -1
     p = opt.optimum.point
     text = ui.solutions.optimum.content
     assert ui.solutions.optimum.visible and ui.solutions.go_optimum.visible
@@ -345,7 +345,7 @@ def test_optimise_shows_what_it_found_and_go_there_keeps_its_class(tab: tuple[Se
     minima = session.ctx.figures["lifting"].layout.meta["minima"]
     assert {m["class"] for m in minima if m["best"]} == {-1, 0}
     engine.run_job(OptimizeRequest(klass=-1))  # go there below uses the last optimum: class −1 again
-    wait_for(lambda: engine.state.optimum.homotopy_class == -1 and session.settled(), 120)
+    wait_for(lambda: engine.state.optimum.homotopy_class.value == -1 and session.settled(), 120)
     page.set_value(ui.solutions.go_optimum, True)
     wait_for(lambda: engine.state.inputs.start.mode == "fiber" and session.settled(), 120)
     wait_for(session.settled, 60)
