@@ -28,7 +28,7 @@ from redundancy_lab.core import (
 )
 
 from ._arguments import add_problem_arguments, angles, bounded, count, mus, problem_from_args, with_task
-from ._limits import CYCLES, GAIN, HOMOTOPY_CLASS, OPTIMUM_STEPS
+from ._limits import CYCLES, GAIN, HOMOTOPY_CLASS, OPTIMUM_STEPS, PERIODIC_SEEDS
 from ._output import Progress, dump_json, key_values, table
 from ._records import solution_record
 
@@ -99,6 +99,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=SCAN_STEPS,
         metavar="N",
         help=f"continuation steps once around the fiber, {OPTIMUM_STEPS.low:g} to {OPTIMUM_STEPS.high:g} (default {SCAN_STEPS})",
+    )
+    p.add_argument(
+        "--seeds",
+        type=count(PERIODIC_SEEDS),
+        default=DEFAULT_SEEDS,
+        metavar="N",
+        help=f"with 4 or more links: start the direct periodic solve from the N cheapest catalog solutions, "
+        f"{PERIODIC_SEEDS.low:g} to {PERIODIC_SEEDS.high:g} (default {DEFAULT_SEEDS})",
     )
     p.set_defaults(handler=run_optimize_start)
 
@@ -365,6 +373,10 @@ def run_optimize_start(args: argparse.Namespace) -> int:
     return 0
 
 
+DEFAULT_SEEDS = 8
+"""Catalog solutions (the cheapest) optimize-start starts the n-link periodic solve from by default."""
+
+
 def periodic_nd_record(found: PeriodicSetND, given_r: float | None) -> dict[str, Any]:
     """The ``optimize-start --json`` object for n ≥ 4: the cheapest solution's keys, then every one found."""
     rows = [
@@ -383,6 +395,7 @@ def periodic_nd_record(found: PeriodicSetND, given_r: float | None) -> dict[str,
         "periodic": rows,
         "r_cheapest_at_given_start": given_r,
         "seeds": found.seeds,
+        "catalogued": found.catalogued,
         "duplicates": found.duplicates,
         "failed": [{"seed_mu": mu.tolist(), "reason": why} for mu, why in found.failed],
         "elapsed_s": found.elapsed_s,
@@ -397,7 +410,7 @@ def _run_links(args: argparse.Namespace, problem: Problem) -> int:
             "solutions the direct solve reaches from the catalog (leave out --class and --all-classes)"
         )
     listing = catalog(problem)
-    found = periodic_solutions_nd(problem, listing=listing)
+    found = periodic_solutions_nd(problem, listing=listing, seeds=args.seeds)
     given = listing.solutions[0].solution.r if listing.solutions else None
     if args.json:
         dump_json(with_task(periodic_nd_record(found, given), problem))
@@ -405,7 +418,7 @@ def _run_links(args: argparse.Namespace, problem: Problem) -> int:
     print(problem.describe())
     print(
         f"the direct periodic solve (θ₀ free on the start fiber, μ ∈ R^{problem.arm.n - 2}) from each of the "
-        f"catalog's {found.seeds} solutions at the given start\n"
+        f"{found.seeds} cheapest of the catalog's {found.catalogued} solutions at the given start\n"
     )
     if found.solves:
         print(

@@ -76,6 +76,8 @@ LIFT_STEPS = Limit(0, 10000)
 """``lift --steps`` of the continuation from source to target (0 skips it): ~5 ms a step."""
 OPTIMUM_STEPS = Limit(8, 4096)
 """``optimize-start --steps`` round the fiber: ≥ 8 to see r(s) at all; ~8 ms a step, so ≤ ~35 s."""
+PERIODIC_SEEDS = Limit(1, 1000)
+"""``optimize-start --seeds`` (4 or more links): each seed's periodic solve takes 0.1–6 s."""
 ATLAS_AXIS = Limit(1, 1000)
 """Values per axis of an ``atlas`` grid (``--radius A:B:N``): a 1000 × 1000 atlas is ~500 core-hours, far past
 any laptop; the dataset's point index stays small in memory."""

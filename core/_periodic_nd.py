@@ -378,7 +378,9 @@ class PeriodicSetND:
     solves: tuple[PeriodicSolveND, ...]
     """The distinct converged solves, by increasing r."""
     seeds: int
-    """Catalog solutions the solve started from."""
+    """Catalog solutions the solve started from (the cheapest ones)."""
+    catalogued: int
+    """Periodic solutions the catalog listed."""
     failed: tuple[tuple[FloatArray, str], ...]
     """(seed μ, why) of each solve that did not converge."""
     duplicates: int
@@ -397,12 +399,16 @@ def _same(a: PeriodicSolveND, b: PeriodicSolveND) -> bool:
     )
 
 
-def periodic_solutions_nd(problem: Problem, *, listing: Catalog | CatalogND | None = None, goal: float = GOAL) -> PeriodicSetND:
-    """:func:`solve_periodic_nd` from every periodic solution of the catalog at the given start.
+def periodic_solutions_nd(
+    problem: Problem, *, listing: Catalog | CatalogND | None = None, seeds: int | None = None, goal: float = GOAL
+) -> PeriodicSetND:
+    """:func:`solve_periodic_nd` from the periodic solutions of the catalog at the given start.
 
     Args:
         problem: Arm, task, cost and the given start (any number of links).
         listing: The catalog at the given start (:func:`core._catalog.catalog`), if already computed.
+        seeds: Start from the ``seeds`` cheapest catalog solutions only (default: every one; each solve
+            takes 0.1–6 s).
         goal: As :func:`solve_periodic_nd`.
 
     Returns:
@@ -410,12 +416,14 @@ def periodic_solutions_nd(problem: Problem, *, listing: Catalog | CatalogND | No
         What no catalog solution leads to is not listed.
     """
     tic = time.perf_counter()
+    require(seeds is None or (int(seeds) == seeds and seeds >= 1), f"seeds must be a positive integer, got {seeds}")
     found = listing if listing is not None else catalog(problem)
-    seeds = [s.solution.mu for s in found.solutions]
+    ranked = sorted(found.solutions, key=lambda s: s.solution.r)
+    starts = [s.solution.mu for s in (ranked if seeds is None else ranked[: int(seeds)])]
     solves: list[PeriodicSolveND] = []
     failed: list[tuple[FloatArray, str]] = []
     duplicates = 0
-    for mu in seeds:
+    for mu in starts:
         try:
             result = solve_periodic_nd(problem, mu, goal=goal)
         except RedundancyError as exc:
@@ -429,7 +437,8 @@ def periodic_solutions_nd(problem: Problem, *, listing: Catalog | CatalogND | No
             solves.append(result)
     return PeriodicSetND(
         solves=tuple(sorted(solves, key=lambda s: s.solution.r)),
-        seeds=len(seeds),
+        seeds=len(starts),
+        catalogued=len(found.solutions),
         failed=tuple(failed),
         duplicates=duplicates,
         elapsed_s=time.perf_counter() - tic,
