@@ -8,6 +8,7 @@ times; the plot panel's width from the canvas sizes a tab reports.
 from __future__ import annotations
 
 import os
+import time
 from pathlib import Path
 from typing import Any
 
@@ -148,7 +149,7 @@ class _Page:
 @pytest.mark.parametrize(("width", "height", "dpr"), [(1920, 1080, 1.0), (1920, 1080, 2.0), (2560, 1440, 1.25)])
 def test_a_wide_page_gets_a_wide_plot_panel_whatever_its_pixel_ratio(width: int, height: int, dpr: float) -> None:
     page = _Page(width, height, dpr, left=340, plot=470)
-    fit = PanelFit(page, page, control_width=340, default=470)
+    fit = PanelFit(page, page, control_width=340, default=470, settle_s=0)
     page.report()
     assert fit.page_width == pytest.approx(width, abs=4)
     assert page.plot == pytest.approx(PLOT_SHARE * width, abs=3)
@@ -160,9 +161,46 @@ def test_a_wide_page_gets_a_wide_plot_panel_whatever_its_pixel_ratio(width: int,
 
 def test_a_narrow_page_keeps_the_default_width_and_a_resize_is_measured_again() -> None:
     page = _Page(1280, 800, 1.0, left=340, plot=470)
-    PanelFit(page, page, control_width=340, default=470)
+    PanelFit(page, page, control_width=340, default=470, settle_s=0)
     page.report()
     assert page.plot == 470
     page.width, page.height = 1920, 1080  # the window is maximised
     page.report()
     assert page.plot == pytest.approx(PLOT_SHARE * 1920, abs=3)
+
+
+class _Transition(_Page):
+    """A page whose first width change reaches the canvas in two steps: a report mid-resize, then the final one
+    (a CSS transition)."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.partial = True
+
+    def set_width(self, width: float) -> None:
+        self.sets.append(width)
+        if self.partial:
+            self.partial = False
+            old = self.plot
+            self.plot = old + 0.25 * (width - old)
+            self.report()  # mid-resize: the probe's measurement is wrong, the width set from it overshoots
+        self.plot = width
+        self.report()
+
+
+@pytest.mark.parametrize("settle_s", [0.0, 0.05])
+def test_a_size_reported_mid_resize_is_not_measured(settle_s: float) -> None:
+    page = _Transition(1920, 1080, 1.0, left=340, plot=470)
+    fit = PanelFit(page, page, control_width=340, default=470, settle_s=settle_s)
+    page.report()
+    deadline = time.monotonic() + 10.0
+    while fit.page_width is None and time.monotonic() < deadline:  # the probe, then its settled measurement
+        time.sleep(0.01)
+    time.sleep(4 * settle_s)  # the width set from it, reported and settled
+    if settle_s == 0:  # measured at once, the mid-resize size overshoots (the CI failure: 1525 px of 1920)
+        assert fit.page_width is not None and fit.page_width > 1920 + 100
+        return
+    assert max(page.sets) < PLOT_SHARE * 1920 + 10  # never overshot
+    assert fit.page_width == pytest.approx(1920, abs=4)
+    assert page.plot == pytest.approx(PLOT_SHARE * 1920, abs=3)
+    assert page.width - page.left - page.plot >= 0.2 * 1920  # the 3D view keeps its share

@@ -11,6 +11,10 @@ P = :data:`PLOT_SHARE`·V on pages at least :data:`WIDE_FROM_PX` wide (else it k
 the default width). When the ratio later changes on its own, the page was resized and
 the probe is made again. A canvas narrower than :data:`PROBE_FROM_RATIO` times its height
 (a page of usual aspect under 1600 px) is not probed at all, so such pages never see a resize.
+
+A size is acted on once it has settled (no new report for :data:`SETTLE_S`): a panel's width
+reaches the canvas through a CSS transition, and a probe measured mid-way once made the plot
+panel 1525 px wide on a 1920 px page (the canvas kept 121 px).
 """
 
 from __future__ import annotations
@@ -29,6 +33,8 @@ SAME_RATIO = 0.004
 PROBE_FROM_RATIO = 0.8
 """Only a canvas wider than this times its height is probed: at the default widths a page narrower
 than 1600 px at a usual aspect (e.g. 1280 × 800: 0.59) gives less, so it is left alone (no resize)."""
+SETTLE_S = 0.3
+"""Seconds without a new canvas size before the last one is measured."""
 MAX_PROBES = 20
 """Probes per tab at most (a page resized more often keeps its last width)."""
 
@@ -48,9 +54,10 @@ class PanelFit:
         panel: The docked plot panel (``set_width`` in px).
         control_width: Width of the docked control panel [px].
         default: The plot panel's width on narrow pages, and before the page is measured [px].
+        settle_s: Seconds a canvas size must stand before it is measured (0: at once).
     """
 
-    def __init__(self, client: Any, panel: Any, *, control_width: float, default: float) -> None:
+    def __init__(self, client: Any, panel: Any, *, control_width: float, default: float, settle_s: float = SETTLE_S) -> None:
         self._panel = panel
         self._control = float(control_width)
         self._default = float(default)
@@ -63,6 +70,10 @@ class PanelFit:
         """The canvas ratio expected at the width set last (``None``: not measured yet)."""
         self.page_width: float | None = None
         """The page's measured width [CSS px] (for tests)."""
+        self._settle_s = float(settle_s)
+        self._ratio: float | None = None
+        """The last canvas ratio reported, not yet measured."""
+        self._timer: threading.Timer | None = None
         client.camera.on_update(self._camera)
 
     @property
@@ -78,11 +89,32 @@ class PanelFit:
         if w <= 0 or h <= 0:
             return
         with self._lock:
-            width = self._next_width(w / h)
+            self._ratio = w / h
+            if self._timer is not None:
+                self._timer.cancel()
+                self._timer = None
+            if self._settle_s > 0:
+                self._timer = threading.Timer(self._settle_s, self._settled)
+                self._timer.daemon = True
+                self._timer.start()
+                return
+        self._settled()
+
+    def _settled(self) -> None:
+        with self._lock:
+            ratio, self._ratio, self._timer = self._ratio, None, None
+            width = None if ratio is None else self._next_width(ratio)
             if width is not None:
                 self._width = width
         if width is not None:  # outside the lock: the tab may answer at once with its new canvas size
             self._panel.set_width(width)
+
+    def close(self) -> None:
+        """Drop a measurement still waiting (the tab closed)."""
+        with self._lock:
+            if self._timer is not None:
+                self._timer.cancel()
+                self._timer = None
 
     def _next_width(self, ratio: float) -> float | None:
         """The width to set after a canvas of ``ratio`` was reported (``None``: keep it)."""

@@ -422,6 +422,7 @@ class Session:
         """Stop this tab's work (the tab was closed)."""
         self._closed = True
         self._throttle.close()
+        self.panel_fit.close()
         self.obstacles.close()
         self.playback.close()
         self.engine.close()

@@ -43,8 +43,13 @@ def test_at_1920_the_plot_panel_takes_at_least_45_percent_of_the_width(browser: 
     try:
         pg = context.new_page()
         open_dashboard(pg, dashboard.url)
+        # the panel's width is found by probing the canvas (app/dashboard/_layout.py): a probe measured
+        # mid-resize can overshoot once and is corrected by the next probe, so wait for the settled layout
         pg.wait_for_function(
-            "() => window.__plot('sweep').getBoundingClientRect().width >= 0.45 * window.innerWidth", timeout=30_000
+            "() => { const w = window.innerWidth, r = window.__plot('sweep').getBoundingClientRect();"
+            " const c = document.querySelector('canvas').getBoundingClientRect();"
+            " return r.width >= 0.45 * w && r.x + r.width <= w + 1 && c.width >= 0.2 * w; }",
+            timeout=30_000,
         )
         boxes = pg.evaluate(BOXES)
         x, width = boxes["plot"]
