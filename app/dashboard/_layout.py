@@ -12,9 +12,10 @@ the default width). When the ratio later changes on its own, the page was resize
 the probe is made again. A canvas narrower than :data:`PROBE_FROM_RATIO` times its height
 (a page of usual aspect under 1600 px) is not probed at all, so such pages never see a resize.
 
-A size is acted on once it has settled (no new report for :data:`SETTLE_S`): a panel's width
-reaches the canvas through a CSS transition, and a probe measured mid-way once made the plot
-panel 1525 px wide on a 1920 px page (the canvas kept 121 px).
+A size is acted on once it has settled (no new report for :data:`SETTLE_S`): viser eases a
+docked region's width over 160 ms (``regionWidthAnim`` in its client's dock styles), the canvas
+reports sizes on the way, and a probe measured mid-way once made the plot panel 1525 px wide on
+a 1920 px page (the canvas kept 121 px).
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ PROBE_FROM_RATIO = 0.8
 """Only a canvas wider than this times its height is probed: at the default widths a page narrower
 than 1600 px at a usual aspect (e.g. 1280 × 800: 0.59) gives less, so it is left alone (no resize)."""
 SETTLE_S = 0.3
-"""Seconds without a new canvas size before the last one is measured."""
+"""Seconds without a new canvas size before the last one is measured (viser's width ease takes 0.16 s)."""
 MAX_PROBES = 20
 """Probes per tab at most (a page resized more often keeps its last width)."""
 
