@@ -103,7 +103,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--seeds",
         type=count(PERIODIC_SEEDS),
-        default=DEFAULT_SEEDS,
+        default=None,
         metavar="N",
         help=f"with 4 or more links: start the direct periodic solve from the N cheapest catalog solutions, "
         f"{PERIODIC_SEEDS.low:g} to {PERIODIC_SEEDS.high:g} (default {DEFAULT_SEEDS})",
@@ -311,6 +311,8 @@ def run_optimize_start(args: argparse.Namespace) -> int:
     problem = problem_from_args(args)
     if problem.arm.n >= 4:
         return _run_links(args, problem)
+    if args.seeds is not None:
+        raise RedundancyError("--seeds is for 4 or more links (with 3, each class's minima come from its scan round the fiber)")
     if getattr(args, "all_classes", False):
         return _run_all_classes(args, problem)
     with Progress("optimize-start", enabled=not args.json) as bar:
@@ -410,7 +412,7 @@ def _run_links(args: argparse.Namespace, problem: Problem) -> int:
             "solutions the direct solve reaches from the catalog (leave out --class and --all-classes)"
         )
     listing = catalog(problem)
-    found = periodic_solutions_nd(problem, listing=listing, seeds=args.seeds)
+    found = periodic_solutions_nd(problem, listing=listing, seeds=args.seeds or DEFAULT_SEEDS)
     given = listing.solutions[0].solution.r if listing.solutions else None
     if args.json:
         dump_json(with_task(periodic_nd_record(found, given), problem))

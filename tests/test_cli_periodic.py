@@ -151,3 +151,8 @@ def test_optimize_start_with_four_links_lists_the_periodic_solutions_cheapest_fi
 def test_optimize_start_with_four_links_refuses_a_class(capsys) -> None:
     assert main(["optimize-start", "--links", "3,2.5,2,1", "--theta1", "0.5,-0.5", "--class", "1"]) == 2
     assert "homotopy classes are defined for 3 links" in capsys.readouterr().err
+
+
+def test_seeds_is_refused_with_three_links(capsys) -> None:
+    assert main(["optimize-start", "--seeds", "3"]) == 2
+    assert "--seeds is for 4 or more links" in capsys.readouterr().err
