@@ -9,7 +9,14 @@ null basis of J). The null part of θ̇(t₀) is taken in the basis N(θ₀) = (
 moves smoothly with θ₀ (an orthonormal basis computed afresh at each start need not):
 θ̇(t₀) = J⁺ẋ(t₀) − N(θ₀)ν, eq. (17) with ν for μ (ν = μ at the seed, where N = Z̄).
 
-Gauss–Newton on F(ξ, ν) = (θ(t₁) − θ₀, θ̇(t₁) − θ̇(t₀)) ∈ R²ⁿ, 2(n−2) unknowns (F has rank
+First r is descended over the fiber from the seed (L-BFGS-B in ξ, |ξᵢ| ≤ CHART_RADIUS, the
+chart re-centred at the best start whenever the descent reaches its edge): at each start μ is
+re-solved for θ(t₁) = θ(t₀) by Newton, and the gradient is exact, the boundary term
+(θ̇(t₁) − θ̇(t₀))ᵀM ∂θ₀/∂ξ. Where it vanishes θ̇ is periodic too (Jθ̇(t₁) = Jθ̇(t₀), so a
+mismatch M-orthogonal to the fiber's tangents is zero); Gauss–Newton started from a catalog
+seed alone reached 4 of 14 seeds on the tests' 4-link arm, after the descent 12.
+
+Then Gauss–Newton on F(ξ, ν) = (θ(t₁) − θ₀, θ̇(t₁) − θ̇(t₀)) ∈ R²ⁿ, 2(n−2) unknowns (F has rank
 2(n−2): θ(t₁) stays on the fiber and Jθ̇(t₁) = ẋ(t₀) on a closed task). ∂F/∂(ξ, ν) is taken
 by internal numerical differentiation: each central-difference pair rides as follower lanes
 on a copy of the base shot's DOP853 steps (:func:`core._lanes.shoot_starts`), so the
@@ -20,7 +27,8 @@ near it Gauss–Newton's.
 At a root θ and θ̇ are both periodic, so r is stationary over the start fiber (the boundary
 terms of the first variation, :mod:`core._optimum`): the n-link counterpart of the periodic
 optimum, seeded for instance from a catalog solution at the given start. The root found is
-the one Newton reaches from the seed: a minimum, a saddle or a maximum of r over the fiber.
+the one the descent and Newton reach from the seed: usually a minimum of r over the fiber, but
+a saddle is not excluded (its Hessian is not computed).
 """
 
 from __future__ import annotations
