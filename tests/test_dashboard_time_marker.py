@@ -63,8 +63,16 @@ def test_the_marker_follows_the_t_slider_and_playback_without_redrawing_the_trac
     wait_for(lambda: not session.playback.playing, 5)
     assert len(seen) >= 4, seen  # it moved (speed 0.25 periods/s: ~0.5 of the period in 2 s, on an idle machine)
     assert len(seen) <= elapsed / MARKER_INTERVAL_S + 3, (seen, elapsed)  # at most one move per interval
-    wait_for(lambda: fig.layout.meta["time"] == marker_time(fig, session.playback.time), 5)  # the last move is sent
-    assert _sent_marker(session)[0][2] == fig.layout.meta["time"]
+    # the last move is drawn and sent: the page gets it with the throttle's trailing call, after the figure's meta
+    # (a CI run read the send between the two)
+    wait_for(
+        lambda: (
+            fig.layout.meta["time"] == marker_time(fig, session.playback.time)
+            and _sent_marker(session)[0][2] == fig.layout.meta["time"]
+        ),
+        5,
+    )
+    assert _sent_marker(session)[0][2] == fig.layout.meta["time"] == marker_time(fig, session.playback.time)
     assert _figure(session) is fig and all(a is b for a, b in zip(fig.data, traces, strict=True))
     assert session.renders.get(TRAJECTORIES_PART, 0) == renders
 
