@@ -246,7 +246,7 @@ class _Descent:
         chart = self.chart
         theta0 = chart.start(xi)
         here = self.problem.with_start(theta0)
-        guess = -here.Z.T @ (self.theta_dot0 - here.theta_dot_particular)  # the last velocity, in this start's basis
+        guess = here.mu_of(self.theta_dot0)  # the last velocity, in this start's basis
         closed = search(here, guess, tol=REQUESTED_E, method="newton", max_iter=DESCENT_NEWTON)
         self.shots += closed.shots
         if not closed.converged:
@@ -327,7 +327,7 @@ def solve_periodic_nd(problem: Problem, mu: ArrayLike, *, goal: float = GOAL) ->
             break
         theta0 = chart.start(x[:m])
         moved = seed.with_start(theta0)
-        seed_mu = -moved.Z.T @ (chart.velocity(theta0, x[m:]) - moved.theta_dot_particular)
+        seed_mu = moved.mu_of(chart.velocity(theta0, x[m:]))
         seed = moved
     at = seed
     iterations = 0
@@ -339,7 +339,7 @@ def solve_periodic_nd(problem: Problem, mu: ArrayLike, *, goal: float = GOAL) ->
         theta0 = chart.start(x[:m])
         star = at.with_start(theta0)
         theta_dot0 = chart.velocity(theta0, x[m:])
-        mu_star = -star.Z.T @ (theta_dot0 - star.theta_dot_particular)  # eq. (17) in θ₀*'s own basis
+        mu_star = star.mu_of(theta_dot0)  # eq. (17) in θ₀*'s own basis
         shots = shoot_many(star, mu_star[None, :])
         est = error_estimate(star, mu_star[None, :], base=shots)
         lanes += 3

@@ -152,6 +152,10 @@ class Problem:
         """θ̇(t₀) = J⁺ẋ(t₀) − Zμ (eq. 17)."""
         return self.theta_dot_particular - self.Z @ self.mu_vector(mu)
 
+    def mu_of(self, theta_dot0: ArrayLike) -> FloatArray:
+        """The μ of eq. (17) whose θ̇(t₀) is ``theta_dot0`` (its null-space part in the basis Z), shape (n−2,)."""
+        return -self.Z.T @ (np.asarray(theta_dot0, dtype=float) - self.theta_dot_particular)
+
     def mu_vector(self, mu: ArrayLike) -> FloatArray:
         """μ as a validated vector of length n − 2 (a scalar is accepted for n = 3)."""
         return as_finite_vector(mu, "μ", length=self.n_mu)
