@@ -35,14 +35,23 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._arm import as_finite_vector
 from ._common import TWO_PI, wrap_angle
-from ._errors import RedundancyError, require
+from ._errors import RedundancyError, distinct, require
 from ._fiber import fiber_coordinate, start_on_fiber
 from ._homotopy import homotopy_class
 from ._problem import Problem
 from ._search import METHODS, search
 from ._shoot import Cancelled, Shots, shoot_many
 from ._solution import PeriodicSolution
-from ._tolerance import REQUESTED_E, accepted
+from ._tolerance import (
+    REQUESTED_E,
+    STALL_E,
+    STALL_ITERATIONS,
+    STALL_RATIO,
+    STALL_TIGHTENING,
+    STALLED_E_LIMIT,
+    TIGHTEST_TOL,
+    accepted,
+)
 
 if TYPE_CHECKING:
     from ._catalog import Catalog
@@ -240,26 +249,60 @@ class _Corrector:
         return self.newton(mu, tol)
 
     def newton(self, mu: float, tol: float) -> tuple[float, float, float, int, str | None]:
-        """Newton's method on δ from ``mu``: (μ, E, dδ/dμ, iterations, failure reason)."""
+        """Newton's method on δ from ``mu``: (μ, E, dδ/dμ, iterations, failure reason).
+
+        Where the iteration stalls above its goal (E no longer falls: the computed δ(μ) is noisier
+        than the floor model allows, e.g. a large obstacle potential ρ), the solve is repeated at
+        τ/:data:`STALL_TIGHTENING` (down to :data:`core._tolerance.TIGHTEST_TOL`) from the best μ;
+        ``self.problem`` is then the tightened problem, and the point is the tightened solve's. Stalled at
+        the tightest τ, the best E is the floor measured there: accepted (as ``self.goal``) up to
+        :data:`core._tolerance.STALLED_E_LIMIT`.
+        """
+        total = 0
+        while True:
+            mu, closure, slope, k, why, stalled = self._iterate(mu, tol)
+            total += k
+            tau = self.problem.integrator_tol
+            if why is None or not stalled:
+                return mu, closure, slope, total, why
+            if tau > TIGHTEST_TOL:
+                self.problem = self.problem.with_integrator_tol(tau / STALL_TIGHTENING)
+                continue
+            if closure <= STALLED_E_LIMIT:  # the floor measured at the tightest τ: accepted, and reported as the goal
+                self.goal = closure
+                return mu, closure, slope, total, None
+            return mu, closure, slope, total, why
+
+    def _iterate(self, mu: float, tol: float) -> tuple[float, float, float, int, str | None, bool]:
+        """One Newton run at ``self.problem``'s τ: (μ, E, dδ/dμ, iterations, failure reason, stalled)."""
         slope = math.nan
         goal = tol
+        best = (math.inf, mu)
+        stalls = 0
         for k in range(1, MAX_NEWTON + 1):
             h = 1e-7 * (1.0 + abs(mu))
             delta, closure, steps = self.offsets(np.array([mu, mu - h, mu + h]))
             if not np.all(np.isfinite(delta)):
-                return mu, math.nan, slope, k, f"a shot near μ = {mu:.9g} failed"
+                return mu, math.nan, slope, k, f"a shot near μ = {mu:.9g} failed", False
             slope = float(wrap_angle(delta[2] - delta[1])) / (2 * h)
             goal = self.goal = accepted(self.problem, tol, float(steps[0]), abs(slope), abs(mu))
             if closure[0] < goal:
-                return mu, float(closure[0]), slope, k, None
+                return mu, float(closure[0]), slope, k, None, False
             if slope == 0.0 or not math.isfinite(slope):
-                return mu, float(closure[0]), slope, k, f"dδ/dμ = 0 at μ = {mu:.9g} (a fold)"
+                return mu, float(closure[0]), slope, k, f"dδ/dμ = 0 at μ = {mu:.9g} (a fold)", False
+            stalls = stalls + 1 if closure[0] > STALL_RATIO * best[0] else 0
+            if closure[0] < best[0]:
+                best = (float(closure[0]), mu)
+            if stalls >= STALL_ITERATIONS and best[0] < STALL_E:
+                return best[1], best[0], slope, k, f"Newton stalled at E = {best[0]:.3g} above its goal {goal:.3g}", True
             mu = mu - float(delta[0]) / slope
         delta, closure, steps = self.offsets(np.array([mu]))
         goal = self.goal = accepted(self.problem, tol, float(steps[0]), abs(slope), abs(mu))
         if math.isfinite(closure[0]) and closure[0] < goal:
-            return mu, float(closure[0]), slope, MAX_NEWTON, None
-        return mu, float(closure[0]), slope, MAX_NEWTON, f"Newton did not reach E < {goal:.3g} (E = {closure[0]:.3g})"
+            return mu, float(closure[0]), slope, MAX_NEWTON, None, False
+        stalled = math.isfinite(closure[0]) and min(best[0], float(closure[0])) < STALL_E
+        e, g = distinct(float(closure[0]), goal)
+        return mu, float(closure[0]), slope, MAX_NEWTON, f"Newton did not reach E < {g} (E = {e})", stalled
 
 
 def fiber_tangent(problem: Problem, s: float) -> FloatArray:
@@ -431,7 +474,7 @@ def _follow(
     shots = first.shots
     if why is not None:
         raise RedundancyError(f"the seed at s = {s_start:.6g} does not close: {why}")
-    seed_point, samples = _point(problem, s_start, mu, closure, slope, iters, first.goal, first.last)
+    seed_point, samples = _point(first.problem, s_start, mu, closure, slope, iters, first.goal, first.last)
     points = [seed_point]
     nominal = (s_end - s_start) / steps
     h = nominal
@@ -468,7 +511,9 @@ def _follow(
                 mu_new, closure, slope, iters, why = corrector.solve(guess, tol, spread)
                 shots += corrector.shots
                 if why is None:
-                    point, used = _point(at, s_new, mu_new, closure, slope, iters, corrector.goal, corrector.last, samples)
+                    point, used = _point(
+                        corrector.problem, s_new, mu_new, closure, slope, iters, corrector.goal, corrector.last, samples
+                    )
                     landed = point.solution.homotopy_class.value
                     if klass is None or landed == klass:
                         break

@@ -39,3 +39,16 @@ def require(condition: bool, message: str) -> None:
     """Raise :class:`RedundancyError` with ``message`` unless ``condition`` holds."""
     if not condition:
         raise RedundancyError(message)
+
+
+def distinct(value: float, limit: float) -> tuple[str, str]:
+    """``value`` and ``limit`` formatted with enough significant digits (3 or more) that they read differently.
+
+    A message such as "E = 1e-06 > 1e-06" (both rounded to three digits) says nothing;
+    this gives ("1.0004e-06", "1e-06").
+    """
+    for digits in range(3, 18):
+        a, b = f"{value:.{digits}g}", f"{limit:.{digits}g}"
+        if a != b:
+            return a, b
+    return repr(value), repr(limit)

@@ -40,6 +40,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._common import TWO_PI, wrap_angle
+from ._errors import distinct
 from ._fiber import MARGIN, fiber_coordinates, fiber_curve, fiber_points, hole_band
 from ._problem import Problem
 from ._shoot import Shot, trajectory
@@ -198,7 +199,9 @@ def homotopy_class(
     closure = float(np.abs(end - problem.theta0).sum())
     count = int(winding.theta.shape[0])
     if not closure <= tolerance:
-        return HomotopyClass(None, f"the loop does not close: E = {closure:.3g} > {tolerance:g}", winding.turns, closure, count)
+        return HomotopyClass(
+            None, "the loop does not close: E = {} > {}".format(*distinct(closure, tolerance)), winding.turns, closure, count
+        )
     value = round(winding.turns)
     if abs(winding.turns - value) > 0.25:  # cannot happen for a closed loop; guard against a broken sampler
         return HomotopyClass(None, f"swept angle {winding.turns:.6g} turns is not near an integer", winding.turns, closure, count)

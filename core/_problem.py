@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._arm import Arm, as_angles, as_finite_vector, rounded
 from ._cost import CostSpec
-from ._errors import require
+from ._errors import distinct, require
 from ._task import CircleTask, Task
 from ._tolerance import INTEGRATOR_TOL, TIGHTEST_TOL
 
@@ -32,6 +32,10 @@ def start_configuration(arm: Arm, task: Task, theta1: float | ArrayLike, *, elbo
     (C, D), both with ``elbow="up"`` (θₙ < 0).
     """
     return arm.two_link_ik(theta1, task.start_point, elbow=elbow)
+
+
+def _singular_start(sv_min: float, limit: float) -> str:
+    return "θ(t₀) is at or near a singular configuration: σ_min(J) = {} (needs > {})".format(*distinct(sv_min, limit))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -115,7 +119,7 @@ class Problem:
         limit = SINGULAR_START * float(arm.lengths.sum())
         require(
             sv_min > limit,
-            f"θ(t₀) is at or near a singular configuration: σ_min(J) = {sv_min:.3g} (needs > {limit:.3g})",
+            _singular_start(sv_min, limit),
         )
         J = arm.jacobian(theta0_arr)
         pinv = J.T @ np.linalg.inv(J @ J.T)
@@ -183,7 +187,7 @@ class Problem:
         half = 0.5 * float(G[0, 0] + G[1, 1])
         sv_min = math.sqrt(max(half - math.sqrt(max(half * half - det, 0.0)), 0.0))
         limit = SINGULAR_START * float(arm.lengths.sum())
-        require(sv_min > limit, f"θ(t₀) is at or near a singular configuration: σ_min(J) = {sv_min:.3g} (needs > {limit:.3g})")
+        require(sv_min > limit, _singular_start(sv_min, limit))
         if arm.n == 3:
             z = np.cross(J[1], J[0])
             Z = (z / float(np.linalg.norm(z)))[:, None]

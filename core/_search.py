@@ -39,7 +39,7 @@ from typing import Literal, get_args
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._errors import require
+from ._errors import distinct, require
 from ._problem import Problem
 from ._shoot import Cancelled, Shot, shoot, shoot_many
 from ._tolerance import accepted, floor_of
@@ -258,11 +258,13 @@ def _newton(
 def _converged(E: float, tol: float, goal: float, iterations: int) -> str:
     """The converged message; says so when the tolerance was raised to the integrator's noise floor."""
     if goal > tol:
+        e, g = distinct(E, goal)
         return (
-            f"E = {E:.3g} < {goal:.3g} after {iterations} iterations: the integrator's noise floor, "
+            f"E = {e} < {g} after {iterations} iterations: the integrator's noise floor, "
             f"above the requested {tol:g} (tighten the integrator to go lower)"
         )
-    return f"E = {E:.3g} < {tol:g} after {iterations} iterations"
+    e, t = distinct(E, tol)
+    return f"E = {e} < {t} after {iterations} iterations"
 
 
 def _diagnose(

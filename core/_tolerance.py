@@ -36,6 +36,10 @@ The accuracies asked for by default (:data:`REQUESTED_E`, :data:`PERIODIC_GOAL`,
 A solve whose estimated true error exceeds what it must deliver tightens the
 integrator for that solve: :meth:`ToleranceModel.tightened` picks
 τ' = τ·(goal/error)·:data:`TIGHTEN_MARGIN` (error ∝ τ), clipped to [TIGHTEST_TOL, τ].
+Likewise a corrector whose Newton iteration stalls above its accepted E (the computed δ(μ)
+noisier than E_floor says, :data:`STALL_RATIO`, :data:`STALL_ITERATIONS`) repeats that solve
+at τ/:data:`STALL_TIGHTENING` instead of failing; stalled at TIGHTEST_TOL, the E it reached is the
+measured floor, accepted up to :data:`STALLED_E_LIMIT` and reported as the point's accepted E.
 """
 
 from __future__ import annotations
@@ -68,6 +72,15 @@ ESTIMATE_FLOOR = 1e-10
 """Added to the estimated error of θ(t₁) and θ̇(t₁) (and, times 1 + |r|/100, of r): below τ ≈ 1e-12 the
 kernel and solve_ivp (rtol = atol = 1e-14) still differ by up to 8e-11 in θ(t₁) (R = 1, C = 6.4), an error
 that does not scale with τ, so the difference of two shots cannot see it."""
+STALL_RATIO = 0.5
+"""A corrector iteration whose E is above this fraction of the best so far has not progressed."""
+STALL_ITERATIONS = 2
+"""Iterations in a row without progress after which a corrector has stalled on the integrator's noise."""
+STALL_E = 1e-6
+"""Only an iteration this close to a root can be stalled on noise (further out it is Newton that fails)."""
+STALL_TIGHTENING = 10.0
+"""A stalled corrector retries at τ/STALL_TIGHTENING: its δ(μ) is noisier than E_floor allows (measured: a disc
+potential at ρ = 50 stalls at E/(τN) ≈ 0.07, against NOISE_PER_STEP = 0.02)."""
 TIGHTEN_MARGIN = 0.1
 """A tightened solve aims its estimated true error at this fraction of its goal."""
 EPS = float(np.finfo(float).eps)
@@ -82,6 +95,9 @@ TRACK_E = 1e-8
 catalog's roots the integrator (τ = 2e-10) reports E = 8e-12…1e-10 and an rtol-1e-13 integration of the same μ
 gives E = 1e-11…1.7e-9, so 1e-8 is reachable by the tracker's Newton with room to spare, and a point that meets
 it is periodic to ≲ 1.2e-8 in truth, not only in the integrator's view."""
+STALLED_E_LIMIT = TRACK_E
+"""At the tightest τ a stalled corrector's best E is the floor measured there, accepted up to this (the closure a
+tracked point is held to)."""
 CLOSURE_GOAL = 1e-8
 """‖θ(5t₁) − θ₀*‖, ‖θ̇(5t₁) − θ̇₀*‖ an optimum is re-solved for (where its Floquet multipliers allow)."""
 

@@ -91,6 +91,8 @@ MAX_NEWTON = 8
 """Newton iterations of one corrector."""
 MAX_HALVINGS = 20
 """A track is lost when a step of (nominal step)/2^MAX_HALVINGS fails (folds can be very sharp in μ)."""
+SINGULAR_FRACTION = 0.05
+"""A lost branch whose σ_min(J) fell below this fraction of the seed's is said to run into a singular configuration."""
 MAX_TURN = 0.5
 """Largest angle (rad) between consecutive unit tangents (in scaled coordinates) of an accepted step."""
 FOLD_TOLERANCE = 1e-10
@@ -543,7 +545,7 @@ def track(
                     node.p,
                     node.mu,
                     f"no step down to {h:.3g} (scaled arclength) from {param} = {node.p:.9g} succeeds; "
-                    f"last attempt: {last_reason}",
+                    f"last attempt: {last_reason}" + _singular_note(points, param),
                 )
             )
             break
@@ -600,6 +602,19 @@ def track(
         shots=family.shots,
         step_times=np.array(step_times),
         elapsed_s=time.perf_counter() - tic,
+    )
+
+
+def _singular_note(points: list[TrackPoint], param: str) -> str:
+    """Why a lost branch may have ended: σ_min(J) along the solution fell to a small fraction of the seed's."""
+    if len(points) < 2:
+        return ""
+    first, last = points[0].solution.min_singular_value, points[-1].solution.min_singular_value
+    if not (math.isfinite(first) and math.isfinite(last) and last < SINGULAR_FRACTION * first):
+        return ""
+    return (
+        f" — σ_min(J) along the solution fell from {first:.3g} (seed) to {last:.3g} at {param} = {points[-1].param:.9g}:"
+        " the branch runs into a singular configuration (the arm stretched or folded on the way)"
     )
 
 

@@ -220,3 +220,13 @@ def test_the_cli_reports_tiny_and_huge_inputs_in_one_line(capsys, argv, message)
     err = capsys.readouterr().err
     assert message in err
     assert "Traceback" not in err and "Warning" not in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_value_and_its_limit_never_read_the_same() -> None:
+    """Messages compare a value with its limit: "E = 1e-06 > 1e-06" would say nothing."""
+    from redundancy_lab.core._errors import distinct
+
+    assert distinct(1.0004e-6, 1e-6) == ("1.0004e-06", "1e-06")
+    assert distinct(1.07e-8, 1.01e-10) == ("1.07e-08", "1.01e-10")
+    a, b = distinct(0.1 + 0.2, 0.3)
+    assert a != b and float(a) == 0.1 + 0.2

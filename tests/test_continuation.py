@@ -8,9 +8,11 @@ import numpy as np
 import pytest
 
 from redundancy_lab.core import Problem, RedundancyError, search
-from redundancy_lab.core._continuation import Continuation, continue_class, continue_to, lift
-from redundancy_lab.core._fiber import fiber_coordinate
+from redundancy_lab.core._continuation import Continuation, _Corrector, continue_class, continue_to, lift
+from redundancy_lab.core._fiber import fiber_coordinate, start_on_fiber
 from redundancy_lab.core._homotopy import homotopy_class
+from redundancy_lab.core._shoot import shoot_many
+from redundancy_lab.core._tolerance import STALLED_E_LIMIT
 
 
 def _mu_f(problem: Problem, mu0: float) -> float:
@@ -124,3 +126,39 @@ def test_seed_errors(problem_ab: Problem) -> None:
         continue_class(problem_ab)
     with pytest.raises(RedundancyError, match="class 9"):
         continue_class(problem_ab, klass=9, steps=2)
+
+
+@pytest.fixture(scope="module")
+def strong_disc(problem_ab: Problem) -> Problem:
+    """Task 1 from A/B with a disc that solution A's elbow sweeps through, weighted ρ = 50."""
+    return Problem.create(
+        problem_ab.arm, problem_ab.task, problem_ab.theta0, rho=50.0, potential="obstacles", obstacles=[(2.845, 0.95, 0.12)]
+    )
+
+
+@pytest.mark.parametrize(("s", "mu"), [(0.3346, 15.8), (0.33496, 15.788)])
+def test_a_corrector_stalled_on_noise_tightens_instead_of_failing(strong_disc: Problem, s: float, mu: float) -> None:
+    """Class 0 of ``strong_disc`` near s = 0.335: at its default τ Newton stalls far above 1e-10 (the computed
+    δ(μ) is rougher than the floor model says); the corrector repeats the solve at tighter τ and closes."""
+    at = strong_disc.with_start(start_on_fiber(strong_disc.arm, strong_disc.task, s))
+    plain = _Corrector(at, s)._iterate(mu, 1e-10)
+    assert plain[4] is not None and plain[5], "at the default τ the iteration should stall (else this tests nothing)"
+    assert plain[1] > 1e-9
+    corrector = _Corrector(at, s)
+    mu_f, closure, _, _, why = corrector.solve(mu, 1e-10)
+    assert why is None
+    tau = corrector.problem.integrator_tol
+    assert tau < at.integrator_tol
+    assert closure <= max(1e-10, corrector.goal) <= STALLED_E_LIMIT
+    # the point is the tightened solve's: shooting its μ again at that τ reproduces its E
+    again = shoot_many(at.with_integrator_tol(tau), np.array([[mu_f]]))
+    assert float(again.E[0]) == pytest.approx(closure, rel=1e-6, abs=1e-13)
+    assert abs(mu_f - plain[0]) < 1e-6
+
+
+def test_continuation_with_a_strong_disc_goes_past_the_stall(strong_disc: Problem) -> None:
+    """Before the stalled corrector tightened, class 0 here stopped at s = 0.3345 ("Newton did not reach E < 1e-10")."""
+    turn = continue_class(strong_disc, mu0=0.0, steps=72)
+    assert turn.points[-1].s > 1.0
+    assert all(p.solution.E <= STALLED_E_LIMIT for p in turn.points)
+    assert all(p.solution.homotopy_class.value == 0 for p in turn.points)

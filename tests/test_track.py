@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -17,6 +18,7 @@ from redundancy_lab.core import (
     Problem,
     RedundancyError,
     Track,
+    TrackPoint,
     _shoot,
     catalog,
     fiber_coordinate,
@@ -26,7 +28,7 @@ from redundancy_lab.core import (
     track,
 )
 from redundancy_lab.core._fiber import fiber_coordinates
-from redundancy_lab.core._track import CORRECTOR_TOLERANCE
+from redundancy_lab.core._track import CORRECTOR_TOLERANCE, SINGULAR_FRACTION, _singular_note
 
 TIGHT = 1e-13
 """rtol = atol of the reference integration that checks the tracked points' E."""
@@ -128,8 +130,36 @@ def test_towards_the_workspace_edge_the_branch_is_lost_not_swapped() -> None:
     assert [e.kind for e in path.events] == ["lost"]
     assert 1.49 < path.events[0].param < 1.5
     assert "no step down to" in path.events[0].reason
+    assert "runs into a singular configuration" in path.events[0].reason  # the arm stretched at t = 1/2
+    assert path.points[-1].solution.min_singular_value < SINGULAR_FRACTION * path.points[0].solution.min_singular_value
     assert {q.solution.homotopy_class.value for q in path.points} == {0}
     assert all(q.solution.E <= CORRECTOR_TOLERANCE for q in path.points)
+
+
+def test_a_branch_that_meets_a_singular_configuration_says_so() -> None:
+    """l₁ → l₂ = 2.5: solution A's motion comes ever closer to aligning all three links (σ_min(J) → 0), and the
+    branch is lost there; the reason names it (and where), not only the last failed corrector step."""
+    path = track(_problem(), "link1", 2.5, mu0=0.0)
+    assert not path.complete
+    (event,) = path.events
+    assert event.kind == "lost" and 2.5 < event.param < 2.51
+    assert "σ_min(J) along the solution fell from" in event.reason and "singular configuration" in event.reason
+    assert all(q.solution.homotopy_class.value == 0 for q in path.points)
+
+
+def test_a_branch_lost_elsewhere_does_not_blame_a_singularity() -> None:
+    """The note is only for a σ_min(J) that collapsed: none on a healthy branch (R 1 → 1.2, σ_min barely moves)."""
+    path = track(_problem(), "radius", 1.2, mu0=0.0)
+    assert path.complete
+    assert _singular_note(list(path.points), "radius") == ""
+    assert "singular configuration" in _singular_note([path.points[0], _squeezed(path.points[-1])], "radius")
+
+
+def _squeezed(point: TrackPoint) -> TrackPoint:
+    """``point`` with its σ_min(J) at 1 % of the seed's."""
+    return dataclasses.replace(
+        point, solution=dataclasses.replace(point.solution, min_singular_value=0.01 * point.solution.min_singular_value)
+    )
 
 
 def test_hold_s_keeps_the_fiber_coordinate() -> None:
