@@ -43,6 +43,7 @@ from ._search import METHODS, search
 from ._shoot import Cancelled, Shots, shoot_many
 from ._solution import PeriodicSolution
 from ._tolerance import (
+    BRANCH_JUMP,
     REQUESTED_E,
     STALL_E,
     STALL_ITERATIONS,
@@ -271,7 +272,8 @@ class _Corrector:
             if closure <= STALLED_E_LIMIT:  # the floor measured at the tightest τ: accepted, and reported as the goal
                 self.goal = closure
                 return mu, closure, slope, total, None
-            return mu, closure, slope, total, why
+            e, limit = distinct(closure, STALLED_E_LIMIT)
+            return mu, closure, slope, total, f"Newton stalls at E = {e} > {limit} even at τ = {tau:g} (δ(μ) too rough here)"
 
     def _iterate(self, mu: float, tol: float) -> tuple[float, float, float, int, str | None, bool]:
         """One Newton run at ``self.problem``'s τ: (μ, E, dδ/dμ, iterations, failure reason, stalled)."""
@@ -303,6 +305,23 @@ class _Corrector:
         stalled = math.isfinite(closure[0]) and min(best[0], float(closure[0])) < STALL_E
         e, g = distinct(float(closure[0]), goal)
         return mu, float(closure[0]), slope, MAX_NEWTON, f"Newton did not reach E < {g} (E = {e})", stalled
+
+
+def branch_jump(before: ContinuationPoint, after: ContinuationPoint) -> str | None:
+    """Why ``after`` is not on ``before``'s branch (None if it is): r must change from one to the other as its slope
+    dr/ds says (:data:`core._tolerance.BRANCH_JUMP`). A class holds several solutions, and a corrector may land on
+    another of them; its r(s) then jumps, which the class check alone cannot see."""
+    h = after.s - before.s
+    d0, d1 = before.dr_ds, after.dr_ds
+    change = after.solution.r - before.solution.r
+    predicted = 0.5 * h * (d0 + d1)
+    allowed = BRANCH_JUMP * abs(h) * (max(abs(d0), abs(d1)) + abs(d1 - d0)) + 1e-8 * (1.0 + abs(before.solution.r))
+    if abs(change - predicted) <= allowed or not (math.isfinite(change) and math.isfinite(predicted)):
+        return None
+    return (
+        f"r changes by {change:.4g} from s = {before.s:.6g} to {after.s:.6g} where its slope dr/ds predicts "
+        f"{predicted:.4g}: the corrector jumped to another solution of the class"
+    )
 
 
 def fiber_tangent(problem: Problem, s: float) -> FloatArray:
@@ -515,9 +534,12 @@ def _follow(
                         corrector.problem, s_new, mu_new, closure, slope, iters, corrector.goal, corrector.last, samples
                     )
                     landed = point.solution.homotopy_class.value
-                    if klass is None or landed == klass:
-                        break
-                    why = f"the corrector landed on class {landed} instead of {klass} (μ = {mu_new:.9g})"
+                    if klass is not None and landed != klass:
+                        why = f"the corrector landed on class {landed} instead of {klass} (μ = {mu_new:.9g})"
+                    else:
+                        why = branch_jump(here, point)
+                        if why is None:
+                            break
                 last_reason = why
             except RedundancyError as exc:
                 last_reason = f"no valid start configuration at s = {s_new:.6g}: {exc}"

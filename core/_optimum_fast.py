@@ -50,7 +50,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._common import TWO_PI, wrap_angle
-from ._continuation import BRACKET_WIDTH, MAX_HALVINGS, MAX_NEWTON, Continuation, ContinuationPoint
+from ._continuation import BRACKET_WIDTH, MAX_HALVINGS, MAX_NEWTON, Continuation, ContinuationPoint, branch_jump
 from ._errors import RedundancyError, require
 from ._fiber import fiber_coordinate
 from ._homotopy import CLOSED_TOLERANCE, MAX_INCREMENT, HomotopyClass, class_support, homotopy_class
@@ -549,31 +549,38 @@ def _scan(problem: Problem, klass: int, seed: float, steps: int, tol: float, *, 
                 raise _Fallback(f"no step down to {h:.3g} succeeds at s = {points[-1].s:.6g}: {why}") from None
             h *= 0.5
             continue
-        used += 3 * iterations
-        tangents.append(tangent_mu)
         theta0 = starts.theta0[0]
         mismatch = shot.theta_dot1[0] - shot.theta_dot0[0]
         tangent = _tangent(problem, float(s))
         M = problem.metric(theta0) if M_const is None else M_const
-        points.append(
-            ContinuationPoint(
-                solution=PeriodicSolution(
-                    mu=np.array([mu]),
-                    theta0=theta0.copy(),
-                    E=E,
-                    r=float(shot.r[0]),
-                    velocity_mismatch=float(np.linalg.norm(mismatch)),
-                    min_singular_value=float(shot.min_singular_value[0]),
-                    homotopy_class=value,
-                ),
-                s=float(s),
-                mismatch_along_fiber=float(mismatch @ tangent) / float(np.linalg.norm(tangent)),
-                dr_ds=float(mismatch @ M @ tangent),
-                slope=slope,
-                newton_iterations=iterations,
-                accepted_E=goal,
-            )
+        point = ContinuationPoint(
+            solution=PeriodicSolution(
+                mu=np.array([mu]),
+                theta0=theta0.copy(),
+                E=E,
+                r=float(shot.r[0]),
+                velocity_mismatch=float(np.linalg.norm(mismatch)),
+                min_singular_value=float(shot.min_singular_value[0]),
+                homotopy_class=value,
+            ),
+            s=float(s),
+            mismatch_along_fiber=float(mismatch @ tangent) / float(np.linalg.norm(tangent)),
+            dr_ds=float(mismatch @ M @ tangent),
+            slope=slope,
+            newton_iterations=iterations,
+            accepted_E=goal,
         )
+        jump = branch_jump(points[-1], point) if points else None
+        if jump is not None:  # another solution of the class: as a failed step, halved
+            ahead = None
+            halvings += 1
+            if h <= nominal * 0.5**MAX_HALVINGS:
+                raise _Fallback(f"no step down to {h:.3g} succeeds at s = {points[-1].s:.6g}: {jump}")
+            h *= 0.5
+            continue
+        used += 3 * iterations
+        tangents.append(tangent_mu)
+        points.append(point)
         shots_kept.append(shot)
         starts_kept.append(starts)
         if len(points) > 1:

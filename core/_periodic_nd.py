@@ -39,6 +39,7 @@ import time
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import minimize
 
 from ._catalog import Catalog, catalog
 from ._catalog_nd import CatalogND
@@ -50,7 +51,7 @@ from ._problem import Problem
 from ._search import search
 from ._shoot import shoot_many
 from ._solution import PeriodicSolution
-from ._tolerance import REQUESTED_E, error_estimate
+from ._tolerance import REQUESTED_E, TIGHTEST_TOL, error_estimate
 
 FloatArray = NDArray[np.float64]
 
@@ -128,12 +129,21 @@ class _Chart:
             theta = theta - np.linalg.lstsq(J, miss, rcond=None)[0]
         raise RedundancyError(f"the chart of the start fiber does not reach it at ξ = {np.round(xi, 6).tolist()}")
 
-    def velocity(self, theta0: FloatArray, nu: FloatArray) -> FloatArray:
-        """θ̇₀ = J⁺ẋ(t₀) − (I − J⁺J)Z̄ν at θ₀."""
+    def _split(self, theta0: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """(J⁺ẋ(t₀), (I − J⁺J)Z̄) at θ₀: the particular velocity and the smooth null basis."""
         J = self.problem.arm.terms(theta0)[1]
         pinv = np.linalg.pinv(J)
-        null = np.eye(theta0.size) - pinv @ J
-        return pinv @ self.v0 - null @ (self.Zbar @ nu)
+        return pinv @ self.v0, (np.eye(theta0.size) - pinv @ J) @ self.Zbar
+
+    def velocity(self, theta0: FloatArray, nu: FloatArray) -> FloatArray:
+        """θ̇₀ = J⁺ẋ(t₀) − (I − J⁺J)Z̄ν at θ₀."""
+        particular, null = self._split(theta0)
+        return particular - null @ nu
+
+    def nu_of(self, theta0: FloatArray, theta_dot0: FloatArray) -> FloatArray:
+        """ν of a θ̇₀ that meets the task at θ₀: the inverse of :meth:`velocity` (least squares)."""
+        particular, null = self._split(theta0)
+        return np.linalg.lstsq(null, -(theta_dot0 - particular), rcond=None)[0]
 
 
 def _residual(theta0: FloatArray, theta_dot0: FloatArray, theta1: FloatArray, theta_dot1: FloatArray) -> FloatArray:
@@ -270,8 +280,6 @@ def _descend(chart: _Chart, problem: Problem, mu: FloatArray) -> tuple[FloatArra
     """(ξ, ν) near a minimum of r over the fiber, by L-BFGS-B with the exact gradient from the seed (|ξᵢ| ≤
     CHART_RADIUS, where the chart is trusted); lanes used and
     why it stopped early (None: the gradient fell below DESCENT_GRADIENT, or the seed is already there)."""
-    from scipy.optimize import minimize
-
     m = mu.size
     r_of = _Descent(chart, problem, mu)
     note: str | None = None
@@ -291,11 +299,7 @@ def _descend(chart: _Chart, problem: Problem, mu: FloatArray) -> tuple[FloatArra
     if r_of.best is None:
         return np.concatenate([np.zeros(m), mu]), r_of.shots, note
     _, xi, theta0, theta_dot0 = r_of.best
-    J = problem.arm.terms(theta0)[1]
-    pinv = np.linalg.pinv(J)
-    N = (np.eye(theta0.size) - pinv @ J) @ chart.Zbar
-    nu = np.linalg.lstsq(N, -(theta_dot0 - pinv @ chart.v0), rcond=None)[0]
-    return np.concatenate([xi, nu]), r_of.shots, note
+    return np.concatenate([xi, chart.nu_of(theta0, theta_dot0)]), r_of.shots, note
 
 
 def solve_periodic_nd(problem: Problem, mu: ArrayLike, *, goal: float = GOAL) -> PeriodicSolveND:
@@ -347,7 +351,7 @@ def solve_periodic_nd(problem: Problem, mu: ArrayLike, *, goal: float = GOAL) ->
         closure, mismatch = float(shots.E[0]), float(shots.velocity_mismatch[0])
         if failure is not None or (closure + E_err < goal and mismatch + v_err < goal) or attempt == MAX_TIGHTENINGS:
             break
-        tighter = max(at.integrator_tol * 0.1, 1e-13)
+        tighter = max(at.integrator_tol * 0.1, TIGHTEST_TOL)
         if tighter >= at.integrator_tol:
             break
         at = at.with_integrator_tol(tighter)

@@ -81,6 +81,12 @@ STALL_E = 1e-6
 STALL_TIGHTENING = 10.0
 """A stalled corrector retries at τ/STALL_TIGHTENING: its δ(μ) is noisier than E_floor allows (measured: a disc
 potential at ρ = 50 stalls at E/(τN) ≈ 0.07, against NOISE_PER_STEP = 0.02)."""
+BRANCH_JUMP = 1.0
+"""A continuation step is on its branch when r changes as its slope says: |Δr − h(r'₀ + r'₁)/2| (the trapezoid rule
+on dr/ds, known at every point from the velocity mismatch) ≤ BRANCH_JUMP·|h|(max|r'| + |r'₁ − r'₀|). Measured over
+every class round the fiber at 32 steps (Task 1 from both paper starts, R = 1.5/C = 5.5, C = 6.4, l = (2, 2, 2)/R = 0.8
+/C = 4, both costs): at most 0.44; steps that land on another solution of the same class (a disc potential at
+ρ = 1…50) give 1.4…970."""
 TIGHTEN_MARGIN = 0.1
 """A tightened solve aims its estimated true error at this fraction of its goal."""
 EPS = float(np.finfo(float).eps)

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
 from redundancy_lab.core import Problem, RedundancyError, search
-from redundancy_lab.core._continuation import Continuation, _Corrector, continue_class, continue_to, lift
+from redundancy_lab.core._continuation import Continuation, _Corrector, branch_jump, continue_class, continue_to, lift
 from redundancy_lab.core._fiber import fiber_coordinate, start_on_fiber
 from redundancy_lab.core._homotopy import homotopy_class
 from redundancy_lab.core._shoot import shoot_many
@@ -157,8 +158,37 @@ def test_a_corrector_stalled_on_noise_tightens_instead_of_failing(strong_disc: P
 
 
 def test_continuation_with_a_strong_disc_goes_past_the_stall(strong_disc: Problem) -> None:
-    """Before the stalled corrector tightened, class 0 here stopped at s = 0.3345 ("Newton did not reach E < 1e-10")."""
+    """Before the stalled corrector tightened, class 0 here stopped at s = 0.3345 ("Newton did not reach E < 1e-10");
+    now it goes on to the fold at s ≈ 0.80, where dδ/dμ → 0."""
     turn = continue_class(strong_disc, mu0=0.0, steps=72)
-    assert turn.points[-1].s > 1.0
+    assert turn.points[-1].s > 0.5
+    assert not turn.complete and turn.failure is not None and "a fold" in turn.failure
+    assert abs(turn.points[-1].slope) < 0.05 * abs(turn.points[0].slope)
     assert all(p.solution.E <= STALLED_E_LIMIT for p in turn.points)
     assert all(p.solution.homotopy_class.value == 0 for p in turn.points)
+
+
+def test_a_step_onto_another_solution_of_the_class_is_refused(problem_ab: Problem) -> None:
+    """With a disc (4.5, −1.5, 0.5) at ρ = 1, class 0 holds several solutions near s = 1.63, and a 32-step
+    continuation used to land on another of them (r jumped by 5.1 where dr/ds predicted 0.0004), then went on
+    "complete". Now such a step is halved like any failed one: r along the path is what its slope integrates to."""
+    problem = Problem.create(
+        problem_ab.arm, problem_ab.task, problem_ab.theta0, rho=1.0, potential="obstacles", obstacles=[(4.5, -1.5, 0.5)]
+    )
+    turn = continue_class(problem, klass=0, steps=32)
+    s = np.array([p.s for p in turn.points])
+    r = np.array([p.solution.r for p in turn.points])
+    slope = np.array([p.dr_ds for p in turn.points])
+    integrated = r[0] + np.concatenate([[0.0], np.cumsum(0.5 * np.diff(s) * (slope[1:] + slope[:-1]))])
+    assert np.abs(integrated - r).max() < 0.1 * np.ptp(r)
+    assert all(branch_jump(a, b) is None for a, b in zip(turn.points, turn.points[1:]))
+    if not turn.complete:  # where the branch cannot be followed, it says so
+        assert turn.failure is not None and "no step down to" in turn.failure
+
+
+def test_branch_jump_reads_r_against_its_slope(turn_a: Continuation) -> None:
+    a, b = turn_a.points[3], turn_a.points[4]
+    assert branch_jump(a, b) is None
+    moved = dataclasses.replace(b, solution=dataclasses.replace(b.solution, r=b.solution.r + 1.0))
+    why = branch_jump(a, moved)
+    assert why is not None and "jumped to another solution" in why
