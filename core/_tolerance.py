@@ -72,8 +72,9 @@ ESTIMATE_FLOOR = 1e-10
 """Added to the estimated error of θ(t₁) and θ̇(t₁) (and, times 1 + |r|/100, of r): below τ ≈ 1e-12 the
 kernel and solve_ivp (rtol = atol = 1e-14) still differ by up to 8e-11 in θ(t₁) (R = 1, C = 6.4), an error
 that does not scale with τ, so the difference of two shots cannot see it."""
-STALL_RATIO = 0.5
-"""A corrector iteration whose E is above this fraction of the best so far has not progressed."""
+STALL_RATIO = 0.9
+"""A corrector iteration whose E is above this fraction of the best so far has not progressed (Newton slowed to
+linear convergence at a fold still halves E each iteration: that is progress, not a stall)."""
 STALL_ITERATIONS = 2
 """Iterations in a row without progress after which a corrector has stalled on the integrator's noise."""
 STALL_E = 1e-6
