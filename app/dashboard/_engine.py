@@ -975,10 +975,15 @@ class Engine:
         opt = optimize_start(problem, int(klass), progress=self._job_progress(what), listing=self.state.catalog)
         p, star, given = opt.optimum.point, opt.optimum.point.solution, opt.given.solution
         gain = 100.0 * (1.0 - star.r / given.r) if given.r else 0.0
+        compared = (
+            f"{gain:.2f}% lower"
+            if gain >= 0.0
+            else f"{-gain:.2f}% higher: the scan did not get round the fiber, and r falls toward where it stopped"
+        )
         th = ", ".join(f"{v:.4f}" for v in star.theta0)
         messages.append(
             f"Optimal start of class {klass}: s* = {p.s:.5f}, θ(t₀)* = ({th}), r = {star.r:.6g} "
-            f"vs {given.r:.6g} at the given start ({gain:.2f}% lower); ‖θ̇(t₁) − θ̇(t₀)‖ = {star.velocity_mismatch:.2e} "
+            f"vs {given.r:.6g} at the given start ({compared}); ‖θ̇(t₁) − θ̇(t₀)‖ = {star.velocity_mismatch:.2e} "
             f"there (vs {given.velocity_mismatch:.2e}); "
             f"closure after 5 periods {opt.closure_error_5:.2e} rad. Press 'Go to the optimal start' to go there."
         )
