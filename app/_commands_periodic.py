@@ -461,10 +461,12 @@ def _run_all_classes(args: argparse.Namespace, problem: Problem) -> int:
     with Progress("optimize-start", enabled=not args.json) as bar:
         every = optimize_classes(problem, steps=args.steps, progress=bar)
     elapsed = time.perf_counter() - tic
+    failed = [{"homotopy_class": k, "reason": why} for k, why in every.failed.items()]
+    status = 0 if len(every) else 1
     if args.json:
         classes = [with_task(optimum_record(result, problem.cost), problem) for result in every.values()]
-        dump_json({"classes": classes, "elapsed_s": elapsed})
-        return 0
+        dump_json({"classes": classes, "failed": failed, "elapsed_s": elapsed})
+        return status
     print(problem.describe())
     print("every homotopy class at the given start, followed together around the start fiber\n")
     print(
@@ -488,5 +490,7 @@ def _run_all_classes(args: argparse.Namespace, problem: Problem) -> int:
     for k, result in every.items():
         if result.continuation.failure is not None:
             print(f"note (class {k}): {result.continuation.failure}")
-    print(f"\n{len(every)} classes in {elapsed:.2f} s")
-    return 0
+    for k, why in every.failed.items():
+        print(f"class {k}: no optimum: {why}")
+    print(f"\n{len(every)} classes in {elapsed:.2f} s" + (f" ({len(every.failed)} without an optimum)" if every.failed else ""))
+    return status

@@ -38,7 +38,7 @@ from ._homotopy import HomotopyClass, homotopy_class
 from ._local import GRADIENTS, LocalRun, LocalVersusGlobal, compare, local_scheme
 from ._local_cycle import LimitCycle, local_limit_cycle
 from ._optimum import SCAN_STEPS, FiberPoint, PeriodicOptimum, optimize_scanned
-from ._optimum_classes import optimize_classes, optimize_start, scan_classes
+from ._optimum_classes import ClassOptima, optimize_classes, optimize_start, scan_classes
 from ._paper import PAPER, PaperExample
 from ._periodic import PeriodicSolve, solve_periodic
 from ._periodic_nd import PeriodicSetND, PeriodicSolveND, periodic_solutions_nd, solve_periodic_nd
@@ -100,6 +100,7 @@ __all__ = [
     "CatalogND",
     "CatalogSolution",
     "CircleTask",
+    "ClassOptima",
     "Continuation",
     "ContinuationPoint",
     "Cost",

@@ -25,6 +25,7 @@ The corrector accepts E < max(tol, E_floor), the integrator's noise floor at tha
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 import time
 from collections.abc import Callable
@@ -66,6 +67,10 @@ CLASS_SAMPLES = 33
 """Initial time samples of each point's class (the sampler doubles them until every angle step is < π/4)."""
 MAX_NEWTON = 12
 """Newton iterations of one corrector."""
+FOLD_POINTS = 4
+FOLD_FALL = 2.5
+"""A stopped continuation whose |dδ/dμ| fell over its last FOLD_POINTS points, by FOLD_FALL or more, is said to
+meet a fold (measured on disc potentials: folds fall 2.8…47×; the other stops rise or stay flat)."""
 MAX_HALVINGS = 10
 """The continuation gives up when a step of (nominal step)/2^MAX_HALVINGS fails."""
 BRACKET_LANES = 24
@@ -305,6 +310,21 @@ class _Corrector:
         stalled = math.isfinite(closure[0]) and min(best[0], float(closure[0])) < STALL_E
         e, g = distinct(float(closure[0]), goal)
         return mu, float(closure[0]), slope, MAX_NEWTON, f"Newton did not reach E < {g} (E = {e})", stalled
+
+
+def _fold_note(points: list[ContinuationPoint]) -> str:
+    """Why a continuation that cannot step on may have met a fold: dδ/dμ near zero, or falling toward it."""
+    here = points[-1]
+    if abs(here.slope) < 1e-2 * max(1e-12, abs(points[0].slope)):
+        return " — dδ/dμ is near zero: a fold, where this solution meets another of the same class"
+    last = [abs(p.slope) for p in points[-FOLD_POINTS:]]
+    falling = len(last) == FOLD_POINTS and all(b < a for a, b in itertools.pairwise(last))
+    if falling and last[0] >= FOLD_FALL * last[-1]:
+        return (
+            f" — dδ/dμ falls toward zero over the last {FOLD_POINTS} points ({last[0]:.3g} → {last[-1]:.3g}): a fold just"
+            " beyond, where this solution meets another of its class and the branch turns back in s"
+        )
+    return ""
 
 
 def branch_jump(before: ContinuationPoint, after: ContinuationPoint) -> str | None:
@@ -549,8 +569,7 @@ def _follow(
                     f"stopped at s = {here.s:.6g} (μ_f = {here.solution.mu[0]:.9g}, dδ/dμ = {here.slope:.3g}): no step down to "
                     f"{abs(h):.3g} in s succeeds; last attempt: {last_reason}"
                 )
-                if abs(here.slope) < 1e-2 * max(1e-12, abs(points[0].slope)):
-                    failure += " — dδ/dμ is near zero: a fold, where this solution meets another of the same class"
+                failure += _fold_note(points)
                 break
             h *= 0.5
         if failure is not None:

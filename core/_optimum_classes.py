@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -34,6 +34,25 @@ if TYPE_CHECKING:
     from ._catalog import Catalog
 
 FloatArray = NDArray[np.float64]
+
+
+@dataclasses.dataclass(frozen=True)
+class ClassOptima(Mapping[int, PeriodicOptimum]):
+    """:func:`optimize_classes`' answer: a mapping class → optimum, and the classes that have none."""
+
+    optima: dict[int, PeriodicOptimum]
+    """Each class's optimum, by class, in the order asked."""
+    failed: dict[int, str]
+    """Why a class asked for has no optimum (class → the reason); these classes are not in ``optima``."""
+
+    def __getitem__(self, klass: int) -> PeriodicOptimum:
+        return self.optima[klass]
+
+    def __iter__(self) -> Iterator[int]:
+        return iter(self.optima)
+
+    def __len__(self) -> int:
+        return len(self.optima)
 
 
 def optimize_start(
@@ -107,7 +126,7 @@ def optimize_classes(
     steps: int = SCAN_STEPS,
     listing: Catalog | None = None,
     progress: Callable[[float], None] | None = None,
-) -> dict[int, PeriodicOptimum]:
+) -> ClassOptima:
     """:func:`core._optimum_classes.optimize_start` of every class in ``classes``, all in lockstep (:mod:`core._optimum_fast`).
 
     Args:
@@ -119,10 +138,12 @@ def optimize_classes(
 
     Returns:
         Each class's optimum, by class, in the order asked (as ``optimize_start`` returns it; ``elapsed_s``
-        is an equal share of the whole).
+        is an equal share of the whole); a class without one (``optimize_start`` would raise: say, no minimum
+        of r(s) on the part of the fiber its continuation reached) is in ``failed`` with the reason instead,
+        so one such class does not lose the others.
 
     Raises:
-        RedundancyError: As ``optimize_start`` for any class.
+        RedundancyError: For classes the catalog does not list, repeated or non-integer classes.
     """
     require(problem.arm.n == 3, f"optimising the start along its fiber needs 3 links, got {problem.arm.n}")
     if listing is None:
@@ -132,5 +153,6 @@ def optimize_classes(
         listing = catalog(problem, mu_min=-m, mu_max=m, tol=SEARCH_TOL)
     if classes is None:
         classes = list(listing.classes)
-    wanted = list(classes)
-    return optimize_fast(problem, wanted, steps=steps, listing=listing, progress=progress)
+    failed: dict[int, str] = {}
+    optima = optimize_fast(problem, list(classes), steps=steps, listing=listing, progress=progress, failed=failed)
+    return ClassOptima(optima=optima, failed=failed)

@@ -1003,8 +1003,12 @@ def optimize_fast(
     steps: int = SCAN_STEPS,
     listing: Catalog | None = None,
     progress: Callable[[float], None] | None = None,
+    failed: dict[int, str] | None = None,
 ) -> dict[int, PeriodicOptimum]:
     """The periodic optimum of every class of ``classes`` (module docstring), by class in the order asked.
+
+    ``failed``: where given, a class that has no optimum on its fallback path is recorded there (class → why) and
+    left out, instead of raising.
 
     Raises:
         RedundancyError: As :func:`core._optimum_classes.optimize_start` (from its path, for a class that falls back).
@@ -1033,8 +1037,13 @@ def optimize_fast(
         result = results[k]
         if isinstance(result, PeriodicOptimum):
             out[k] = dataclasses.replace(result, elapsed_s=share)
-        else:
+        elif failed is None:
             out[k] = optimize_scanned(problem, k, steps=int(steps), listing=listing)
+        else:
+            try:
+                out[k] = optimize_scanned(problem, k, steps=int(steps), listing=listing)
+            except RedundancyError as exc:
+                failed[k] = str(exc)
     if progress is not None:
         progress(1.0)
     return out

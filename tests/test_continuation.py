@@ -171,7 +171,8 @@ def test_continuation_with_a_strong_disc_goes_past_the_stall(strong_disc: Proble
 def test_a_step_onto_another_solution_of_the_class_is_refused(problem_ab: Problem) -> None:
     """With a disc (4.5, −1.5, 0.5) at ρ = 1, class 0 holds several solutions near s = 1.63, and a 32-step
     continuation used to land on another of them (r jumped by 5.1 where dr/ds predicted 0.0004), then went on
-    "complete". Now such a step is halved like any failed one: r along the path is what its slope integrates to."""
+    "complete". Now such a step is halved like any failed one: r along the path is what its slope integrates to,
+    and the path ends at the fold that the jump passed over."""
     problem = Problem.create(
         problem_ab.arm, problem_ab.task, problem_ab.theta0, rho=1.0, potential="obstacles", obstacles=[(4.5, -1.5, 0.5)]
     )
@@ -182,8 +183,10 @@ def test_a_step_onto_another_solution_of_the_class_is_refused(problem_ab: Proble
     integrated = r[0] + np.concatenate([[0.0], np.cumsum(0.5 * np.diff(s) * (slope[1:] + slope[:-1]))])
     assert np.abs(integrated - r).max() < 0.1 * np.ptp(r)
     assert all(branch_jump(a, b) is None for a, b in zip(turn.points, turn.points[1:]))
-    if not turn.complete:  # where the branch cannot be followed, it says so
-        assert turn.failure is not None and "no step down to" in turn.failure
+    # it stops where the branch turns back in s (dδ/dμ falling toward zero), and says so
+    assert not turn.complete and turn.failure is not None
+    assert "no step down to" in turn.failure and "dδ/dμ falls toward zero" in turn.failure
+    assert abs(turn.points[-1].slope) < 0.5 * abs(turn.points[-4].slope)
 
 
 def test_branch_jump_reads_r_against_its_slope(turn_a: Continuation) -> None:

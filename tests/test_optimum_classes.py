@@ -9,6 +9,7 @@ optimum ``optimize_start`` gives it, bit for bit (the same generators, run toget
 from __future__ import annotations
 
 import dataclasses
+import json
 
 import numpy as np
 import pytest
@@ -116,3 +117,37 @@ def test_bad_classes_are_refused(problem_ab: Problem) -> None:
         scan_classes(problem_ab, [0.5], listing=listing)
     with pytest.raises(RedundancyError, match="no periodic solution of class 40"):
         optimize_classes(problem_ab, [0, 40], listing=listing)
+
+
+def test_a_class_without_an_optimum_does_not_lose_the_others(
+    problem_ab: Problem, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """One class whose scan fails on both paths (forced here; a disc potential does it for real, e.g. class 1 with
+    the disc (4.5, −1.5, 0.5) at ρ = 1) is reported in ``failed``, and the others keep their optima."""
+    from redundancy_lab.app.cli import main
+    from redundancy_lab.core import _optimum_fast
+
+    listing = catalog(problem_ab)
+    real_optimum = _optimum_fast._optimum
+
+    def failing(problem, klass, *args, **kwargs):
+        if klass == 1:
+            raise _optimum_fast._Fallback("forced")
+        return (yield from real_optimum(problem, klass, *args, **kwargs))
+
+    def scanned(problem, klass, **kwargs):
+        raise RedundancyError(f"r(s) has no minimum along the continuation of class {klass} (forced)")
+
+    monkeypatch.setattr(_optimum_fast, "_optimum", failing)
+    monkeypatch.setattr(_optimum_fast, "optimize_scanned", scanned)
+    every = optimize_classes(problem_ab, listing=listing)
+    assert every.failed == {1: "r(s) has no minimum along the continuation of class 1 (forced)"}
+    assert list(every) == [k for k in listing.classes if k != 1]
+    assert all(every[k].homotopy_class.value == k for k in every)
+    capsys.readouterr()
+    assert main(["optimize-start", "--all-classes", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["failed"] == [{"homotopy_class": 1, "reason": "r(s) has no minimum along the continuation of class 1 (forced)"}]
+    assert 1 not in [c["homotopy_class"] for c in out["classes"]] and len(out["classes"]) == len(listing.classes) - 1
+    with pytest.raises(RedundancyError, match="forced"):  # one class asked for alone still raises
+        optimize_start(problem_ab, 1, listing=listing)
