@@ -51,7 +51,7 @@ from ._problem import Problem
 from ._search import search
 from ._shoot import shoot_many
 from ._solution import PeriodicSolution
-from ._tolerance import REQUESTED_E, TIGHTEST_TOL, error_estimate
+from ._tolerance import REQUESTED_E, STALLED_E_LIMIT, TIGHTEST_TOL, error_estimate
 
 FloatArray = NDArray[np.float64]
 
@@ -259,7 +259,10 @@ class _Descent:
         guess = here.mu_of(self.theta_dot0)  # the last velocity, in this start's basis
         closed = search(here, guess, tol=REQUESTED_E, method="newton", max_iter=DESCENT_NEWTON)
         self.shots += closed.shots
-        if not closed.converged:
+        # a search stalled on the integrator's noise just above its goal (a disc potential's rough δ(μ)) is closed
+        # enough for r and its gradient; the Gauss–Newton polish after the descent meets the goal
+        noise_stall = closed.stall_kind == "sigma_underflow" and closed.shot.solution.E <= STALLED_E_LIMIT
+        if not (closed.converged or noise_stall):
             raise RedundancyError(f"the start fiber's solution is lost at ξ = {np.round(xi, 6).tolist()}: {closed.message}")
         shot = closed.shot
         self.theta_dot0 = shot.theta_dot0

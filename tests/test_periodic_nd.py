@@ -8,6 +8,7 @@ which a fixed-start periodic solution does not.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -129,3 +130,29 @@ def test_the_listing_is_distinct_converged_and_cheapest_first(four_link: Problem
 def test_bad_seeds_are_refused(four_link: Problem, mu: list[float], goal: float, message: str) -> None:
     with pytest.raises(RedundancyError, match=message):
         solve_periodic_nd(four_link, mu, goal=goal)
+
+
+@pytest.mark.parametrize(("kind", "E", "accepted"), [("sigma_underflow", 1.24e-10, True), ("trap", 1.24e-10, False)])
+def test_the_descent_takes_a_search_stalled_on_noise_not_a_trap(
+    four_link: Problem, four_link_listing, monkeypatch: pytest.MonkeyPatch, kind: str, E: float, accepted: bool
+) -> None:
+    """A disc potential left one descent's Newton at E = 1.24e-10 against its 1e-10 ("σ underflow", the
+    integrator's noise), which lost the seed at ξ = 0 itself; such a stall is closed enough for r and its
+    gradient. A trap (e ≠ 0) still stops the descent."""
+    from redundancy_lab.core import _periodic_nd
+
+    real = _periodic_nd.search
+
+    def stalled(*args, **kwargs):
+        out = real(*args, **kwargs)
+        solution = dataclasses.replace(out.shot.solution, E=E)
+        return dataclasses.replace(out, status="stalled", stall_kind=kind, shot=dataclasses.replace(out.shot, solution=solution))
+
+    monkeypatch.setattr(_periodic_nd, "search", stalled)
+    descent = _periodic_nd._Descent(_Chart(four_link), four_link, four_link_listing.solutions[0].solution.mu)
+    if accepted:
+        r, gradient = descent(np.zeros(four_link.arm.n - 2))
+        assert math.isfinite(r) and np.all(np.isfinite(gradient))
+    else:
+        with pytest.raises(RedundancyError, match="lost"):
+            descent(np.zeros(four_link.arm.n - 2))
