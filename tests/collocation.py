@@ -248,8 +248,9 @@ def seed_from(problem, mu, nodes: int) -> FloatArray:
     return theta[:nodes]
 
 
-LADDER = (64, 96, 128, 192, 256)
-"""Node counts tried in turn by :func:`refined`."""
+LADDER = (64, 96, 128, 192, 256, 384, 512)
+"""Node counts tried in turn by :func:`refined` (Task 1's kinetic class 3, r* = 661.9, a fast motion, needs 384:
+its r at 256 nodes is still 8e-8 off; at 384 and 512 they agree to 3e-12)."""
 
 _NLPS: dict[tuple, PeriodicCollocation] = {}
 

@@ -1,27 +1,25 @@
 """optimize_start against an independent method: periodic Fourier collocation with CasADi + IPOPT (issue 7 item 5).
 
-For every homotopy class the catalog lists on Task 1 (A/B start), both costs, whichever classes
-``optimize_start`` solves are re-solved by :mod:`tests.collocation` (no shooting, no fiber, no
+For every homotopy class the catalog lists on Task 1 (A/B start), both costs, ``optimize_start``'s
+optimum is re-solved by :mod:`tests.collocation` (no shooting, no fiber, no
 Euler–Lagrange equations: min Σp/N over θ at N nodes, tip on the circle at every node, θ(0) free,
 periodic by construction), seeded from the trajectory (core's ``trajectory``) of the class's
 periodic solution from the start 0.05 along the fiber from optimize_start's θ₀*, so IPOPT has to
 move θ(0) to the optimum itself.
 
-Discretisation error: N is raised along 64, 96, 128, 192, 256 (the same seed at each N) until r
-and θ₀ change by less than 10% of the tolerances checked (1e-9 in r, 1e-7 in θ₀); the comparison
-uses that N. Class 0 (velocity) needs N = 96 (N = 32 is off by 7.5e-9 in θ₀, N = 48 agrees with N
-= 128 to 2e-12); faster motions need more: kinetic class −2 (r* = 296) changes r by 3e-6 from N =
-128 to 192. A class whose motion N = 256 cannot resolve is reported by a warning (its name and the
-r(N) history), never compared with a loosened tolerance.
+Discretisation error: N is raised along 64, 96, 128, 192, 256, 384, 512 (the same seed at each N)
+until r and θ₀ change by less than 10% of the tolerances checked (1e-9 in r, 1e-7 in θ₀); the
+comparison uses that N. Class 0 (velocity) needs N = 96 (N = 32 is off by 7.5e-9 in θ₀, N = 48
+agrees with N = 128 to 2e-12); faster motions need more: kinetic class −2 (r* = 296) changes r by
+3e-6 from N = 128 to 192, kinetic +3 (r* = 661.9) by 8e-8 from 256 to 384. A class whose motion the
+largest N cannot resolve fails the test (with its r(N) history), never compared with a loosened tolerance.
 Then, seeded from the class's solution at the *given* start instead (θ(t₀) of solution A,
 where θ̇ does not close), IPOPT must find one of optimize_start's listed minima by itself.
 
-Measured (today): optimize_start solves velocity classes 0 and −1 and kinetic classes −2, 0, +1,
-+2 and +3 of the catalog's −2…+2 (velocity) and −2…+3 (kinetic); kinetic +3 (r* ≈ 661.92, r still
-changing by 1e-8 from N = 192 to 256) is beyond N = 256 and warned about. Agreement |Δr*|, |Δθ₀*|:
-velocity 0: 1.1e-11, 3e-12 (N = 96); velocity −1: 6e-10, 1e-9 (N = 128); kinetic 0: 1.4e-10,
-8e-11; kinetic +1: 1e-9, 1.4e-9 (N = 96); kinetic ±2: 7e-9 / 3e-9, 2e-10 / 5e-9 (N = 256; the mirror
-classes agree with each other to 4e-9 in r*).
+Measured: every class is compared, velocity −2…+2 and kinetic −2…+3. |Δr*|, |Δθ₀*| (N): velocity 0:
+1.8e-13, 7e-12 (96); ±1: 1.4e-12 / 3.1e-12, 1.2e-13 / 1.1e-13 (128); ±2: 1.7e-12 / 4.3e-13, 1.8e-11
+(256); kinetic 0: 2.7e-11, 2.4e-11 (96); ±1: 3.0e-12 / 1.6e-12, 5.1e-11 (96); ±2: 3.4e-10 / 3.1e-10,
+1.8e-10 (256); +3: 4.7e-11, 1.0e-13 (512). The two slow classes (±2 kinetic, +3) set the test's time.
 """
 
 from __future__ import annotations
@@ -45,8 +43,8 @@ REFINE = 0.1
 """N is raised until r and θ₀ change by less than this fraction of the tolerances (the discretisation error)."""
 SEED_OFFSET = 0.05
 """The seed's start is the class's solution at s* + this (fiber coordinate), not at the optimum itself."""
-MUST_COMPARE = {"velocity": {0, -1}, "kinetic": {-2, 0, 1, 2}}
-"""Classes optimize_start solves today, which therefore must have been compared."""
+MUST_COMPARE = {"velocity": {-2, -1, 0, 1, 2}, "kinetic": {-2, -1, 0, 1, 2, 3}}
+"""The classes the catalog lists at Task 1's A/B start: every one must be compared."""
 
 
 def catalog_classes(problem: Problem) -> list[int]:
@@ -100,8 +98,10 @@ def test_collocation_agrees_with_optimize_start_for_every_class(request: pytest.
         assert abs(free.r - nearest.point.solution.r) < R_TOL
         assert np.abs(free.theta0 - nearest.point.solution.theta0).max() < THETA_TOL
         compared[klass] = (ref.nodes, dr, dtheta)
-    missing = MUST_COMPARE[problem.cost] - compared.keys()
-    assert not missing, f"classes {sorted(missing)} were not compared (optimize_start failed: {skipped})"
+    assert set(classes) == MUST_COMPARE[problem.cost]
+    assert not skipped, f"optimize_start failed for {skipped}"
+    assert not unresolved, f"the collocation did not resolve {unresolved}"
+    assert compared.keys() == set(classes)
 
 
 def test_fourier_collocation_is_periodic_and_exact_on_trigonometric_data() -> None:
