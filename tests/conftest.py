@@ -6,10 +6,36 @@ branch (θ₃ < 0), as the README's Conventions state; the printed ones are roun
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
 from redundancy_lab.core import PAPER, Arm, CircleTask, Problem, start_configuration
+
+_SKIPPED_IN_CI: list[str] = []
+"""Tests skipped while CI=true: CI installs every test dependency and Chromium, so a skip there is a failure."""
+
+
+def _note_skip(report: pytest.CollectReport | pytest.TestReport) -> None:
+    if report.skipped and os.environ.get("CI") == "true":
+        reason = report.longrepr[-1] if isinstance(report.longrepr, tuple) else str(report.longrepr)
+        _SKIPPED_IN_CI.append(f"{report.nodeid}: {reason}")
+
+
+def pytest_runtest_logreport(report: pytest.TestReport) -> None:
+    _note_skip(report)
+
+
+def pytest_collectreport(report: pytest.CollectReport) -> None:
+    _note_skip(report)
+
+
+def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
+    if _SKIPPED_IN_CI and exitstatus == 0:
+        print("\nCI=true, and tests were skipped (a missing dependency hides them):\n  " + "\n  ".join(_SKIPPED_IN_CI))
+        session.exitstatus = pytest.ExitCode.TESTS_FAILED
+
 
 PAPER_LINKS = PAPER.lengths
 PAPER_MASSES = PAPER.masses
