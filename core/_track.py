@@ -65,7 +65,7 @@ from scipy.optimize import brentq
 from ._arm import Arm
 from ._blend import BLEND, blend_tasks
 from ._common import wrap_angle
-from ._errors import RedundancyError, require
+from ._errors import RedundancyError, distinct, require
 from ._fiber import fiber_coordinate, fiber_coordinates, start_on_fiber
 from ._homotopy import HomotopyClass, homotopy_class
 from ._problem import Problem, start_configuration
@@ -331,9 +331,8 @@ class _Tracker:
         delta, closure, d_p, d_mu = self.family.gradient(p, mu, d_p)
         if closure <= self.tol:
             return _Node(p, mu, closure, d_p, d_mu, MAX_NEWTON)
-        raise RedundancyError(
-            f"Newton did not reach E ≤ {self.tol:g} in {MAX_NEWTON} iterations (last {last}, now E = {closure:.3g})"
-        )
+        now, tol = distinct(closure, self.tol)
+        raise RedundancyError(f"Newton did not reach E ≤ {tol} in {MAX_NEWTON} iterations (last {last}, now E = {now})")
 
     def on_graph(self, mu: float, p_guess: float) -> tuple[float, float, float]:
         """P(μ): solve δ(p, μ) = 0 for p by Newton; returns (p, ∂δ/∂μ, E)."""
