@@ -61,7 +61,7 @@ from ._search import search
 from ._shoot import CHUNK, Cancelled, Shots, shoot_many, sweep_range
 from ._shoot import concatenate as concatenate_shots
 from ._solution import PeriodicSolution
-from ._tolerance import ESTIMATE_FLOOR, REQUESTED_E, error_estimate, floor_of, model
+from ._tolerance import ESTIMATE_FLOOR, REQUESTED_E, TIGHTEST_TOL, error_estimate, floor_of, model
 
 FloatArray = NDArray[np.float64]
 
@@ -584,8 +584,9 @@ def _solutions(
         goal = max(tol, floor_of(problem.with_integrator_tol(float(tols[k])), float(batch.steps[k])))
         if not closure + values.E_error[k] - ESTIMATE_FLOOR < goal:
             warnings.append(
-                f"the solution near μ = {mu:.12g} (level {br.level}) reaches only E = {closure:.3g} "
-                f"± {values.E_error[k]:.2g} (tol {tol:g}, integrator tol {tols[k]:.2g})"
+                f"the solution near μ = {mu:.12g} (level {br.level}) has E = {closure:.3g} as integrated, but its true "
+                f"E is only known to ± {values.E_error[k]:.2g} at integrator tolerance {tols[k]:.2g}, more than the "
+                f"tolerance {tol:g}" + (" (the tightest tolerance; it is listed)" if tols[k] <= TIGHTEST_TOL else " (listed)")
             )
         if not closure < CLOSED_TOLERANCE:
             continue
