@@ -373,8 +373,8 @@ def run_optimize_start(args: argparse.Namespace) -> int:
         print(f"note: {result.continuation.failure}")
         if star.solution.r > result.given.solution.r:
             print(
-                "note: r at θ₀* is above r at the given θ(t₀): the scan stopped part of the way round the fiber and r "
-                "falls toward where it stopped, so the class's cheapest start may lie beyond that point"
+                "note: r at θ₀* is above r at the given θ(t₀): the scan, which begins there, stopped before coming back "
+                "round to it, so the class's cheapest start may lie on the unscanned side of the given start"
             )
     print(f"\n{result.continuation.shots} shots in the continuation; {result.elapsed_s:.2f} s")
     return 0

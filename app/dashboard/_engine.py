@@ -978,7 +978,8 @@ class Engine:
         compared = (
             f"{gain:.2f}% lower"
             if gain >= 0.0
-            else f"{-gain:.2f}% higher: the scan did not get round the fiber, and r falls toward where it stopped"
+            else f"{-gain:.2f}% higher: the scan stopped before coming back round to the given start, so the class's "
+            "cheapest start may lie on the unscanned side of it"
         )
         th = ", ".join(f"{v:.4f}" for v in star.theta0)
         messages.append(
