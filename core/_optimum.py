@@ -412,7 +412,42 @@ def optimize_scanned(
 
     # the coarse scan r(s): the class followed once round the fiber, its class checked at every point
     scan = continue_class(problem, klass=int(klass), steps=steps, tol=SEARCH_TOL, progress=scan_progress, listing=listing)
-    return optimum_of_scan(problem, int(klass), scan, progress=progress, tic=tic)
+    start = 0
+    if not scan.complete:  # stopped at a fold: the branch the other way from the given start too
+        scan, start = _both_ways(problem, int(klass), steps, scan, listing)
+    return optimum_of_scan(problem, int(klass), scan, progress=progress, tic=tic, start=start)
+
+
+def _both_ways(
+    problem: Problem, klass: int, steps: int, ahead: Continuation, listing: Catalog | None
+) -> tuple[Continuation, int]:
+    """``ahead`` (stopped part of the way round, e.g. at a fold) joined with the class followed from the given start
+    in decreasing s, at most as far as makes one turn with ``ahead``; and the index of the given start in it.
+
+    A branch that ends at a fold ahead of the given start usually ends at another behind it: the scan then covers
+    the whole s-monotone piece of the class's solutions through the given start, so no minimum of r on it is missed.
+    """
+    covered = ahead.points[-1].s - ahead.points[0].s
+    remaining = 1.0 - covered / TWO_PI
+    if remaining <= 1e-9:
+        return ahead, 0
+    try:
+        behind = continue_class(problem, klass=klass, steps=steps, turns=-remaining, tol=SEARCH_TOL, listing=listing)
+    except RedundancyError:
+        return ahead, 0
+    reached = behind.failure if behind.failure is not None else f"reached s = {behind.points[-1].s:.6g}"
+    joined = Continuation(
+        homotopy_class=ahead.homotopy_class,
+        points=(*behind.points[:0:-1], *ahead.points),
+        s_range=(behind.points[-1].s, ahead.points[-1].s),
+        complete=False,
+        closes=None,
+        failure=f"ahead of the given start: {ahead.failure}; behind it: {reached}",
+        shots=ahead.shots + behind.shots,
+        step_times=np.concatenate([behind.step_times, ahead.step_times]),
+        elapsed_s=ahead.elapsed_s + behind.elapsed_s,
+    )
+    return joined, len(behind.points) - 1
 
 
 def optimum_of_scan(
@@ -422,14 +457,16 @@ def optimum_of_scan(
     *,
     progress: Callable[[float], None] | None = None,
     tic: float | None = None,
+    start: int = 0,
 ) -> PeriodicOptimum:
     """Steps (2)–(4) of :func:`core._optimum_classes.optimize_start` from its coarse scan (the class once round the fiber).
 
-    ``tic``: the ``perf_counter`` the reported ``elapsed_s`` counts from (default: now).
+    ``tic``: the ``perf_counter`` the reported ``elapsed_s`` counts from (default: now); ``start``: the index of
+    the given start among the scan's points (0 unless the scan also went the other way, :func:`_both_ways`).
     """
     tic = time.perf_counter() if tic is None else tic
     evaluator = _Evaluator(problem)
-    given = evaluator.solve(scan.s[0], scan.mu_f[:1])
+    given = evaluator.solve(scan.s[start], scan.mu_f[start : start + 1])
     require(given is not None, "the class's solution does not close at the given start")
     assert given is not None
     seeds = _seeds(scan)
