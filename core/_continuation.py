@@ -28,7 +28,7 @@ import dataclasses
 import itertools
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -45,6 +45,8 @@ from ._shoot import Cancelled, Shots, shoot_many
 from ._solution import PeriodicSolution
 from ._tolerance import (
     BRANCH_JUMP,
+    FOLD_NEAR,
+    NEAR_FOLD_JUMP,
     REQUESTED_E,
     STALL_E,
     STALL_ITERATIONS,
@@ -327,15 +329,20 @@ def _fold_note(points: list[ContinuationPoint]) -> str:
     return ""
 
 
-def branch_jump(before: ContinuationPoint, after: ContinuationPoint) -> str | None:
-    """Why ``after`` is not on ``before``'s branch (None if it is): r must change from one to the other as its slope
-    dr/ds says (:data:`core._tolerance.BRANCH_JUMP`). A class holds several solutions, and a corrector may land on
-    another of them; its r(s) then jumps, which the class check alone cannot see."""
+def branch_jump(path: Sequence[ContinuationPoint], after: ContinuationPoint) -> str | None:
+    """Why ``after`` is not on the branch of ``path`` (its points so far; None if it is): r must change from the last
+    point to ``after`` as its slope dr/ds says (:data:`core._tolerance.BRANCH_JUMP`). A class holds several solutions,
+    and a corrector may land on another of them; its r(s) then jumps, which the class check alone cannot see. From a
+    point near a fold (|dδ/dμ| below :data:`core._tolerance.FOLD_NEAR` of its median along the path), where another
+    solution of the class is close by, the bound is :data:`core._tolerance.NEAR_FOLD_JUMP` times tighter."""
+    before = path[-1]
+    near_fold = abs(before.slope) < FOLD_NEAR * float(np.median([abs(p.slope) for p in path]))
     h = after.s - before.s
     d0, d1 = before.dr_ds, after.dr_ds
     change = after.solution.r - before.solution.r
     predicted = 0.5 * h * (d0 + d1)
-    allowed = BRANCH_JUMP * abs(h) * (max(abs(d0), abs(d1)) + abs(d1 - d0)) + 1e-8 * (1.0 + abs(before.solution.r))
+    bound = BRANCH_JUMP * (NEAR_FOLD_JUMP if near_fold else 1.0)
+    allowed = bound * abs(h) * (max(abs(d0), abs(d1)) + abs(d1 - d0)) + 1e-8 * (1.0 + abs(before.solution.r))
     if abs(change - predicted) <= allowed or not (math.isfinite(change) and math.isfinite(predicted)):
         return None
     return (
@@ -557,7 +564,7 @@ def _follow(
                     if klass is not None and landed != klass:
                         why = f"the corrector landed on class {landed} instead of {klass} (μ = {mu_new:.9g})"
                     else:
-                        why = branch_jump(here, point)
+                        why = branch_jump(points, point)
                         if why is None:
                             break
                 last_reason = why

@@ -47,6 +47,7 @@ from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import brentq
 
 from ._catalog import Catalog
 from ._common import TWO_PI, wrap_angle
@@ -90,6 +91,8 @@ SECANT = True
 compiled call per iteration anyway), update ∂F/∂s by secants (``secant``): one compiled call per Gauss–Newton
 iteration instead of three. On Task 1 (A/B start, every class) it takes 287 instead of 353 calls
 for all the refinements, and every minimum's r and s agree with the central-difference solves to 4e-10 and 3e-11."""
+BRACKET_XTOL = 1e-12
+"""Brent's tolerance in s on the zero of dr/ds where the direct solve needs a closer seed (:func:`_bracketed`)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -297,7 +300,39 @@ def _mu_slope(jacobian: FloatArray) -> float:
     return slope if math.isfinite(slope) else 0.0
 
 
-def _refine(problem: Problem, klass: int, seed: tuple[float, float]) -> FiberMinimum | str:
+def _bracketed(problem: Problem, seed: tuple[float, float], spacing: float) -> tuple[float, float] | None:
+    """(s, μ) of the zero of dr/ds along the branch within ``spacing``/2 of ``seed``, by Brent's method on the
+    fixed-start solutions (each closed by Gauss–Newton from the μ of the nearest solved start); None without a
+    sign change there or where a start does not close.
+
+    The fallback of :func:`_refine` where the direct periodic solve from the seed does not converge or leaves the
+    class: every evaluation stays on the branch (a fixed-start solve near its neighbour), so the zero found is the
+    branch's own stationary point of r.
+    """
+    evaluator = _Evaluator(problem)
+    known: list[tuple[float, float]] = [seed]
+
+    def slope(s: float) -> float:
+        near = min(known, key=lambda q: abs(q[0] - s))
+        point = evaluator.solve(s, np.array([near[1]]))
+        if point is None:
+            raise RedundancyError(f"the branch does not close at s = {s:.6g}")
+        known.append((s, float(point.solution.mu[0])))
+        return point.dr_ds
+
+    half = 0.5 * spacing
+    try:
+        lo, hi = slope(seed[0] - half), slope(seed[0] + half)
+        if not lo < 0.0 < hi:
+            return None
+        root = float(brentq(slope, seed[0] - half, seed[0] + half, xtol=BRACKET_XTOL))
+    except (RedundancyError, ValueError, RuntimeError):
+        return None
+    slope(root)
+    return root, known[-1][1]
+
+
+def _refine(problem: Problem, klass: int, seed: tuple[float, float], spacing: float = 0.0) -> FiberMinimum | str:
     """The minimum of r(s) near ``seed`` by the direct periodic solve, or why there is none.
 
     The solve (:func:`core._periodic.solve_periodic`) makes θ and θ̇ periodic at once,
@@ -308,9 +343,17 @@ def _refine(problem: Problem, klass: int, seed: tuple[float, float]) -> FiberMin
     independent of the mismatch.
     """
     solved = solve_periodic(problem, seed[0], seed[1], goal=GOAL, secant=SECANT)
-    if not solved.converged:
+    hc = homotopy_class(solved.problem, solved.mu_f, samples=CLASS_SAMPLES) if solved.converged else None
+    if (hc is None or hc.value != klass) and spacing > 0.0:
+        # the seed may be too far from the stationary point for Gauss–Newton: find it along the branch first
+        found = _bracketed(problem, seed, spacing)
+        if found is not None:
+            again = solve_periodic(problem, found[0], found[1], goal=GOAL, secant=SECANT)
+            if again.converged:
+                solved = again
+                hc = homotopy_class(solved.problem, solved.mu_f, samples=CLASS_SAMPLES)
+    if hc is None:
         return f"the periodic solve from s = {wrap_s(seed[0]):.6g} did not converge: {solved.message}"
-    hc = homotopy_class(solved.problem, solved.mu_f, samples=CLASS_SAMPLES)
     if hc.value != klass:
         return f"the periodic solve from s = {wrap_s(seed[0]):.6g} landed on class {hc.value}, not {klass} ({hc.reason})"
     evaluator = _Evaluator(solved.problem)
@@ -470,10 +513,11 @@ def optimum_of_scan(
     require(given is not None, "the class's solution does not close at the given start")
     assert given is not None
     seeds = _seeds(scan)
+    spacing = float(np.max(np.abs(np.diff(scan.s)))) if len(scan.s) > 1 else 0.0
     minima: list[FiberMinimum] = []
     notes: list[str] = []
     for count, seed in enumerate(seeds):
-        found = _refine(problem, int(klass), seed)
+        found = _refine(problem, int(klass), seed, spacing)
         if isinstance(found, str):
             notes.append(found)
         elif all(abs(math.remainder(found.point.s - m.point.s, TWO_PI)) > DUPLICATE_S for m in minima):

@@ -570,7 +570,7 @@ def _scan(problem: Problem, klass: int, seed: float, steps: int, tol: float, *, 
             newton_iterations=iterations,
             accepted_E=goal,
         )
-        jump = branch_jump(points[-1], point) if points else None
+        jump = branch_jump(points, point) if points else None
         if jump is not None:  # another solution of the class: as a failed step, halved
             ahead = None
             halvings += 1
@@ -814,16 +814,18 @@ def _solved_point(problem: Problem, solved: _Solved) -> FiberPoint:
 
 
 def _refine(problem: Problem, klass: int, seed: tuple[float, float], supported: bool) -> _Gen:
-    """:func:`core._optimum._refine` in lockstep: (FiberMinimum, the solve) or the reason there is none."""
+    """:func:`core._optimum._refine` in lockstep: (FiberMinimum, the solve) or the reason there is none; a solve
+    that does not converge or leaves the class raises :class:`_Fallback` (that path first finds the stationary point
+    along the branch, :func:`core._optimum._bracketed`)."""
     try:
         solved = yield from _solve(problem, seed[0], seed[1], GOAL, problem.integrator_tol)
-    except _Fallback as why:
-        return f"the periodic solve from s = {wrap_s(seed[0]):.6g} did not converge: {why}"
+    except _Fallback as why:  # the step-by-step path looks for the stationary point along the branch first
+        raise _Fallback(f"the periodic solve from s = {wrap_s(seed[0]):.6g} did not converge: {why}") from None
     starts = fiber_starts(problem, np.array([solved.s]))
     E = float(np.abs(solved.shot.theta1[0] - solved.theta0).sum())
     value = _klass(problem.with_integrator_tol(solved.tau), supported, starts, 0, solved.mu, solved.shot, E).value
     if value != klass:
-        return f"the periodic solve from s = {wrap_s(seed[0]):.6g} landed on class {value}, not {klass}"
+        raise _Fallback(f"the periodic solve from s = {wrap_s(seed[0]):.6g} landed on class {value}, not {klass}")
     star = _solved_point(problem, solved)
     h = CURVATURE_STEP
     D = solved.jacobian

@@ -88,6 +88,12 @@ on dr/ds, known at every point from the velocity mismatch) ≤ BRANCH_JUMP·|h|(
 every class round the fiber at 32 steps (Task 1 from both paper starts, R = 1.5/C = 5.5, C = 6.4, l = (2, 2, 2)/R = 0.8
 /C = 4, both costs): at most 0.44; steps that land on another solution of the same class (a disc potential at
 ρ = 1…50) give 1.4…970."""
+FOLD_NEAR = 0.2
+"""A continuation point is near a fold when its |dδ/dμ| is below this fraction of the median along its path."""
+NEAR_FOLD_JUMP = 0.5
+"""The branch test's bound from a point near a fold, as a fraction of BRANCH_JUMP: there the other solution of the
+fold is close, and a step across the fold onto another solution of the class was measured at 0.83 (kinetic cost,
+R = 1.5, C = 5.5, class −1, s = 3.653 → 3.702, r 214.13 → 211.17 with slopes +27.4 and −21.3)."""
 TIGHTEN_MARGIN = 0.1
 """A tightened solve aims its estimated true error at this fraction of its goal."""
 EPS = float(np.finfo(float).eps)

@@ -182,7 +182,7 @@ def test_a_step_onto_another_solution_of_the_class_is_refused(problem_ab: Proble
     slope = np.array([p.dr_ds for p in turn.points])
     integrated = r[0] + np.concatenate([[0.0], np.cumsum(0.5 * np.diff(s) * (slope[1:] + slope[:-1]))])
     assert np.abs(integrated - r).max() < 0.1 * np.ptp(r)
-    assert all(branch_jump(a, b) is None for a, b in zip(turn.points, turn.points[1:]))
+    assert all(branch_jump(turn.points[:i], turn.points[i]) is None for i in range(1, len(turn.points)))
     # it stops where the branch turns back in s (dδ/dμ falling toward zero), and says so
     assert not turn.complete and turn.failure is not None
     assert "no step down to" in turn.failure and "dδ/dμ falls toward zero" in turn.failure
@@ -190,8 +190,8 @@ def test_a_step_onto_another_solution_of_the_class_is_refused(problem_ab: Proble
 
 
 def test_branch_jump_reads_r_against_its_slope(turn_a: Continuation) -> None:
-    a, b = turn_a.points[3], turn_a.points[4]
-    assert branch_jump(a, b) is None
+    path, b = turn_a.points[:4], turn_a.points[4]
+    assert branch_jump(path, b) is None
     moved = dataclasses.replace(b, solution=dataclasses.replace(b.solution, r=b.solution.r + 1.0))
-    why = branch_jump(a, moved)
+    why = branch_jump(path, moved)
     assert why is not None and "jumped to another solution" in why

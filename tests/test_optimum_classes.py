@@ -151,3 +151,24 @@ def test_a_class_without_an_optimum_does_not_lose_the_others(
     assert 1 not in [c["homotopy_class"] for c in out["classes"]] and len(out["classes"]) == len(listing.classes) - 1
     with pytest.raises(RedundancyError, match="forced"):  # one class asked for alone still raises
         optimize_start(problem_ab, 1, listing=listing)
+
+
+def test_every_optimum_is_below_its_scan_and_mirror_classes_agree_kinetic_r15() -> None:
+    """Kinetic cost, R = 1.5, C = 5.5 (symmetric about the x-axis): the periodic solve from some seeds of r(s)'s
+    minima does not converge (class −3) or lands in another class (class −2), and those classes reported optima
+    at r* = 871.7 and 438.2 while their scans passed r = 801.4 and 374.5. Such a seed is now first moved to the zero
+    of dr/ds along its branch (Brent), so each optimum lies at or below every point of its scan, and the mirror
+    classes ±K have equal r*."""
+    from redundancy_lab.core import PAPER, CircleTask, start_configuration
+
+    arm, task = PAPER.arm(), CircleTask.create(1.5, 5.5)
+    problem = Problem.create(arm, task, start_configuration(arm, task, PAPER.theta1_ab), cost="kinetic")
+    every = optimize_classes(problem)
+    assert sorted(every) == [-3, -2, -1, 0, 1, 2, 3] and not every.failed
+    for k, result in every.items():
+        star = result.optimum.point.solution
+        assert star.r <= float(np.min(result.continuation.r)) + 1e-9 * star.r, (k, star.r, np.min(result.continuation.r))
+        assert star.velocity_mismatch < 1e-8 and result.homotopy_class.value == k
+    for k in (1, 2, 3):
+        a, b = every[k].optimum.point.solution.r, every[-k].optimum.point.solution.r
+        assert abs(a - b) <= 1e-8 * a, (k, a, b)
