@@ -336,14 +336,19 @@ def branch_jump(path: Sequence[ContinuationPoint], after: ContinuationPoint) -> 
     point near a fold (|dδ/dμ| below :data:`core._tolerance.FOLD_NEAR` of its median along the path), where another
     solution of the class is close by, the bound is :data:`core._tolerance.NEAR_FOLD_JUMP` times tighter."""
     before = path[-1]
-    near_fold = abs(before.slope) < FOLD_NEAR * float(np.median([abs(p.slope) for p in path]))
     h = after.s - before.s
     d0, d1 = before.dr_ds, after.dr_ds
     change = after.solution.r - before.solution.r
     predicted = 0.5 * h * (d0 + d1)
-    bound = BRANCH_JUMP * (NEAR_FOLD_JUMP if near_fold else 1.0)
-    allowed = bound * abs(h) * (max(abs(d0), abs(d1)) + abs(d1 - d0)) + 1e-8 * (1.0 + abs(before.solution.r))
-    if abs(change - predicted) <= allowed or not (math.isfinite(change) and math.isfinite(predicted)):
+    if not (math.isfinite(change) and math.isfinite(predicted)):
+        return None
+    scale = abs(h) * (max(abs(d0), abs(d1)) + abs(d1 - d0))
+    floor = 1e-8 * (1.0 + abs(before.solution.r))
+    miss = abs(change - predicted)
+    if miss <= BRANCH_JUMP * NEAR_FOLD_JUMP * scale + floor:  # within the tighter bound: no need to look for a fold
+        return None
+    near_fold = abs(before.slope) < FOLD_NEAR * float(np.median([abs(p.slope) for p in path]))
+    if not near_fold and miss <= BRANCH_JUMP * scale + floor:
         return None
     return (
         f"r changes by {change:.4g} from s = {before.s:.6g} to {after.s:.6g} where its slope dr/ds predicts "

@@ -264,6 +264,12 @@ def wrap_s(s: float) -> float:
     return -float(wrap_angle(-float(s)))
 
 
+def _spacing(scan: Continuation) -> float:
+    """The largest step in s between neighbouring points of a scan (0 for a single point)."""
+    s = scan.s
+    return float(np.max(np.abs(np.diff(s)))) if len(s) > 1 else 0.0
+
+
 def _seeds(scan: Continuation) -> list[tuple[float, float]]:
     """(s, μ_f) seeds of the minima of r(s) along the scan.
 
@@ -278,7 +284,7 @@ def _seeds(scan: Continuation) -> list[tuple[float, float]]:
         if d[i] < 0.0 <= d[i + 1]:
             w = -d[i] / (d[i + 1] - d[i])
             seeds.append((float(s[i] + w * (s[i + 1] - s[i])), float(mus[i] + w * (mus[i + 1] - mus[i]))))
-    spacing = float(np.max(np.abs(np.diff(s)))) if len(s) > 1 else 0.0
+    spacing = _spacing(scan)
     closed = bool(scan.closes)
     last = len(r) - 1
     for i in range(len(r)):
@@ -513,7 +519,7 @@ def optimum_of_scan(
     require(given is not None, "the class's solution does not close at the given start")
     assert given is not None
     seeds = _seeds(scan)
-    spacing = float(np.max(np.abs(np.diff(scan.s)))) if len(scan.s) > 1 else 0.0
+    spacing = _spacing(scan)
     minima: list[FiberMinimum] = []
     notes: list[str] = []
     for count, seed in enumerate(seeds):

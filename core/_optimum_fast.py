@@ -540,6 +540,30 @@ def _scan(problem: Problem, klass: int, seed: float, steps: int, tol: float, *, 
             value = _klass(problem, supported, starts, 0, mu, shot, E)
             if value.value != klass:
                 raise _Fallback(f"the corrector landed on class {value.value} instead of {klass} at s = {s:.6g}")
+            theta0 = starts.theta0[0]
+            mismatch = shot.theta_dot1[0] - shot.theta_dot0[0]
+            tangent = _tangent(problem, float(s))
+            M = problem.metric(theta0) if M_const is None else M_const
+            point = ContinuationPoint(
+                solution=PeriodicSolution(
+                    mu=np.array([mu]),
+                    theta0=theta0.copy(),
+                    E=E,
+                    r=float(shot.r[0]),
+                    velocity_mismatch=float(np.linalg.norm(mismatch)),
+                    min_singular_value=float(shot.min_singular_value[0]),
+                    homotopy_class=value,
+                ),
+                s=float(s),
+                mismatch_along_fiber=float(mismatch @ tangent) / float(np.linalg.norm(tangent)),
+                dr_ds=float(mismatch @ M @ tangent),
+                slope=slope,
+                newton_iterations=iterations,
+                accepted_E=goal,
+            )
+            jump = branch_jump(points, point) if points else None
+            if jump is not None:  # another solution of the class: a failed step, halved
+                raise _Fallback(jump)
         except (_Fallback, RedundancyError) as why:
             ahead = None
             if not points:
@@ -547,35 +571,6 @@ def _scan(problem: Problem, klass: int, seed: float, steps: int, tol: float, *, 
             halvings += 1
             if h <= nominal * 0.5**MAX_HALVINGS:
                 raise _Fallback(f"no step down to {h:.3g} succeeds at s = {points[-1].s:.6g}: {why}") from None
-            h *= 0.5
-            continue
-        theta0 = starts.theta0[0]
-        mismatch = shot.theta_dot1[0] - shot.theta_dot0[0]
-        tangent = _tangent(problem, float(s))
-        M = problem.metric(theta0) if M_const is None else M_const
-        point = ContinuationPoint(
-            solution=PeriodicSolution(
-                mu=np.array([mu]),
-                theta0=theta0.copy(),
-                E=E,
-                r=float(shot.r[0]),
-                velocity_mismatch=float(np.linalg.norm(mismatch)),
-                min_singular_value=float(shot.min_singular_value[0]),
-                homotopy_class=value,
-            ),
-            s=float(s),
-            mismatch_along_fiber=float(mismatch @ tangent) / float(np.linalg.norm(tangent)),
-            dr_ds=float(mismatch @ M @ tangent),
-            slope=slope,
-            newton_iterations=iterations,
-            accepted_E=goal,
-        )
-        jump = branch_jump(points, point) if points else None
-        if jump is not None:  # another solution of the class: as a failed step, halved
-            ahead = None
-            halvings += 1
-            if h <= nominal * 0.5**MAX_HALVINGS:
-                raise _Fallback(f"no step down to {h:.3g} succeeds at s = {points[-1].s:.6g}: {jump}")
             h *= 0.5
             continue
         used += 3 * iterations
@@ -1039,12 +1034,12 @@ def optimize_fast(
         result = results[k]
         if isinstance(result, PeriodicOptimum):
             out[k] = dataclasses.replace(result, elapsed_s=share)
-        elif failed is None:
-            out[k] = optimize_scanned(problem, k, steps=int(steps), listing=listing)
         else:
             try:
                 out[k] = optimize_scanned(problem, k, steps=int(steps), listing=listing)
             except RedundancyError as exc:
+                if failed is None:
+                    raise
                 failed[k] = str(exc)
     if progress is not None:
         progress(1.0)
