@@ -94,6 +94,10 @@ def test_the_time_marker_follows_the_t_slider_and_playback(page: Any, dashboard:
     click_button(page, "Pause")
     assert len(seen) >= 4, seen  # the marker moves while playing
     session = _session(dashboard)
+    deadline = time.monotonic() + 10.0
+    while session.playback.playing and time.monotonic() < deadline:  # the click reaches the server asynchronously
+        time.sleep(0.02)
+    assert not session.playback.playing, "Pause did not stop the playback"
     wait_meta(page, "trajectories", f"Math.abs(m.time - {session.playback.time}) < 1e-9", 5_000)  # and stops where t stopped
 
 
