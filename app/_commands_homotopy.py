@@ -335,6 +335,8 @@ def continue_record(problem: Problem, result: Continuation) -> dict[str, Any]:
             for p in result.points
         ],
         "periodic_velocity_s": result.periodic_velocity_points().tolist(),
+        "folds": [{"s": s, "mu_f": mu} for s, mu in result.folds],
+        "winding": result.winding,
         "step_time_mean_s": float(times.mean()) if times.size else None,
         "step_time_max_s": float(times.max()) if times.size else None,
         "elapsed_s": result.elapsed_s,
@@ -380,6 +382,8 @@ def run_continue(args: argparse.Namespace) -> int:
         ("went all the way", result.complete),
         ("μ_f returns after the turn", "—" if result.closes is None else result.closes),
         ("θ̇(t₁) = θ̇(t₀) too (r stationary) near s", zeros.tolist() if zeros.size else "nowhere on the path"),
+        ("folds passed (s, μ_f)", [(round(s, 6), round(mu, 6)) for s, mu in result.folds] or "none"),
+        ("turns round the fiber when closed", "—" if result.winding is None else result.winding),
         ("steps / mean step time [s]", f"{len(result.points) - 1} / {times.mean():.4f}" if times.size else "0"),
     ]
     if result.failure:

@@ -18,6 +18,17 @@ of three shots; the class of every new point is recomputed from its trajectory
 (:func:`core._homotopy.homotopy_class`) and must stay K. A step that fails is
 halved; when the step cannot be made small enough the continuation stops and says
 where and why (e.g. a fold, where dδ/dμ → 0 and the solution meets another one).
+
+Folds. On a full turn, a fold ahead (the steps in s stop while dδ/dμ falls toward
+zero) is passed by pseudo-arclength continuation in (s, μ) (:func:`_cross_fold`, as
+:func:`core._track.track` does in (parameter, μ)), and the steps in s go on the other
+way along the next sheet of the class's solution curve. dδ/dμ keeps its sign along a
+sheet, so a step in s across which it changes sign has left the sheet and is halved.
+Past a fold the path ends when it comes back to the seed (s ≡ s₀ mod 2π, the same μ_f)
+with an even number of folds (s turns at each, and a smooth closed curve comes back
+with its first tangent); ``winding`` then says whether the curve goes round the fiber
+(±1) or is a loop beside it (0). A path that meets a fold it passed before, or comes
+back to the seed against its first direction, has jumped, and stops saying so.
 The corrector accepts E < max(tol, E_floor), the integrator's noise floor at that shot
 (:mod:`core._tolerance`), so no step fails because E = 1.0e-10 is "not < 1e-10".
 """
@@ -46,6 +57,7 @@ from ._solution import PeriodicSolution
 from ._tolerance import (
     BRANCH_JUMP,
     FOLD_NEAR,
+    MU_JUMP,
     NEAR_FOLD_JUMP,
     REQUESTED_E,
     STALL_E,
@@ -80,6 +92,18 @@ BRACKET_LANES = 24
 lanes are nearly free next to calls)."""
 BRACKET_WIDTH = 2.0
 """Half-width of that batch, in units of the predictor's error estimate (the change from the next lower order)."""
+MAX_FOLDS = 16
+"""Folds a full turn may pass (each by :func:`_cross_fold`) before the continuation gives up."""
+MAX_TRAVEL = 4.0
+"""After a fold, the continuation gives up when it has travelled this many turns in s without closing."""
+FOLD_STEPS = 60
+"""Pseudo-arclength steps one fold crossing may take."""
+FOLD_EXIT = 2.0
+"""A fold crossing hands back to the steps in s once |dδ/dμ| is this many times the value where they stopped."""
+MAX_TURN = 0.5
+"""Largest angle (rad) between the unit tangents of consecutive pseudo-arclength points in (s, μ)."""
+FD_S = 1e-6
+"""Step of the central difference ∂δ/∂s (the start moved along the fiber)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -102,6 +126,8 @@ class ContinuationPoint:
     """Corrector iterations used."""
     accepted_E: float = float("nan")
     """The E the corrector accepted here: max(tol, the integrator's noise floor) (:mod:`core._tolerance`)."""
+    mu_slope: float = float("nan")
+    """dμ_f/ds along the branch, −(∂δ/∂s)/(∂δ/∂μ) (infinite at a fold; NaN where not computed)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -126,6 +152,16 @@ class Continuation:
     """Wall time of every accepted step, s, shape (len(points) − 1,)."""
     elapsed_s: float
     """Wall time of the whole continuation."""
+    folds: tuple[tuple[float, float], ...] = ()
+    """(s, μ_f) of every fold passed on the way (the branch turned back in s there, :func:`_cross_fold`)."""
+
+    @property
+    def winding(self) -> int | None:
+        """Net turns of the closed path round the fiber (±1 for a branch that goes round, 0 for a loop that folds
+        back on itself without going round); None unless it ``closes``."""
+        if not self.closes:
+            return None
+        return round((self.points[-1].s - self.points[0].s) / TWO_PI)
 
     @property
     def s(self) -> FloatArray:
@@ -329,19 +365,36 @@ def _fold_note(points: list[ContinuationPoint]) -> str:
     return ""
 
 
-def branch_jump(path: Sequence[ContinuationPoint], after: ContinuationPoint) -> str | None:
+def branch_jump(path: Sequence[ContinuationPoint], after: ContinuationPoint, *, through_fold: bool = False) -> str | None:
     """Why ``after`` is not on the branch of ``path`` (its points so far; None if it is): r must change from the last
     point to ``after`` as its slope dr/ds says (:data:`core._tolerance.BRANCH_JUMP`). A class holds several solutions,
     and a corrector may land on another of them; its r(s) then jumps, which the class check alone cannot see. From a
     point near a fold (|dδ/dμ| below :data:`core._tolerance.FOLD_NEAR` of its median along the path), where another
-    solution of the class is close by, the bound is :data:`core._tolerance.NEAR_FOLD_JUMP` times tighter."""
+    solution of the class is close by, the bound is :data:`core._tolerance.NEAR_FOLD_JUMP` times tighter. And dδ/dμ
+    keeps its sign along a sheet of the branch (it vanishes only at a fold), so a step across which it changes sign
+    left the sheet (unless ``through_fold``: a pseudo-arclength step, :func:`_cross_fold`)."""
     before = path[-1]
+    if not through_fold and before.slope * after.slope < 0.0:  # dδ/dμ vanishes between them: a fold, so they are on two sheets
+        return (
+            f"dδ/dμ changes sign from s = {before.s:.6g} to {after.s:.6g} ({before.slope:.3g} → {after.slope:.3g}): "
+            "the step crossed a fold onto another solution of the class"
+        )
     h = after.s - before.s
     d0, d1 = before.dr_ds, after.dr_ds
     change = after.solution.r - before.solution.r
     predicted = 0.5 * h * (d0 + d1)
     if not (math.isfinite(change) and math.isfinite(predicted)):
         return None
+    m0, m1 = before.mu_slope, after.mu_slope
+    if not through_fold and math.isfinite(m0) and math.isfinite(m1):
+        moved = float(after.solution.mu[0] - before.solution.mu[0])
+        expected = 0.5 * h * (m0 + m1)
+        bound = MU_JUMP * abs(h) * (max(abs(m0), abs(m1)) + abs(m1 - m0)) + 1e-8 * (1.0 + abs(float(before.solution.mu[0])))
+        if abs(moved - expected) > bound:
+            return (
+                f"μ_f changes by {moved:.4g} from s = {before.s:.6g} to {after.s:.6g} where its slope dμ/ds predicts "
+                f"{expected:.4g}: the step passed over a bend of the branch onto another solution of the class"
+            )
     scale = abs(h) * (max(abs(d0), abs(d1)) + abs(d1 - d0))
     floor = 1e-8 * (1.0 + abs(before.solution.r))
     miss = abs(change - predicted)
@@ -354,6 +407,192 @@ def branch_jump(path: Sequence[ContinuationPoint], after: ContinuationPoint) -> 
         f"r changes by {change:.4g} from s = {before.s:.6g} to {after.s:.6g} where its slope dr/ds predicts "
         f"{predicted:.4g}: the corrector jumped to another solution of the class"
     )
+
+
+@dataclasses.dataclass(frozen=True)
+class _Node:
+    """A solution of δ(s, μ) = 0 with its gradient (central differences), in the (s, μ) plane."""
+
+    s: float
+    mu: float
+    delta: float
+    E: float
+    goal: float
+    d_s: float
+    d_mu: float
+    problem: Problem
+    shots: Shots
+
+    def tangent(self, previous: FloatArray) -> FloatArray:
+        """Unit tangent of the solution curve (⟂ ∇δ), oriented like ``previous``."""
+        t = np.array([self.d_mu, -self.d_s])
+        norm = float(np.linalg.norm(t))
+        require(norm > 0.0, f"∇δ = 0 at (s, μ) = ({self.s:.9g}, {self.mu:.9g}): the branch is singular there")
+        t /= norm
+        return -t if float(t @ previous) < 0.0 else t
+
+
+def _node(problem: Problem, s: float, mu: float, tol: float) -> _Node:
+    """δ, E and ∇δ at (s, μ): one batch of three μ at the start θ₀(s) and one shot at each of θ₀(s ± FD_S)."""
+    at = problem.with_start(start_on_fiber(problem.arm, problem.task, s))
+    here = _Corrector(at, float(wrap_angle(s)))
+    hm = 1e-7 * (1.0 + abs(mu))
+    delta, closure, steps = here.offsets(np.array([mu, mu - hm, mu + hm]))
+    ends = []
+    for side in (s + FD_S, s - FD_S):
+        beside = _Corrector(problem.with_start(start_on_fiber(problem.arm, problem.task, side)), float(wrap_angle(side)))
+        ends.append(beside.offsets(np.array([mu]))[0][0])
+    values = np.array([*delta, *ends])
+    if not np.all(np.isfinite(values)):
+        raise RedundancyError(f"a shot near (s, μ) = ({s:.9g}, {mu:.9g}) failed")
+    d_mu = float(wrap_angle(delta[2] - delta[1])) / (2 * hm)
+    d_s = float(wrap_angle(ends[0] - ends[1])) / (2 * FD_S)
+    goal = accepted(at, tol, float(steps[0]), abs(d_mu), abs(mu))
+    assert here.last is not None
+    return _Node(s, mu, float(delta[0]), float(closure[0]), goal, d_s, d_mu, at, here.last)
+
+
+def _correct(problem: Problem, s: float, mu: float, tangent: FloatArray, tol: float) -> tuple[_Node, int]:
+    """Newton on δ(s, μ) = 0 and tangent·((s, μ) − prediction) = 0 from the prediction (s, μ).
+
+    Stalled on the integrator's noise (E below :data:`core._tolerance.STALL_E` but above its goal), the
+    solve is repeated at τ/:data:`STALL_TIGHTENING`, down to :data:`core._tolerance.TIGHTEST_TOL`, as
+    :class:`_Corrector` does.
+
+    Raises:
+        RedundancyError: If E does not fall below its goal.
+    """
+    pred = np.array([s, mu])
+    while True:
+        try:
+            return _newton_2d(problem, pred, tangent, tol)
+        except _Stalled as exc:
+            if problem.integrator_tol <= TIGHTEST_TOL:
+                raise RedundancyError(str(exc)) from None
+            problem = problem.with_integrator_tol(problem.integrator_tol / STALL_TIGHTENING)
+
+
+class _Stalled(RedundancyError):
+    """The 2-D Newton ended within :data:`core._tolerance.STALL_E` of a root but above its goal."""
+
+
+def _newton_2d(problem: Problem, pred: FloatArray, tangent: FloatArray, tol: float) -> tuple[_Node, int]:
+    s, mu = float(pred[0]), float(pred[1])
+    best = math.inf
+    for k in range(1, MAX_NEWTON + 1):
+        node = _node(problem, s, mu, tol)
+        constraint = float(tangent @ (np.array([s, mu]) - pred))
+        if node.goal > node.E and abs(constraint) <= 1e-12 * (1.0 + float(np.abs(pred).max())):
+            return node, k
+        best = min(best, node.E)
+        A = np.array([[node.d_s, node.d_mu], tangent])
+        try:
+            ds, dmu = np.linalg.solve(A, -np.array([node.delta, constraint]))
+        except np.linalg.LinAlgError:
+            raise RedundancyError(f"singular corrector at (s, μ) = ({s:.9g}, {mu:.9g})") from None
+        s, mu = s + float(ds), mu + float(dmu)
+    node = _node(problem, s, mu, tol)
+    if node.goal > node.E:
+        return node, MAX_NEWTON
+    e, g = distinct(node.E, node.goal)
+    why = f"Newton in (s, μ) did not reach E < {g} (E = {e}, τ = {problem.integrator_tol:g})"
+    raise (_Stalled if min(best, node.E) < STALL_E else RedundancyError)(why)
+
+
+def _cross_fold(
+    problem: Problem,
+    points: list[ContinuationPoint],
+    klass: int | None,
+    tol: float,
+    direction: float,
+    length: float,
+    samples: int,
+) -> tuple[list[ContinuationPoint], float, tuple[float, float], int] | str:
+    """Pass the fold ahead of ``points[-1]`` by pseudo-arclength continuation in (s, μ).
+
+    As :func:`core._track.track` does in (parameter, μ):
+    from the last point, steps of arclength (at most ``length``) along the solution curve
+    δ(s, μ) = 0, each predicted along the unit tangent t ⟂ ∇δ and corrected by Newton on
+    δ = 0 with the arclength constraint; a point is accepted when it reaches E below its
+    goal, lies within half a step of the prediction, its tangent turned by at most
+    :data:`MAX_TURN` and its class is ``klass``; a failed step is halved. The fold is where
+    the tangent's s-component changes sign (located linearly between the two points). The
+    crossing ends once the curve is back to |dδ/dμ| ≥ :data:`FOLD_EXIT` × the value where
+    the steps in s stopped, with two points on the far side, so that stepping in s can go on
+    (in the other direction).
+
+    Returns:
+        (the new points, the direction of s after the fold, the fold's (s, μ), shots used), or why
+        the fold could not be passed.
+    """
+    here = points[-1]
+    shots = 0
+    try:
+        node = _node(problem, here.s, float(here.solution.mu[0]), tol)
+    except RedundancyError as exc:
+        return f"no gradient at the last point: {exc}"
+    shots += 5
+    t = node.tangent(np.array([direction, 0.0]))
+    entry = abs(node.d_mu)
+    ell = length
+    new: list[ContinuationPoint] = []
+    fold: tuple[float, float] | None = None
+    beyond = 0
+    last = ""
+    for _ in range(FOLD_STEPS):
+        accepted_node: tuple[_Node, FloatArray, int] | None = None
+        while accepted_node is None:
+            pred = np.array([node.s, node.mu]) + ell * t
+            try:
+                nxt, iterations = _correct(problem, float(pred[0]), float(pred[1]), t, tol)
+                shots += 5 * iterations
+                t_new = nxt.tangent(t)
+                turn = math.acos(min(1.0, max(-1.0, float(t_new @ t))))
+                if turn > MAX_TURN:
+                    raise RedundancyError(f"the tangent turned by {turn:.3g} rad in one step (> {MAX_TURN:g})")
+                dist = float(np.linalg.norm(np.array([nxt.s, nxt.mu]) - pred))
+                if dist > max(0.5 * ell, 1e-9):
+                    raise RedundancyError(f"the corrector moved {dist:.3g} from the prediction (step {ell:.3g})")
+                tangent_mu = -nxt.d_s / nxt.d_mu if nxt.d_mu != 0.0 else math.inf
+                point, samples = _point(
+                    nxt.problem, nxt.s, nxt.mu, nxt.E, nxt.d_mu, iterations, nxt.goal, nxt.shots, samples, tangent_mu
+                )
+                landed = point.solution.homotopy_class.value
+                if klass is not None and landed != klass:
+                    raise RedundancyError(f"the corrector landed on class {landed} instead of {klass} (μ = {nxt.mu:.9g})")
+                jump = branch_jump([*points, *new], point, through_fold=True)
+                if jump is not None:
+                    raise RedundancyError(jump)
+                accepted_node = (nxt, t_new, iterations)
+            except RedundancyError as exc:
+                last = str(exc)
+                if ell <= length * 0.5**MAX_HALVINGS:
+                    where = f"({node.s:.6g}, {node.mu:.9g})"
+                    return f"no pseudo-arclength step down to {ell:.3g} from (s, μ) = {where} succeeds: {last}"
+                ell *= 0.5
+        nxt, t_new, iterations = accepted_node
+        new.append(point)
+        if t_new[0] * t[0] < 0.0:  # s turned back between node and nxt: the fold, where t_s = 0
+            w = t[0] / (t[0] - t_new[0])
+            fold = (node.s + w * (nxt.s - node.s), node.mu + w * (nxt.mu - node.mu))
+            beyond = 0
+        elif fold is not None:
+            beyond += 1
+        node, t = nxt, t_new
+        if fold is not None and beyond >= 1 and abs(node.d_mu) >= FOLD_EXIT * entry:
+            return new, math.copysign(1.0, t[0]), fold, shots
+        if iterations <= 3:
+            ell = min(length, 1.5 * ell)
+    return f"no fold within {FOLD_STEPS} pseudo-arclength steps from s = {here.s:.6g} ({last or 'every step accepted'})"
+
+
+def _seen_fold(folds: Sequence[tuple[float, float]], fold: tuple[float, float]) -> tuple[float, float] | None:
+    """The earlier fold that ``fold`` repeats (same s modulo 2π and μ to 1e-4), if any: the curve through the seed
+    cannot pass a fold twice before it closes, so a repeat means the path left that curve."""
+    for old in folds:
+        if abs(math.remainder(old[0] - fold[0], TWO_PI)) < 1e-4 and abs(old[1] - fold[1]) < 1e-4 * (1.0 + abs(fold[1])):
+            return old
+    return None
 
 
 def fiber_tangent(problem: Problem, s: float) -> FloatArray:
@@ -374,13 +613,23 @@ def _point(
     accepted_E: float = math.nan,
     shots: Shots | None = None,
     class_samples: int = CLASS_SAMPLES,
+    mu_slope: float | None = None,
 ) -> tuple[ContinuationPoint, int]:
     """The point at (s, μ) and the time samples its class needed.
 
     ``shots`` (row 0 at μ, e.g. the corrector's last batch) saves a shot; ``class_samples``
     starts the class's sampler (the previous point's count: neighbours need about as many).
+    ``mu_slope``: dμ_f/ds if known, else from one more shot at θ₀(s + FD_S) (a forward difference of δ in s).
     """
+    from ._fiber import fiber_coordinates
+
     one = shots if shots is not None and shots.mu[0, 0] == mu else shoot_many(problem, np.array([[mu]]))
+    if mu_slope is None:
+        beside = problem.with_start(start_on_fiber(problem.arm, problem.task, s + FD_S))
+        ends = np.vstack([one.theta1[:1], shoot_many(beside, np.array([[mu]])).theta1[:1]])
+        s1 = fiber_coordinates(problem.arm, problem.task.start_point, ends)
+        d_s = float(wrap_angle(wrap_angle(s1[1] - s - FD_S) - wrap_angle(s1[0] - s))) / FD_S
+        mu_slope = -d_s / slope if slope != 0.0 else math.inf
     mismatch = one.theta_dot1[0] - problem.theta_dot0(mu)
     tangent = fiber_tangent(problem, s)
     M = problem.metric(problem.theta0)
@@ -401,6 +650,7 @@ def _point(
         slope=slope,
         newton_iterations=iterations,
         accepted_E=accepted_E,
+        mu_slope=float(mu_slope),
     )
     return point, max(klass.samples, CLASS_SAMPLES)
 
@@ -483,7 +733,8 @@ def continue_class(
 
     Returns:
         The path (never raises once seeded): ``failure`` says where and why it
-        stopped early.
+        stopped early. On a full turn (``turns`` = ±1) folds are passed
+        (``folds``), so the path may run back and forth in s before it closes.
     """
     tic = time.perf_counter()
     require(problem.arm.n == 3, f"continuation along the fiber is implemented for 3 links, got {problem.arm.n}")
@@ -531,84 +782,135 @@ def _follow(
     h = nominal
     step_times: list[float] = []
     failure: str | None = None
-    prev: ContinuationPoint | None = None
-    while abs(s_end - points[-1].s) > 1e-12 * (1.0 + abs(s_end)):
-        if should_stop is not None and should_stop():
-            raise Cancelled("continuation cancelled")
-        step_tic = time.perf_counter()
-        here = points[-1]
-        halvings = 0
-        last_reason = ""
-        while True:
-            remaining = s_end - here.s
-            h = math.copysign(min(abs(h), abs(remaining)), remaining)
-            s_new = here.s + h
-            guess = float(here.solution.mu[0])
-            spread = 0.0
-            if len(points) >= 3:  # quadratic predictor through the last three points (Lagrange)
-                (s0, m0), (s1, m1), (s2, m2) = ((q.s, q.solution.mu[0]) for q in points[-3:])
-                guess = (
-                    m0 * (s_new - s1) * (s_new - s2) / ((s0 - s1) * (s0 - s2))
-                    + m1 * (s_new - s0) * (s_new - s2) / ((s1 - s0) * (s1 - s2))
-                    + m2 * (s_new - s0) * (s_new - s1) / ((s2 - s0) * (s2 - s1))
-                )
-                secant = m2 + (m2 - m1) / (s2 - s1) * (s_new - s2)
-                spread = BRACKET_WIDTH * abs(guess - secant) + 1e-6 * (1.0 + abs(guess))
-            elif prev is not None:  # secant predictor through the last two points
-                guess += (here.solution.mu[0] - prev.solution.mu[0]) / (here.s - prev.s) * h
-            try:
-                at = problem.with_start(start_on_fiber(problem.arm, problem.task, s_new))
-                corrector = _Corrector(at, float(wrap_angle(s_new)))
-                mu_new, closure, slope, iters, why = corrector.solve(guess, tol, spread)
-                shots += corrector.shots
-                if why is None:
-                    point, used = _point(
-                        corrector.problem, s_new, mu_new, closure, slope, iters, corrector.goal, corrector.last, samples
-                    )
-                    landed = point.solution.homotopy_class.value
-                    if klass is not None and landed != klass:
-                        why = f"the corrector landed on class {landed} instead of {klass} (μ = {mu_new:.9g})"
-                    else:
-                        why = branch_jump(points, point)
-                        if why is None:
-                            break
-                last_reason = why
-            except RedundancyError as exc:
-                last_reason = f"no valid start configuration at s = {s_new:.6g}: {exc}"
-            halvings += 1
-            if abs(h) <= abs(nominal) * 0.5**MAX_HALVINGS:
-                failure = (
-                    f"stopped at s = {here.s:.6g} (μ_f = {here.solution.mu[0]:.9g}, dδ/dμ = {here.slope:.3g}): no step down to "
-                    f"{abs(h):.3g} in s succeeds; last attempt: {last_reason}"
-                )
-                failure += _fold_note(points)
-                break
-            h *= 0.5
-        if failure is not None:
-            break
-        prev, here = here, point
-        samples = used
-        points.append(point)
-        step_times.append(time.perf_counter() - step_tic)
-        if halvings == 0 and abs(h) < abs(nominal):
-            h = math.copysign(min(abs(nominal), 2.0 * abs(h)), nominal)
-        if progress is not None:
-            progress(min(1.0, abs(point.s - s_start) / abs(s_end - s_start)))
-    complete = failure is None
+    folds: list[tuple[float, float]] = []
+    sheet = 0  # the points since the last fold: the predictor's (s is monotone along them)
     closes: bool | None = None
-    if complete and full_turn:
+    span, requested_end, travel = abs(s_end - s_start), s_end, 0.0
+    while True:
+        while abs(s_end - points[-1].s) > 1e-12 * (1.0 + abs(s_end)):
+            if should_stop is not None and should_stop():
+                raise Cancelled("continuation cancelled")
+            step_tic = time.perf_counter()
+            here = points[-1]
+            halvings = 0
+            last_reason = ""
+            while True:
+                remaining = s_end - here.s
+                h = math.copysign(min(abs(h), abs(remaining)), remaining)
+                s_new = here.s + h
+                guess = float(here.solution.mu[0])
+                spread = 0.0
+                along = points[sheet:]
+                if len(along) >= 3:  # quadratic predictor through the last three points (Lagrange)
+                    (s0, m0), (s1, m1), (s2, m2) = ((q.s, q.solution.mu[0]) for q in along[-3:])
+                    guess = (
+                        m0 * (s_new - s1) * (s_new - s2) / ((s0 - s1) * (s0 - s2))
+                        + m1 * (s_new - s0) * (s_new - s2) / ((s1 - s0) * (s1 - s2))
+                        + m2 * (s_new - s0) * (s_new - s1) / ((s2 - s0) * (s2 - s1))
+                    )
+                    secant = m2 + (m2 - m1) / (s2 - s1) * (s_new - s2)
+                    spread = BRACKET_WIDTH * abs(guess - secant) + 1e-6 * (1.0 + abs(guess))
+                elif len(along) == 2:  # secant predictor through the last two points
+                    guess += (here.solution.mu[0] - along[0].solution.mu[0]) / (here.s - along[0].s) * h
+                try:
+                    at = problem.with_start(start_on_fiber(problem.arm, problem.task, s_new))
+                    corrector = _Corrector(at, float(wrap_angle(s_new)))
+                    mu_new, closure, slope, iters, why = corrector.solve(guess, tol, spread)
+                    shots += corrector.shots
+                    if why is None:
+                        point, used = _point(
+                            corrector.problem, s_new, mu_new, closure, slope, iters, corrector.goal, corrector.last, samples
+                        )
+                        landed = point.solution.homotopy_class.value
+                        if klass is not None and landed != klass:
+                            why = f"the corrector landed on class {landed} instead of {klass} (μ = {mu_new:.9g})"
+                        else:
+                            why = branch_jump(points, point)
+                            if why is None:
+                                break
+                    last_reason = why
+                except RedundancyError as exc:
+                    last_reason = f"no valid start configuration at s = {s_new:.6g}: {exc}"
+                halvings += 1
+                if abs(h) <= abs(nominal) * 0.5**MAX_HALVINGS:
+                    failure = (
+                        f"stopped at s = {here.s:.6g} (μ_f = {here.solution.mu[0]:.9g}, dδ/dμ = {here.slope:.3g}): no step "
+                        f"down to {abs(h):.3g} in s succeeds; last attempt: {last_reason}"
+                    )
+                    failure += _fold_note(points[sheet:])
+                    break
+                h *= 0.5
+            if failure is not None and full_turn and _fold_note(points[sheet:]) and len(folds) < MAX_FOLDS:
+                # a fold ahead: pass it in (s, μ) and go on in s the other way (the branch turns back there)
+                crossed = _cross_fold(problem, points, klass, tol, math.copysign(1.0, nominal), abs(nominal), samples)
+                if isinstance(crossed, str):
+                    failure += f"; the fold could not be passed: {crossed}"
+                    break
+                beyond, direction, fold, used_shots = crossed
+                shots += used_shots
+                again = _seen_fold(folds, fold)
+                if again is not None:
+                    failure += (
+                        f"; past it, the path came back to the fold it passed at (s, μ_f) = ({again[0]:.6g}, {again[1]:.9g}) "
+                        "without passing the seed: a step jumped onto another solution curve of the class"
+                    )
+                    break
+                travel += sum(abs(b.s - a.s) for a, b in itertools.pairwise([points[-1], *beyond]))
+                points.extend(beyond)
+                folds.append(fold)
+                sheet = len(points) - 2
+                nominal = math.copysign(abs(nominal), direction)
+                h = math.copysign(min(abs(nominal), abs(points[-1].s - points[-2].s)), direction)
+                lattice = (points[-1].s - s_start) / TWO_PI
+                s_end = s_start + TWO_PI * (math.floor(lattice) + 1 if direction > 0 else math.ceil(lattice) - 1)
+                failure = None
+                step_times.append(time.perf_counter() - step_tic)
+                continue
+            if failure is not None:
+                break
+            samples = used
+            points.append(point)
+            travel += abs(point.s - here.s)
+            step_times.append(time.perf_counter() - step_tic)
+            if halvings == 0 and abs(h) < abs(nominal):
+                h = math.copysign(min(abs(nominal), 2.0 * abs(h)), nominal)
+            if progress is not None:
+                progress(min(1.0, travel / span))
+        if failure is not None or not folds:
+            break
+        # past a fold, the branch has come back to a start θ₀(s₀) (s ≡ s₀ mod 2π): is it the seed?
+        mu_start, mu_end = float(points[0].solution.mu[0]), float(points[-1].solution.mu[0])
+        if abs(mu_end - mu_start) < 1e-6 * (1.0 + abs(mu_start)):
+            if len(folds) % 2:  # s turns at every fold, and a smooth closed curve comes back with its first tangent
+                failure = (
+                    f"came back to the seed after {len(folds)} folds, i.e. against the direction it left in: a step "
+                    "jumped onto another part of the class's solution curve"
+                )
+            else:
+                closes = True
+            break
+        if travel > MAX_TRAVEL * TWO_PI:
+            failure = (
+                f"passed {len(folds)} folds and travelled {travel / TWO_PI:.3g} turns in s without coming back to "
+                f"the seed (now at s = {points[-1].s:.6g}, μ_f = {mu_end:.9g})"
+            )
+            break
+        s_end += math.copysign(TWO_PI, nominal)  # another solution of the class at this start: on round the fiber
+    complete = failure is None
+    if complete and full_turn and not folds:
         mu_start, mu_end = float(points[0].solution.mu[0]), float(points[-1].solution.mu[0])
         closes = abs(mu_end - mu_start) < 1e-6 * (1.0 + abs(mu_start))
     return Continuation(
         homotopy_class=klass,
         points=tuple(points),
-        s_range=(s_start, s_end),
+        s_range=(s_start, requested_end),
         complete=complete,
         closes=closes,
         failure=failure,
         shots=shots,
         step_times=np.array(step_times),
         elapsed_s=time.perf_counter() - tic,
+        folds=tuple(folds),
     )
 
 

@@ -43,7 +43,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -77,7 +77,8 @@ class +1 from the C/D start (kinetic energy) loses its minimum."""
 CURVATURE_STEP = 1e-3
 """Offset in s of the two fixed-start solves that give d²r/ds² and the parabola vertex."""
 DUPLICATE_S = 1e-6
-"""Minima closer than this in s are the same one."""
+"""Minima closer than this in s and in μ_f (relative) are the same one (past a fold, two minima of a class can
+share s on different sheets of its branch)."""
 CLOSURE_GOAL = TOLERANCE_CLOSURE_GOAL
 """‖θ(5t₁) − θ₀*‖ and ‖θ̇(5t₁) − θ̇₀*‖ the optimum is solved accurately enough for (where float64 allows)."""
 CLOSURE_RETRIES = 3
@@ -270,18 +271,30 @@ def _spacing(scan: Continuation) -> float:
     return float(np.max(np.abs(np.diff(s)))) if len(s) > 1 else 0.0
 
 
+def is_new_minimum(found: FiberMinimum, minima: Sequence[FiberMinimum]) -> bool:
+    """Whether ``found`` differs from every one of ``minima`` (in s modulo 2π, or in μ_f)."""
+    s, mu = found.point.s, float(found.point.solution.mu[0])
+    return all(
+        abs(math.remainder(s - m.point.s, TWO_PI)) > DUPLICATE_S
+        or abs(mu - float(m.point.solution.mu[0])) > DUPLICATE_S * (1.0 + abs(mu))
+        for m in minima
+    )
+
+
 def _seeds(scan: Continuation) -> list[tuple[float, float]]:
     """(s, μ_f) seeds of the minima of r(s) along the scan.
 
-    Every sign change of dr/ds from − to + between neighbouring points (dr/ds is the
-    exact boundary term of the first variation, so a minimum between two points shows
-    even where r itself looks flat), at the linear zero; and every discrete minimum of
-    r not already seeded (on a closed turn the first point counts too).
+    Every sign change of dr/ds between neighbouring points that is a minimum in s (from − to + as s
+    increases: dr/ds is the exact boundary term of the first variation, so a minimum between two points
+    shows even where r itself looks flat), at the linear zero; and every discrete minimum of r not
+    already seeded (on a closed turn the first point counts too) and not at a fold, where s turns back
+    (r is stationary along the branch there, dr/dσ = dr/ds·ds/dσ, without being a periodic solution).
     """
     s, mus, r, d = scan.s, scan.mu_f, scan.r, scan.dr_ds
     seeds: list[tuple[float, float]] = []
     for i in range(len(s) - 1):
-        if d[i] < 0.0 <= d[i + 1]:
+        way = 1.0 if s[i + 1] >= s[i] else -1.0  # past a fold the branch runs in decreasing s
+        if way * d[i] < 0.0 <= way * d[i + 1]:
             w = -d[i] / (d[i + 1] - d[i])
             seeds.append((float(s[i] + w * (s[i + 1] - s[i])), float(mus[i] + w * (mus[i + 1] - mus[i]))))
     spacing = _spacing(scan)
@@ -294,6 +307,8 @@ def _seeds(scan: Continuation) -> list[tuple[float, float]]:
             continue  # the same point as the first
         before = r[i - 1] if i > 0 else r[last - 1]
         after = r[i + 1] if i < last else math.inf
+        if 0 < i < last and (s[i] - s[i - 1]) * (s[i + 1] - s[i]) < 0.0:
+            continue  # a fold
         if r[i] <= before and r[i] <= after and all(abs(math.remainder(s[i] - q, TWO_PI)) > spacing for q, _ in seeds):
             seeds.append((float(s[i]), float(mus[i])))
     return seeds
@@ -476,7 +491,7 @@ def _both_ways(
     A branch that ends at a fold ahead of the given start usually ends at another behind it: the scan then covers
     the whole s-monotone piece of the class's solutions through the given start, so no minimum of r on it is missed.
     """
-    covered = ahead.points[-1].s - ahead.points[0].s
+    covered = float(ahead.s.max() - ahead.s[0])  # past a fold the path runs back: as far as it got
     remaining = 1.0 - covered / TWO_PI
     if remaining <= 1e-9:
         return ahead, 0
@@ -495,6 +510,7 @@ def _both_ways(
         shots=ahead.shots + behind.shots,
         step_times=np.concatenate([behind.step_times, ahead.step_times]),
         elapsed_s=ahead.elapsed_s + behind.elapsed_s,
+        folds=ahead.folds,
     )
     return joined, len(behind.points) - 1
 
@@ -526,7 +542,7 @@ def optimum_of_scan(
         found = _refine(problem, int(klass), seed, spacing)
         if isinstance(found, str):
             notes.append(found)
-        elif all(abs(math.remainder(found.point.s - m.point.s, TWO_PI)) > DUPLICATE_S for m in minima):
+        elif is_new_minimum(found, minima):
             minima.append(found)
         if progress is not None:
             progress(0.8 + 0.15 * (count + 1) / len(seeds))

@@ -59,7 +59,6 @@ from ._optimum import (
     CLOSURE_GOAL,
     CLOSURE_RETRIES,
     CURVATURE_STEP,
-    DUPLICATE_S,
     PERIODS,
     SCAN_STEPS,
     SEARCH_TOL,
@@ -69,6 +68,7 @@ from ._optimum import (
     PeriodicOptimum,
     _seeds,
     closure_goal,
+    is_new_minimum,
     optimize_scanned,
     wrap_s,
 )
@@ -560,6 +560,7 @@ def _scan(problem: Problem, klass: int, seed: float, steps: int, tol: float, *, 
                 slope=slope,
                 newton_iterations=iterations,
                 accepted_E=goal,
+                mu_slope=tangent_mu,
             )
             jump = branch_jump(points, point) if points else None
             if jump is not None:  # another solution of the class: a failed step, halved
@@ -965,7 +966,7 @@ def _optimum(problem: Problem, klass: int, seed: float, steps: int, *, look_ahea
             notes.append(result)
             continue
         minimum, solved = result  # type: ignore[misc]
-        if all(abs(math.remainder(minimum.point.s - m.point.s, TWO_PI)) > DUPLICATE_S for m in minima):
+        if is_new_minimum(minimum, minima):
             minima.append(minimum)
             solves.append(solved)
     if not minima:

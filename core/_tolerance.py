@@ -88,6 +88,12 @@ on dr/ds, known at every point from the velocity mismatch) ≤ BRANCH_JUMP·|h|(
 every class round the fiber at 32 steps (Task 1 from both paper starts, R = 1.5/C = 5.5, C = 6.4, l = (2, 2, 2)/R = 0.8
 /C = 4, both costs): at most 0.44; steps that land on another solution of the same class (a disc potential at
 ρ = 1…50) give 1.4…970."""
+MU_JUMP = 1.0
+"""The same test on μ_f with its slope dμ/ds = −(∂δ/∂s)/(∂δ/∂μ) (known at every point from one more shot):
+|Δμ − h(μ'₀ + μ'₁)/2| ≤ MU_JUMP·|h|(max|μ'| + |μ'₁ − μ'₀|). It sees a step over an S-bend of the branch (two folds
+close together: the step lands on the third sheet, where r has barely changed): kinetic cost, R = 1.5, C = 5.5, class
++1, s = 0.479 → 0.522, ratio 5.7. Measured on the tasks of BRANCH_JUMP at 32 and 72 steps: ≤ 0.87, except three
+steps (≤ 2.8) across which μ(s) turns twice; those are halved and then pass (the miss falls as h³, the bound as h)."""
 FOLD_NEAR = 0.2
 """A continuation point is near a fold when its |dδ/dμ| is below this fraction of the median along its path."""
 NEAR_FOLD_JUMP = 0.5

@@ -159,20 +159,24 @@ def test_a_corrector_stalled_on_noise_tightens_instead_of_failing(strong_disc: P
 
 def test_continuation_with_a_strong_disc_goes_past_the_stall(strong_disc: Problem) -> None:
     """Before the stalled corrector tightened, class 0 here stopped at s = 0.3345 ("Newton did not reach E < 1e-10");
-    now it goes on to the fold at s ≈ 0.80, where dδ/dμ → 0."""
+    it then went on to the fold at s ≈ 0.80, where dδ/dμ → 0, and now passes that fold too. Every point it keeps is a
+    class-0 solution, and it does not claim to close unless it came back to the seed with an even number of folds."""
     turn = continue_class(strong_disc, mu0=0.0, steps=72)
-    assert turn.points[-1].s > 0.5
-    assert not turn.complete and turn.failure is not None and "a fold" in turn.failure
-    assert abs(turn.points[-1].slope) < 0.05 * abs(turn.points[0].slope)
+    assert turn.folds and turn.folds[0][0] == pytest.approx(0.797, abs=2e-3)
     assert all(p.solution.E <= STALLED_E_LIMIT for p in turn.points)
     assert all(p.solution.homotopy_class.value == 0 for p in turn.points)
+    if turn.closes:
+        assert len(turn.folds) % 2 == 0
+    else:
+        assert not turn.complete and turn.failure
 
 
 def test_a_step_onto_another_solution_of_the_class_is_refused(problem_ab: Problem) -> None:
     """With a disc (4.5, −1.5, 0.5) at ρ = 1, class 0 holds several solutions near s = 1.63, and a 32-step
     continuation used to land on another of them (r jumped by 5.1 where dr/ds predicted 0.0004), then went on
-    "complete". Now such a step is halved like any failed one: r along the path is what its slope integrates to,
-    and the path ends at the fold that the jump passed over."""
+    "complete". Now such a step is halved like any failed one: r along the path is what its slope integrates to
+    (through the fold too: dr/dσ = dr/ds·ds/dσ), and the fold that the jump passed over is passed by
+    pseudo-arclength continuation instead."""
     problem = Problem.create(
         problem_ab.arm, problem_ab.task, problem_ab.theta0, rho=1.0, potential="obstacles", obstacles=[(4.5, -1.5, 0.5)]
     )
@@ -182,11 +186,11 @@ def test_a_step_onto_another_solution_of_the_class_is_refused(problem_ab: Proble
     slope = np.array([p.dr_ds for p in turn.points])
     integrated = r[0] + np.concatenate([[0.0], np.cumsum(0.5 * np.diff(s) * (slope[1:] + slope[:-1]))])
     assert np.abs(integrated - r).max() < 0.1 * np.ptp(r)
-    assert all(branch_jump(turn.points[:i], turn.points[i]) is None for i in range(1, len(turn.points)))
-    # it stops where the branch turns back in s (dδ/dμ falling toward zero), and says so
-    assert not turn.complete and turn.failure is not None
-    assert "no step down to" in turn.failure and "dδ/dμ falls toward zero" in turn.failure
-    assert abs(turn.points[-1].slope) < 0.5 * abs(turn.points[-4].slope)
+    steps_in_s = [i for i in range(1, len(s)) if turn.points[i - 1].slope * turn.points[i].slope > 0]
+    assert all(branch_jump(turn.points[:i], turn.points[i]) is None for i in steps_in_s)
+    assert turn.folds and turn.folds[0][0] == pytest.approx(1.626, abs=2e-3)
+    assert all(p.solution.homotopy_class.value == 0 for p in turn.points)
+    assert turn.complete or turn.failure
 
 
 def test_branch_jump_reads_r_against_its_slope(turn_a: Continuation) -> None:
@@ -195,3 +199,14 @@ def test_branch_jump_reads_r_against_its_slope(turn_a: Continuation) -> None:
     moved = dataclasses.replace(b, solution=dataclasses.replace(b.solution, r=b.solution.r + 1.0))
     why = branch_jump(path, moved)
     assert why is not None and "jumped to another solution" in why
+
+
+def test_branch_jump_reads_mu_against_its_slope(turn_a: Continuation) -> None:
+    """μ_f must move as dμ/ds says, or the step passed over a bend of the branch (where r can stay put)."""
+    path, b = turn_a.points[:4], turn_a.points[4]
+    assert all(math.isfinite(p.mu_slope) for p in turn_a.points)
+    step = b.s - path[-1].s
+    shifted = b.solution.mu + 3.0 * abs(step) * (1.0 + abs(b.mu_slope))
+    moved = dataclasses.replace(b, solution=dataclasses.replace(b.solution, mu=shifted))
+    why = branch_jump(path, moved)
+    assert why is not None and "passed over a bend" in why

@@ -17,7 +17,7 @@ import math
 import numpy as np
 import pytest
 
-from redundancy_lab.core import Problem, RedundancyError, optimize_start
+from redundancy_lab.core import Problem, RedundancyError, homotopy_class, optimize_start
 from redundancy_lab.core._optimum import periodic_at
 
 R_A = 2.6339626140
@@ -197,22 +197,26 @@ def test_direct_periodic_solve_from_solution_a(problem_ab: Problem, optimum) -> 
 
 
 def test_a_branch_that_ends_at_a_fold_is_scanned_behind_the_given_start_too(problem_ab: Problem) -> None:
-    """With a disc (4.5, −1.5, 0.5) at ρ = 1, class 1's branch ends at a fold at s = 0.40 ahead of the given start
-    (s = −0.77), before any minimum of r: optimize_start used to fail ("r(s) has no minimum"). The class is now
-    followed the other way from the given start as well, and the minima behind it are found."""
+    """With a disc (4.5, −1.5, 0.5) at ρ = 1, class 1's branch meets a fold at s = 0.40 ahead of the given start
+    (s = −0.77), before any minimum of r: optimize_start used to fail ("r(s) has no minimum"). The folds are now
+    passed, and where the path then stops short of closing, the class is followed the other way from the given
+    start as well: the scan covers both sides, and the optimum is the lowest of the minima found on either."""
     disc = Problem.create(
         problem_ab.arm, problem_ab.task, problem_ab.theta0, rho=1.0, potential="obstacles", obstacles=[(4.5, -1.5, 0.5)]
     )
     result = optimize_start(disc, 1)
     scan = result.continuation
     s_given = result.given.s
+    assert scan.folds and scan.folds[0][0] == pytest.approx(0.3985, abs=1e-3)
     assert not scan.complete and scan.failure is not None
-    assert "ahead of the given start" in scan.failure and "fold" in scan.failure
+    assert "ahead of the given start" in scan.failure and "behind it" in scan.failure
     assert scan.s.min() < s_given - 1.0 < s_given + 1.0 < scan.s.max()  # both sides of the given start
-    assert np.all(np.diff(scan.s) > 0)
     behind = [any(scan.s.min() <= m.point.s + 2 * math.pi * k <= s_given for k in (-1, 0, 1)) for m in result.minima]
-    assert result.minima and all(behind)  # every minimum found lies behind the given start (s wraps at ±π)
+    assert result.minima and any(behind)
+    for m in result.minima:  # each a truly periodic solution of the class
+        assert m.point.solution.velocity_mismatch < 1e-8 and m.point.solution.E < 1e-8
+        assert homotopy_class(disc.with_start(m.point.solution.theta0), m.point.solution.mu).value == 1
     star = result.optimum.point.solution
-    assert star.velocity_mismatch < 1e-8 and star.E < 1e-8
     assert result.homotopy_class.value == 1
     assert star.r <= min(m.point.solution.r for m in result.minima)
+    assert star.r == pytest.approx(40.6477, abs=1e-3)

@@ -35,6 +35,8 @@ def _same_record(p, q, path: str = "", *, exact: bool = True) -> None:
             assert x == y, (path + field.name, x, y)
         elif exact or isinstance(x, (bool, int)):
             assert np.array_equal(x, y, equal_nan=True), (path + field.name, x, y)
+        elif field.name == "mu_slope":  # a follower-lane difference against a forward difference of two shots
+            assert np.allclose(x, y, rtol=1e-3, atol=1e-8, equal_nan=True), (path + field.name, x, y)
         else:
             assert np.allclose(x, y, rtol=1e-5, atol=1e-10, equal_nan=True), (path + field.name, x, y)
 

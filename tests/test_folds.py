@@ -1,0 +1,107 @@
+"""A class whose branch folds: passed by pseudo-arclength continuation in (s, μ) (core._continuation._cross_fold).
+
+Kinetic energy, R = 1.5, C = 5.5, start θ₁ = π/4 (elbow up): class −1's solutions along the start fiber form a
+curve with an S-bend, two folds at s ≈ 3.656 and 3.554 (three class −1 solutions at every start between them, one
+beyond μ = M_m). Stepping in s alone used to stop at the first fold ("a fold just beyond"); the continuation now
+passes both and closes on its seed. The task is symmetric about the x-axis, so class +1 has the mirror S-bend (at
+s − π: the mirror map of this start fiber is s → s + π), narrower in μ; the step over it lands on the third sheet
+with r nearly equal, and only the test of μ_f against its slope dμ/ds sees it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from redundancy_lab.core import (
+    Arm,
+    CircleTask,
+    Continuation,
+    Problem,
+    catalog,
+    continue_class,
+    homotopy_class,
+    optimize_start,
+    search,
+    start_configuration,
+)
+from redundancy_lab.core._fiber import start_on_fiber
+
+S_BEND = (3.554, 3.656)
+"""The span of s between class −1's two folds (measured: 3.55384 and 3.65609)."""
+
+
+@pytest.fixture(scope="module")
+def problem() -> Problem:
+    arm = Arm.create((3.0, 2.5, 2.0))
+    task = CircleTask.create(1.5, 5.5)
+    return Problem.create(arm, task, start_configuration(arm, task, math.pi / 4), cost="kinetic")
+
+
+@pytest.fixture(scope="module")
+def turn(problem: Problem) -> Continuation:
+    return continue_class(problem, klass=-1, steps=72)
+
+
+def _reversals(turn: Continuation) -> int:
+    ds = np.diff(turn.s)
+    ds = ds[ds != 0.0]
+    return int(np.count_nonzero(np.sign(ds[1:]) != np.sign(ds[:-1])))
+
+
+def test_the_branch_passes_two_folds_and_closes_round_the_fiber(turn: Continuation) -> None:
+    assert turn.complete and turn.closes and turn.failure is None
+    assert turn.winding == 1
+    assert len(turn.folds) == 2
+    assert turn.folds[0][0] == pytest.approx(S_BEND[1], abs=1e-3)
+    assert turn.folds[1][0] == pytest.approx(S_BEND[0], abs=1e-3)
+    assert _reversals(turn) == 2  # s turns back exactly at the two folds
+    assert all(p.solution.homotopy_class.value == -1 for p in turn.points)
+    closure = np.array([p.solution.E for p in turn.points])
+    assert np.all(closure <= np.maximum(1e-8, [p.accepted_E for p in turn.points]))
+    # r along the whole path, folds included, is what its slope dr/ds integrates to (dr/dσ = dr/ds·ds/dσ)
+    s, r = turn.s, turn.r
+    d = turn.dr_ds
+    integrated = r[0] + np.concatenate([[0.0], np.cumsum(0.5 * np.diff(s) * (d[1:] + d[:-1]))])
+    assert np.abs(integrated - r).max() < 0.01 * np.ptp(r)
+
+
+def test_the_three_sheets_between_the_folds_are_the_catalogs_solutions(problem: Problem, turn: Continuation) -> None:
+    """At a start between the folds the catalog (bisection on a μ grid, independent of the continuation) lists
+    three class −1 solutions, and the path passes through each of them."""
+    s_mid = 3.60
+    at = problem.with_start(start_on_fiber(problem.arm, problem.task, s_mid))
+    listed = sorted(float(q.solution.mu[0]) for q in catalog(at, mu_min=-30.0, mu_max=30.0).by_class(-1))
+    assert len(listed) == 3
+    crossings = []
+    s, mu = turn.s, turn.mu_f
+    for i in range(len(s) - 1):
+        if (s[i] - s_mid) * (s[i + 1] - s_mid) < 0:
+            w = (s_mid - s[i]) / (s[i + 1] - s[i])
+            polished = search(at, mu[i] + w * (mu[i + 1] - mu[i]), method="newton")
+            assert polished.converged
+            crossings.append(float(polished.mu_f[0]))
+    np.testing.assert_allclose(sorted(crossings), listed, atol=1e-7)
+
+
+def test_the_mirror_class_has_the_mirror_folds(problem: Problem, turn: Continuation) -> None:
+    mirror = continue_class(problem, klass=1, steps=72)
+    assert mirror.complete and mirror.closes and mirror.winding == 1
+    assert len(mirror.folds) == 2
+    for (s_plus, _), (s_minus, _) in zip(mirror.folds, turn.folds, strict=True):
+        assert abs(math.remainder(s_plus - (s_minus - math.pi), 2 * math.pi)) < 2e-3
+
+
+def test_the_optimum_lists_the_minimum_between_the_folds(problem: Problem) -> None:
+    result = optimize_start(problem, -1)
+    assert result.continuation.complete and len(result.continuation.folds) == 2
+    between = [m for m in result.minima if S_BEND[0] < m.point.s % (2 * math.pi) < S_BEND[1]]
+    assert len(between) == 1
+    m = between[0]
+    assert m.point.solution.velocity_mismatch < 1e-8 and m.curvature > 0
+    assert homotopy_class(problem.with_start(m.point.solution.theta0), m.point.solution.mu).value == -1
+    assert m.point.solution.r == pytest.approx(213.6348, abs=1e-3)
+    # the class's optimum (not between the folds) is the mirror class's
+    assert result.optimum.point.solution.r == pytest.approx(optimize_start(problem, 1).optimum.point.solution.r, abs=1e-8)
