@@ -1,7 +1,8 @@
 """Every homotopy class, every task (issue 7, items 1–3).
 
 For every class the catalog lists, on Task 1 from both paper starts and both costs,
-R = 1.5/C = 5.5, links (2, 2, 2) with R = 0.8/C = 4, and R = 1/C = 6.4 (close to the
+R = 1.5/C = 5.5 (both costs: with kinetic energy class −1's branch has two folds, passed
+on the way), links (2, 2, 2) with R = 0.8/C = 4, and R = 1/C = 6.4 (close to the
 workspace edge: thirteen classes), the class is followed once round the start fiber
 (complete, closes, class kept at every point) and ``optimize_start`` returns its truly
 periodic optimum: θ and θ̇ periodic to 1e-8, every local minimum of r(s) listed with
@@ -39,12 +40,13 @@ TASKS = {
     "task1-CD-velocity": ((3.0, 2.5, 2.0), 1.0, 6.0, -0.15 * math.pi, "velocity", range(-1, 2)),
     "task1-CD-kinetic": ((3.0, 2.5, 2.0), 1.0, 6.0, -0.15 * math.pi, "kinetic", range(-2, 3)),
     "R1.5-C5.5": ((3.0, 2.5, 2.0), 1.5, 5.5, math.pi / 4, "velocity", range(-2, 3)),
+    "R1.5-C5.5-kinetic": ((3.0, 2.5, 2.0), 1.5, 5.5, math.pi / 4, "kinetic", range(-3, 4)),
     "links222": ((2.0, 2.0, 2.0), 0.8, 4.0, math.pi / 4, "velocity", range(0, 1)),
     "edge-C6.4": ((3.0, 2.5, 2.0), 1.0, 6.4, math.pi / 4, "velocity", range(-6, 7)),
 }
 """name → (links, R, C, θ₁ of the start (elbow up), cost, the classes the catalog lists there)."""
 
-SLOW = {"task1-AB-kinetic", "task1-CD-kinetic", "edge-C6.4"}
+SLOW = {"task1-AB-kinetic", "task1-CD-kinetic", "R1.5-C5.5-kinetic", "edge-C6.4"}
 
 _problems: dict[str, Problem] = {}
 _catalogs: dict[str, object] = {}
