@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import pytest
@@ -81,6 +82,17 @@ def test_continue_json(capsys: pytest.CaptureFixture[str]) -> None:
     assert {"s", "mu_f", "r", "velocity_mismatch", "dr_ds", "homotopy_class"} <= set(out["points"][0])
     assert {p["homotopy_class"] for p in out["points"]} == {0}
     assert out["step_time_mean_s"] < 0.5
+    assert out["folds"] == [] and out["winding"] == 1
+
+
+def test_continue_json_lists_the_folds_passed(capsys: pytest.CaptureFixture[str]) -> None:
+    argv = ("continue", "--cost", "kinetic", "--radius", "1.5", "--center", "5.5", "--class", "-1")
+    out = run_json(capsys, *argv)
+    assert out["complete"] is True and out["closes"] is True and out["winding"] == 1
+    assert [round(f["s"], 3) for f in out["folds"]] == [3.656, 3.554]
+    assert all(set(f) == {"s", "mu_f"} for f in out["folds"])
+    s = [p["s"] for p in out["points"]]
+    assert max(s) > out["folds"][0]["s"] - 1e-9 and any(b < a for a, b in itertools.pairwise(s))  # back in s
 
 
 def test_continue_table_kinetic(capsys: pytest.CaptureFixture[str]) -> None:
