@@ -897,6 +897,8 @@ class ClassCurve:
     """r at each start, shape (K,)."""
     velocity_mismatch: FloatArray | None = None
     """‖θ̇(t₁) − θ̇(t₀)‖ at each start, shape (K,), if known."""
+    folds: tuple[tuple[float, float], ...] = ()
+    """(s, μ_f) of each fold passed, where the class's branch turns back in s."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -925,7 +927,8 @@ def lifting_figure(
 ) -> go.Figure:
     """μ_f(s), r(s) and ‖θ̇(t₁) − θ̇(t₀)‖(s) of each class around the start fiber (lifting / continuation).
 
-    s is wrapped into (−π, π]; a path that goes once round is drawn in pieces.
+    s is wrapped into (−π, π]; a path that goes once round is drawn in pieces. A path that passed folds runs
+    back and forth in s; each fold is marked on the μ_f row (an open diamond: the branch turns back there).
 
     Args:
         curves: One per class followed.
@@ -956,6 +959,24 @@ def lifting_figure(
                 legendgroup=name,
                 showlegend=row == 1,
                 connectgaps=False,
+            )
+        if c.folds:
+            fold_s = [float(wrap_angle(np.array([s]))[0]) for s, _ in c.folds]
+            fold_mu = [mu for _, mu in c.folds]
+            spec.trace(
+                1,
+                x=fold_s,
+                y=fold_mu,
+                mode="markers",
+                name=f"{name}: folds",
+                marker={"symbol": "diamond-open", "size": 9, "color": color},
+                hovertext=[
+                    f"{name} fold at s = {s:.4f}, μ_f = {mu:.4g}: the branch turns back in s"
+                    for s, mu in zip(fold_s, fold_mu, strict=True)
+                ],
+                hoverinfo="text",
+                legendgroup=name,
+                showlegend=False,
             )
     for m in minima:
         color = class_color(m.homotopy_class)

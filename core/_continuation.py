@@ -507,6 +507,7 @@ def _cross_fold(
     direction: float,
     length: float,
     samples: int,
+    should_stop: Callable[[], bool] | None = None,
 ) -> tuple[list[ContinuationPoint], float, tuple[float, float], int] | str:
     """Pass the fold ahead of ``points[-1]`` by pseudo-arclength continuation in (s, μ).
 
@@ -540,6 +541,8 @@ def _cross_fold(
     beyond = 0
     last = ""
     for _ in range(FOLD_STEPS):
+        if should_stop is not None and should_stop():
+            raise Cancelled("continuation cancelled")
         accepted_node: tuple[_Node, FloatArray, int] | None = None
         while accepted_node is None:
             pred = np.array([node.s, node.mu]) + ell * t
@@ -842,7 +845,9 @@ def _follow(
                 h *= 0.5
             if failure is not None and full_turn and _fold_note(points[sheet:]) and len(folds) < MAX_FOLDS:
                 # a fold ahead: pass it in (s, μ) and go on in s the other way (the branch turns back there)
-                crossed = _cross_fold(problem, points, klass, tol, math.copysign(1.0, nominal), abs(nominal), samples)
+                crossed = _cross_fold(
+                    problem, points, klass, tol, math.copysign(1.0, nominal), abs(nominal), samples, should_stop
+                )
                 if isinstance(crossed, str):
                     failure += f"; the fold could not be passed: {crossed}"
                     break

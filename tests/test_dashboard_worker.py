@@ -311,6 +311,27 @@ def test_classes_of_a_and_b_and_the_catalog(engine: Engine) -> None:
     assert any("Catalog:" in m for m in s.messages)
 
 
+def test_following_a_class_through_its_folds_says_so() -> None:
+    """Kinetic energy at R = 1.5, C = 5.5: the class −1 solution's branch has two folds (tests/test_folds.py).
+    Follow passes them, and the message says where the branch turns back and that it came back round."""
+    eng = Engine(Recorder(), name="test-folds")
+    try:
+        eng.set_inputs(Inputs(radius=1.5, center=5.5, cost="kinetic"))
+        eng.run_search(SearchParams(mu0=0.9, method="newton"))
+        assert eng.worker.wait_idle(120)
+        sel = eng.state.solution(eng.state.selected)
+        assert sel is not None and sel.solution.homotopy_class.value == -1
+        eng.run_job(LiftRequest())
+        assert eng.worker.wait_idle(120)
+        s = eng.state
+        assert s.error is None
+        path = s.lifting[-1]
+        assert path.closes and len(path.folds) == 2
+        assert any("turns back in s at 2 folds" in m and "went once round the fiber" in m for m in s.messages)
+    finally:
+        eng.close()
+
+
 def test_long_jobs_are_cancelled_by_a_new_task(engine: Engine) -> None:
     engine.run_job(LiftRequest())
     time.sleep(0.05)

@@ -134,6 +134,20 @@ def test_lifting_and_local_figures_and_html(problem_ab: Problem) -> None:
     assert "<html>" in html[:200] and "plotly" in html.lower() and len(html) > 1_000_000
 
 
+def test_lifting_figure_marks_the_folds_on_the_mu_row(problem_ab: Problem) -> None:
+    """A path through two folds runs back in s; each fold is a marker on the μ_f row at its (wrapped) s."""
+    s = np.concatenate([np.linspace(2.0, 3.6, 20), np.linspace(3.6, 3.5, 5), np.linspace(3.5, 2.0 + 2 * math.pi, 30)])
+    curve = figures.ClassCurve(-1, s, np.cos(s), 3 + np.sin(s), folds=((3.6, 1.0), (3.5, -1.0)))
+    fig = figures.lifting_figure([curve], problem_ab)
+    markers = [t for t in fig.data if (t.name or "").endswith(": folds")]
+    assert len(markers) == 1
+    marker = markers[0]
+    assert marker.yaxis == fig.data[0].yaxis  # the μ_f row
+    np.testing.assert_allclose(marker.x, [3.6 - 2 * math.pi, 3.5 - 2 * math.pi])
+    np.testing.assert_allclose(marker.y, [1.0, -1.0])
+    assert all("turns back in s" in text for text in marker.hovertext)
+
+
 @pytest.fixture(scope="module")
 def classed(problem_ab: Problem) -> list[figures.Solution]:
     """Solutions from two starts with their class computed by the core (not typed in)."""

@@ -961,6 +961,14 @@ class Engine:
             )
         elif path.closes is False:
             messages.append(f"The continuation of {sel.label} went once round but did not come back to its μ_f.")
+        if path.folds and path.closes:
+            where = ", ".join(f"s = {s:.4f}" for s, _ in path.folds)
+            round_or_loop = "went once round the fiber" if path.winding else "is a loop beside the fiber's turn"
+            messages.append(
+                f"The branch of {sel.label} turns back in s at {len(path.folds)} folds ({where}; diamonds in the "
+                f"lifting plot), where two solutions of its class meet; followed through them, it {round_or_loop} "
+                "and came back to its start."
+            )
         self._set(lifting=(*kept, path))
         return [f"followed {sel.label} around the fiber ({len(path.points)} points)"]
 

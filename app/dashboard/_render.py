@@ -473,7 +473,9 @@ def render_lifting(state: State, ui: Ui, ctx: Context) -> bool:
     if not state.lifting or state.problem is None:
         return False
     curves = [
-        figures.ClassCurve(homotopy_class=c.homotopy_class, s=c.s, mu=c.mu_f, r=c.r, velocity_mismatch=c.velocity_mismatch)
+        figures.ClassCurve(
+            homotopy_class=c.homotopy_class, s=c.s, mu=c.mu_f, r=c.r, velocity_mismatch=c.velocity_mismatch, folds=c.folds
+        )
         for c in state.lifting
     ]
     minima: list[figures.Minimum] = []
