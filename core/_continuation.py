@@ -104,6 +104,11 @@ MAX_TURN = 0.5
 """Largest angle (rad) between the unit tangents of consecutive pseudo-arclength points in (s, μ)."""
 FD_S = 1e-6
 """Step of the central difference ∂δ/∂s (the start moved along the fiber)."""
+PINCH_FRACTION = 1e-3
+"""A fold that cannot be passed is said to be a branch point when |∇δ| at the last point is below this fraction of
+its median along the path. Measured with kinetic energy: 5.5e-4 where a Lissajous 3:2 task's class 0 cannot go on;
+on paths that passed their folds the smallest |∇δ| is 0.04–0.1 of the median (circle R = 1.5/C = 5.5 and a
+figure-8, classes ±1) and 4.4e-3 (the Lissajous task's class 2, six folds)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -589,6 +594,22 @@ def _cross_fold(
     return f"no fold within {FOLD_STEPS} pseudo-arclength steps from s = {here.s:.6g} ({last or 'every step accepted'})"
 
 
+def _pinch_note(points: Sequence[ContinuationPoint]) -> str:
+    """Why a fold may not have been passable: ∇δ = (∂δ/∂s, ∂δ/∂μ) itself nearly vanishes at the last point (at a
+    simple fold only ∂δ/∂μ does), where two solution curves of the class cross or nearly touch and the tangent is
+    undetermined."""
+    norms = [abs(p.slope) * math.hypot(1.0, p.mu_slope) for p in points if math.isfinite(p.mu_slope)]
+    if len(norms) < 3 or not math.isfinite(points[-1].mu_slope):
+        return ""
+    last, typical = norms[-1], float(np.median(norms))
+    if last >= PINCH_FRACTION * typical:
+        return ""
+    return (
+        f" — |∇δ| there is {last:.3g} against {typical:.3g} along the path: ∂δ/∂s vanishes with ∂δ/∂μ, so two solution "
+        "curves of the class cross or nearly touch here (a branch point), where the direction to go on is undetermined"
+    )
+
+
 def _seen_fold(folds: Sequence[tuple[float, float]], fold: tuple[float, float]) -> tuple[float, float] | None:
     """The earlier fold that ``fold`` repeats (same s modulo 2π and μ to 1e-4), if any: the curve through the seed
     cannot pass a fold twice before it closes, so a repeat means the path left that curve."""
@@ -849,7 +870,7 @@ def _follow(
                     problem, points, klass, tol, math.copysign(1.0, nominal), abs(nominal), samples, should_stop
                 )
                 if isinstance(crossed, str):
-                    failure += f"; the fold could not be passed: {crossed}"
+                    failure += f"; the fold could not be passed: {crossed}" + _pinch_note(points[sheet:])
                     break
                 beyond, direction, fold, used_shots = crossed
                 shots += used_shots

@@ -20,6 +20,7 @@ from redundancy_lab.core import (
     CircleTask,
     Continuation,
     Problem,
+    Task,
     catalog,
     continue_class,
     homotopy_class,
@@ -105,3 +106,32 @@ def test_the_optimum_lists_the_minimum_between_the_folds(problem: Problem) -> No
     assert m.point.solution.r == pytest.approx(213.6348, abs=1e-3)
     # the class's optimum (not between the folds) is the mirror class's
     assert result.optimum.point.solution.r == pytest.approx(optimize_start(problem, 1).optimum.point.solution.r, abs=1e-8)
+
+
+@pytest.mark.parametrize("klass", [-1, 1])
+def test_a_figure_eight_task_s_s_bends_are_passed_too(klass: int) -> None:
+    """A figure-8 (kinetic energy) has an S-bend in classes ±1, mirror images (s shifted by π)."""
+    arm = Arm.create((3.0, 2.5, 2.0))
+    task = Task.from_spec("figure8:6,0,1,0.6")
+    problem = Problem.create(arm, task, start_configuration(arm, task, math.pi / 4), cost="kinetic")
+    path = continue_class(problem, klass=klass, steps=72)
+    assert path.complete and path.closes and path.winding == 1
+    assert len(path.folds) == 2 and _reversals(path) == 2
+    assert all(p.solution.homotopy_class.value == klass for p in path.points)
+    expected = (1.2374, 1.1175) if klass == -1 else (1.2374 + math.pi, 1.1175 + math.pi)
+    for (s, _), s_ref in zip(path.folds, expected, strict=True):
+        assert abs(math.remainder(s - s_ref, 2 * math.pi)) < 2e-3
+
+
+def test_a_point_where_the_gradient_vanishes_is_named_not_passed() -> None:
+    """Lissajous 3:2 with kinetic energy: class 0's steps in s stop at s = 1.917 where ∂δ/∂s and ∂δ/∂μ both nearly
+    vanish (two solution curves of the class cross or nearly touch). The continuation does not guess a way on:
+    it stops and says what it found there."""
+    arm = Arm.create((3.0, 2.5, 2.0))
+    task = Task.from_spec("lissajous:6,0,0.8,0.8,3,2")
+    problem = Problem.create(arm, task, start_configuration(arm, task, math.pi / 4), cost="kinetic")
+    path = continue_class(problem, klass=0, steps=72)
+    assert not path.complete and not path.closes and path.failure is not None
+    assert path.points[-1].s == pytest.approx(1.917, abs=1e-3)
+    assert "the fold could not be passed" in path.failure and "a branch point" in path.failure
+    assert all(p.solution.homotopy_class.value == 0 for p in path.points)
