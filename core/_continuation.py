@@ -152,7 +152,7 @@ class Continuation:
     failure: str | None
     """Where and why the continuation stopped early (None if it did not)."""
     shots: int
-    """Integrations used (trajectories for the class labels not counted)."""
+    """Integrations used (not counted: the trajectories of the class labels and each point's shot for dμ/ds)."""
     step_times: FloatArray
     """Wall time of every accepted step, s, shape (len(points) − 1,)."""
     elapsed_s: float

@@ -21,9 +21,10 @@ dr/ds from the formula against finite differences of r along the scan.
 
 Method. (1) The coarse scan: :func:`core._continuation.continue_class` seeds the
 class at the given start from the catalog (the cheapest class-K solution) and follows
-it once round the fiber, s = s_given + 2πj/N, its class recomputed at every point.
-(2) Seeds: every sign change of dr/ds from − to + along the scan and every discrete
-minimum of r. (3) Each seed is refined by the direct periodic solve
+it once round the fiber, s = s_given + 2πj/N, its class recomputed at every point
+(passing the folds of a branch that turns back in s, so the scan may run back and forth).
+(2) Seeds: every sign change of dr/ds that is a minimum in s (from − to + as s increases)
+along the scan and every discrete minimum of r away from a fold. (3) Each seed is refined by the direct periodic solve
 (:func:`core._periodic.solve_periodic`: Gauss–Newton on θ(t₁) = θ(t₀), θ̇(t₁) = θ̇(t₀)
 for (s, μ) together, the integrator tightened for it where its error estimate asks),
 which lands on the stationary point of r; its class is checked, and r is solved at
