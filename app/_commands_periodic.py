@@ -290,6 +290,7 @@ def optimum_record(result: PeriodicOptimum, cost: str) -> dict[str, Any]:
             "mismatch_along_fiber": [p.mismatch_along_fiber for p in scan.points],
             "dr_ds": [p.dr_ds for p in scan.points],
             "homotopy_class": [p.solution.homotopy_class.value for p in scan.points],
+            "folds": [{"s": -float(wrap_angle(-s)), "mu_f": mu} for s, mu in scan.folds],
         },
         "continuation_closes": scan.closes,
         "continuation_failures": [] if scan.failure is None else [scan.failure],

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -156,3 +158,12 @@ def test_optimize_start_with_four_links_refuses_a_class(capsys) -> None:
 def test_seeds_is_refused_with_three_links(capsys) -> None:
     assert main(["optimize-start", "--seeds", "3"]) == 2
     assert "--seeds is for 4 or more links" in capsys.readouterr().err
+
+
+def test_optimize_start_json_lists_the_folds_of_its_scan(capsys) -> None:
+    argv = ("optimize-start", "--cost", "kinetic", "--radius", "1.5", "--center", "5.5", "--class", "-1")
+    out = run_json(capsys, *argv)
+    folds = out["scan"]["folds"]
+    assert [round(f["s"] + 2 * math.pi, 3) for f in folds] == [3.656, 3.554]  # into (−π, π] like the scan's s
+    assert out["continuation_closes"] is True and out["continuation_failures"] == []
+    assert len(out["minima"]) == 4 and out["minima"][0]["r"] == pytest.approx(124.4407357, abs=1e-6)
