@@ -19,10 +19,11 @@ of three shots; the class of every new point is recomputed from its trajectory
 halved; when the step cannot be made small enough the continuation stops and says
 where and why (e.g. a fold, where dδ/dμ → 0 and the solution meets another one).
 
-Folds. On a full turn, a fold ahead (the steps in s stop while dδ/dμ falls toward
-zero) is passed by pseudo-arclength continuation in (s, μ) (:func:`_cross_fold`, as
-:func:`core._track.track` does in (parameter, μ)), and the steps in s go on the other
-way along the next sheet of the class's solution curve. dδ/dμ keeps its sign along a
+Folds. On a full turn, where the steps in s stop (a fold ahead, dδ/dμ falling toward
+zero, or any stretch they cannot take), the curve is followed by pseudo-arclength
+continuation in (s, μ) (:func:`_cross_fold`, as :func:`core._track.track` does in
+(parameter, μ)); past a fold the steps in s go on the other way along the next sheet
+of the class's solution curve. dδ/dμ keeps its sign along a
 sheet, so a step in s across which it changes sign has left the sheet and is halved.
 Past a fold the path ends when it comes back to the seed (s ≡ s₀ mod 2π, the same μ_f)
 with an even number of folds (s turns at each, and a smooth closed curve comes back
@@ -92,8 +93,9 @@ BRACKET_LANES = 24
 lanes are nearly free next to calls)."""
 BRACKET_WIDTH = 2.0
 """Half-width of that batch, in units of the predictor's error estimate (the change from the next lower order)."""
-MAX_FOLDS = 16
-"""Folds a full turn may pass (each by :func:`_cross_fold`) before the continuation gives up."""
+MAX_CROSSINGS = 16
+"""Stretches a full turn may follow by :func:`_cross_fold` (each a fold, or a stretch the steps in s could not
+take) before the continuation gives up."""
 MAX_TRAVEL = 4.0
 """After a fold, the continuation gives up when it has travelled this many turns in s without closing."""
 FOLD_STEPS = 60
@@ -513,8 +515,9 @@ def _cross_fold(
     length: float,
     samples: int,
     should_stop: Callable[[], bool] | None = None,
-) -> tuple[list[ContinuationPoint], float, tuple[float, float], int] | str:
-    """Pass the fold ahead of ``points[-1]`` by pseudo-arclength continuation in (s, μ).
+) -> tuple[list[ContinuationPoint], float, tuple[float, float] | None, int] | str:
+    """Pass the fold ahead of ``points[-1]`` (or the stretch the steps in s could not take) by pseudo-arclength
+    continuation in (s, μ).
 
     As :func:`core._track.track` does in (parameter, μ):
     from the last point, steps of arclength (at most ``length``) along the solution curve
@@ -525,11 +528,12 @@ def _cross_fold(
     the tangent's s-component changes sign (located linearly between the two points). The
     crossing ends once the curve is back to |dδ/dμ| ≥ :data:`FOLD_EXIT` × the value where
     the steps in s stopped, with two points on the far side, so that stepping in s can go on
-    (in the other direction).
+    (in the other direction). Without a fold it ends once it has moved ``length`` in s (with
+    two points at least): the steps in s go on in the same direction.
 
     Returns:
-        (the new points, the direction of s after the fold, the fold's (s, μ), shots used), or why
-        the fold could not be passed.
+        (the new points, the direction of s after them, the fold's (s, μ) or None, shots used),
+        or why the curve could not be followed.
     """
     here = points[-1]
     shots = 0
@@ -589,6 +593,8 @@ def _cross_fold(
         node, t = nxt, t_new
         if fold is not None and beyond >= 1 and abs(node.d_mu) >= FOLD_EXIT * entry:
             return new, math.copysign(1.0, t[0]), fold, shots
+        if fold is None and len(new) >= 2 and abs(node.s - here.s) >= length:  # past the trouble without a fold
+            return new, direction, None, shots
         if iterations <= 3:
             ell = min(length, 1.5 * ell)
     return f"no fold within {FOLD_STEPS} pseudo-arclength steps from s = {here.s:.6g} ({last or 'every step accepted'})"
@@ -807,6 +813,7 @@ def _follow(
     step_times: list[float] = []
     failure: str | None = None
     folds: list[tuple[float, float]] = []
+    crossings = 0
     sheet = 0  # the points since the last fold: the predictor's (s is monotone along them)
     closes: bool | None = None
     span, requested_end, travel = abs(s_end - s_start), s_end, 0.0
@@ -864,17 +871,20 @@ def _follow(
                     failure += _fold_note(points[sheet:])
                     break
                 h *= 0.5
-            if failure is not None and full_turn and _fold_note(points[sheet:]) and len(folds) < MAX_FOLDS:
-                # a fold ahead: pass it in (s, μ) and go on in s the other way (the branch turns back there)
+            if failure is not None and full_turn and crossings < MAX_CROSSINGS:
+                # a fold ahead (or a stretch the steps in s cannot take): follow the curve in (s, μ) through it, and
+                # go on in s, the other way if the branch turned back there
+                crossings += 1
                 crossed = _cross_fold(
                     problem, points, klass, tol, math.copysign(1.0, nominal), abs(nominal), samples, should_stop
                 )
                 if isinstance(crossed, str):
-                    failure += f"; the fold could not be passed: {crossed}" + _pinch_note(points[sheet:])
+                    what = "the fold" if _fold_note(points[sheet:]) else "the curve in (s, μ)"
+                    failure += f"; {what} could not be passed: {crossed}" + _pinch_note(points[sheet:])
                     break
                 beyond, direction, fold, used_shots = crossed
                 shots += used_shots
-                again = _seen_fold(folds, fold)
+                again = _seen_fold(folds, fold) if fold is not None else None
                 if again is not None:
                     failure += (
                         f"; past it, the path came back to the fold it passed at (s, μ_f) = ({again[0]:.6g}, {again[1]:.9g}) "
@@ -883,7 +893,8 @@ def _follow(
                     break
                 travel += sum(abs(b.s - a.s) for a, b in itertools.pairwise([points[-1], *beyond]))
                 points.extend(beyond)
-                folds.append(fold)
+                if fold is not None:
+                    folds.append(fold)
                 sheet = len(points) - 2
                 nominal = math.copysign(abs(nominal), direction)
                 h = math.copysign(min(abs(nominal), abs(points[-1].s - points[-2].s)), direction)

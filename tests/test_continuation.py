@@ -9,7 +9,15 @@ import numpy as np
 import pytest
 
 from redundancy_lab.core import Problem, RedundancyError, search
-from redundancy_lab.core._continuation import Continuation, _Corrector, branch_jump, continue_class, continue_to, lift
+from redundancy_lab.core._continuation import (
+    Continuation,
+    _Corrector,
+    _seen_fold,
+    branch_jump,
+    continue_class,
+    continue_to,
+    lift,
+)
 from redundancy_lab.core._fiber import fiber_coordinate, start_on_fiber
 from redundancy_lab.core._homotopy import homotopy_class
 from redundancy_lab.core._shoot import shoot_many
@@ -159,16 +167,24 @@ def test_a_corrector_stalled_on_noise_tightens_instead_of_failing(strong_disc: P
 
 def test_continuation_with_a_strong_disc_goes_past_the_stall(strong_disc: Problem) -> None:
     """Before the stalled corrector tightened, class 0 here stopped at s = 0.3345 ("Newton did not reach E < 1e-10");
-    it then went on to the fold at s ≈ 0.80, where dδ/dμ → 0, and now passes that fold too. Every point it keeps is a
-    class-0 solution, and it does not claim to close unless it came back to the seed with an even number of folds."""
-    turn = continue_class(strong_disc, mu0=0.0, steps=72)
-    assert turn.folds and turn.folds[0][0] == pytest.approx(0.797, abs=2e-3)
+    now it goes on to the fold at s ≈ 0.80, where dδ/dμ → 0. Half a turn, so the fold is not passed (that is for a
+    full turn, tests/test_folds.py; past it this class meanders through a dozen folds)."""
+    turn = continue_class(strong_disc, mu0=0.0, steps=36, turns=0.5)
+    assert turn.points[-1].s > 0.5
+    assert not turn.complete and turn.failure is not None and "a fold" in turn.failure
+    assert abs(turn.points[-1].slope) < 0.05 * abs(turn.points[0].slope)
     assert all(p.solution.E <= STALLED_E_LIMIT for p in turn.points)
     assert all(p.solution.homotopy_class.value == 0 for p in turn.points)
-    if turn.closes:
-        assert len(turn.folds) % 2 == 0
-    else:
-        assert not turn.complete and turn.failure
+    assert turn.folds == ()
+
+
+def test_a_fold_met_again_is_recognised_modulo_a_turn() -> None:
+    """A path that reaches a fold it passed before has left the curve through its seed (which passes each fold
+    once before it closes): the same s modulo 2π and the same μ_f to 1e-4."""
+    folds = [(0.797, 7.2068), (-1.4683, -4.1994)]
+    assert _seen_fold(folds, (0.797 + 2 * math.pi + 5e-5, 7.2068 + 1e-4)) == folds[0]
+    assert _seen_fold(folds, (-1.4683, -4.1994 * (1 + 1e-3))) is None  # another μ_f: another fold
+    assert _seen_fold(folds, (-1.4683 + 1e-3, -4.1994)) is None
 
 
 def test_a_step_onto_another_solution_of_the_class_is_refused(problem_ab: Problem) -> None:
