@@ -49,7 +49,7 @@ from numpy.typing import ArrayLike, NDArray
 from ._arm import as_finite_vector
 from ._common import TWO_PI, wrap_angle
 from ._errors import RedundancyError, distinct, require
-from ._fiber import fiber_coordinate, start_on_fiber
+from ._fiber import fiber_coordinate, fiber_coordinates, start_on_fiber
 from ._homotopy import homotopy_class
 from ._problem import Problem
 from ._search import METHODS, search
@@ -263,8 +263,6 @@ class _Corrector:
 
     def offsets(self, mus: FloatArray) -> tuple[FloatArray, FloatArray, NDArray[np.int64]]:
         """(δ, E, DOP853 steps) of a batch of μ; NaN where a shot failed."""
-        from ._fiber import fiber_coordinates
-
         shots = self.last = shoot_many(self.problem, mus[:, None])
         self.shots += len(shots)
         s1 = fiber_coordinates(self.problem.arm, self.problem.task.start_point, shots.theta1)
@@ -651,8 +649,6 @@ def _point(
     starts the class's sampler (the previous point's count: neighbours need about as many).
     ``mu_slope``: dμ_f/ds if known, else from one more shot at θ₀(s + FD_S) (a forward difference of δ in s).
     """
-    from ._fiber import fiber_coordinates
-
     one = shots if shots is not None and shots.mu[0, 0] == mu else shoot_many(problem, np.array([[mu]]))
     if mu_slope is None:
         beside = problem.with_start(start_on_fiber(problem.arm, problem.task, s + FD_S))
@@ -825,6 +821,7 @@ def _follow(
             here = points[-1]
             halvings = 0
             last_reason = ""
+            fold_note = ""
             while True:
                 remaining = s_end - here.s
                 h = math.copysign(min(abs(h), abs(remaining)), remaining)
@@ -868,7 +865,8 @@ def _follow(
                         f"stopped at s = {here.s:.6g} (μ_f = {here.solution.mu[0]:.9g}, dδ/dμ = {here.slope:.3g}): no step "
                         f"down to {abs(h):.3g} in s succeeds; last attempt: {last_reason}"
                     )
-                    failure += _fold_note(points[sheet:])
+                    fold_note = _fold_note(points[sheet:])
+                    failure += fold_note
                     break
                 h *= 0.5
             if failure is not None and full_turn and crossings < MAX_CROSSINGS:
@@ -879,7 +877,7 @@ def _follow(
                     problem, points, klass, tol, math.copysign(1.0, nominal), abs(nominal), samples, should_stop
                 )
                 if isinstance(crossed, str):
-                    what = "the fold" if _fold_note(points[sheet:]) else "the curve in (s, μ)"
+                    what = "the fold" if fold_note else "the curve in (s, μ)"
                     failure += f"; {what} could not be passed: {crossed}" + _pinch_note(points[sheet:])
                     break
                 beyond, direction, fold, used_shots = crossed
