@@ -47,7 +47,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._arm import as_finite_vector
-from ._common import TWO_PI, wrap_angle
+from ._common import TWO_PI, curve_tangent, wrap_angle
 from ._errors import RedundancyError, distinct, require
 from ._fiber import fiber_coordinate, fiber_coordinates, start_on_fiber
 from ._homotopy import homotopy_class
@@ -430,11 +430,7 @@ class _Node:
 
     def tangent(self, previous: FloatArray) -> FloatArray:
         """Unit tangent of the solution curve (⟂ ∇δ), oriented like ``previous``."""
-        t = np.array([self.d_mu, -self.d_s])
-        norm = float(np.linalg.norm(t))
-        require(norm > 0.0, f"∇δ = 0 at (s, μ) = ({self.s:.9g}, {self.mu:.9g}): the branch is singular there")
-        t /= norm
-        return -t if float(t @ previous) < 0.0 else t
+        return curve_tangent(self.d_s, self.d_mu, previous, at=f"(s, μ) = ({self.s:.9g}, {self.mu:.9g})")
 
 
 def _node(problem: Problem, s: float, mu: float, tol: float) -> _Node:

@@ -288,17 +288,20 @@ def _seeds(scan: Continuation) -> list[tuple[float, float]]:
     Every sign change of dr/ds between neighbouring points that is a minimum in s (from − to + as s
     increases: dr/ds is the exact boundary term of the first variation, so a minimum between two points
     shows even where r itself looks flat), at the linear zero; and every discrete minimum of r not
-    already seeded (on a closed turn the first point counts too) and not at a fold, where s turns back
-    (r is stationary along the branch there, dr/dσ = dr/ds·ds/dσ, without being a periodic solution).
+    already seeded by a sign change on either side of it along the path (on a closed turn the first
+    point counts too; along the path, not in s, so that the sheets of a folded branch stay apart) and
+    not at a fold, where s turns back (r is stationary along the branch there, dr/dσ = dr/ds·ds/dσ,
+    without being a periodic solution).
     """
     s, mus, r, d = scan.s, scan.mu_f, scan.r, scan.dr_ds
     seeds: list[tuple[float, float]] = []
+    seeded: set[int] = set()  # the intervals (i, i + 1) holding a sign-change seed
     for i in range(len(s) - 1):
         way = 1.0 if s[i + 1] >= s[i] else -1.0  # past a fold the branch runs in decreasing s
         if way * d[i] < 0.0 <= way * d[i + 1]:
             w = -d[i] / (d[i + 1] - d[i])
             seeds.append((float(s[i] + w * (s[i + 1] - s[i])), float(mus[i] + w * (mus[i + 1] - mus[i]))))
-    spacing = _spacing(scan)
+            seeded.add(i)
     closed = bool(scan.closes)
     last = len(r) - 1
     for i in range(len(r)):
@@ -310,7 +313,8 @@ def _seeds(scan: Continuation) -> list[tuple[float, float]]:
         after = r[i + 1] if i < last else math.inf
         if 0 < i < last and (s[i] - s[i - 1]) * (s[i + 1] - s[i]) < 0.0:
             continue  # a fold
-        if r[i] <= before and r[i] <= after and all(abs(math.remainder(s[i] - q, TWO_PI)) > spacing for q, _ in seeds):
+        beside = {i, i - 1 if i > 0 else last - 1}
+        if r[i] <= before and r[i] <= after and not beside & seeded:
             seeds.append((float(s[i]), float(mus[i])))
     return seeds
 

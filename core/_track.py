@@ -64,7 +64,7 @@ from scipy.optimize import brentq
 
 from ._arm import Arm
 from ._blend import BLEND, blend_tasks
-from ._common import wrap_angle
+from ._common import curve_tangent, wrap_angle
 from ._errors import RedundancyError, distinct, require
 from ._fiber import fiber_coordinate, fiber_coordinates, start_on_fiber
 from ._homotopy import HomotopyClass, homotopy_class
@@ -298,12 +298,8 @@ class _Tracker:
 
     def tangent(self, node: _Node, previous: FloatArray | None, toward: float) -> FloatArray:
         """Unit tangent in scaled coordinates, oriented like ``previous`` (or so that p moves towards ``toward``)."""
-        t = np.array([node.d_mu * self.M, -node.d_p * self.P])
-        norm = float(np.linalg.norm(t))
-        require(norm > 0.0, f"∇δ = 0 at (p, μ) = ({node.p:.9g}, {node.mu:.9g}): the branch is singular there")
-        t /= norm
-        sign = float(t @ previous) if previous is not None else t[0] * toward
-        return -t if sign < 0 else t
+        at = f"(p, μ) = ({node.p:.9g}, {node.mu:.9g})"
+        return curve_tangent(node.d_p, node.d_mu, previous, at=at, toward=toward, scales=(self.P, self.M))
 
     def correct(self, p: float, mu: float, row: FloatArray | None, target: float) -> _Node:
         """Newton on δ = 0 and row·y = target (y scaled), or on δ = 0 at fixed p = ``p`` if ``row`` is None.
