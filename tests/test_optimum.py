@@ -17,8 +17,16 @@ import math
 import numpy as np
 import pytest
 
-from redundancy_lab.core import Problem, RedundancyError, homotopy_class, optimize_start
-from redundancy_lab.core._optimum import periodic_at
+from redundancy_lab.core import (
+    Continuation,
+    ContinuationPoint,
+    PeriodicSolution,
+    Problem,
+    RedundancyError,
+    homotopy_class,
+    optimize_start,
+)
+from redundancy_lab.core._optimum import _seeds, periodic_at
 
 R_A = 2.6339626140
 """r of solution A (velocity cost) at the A/B start."""
@@ -220,3 +228,53 @@ def test_a_branch_that_ends_at_a_fold_is_scanned_behind_the_given_start_too(prob
     assert result.homotopy_class.value == 1
     assert star.r <= min(m.point.solution.r for m in result.minima)
     assert star.r == pytest.approx(40.6477, abs=1e-3)
+
+
+def _path(s: list[float], mu: list[float], r: list[float], dr_ds: list[float], *, closes: bool) -> Continuation:
+    """A continuation with only what :func:`core._optimum._seeds` reads (s, μ_f, r, dr/ds)."""
+    points = tuple(
+        ContinuationPoint(
+            solution=PeriodicSolution(
+                mu=np.array([m]), theta0=np.zeros(3), E=0.0, r=rr, velocity_mismatch=0.0, min_singular_value=1.0
+            ),
+            s=ss,
+            mismatch_along_fiber=0.0,
+            dr_ds=d,
+            slope=1.0,
+            newton_iterations=1,
+        )
+        for ss, m, rr, d in zip(s, mu, r, dr_ds, strict=True)
+    )
+    return Continuation(
+        homotopy_class=0,
+        points=points,
+        s_range=(s[0], s[-1]),
+        complete=True,
+        closes=closes,
+        failure=None,
+        shots=0,
+        step_times=np.zeros(0),
+        elapsed_s=0.0,
+    )
+
+
+def test_seeds_keep_sheets_of_a_fold_apart() -> None:
+    """A discrete minimum of r on the sheet back from a fold, at the s of a sign-change seed on the first sheet:
+    both are seeds (the old test by s alone dropped the second)."""
+    s = [0.0, 0.4, 0.8, 1.0, 0.85, 0.45, 0.2]
+    mu = [0.0, 0.1, 0.2, 0.4, 0.6, 0.8, 1.0]
+    r = [5.0, 4.0, 4.5, 4.8, 4.6, 3.0, 3.5]
+    dr_ds = [-1.0, 0.5, 1.0, 2.0, 1.0, 0.3, 0.2]  # a minimum between points 0 and 1; point 5 a discrete one
+    seeds = _seeds(_path(s, mu, r, dr_ds, closes=False))
+    assert len(seeds) == 2
+    assert seeds[0][0] == pytest.approx(0.0 + (1.0 / 1.5) * 0.4)
+    assert seeds[1] == (0.45, 0.8)
+
+
+def test_seeds_skip_a_discrete_minimum_already_seeded_beside_it() -> None:
+    s = [0.0, 0.5, 1.0, 1.5, 2.0]
+    r = [3.0, 2.0, 1.0, 2.0, 3.0]
+    dr_ds = [-2.0, -1.0, -0.1, 1.0, 2.0]  # the zero between points 2 and 3 seeds the minimum at point 2
+    seeds = _seeds(_path(s, [0.0] * 5, r, dr_ds, closes=False))
+    assert len(seeds) == 1
+    assert 1.0 < seeds[0][0] < 1.5
