@@ -1773,6 +1773,8 @@ def _shoot_lanes(
     n = len(lengths)
     dim = 4 * n + 3
     N = mus.shape[0]
+    plain = cp[3] == 0 and cp[0] == 0  # the velocity cost without a potential (see the stages)
+    kinetic = cp[3] == 0 and cp[0] == 1
     y = np.zeros(dim * LANES)  # accepted state
     y_new = np.zeros(dim * LANES)
     y_tmp = np.zeros((3 * n + 2) * LANES)  # stage state: the rows the RHS reads
@@ -1847,7 +1849,19 @@ def _shoot_lanes(
         for st in range(1, _NS):
             _stage_input(st, y, K, y_tmp, lengths)
             Ks = K[st * dim * LANES : (st + 1) * dim * LANES]
-            _lanes_rhs(y_tmp, Ks, h_step, nl, lengths, masses, tp, cp, aux, False, s)
+            # the common costs' loops called here, where LLVM inlines the small ones: through _lanes_rhs (a real
+            # call, its eleven arguments passed and reference-counted) a one-lane step took 2.7 µs, here 1.7
+            if plain:
+                _lanes_task(y_tmp, nl, n, tp, aux)
+                _lanes_velocity(y_tmp, Ks, h_step, nl, lengths, aux, False)
+            elif kinetic:
+                _lanes_task(y_tmp, nl, n, tp, aux)
+                _lanes_kinetic(y_tmp, Ks, h_step, nl, lengths, masses, aux, False, s)
+            elif cp[0] == 0:
+                _lanes_task(y_tmp, nl, n, tp, aux)
+                _lanes_velocity_potential(y_tmp, Ks, h_step, nl, lengths, cp, aux, False, s)
+            else:
+                _lanes_rhs(y_tmp, Ks, h_step, nl, lengths, masses, tp, cp, aux, False, s)
         _solution(y, K, y_new, e5v, e3v, lengths)
         _lanes_rhs(y_new, f1, ones, nl, lengths, masses, tp, cp, aux, True, s)
         _error_norms(y, y_new, f1, e5v, e3v, e5, e3, chk, nl, rtol, atol)
@@ -2080,6 +2094,8 @@ def _starts_lanes(
 ):
     """:func:`shoot_starts` with ``lengths``/``masses`` as arrays or (faster) tuples."""
     n = len(lengths)
+    plain = cp[3] == 0 and cp[0] == 0  # the velocity cost without a potential (see the stages)
+    kinetic = cp[3] == 0 and cp[0] == 1
     dim = 4 * n + 3
     N = theta0s.shape[0]
     y = np.zeros(dim * LANES)
@@ -2273,7 +2289,19 @@ def _starts_lanes(
         for st in range(1, _NS):
             _stage_in_flight(st, y, K, y_tmp, lengths, nl)
             Ks = K[st * dim * LANES : (st + 1) * dim * LANES]
-            _lanes_rhs(y_tmp, Ks, h_step, nl, lengths, masses, tp, cp, aux, False, s)
+            # the common costs' loops called here, where LLVM inlines the small ones: through _lanes_rhs (a real
+            # call, its eleven arguments passed and reference-counted) a one-lane step took 2.7 µs, here 1.7
+            if plain:
+                _lanes_task(y_tmp, nl, n, tp, aux)
+                _lanes_velocity(y_tmp, Ks, h_step, nl, lengths, aux, False)
+            elif kinetic:
+                _lanes_task(y_tmp, nl, n, tp, aux)
+                _lanes_kinetic(y_tmp, Ks, h_step, nl, lengths, masses, aux, False, s)
+            elif cp[0] == 0:
+                _lanes_task(y_tmp, nl, n, tp, aux)
+                _lanes_velocity_potential(y_tmp, Ks, h_step, nl, lengths, cp, aux, False, s)
+            else:
+                _lanes_rhs(y_tmp, Ks, h_step, nl, lengths, masses, tp, cp, aux, False, s)
         _solution_in_flight(y, K, y_new, e5v, e3v, lengths, nl)
         _lanes_rhs(y_new, f1, ones, nl, lengths, masses, tp, cp, aux, True, s)
         _error_norms(y, y_new, f1, e5v, e3v, e5, e3, chk, nl, rtol, atol)
