@@ -509,7 +509,7 @@ def _cross_fold(
     length: float,
     samples: int,
     should_stop: Callable[[], bool] | None = None,
-) -> tuple[list[ContinuationPoint], float, tuple[float, float] | None, int] | str:
+) -> tuple[list[ContinuationPoint], float, list[tuple[float, float]], int] | str:
     """Pass the fold ahead of ``points[-1]`` (or the stretch the steps in s could not take) by pseudo-arclength
     continuation in (s, μ).
 
@@ -518,16 +518,17 @@ def _cross_fold(
     δ(s, μ) = 0, each predicted along the unit tangent t ⟂ ∇δ and corrected by Newton on
     δ = 0 with the arclength constraint; a point is accepted when it reaches E below its
     goal, lies within half a step of the prediction, its tangent turned by at most
-    :data:`MAX_TURN` and its class is ``klass``; a failed step is halved. The fold is where
-    the tangent's s-component changes sign (located linearly between the two points). The
-    crossing ends once the curve is back to |dδ/dμ| ≥ :data:`FOLD_EXIT` × the value where
-    the steps in s stopped, with two points on the far side, so that stepping in s can go on
-    (in the other direction). Without a fold it ends once it has moved ``length`` in s (with
-    two points at least): the steps in s go on in the same direction.
+    :data:`MAX_TURN` and its class is ``klass``; a failed step is halved. A fold is where
+    the tangent's s-component changes sign (located linearly between the two points); an
+    S-bend narrower than the steps in s shows two within one crossing. The crossing ends once
+    the curve is back to |dδ/dμ| ≥ :data:`FOLD_EXIT` × the value where the steps in s stopped,
+    with a point past the last fold, so that stepping in s can go on (in the direction the
+    tangent now has). Without a fold it ends once it has moved ``length`` in s (with two
+    points at least): the steps in s go on in the same direction.
 
     Returns:
-        (the new points, the direction of s after them, the fold's (s, μ) or None, shots used),
-        or why the curve could not be followed.
+        (the new points, the direction of s after them, the folds' (s, μ) in the order passed, shots
+        used), or why the curve could not be followed.
     """
     here = points[-1]
     shots = 0
@@ -540,8 +541,8 @@ def _cross_fold(
     entry = abs(node.d_mu)
     ell = length
     new: list[ContinuationPoint] = []
-    fold: tuple[float, float] | None = None
-    beyond = 0
+    folds: list[tuple[float, float]] = []
+    beyond = 0  # points past the last fold
     last = ""
     for _ in range(FOLD_STEPS):
         if should_stop is not None and should_stop():
@@ -580,15 +581,15 @@ def _cross_fold(
         new.append(point)
         if t_new[0] * t[0] < 0.0:  # s turned back between node and nxt: the fold, where t_s = 0
             w = t[0] / (t[0] - t_new[0])
-            fold = (node.s + w * (nxt.s - node.s), node.mu + w * (nxt.mu - node.mu))
+            folds.append((node.s + w * (nxt.s - node.s), node.mu + w * (nxt.mu - node.mu)))
             beyond = 0
-        elif fold is not None:
+        elif folds:
             beyond += 1
         node, t = nxt, t_new
-        if fold is not None and beyond >= 1 and abs(node.d_mu) >= FOLD_EXIT * entry:
-            return new, math.copysign(1.0, t[0]), fold, shots
-        if fold is None and len(new) >= 2 and abs(node.s - here.s) >= length:  # past the trouble without a fold
-            return new, direction, None, shots
+        if folds and beyond >= 1 and abs(node.d_mu) >= FOLD_EXIT * entry:
+            return new, math.copysign(1.0, t[0]), folds, shots
+        if not folds and len(new) >= 2 and abs(node.s - here.s) >= length:  # past the trouble without a fold
+            return new, direction, folds, shots
         if iterations <= 3:
             ell = min(length, 1.5 * ell)
     return f"no fold within {FOLD_STEPS} pseudo-arclength steps from s = {here.s:.6g} ({last or 'every step accepted'})"
@@ -876,9 +877,9 @@ def _follow(
                     what = "the fold" if fold_note else "the curve in (s, μ)"
                     failure += f"; {what} could not be passed: {crossed}" + _pinch_note(points[sheet:])
                     break
-                beyond, direction, fold, used_shots = crossed
+                beyond, direction, passed, used_shots = crossed
                 shots += used_shots
-                again = _seen_fold(folds, fold) if fold is not None else None
+                again = next((old for fold in passed if (old := _seen_fold(folds, fold)) is not None), None)
                 if again is not None:
                     failure += (
                         f"; past it, the path came back to the fold it passed at (s, μ_f) = ({again[0]:.6g}, {again[1]:.9g}) "
@@ -887,8 +888,7 @@ def _follow(
                     break
                 travel += sum(abs(b.s - a.s) for a, b in itertools.pairwise([points[-1], *beyond]))
                 points.extend(beyond)
-                if fold is not None:
-                    folds.append(fold)
+                folds.extend(passed)
                 sheet = len(points) - 2
                 nominal = math.copysign(abs(nominal), direction)
                 h = math.copysign(min(abs(nominal), abs(points[-1].s - points[-2].s)), direction)

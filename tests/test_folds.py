@@ -135,3 +135,21 @@ def test_a_point_where_the_gradient_vanishes_is_named_not_passed() -> None:
     assert path.points[-1].s == pytest.approx(1.917, abs=1e-3)
     assert "the fold could not be passed" in path.failure and "a branch point" in path.failure
     assert all(p.solution.homotopy_class.value == 0 for p in path.points)
+
+
+def test_an_s_bend_narrower_than_a_step_is_passed_in_one_crossing() -> None:
+    """Kinetic energy, l = (3.15, 1.65, 1.67), R = 1.02, C = 5.21, start s = 1.172 (found by a survey of random tasks):
+    class 0's branch turns back twice within Δs ≈ 4e-5 near s = 2.827, both folds inside one pseudo-arclength
+    crossing. Counting that as one fold (the second overwrote the first) made the path reach its seed with an odd
+    count and call it a jump; both are counted now, and the path closes."""
+    arm = Arm.create((3.15, 1.65, 1.67))
+    task = CircleTask.create(1.02, 5.21)
+    problem = Problem.create(arm, task, start_on_fiber(arm, task, 1.172), cost="kinetic")
+    turn = continue_class(problem, klass=0)
+    assert turn.complete and turn.closes and turn.failure is None
+    assert len(turn.folds) == 2
+    (s1, mu1), (s2, mu2) = turn.folds
+    assert abs(s1 - s2) < 1e-4 < abs(mu1 - mu2)  # narrow in s, wide in μ
+    assert s1 == pytest.approx(2.827, abs=1e-3)
+    assert _reversals(turn) == 2
+    assert all(p.solution.homotopy_class.value == 0 for p in turn.points)
