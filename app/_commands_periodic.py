@@ -54,8 +54,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--gradient",
         choices=GRADIENTS,
         default="none",
-        help="criterion H: none (y = 0, pseudoinverse), manipulability (raise √det JJᵀ) "
-        "or home (H = ½‖θ − θ_home‖²) (default none)",
+        help="criterion H: none (y = 0, pseudoinverse), manipulability (raise √det JJᵀ), "
+        "home (H = ½‖θ − θ_home‖²) or potential (H = ρg, the cost's potential term) (default none)",
     )
     p.add_argument(
         "--gain",
