@@ -1525,7 +1525,8 @@ def _lanes_rhs(y, f, hs, nl, lengths, masses, tp, cp, aux, want_sv, s):
     velocity cost, M = I with a potential (:func:`_lanes_velocity_potential`), a weighted
     metric with or without one (:func:`_lanes_constant`),
     the kinetic cost with or without one (:func:`_lanes_kinetic`, then
-    :func:`_lanes_kinetic_potential`)."""
+    :func:`_lanes_kinetic_potential`). The stage loops of :func:`_shoot_lanes` and
+    :func:`_starts_lanes` write this dispatch out (keep them in step)."""
     _lanes_task(y, nl, len(lengths), tp, aux)
     if cp[3] == 0 and cp[0] == 0:
         _lanes_velocity(y, f, hs, nl, lengths, aux, want_sv)
@@ -1773,8 +1774,7 @@ def _shoot_lanes(
     n = len(lengths)
     dim = 4 * n + 3
     N = mus.shape[0]
-    plain = cp[3] == 0 and cp[0] == 0  # the velocity cost without a potential (see the stages)
-    kinetic = cp[3] == 0 and cp[0] == 1
+    velocity = cp[3] == 0 and cp[0] == 0  # the velocity cost without a potential (see the stages)
     y = np.zeros(dim * LANES)  # accepted state
     y_new = np.zeros(dim * LANES)
     y_tmp = np.zeros((3 * n + 2) * LANES)  # stage state: the rows the RHS reads
@@ -1849,19 +1849,19 @@ def _shoot_lanes(
         for st in range(1, _NS):
             _stage_input(st, y, K, y_tmp, lengths)
             Ks = K[st * dim * LANES : (st + 1) * dim * LANES]
-            # the common costs' loops called here, where LLVM inlines the small ones: through _lanes_rhs (a real
-            # call, its eleven arguments passed and reference-counted) a one-lane step took 2.7 µs, here 1.7
-            if plain:
-                _lanes_task(y_tmp, nl, n, tp, aux)
+            # _lanes_rhs's dispatch, written out here, where LLVM inlines the small loops: through _lanes_rhs (a
+            # real call, its eleven arguments passed and reference-counted) a one-lane step took 2.7 µs, here 1.7
+            _lanes_task(y_tmp, nl, n, tp, aux)
+            if velocity:
                 _lanes_velocity(y_tmp, Ks, h_step, nl, lengths, aux, False)
-            elif kinetic:
-                _lanes_task(y_tmp, nl, n, tp, aux)
-                _lanes_kinetic(y_tmp, Ks, h_step, nl, lengths, masses, aux, False, s)
             elif cp[0] == 0:
-                _lanes_task(y_tmp, nl, n, tp, aux)
                 _lanes_velocity_potential(y_tmp, Ks, h_step, nl, lengths, cp, aux, False, s)
+            elif cp[0] == 1:
+                _lanes_kinetic(y_tmp, Ks, h_step, nl, lengths, masses, aux, False, s)
+                if cp[3] != 0:
+                    _lanes_kinetic_potential(y_tmp, Ks, h_step, nl, lengths, cp, s)
             else:
-                _lanes_rhs(y_tmp, Ks, h_step, nl, lengths, masses, tp, cp, aux, False, s)
+                _lanes_constant(y_tmp, Ks, h_step, nl, lengths, cp, aux, False, s)
         _solution(y, K, y_new, e5v, e3v, lengths)
         _lanes_rhs(y_new, f1, ones, nl, lengths, masses, tp, cp, aux, True, s)
         _error_norms(y, y_new, f1, e5v, e3v, e5, e3, chk, nl, rtol, atol)
@@ -2094,8 +2094,7 @@ def _starts_lanes(
 ):
     """:func:`shoot_starts` with ``lengths``/``masses`` as arrays or (faster) tuples."""
     n = len(lengths)
-    plain = cp[3] == 0 and cp[0] == 0  # the velocity cost without a potential (see the stages)
-    kinetic = cp[3] == 0 and cp[0] == 1
+    velocity = cp[3] == 0 and cp[0] == 0  # the velocity cost without a potential (see the stages)
     dim = 4 * n + 3
     N = theta0s.shape[0]
     y = np.zeros(dim * LANES)
@@ -2289,19 +2288,19 @@ def _starts_lanes(
         for st in range(1, _NS):
             _stage_in_flight(st, y, K, y_tmp, lengths, nl)
             Ks = K[st * dim * LANES : (st + 1) * dim * LANES]
-            # the common costs' loops called here, where LLVM inlines the small ones: through _lanes_rhs (a real
-            # call, its eleven arguments passed and reference-counted) a one-lane step took 2.7 µs, here 1.7
-            if plain:
-                _lanes_task(y_tmp, nl, n, tp, aux)
+            # _lanes_rhs's dispatch, written out here, where LLVM inlines the small loops: through _lanes_rhs (a
+            # real call, its eleven arguments passed and reference-counted) a one-lane step took 2.7 µs, here 1.7
+            _lanes_task(y_tmp, nl, n, tp, aux)
+            if velocity:
                 _lanes_velocity(y_tmp, Ks, h_step, nl, lengths, aux, False)
-            elif kinetic:
-                _lanes_task(y_tmp, nl, n, tp, aux)
-                _lanes_kinetic(y_tmp, Ks, h_step, nl, lengths, masses, aux, False, s)
             elif cp[0] == 0:
-                _lanes_task(y_tmp, nl, n, tp, aux)
                 _lanes_velocity_potential(y_tmp, Ks, h_step, nl, lengths, cp, aux, False, s)
+            elif cp[0] == 1:
+                _lanes_kinetic(y_tmp, Ks, h_step, nl, lengths, masses, aux, False, s)
+                if cp[3] != 0:
+                    _lanes_kinetic_potential(y_tmp, Ks, h_step, nl, lengths, cp, s)
             else:
-                _lanes_rhs(y_tmp, Ks, h_step, nl, lengths, masses, tp, cp, aux, False, s)
+                _lanes_constant(y_tmp, Ks, h_step, nl, lengths, cp, aux, False, s)
         _solution_in_flight(y, K, y_new, e5v, e3v, lengths, nl)
         _lanes_rhs(y_new, f1, ones, nl, lengths, masses, tp, cp, aux, True, s)
         _error_norms(y, y_new, f1, e5v, e3v, e5, e3, chk, nl, rtol, atol)
