@@ -88,6 +88,11 @@ FOLD_FALL = 2.5
 meet a fold (measured on disc potentials: folds fall 2.8…47×; the other stops rise or stay flat)."""
 MAX_HALVINGS = 10
 """The continuation gives up when a step of (nominal step)/2^MAX_HALVINGS fails."""
+FOLD_HALVINGS = 12
+"""A fold crossing gives up when a pseudo-arclength step of (nominal step)/2^FOLD_HALVINGS fails: the sharpest turn
+it follows has a radius of about 1e-5 in (s, μ). Measured: a kinetic class-1 fold (l = (1.96, 1.67, 2.0), R = 1.46,
+C = 4.05) turns 0.63 rad within 8.5e-5 and is passed at 2.1e-5; the Lissajous 3:2 branch point (see PINCH_FRACTION)
+needs steps of 2e-6, where the curve through it is not determined, and stays a stop."""
 BRACKET_LANES = 24
 """μ values of a corrector's first batch: Chebyshev points across the predictor's uncertainty (one compiled call;
 lanes are nearly free next to calls)."""
@@ -573,7 +578,7 @@ def _cross_fold(
                 accepted_node = (nxt, t_new, iterations)
             except RedundancyError as exc:
                 last = str(exc)
-                if ell <= length * 0.5**MAX_HALVINGS:
+                if ell <= length * 0.5**FOLD_HALVINGS:
                     where = f"({node.s:.6g}, {node.mu:.9g})"
                     return f"no pseudo-arclength step down to {ell:.3g} from (s, μ) = {where} succeeds: {last}"
                 ell *= 0.5

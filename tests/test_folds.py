@@ -153,3 +153,17 @@ def test_an_s_bend_narrower_than_a_step_is_passed_in_one_crossing() -> None:
     assert s1 == pytest.approx(2.827, abs=1e-3)
     assert _reversals(turn) == 2
     assert all(p.solution.homotopy_class.value == 0 for p in turn.points)
+
+
+def test_a_sharp_fold_is_passed_with_finer_arclength_steps() -> None:
+    """Kinetic energy, l = (1.96, 1.67, 2.0), R = 1.46, C = 4.05, start s = 0.188 (the survey again): class 1's
+    branch turns back at s = 6.3166 within a radius of about 1e-4 in (s, μ), more than MAX_TURN within the smallest
+    step of the steps in s; the crossing's own finer steps (FOLD_HALVINGS) pass it and the path closes."""
+    arm = Arm.create((1.96, 1.67, 2.0))
+    task = CircleTask.create(1.46, 4.05)
+    problem = Problem.create(arm, task, start_on_fiber(arm, task, 0.188), cost="kinetic")
+    turn = continue_class(problem, klass=1)
+    assert turn.complete and turn.closes and turn.failure is None
+    assert len(turn.folds) == 2 and turn.folds[0][0] == pytest.approx(6.3166, abs=1e-3)
+    assert _reversals(turn) == 2
+    assert all(p.solution.homotopy_class.value == 1 for p in turn.points)
