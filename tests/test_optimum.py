@@ -18,14 +18,17 @@ import numpy as np
 import pytest
 
 from redundancy_lab.core import (
+    Arm,
     Continuation,
     ContinuationPoint,
     PeriodicSolution,
     Problem,
     RedundancyError,
+    Task,
     homotopy_class,
     optimize_start,
 )
+from redundancy_lab.core._fiber import start_on_fiber
 from redundancy_lab.core._optimum import _seeds, periodic_at
 
 R_A = 2.6339626140
@@ -278,3 +281,18 @@ def test_seeds_skip_a_discrete_minimum_already_seeded_beside_it() -> None:
     seeds = _seeds(_path(s, [0.0] * 5, r, dr_ds, closes=False))
     assert len(seeds) == 1
     assert 1.0 < seeds[0][0] < 1.5
+
+
+def test_a_given_start_whose_root_sits_on_the_noise_floor_is_solved_tighter() -> None:
+    """A rest-to-rest ellipse (found by a survey of random tasks): Gauss–Newton from the catalog's class-0 root at
+    the given start stalls at E = 1.74e-10, just above the noise floor it accepts (1.6e-10), so optimize_start said
+    the class's solution did not close there. The evaluator now repeats such a search at a tighter τ."""
+    arm = Arm.create((2.6, 3.15, 2.7))
+    task = Task.from_spec("ellipse:4.06,2.63,0.62,1.22,0.05,0.07", time_law="rest-to-rest")
+    problem = Problem.create(arm, task, start_on_fiber(arm, task, 2.403))
+    result = optimize_start(problem, 0)
+    given, star = result.given, result.optimum.point
+    assert given.solution.E < 1e-10 and given.integrator_tol < problem.integrator_tol
+    assert star.solution.velocity_mismatch < 1e-8
+    assert star.solution.r <= given.solution.r
+    assert result.homotopy_class.value == 0
