@@ -98,9 +98,10 @@ BRACKET_LANES = 24
 lanes are nearly free next to calls)."""
 BRACKET_WIDTH = 2.0
 """Half-width of that batch, in units of the predictor's error estimate (the change from the next lower order)."""
-MAX_CROSSINGS = 16
-"""Stretches a full turn may follow by :func:`_cross_fold` (each a fold, or a stretch the steps in s could not
-take) before the continuation gives up."""
+MAX_CROSSINGS = 40
+"""Stretches a full turn may follow by :func:`_cross_fold` (each a fold or two, or a stretch the steps in s could
+not take) before the continuation gives up (MAX_TRAVEL bounds it too). Measured: a Lissajous 3:2 task's class 0
+(velocity cost, l = (2.5, 2.5, 1.6)) closes after 18 crossings (18 folds); 16 stopped it at the seventeenth."""
 MAX_TRAVEL = 4.0
 """After a fold, the continuation gives up when it has travelled this many turns in s without closing."""
 FOLD_STEPS = 60
@@ -871,6 +872,8 @@ def _follow(
                     failure += fold_note
                     break
                 h *= 0.5
+            if failure is not None and full_turn and crossings >= MAX_CROSSINGS:
+                failure += f"; not crossed: this turn has followed {MAX_CROSSINGS} stretches in (s, μ) already, the most it may"
             if failure is not None and full_turn and crossings < MAX_CROSSINGS:
                 # a fold ahead (or a stretch the steps in s cannot take): follow the curve in (s, μ) through it, and
                 # go on in s, the other way if the branch turned back there

@@ -167,3 +167,29 @@ def test_a_sharp_fold_is_passed_with_finer_arclength_steps() -> None:
     assert len(turn.folds) == 2 and turn.folds[0][0] == pytest.approx(6.3166, abs=1e-3)
     assert _reversals(turn) == 2
     assert all(p.solution.homotopy_class.value == 1 for p in turn.points)
+
+
+def test_a_branch_with_eighteen_folds_closes() -> None:
+    """Lissajous 3:2 (velocity cost, l = (2.5, 2.5, 1.6), start s = −0.925; the survey): class 0's branch turns back
+    in s eighteen times before it comes back to its seed once round the fiber. The old budget of 16 crossings stopped
+    it at the seventeenth fold, and the message did not say that the budget was the reason."""
+    arm = Arm.create((2.5, 2.5, 1.6))
+    task = Task.from_spec("lissajous:3.41,3.85,1.25,0.49,3,2,1.30")
+    problem = Problem.create(arm, task, start_on_fiber(arm, task, -0.925))
+    turn = continue_class(problem, klass=0)
+    assert turn.complete and turn.closes and turn.failure is None
+    assert len(turn.folds) == 18 and turn.winding == 1
+    assert _reversals(turn) == 18
+    assert all(p.solution.homotopy_class.value == 0 for p in turn.points)
+
+
+def test_a_turn_that_runs_out_of_crossings_says_so(monkeypatch: pytest.MonkeyPatch) -> None:
+    import redundancy_lab.core._continuation as continuation
+
+    monkeypatch.setattr(continuation, "MAX_CROSSINGS", 3)
+    arm = Arm.create((2.5, 2.5, 1.6))
+    task = Task.from_spec("lissajous:3.41,3.85,1.25,0.49,3,2,1.30")
+    problem = Problem.create(arm, task, start_on_fiber(arm, task, -0.925))
+    turn = continue_class(problem, klass=0)
+    assert not turn.complete and turn.failure is not None
+    assert "followed 3 stretches in (s, μ) already, the most it may" in turn.failure
