@@ -102,8 +102,10 @@ MAX_CROSSINGS = 40
 """Stretches a full turn may follow by :func:`_cross_fold` (each a fold or two, or a stretch the steps in s could
 not take) before the continuation gives up (MAX_TRAVEL bounds it too). Measured: a Lissajous 3:2 task's class 0
 (velocity cost, l = (2.5, 2.5, 1.6)) closes after 18 crossings (18 folds); 16 stopped it at the seventeenth."""
-MAX_TRAVEL = 4.0
-"""After a fold, the continuation gives up when it has travelled this many turns in s without closing."""
+MAX_TRAVEL = 10.0
+"""After a fold, the continuation gives up when it has travelled this many turns in s without closing. Measured: a
+figure-8 near the workspace's edge (kinetic energy, l = (2.27, 2.41, 2.65), figure8:-6.07,-0.34,1,1.21 clockwise)
+has a class-1 branch that closes after 8 folds and 7.3 turns of travel."""
 FOLD_STEPS = 60
 """Pseudo-arclength steps one fold crossing may take."""
 FOLD_EXIT = 2.0

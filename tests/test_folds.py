@@ -193,3 +193,16 @@ def test_a_turn_that_runs_out_of_crossings_says_so(monkeypatch: pytest.MonkeyPat
     turn = continue_class(problem, klass=0)
     assert not turn.complete and turn.failure is not None
     assert "followed 3 stretches in (s, μ) already, the most it may" in turn.failure
+
+
+def test_a_branch_that_travels_seven_turns_in_s_closes() -> None:
+    """A clockwise figure-8 near the edge of the workspace (kinetic energy; the survey): class 1's branch runs back
+    and forth over 7.3 turns of s, with 8 folds, before it closes (MAX_TRAVEL was 4 turns)."""
+    arm = Arm.create((2.27, 2.41, 2.65))
+    task = Task.from_spec("figure8:-6.07,-0.34,1.0,1.21", clockwise=True)
+    problem = Problem.create(arm, task, start_on_fiber(arm, task, 0.438), cost="kinetic")
+    turn = continue_class(problem, klass=1)
+    assert turn.complete and turn.closes and turn.failure is None
+    assert len(turn.folds) == 8 and turn.winding == 1
+    assert float(np.sum(np.abs(np.diff(turn.s)))) > 4 * 2 * math.pi
+    assert all(p.solution.homotopy_class.value == 1 for p in turn.points)
