@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import io
+import os
 import sys
 import types
 import warnings
@@ -133,6 +134,18 @@ def argvs(draw: st.DrawFn) -> list[str]:
     elif command not in CHEAP:
         argv += REFUSED_TAIL
     return argv
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _scratch_directory(tmp_path_factory: pytest.TempPathFactory):
+    """Every generated command runs in a scratch directory: what a command writes by default (``atlas`` creates its
+    dataset ``atlas.parquet`` in the working directory, even for a refused grid) lands there, not in the checkout."""
+    here = os.getcwd()
+    os.chdir(tmp_path_factory.mktemp("fuzz"))
+    try:
+        yield
+    finally:
+        os.chdir(here)
 
 
 @contextlib.contextmanager
