@@ -26,13 +26,21 @@ def _classes(listing) -> list[int]:
 
 def _same_record(p, q, path: str = "", *, exact: bool = True) -> None:
     """Field by field (into nested records such as a point's PeriodicSolution and HomotopyClass), NaN equal to NaN;
-    numbers bit for bit, or (``exact=False``) to 1e-5 relative / 1e-10 absolute."""
+    numbers bit for bit, or (``exact=False``) to 1e-5 relative / 1e-10 absolute, except what the corrector's stopping
+    decides: a residual E below its goal (checked by :func:`_same_path`), the goal itself (it scales with the accepted
+    shot's DOP853 steps) and the iteration count (one more where E lands beside its goal)."""
     for field in dataclasses.fields(p):
         x, y = getattr(p, field.name), getattr(q, field.name)
         if dataclasses.is_dataclass(x):
             _same_record(x, y, f"{path}{field.name}.", exact=exact)
         elif x is None or isinstance(x, str):
             assert x == y, (path + field.name, x, y)
+        elif not exact and field.name == "E":
+            continue
+        elif not exact and field.name == "newton_iterations":
+            assert abs(x - y) <= 1, (path + field.name, x, y)
+        elif not exact and field.name == "accepted_E":
+            assert np.allclose(x, y, rtol=0.05, atol=0.0, equal_nan=True), (path + field.name, x, y)
         elif exact or isinstance(x, (bool, int)):
             assert np.array_equal(x, y, equal_nan=True), (path + field.name, x, y)
         elif field.name == "mu_slope":  # a follower-lane difference against a forward difference of two shots
@@ -42,11 +50,22 @@ def _same_record(p, q, path: str = "", *, exact: bool = True) -> None:
 
 
 def _same_path(a, b, *, exact: bool = True) -> None:
-    """Every point (as :func:`_same_record`), and the outcome (not the timings)."""
+    """Every point (as :func:`_same_record`), and the outcome (not the timings).
+
+    Not bit for bit (``exact=False``), each point's E only has to be below its goal on both paths, and the shots may
+    differ by the corrector iterations (three lanes each) that the two paths' iteration counts differ by."""
     assert len(a.points) == len(b.points)
+    extra = 0
     for p, q in zip(a.points, b.points, strict=True):
         _same_record(p, q, exact=exact)
-    assert (a.complete, a.closes, a.failure, a.shots, a.s_range) == (b.complete, b.closes, b.failure, b.shots, b.s_range)
+        if not exact:
+            for point in (p, q):
+                goal = max(point.accepted_E, SEARCH_TOL) if np.isfinite(point.accepted_E) else SEARCH_TOL
+                closure = point.solution.E
+                assert closure <= goal, (point.s, closure, goal)
+            extra += abs(p.newton_iterations - q.newton_iterations)
+    assert (a.complete, a.closes, a.failure, a.s_range) == (b.complete, b.closes, b.failure, b.s_range)
+    assert abs(a.shots - b.shots) <= 3 * extra, (a.shots, b.shots, extra)
 
 
 def _same_class_round_the_fiber(a, b) -> None:
