@@ -54,6 +54,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._arm import Arm, as_finite_vector
+from ._cache import njit
 from ._common import TWO_PI, wrap_angle
 from ._errors import RedundancyError, require
 from ._task import Task
@@ -115,6 +116,11 @@ class _Geometry:
     """l₁, l₂, l₃."""
     theta2_shift: float
     """Multiple of 2π that puts θ₂(s = 0) into (−π, π]."""
+
+    @property
+    def shape(self) -> tuple[float, float, float, float, float, float]:
+        """(φ, α, d, l₁, l₂, l₃), as :func:`_coordinates_kernel` takes them."""
+        return (self.phi, self.alpha, self.d, *self.lengths)
 
 
 def critical_distances(arm: Arm) -> FloatArray:
@@ -218,29 +224,44 @@ def _points(geo: _Geometry, s: FloatArray) -> FloatArray:
 
 
 def _coordinates(geo: _Geometry, theta: FloatArray) -> FloatArray:
-    """Fiber coordinate s of joint vectors assumed to lie on the fiber, shape (K,).
+    """Fiber coordinate s of joint vectors assumed to lie on the fiber, shape (K,); NaN for a row with a NaN
+    (:func:`_coordinates_kernel`)."""
+    out = np.empty(len(theta))
+    _coordinates_kernel(np.ascontiguousarray(theta, dtype=float), geo.shape, out)
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _coordinates_kernel(theta: FloatArray, shape: tuple[float, ...], out: FloatArray) -> None:
+    """out[i] ← the fiber coordinate s ∈ (−π, π] of row i of θ (NaN for a row with a NaN), ``shape`` = (φ, α, d, l₁,
+    l₂, l₃). Compiled, row by row: the lockstep scans ask for a few dozen rows a call, where numpy's per-call cost
+    dominated.
 
     cos s = u/α in the middle of the θ₁ interval; near its ends the half-gap to the
     nearer end comes from θ₃ (module docstring), so s stays accurate to round-off
     at the joining points.
     """
-    l1, l2, l3 = geo.lengths
-    alpha = geo.alpha
-    u = wrap_angle(theta[:, 0] - geo.phi)
-    theta3 = wrap_angle(theta[:, 2])
-    # P = sin((α+u)/2)·sin((α−u)/2) from θ₃; the smaller half-gap g solves sin g·sin(α − g) = P,
-    # i.e. tan g = 2P / (sin α + sqrt(1 − (cos α + 2P)²)) (the stable root of a quadratic).
-    P = l2 * l3 * np.sin(0.5 * theta3) ** 2 / (l1 * geo.d)
-    disc = np.sqrt(np.clip(1.0 - (math.cos(alpha) + 2.0 * P) ** 2, 0.0, None))
-    gap = np.arctan(2.0 * P / (math.sin(alpha) + disc))
-    ratio = np.clip(gap / alpha, 0.0, 1.0)
-    near_top = u > 0.5 * alpha  # sin²(s/2) = (α − u)/(2α) = gap/α
-    near_bottom = u < -0.5 * alpha  # cos²(s/2) = (α + u)/(2α) = gap/α
-    magnitude = np.arccos(np.clip(u / alpha, -1.0, 1.0))
-    magnitude = np.where(near_top, 2.0 * np.arcsin(np.sqrt(ratio)), magnitude)
-    magnitude = np.where(near_bottom, math.pi - 2.0 * np.arcsin(np.sqrt(ratio)), magnitude)
-    s = np.where(theta3 < 0.0, -magnitude, magnitude)
-    return np.where(s <= -math.pi, math.pi, s)
+    phi, alpha, d, l1, l2, l3 = shape
+    for i in range(theta.shape[0]):
+        if not (math.isfinite(theta[i, 0]) and math.isfinite(theta[i, 1]) and math.isfinite(theta[i, 2])):
+            out[i] = math.nan
+            continue
+        u = (theta[i, 0] - phi + math.pi) % TWO_PI - math.pi
+        theta3 = (theta[i, 2] + math.pi) % TWO_PI - math.pi
+        # P = sin((α+u)/2)·sin((α−u)/2) from θ₃; the smaller half-gap g solves sin g·sin(α − g) = P,
+        # i.e. tan g = 2P / (sin α + sqrt(1 − (cos α + 2P)²)) (the stable root of a quadratic).
+        P = l2 * l3 * math.sin(0.5 * theta3) ** 2 / (l1 * d)
+        disc = math.sqrt(max(1.0 - (math.cos(alpha) + 2.0 * P) ** 2, 0.0))
+        gap = math.atan(2.0 * P / (math.sin(alpha) + disc))
+        ratio = min(max(gap / alpha, 0.0), 1.0)
+        if u > 0.5 * alpha:  # sin²(s/2) = (α − u)/(2α) = gap/α
+            magnitude = 2.0 * math.asin(math.sqrt(ratio))
+        elif u < -0.5 * alpha:  # cos²(s/2) = (α + u)/(2α) = gap/α
+            magnitude = math.pi - 2.0 * math.asin(math.sqrt(ratio))
+        else:
+            magnitude = math.acos(min(max(u / alpha, -1.0), 1.0))
+        s = -magnitude if theta3 < 0.0 else magnitude
+        out[i] = math.pi if s <= -math.pi else s
 
 
 def fiber_curve(arm: Arm, x: ArrayLike, *, samples: int = 721) -> FiberCurve:
@@ -296,9 +317,7 @@ def fiber_coordinates(arm: Arm, x: ArrayLike, theta: ArrayLike) -> FloatArray:
     geo = _geometry(arm, x)
     th = np.atleast_2d(np.asarray(theta, dtype=float))
     require(th.shape[1] == 3, f"joint vectors need 3 angles, got shape {th.shape}")
-    out = _coordinates(geo, np.nan_to_num(th))
-    out[~np.all(np.isfinite(th), axis=1)] = np.nan
-    return out
+    return _coordinates(geo, th)
 
 
 def start_on_fiber(arm: Arm, task: Task, s: float) -> FloatArray:

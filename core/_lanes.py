@@ -22,9 +22,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _kernel
-from ._cache import njit
 from ._errors import STATUS_OK, RedundancyError, require
-from ._fiber import fiber_points
+from ._fiber import _coordinates, fiber_points
 from ._problem import SINGULAR_START, Problem
 from ._shoot import MAX_STEPS, _kernel_options
 
@@ -170,32 +169,6 @@ def fiber_starts(problem: Problem, s: ArrayLike) -> FiberStarts:
     return FiberStarts(s=s_arr, theta0=theta, particular=particular, Z=Z, singular=~(sv > limit))
 
 
-@njit(cache=True, nogil=True)
-def _coordinates(theta: FloatArray, shape: tuple[float, ...], out: FloatArray) -> None:
-    """out[i] ← the fiber coordinate s ∈ (−π, π] of row i of θ (:func:`core._fiber.fiber_coordinates`; NaN for a
-    row with a NaN), ``shape`` = (φ, α, d, l₁, l₂, l₃). Compiled: the scans read δ of a few dozen shots a call, and
-    per row in Python that was a tenth of a joint scan of every class."""
-    phi, alpha, d, l1, l2, l3 = shape
-    for i in range(theta.shape[0]):
-        if not (math.isfinite(theta[i, 0]) and math.isfinite(theta[i, 1]) and math.isfinite(theta[i, 2])):
-            out[i] = math.nan
-            continue
-        u = (theta[i, 0] - phi + math.pi) % (2 * math.pi) - math.pi
-        theta3 = (theta[i, 2] + math.pi) % (2 * math.pi) - math.pi
-        P = l2 * l3 * math.sin(0.5 * theta3) ** 2 / (l1 * d)
-        disc = math.sqrt(max(1.0 - (math.cos(alpha) + 2.0 * P) ** 2, 0.0))
-        gap = math.atan(2.0 * P / (math.sin(alpha) + disc))
-        ratio = min(max(gap / alpha, 0.0), 1.0)
-        if u > 0.5 * alpha:
-            magnitude = 2.0 * math.asin(math.sqrt(ratio))
-        elif u < -0.5 * alpha:
-            magnitude = math.pi - 2.0 * math.asin(math.sqrt(ratio))
-        else:
-            magnitude = math.acos(min(max(u / alpha, -1.0), 1.0))
-        s = -magnitude if theta3 < 0.0 else magnitude
-        out[i] = math.pi if s <= -math.pi else s
-
-
 def unit_step(value: float, relative: float) -> float:
     """A difference step of ``relative``·(1 + |value|)."""
     return relative * (1.0 + abs(value)) if math.isfinite(value) else relative
@@ -215,9 +188,6 @@ class FiberMath:
         v = problem.task.velocity(problem.task.t0)
         self.v = (float(v[0]), float(v[1]))
         self.limit = SINGULAR_START * float(sum(self.lengths))
-        geo = self.geo
-        self.shape = (float(geo.phi), float(geo.alpha), float(geo.d), *(float(v) for v in geo.lengths))
-        """(φ, α, d, l₁, l₂, l₃) of the fiber, as :func:`_coordinates` takes them."""
 
     def theta(self, s: float) -> tuple[float, float, float]:
         """θ₀(s) (:func:`core._fiber.fiber_points`)."""
@@ -278,15 +248,11 @@ class FiberMath:
 
     def coordinate(self, theta: Sequence[float]) -> float:
         """The fiber coordinate s ∈ (−π, π] of a θ on the fiber (:func:`core._fiber.fiber_coordinates`); NaN for NaN."""
-        out = np.empty(1)
-        _coordinates(np.asarray(theta, dtype=float).reshape(1, 3), self.shape, out)
-        return float(out[0])
+        return float(_coordinates(self.geo, np.asarray(theta, dtype=float).reshape(1, 3))[0])
 
     def offsets(self, theta1: FloatArray, s: ArrayLike) -> FloatArray:
         """δ = wrap(s₁ − s) of each row of θ(t₁) (s: one fiber coordinate per row), shape (N,)."""
-        out = np.empty(len(theta1))
-        _coordinates(np.ascontiguousarray(theta1, dtype=float), self.shape, out)
-        return (out - s + math.pi) % (2 * math.pi) - math.pi
+        return (_coordinates(self.geo, theta1) - s + math.pi) % (2 * math.pi) - math.pi
 
     def tangent(self, s: float, h: float = 1e-5) -> FloatArray:
         """dθ₀/ds by central differences (:func:`core._continuation.fiber_tangent`)."""
