@@ -1526,7 +1526,7 @@ def _lanes_rhs(y, f, hs, nl, lengths, masses, tp, cp, aux, want_sv, s):
     metric with or without one (:func:`_lanes_constant`),
     the kinetic cost with or without one (:func:`_lanes_kinetic`, then
     :func:`_lanes_kinetic_potential`). The stage loops of :func:`_shoot_lanes` and
-    :func:`_starts_lanes` write this dispatch out (keep them in step)."""
+    :func:`_starts_lanes` call the plain velocity cost's loops directly instead."""
     _lanes_task(y, nl, len(lengths), tp, aux)
     if cp[3] == 0 and cp[0] == 0:
         _lanes_velocity(y, f, hs, nl, lengths, aux, want_sv)
@@ -1849,19 +1849,12 @@ def _shoot_lanes(
         for st in range(1, _NS):
             _stage_input(st, y, K, y_tmp, lengths)
             Ks = K[st * dim * LANES : (st + 1) * dim * LANES]
-            # _lanes_rhs's dispatch, written out here, where LLVM inlines the small loops: through _lanes_rhs (a
-            # real call, its eleven arguments passed and reference-counted) a one-lane step took 2.7 µs, here 1.7
-            _lanes_task(y_tmp, nl, n, tp, aux)
-            if velocity:
+            if velocity:  # its two small loops called here, where LLVM inlines them: through _lanes_rhs (a real
+                # call, eleven arguments passed and reference-counted) a one-lane step took 2.7 µs, here 1.7
+                _lanes_task(y_tmp, nl, n, tp, aux)
                 _lanes_velocity(y_tmp, Ks, h_step, nl, lengths, aux, False)
-            elif cp[0] == 0:
-                _lanes_velocity_potential(y_tmp, Ks, h_step, nl, lengths, cp, aux, False, s)
-            elif cp[0] == 1:
-                _lanes_kinetic(y_tmp, Ks, h_step, nl, lengths, masses, aux, False, s)
-                if cp[3] != 0:
-                    _lanes_kinetic_potential(y_tmp, Ks, h_step, nl, lengths, cp, s)
             else:
-                _lanes_constant(y_tmp, Ks, h_step, nl, lengths, cp, aux, False, s)
+                _lanes_rhs(y_tmp, Ks, h_step, nl, lengths, masses, tp, cp, aux, False, s)
         _solution(y, K, y_new, e5v, e3v, lengths)
         _lanes_rhs(y_new, f1, ones, nl, lengths, masses, tp, cp, aux, True, s)
         _error_norms(y, y_new, f1, e5v, e3v, e5, e3, chk, nl, rtol, atol)
@@ -2288,19 +2281,12 @@ def _starts_lanes(
         for st in range(1, _NS):
             _stage_in_flight(st, y, K, y_tmp, lengths, nl)
             Ks = K[st * dim * LANES : (st + 1) * dim * LANES]
-            # _lanes_rhs's dispatch, written out here, where LLVM inlines the small loops: through _lanes_rhs (a
-            # real call, its eleven arguments passed and reference-counted) a one-lane step took 2.7 µs, here 1.7
-            _lanes_task(y_tmp, nl, n, tp, aux)
-            if velocity:
+            if velocity:  # its two small loops called here, where LLVM inlines them: through _lanes_rhs (a real
+                # call, eleven arguments passed and reference-counted) a one-lane step took 2.7 µs, here 1.7
+                _lanes_task(y_tmp, nl, n, tp, aux)
                 _lanes_velocity(y_tmp, Ks, h_step, nl, lengths, aux, False)
-            elif cp[0] == 0:
-                _lanes_velocity_potential(y_tmp, Ks, h_step, nl, lengths, cp, aux, False, s)
-            elif cp[0] == 1:
-                _lanes_kinetic(y_tmp, Ks, h_step, nl, lengths, masses, aux, False, s)
-                if cp[3] != 0:
-                    _lanes_kinetic_potential(y_tmp, Ks, h_step, nl, lengths, cp, s)
             else:
-                _lanes_constant(y_tmp, Ks, h_step, nl, lengths, cp, aux, False, s)
+                _lanes_rhs(y_tmp, Ks, h_step, nl, lengths, masses, tp, cp, aux, False, s)
         _solution_in_flight(y, K, y_new, e5v, e3v, lengths, nl)
         _lanes_rhs(y_new, f1, ones, nl, lengths, masses, tp, cp, aux, True, s)
         _error_norms(y, y_new, f1, e5v, e3v, e5, e3, chk, nl, rtol, atol)
