@@ -64,10 +64,9 @@ from ._tolerance import (
     STALL_E,
     STALL_ITERATIONS,
     STALL_RATIO,
-    STALL_TIGHTENING,
     STALLED_E_LIMIT,
-    TIGHTEST_TOL,
     accepted,
+    stall_retries,
 )
 
 if TYPE_CHECKING:
@@ -310,21 +309,23 @@ class _Corrector:
 
         Where the iteration stalls above its goal (E no longer falls: the computed δ(μ) is noisier
         than the floor model allows, e.g. a large obstacle potential ρ), the solve is repeated at
-        τ/:data:`STALL_TIGHTENING` (down to :data:`core._tolerance.TIGHTEST_TOL`) from the best μ;
+        τ/STALL_TIGHTENING (down to TIGHTEST_TOL: :func:`core._tolerance.stall_retries`) from the best μ;
         ``self.problem`` is then the tightened problem, and the point is the tightened solve's. Stalled at
         the tightest τ, the best E is the floor measured there: accepted (as ``self.goal``) up to
         :data:`core._tolerance.STALLED_E_LIMIT`.
         """
         total = 0
+        retries = stall_retries(self.problem)
         while True:
             mu, closure, slope, k, why, stalled = self._iterate(mu, tol)
             total += k
-            tau = self.problem.integrator_tol
             if why is None or not stalled:
                 return mu, closure, slope, total, why
-            if tau > TIGHTEST_TOL:
-                self.problem = self.problem.with_integrator_tol(tau / STALL_TIGHTENING)
+            tighter = next(retries, None)
+            if tighter is not None:
+                self.problem = tighter
                 continue
+            tau = self.problem.integrator_tol
             if closure <= STALLED_E_LIMIT:  # the floor measured at the tightest τ: accepted, and reported as the goal
                 self.goal = closure
                 return mu, closure, slope, total, None
@@ -465,20 +466,20 @@ def _correct(problem: Problem, s: float, mu: float, tangent: FloatArray, tol: fl
     """Newton on δ(s, μ) = 0 and tangent·((s, μ) − prediction) = 0 from the prediction (s, μ).
 
     Stalled on the integrator's noise (E below :data:`core._tolerance.STALL_E` but above its goal), the
-    solve is repeated at τ/:data:`STALL_TIGHTENING`, down to :data:`core._tolerance.TIGHTEST_TOL`, as
+    solve is repeated at τ/STALL_TIGHTENING, down to TIGHTEST_TOL (:func:`core._tolerance.stall_retries`), as
     :class:`_Corrector` does.
 
     Raises:
         RedundancyError: If E does not fall below its goal.
     """
     pred = np.array([s, mu])
-    while True:
+    stalled: _Stalled | None = None
+    for at in itertools.chain((problem,), stall_retries(problem)):
         try:
-            return _newton_2d(problem, pred, tangent, tol)
+            return _newton_2d(at, pred, tangent, tol)
         except _Stalled as exc:
-            if problem.integrator_tol <= TIGHTEST_TOL:
-                raise RedundancyError(str(exc)) from None
-            problem = problem.with_integrator_tol(problem.integrator_tol / STALL_TIGHTENING)
+            stalled = exc
+    raise RedundancyError(str(stalled)) from None
 
 
 class _Stalled(RedundancyError):

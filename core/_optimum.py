@@ -62,7 +62,7 @@ from ._search import search
 from ._shoot import Shot, trajectory
 from ._solution import PeriodicSolution
 from ._tolerance import CLOSURE_GOAL as TOLERANCE_CLOSURE_GOAL
-from ._tolerance import REQUESTED_E, STALL_E, STALL_TIGHTENING, TIGHTEST_TOL
+from ._tolerance import REQUESTED_E, STALL_E, stall_retries
 
 FloatArray = NDArray[np.float64]
 
@@ -224,14 +224,16 @@ class _Evaluator:
         """The periodic solution from θ₀(s) by Gauss–Newton from ``mu_guess``; None if it does not close.
 
         "Closes" is the search's own acceptance: E < max(SEARCH_TOL, the noise floor). A search that stalls on the
-        integrator's noise just above it (σ underflow close to a root) is repeated at τ/STALL_TIGHTENING from where
-        it stopped, down to TIGHTEST_TOL, as the continuation's corrector does (the point records its τ). Measured:
-        a rest-to-rest ellipse whose class-0 root at the given start stalls at E = 1.74e-10 against a floor of 1.6e-10.
+        integrator's noise just above it (σ underflow close to a root) is repeated from where it stopped, at
+        τ/STALL_TIGHTENING down to TIGHTEST_TOL, by the rule of the continuation's correctors
+        (:func:`core._tolerance.stall_retries`); the point records its τ. Measured: a rest-to-rest ellipse whose
+        class-0 root at the given start stalls at E = 1.74e-10 against a floor of 1.6e-10.
         """
         try:
             problem = self.problem.with_start(self.theta0(s))
         except RedundancyError:
             return None
+        retries = stall_retries(problem)
         while True:
             result = search(problem, mu_guess, method="newton", tol=SEARCH_TOL, max_iter=40)
             self.shots += result.shots
@@ -239,10 +241,10 @@ class _Evaluator:
             if shot.solution.ok and result.converged:
                 return self.point(problem, s, shot)
             on_noise = result.stall_kind == "sigma_underflow" and shot.solution.ok and shot.solution.E < STALL_E
-            tighter = problem.integrator_tol / STALL_TIGHTENING
-            if not on_noise or tighter < TIGHTEST_TOL:
+            tighter = next(retries, None) if on_noise else None
+            if tighter is None:
                 return None
-            problem, mu_guess = problem.with_integrator_tol(tighter), shot.solution.mu
+            problem, mu_guess = tighter, shot.solution.mu
 
     def point(self, problem: Problem, s: float, shot: Shot, solved: PeriodicSolve | None = None) -> FiberPoint:
         mismatch = shot.theta_dot1 - shot.theta_dot0

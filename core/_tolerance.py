@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Iterator
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -158,6 +159,18 @@ class ToleranceModel:
             return self.integrator
         target = self.integrator * TIGHTEN_MARGIN * goal / error
         return float(min(self.integrator, max(TIGHTEST_TOL, target)))
+
+
+def stall_retries(problem: Problem) -> Iterator[Problem]:
+    """Where a solve stalled on the integrator's noise is repeated: ``problem`` at τ/:data:`STALL_TIGHTENING`,
+    τ/STALL_TIGHTENING², …, the last at :data:`TIGHTEST_TOL` (none if τ is there already).
+
+    The one rule of the continuation's correctors and of the fixed-start solve of ``optimize-start``: a
+    solve that stalls with E below :data:`STALL_E` but above its goal takes the next problem and tries again.
+    """
+    while problem.integrator_tol > TIGHTEST_TOL:
+        problem = problem.with_integrator_tol(problem.integrator_tol / STALL_TIGHTENING)
+        yield problem
 
 
 def model(problem: Problem) -> ToleranceModel:

@@ -20,10 +20,12 @@ from redundancy_lab.core._reference import reference_shoot
 from redundancy_lab.core._tolerance import (
     ESTIMATE_FLOOR,
     INTEGRATOR_TOL,
+    STALL_TIGHTENING,
     TIGHTEST_TOL,
     ToleranceModel,
     error_estimate,
     floor_of,
+    stall_retries,
 )
 
 
@@ -102,6 +104,15 @@ def test_model_arithmetic(problem_ab: Problem) -> None:
     assert floor_of(problem_ab.with_integrator_tol(1e-12), 40) < floor_of(problem_ab, 40)
     assert problem_ab.with_integrator_tol(1e-20).integrator_tol == TIGHTEST_TOL
     assert problem_ab.with_integrator_tol(1e-12).with_start(problem_ab.theta0).integrator_tol == 1e-12
+
+
+def test_stall_retries_step_down_to_the_tightest_tolerance(problem_ab: Problem) -> None:
+    # one rule for every corrector that stalls on the integrator's noise: τ/10 per retry, the last at TIGHTEST_TOL
+    taus = [p.integrator_tol for p in stall_retries(problem_ab)]
+    assert taus[:-1] == pytest.approx([INTEGRATOR_TOL / STALL_TIGHTENING**k for k in range(1, len(taus))], rel=1e-12)
+    assert taus[-1] == TIGHTEST_TOL and taus[-2] > TIGHTEST_TOL and len(taus) == 4  # 2e-11, 2e-12, 2e-13, 1e-13
+    assert all(p.theta0 is problem_ab.theta0 or np.array_equal(p.theta0, problem_ab.theta0) for p in stall_retries(problem_ab))
+    assert list(stall_retries(problem_ab.with_integrator_tol(TIGHTEST_TOL))) == []
 
 
 @pytest.mark.parametrize("klass", [1, 2, -2])
