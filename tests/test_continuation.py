@@ -190,9 +190,14 @@ def test_a_fold_met_again_is_recognised_modulo_a_turn() -> None:
 def test_a_step_onto_another_solution_of_the_class_is_refused(problem_ab: Problem) -> None:
     """With a disc (4.5, −1.5, 0.5) at ρ = 1, class 0 holds several solutions near s = 1.63, and a 32-step
     continuation used to land on another of them (r jumped by 5.1 where dr/ds predicted 0.0004), then went on
-    "complete". Now such a step is halved like any failed one: r along the path is what its slope integrates to
-    (through the fold too: dr/dσ = dr/ds·ds/dσ), and the fold that the jump passed over is passed by
-    pseudo-arclength continuation instead."""
+    "complete". Now such a step is halved like any failed one, and the fold that the jump passed over is passed by
+    pseudo-arclength continuation instead.
+
+    Beyond s ≈ 1.47 the class's solutions lie closer together than a step can tell apart (a catalog at s = 1.48
+    lists three within 0.01 in μ whose r differ by 0.7), so which of them the path follows there depends on the
+    last bits of the arithmetic (an AVX2 and an AVX-512 machine take different ones, with jumps in r below what
+    the branch test allows a step that long). What holds on every machine: up to there r is what its slope
+    integrates to, every step in s passes the branch test, and the fold at s = 1.626 is found."""
     problem = Problem.create(
         problem_ab.arm, problem_ab.task, problem_ab.theta0, rho=1.0, potential="obstacles", obstacles=[(4.5, -1.5, 0.5)]
     )
@@ -200,8 +205,10 @@ def test_a_step_onto_another_solution_of_the_class_is_refused(problem_ab: Proble
     s = np.array([p.s for p in turn.points])
     r = np.array([p.solution.r for p in turn.points])
     slope = np.array([p.dr_ds for p in turn.points])
+    separate = int(np.argmax(s >= 1.45))  # the first point among the close solutions
+    assert separate > 10 and np.all(np.diff(s[: separate + 1]) > 0)
     integrated = r[0] + np.concatenate([[0.0], np.cumsum(0.5 * np.diff(s) * (slope[1:] + slope[:-1]))])
-    assert np.abs(integrated - r).max() < 0.1 * np.ptp(r)
+    assert np.abs(integrated - r)[:separate].max() < 0.02 * np.ptp(r)
     steps_in_s = [i for i in range(1, len(s)) if turn.points[i - 1].slope * turn.points[i].slope > 0]
     assert all(branch_jump(turn.points[:i], turn.points[i]) is None for i in steps_in_s)
     assert turn.folds and turn.folds[0][0] == pytest.approx(1.626, abs=2e-3)

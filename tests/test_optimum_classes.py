@@ -28,7 +28,10 @@ def _same_record(p, q, path: str = "", *, exact: bool = True) -> None:
     """Field by field (into nested records such as a point's PeriodicSolution and HomotopyClass), NaN equal to NaN;
     numbers bit for bit, or (``exact=False``) to 1e-5 relative / 1e-10 absolute, except what the corrector's stopping
     decides: a residual E below its goal (checked by :func:`_same_path`), the goal itself (it scales with the accepted
-    shot's DOP853 steps) and the iteration count (one more where E lands beside its goal)."""
+    shot's DOP853 steps) and the iteration count (one more where E lands beside its goal); and what the accepted shot's
+    step sequence decides, which last bits can change (an accept/reject of DOP853's controller that flips): its step
+    count (``samples``) to 5 %, and σ_min, the smallest σ at those steps, to 2e-3 relative (a minimum sampled with
+    steps h is off by up to ½σ''(h/2)²; measured on an AMD Zen 5: 166 against 163 steps, σ_min 1.9e-4 apart)."""
     for field in dataclasses.fields(p):
         x, y = getattr(p, field.name), getattr(q, field.name)
         if dataclasses.is_dataclass(x):
@@ -41,6 +44,10 @@ def _same_record(p, q, path: str = "", *, exact: bool = True) -> None:
             assert abs(x - y) <= 1, (path + field.name, x, y)
         elif not exact and field.name == "accepted_E":
             assert np.allclose(x, y, rtol=0.05, atol=0.0, equal_nan=True), (path + field.name, x, y)
+        elif not exact and field.name == "samples":
+            assert abs(x - y) <= max(2, 0.05 * max(x, y)), (path + field.name, x, y)
+        elif not exact and field.name == "min_singular_value":
+            assert np.allclose(x, y, rtol=2e-3, atol=0.0, equal_nan=True), (path + field.name, x, y)
         elif exact or isinstance(x, (bool, int)):
             assert np.array_equal(x, y, equal_nan=True), (path + field.name, x, y)
         elif field.name == "mu_slope":  # a follower-lane difference against a forward difference of two shots
