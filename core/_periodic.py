@@ -159,55 +159,6 @@ def _centre(fmap: _Map, s: float, mu: float) -> tuple[Problem, FloatArray, Float
     return here, _residual(here, centre, 0), d_mu, centre
 
 
-def _newton_secant(fmap: _Map, s: float, mu: float, goal: float) -> tuple[float, float, int, FloatArray, str | None]:
-    """:func:`_newton` with the s column of the Jacobian updated by the secant of each accepted step.
-
-    ∂F/∂μ is taken fresh at every iterate (its lanes ride in the centre's call), ∂F/∂s by central
-    differences only at the start and after a rejected step; after an accepted step (Δs, Δμ) it is
-    (ΔF − ∂F/∂μ·Δμ)/Δs, so an iteration costs one compiled call instead of three. The stopping test
-    is :func:`_newton`'s.
-    """
-    D = np.full((6, 2), np.nan)
-    try:
-        here, F, D, centre = fmap.jacobian(s, mu)
-    except RedundancyError as exc:
-        return s, mu, 1, D, f"no valid start at s = {s:.9g}: {exc}"
-    for k in range(1, MAX_ITERATIONS + 1):
-        if not np.all(np.isfinite(F)) or not np.all(np.isfinite(D)):
-            return s, mu, k, D, f"a shot near (s, μ) = ({s:.9g}, {mu:.9g}) failed"
-        E, v = _measures(here, F)
-        floor = floor_of(here, float(centre.steps[0]), float(np.linalg.norm(D, 2)), abs(mu))  # type: ignore[attr-defined]
-        if max(E, v) < max(goal, floor):
-            return s, mu, k, D, None
-        step, *_ = np.linalg.lstsq(D, -F, rcond=None)
-        norm0 = float(np.linalg.norm(F))
-        s_try, mu_try = s + float(step[0]), mu + float(step[1])
-        try:
-            trial = _centre(fmap, s_try, mu_try)
-            ok = bool(np.all(np.isfinite(trial[1]))) and float(np.linalg.norm(trial[1])) < norm0
-        except RedundancyError:
-            ok = False
-        if ok:
-            here, F_new, d_mu, centre = trial
-            d_s = D[:, 0]
-            if abs(s_try - s) > 1e-3 * H_S:  # a step long enough for its secant to beat the noise
-                d_s = (F_new - F - d_mu * (mu_try - mu)) / (s_try - s)
-            s, mu, F = s_try, mu_try, F_new
-            D = np.stack([d_s, d_mu], axis=1)
-            continue
-        halved = _backtrack(fmap, s, mu, step, norm0)
-        if halved is None:
-            if max(E, v) < 10.0 * max(goal, floor):
-                return s, mu, k, D, None  # no further decrease: at the noise floor
-            return s, mu, k, D, f"no Gauss–Newton step decreases ‖F‖ at E = {E:.3g}, mismatch = {v:.3g}"
-        s, mu = halved
-        try:
-            here, F, D, centre = fmap.jacobian(s, mu)
-        except RedundancyError as exc:
-            return s, mu, k, D, f"no valid start at s = {s:.9g}: {exc}"
-    return s, mu, MAX_ITERATIONS, D, f"no convergence in {MAX_ITERATIONS} iterations"
-
-
 def _backtrack(fmap: _Map, s: float, mu: float, step: FloatArray, norm0: float) -> tuple[float, float] | None:
     """(s, μ) + 2⁻ᵏ·step for the first k ≥ 1 whose ‖F‖ is finite and below ``norm0`` (shots of F alone),
     or ``None`` once the factor falls below 1e-6 (the rejected full step's backtracking)."""
@@ -230,12 +181,18 @@ def _measures(problem: Problem, F: FloatArray) -> tuple[float, float]:
     return float(np.abs(F[:n]).sum()), float(np.linalg.norm(F[n:]))
 
 
-def _newton(fmap: _Map, s: float, mu: float, goal: float) -> tuple[float, float, int, FloatArray, str | None]:
+def _newton(
+    fmap: _Map, s: float, mu: float, goal: float, *, secant: bool = False
+) -> tuple[float, float, int, FloatArray, str | None]:
     """Gauss–Newton at fmap's tolerance: (s, μ, iterations, Jacobian at the last iterate, failure or None).
 
     The full step's Jacobian batch is shot at once (its centre lane is F there): when the
     step decreases ‖F‖, as it does near a solution, it is the next iteration's Jacobian,
     so an iteration costs three compiled calls; only a rejected step backtracks on F alone.
+
+    ``secant``: only ∂F/∂μ is taken fresh at every iterate (its lanes ride in the centre's call), ∂F/∂s
+    by central differences only at the start and after a rejected step; after an accepted step (Δs, Δμ)
+    it is (ΔF − ∂F/∂μ·Δμ)/Δs, so an iteration costs one compiled call instead of three.
     """
     D = np.full((6, 2), np.nan)
     try:
@@ -253,13 +210,20 @@ def _newton(fmap: _Map, s: float, mu: float, goal: float) -> tuple[float, float,
         norm0 = float(np.linalg.norm(F))
         s_try, mu_try = s + float(step[0]), mu + float(step[1])
         try:
-            full = fmap.jacobian(s_try, mu_try)
-            ok = bool(np.all(np.isfinite(full[1]))) and float(np.linalg.norm(full[1])) < norm0
+            trial = _centre(fmap, s_try, mu_try) if secant else fmap.jacobian(s_try, mu_try)
+            ok = bool(np.all(np.isfinite(trial[1]))) and float(np.linalg.norm(trial[1])) < norm0
         except RedundancyError:
             ok = False
         if ok:
+            if secant:
+                here, F_new, d_mu, centre = trial
+                d_s = D[:, 0]
+                if abs(s_try - s) > 1e-3 * H_S:  # a step long enough for its secant to beat the noise
+                    d_s = (F_new - F - d_mu * (mu_try - mu)) / (s_try - s)
+                F, D = F_new, np.stack([d_s, d_mu], axis=1)
+            else:
+                here, F, D, centre = trial
             s, mu = s_try, mu_try
-            here, F, D, centre = full
             continue
         halved = _backtrack(fmap, s, mu, step, norm0)
         if halved is None:
@@ -292,7 +256,7 @@ def solve_periodic(problem: Problem, s: float, mu: float, *, goal: float = GOAL,
         goal: E, the velocity mismatch and their estimated integration errors should
             all fall below this; the integrator is tightened for this solve if needed.
         secant: In the finite-difference fallback only: update ∂F/∂s by the secant of each accepted step
-            (one compiled call per iteration, :func:`_newton_secant`) instead of central differences (three).
+            (one compiled call per iteration, :func:`_newton`) instead of central differences (three).
 
     Returns:
         The solve (never raises on non-convergence: ``converged`` and ``message`` say).
@@ -320,7 +284,7 @@ def solve_periodic_differences(
     D = np.full((6, 2), np.nan)
     est = None
     for attempt in range(MAX_TIGHTENINGS + 1):
-        s, mu, used, D, failure = (_newton_secant if secant else _newton)(fmap, float(s), float(mu), goal)
+        s, mu, used, D, failure = _newton(fmap, float(s), float(mu), goal, secant=secant)
         iterations += used
         if failure is not None:
             est = None

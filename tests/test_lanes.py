@@ -99,3 +99,8 @@ def test_direct_solve_by_lanes_and_by_differences_agree(problem_ab: Problem) -> 
     # the central Jacobian at the solution from follower lanes against separate shots (measured 4e-10 relative; on
     # every minimum of Task 1's classes, both costs, ≤ 2e-8)
     np.testing.assert_allclose(lanes.jacobian, differences.jacobian, rtol=0, atol=1e-6 * np.abs(differences.jacobian).max())
+    # the fallback's secant update of ∂F/∂s (one compiled call per iteration) reaches the same solution
+    secant = solve_periodic_differences(problem_ab, s0, -0.0345067, secant=True)
+    assert secant.converged
+    assert secant.s == pytest.approx(differences.s, abs=1e-9)
+    assert secant.shot.solution.r == pytest.approx(differences.shot.solution.r, abs=1e-9)
